@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.25)
+project(collide-lab VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CUDA_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# CUDA: AUTO enables it when nvcc is found; the CPU side builds and tests either way.
+set(COLLIDE_CUDA AUTO CACHE STRING "Build the GPU side: AUTO, ON or OFF")
+set_property(CACHE COLLIDE_CUDA PROPERTY STRINGS AUTO ON OFF)
+set(COLLIDE_HAVE_CUDA OFF)
+if(NOT COLLIDE_CUDA STREQUAL "OFF")
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90)  # H100
+    endif()
+    enable_language(CUDA)
+    set(CMAKE_CUDA_STANDARD 20)
+    set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+    set(COLLIDE_HAVE_CUDA ON)
+  elseif(COLLIDE_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "COLLIDE_CUDA=ON but no CUDA compiler was found (put nvcc on PATH)")
+  endif()
+endif()
+message(STATUS "collide-lab: CUDA ${COLLIDE_HAVE_CUDA}")
+
+# One floating-point contraction policy on both sides: no fused multiply-add, so that the host and
+# the device round every shared geometric predicate the same way and agree bit for bit.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off> $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(tinyobjloader REQUIRED)
+
+# common/: geometry shared by host and device, scene types, file formats, OBB trees, boxes.
+add_library(collide_common STATIC
+  common/src/pose.cpp
+  common/src/obb_tree.cpp
+  common/src/bounds.cpp
+  common/src/vcollide_io.cpp
+  common/src/obj_io.cpp
+  common/src/scene_json.cpp)
+target_include_directories(collide_common PUBLIC common/include)
+target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE tinyobjloader::tinyobjloader_double)
+
+# strategies/: one file per broad or narrow strategy, and the registry that names them.
+add_library(collide_strategies STATIC
+  strategies/registry.cpp
+  strategies/broad_brute_force.cpp
+  strategies/broad_linked_list.cpp
+  strategies/broad_sort_sweep.cpp
+  strategies/narrow_all_triangles.cpp
+  strategies/narrow_obb_tree.cpp)
+target_include_directories(collide_strategies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(collide_strategies PUBLIC collide_common)
+
+# pipeline/: the frame loop (replay and simulation with response).
+add_library(collide_pipeline STATIC
+  pipeline/pipeline.cpp
+  pipeline/simulation.cpp)
+target_link_libraries(collide_pipeline PUBLIC collide_strategies)
+
+# generators/: meshes and scenes.
+add_library(collide_generators STATIC
+  generators/meshes.cpp
+  generators/scenes.cpp)
+target_link_libraries(collide_generators PUBLIC collide_pipeline)
+
+# The command-line program.
+add_executable(collide cli/main.cpp cli/demo.cpp)
+target_link_libraries(collide PRIVATE collide_generators CLI11::CLI11)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

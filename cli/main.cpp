@@ -1,0 +1,258 @@
+// collide: the command-line program. Subcommands: run, simulate, generate, list, demo.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "generators/meshes.hpp"
+#include "generators/scenes.hpp"
+#include "output.hpp"
+#include "pipeline/simulation.hpp"
+
+namespace collide::cli {
+
+std::string format_pairs(const RunResult& run, Format format, const PipelineConfig& config, std::size_t objects) {
+  std::string out;
+  if (format == Format::Text) {
+    for (std::size_t f = 0; f < run.frames.size(); ++f)
+      for (const Pair& p : run.frames[f]) out += std::to_string(f) + ' ' + std::to_string(p.i) + ' ' + std::to_string(p.j) + '\n';
+    return out;
+  }
+  nlohmann::json pairs = nlohmann::json::array();
+  for (std::size_t f = 0; f < run.frames.size(); ++f)
+    for (const Pair& p : run.frames[f]) pairs.push_back({f, p.i, p.j});
+  const nlohmann::json doc{{"objects", objects},
+                           {"frames", run.frames.size()},
+                           {"broad", config.broad},
+                           {"narrow", config.narrow},
+                           {"precision", to_string(config.options.precision)},
+                           {"pairs", std::move(pairs)}};
+  return doc.dump() + "\n";
+}
+
+Progress::Progress(std::size_t frames, bool quiet) : frames_(frames), quiet_(quiet), terminal_(isatty(STDERR_FILENO)) {}
+
+void Progress::frame_done(std::size_t frame) {
+  if (quiet_) return;
+  if (terminal_) {
+    std::fprintf(stderr, "\rframe %zu/%zu", frame + 1, frames_);
+  } else if (frame + 1 >= next_report_) {
+    std::fprintf(stderr, "frame %zu/%zu\n", frame + 1, frames_);
+    next_report_ = frame + 1 + std::max<std::size_t>(1, frames_ / 4);
+  }
+}
+
+void Progress::finish() {
+  if (!quiet_ && terminal_) std::fprintf(stderr, "\n");
+}
+
+void print_summary(const RunResult& run, const PipelineConfig& config, double seconds) {
+  std::size_t pairs = 0, candidates = 0;
+  double broad = 0, narrow = 0;
+  for (std::size_t f = 0; f < run.frames.size(); ++f) {
+    pairs += run.frames[f].size();
+    candidates += run.stats[f].candidates;
+    broad += run.stats[f].broad_seconds;
+    narrow += run.stats[f].narrow_seconds;
+  }
+  const double frames = double(std::max<std::size_t>(run.frames.size(), 1));
+  std::fprintf(stderr,
+               "%zu frames: %zu colliding pairs of %zu candidates; broad %s %.3f ms/frame, narrow %s (%s) %.3f "
+               "ms/frame; %.2f s in all\n",
+               run.frames.size(), pairs, candidates, config.broad.c_str(), 1e3 * broad / frames, config.narrow.c_str(),
+               std::string(to_string(config.options.precision)).c_str(), 1e3 * narrow / frames, seconds);
+}
+
+namespace {
+
+struct StrategyFlags {
+  PipelineConfig config;
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text";
+  bool quiet = false;
+
+  void add_to(CLI::App* app) {
+    app->add_option("--broad", config.broad, "broad-phase strategy (collide list)")->capture_default_str();
+    app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list)")->capture_default_str();
+    app->add_option("--precision", precision, "narrow-phase arithmetic")->check(CLI::IsMember({"float", "double"}))->capture_default_str();
+    app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
+        ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+    app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
+        ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+    app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+    app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
+  }
+
+  PipelineConfig resolved() const {
+    PipelineConfig c = config;
+    c.options.precision = *parse_precision(precision);
+    c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+    c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+    find_broad(c.broad);  // unknown names fail before any file is read
+    find_narrow(c.narrow);
+    return c;
+  }
+  Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
+};
+
+ResponseModel parse_response(const std::string& s) { return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None; }
+
+int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
+  const PipelineConfig config = flags.resolved();
+  const Replay replay = load_vcollide(mesh, trans, objects);
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress(replay.frame_count(), flags.quiet);
+  const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  std::cout << format_pairs(run, flags.output_format(), config, objects) << std::flush;
+  if (!flags.quiet) print_summary(run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return 0;
+}
+
+void write_replay_files(const Replay& replay, const std::string& mesh_path, const std::string& trans_path) {
+  if (!mesh_path.empty()) write_vcollide_meshes(mesh_path, vcollide_blocks(replay.geometry));
+  if (!trans_path.empty()) write_vcollide_poses(trans_path, replay.poses);
+}
+
+int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
+                     const StrategyFlags& flags) {
+  const PipelineConfig config = flags.resolved();
+  const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress(scene.frames, flags.quiet);
+  const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  write_replay_files(sim.replay, write_mesh, write_trans);
+  std::cout << format_pairs(sim.run, flags.output_format(), config, scene.objects.size()) << std::flush;
+  if (!flags.quiet)
+    print_summary(sim.run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return 0;
+}
+
+struct GenerateFlags {
+  std::string kind, out_dir, speed = "slow", response;
+  std::size_t objects = 1024, triangles = 0, frames = 100, pairs = 512;
+  double density = 0.05;
+  uint64_t seed = 1;
+};
+
+int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
+  SceneDescription scene;
+  const bool has_response = !g.response.empty();
+  if (g.kind == "two-spheres") {
+    scene = make_two_spheres(g.triangles ? g.triangles : 200, g.frames,
+                             has_response ? parse_response(g.response) : ResponseModel::Elastic);
+  } else if (g.kind == "sphere-pairs") {
+    scene = make_sphere_pairs(g.pairs, g.triangles ? g.triangles : 80, g.frames, g.seed,
+                              has_response ? parse_response(g.response) : ResponseModel::Elastic);
+  } else {
+    BrownianOptions o;
+    o.objects = g.objects;
+    o.triangles = g.triangles ? g.triangles : 24;
+    o.speed = g.speed == "fast" ? Speed::Fast : Speed::Slow;
+    o.density = g.density;
+    o.seed = g.seed;
+    o.frames = g.frames;
+    o.response = has_response ? parse_response(g.response) : ResponseModel::None;
+    scene = make_brownian(o);
+  }
+  std::filesystem::create_directories(g.out_dir);
+  const std::string dir = g.out_dir + "/";
+  write_scene_json(dir + "scene.json", scene);
+  const PipelineConfig config = flags.resolved();
+  Progress progress(scene.frames, flags.quiet);
+  const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  write_replay_files(sim.replay, dir + "mesh.inp", dir + "trans");
+  std::size_t pairs = 0;
+  for (const auto& f : sim.run.frames) pairs += f.size();
+  std::fprintf(stderr, "wrote %sscene.json, %smesh.inp, %strans: %zu objects, %zu frames, %zu colliding pairs\n",
+               dir.c_str(), dir.c_str(), dir.c_str(), scene.objects.size(), scene.frames, pairs);
+  std::fprintf(stderr, "replay: collide run --mesh %smesh.inp --trans %strans --objects %zu\n", dir.c_str(), dir.c_str(),
+               scene.objects.size());
+  return 0;
+}
+
+int command_list() {
+  auto device = [](Device d) { return d == Device::Cpu ? "cpu" : "gpu"; };
+  std::printf("%-16s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
+  for (const auto& s : broad_strategies()) std::printf("%-16s %-7s %-7s %s\n", s.name.c_str(), "broad", device(s.device), s.summary.c_str());
+  for (const auto& s : narrow_strategies())
+    std::printf("%-16s %-7s %-7s %s\n", s.name.c_str(), "narrow", device(s.device), s.summary.c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace collide::cli
+
+int main(int argc, char** argv) {
+  using namespace collide;
+  using namespace collide::cli;
+  CLI::App app{"collide: N-body dynamic collision detection (V-Collide pipeline), strategies side by side"};
+  app.require_subcommand(1);
+  StrategyFlags run_flags, sim_flags, gen_flags;
+
+  std::string mesh, trans;
+  std::size_t objects = 0;
+  CLI::App* run = app.add_subcommand("run", "detect collisions in a recorded V-Collide run (mesh + transform files)");
+  run->add_option("--mesh", mesh, "V-Collide mesh file")->required();
+  run->add_option("--trans", trans, "V-Collide transform file")->required();
+  run->add_option("--objects", objects, "object count N")->required()->check(CLI::PositiveNumber);
+  run_flags.add_to(run);
+
+  std::string scene_path, write_mesh, write_trans;
+  CLI::App* sim = app.add_subcommand("simulate", "simulate a JSON scene with motion and response, detecting every frame");
+  sim->add_option("--scene", scene_path, "JSON scene file")->required();
+  sim->add_option("--write-mesh", write_mesh, "also write the run's meshes as a V-Collide mesh file");
+  sim->add_option("--write-trans", write_trans, "also write the run's poses as a V-Collide transform file");
+  sim_flags.add_to(sim);
+
+  GenerateFlags g;
+  CLI::App* gen = app.add_subcommand("generate", "write a generated scene: scene.json, mesh.inp and trans");
+  gen->add_option("kind", g.kind, "two-spheres, sphere-pairs or brownian")
+      ->required()->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
+  gen->add_option("--out", g.out_dir, "output folder")->required();
+  gen->add_option("--objects", g.objects, "brownian: object count")->check(CLI::PositiveNumber)->capture_default_str();
+  gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(CLI::PositiveNumber)->capture_default_str();
+  gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
+  gen->add_option("--speed", g.speed, "brownian: slow or fast")->check(CLI::IsMember({"slow", "fast"}))->capture_default_str();
+  gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")->check(CLI::Range(1e-9, 0.999))
+      ->capture_default_str();
+  gen->add_option("--seed", g.seed, "random seed")->capture_default_str();
+  gen->add_option("--frames", g.frames, "frames to simulate")->check(CLI::PositiveNumber)->capture_default_str();
+  gen->add_option("--response", g.response, "none or elastic (default: elastic for spheres, none for brownian)")
+      ->check(CLI::IsMember({"none", "elastic"}));
+  gen_flags.add_to(gen);
+
+  CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device");
+  std::size_t demo_frames = 20;
+  CLI::App* demo = app.add_subcommand("demo", "the default job: the seed's correctness scene and a strategy comparison");
+  demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(CLI::PositiveNumber)->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
+    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, sim_flags);
+    if (gen->parsed()) return command_generate(g, gen_flags);
+    if (list->parsed()) return command_list();
+    if (demo->parsed()) return run_demo(demo_frames);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 2;
+  } catch (const UnsupportedError& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "collide: error: out of memory\n");
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 3;
+  }
+  return 1;
+}

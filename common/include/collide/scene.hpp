@@ -1,0 +1,48 @@
+#pragma once
+// What every strategy sees of a scene: meshes, which mesh each object instances, and poses.
+#include <compare>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "collide/vec.hpp"
+
+namespace collide {
+
+using Mesh = std::vector<Triangle<double>>;
+
+/// A pair of object ids in canonical form: i < j, each pair once.
+struct Pair {
+  uint32_t i, j;
+  friend auto operator<=>(const Pair&, const Pair&) = default;
+};
+
+inline Pair canonical_pair(uint32_t a, uint32_t b) { return a < b ? Pair{a, b} : Pair{b, a}; }
+
+/// An object's placement for one frame: p_world = affine.apply(p_model).
+struct Pose {
+  Affine<double> affine;
+  bool similarity = true;  ///< linear part is scale * rotation (rigid motion with uniform scale)
+  double scale = 1;        ///< the uniform scale, when similarity
+  double stretch = 1;      ///< largest singular value of the linear part
+};
+
+struct SceneGeometry {
+  std::vector<Mesh> meshes;
+  std::vector<uint32_t> object_mesh;  ///< mesh id of each object
+  std::size_t object_count() const { return object_mesh.size(); }
+  const Mesh& mesh_of(std::size_t object) const { return meshes[object_mesh[object]]; }
+};
+
+/// A recorded run: absolute poses per frame, frame after frame.
+struct Replay {
+  SceneGeometry geometry;
+  std::vector<Pose> poses;  ///< frame-major: poses[frame * objects + object]
+  std::size_t frame_count() const { return geometry.object_count() ? poses.size() / geometry.object_count() : 0; }
+  std::span<const Pose> frame(std::size_t f) const {
+    const std::size_t n = geometry.object_count();
+    return {poses.data() + f * n, n};
+  }
+};
+
+}  // namespace collide

@@ -1,0 +1,56 @@
+#pragma once
+// A scene to simulate: meshes, objects with initial state, motion and response. Read from and
+// written to the JSON scene format (see README "File formats").
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "collide/bounds.hpp"
+#include "collide/scene.hpp"
+
+namespace collide {
+
+enum class MotionModel { Linear, Brownian };
+enum class ResponseModel { None, Elastic };
+
+struct ObjectState {
+  uint32_t mesh = 0;
+  Vec3<double> position{0, 0, 0};
+  Mat3<double> rotation = Mat3<double>::identity();
+  double scale = 1;
+  Vec3<double> velocity{0, 0, 0};          ///< per unit time
+  Vec3<double> angular_velocity{0, 0, 0};  ///< radians per unit time, about the object's origin
+};
+
+struct SceneDescription {
+  std::vector<nlohmann::json> mesh_specs;  ///< as given: {"generator": ...} or {"file": ...}
+  std::vector<Mesh> meshes;                ///< the meshes the specs resolved to
+  std::vector<ObjectState> objects;
+  std::size_t frames = 100;
+  double dt = 1;
+  MotionModel motion = MotionModel::Linear;
+  double brownian_sigma = 0;  ///< standard deviation of each position step, per sqrt(unit time)
+  uint64_t seed = 1;
+  ResponseModel response = ResponseModel::None;
+  std::optional<Aabb> walls;  ///< object origins reflect off these planes
+
+  SceneGeometry geometry() const;
+};
+
+/// Turns a mesh spec into a mesh; `base_dir` resolves relative file names.
+using MeshResolver = std::function<Mesh(const nlohmann::json& spec, const std::string& where, const std::string& base_dir)>;
+
+/// Reads a JSON scene; every error names the file and the JSON path of the offending value.
+SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve);
+SceneDescription parse_scene_json(const nlohmann::json& doc, const std::string& source, const std::string& base_dir,
+                                  const MeshResolver& resolve);
+nlohmann::json scene_to_json(const SceneDescription& scene);
+void write_scene_json(const std::string& path, const SceneDescription& scene);
+
+/// JSON reading helpers that throw InputError naming `where`.
+double json_number(const nlohmann::json& j, const std::string& where);
+Vec3<double> json_vec3(const nlohmann::json& j, const std::string& where);
+
+}  // namespace collide

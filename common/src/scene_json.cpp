@@ -1,0 +1,211 @@
+#include <Eigen/Geometry>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "collide/error.hpp"
+#include "collide/scene_description.hpp"
+
+namespace collide {
+
+using nlohmann::json;
+
+SceneGeometry SceneDescription::geometry() const {
+  SceneGeometry g;
+  g.meshes = meshes;
+  for (const ObjectState& o : objects) g.object_mesh.push_back(o.mesh);
+  return g;
+}
+
+double json_number(const json& j, const std::string& where) {
+  if (!j.is_number()) throw InputError(where + ": expected a number, got " + j.dump());
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) throw InputError(where + ": not a finite number");
+  return v;
+}
+
+Vec3<double> json_vec3(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) throw InputError(where + ": expected an array of 3 numbers, got " + j.dump());
+  return {json_number(j[0], where + "[0]"), json_number(j[1], where + "[1]"), json_number(j[2], where + "[2]")};
+}
+
+namespace {
+
+const json* member(const json& object, const char* key) {
+  auto it = object.find(key);
+  return it == object.end() ? nullptr : &*it;
+}
+
+std::string json_string(const json& j, const std::string& where) {
+  if (!j.is_string()) throw InputError(where + ": expected a string, got " + j.dump());
+  return j.get<std::string>();
+}
+
+uint64_t json_count(const json& j, const std::string& where) {
+  if (!j.is_number_integer() || j.get<long long>() < 0)
+    throw InputError(where + ": expected a non-negative integer, got " + j.dump());
+  return j.get<uint64_t>();
+}
+
+// A rotation given as rows, a unit quaternion [w, x, y, z], or an axis and an angle in radians.
+Mat3<double> json_rotation(const json& object, const std::string& where) {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  if (const json* rows = member(object, "rotation")) {
+    if (!rows->is_array() || rows->size() != 3) throw InputError(where + ".rotation: expected 3 rows of 3 numbers");
+    for (int i = 0; i < 3; ++i) {
+      const Vec3<double> row = json_vec3((*rows)[i], where + ".rotation[" + std::to_string(i) + "]");
+      r.row(i) << row.x, row.y, row.z;
+    }
+    if (!(r.transpose() * r).isIdentity(1e-6) || r.determinant() < 0)
+      throw InputError(where + ".rotation: not a rotation matrix (rows must be orthonormal, determinant +1)");
+  } else if (const json* q = member(object, "quaternion")) {
+    if (!q->is_array() || q->size() != 4) throw InputError(where + ".quaternion: expected [w, x, y, z]");
+    Eigen::Quaterniond quat(json_number((*q)[0], where + ".quaternion[0]"), json_number((*q)[1], where + ".quaternion[1]"),
+                            json_number((*q)[2], where + ".quaternion[2]"), json_number((*q)[3], where + ".quaternion[3]"));
+    if (quat.norm() == 0) throw InputError(where + ".quaternion: zero quaternion");
+    r = quat.normalized().toRotationMatrix();
+  } else if (const json* aa = member(object, "axis_angle")) {
+    if (!aa->is_array() || aa->size() != 4) throw InputError(where + ".axis_angle: expected [x, y, z, radians]");
+    Eigen::Vector3d axis(json_number((*aa)[0], where + ".axis_angle[0]"), json_number((*aa)[1], where + ".axis_angle[1]"),
+                         json_number((*aa)[2], where + ".axis_angle[2]"));
+    if (axis.norm() == 0) throw InputError(where + ".axis_angle: zero axis");
+    r = Eigen::AngleAxisd(json_number((*aa)[3], where + ".axis_angle[3]"), axis.normalized()).toRotationMatrix();
+  }
+  Mat3<double> m;
+  for (int i = 0; i < 3; ++i) m.row[i] = {r(i, 0), r(i, 1), r(i, 2)};
+  return m;
+}
+
+}  // namespace
+
+SceneDescription parse_scene_json(const json& doc, const std::string& source, const std::string& base_dir,
+                                  const MeshResolver& resolve) {
+  if (!doc.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  SceneDescription scene;
+  if (const json* f = member(doc, "frames")) scene.frames = json_count(*f, source + ": frames");
+  if (scene.frames == 0) throw InputError(source + ": frames: must be at least 1");
+  if (const json* dt = member(doc, "dt")) scene.dt = json_number(*dt, source + ": dt");
+  if (!(scene.dt > 0)) throw InputError(source + ": dt: must be positive");
+  if (const json* seed = member(doc, "seed")) scene.seed = json_count(*seed, source + ": seed");
+
+  if (const json* motion = member(doc, "motion")) {
+    const std::string where = source + ": motion";
+    if (!motion->is_object()) throw InputError(where + ": expected an object like {\"model\": \"linear\"}");
+    const std::string model = json_string(motion->value("model", json("linear")), where + ".model");
+    if (model == "linear") {
+      scene.motion = MotionModel::Linear;
+    } else if (model == "brownian") {
+      scene.motion = MotionModel::Brownian;
+      const json* sigma = member(*motion, "sigma");
+      if (!sigma) throw InputError(where + ": a brownian motion needs \"sigma\"");
+      scene.brownian_sigma = json_number(*sigma, where + ".sigma");
+      if (scene.brownian_sigma < 0) throw InputError(where + ".sigma: must not be negative");
+    } else {
+      throw InputError(where + ".model: '" + model + "' is not a motion model (linear, brownian)");
+    }
+  }
+  if (const json* response = member(doc, "response")) {
+    const std::string r = json_string(*response, source + ": response");
+    if (r == "none") scene.response = ResponseModel::None;
+    else if (r == "elastic") scene.response = ResponseModel::Elastic;
+    else throw InputError(source + ": response: '" + r + "' is not a response model (none, elastic)");
+  }
+  if (const json* walls = member(doc, "walls")) {
+    if (!walls->is_object()) throw InputError(source + ": walls: expected {\"min\": [x,y,z], \"max\": [x,y,z]}");
+    const json* lo = member(*walls, "min");
+    const json* hi = member(*walls, "max");
+    if (!lo || !hi) throw InputError(source + ": walls: needs both \"min\" and \"max\"");
+    Aabb box{json_vec3(*lo, source + ": walls.min"), json_vec3(*hi, source + ": walls.max")};
+    for (int k = 0; k < 3; ++k)
+      if (!(box.lo[k] < box.hi[k])) throw InputError(source + ": walls: min must be below max on every axis");
+    scene.walls = box;
+  }
+
+  const json* meshes = member(doc, "meshes");
+  if (!meshes || !meshes->is_array() || meshes->empty()) throw InputError(source + ": meshes: expected a non-empty array");
+  for (std::size_t m = 0; m < meshes->size(); ++m) {
+    const std::string where = source + ": meshes[" + std::to_string(m) + "]";
+    if (!(*meshes)[m].is_object()) throw InputError(where + ": expected an object");
+    scene.mesh_specs.push_back((*meshes)[m]);
+    scene.meshes.push_back(resolve((*meshes)[m], where, base_dir));
+    if (scene.meshes.back().empty()) throw InputError(where + ": the mesh has no triangles");
+  }
+
+  const json* objects = member(doc, "objects");
+  if (!objects || !objects->is_array() || objects->empty()) throw InputError(source + ": objects: expected a non-empty array");
+  scene.objects.reserve(objects->size());
+  for (std::size_t i = 0; i < objects->size(); ++i) {
+    const std::string where = source + ": objects[" + std::to_string(i) + "]";
+    const json& o = (*objects)[i];
+    if (!o.is_object()) throw InputError(where + ": expected an object");
+    ObjectState state;
+    if (const json* mesh = member(o, "mesh")) {
+      const uint64_t id = json_count(*mesh, where + ".mesh");
+      if (id >= scene.meshes.size())
+        throw InputError(where + ".mesh: mesh id " + std::to_string(id) + " is out of range (" +
+                         std::to_string(scene.meshes.size()) + " meshes)");
+      state.mesh = uint32_t(id);
+    }
+    if (const json* p = member(o, "position")) state.position = json_vec3(*p, where + ".position");
+    state.rotation = json_rotation(o, where);
+    if (const json* s = member(o, "scale")) state.scale = json_number(*s, where + ".scale");
+    if (!(state.scale > 0)) throw InputError(where + ".scale: must be positive");
+    if (const json* v = member(o, "velocity")) state.velocity = json_vec3(*v, where + ".velocity");
+    if (const json* w = member(o, "angular_velocity")) state.angular_velocity = json_vec3(*w, where + ".angular_velocity");
+    scene.objects.push_back(state);
+  }
+  return scene;
+}
+
+SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
+  json doc;
+  try {
+    doc = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(path + ": not valid JSON: " + e.what());
+  }
+  const std::string base = std::filesystem::path(path).parent_path().string();
+  return parse_scene_json(doc, path, base, resolve);
+}
+
+json scene_to_json(const SceneDescription& scene) {
+  auto vec = [](Vec3<double> v) { return json::array({v.x, v.y, v.z}); };
+  json doc;
+  doc["format"] = "collide-scene";
+  doc["version"] = 1;
+  doc["frames"] = scene.frames;
+  doc["dt"] = scene.dt;
+  doc["seed"] = scene.seed;
+  doc["motion"] = scene.motion == MotionModel::Linear ? json{{"model", "linear"}}
+                                                       : json{{"model", "brownian"}, {"sigma", scene.brownian_sigma}};
+  doc["response"] = scene.response == ResponseModel::Elastic ? "elastic" : "none";
+  if (scene.walls) doc["walls"] = {{"min", vec(scene.walls->lo)}, {"max", vec(scene.walls->hi)}};
+  doc["meshes"] = scene.mesh_specs;
+  json objects = json::array();
+  for (const ObjectState& o : scene.objects) {
+    json j{{"mesh", o.mesh}, {"position", vec(o.position)}};
+    if (!(o.rotation.row[0] == Vec3<double>{1, 0, 0} && o.rotation.row[1] == Vec3<double>{0, 1, 0} &&
+          o.rotation.row[2] == Vec3<double>{0, 0, 1}))
+      j["rotation"] = {vec(o.rotation.row[0]), vec(o.rotation.row[1]), vec(o.rotation.row[2])};
+    if (o.scale != 1) j["scale"] = o.scale;
+    if (!is_zero(o.velocity)) j["velocity"] = vec(o.velocity);
+    if (!is_zero(o.angular_velocity)) j["angular_velocity"] = vec(o.angular_velocity);
+    objects.push_back(std::move(j));
+  }
+  doc["objects"] = std::move(objects);
+  return doc;
+}
+
+void write_scene_json(const std::string& path, const SceneDescription& scene) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path + ": cannot write: " + std::strerror(errno));
+  out << scene_to_json(scene).dump(1) << "\n";
+  out.close();
+  if (!out) throw InputError(path + ": write failed");
+}
+
+}  // namespace collide

@@ -1,0 +1,176 @@
+#include "meshes.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/random.hpp"
+#include "collide/scene_description.hpp"
+
+namespace collide {
+namespace {
+
+using std::numbers::pi;
+
+// Stacks and slices whose triangle count 2 * slices * (stacks - 1) is closest to the request,
+// preferring slices near twice the stacks (round-looking cells).
+std::pair<std::size_t, std::size_t> sphere_grid(std::size_t triangles) {
+  std::size_t best_stacks = 2, best_slices = 4;
+  double best_cost = 1e300;
+  for (std::size_t stacks = 2; stacks <= 2048; ++stacks) {
+    const double ideal_slices = double(triangles) / (2.0 * double(stacks - 1));
+    if (ideal_slices < 3) break;
+    for (std::size_t slices : {std::size_t(std::floor(ideal_slices)), std::size_t(std::ceil(ideal_slices))}) {
+      if (slices < 3) continue;
+      const double miss = std::fabs(double(2 * slices * (stacks - 1)) - double(triangles));
+      const double cost = miss * 1000 + std::fabs(double(slices) - 2.0 * double(stacks));
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_stacks = stacks;
+        best_slices = slices;
+      }
+    }
+  }
+  return {best_stacks, best_slices};
+}
+
+// A sphere-topology grid with radius given by `radius_at(unit direction)`.
+template <class Radius>
+Mesh radial_sphere(std::size_t triangles, Radius radius_at) {
+  const auto [stacks, slices] = sphere_grid(triangles);
+  auto vertex = [&](std::size_t stack, std::size_t slice) {
+    const double theta = pi * double(stack) / double(stacks);  // 0 at the +y pole
+    const double phi = 2 * pi * double(slice % slices) / double(slices);
+    const Vec3<double> dir{std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
+    if (stack == 0) return radius_at(Vec3<double>{0, 1, 0}) * Vec3<double>{0, 1, 0};
+    if (stack == stacks) return radius_at(Vec3<double>{0, -1, 0}) * Vec3<double>{0, -1, 0};
+    return radius_at(dir) * dir;
+  };
+  Mesh mesh;
+  for (std::size_t stack = 0; stack < stacks; ++stack)
+    for (std::size_t slice = 0; slice < slices; ++slice) {
+      const Vec3<double> a = vertex(stack, slice), b = vertex(stack, slice + 1);
+      const Vec3<double> c = vertex(stack + 1, slice), d = vertex(stack + 1, slice + 1);
+      if (stack == 0) {
+        mesh.push_back({{a, d, c}});  // a == b: the top pole
+      } else if (stack + 1 == stacks) {
+        mesh.push_back({{a, b, c}});  // c == d: the bottom pole
+      } else {
+        mesh.push_back({{a, b, d}});
+        mesh.push_back({{a, d, c}});
+      }
+    }
+  return mesh;
+}
+
+void require_positive(double v, const std::string& where) {
+  if (!(v > 0) || !std::isfinite(v)) throw InputError(where + ": must be a positive number");
+}
+
+}  // namespace
+
+Mesh make_uv_sphere(std::size_t triangles, double radius) {
+  return radial_sphere(triangles, [radius](Vec3<double>) { return radius; });
+}
+
+Mesh make_cube(double h) {
+  const Vec3<double> v[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
+                             {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
+  const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {2, 3, 7, 6}, {1, 2, 6, 5}, {0, 4, 7, 3}};
+  Mesh mesh;
+  for (const auto& f : faces) {
+    mesh.push_back({{v[f[0]], v[f[1]], v[f[2]]}});
+    mesh.push_back({{v[f[0]], v[f[2]], v[f[3]]}});
+  }
+  return mesh;
+}
+
+Mesh make_torus(std::size_t triangles, double major_radius, double minor_radius) {
+  // 2 * around * across triangles, around about 2.5 times across for even cells.
+  const std::size_t across = std::max<std::size_t>(3, std::size_t(std::lround(std::sqrt(double(triangles) / 5.0))));
+  const std::size_t around = std::max<std::size_t>(3, std::size_t(std::lround(double(triangles) / (2.0 * double(across)))));
+  auto vertex = [&](std::size_t u, std::size_t v) {
+    const double a = 2 * pi * double(u % around) / double(around), b = 2 * pi * double(v % across) / double(across);
+    const double r = major_radius + minor_radius * std::cos(b);
+    return Vec3<double>{r * std::cos(a), minor_radius * std::sin(b), r * std::sin(a)};
+  };
+  Mesh mesh;
+  for (std::size_t u = 0; u < around; ++u)
+    for (std::size_t v = 0; v < across; ++v) {
+      mesh.push_back({{vertex(u, v), vertex(u + 1, v), vertex(u + 1, v + 1)}});
+      mesh.push_back({{vertex(u, v), vertex(u + 1, v + 1), vertex(u, v + 1)}});
+    }
+  return mesh;
+}
+
+Mesh make_blob(std::size_t triangles, double radius, double roughness, uint64_t seed) {
+  // Noise from a few random lobes, a smooth function of direction, so the surface stays closed.
+  Vec3<double> lobes[6];
+  for (int k = 0; k < 6; ++k) {
+    Vec3<double> d{normal(seed, 100 + k, 0), normal(seed, 100 + k, 2), normal(seed, 100 + k, 4)};
+    lobes[k] = (1.0 / std::sqrt(dot(d, d))) * d;
+  }
+  return radial_sphere(triangles, [&](Vec3<double> dir) {
+    double bump = 0;
+    for (int k = 0; k < 6; ++k) bump += std::pow(std::max(0.0, dot(dir, lobes[k])), 4) * (k % 2 ? -1 : 1);
+    return radius * (1 + roughness * bump);
+  });
+}
+
+nlohmann::json sphere_spec(std::size_t triangles, double radius) {
+  return {{"generator", "sphere"}, {"triangles", triangles}, {"radius", radius}};
+}
+
+Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir) {
+  auto number_or = [&](const char* key, double fallback) {
+    auto it = spec.find(key);
+    return it == spec.end() ? fallback : json_number(*it, where + "." + key);
+  };
+  auto triangles = [&](double fallback) {
+    const double t = number_or("triangles", fallback);
+    if (t < 1 || t > 1e8 || t != std::floor(t)) throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
+    return std::size_t(t);
+  };
+  if (auto file = spec.find("file"); file != spec.end()) {
+    if (!file->is_string()) throw InputError(where + ".file: expected a file name");
+    std::filesystem::path path = file->get<std::string>();
+    if (path.is_relative() && !base_dir.empty()) path = std::filesystem::path(base_dir) / path;
+    if (path.extension() == ".obj") return read_obj(path.string());
+    const auto blocks = read_vcollide_meshes(path.string());
+    if (blocks.size() != 1)
+      throw InputError(where + ": " + path.string() + " holds " + std::to_string(blocks.size()) +
+                       " mesh blocks; a mesh spec takes a file of one");
+    return blocks.front();
+  }
+  auto generator = spec.find("generator");
+  if (generator == spec.end() || !generator->is_string())
+    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, cube, torus, blob)");
+  const std::string kind = generator->get<std::string>();
+  if (kind == "sphere") {
+    const double r = number_or("radius", 1);
+    require_positive(r, where + ".radius");
+    return make_uv_sphere(triangles(24), r);
+  }
+  if (kind == "cube") {
+    const double h = number_or("half_side", 1);
+    require_positive(h, where + ".half_side");
+    return make_cube(h);
+  }
+  if (kind == "torus") {
+    const double major = number_or("major_radius", 1), minor = number_or("minor_radius", 0.3);
+    require_positive(major, where + ".major_radius");
+    require_positive(minor, where + ".minor_radius");
+    return make_torus(triangles(200), major, minor);
+  }
+  if (kind == "blob") {
+    const double r = number_or("radius", 1), rough = number_or("roughness", 0.4);
+    require_positive(r, where + ".radius");
+    if (rough < 0 || rough >= 1) throw InputError(where + ".roughness: expected a number in [0, 1)");
+    return make_blob(triangles(200), r, rough, uint64_t(number_or("seed", 1)));
+  }
+  throw InputError(where + ".generator: '" + kind + "' is not a mesh generator (sphere, cube, torus, blob)");
+}
+
+}  // namespace collide

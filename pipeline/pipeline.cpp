@@ -1,0 +1,61 @@
+#include "pipeline.hpp"
+
+#include <algorithm>
+
+#include "collide/error.hpp"
+
+namespace collide {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
+    : config_(config), narrow_info_(&find_narrow(config.narrow)) {
+  broad_ = find_broad(config.broad).make(config.options);
+  narrow_ = narrow_info_->make(config.options);
+  broad_->prepare(geometry);
+  narrow_->prepare(geometry);
+}
+
+void Pipeline::check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const {
+  if (narrow_info_->handles_general_affine) return;
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    if (!poses[i].similarity)
+      throw UnsupportedError(source + ": frame " + std::to_string(frame) + " object " + std::to_string(i) +
+                             ": pose has non-uniform scale or shear, which narrow phase '" + config_.narrow +
+                             "' cannot handle (use --narrow all-triangles)");
+}
+
+std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
+  auto start = std::chrono::steady_clock::now();
+  broad_->find_pairs(poses, candidates_);
+  const double broad_seconds = seconds_since(start);
+  start = std::chrono::steady_clock::now();
+  std::vector<Pair> colliding;
+  narrow_->collide(poses, candidates_, colliding);
+  std::sort(colliding.begin(), colliding.end());
+  if (stats) *stats = {candidates_.size(), broad_seconds, seconds_since(start)};
+  return colliding;
+}
+
+RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
+                 const std::function<void(std::size_t)>& on_frame) {
+  Pipeline pipeline(replay.geometry, config);
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) pipeline.check_poses(replay.frame(f), f, source);
+  RunResult result;
+  result.frames.reserve(replay.frame_count());
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    FrameStats stats;
+    result.frames.push_back(pipeline.detect(replay.frame(f), &stats));
+    result.stats.push_back(stats);
+    if (on_frame) on_frame(f);
+  }
+  result.counters = pipeline.counters();
+  return result;
+}
+
+}  // namespace collide

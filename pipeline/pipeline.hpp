@@ -1,0 +1,56 @@
+#pragma once
+// One frame of detection, broad phase then narrow phase, and the replay of a recorded run.
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "collide/scene.hpp"
+#include "strategies/registry.hpp"
+
+namespace collide {
+
+struct PipelineConfig {
+  std::string broad = "linked-list";
+  std::string narrow = "obb-tree";
+  StrategyOptions options;
+};
+
+struct FrameStats {
+  std::size_t candidates = 0;
+  double broad_seconds = 0;
+  double narrow_seconds = 0;
+};
+
+class Pipeline {
+ public:
+  /// Creates and prepares both strategies; throws UnsupportedError for unknown names.
+  Pipeline(const SceneGeometry& geometry, const PipelineConfig& config);
+  /// Detects one frame: the colliding pairs, sorted. Frames must come in order.
+  std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr);
+  /// Throws UnsupportedError naming the first pose this narrow phase cannot handle.
+  void check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const;
+  NarrowCounters counters() const { return narrow_->counters(); }
+  const PipelineConfig& config() const { return config_; }
+
+ private:
+  PipelineConfig config_;
+  const NarrowStrategy* narrow_info_;
+  std::unique_ptr<BroadPhase> broad_;
+  std::unique_ptr<NarrowPhase> narrow_;
+  std::vector<Pair> candidates_;
+};
+
+struct RunResult {
+  std::vector<std::vector<Pair>> frames;  ///< colliding pairs per frame, sorted
+  std::vector<FrameStats> stats;
+  NarrowCounters counters;
+};
+
+/// Detects every frame of a recorded run. All poses are checked against the narrow phase first,
+/// so that a run never stops half way. `source` names the poses in error messages.
+RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source = "poses",
+                 const std::function<void(std::size_t)>& on_frame = {});
+
+}  // namespace collide

@@ -1,0 +1,33 @@
+#pragma once
+// Simulated runs: detection each frame, then an optional collision response that changes the
+// following motion, then integration to the next frame. Frames are therefore sequential.
+#include <functional>
+
+#include "collide/scene_description.hpp"
+#include "pipeline.hpp"
+
+namespace collide {
+
+/// The pose an object's state gives: rotation and scale about its origin, then the position.
+Pose pose_of(const ObjectState& state);
+
+/// Elastic response between equal masses: for each colliding pair whose centroids approach, the
+/// velocity components along the line of centroids are exchanged. Impulses come from the
+/// pre-response velocities and are summed per object in ascending partner order, so the result
+/// does not depend on the order of `pairs`.
+void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector<Vec3<double>>& centroids,
+                            const std::vector<Pair>& pairs);
+
+/// Moves every object by one time step: linear motion, plus seeded Brownian steps when asked,
+/// rotation by the angular velocity, and reflection off the walls.
+void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, std::size_t frame);
+
+struct SimulationResult {
+  Replay replay;  ///< the poses of every frame, as a V-Collide run would record them
+  RunResult run;
+};
+
+SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,
+                          const std::function<void(std::size_t)>& on_frame = {});
+
+}  // namespace collide

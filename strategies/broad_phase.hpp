@@ -1,0 +1,49 @@
+#pragma once
+// The broad-phase interface: from this frame's poses to candidate pairs whose boxes overlap.
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "collide/bounds.hpp"
+#include "collide/scene.hpp"
+
+namespace collide {
+
+class BroadPhase {
+ public:
+  virtual ~BroadPhase() = default;
+  /// Takes the scene's static data before the first frame; calling it again restarts from scratch.
+  virtual void prepare(const SceneGeometry& geometry) = 0;
+  /// Replaces `out` with this frame's candidates: every pair whose boxes overlap, canonical, each
+  /// once, in any order. Frames come in order; a strategy may keep state from the previous one.
+  virtual void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) = 0;
+};
+
+/// CPU strategies share the box computation and work on boxes alone.
+class BoxBroadPhase : public BroadPhase {
+ public:
+  explicit BoxBroadPhase(BoundsKind kind) : kind_(kind) {}
+  void prepare(const SceneGeometry& geometry) final {
+    builder_.emplace(geometry, kind_);
+    restart(geometry.object_count());
+  }
+  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
+    builder_->build(poses, boxes_);
+    out.clear();
+    pairs_from_boxes(boxes_, out);
+  }
+
+ protected:
+  /// Forgets any state kept between frames.
+  virtual void restart(std::size_t objects) = 0;
+  /// Appends the overlapping pairs of these boxes.
+  virtual void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) = 0;
+
+ private:
+  BoundsKind kind_;
+  std::optional<BoxBuilder> builder_;
+  std::vector<Aabb> boxes_;
+};
+
+}  // namespace collide

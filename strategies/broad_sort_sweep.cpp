@@ -1,0 +1,61 @@
+// broad `sort-sweep`: each frame, sort the boxes by their minimum on one axis and sweep the sorted
+// array; each box is tested only against those that start before it ends.
+#include <algorithm>
+#include <numeric>
+
+#include "cpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+// The axis along which the box centers spread most separates the most pairs early.
+int axis_of_largest_variance(std::span<const Aabb> boxes) {
+  double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
+  for (const Aabb& b : boxes)
+    for (int k = 0; k < 3; ++k) {
+      const double c = 0.5 * (b.lo[k] + b.hi[k]);
+      sum[k] += c;
+      sum2[k] += c * c;
+    }
+  const double n = double(std::max<std::size_t>(boxes.size(), 1));
+  int best = 0;
+  double best_variance = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double variance = sum2[k] / n - (sum[k] / n) * (sum[k] / n);
+    if (variance > best_variance) {
+      best_variance = variance;
+      best = k;
+    }
+  }
+  return best;
+}
+
+class SortSweep final : public BoxBroadPhase {
+ public:
+  using BoxBroadPhase::BoxBroadPhase;
+
+ protected:
+  void restart(std::size_t) override {}
+  void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
+    const int axis = axis_of_largest_variance(boxes);
+    order_.resize(boxes.size());
+    std::iota(order_.begin(), order_.end(), 0u);
+    std::sort(order_.begin(), order_.end(), [&](uint32_t a, uint32_t b) { return boxes[a].lo[axis] < boxes[b].lo[axis]; });
+    for (std::size_t k = 0; k < order_.size(); ++k) {
+      const Aabb& a = boxes[order_[k]];
+      for (std::size_t m = k + 1; m < order_.size() && boxes[order_[m]].lo[axis] <= a.hi[axis]; ++m)
+        if (overlaps(a, boxes[order_[m]])) out.push_back(canonical_pair(order_[k], order_[m]));
+    }
+  }
+
+ private:
+  std::vector<uint32_t> order_;
+};
+
+}  // namespace
+
+std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options) {
+  return std::make_unique<SortSweep>(options.bounds);
+}
+
+}  // namespace collide

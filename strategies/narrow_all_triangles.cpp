@@ -1,0 +1,64 @@
+// narrow `all-triangles`: every triangle pair of each candidate, the reference for the narrow phase.
+// It works in the first object's model frame through the general inverse, and intersection is
+// invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
+#include "collide/pose.hpp"
+#include "collide/tri_tri.hpp"
+#include "cpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+template <class T>
+class AllTriangles final : public NarrowPhase {
+ public:
+  explicit AllTriangles(TriTest test) : test_(test) {}
+
+  void prepare(const SceneGeometry& geometry) override {
+    geometry_ = &geometry;
+    meshes_.clear();
+    for (const Mesh& mesh : geometry.meshes) {
+      std::vector<Triangle<T>>& converted = meshes_.emplace_back();
+      converted.reserve(mesh.size());
+      for (const auto& t : mesh) converted.push_back(cast<T>(t));
+    }
+    counters_ = {};
+  }
+
+  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+    out.clear();
+    for (const Pair& pair : candidates) {
+      const Affine<T> b_in_a = cast<T>(relative_affine(poses[pair.i], poses[pair.j]));
+      const auto& a = meshes_[geometry_->object_mesh[pair.i]];
+      const auto& b = meshes_[geometry_->object_mesh[pair.j]];
+      if (any_contact(a, b, b_in_a)) out.push_back(pair);
+    }
+  }
+
+  NarrowCounters counters() const override { return counters_; }
+
+ private:
+  bool any_contact(const std::vector<Triangle<T>>& a, const std::vector<Triangle<T>>& b, const Affine<T>& b_in_a) {
+    for (const auto& tb : b) {
+      const Triangle<T> moved = b_in_a.apply(tb);
+      for (const auto& ta : a) {
+        ++counters_.triangle_tests;
+        if (triangles_intersect(test_, ta, moved)) return true;
+      }
+    }
+    return false;
+  }
+
+  TriTest test_;
+  const SceneGeometry* geometry_ = nullptr;
+  std::vector<std::vector<Triangle<T>>> meshes_;
+  NarrowCounters counters_;
+};
+
+}  // namespace
+
+std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
+  if (options.precision == Precision::Float) return std::make_unique<AllTriangles<float>>(options.triangle_test);
+  return std::make_unique<AllTriangles<double>>(options.triangle_test);
+}
+
+}  // namespace collide

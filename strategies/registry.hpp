@@ -1,0 +1,50 @@
+#pragma once
+// Strategies by name. A new strategy adds one entry here and appears in the command line, the
+// tests that compare every strategy with the reference, and the demo table.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "broad_phase.hpp"
+#include "collide/precision.hpp"
+#include "collide/tri_tri.hpp"
+#include "narrow_phase.hpp"
+
+namespace collide {
+
+enum class Device { Cpu, Gpu };
+
+struct StrategyOptions {
+  Precision precision = Precision::Double;
+  TriTest triangle_test = TriTest::Sat;
+  BoundsKind bounds = BoundsKind::Cube;
+};
+
+struct BroadStrategy {
+  std::string name;
+  Device device;
+  std::string summary;
+  std::function<std::unique_ptr<BroadPhase>(const StrategyOptions&)> make;
+};
+
+struct NarrowStrategy {
+  std::string name;
+  Device device;
+  std::string summary;
+  bool handles_general_affine;  ///< poses with non-uniform scale or shear
+  std::function<std::unique_ptr<NarrowPhase>(const StrategyOptions&)> make;
+};
+
+const std::vector<BroadStrategy>& broad_strategies();
+const std::vector<NarrowStrategy>& narrow_strategies();
+
+/// Looks a strategy up by name; throws UnsupportedError listing the known names when absent.
+const BroadStrategy& find_broad(const std::string& name);
+const NarrowStrategy& find_narrow(const std::string& name);
+
+/// The references every other strategy is compared with.
+inline constexpr const char* kReferenceBroad = "brute-force";
+inline constexpr const char* kReferenceNarrow = "all-triangles";
+
+}  // namespace collide

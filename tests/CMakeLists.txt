@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The V-Collide sample beside the checkout; tests that need it skip with the reason when absent.
+set(COLLIDE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "shared data folder")
+
+add_executable(collide_tests
+  test_tri_tri.cpp
+  test_obb.cpp
+  test_io.cpp
+  test_strategies.cpp
+  test_simulation.cpp)
+target_link_libraries(collide_tests PRIVATE collide_generators GTest::gtest_main)
+target_compile_definitions(collide_tests PRIVATE
+  COLLIDE_SHARED_DATA="${COLLIDE_SHARED_DATA}"
+  COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60)
+
+# The command line, end to end: exit codes and one-line errors on bad input.
+add_test(NAME cli_end_to_end
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_SHARED_DATA=${COLLIDE_SHARED_DATA}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
