@@ -1,1 +1,221 @@
+// File formats: round trips, and one clear error per class of bad input, naming the file and
+// the line, object or frame.
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/pose.hpp"
+#include "collide/scene_description.hpp"
+#include "generators/meshes.hpp"
+#include "generators/scenes.hpp"
+
+namespace collide {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Files : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("collide-io-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+
+  // Runs `load` and requires an InputError whose one-line message contains every fragment.
+  template <class F>
+  void expect_error(F load, std::initializer_list<std::string> fragments) {
+    try {
+      load();
+      ADD_FAILURE() << "no error for bad input";
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find('\n'), std::string::npos) << "more than one line: " << message;
+      for (const std::string& f : fragments) EXPECT_NE(message.find(f), std::string::npos) << "'" << f << "' not in: " << message;
+    }
+  }
+
+  fs::path dir_;
+};
+
+const std::string kTriangle = "1\n0 0 0  1 0 0  0 1 0\n";
+const std::string kIdentity = "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+
+TEST_F(Files, VCollideMeshesInAnyLayout) {
+  const std::string one_line = write("a.inp", "2 0 0 0 1 0 0 0 1 0 0 0 1 1 0 1 0 1 1");
+  const std::string spread = write("b.inp", "2\n\n0\n0 0\n1 0 0 0 1 0\n\n\n0 0 1\t1 0 1\r\n0 1 1\n");
+  const auto a = read_vcollide_meshes(one_line), b = read_vcollide_meshes(spread);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(a[0].size(), 2u);
+  for (int t = 0; t < 2; ++t)
+    for (int v = 0; v < 3; ++v) EXPECT_TRUE(a[0][t].v[v] == b[0][t].v[v]);
+}
+
+TEST_F(Files, VCollideRoundTrip) {
+  const std::vector<Mesh> blocks = {make_uv_sphere(24, 1.0), make_cube(0.5)};
+  write_vcollide_meshes((dir_ / "m.inp").string(), blocks);
+  const auto back = read_vcollide_meshes((dir_ / "m.inp").string());
+  ASSERT_EQ(back.size(), 2u);
+  for (int m = 0; m < 2; ++m) {
+    ASSERT_EQ(back[m].size(), blocks[m].size());
+    for (std::size_t t = 0; t < blocks[m].size(); ++t)
+      for (int v = 0; v < 3; ++v) EXPECT_TRUE(back[m][t].v[v] == blocks[m][t].v[v]);  // exact: 17 digits
+  }
+  std::vector<Pose> poses;
+  for (int k = 0; k < 6; ++k) {
+    const double c = std::cos(0.3 * k), s = std::sin(0.3 * k);
+    poses.push_back(make_similarity_pose({{{c, -s, 0}, {s, c, 0}, {0, 0, 1}}}, 1.0 + 0.1 * k, {0.1 * k, 1e6, -3.0}));
+  }
+  write_vcollide_poses((dir_ / "t").string(), poses);
+  const Replay replay = load_vcollide((dir_ / "m.inp").string(), (dir_ / "t").string(), 2);
+  ASSERT_EQ(replay.frame_count(), 3u);
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    EXPECT_TRUE(replay.poses[k].similarity);
+    EXPECT_NEAR(replay.poses[k].scale, poses[k].scale, 1e-15);
+    for (int r = 0; r < 3; ++r) EXPECT_TRUE(replay.poses[k].affine.linear.row[r] == poses[k].affine.linear.row[r]);
+    EXPECT_TRUE(replay.poses[k].affine.translation == poses[k].affine.translation);
+  }
+  EXPECT_EQ(replay.geometry.object_mesh, (std::vector<uint32_t>{0, 1}));
+}
+
+TEST_F(Files, OneMeshBlockIsInstancedForEveryObject) {
+  const std::string mesh = write("m.inp", kTriangle);
+  std::string trans;
+  for (int k = 0; k < 6; ++k) trans += kIdentity;
+  const Replay replay = load_vcollide(mesh, write("t", trans), 3);
+  EXPECT_EQ(replay.geometry.meshes.size(), 1u);
+  EXPECT_EQ(replay.geometry.object_mesh, (std::vector<uint32_t>{0, 0, 0}));
+  EXPECT_EQ(replay.frame_count(), 2u);
+}
+
+TEST_F(Files, BadMeshFiles) {
+  expect_error([&] { read_vcollide_meshes((dir_ / "missing.inp").string()); }, {"missing.inp", "cannot open"});
+  expect_error([&] { read_vcollide_meshes(write("empty.inp", "  \n")); }, {"empty.inp", "no mesh block"});
+  expect_error([&] { read_vcollide_meshes(write("word.inp", "1\n0 0 0\n1 zero 0\n0 1 0\n")); }, {"word.inp:3", "'zero'"});
+  expect_error([&] { read_vcollide_meshes(write("nan.inp", "1\n0 0 0 1 0 0 0 nan 0\n")); }, {"nan.inp:2", "not a finite number"});
+  expect_error([&] { read_vcollide_meshes(write("inf.inp", "1\n0 0 0 1 0 0 0 1 inf\n")); }, {"inf.inp:2", "not a finite number"});
+  expect_error([&] { read_vcollide_meshes(write("huge.inp", "1\n0 0 0 1 0 0 0 1 1e999\n")); }, {"huge.inp:2", "out of range"});
+  expect_error([&] { read_vcollide_meshes(write("zero.inp", "0\n")); }, {"zero.inp:1", "triangle count 0"});
+  expect_error([&] { read_vcollide_meshes(write("neg.inp", "-3\n")); }, {"neg.inp:1", "triangle count -3"});
+  expect_error([&] { read_vcollide_meshes(write("frac.inp", "2.5\n")); }, {"frac.inp:1", "integer", "'2.5'"});
+  expect_error([&] { read_vcollide_meshes(write("short.inp", "2\n0 0 0 1 0 0 0 1 0\n0 0 1\n")); },
+               {"short.inp:3", "ends early"});
+  expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "x\n")); }, {"second.inp:3", "triangle count", "'x'"});
+}
+
+TEST_F(Files, BadTransformFiles) {
+  const std::string mesh = write("m.inp", kTriangle);
+  expect_error([&] { load_vcollide(mesh, (dir_ / "none").string(), 1); }, {"none", "cannot open"});
+  expect_error([&] { load_vcollide(mesh, write("empty", ""), 1); }, {"empty", "no frames"});
+  // 3 matrices for 2 objects: one frame and a half.
+  expect_error([&] { load_vcollide(mesh, write("half", kIdentity + kIdentity + kIdentity), 2); },
+               {"half", "48 numbers", "not a whole number of frames", "2 objects"});
+  expect_error([&] { load_vcollide(mesh, write("cut", kIdentity + "1 0 0\n"), 1); }, {"cut", "frame 1 object 0", "cut short"});
+  expect_error([&] { load_vcollide(mesh, write("word", kIdentity + "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n"), 1); },
+               {"word:7", "'one'"});
+  expect_error([&] { load_vcollide(mesh, write("nan", "1 0 0 0 0 1 0 0 0 0 1 NaN 0 0 0 1\n"), 1); },
+               {"nan:1", "not a finite number"});
+  expect_error([&] { load_vcollide(mesh, write("proj", kIdentity + "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0.5 1\n"), 1); },
+               {"proj:5", "frame 1 object 0", "last row"});
+  expect_error([&] { load_vcollide(mesh, write("flat", "1 0 0 0\n0 1 0 0\n0 0 0 0\n0 0 0 1\n"), 1); },
+               {"flat:1", "frame 0 object 0", "singular"});
+  // Two mesh blocks for three objects.
+  expect_error([&] { load_vcollide(write("two.inp", kTriangle + kTriangle), write("t3", kIdentity + kIdentity + kIdentity), 3); },
+               {"two.inp", "2 mesh blocks for 3 objects"});
+  expect_error([&] { load_vcollide(mesh, write("t0", kIdentity), 0); }, {"object count must be positive"});
+}
+
+TEST_F(Files, ShearIsReadAsAGeneralAffinePose) {
+  const std::string mesh = write("m.inp", kTriangle);
+  const Replay replay = load_vcollide(mesh, write("shear", "1 0.5 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n2 0 0 0 0 2 0 0 0 0 2 0 0 0 0 1\n"), 1);
+  EXPECT_FALSE(replay.poses[0].similarity);
+  EXPECT_TRUE(replay.poses[1].similarity);
+  EXPECT_DOUBLE_EQ(replay.poses[1].scale, 2.0);
+  EXPECT_GT(replay.poses[0].stretch, 1.2);  // largest singular value of [[1, .5], [0, 1]] is 1.28
+}
+
+TEST_F(Files, ObjRoundTripAndErrors) {
+  const Mesh torus = make_torus(100, 1.0, 0.3);
+  write_obj((dir_ / "t.obj").string(), torus);
+  const Mesh back = read_obj((dir_ / "t.obj").string());
+  ASSERT_EQ(back.size(), torus.size());
+  for (std::size_t t = 0; t < torus.size(); ++t)
+    for (int v = 0; v < 3; ++v)
+      for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(back[t].v[v][k], torus[t].v[v][k]);
+  // A quad is triangulated.
+  EXPECT_EQ(read_obj(write("quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")).size(), 2u);
+  expect_error([&] { read_obj((dir_ / "no.obj").string()); }, {"no.obj", "cannot open"});
+  expect_error([&] { read_obj(write("points.obj", "v 0 0 0\nv 1 0 0\n")); }, {"points.obj", "no faces"});
+  expect_error([&] { read_obj(write("bad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n")); }, {"bad.obj"});
+}
+
+TEST_F(Files, SceneJsonRoundTrip) {
+  SceneDescription scene = make_brownian({.objects = 20, .triangles = 24, .speed = Speed::Fast, .density = 0.1, .seed = 5,
+                                          .frames = 7, .response = ResponseModel::Elastic});
+  scene.mesh_specs.push_back({{"file", "box.obj"}});
+  write_obj((dir_ / "box.obj").string(), make_cube(1.0));
+  scene.meshes.push_back(make_cube(1.0));
+  scene.objects[3].mesh = 1;
+  scene.objects[3].scale = 2.5;
+  scene.objects[4].velocity = {1, 2, 3};
+  write_scene_json((dir_ / "scene.json").string(), scene);
+  const SceneDescription back = read_scene_json((dir_ / "scene.json").string(), mesh_from_spec);
+  EXPECT_EQ(back.frames, 7u);
+  EXPECT_EQ(back.seed, 5u);
+  EXPECT_EQ(back.motion, MotionModel::Brownian);
+  EXPECT_EQ(back.brownian_sigma, scene.brownian_sigma);
+  EXPECT_EQ(back.response, ResponseModel::Elastic);
+  ASSERT_TRUE(back.walls.has_value());
+  EXPECT_TRUE(back.walls->hi == scene.walls->hi);
+  ASSERT_EQ(back.meshes.size(), 2u);
+  EXPECT_EQ(back.meshes[0].size(), scene.meshes[0].size());
+  EXPECT_EQ(back.meshes[1].size(), 12u);  // read from box.obj beside the scene file
+  ASSERT_EQ(back.objects.size(), scene.objects.size());
+  for (std::size_t i = 0; i < back.objects.size(); ++i) {
+    EXPECT_EQ(back.objects[i].mesh, scene.objects[i].mesh);
+    EXPECT_TRUE(back.objects[i].position == scene.objects[i].position);
+    EXPECT_TRUE(back.objects[i].velocity == scene.objects[i].velocity);
+    EXPECT_TRUE(back.objects[i].angular_velocity == scene.objects[i].angular_velocity);
+    EXPECT_EQ(back.objects[i].scale, scene.objects[i].scale);
+    for (int r = 0; r < 3; ++r) EXPECT_TRUE(back.objects[i].rotation.row[r] == scene.objects[i].rotation.row[r]);
+  }
+}
+
+TEST_F(Files, BadSceneJson) {
+  auto load = [&](const std::string& name, const std::string& text) {
+    return [this, name, text] { read_scene_json(write(name, text), mesh_from_spec); };
+  };
+  const std::string mesh = R"("meshes": [{"generator": "sphere", "triangles": 24}])";
+  expect_error(load("syntax.json", "{\"frames\": 3,"), {"syntax.json", "not valid JSON"});
+  expect_error(load("nomesh.json", R"({"objects": [{}]})"), {"nomesh.json", "meshes"});
+  expect_error(load("noobj.json", "{" + mesh + "}"), {"noobj.json", "objects"});
+  expect_error(load("range.json", "{" + mesh + R"(, "objects": [{}, {"mesh": 4}]})"),
+               {"range.json", "objects[1].mesh", "out of range"});
+  expect_error(load("vec.json", "{" + mesh + R"(, "objects": [{"position": [1, 2]}]})"),
+               {"vec.json", "objects[0].position", "3 numbers"});
+  expect_error(load("rot.json", "{" + mesh + R"(, "objects": [{"rotation": [[1,0,0],[0,2,0],[0,0,1]]}]})"),
+               {"rot.json", "objects[0].rotation", "not a rotation"});
+  expect_error(load("scale.json", "{" + mesh + R"(, "objects": [{"scale": -1}]})"), {"scale.json", "objects[0].scale"});
+  expect_error(load("gen.json", R"({"meshes": [{"generator": "teapot"}], "objects": [{}]})"),
+               {"gen.json", "meshes[0].generator", "teapot"});
+  expect_error(load("tri.json", R"({"meshes": [{"generator": "sphere", "triangles": 0}], "objects": [{}]})"),
+               {"tri.json", "meshes[0].triangles"});
+  expect_error(load("file.json", R"({"meshes": [{"file": "nowhere.obj"}], "objects": [{}]})"), {"nowhere.obj", "cannot open"});
+  expect_error(load("motion.json", "{" + mesh + R"(, "objects": [{}], "motion": {"model": "brownian"}})"),
+               {"motion.json", "sigma"});
+  expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 0})"), {"frames.json", "frames"});
+  expect_error(load("resp.json", "{" + mesh + R"(, "objects": [{}], "response": "sticky"})"), {"resp.json", "sticky"});
+}
+
+}  // namespace
+}  // namespace collide

@@ -1,1 +1,242 @@
+// Every strategy against the reference (brute-force x all-triangles) on fresh random scenes, as
+// FCL's tests do with its naive manager; broad phases also against brute force's candidates.
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/pose.hpp"
+#include "collide/tri_tri.hpp"
+#include "strategies/registry.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::config;
+using test::record;
+using test::reference_config;
+
+std::vector<Pair> sorted(std::vector<Pair> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// All broad phases see the same frames in order (linked-list keeps state between them).
+void expect_same_candidates(const Replay& replay, BoundsKind bounds) {
+  StrategyOptions options;
+  options.bounds = bounds;
+  auto reference = find_broad(kReferenceBroad).make(options);
+  reference->prepare(replay.geometry);
+  std::vector<std::unique_ptr<BroadPhase>> others;
+  for (const auto& s : broad_strategies()) {
+    others.push_back(s.make(options));
+    others.back()->prepare(replay.geometry);
+  }
+  std::vector<Pair> expected, got;
+  std::size_t total = 0;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    reference->find_pairs(replay.frame(f), expected);
+    expected = sorted(expected);
+    total += expected.size();
+    for (std::size_t k = 0; k < others.size(); ++k) {
+      others[k]->find_pairs(replay.frame(f), got);
+      for (const Pair& p : got) ASSERT_LT(p.i, p.j) << broad_strategies()[k].name << " emitted a non-canonical pair";
+      got = sorted(got);
+      ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end())
+          << broad_strategies()[k].name << " emitted a pair twice in frame " << f;
+      ASSERT_EQ(got, expected) << broad_strategies()[k].name << " frame " << f;
+    }
+  }
+  EXPECT_GT(total, replay.frame_count()) << "the scene must produce candidates";
+}
+
+TEST(BroadPhase, EveryStrategyFindsBruteForceCandidates) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 300, 12, 1.5));
+  expect_same_candidates(replay, BoundsKind::Cube);
+  expect_same_candidates(replay, BoundsKind::Tight);
+}
+
+TEST(BroadPhase, FastMotionReordersEndpointsHeavily) {
+  // Large random jumps every frame: the linked lists are mostly out of order each time.
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = test::random_scene(seed, 200, 10, 2.0);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 3.0;
+  expect_same_candidates(record(scene), BoundsKind::Cube);
+}
+
+TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {
+  // Cubes of half side 1 centred on a lattice of spacing 2: neighbours share faces exactly.
+  Replay replay;
+  replay.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 1.0}}, "test", "")};
+  for (int k = 0; k < 27; ++k) {
+    replay.geometry.object_mesh.push_back(0);
+    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0,
+                                                {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
+  }
+  for (const auto& s : broad_strategies()) {
+    StrategyOptions options;
+    options.bounds = BoundsKind::Tight;
+    auto broad = s.make(options);
+    broad->prepare(replay.geometry);
+    std::vector<Pair> pairs;
+    broad->find_pairs(replay.frame(0), pairs);
+    // Every two cubes whose lattice cells are at most one step apart on every axis touch.
+    EXPECT_EQ(pairs.size(), 158u) << s.name;  // the count of touching lattice neighbours, checked below
+  }
+  std::size_t touching = 0;
+  for (int a = 0; a < 27; ++a)
+    for (int b = a + 1; b < 27; ++b)
+      touching += std::abs(a % 3 - b % 3) <= 1 && std::abs(a / 3 % 3 - b / 3 % 3) <= 1 && std::abs(a / 9 - b / 9) <= 1;
+  EXPECT_EQ(touching, 158u);
+}
+
+struct Combination {
+  std::string broad, narrow;
+  TriTest test;
+  BoundsKind bounds;
+};
+
+std::vector<Combination> every_cpu_combination() {
+  std::vector<Combination> out;
+  for (const auto& b : broad_strategies())
+    for (const auto& n : narrow_strategies())
+      if (b.device == Device::Cpu && n.device == Device::Cpu)
+        for (TriTest t : {TriTest::Sat, TriTest::Moller})
+          for (BoundsKind k : {BoundsKind::Cube, BoundsKind::Tight}) out.push_back({b.name, n.name, t, k});
+  return out;
+}
+
+TEST(Pipeline, EveryCombinationEqualsTheReferenceOnRandomScenes) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (int scene_index = 0; scene_index < 2; ++scene_index) {
+    const Replay replay = record(test::random_scene(seed + scene_index, 150, 8, 1.0 + scene_index));
+    const RunResult reference = run_replay(replay, reference_config());
+    std::size_t candidates = 0, hits = 0;
+    for (std::size_t f = 0; f < reference.frames.size(); ++f) {
+      candidates += reference.stats[f].candidates;
+      hits += reference.frames[f].size();
+    }
+    // The hit rate must be neither trivial nor total, or agreement would prove little.
+    ASSERT_GT(candidates, 0u);
+    const double rate = double(hits) / double(candidates);
+    EXPECT_GT(rate, 0.10) << "scene " << scene_index;
+    EXPECT_LT(rate, 0.90) << "scene " << scene_index;
+    for (const Combination& c : every_cpu_combination()) {
+      const RunResult run = run_replay(replay, config(c.broad, c.narrow, Precision::Double, c.test, c.bounds));
+      for (std::size_t f = 0; f < run.frames.size(); ++f)
+        ASSERT_EQ(run.frames[f], reference.frames[f]) << c.broad << " x " << c.narrow << " frame " << f << " scene "
+                                                      << scene_index;
+    }
+  }
+}
+
+TEST(Pipeline, FloatObbTreeEqualsFloatAllTriangles) {
+  // Both move triangles with the same float transform, so their answers must match exactly.
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 6));
+  const RunResult expected = run_replay(replay, config("brute-force", "all-triangles", Precision::Float));
+  const RunResult got = run_replay(replay, config("linked-list", "obb-tree", Precision::Float));
+  EXPECT_EQ(got.frames, expected.frames);
+}
+
+TEST(Pipeline, ObbTreeDoesFarFewerTriangleTestsThanAllTriangles) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 4));
+  const RunResult tree = run_replay(replay, config("sort-sweep", "obb-tree"));
+  const RunResult all = run_replay(replay, config("sort-sweep", "all-triangles"));
+  EXPECT_GT(tree.counters.box_tests, 0u);
+  EXPECT_LT(tree.counters.triangle_tests * 5, all.counters.triangle_tests);
+}
+
+// A sheared pose: the OBB tree cannot take it, all-triangles must get it right.
+TEST(Pipeline, ShearedPosesAreRejectedOrHandledExactly) {
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0)};
+  replay.geometry.object_mesh = {0, 0};
+  const double shear[16] = {1, 1.5, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  std::string why;
+  const Pose sheared = *make_pose(shear, why);
+  EXPECT_FALSE(sheared.similarity);
+  // The sheared cube reaches x = 1 + 1.5 = 2.5 at its top; a cube at x = 3.4 touches it only there.
+  for (double x : {3.4, 3.6}) {
+    replay.poses = {sheared, make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0})};
+    // Ground truth in world coordinates, triangle by triangle.
+    bool world_contact = false;
+    for (const auto& ta : replay.geometry.meshes[0])
+      for (const auto& tb : replay.geometry.meshes[0])
+        world_contact = world_contact ||
+                        triangles_intersect_sat(replay.poses[0].affine.apply(ta), replay.poses[1].affine.apply(tb));
+    EXPECT_EQ(world_contact, x < 3.5);
+    for (const auto& b : broad_strategies()) {
+      const RunResult run = run_replay(replay, config(b.name, "all-triangles"));
+      EXPECT_EQ(!run.frames[0].empty(), world_contact) << b.name << " x=" << x;
+    }
+    try {
+      run_replay(replay, config("linked-list", "obb-tree"), "test.trans");
+      ADD_FAILURE() << "obb-tree accepted a sheared pose";
+    } catch (const UnsupportedError& e) {
+      EXPECT_NE(std::string(e.what()).find("test.trans: frame 0 object 0"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Pipeline, NestedObjectsDoNotCollide) {
+  // A small sphere inside a large one, no surface contact: not a collision (as V-Collide and RAPID).
+  Replay replay;
+  replay.geometry.meshes = {make_uv_sphere(200, 1.0)};
+  replay.geometry.object_mesh = {0, 0};
+  replay.poses = {make_similarity_pose(Mat3<double>::identity(), 5.0, {0, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {0.5, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 5.0, {0, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {4.5, 0, 0})};
+  for (const auto& b : broad_strategies())
+    for (const auto& n : narrow_strategies()) {
+      const RunResult run = run_replay(replay, config(b.name, n.name));
+      EXPECT_TRUE(run.frames[0].empty()) << b.name << " x " << n.name << ": nested";
+      EXPECT_EQ(run.frames[1], (std::vector<Pair>{{0, 1}})) << b.name << " x " << n.name << ": poking out";
+    }
+}
+
+TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
+  const std::string dir = std::string(COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  ASSERT_EQ(replay.frame_count(), 100u);
+  const RunResult reference = run_replay(replay, reference_config());
+  std::size_t pairs = 0;
+  for (const auto& f : reference.frames) pairs += f.size();
+  EXPECT_GT(pairs, 0u);
+  for (Precision p : {Precision::Double, Precision::Float})
+    for (const Combination& c : every_cpu_combination()) {
+      const RunResult run = run_replay(replay, config(c.broad, c.narrow, p, c.test, c.bounds));
+      EXPECT_EQ(run.frames, reference.frames) << c.broad << " x " << c.narrow << " " << to_string(p);
+    }
+}
+
+TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {
+  std::set<std::string> names;
+  for (const auto& s : broad_strategies()) EXPECT_TRUE(names.insert("broad:" + s.name).second);
+  for (const auto& s : narrow_strategies()) EXPECT_TRUE(names.insert("narrow:" + s.name).second);
+  EXPECT_NO_THROW(find_broad(kReferenceBroad));
+  EXPECT_NO_THROW(find_narrow(kReferenceNarrow));
+  try {
+    find_broad("bubble");
+    ADD_FAILURE();
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("linked-list"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace collide

@@ -1,1 +1,128 @@
+// Triangle-triangle tests on enumerated cases (as CGAL's tests do): every case in both argument
+// orders, all vertex orders, both tests and both precisions; then the two independent tests
+// against each other on random triangles.
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+
+#include "collide/random.hpp"
+#include "collide/tri_tri.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using T3 = Triangle<double>;
+
+struct Case {
+  const char* name;
+  T3 a, b;
+  bool intersect;
+};
+
+// Coordinates are small integers and halves, so both precisions compute every case exactly and
+// touching stays touching.
+const Case kCases[] = {
+    {"separated, parallel planes", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{0, 0, 1}, {1, 0, 1}, {0, 1, 1}}}, false},
+    {"separated, skew", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{2, 2, -1}, {2, 2, 1}, {3, 3, 0}}}, false},
+    {"crossing through the interior", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, -1}, {1, 1, 1}, {2, 0.5, 0.5}}}, true},
+    {"crossing edge through edge", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{-1, 0.5, -1}, {3, 0.5, -1}, {1, 0.5, 1}}}, true},
+    {"vertex touching the face", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, 0}, {1, 1, 2}, {2, 1, 2}}}, true},
+    {"vertex touching a vertex", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{0, 0, 0}, {-1, 0, 1}, {0, -1, 1}}}, true},
+    {"vertex just off a vertex", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{0, 0, 0.5}, {-1, 0, 1}, {0, -1, 1}}}, false},
+    {"edge touching an edge", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{1, -1, 0}, {1, 1, 0}, {1, 0, 2}}}, true},
+    {"edge lying on the face", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, 0}, {2, 1, 0}, {1.5, 1, 2}}}, true},
+    {"edges crossing at a point, planes apart", {{{0, 0, 0}, {2, 0, 0}, {1, 0, -2}}}, {{{1, -1, 0}, {1, 1, 0}, {1, 0, 2}}}, true},
+    {"face on face, overlapping", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{0.5, 0.5, 0}, {3, 0.5, 0}, {0.5, 3, 0}}}, true},
+    {"coplanar, separated", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{1, 1, 0}, {2, 1, 0}, {1, 2, 0}}}, false},
+    {"coplanar, sharing an edge", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{1, 0, 0}, {0, 1, 0}, {1, 1, 0}}}, true},
+    {"coplanar, touching at a vertex", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{1, 0, 0}, {2, 0, 0}, {2, 1, 0}}}, true},
+    {"coplanar, vertex on an edge", {{{0, 0, 0}, {2, 0, 0}, {0, 2, 0}}}, {{{1, 1, 0}, {2, 2, 0}, {3, 1, 0}}}, true},
+    {"coplanar, one inside the other", {{{0, 0, 0}, {8, 0, 0}, {0, 8, 0}}}, {{{1, 1, 0}, {2, 1, 0}, {1, 2, 0}}}, true},
+    {"coplanar, collinear edges apart", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{2, 0, 0}, {3, 0, 0}, {2, -1, 0}}}, false},
+    {"degenerate: segment piercing the face", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, -1}, {1, 1, 1}, {1, 1, 0}}}, true},
+    {"degenerate: coplanar segment passing a corner", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{0.5, -1, 0}, {2.5, 1, 0}, {1.5, 0, 0}}}, false},
+    {"degenerate: coplanar segment through a corner", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{0, -1, 0}, {2, 1, 0}, {1, 0, 0}}}, true},
+    {"degenerate: point on the face", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, 0}, {1, 1, 0}, {1, 1, 0}}}, true},
+    {"degenerate: point above the face", {{{0, 0, 0}, {4, 0, 0}, {0, 4, 0}}}, {{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}, false},
+    {"degenerate: point beside the triangle in its plane", {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{1, 1, 0}, {1, 1, 0}, {1, 1, 0}}}, false},
+    {"degenerate: segments crossing", {{{0, 0, 0}, {2, 2, 0}, {1, 1, 0}}}, {{{0, 2, 0}, {2, 0, 0}, {1, 1, 0}}}, true},
+    {"degenerate: segments skew", {{{0, 0, 0}, {2, 2, 0}, {1, 1, 0}}}, {{{0, 2, 1}, {2, 0, 1}, {1, 1, 1}}}, false},
+    {"degenerate: coplanar segments apart", {{{0, 0, 0}, {2, 0, 0}, {1, 0, 0}}}, {{{0, 1, 0}, {1, 3, 0}, {0.5, 2, 0}}}, false},
+    {"degenerate: parallel segments apart", {{{0, 0, 0}, {2, 0, 0}, {1, 0, 0}}}, {{{0, 1, 0}, {2, 1, 0}, {1, 1, 0}}}, false},
+    {"degenerate: collinear segments overlapping", {{{0, 0, 0}, {2, 0, 0}, {1, 0, 0}}}, {{{1, 0, 0}, {3, 0, 0}, {2, 0, 0}}}, true},
+    {"degenerate: collinear segments apart", {{{0, 0, 0}, {1, 0, 0}, {0.5, 0, 0}}}, {{{2, 0, 0}, {3, 0, 0}, {2.5, 0, 0}}}, false},
+    {"degenerate: point on a segment", {{{0, 0, 0}, {2, 0, 0}, {1, 0, 0}}}, {{{0.5, 0, 0}, {0.5, 0, 0}, {0.5, 0, 0}}}, true},
+    {"degenerate: point off a segment", {{{0, 0, 0}, {2, 0, 0}, {1, 0, 0}}}, {{{0.5, 0.5, 0}, {0.5, 0.5, 0}, {0.5, 0.5, 0}}}, false},
+    {"degenerate: equal points", {{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}, {{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}, true},
+    {"degenerate: distinct points", {{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}, {{{1, 1, 2}, {1, 1, 2}, {1, 1, 2}}}, false},
+};
+
+template <class T>
+Triangle<T> permuted(const T3& t, const std::array<int, 3>& order) {
+  return cast<T>(T3{{t.v[order[0]], t.v[order[1]], t.v[order[2]]}});
+}
+
+template <class T>
+void check_every_order(const Case& c, TriTest test) {
+  std::array<int, 3> pa{0, 1, 2};
+  do {
+    std::array<int, 3> pb{0, 1, 2};
+    do {
+      const Triangle<T> a = permuted<T>(c.a, pa), b = permuted<T>(c.b, pb);
+      ASSERT_EQ(triangles_intersect(test, a, b), c.intersect)
+          << c.name << " (a, b), vertex orders " << pa[0] << pa[1] << pa[2] << " / " << pb[0] << pb[1] << pb[2];
+      ASSERT_EQ(triangles_intersect(test, b, a), c.intersect)
+          << c.name << " (b, a), vertex orders " << pa[0] << pa[1] << pa[2] << " / " << pb[0] << pb[1] << pb[2];
+    } while (std::next_permutation(pb.begin(), pb.end()));
+  } while (std::next_permutation(pa.begin(), pa.end()));
+}
+
+class KnownCases : public ::testing::TestWithParam<TriTest> {};
+
+TEST_P(KnownCases, EveryOrderEveryPrecision) {
+  for (const Case& c : kCases) {
+    check_every_order<double>(c, GetParam());
+    check_every_order<float>(c, GetParam());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Tests, KnownCases, ::testing::Values(TriTest::Sat, TriTest::Moller),
+                         [](const auto& info) { return info.param == TriTest::Sat ? "Sat" : "Moller"; });
+
+TEST(TriTri, TranslatedCasesKeepTheirAnswer) {
+  // A shift by a power of two keeps the coordinates exact, so the answers must not change.
+  const Vec3<double> shift{1024, -512, 256};
+  for (const Case& c : kCases) {
+    T3 a = c.a, b = c.b;
+    for (auto& v : a.v) v = v + shift;
+    for (auto& v : b.v) v = v + shift;
+    EXPECT_EQ(triangles_intersect_sat(a, b), c.intersect) << c.name;
+    EXPECT_EQ(triangles_intersect_moller(a, b), c.intersect) << c.name;
+  }
+}
+
+TEST(TriTri, SeparatingAxesAndIntervalsAgreeOnRandomTriangles) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  int hits = 0;
+  const int trials = 200000;
+  for (int k = 0; k < trials; ++k) {
+    T3 a, b;
+    for (int v = 0; v < 3; ++v)
+      for (int c = 0; c < 3; ++c) {
+        a.v[v][c] = uniform(seed, k, 3 * v + c);
+        b.v[v][c] = uniform(seed, k, 9 + 3 * v + c);
+      }
+    const bool sat = triangles_intersect_sat(a, b);
+    ASSERT_EQ(sat, triangles_intersect_moller(a, b)) << "trial " << k;
+    hits += sat;
+  }
+  // Neither answer may dominate, or the comparison would prove little.
+  EXPECT_GT(hits, trials / 10);
+  EXPECT_LT(hits, trials * 9 / 10);
+}
+
+}  // namespace
+}  // namespace collide

@@ -69,8 +69,11 @@ class Tokens {
 
   std::string_view next(const char* what) {
     skip_space();
-    if (pos_ == text_.size()) fail("file ends early: expected " + std::string(what));
+    if (pos_ == text_.size())
+      throw InputError(path_ + ":" + std::to_string(last_token_line_) + ": file ends early after this line: expected " +
+                       std::string(what));
     const std::size_t start = pos_;
+    last_token_line_ = line_;
     while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
     return std::string_view(text_).substr(start, pos_ - start);
   }
@@ -79,6 +82,7 @@ class Tokens {
   std::string text_;
   std::size_t pos_ = 0;
   std::size_t line_ = 1;
+  std::size_t last_token_line_ = 1;
 };
 
 }  // namespace

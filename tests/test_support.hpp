@@ -1,0 +1,65 @@
+#pragma once
+// Shared by the tests: seeded random scenes and run helpers. Seeds come from the clock unless
+// COLLIDE_TEST_SEED is set, and every test prints its seed so a failure can be replayed.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <string>
+
+#include "collide/random.hpp"
+#include "generators/meshes.hpp"
+#include "pipeline/simulation.hpp"
+
+namespace collide::test {
+
+inline uint64_t test_seed() {
+  if (const char* s = std::getenv("COLLIDE_TEST_SEED")) return std::strtoull(s, nullptr, 10);
+  return uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+}
+
+#define COLLIDE_SEED_TRACE(seed) SCOPED_TRACE("replay with COLLIDE_TEST_SEED=" + std::to_string(seed))
+
+inline PipelineConfig config(const std::string& broad, const std::string& narrow, Precision p = Precision::Double,
+                             TriTest t = TriTest::Sat, BoundsKind b = BoundsKind::Cube) {
+  PipelineConfig c;
+  c.broad = broad;
+  c.narrow = narrow;
+  c.options = {p, t, b};
+  return c;
+}
+
+inline PipelineConfig reference_config(Precision p = Precision::Double) { return config(kReferenceBroad, kReferenceNarrow, p); }
+
+/// A mixed scene: spheres, cubes, tori and blobs of different sizes, random orientations, uniform
+/// scales and velocities, in a box sized so that about `crowding` boxes overlap each object.
+inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::size_t frames, double crowding = 1.0) {
+  SceneDescription scene;
+  scene.seed = seed;
+  scene.frames = frames;
+  scene.mesh_specs = {sphere_spec(60, 1.0),
+                      {{"generator", "cube"}, {"half_side", 0.8}},
+                      {{"generator", "torus"}, {"triangles", 120}, {"major_radius", 1.0}, {"minor_radius", 0.35}},
+                      {{"generator", "blob"}, {"triangles", 100}, {"radius", 1.0}, {"seed", seed % 1000}}};
+  for (const auto& spec : scene.mesh_specs) scene.meshes.push_back(mesh_from_spec(spec, "test", ""));
+  const double side = 2.2 * std::cbrt(double(objects) / crowding);
+  for (std::size_t i = 0; i < objects; ++i) {
+    ObjectState o;
+    o.mesh = uint32_t(random_bits(seed, i, 0) % scene.meshes.size());
+    for (int k = 0; k < 3; ++k) {
+      o.position[k] = side * uniform(seed, i, 1 + k);
+      o.velocity[k] = 0.15 * normal(seed, i, 10 + 2 * k);
+      o.angular_velocity[k] = 0.1 * normal(seed, i, 20 + 2 * k);
+    }
+    o.scale = 0.6 + 0.8 * uniform(seed, i, 30);
+    const double angle = 6.283185307179586 * uniform(seed, i, 31);
+    o.rotation = {{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}};
+    scene.objects.push_back(o);
+  }
+  return scene;
+}
+
+/// The poses of a scene's run, recorded once so that every strategy replays the same frames.
+inline Replay record(const SceneDescription& scene) { return simulate(scene, PipelineConfig{}).replay; }
+
+}  // namespace collide::test
