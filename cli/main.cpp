@@ -193,6 +193,16 @@ int command_list() {
 int main(int argc, char** argv) {
   using namespace collide;
   using namespace collide::cli;
+  const CLI::Validator kPositive(
+      [](std::string& value) {
+        try {
+          std::size_t end = 0;
+          if (std::stoll(value, &end) > 0 && end == value.size()) return std::string();
+        } catch (const std::exception&) {
+        }
+        return "'" + value + "' is not a positive integer";
+      },
+      "POSITIVE");
   CLI::App app{"collide: N-body dynamic collision detection (V-Collide pipeline), strategies side by side"};
   app.require_subcommand(1);
   StrategyFlags run_flags, sim_flags, gen_flags;
@@ -202,7 +212,7 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "detect collisions in a recorded V-Collide run (mesh + transform files)");
   run->add_option("--mesh", mesh, "V-Collide mesh file")->required();
   run->add_option("--trans", trans, "V-Collide transform file")->required();
-  run->add_option("--objects", objects, "object count N")->required()->check(CLI::PositiveNumber);
+  run->add_option("--objects", objects, "object count N")->required()->check(kPositive);
   run_flags.add_to(run);
 
   std::string scene_path, write_mesh, write_trans;
@@ -217,14 +227,14 @@ int main(int argc, char** argv) {
   gen->add_option("kind", g.kind, "two-spheres, sphere-pairs or brownian")
       ->required()->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
   gen->add_option("--out", g.out_dir, "output folder")->required();
-  gen->add_option("--objects", g.objects, "brownian: object count")->check(CLI::PositiveNumber)->capture_default_str();
-  gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(CLI::PositiveNumber)->capture_default_str();
+  gen->add_option("--objects", g.objects, "brownian: object count")->check(kPositive)->capture_default_str();
+  gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(kPositive)->capture_default_str();
   gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
   gen->add_option("--speed", g.speed, "brownian: slow or fast")->check(CLI::IsMember({"slow", "fast"}))->capture_default_str();
   gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")->check(CLI::Range(1e-9, 0.999))
       ->capture_default_str();
   gen->add_option("--seed", g.seed, "random seed")->capture_default_str();
-  gen->add_option("--frames", g.frames, "frames to simulate")->check(CLI::PositiveNumber)->capture_default_str();
+  gen->add_option("--frames", g.frames, "frames to simulate")->check(kPositive)->capture_default_str();
   gen->add_option("--response", g.response, "none or elastic (default: elastic for spheres, none for brownian)")
       ->check(CLI::IsMember({"none", "elastic"}));
   gen_flags.add_to(gen);
@@ -232,9 +242,19 @@ int main(int argc, char** argv) {
   CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device");
   std::size_t demo_frames = 20;
   CLI::App* demo = app.add_subcommand("demo", "the default job: the seed's correctness scene and a strategy comparison");
-  demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(CLI::PositiveNumber)->capture_default_str();
+  demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(kPositive)->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error, instead of CLI11's message plus a hint line.
+    std::fprintf(stderr, "collide: error: %s (see collide --help)\n", e.what());
+    return e.get_exit_code() ? e.get_exit_code() : 2;
+  }
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, sim_flags);

@@ -14,6 +14,12 @@ target_link_libraries(collide_tests PRIVATE collide_generators GTest::gtest_main
 target_compile_definitions(collide_tests PRIVATE
   COLLIDE_SHARED_DATA="${COLLIDE_SHARED_DATA}"
   COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+if(COLLIDE_HAVE_CUDA)
+  # The shared geometry compiled for the device; these tests skip when no GPU is present.
+  find_package(CUDAToolkit REQUIRED)
+  target_sources(collide_tests PRIVATE test_device_geometry.cu)
+  target_link_libraries(collide_tests PRIVATE CUDA::cudart_static)
+endif()
 gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60)
 
 # The command line, end to end: exit codes and one-line errors on bad input.

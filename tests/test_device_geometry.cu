@@ -1,0 +1,119 @@
+// The geometry headers compiled for the device give the host's answers bit for bit: the same
+// source, and one contraction policy (no FMA) on both sides.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "collide/cuda_check.hpp"
+#include "collide/obb.hpp"
+#include "collide/random.hpp"
+#include "collide/tri_tri.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+template <class T>
+__global__ void triangle_kernel(const Triangle<T>* a, const Triangle<T>* b, int n, TriTest test, int* out) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) out[k] = triangles_intersect(test, a[k], b[k]);
+}
+
+template <class T>
+__global__ void box_kernel(const Obb<T>* a, const Obb<T>* b, const Mat3<T>* r, const Vec3<T>* t, int n, int* out) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) out[k] = obb_disjoint(a[k], b[k], r[k], t[k], T(1));
+}
+
+// Device buffers freed on scope exit, so that a failed assertion leaks nothing.
+template <class T>
+struct DeviceArray {
+  T* data = nullptr;
+  explicit DeviceArray(const std::vector<T>& host) {
+    COLLIDE_CUDA_CHECK(cudaMalloc(&data, host.size() * sizeof(T)));
+    COLLIDE_CUDA_CHECK(cudaMemcpy(data, host.data(), host.size() * sizeof(T), cudaMemcpyHostToDevice));
+  }
+  ~DeviceArray() { cudaFree(data); }
+  std::vector<T> get(std::size_t n) const {
+    std::vector<T> host(n);
+    COLLIDE_CUDA_CHECK(cudaMemcpy(host.data(), data, n * sizeof(T), cudaMemcpyDeviceToHost));
+    return host;
+  }
+};
+
+#define SKIP_WITHOUT_DEVICE()                              \
+  do {                                                     \
+    std::string why;                                       \
+    if (!cuda_device_available(why)) GTEST_SKIP() << why;  \
+  } while (0)
+
+template <class T>
+void check_triangles(uint64_t seed) {
+  const int n = 1 << 16;
+  std::vector<Triangle<T>> a(n), b(n);
+  for (int k = 0; k < n; ++k)
+    for (int v = 0; v < 3; ++v)
+      for (int c = 0; c < 3; ++c) {
+        a[k].v[v][c] = T(uniform(seed, k, 3 * v + c));
+        // Every eighth pair shares a vertex: touching cases, where rounding matters most.
+        b[k].v[v][c] = (k % 8 == 0 && v == 0) ? a[k].v[0][c] : T(uniform(seed, k, 9 + 3 * v + c));
+      }
+  DeviceArray<Triangle<T>> da(a), db(b);
+  for (TriTest test : {TriTest::Sat, TriTest::Moller}) {
+    DeviceArray<int> out(std::vector<int>(n, -1));
+    triangle_kernel<<<(n + 255) / 256, 256>>>(da.data, db.data, n, test, out.data);
+    COLLIDE_CUDA_CHECK(cudaGetLastError());
+    COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+    const std::vector<int> got = out.get(n);
+    int hits = 0;
+    for (int k = 0; k < n; ++k) {
+      ASSERT_EQ(got[k], int(triangles_intersect(test, a[k], b[k]))) << "pair " << k;
+      hits += got[k];
+    }
+    EXPECT_GT(hits, n / 10);
+    EXPECT_LT(hits, n * 9 / 10);
+  }
+}
+
+TEST(DeviceGeometry, TriangleTestsGiveTheHostsAnswers) {
+  SKIP_WITHOUT_DEVICE();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  check_triangles<double>(seed);
+  check_triangles<float>(seed);
+}
+
+TEST(DeviceGeometry, BoxTestGivesTheHostsAnswers) {
+  SKIP_WITHOUT_DEVICE();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const int n = 1 << 16;
+  std::vector<Obb<double>> a(n), b(n);
+  std::vector<Mat3<double>> r(n);
+  std::vector<Vec3<double>> t(n);
+  for (int k = 0; k < n; ++k) {
+    const double angle = 6.283185307179586 * uniform(seed, k, 0), c = std::cos(angle), s = std::sin(angle);
+    r[k] = {{{c, 0, s}, {0, 1, 0}, {-s, 0, c}}};
+    a[k] = {Mat3<double>::identity(), {0, 0, 0}, {uniform(seed, k, 1), uniform(seed, k, 2), uniform(seed, k, 3)}};
+    b[k] = {Mat3<double>::identity(), {0, 0, 0}, {uniform(seed, k, 4), uniform(seed, k, 5), uniform(seed, k, 6)}};
+    t[k] = {3 * uniform(seed, k, 7) - 1.5, 3 * uniform(seed, k, 8) - 1.5, 3 * uniform(seed, k, 9) - 1.5};
+  }
+  DeviceArray<Obb<double>> da(a), db(b);
+  DeviceArray<Mat3<double>> dr(r);
+  DeviceArray<Vec3<double>> dt(t);
+  DeviceArray<int> out(std::vector<int>(n, -1));
+  box_kernel<<<(n + 255) / 256, 256>>>(da.data, db.data, dr.data, dt.data, n, out.data);
+  COLLIDE_CUDA_CHECK(cudaGetLastError());
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+  const std::vector<int> got = out.get(n);
+  int disjoint = 0;
+  for (int k = 0; k < n; ++k) {
+    ASSERT_EQ(got[k], int(obb_disjoint(a[k], b[k], r[k], t[k], 1.0))) << "box pair " << k;
+    disjoint += got[k];
+  }
+  EXPECT_GT(disjoint, n / 10);
+  EXPECT_LT(disjoint, n * 9 / 10);
+}
+
+}  // namespace
+}  // namespace collide
