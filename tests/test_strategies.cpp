@@ -209,7 +209,8 @@ TEST(Pipeline, NestedObjectsDoNotCollide) {
 }
 
 TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
-  const std::string dir = std::string(COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+  const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
+  const std::string dir = std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
   if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   ASSERT_EQ(replay.frame_count(), 100u);
