@@ -51,6 +51,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(tinyobjloader REQUIRED)
+find_package(absl REQUIRED)
 
 # common/: geometry shared by host and device, scene types, file formats, OBB trees, boxes.
 add_library(collide_common STATIC
@@ -73,7 +74,7 @@ add_library(collide_strategies STATIC
   strategies/narrow_all_triangles.cpp
   strategies/narrow_obb_tree.cpp)
 target_include_directories(collide_strategies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(collide_strategies PUBLIC collide_common)
+target_link_libraries(collide_strategies PUBLIC collide_common PRIVATE absl::flat_hash_map absl::flat_hash_set)
 
 # pipeline/: the frame loop (replay and simulation with response).
 add_library(collide_pipeline STATIC

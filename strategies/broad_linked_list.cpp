@@ -2,12 +2,13 @@
 // of box endpoints, sorted by insertion from the previous frame's order: with coherent motion few
 // endpoints move and the sort is nearly linear. Every swap of one object's minimum with another's
 // maximum starts or ends their overlap on that axis; a pair is a candidate while it overlaps on all
-// three. Overlap counts live in a sparse map keyed by pair, never an N x N matrix.
+// three. Overlap counts live in a sparse map keyed by pair, never an N x N matrix; an open-addressing
+// map (Abseil's), since a node-based one spends most of the baseline's time allocating.
 #include <algorithm>
 #include <array>
 #include <numeric>
-#include <unordered_map>
-#include <unordered_set>
+#include <absl/container/flat_hash_map.h>
+#include <absl/container/flat_hash_set.h>
 
 #include "cpu_strategies.hpp"
 
@@ -144,8 +145,8 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
   std::size_t objects_ = 0;
   bool initialized_ = false;
   std::array<List, 3> lists_;
-  std::unordered_map<uint64_t, uint8_t> axis_overlaps_;  ///< pairs overlapping on 1 to 3 axes
-  std::unordered_set<uint64_t> candidates_;              ///< pairs overlapping on all three
+  absl::flat_hash_map<uint64_t, uint8_t> axis_overlaps_;  ///< pairs overlapping on 1 to 3 axes
+  absl::flat_hash_set<uint64_t> candidates_;              ///< pairs overlapping on all three
 };
 
 }  // namespace
