@@ -135,11 +135,23 @@ int command_simulate(const std::string& scene_path, const std::string& write_mes
 }
 
 struct GenerateFlags {
-  std::string kind, out_dir, speed = "slow", response;
+  std::string kind, out_dir, speed = "slow", response, mesh;
   std::size_t objects = 1024, triangles = 0, frames = 100, pairs = 512;
   double density = 0.05;
   uint64_t seed = 1;
 };
+
+// --mesh takes a generator name or a mesh file; a file is kept by absolute path, so that the
+// scene file written elsewhere still finds it.
+nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangles) {
+  for (const char* generator : {"sphere", "cube", "torus", "blob"})
+    if (mesh == generator) {
+      nlohmann::json spec{{"generator", mesh}};
+      if (triangles && mesh != "cube") spec["triangles"] = triangles;
+      return spec;
+    }
+  return {{"file", std::filesystem::absolute(mesh).string()}};
+}
 
 int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
   SceneDescription scene;
@@ -159,6 +171,7 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
     o.seed = g.seed;
     o.frames = g.frames;
     o.response = has_response ? parse_response(g.response) : ResponseModel::None;
+    if (!g.mesh.empty()) o.mesh_spec = mesh_spec_from_flag(g.mesh, g.triangles);
     scene = make_brownian(o);
   }
   std::filesystem::create_directories(g.out_dir);
@@ -169,6 +182,7 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
   const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();
   write_replay_files(sim.replay, dir + "mesh.inp", dir + "trans");
+  if (flags.quiet) return 0;
   std::size_t pairs = 0;
   for (const auto& f : sim.run.frames) pairs += f.size();
   std::fprintf(stderr, "wrote %sscene.json, %smesh.inp, %strans: %zu objects, %zu frames, %zu colliding pairs\n",
@@ -230,6 +244,7 @@ int main(int argc, char** argv) {
   gen->add_option("--objects", g.objects, "brownian: object count")->check(kPositive)->capture_default_str();
   gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(kPositive)->capture_default_str();
   gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
+  gen->add_option("--mesh", g.mesh, "brownian: sphere (default), cube, torus, blob, or an .obj / .inp file");
   gen->add_option("--speed", g.speed, "brownian: slow or fast")->check(CLI::IsMember({"slow", "fast"}))->capture_default_str();
   gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")->check(CLI::Range(1e-9, 0.999))
       ->capture_default_str();

@@ -1,6 +1,7 @@
 #include "scenes.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -75,7 +76,15 @@ SceneDescription make_sphere_pairs(std::size_t pairs, std::size_t triangles, std
 SceneDescription make_brownian(const BrownianOptions& o) {
   if (o.objects == 0) throw InputError("brownian: the object count must be positive");
   if (!(o.density > 0 && o.density < 1)) throw InputError("brownian: the density must be in (0, 1)");
-  SceneDescription scene = with_sphere_mesh(o.triangles, 1.0);
+  SceneDescription scene;
+  if (o.mesh_spec) {
+    scene.mesh_specs.push_back(*o.mesh_spec);
+    scene.meshes.push_back(mesh_from_spec(*o.mesh_spec, "brownian mesh", ""));
+  } else {
+    scene = with_sphere_mesh(o.triangles, 1.0);
+  }
+  // Unit bounding radius, so that the density means the same for every mesh.
+  const double unit_scale = 1.0 / std::max(bounding_sphere(scene.meshes[0]).radius, 1e-300);
   scene.frames = o.frames;
   scene.seed = o.seed;
   scene.response = o.response;
@@ -90,6 +99,7 @@ SceneDescription make_brownian(const BrownianOptions& o) {
     ObjectState& s = scene.objects[i];
     for (int k = 0; k < 3; ++k) s.position[k] = side * uniform(o.seed, kPlacementStream + i, k);
     s.rotation = random_rotation(o.seed, kRotationStream + i);
+    s.scale = unit_scale;
     for (int k = 0; k < 3; ++k) s.angular_velocity[k] = spin * normal(o.seed, kSpinStream + i, 2 * k);
   }
   return scene;

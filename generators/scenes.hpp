@@ -1,5 +1,6 @@
 #pragma once
 // Scene generators: the seed's correctness and benchmark scenes.
+#include <optional>
 #include <string>
 
 #include "collide/scene_description.hpp"
@@ -20,7 +21,9 @@ enum class Speed { Slow, Fast };
 
 struct BrownianOptions {
   std::size_t objects = 1024;
-  std::size_t triangles = 24;
+  std::size_t triangles = 24;  ///< of the default sphere mesh
+  /// Another mesh ({"generator": ...} or {"file": ...}), scaled so its bounding sphere has radius 1.
+  std::optional<nlohmann::json> mesh_spec;
   Speed speed = Speed::Slow;
   double density = 0.05;  ///< fraction of the world's volume taken by the objects' bounding spheres
   uint64_t seed = 1;
@@ -28,7 +31,7 @@ struct BrownianOptions {
   ResponseModel response = ResponseModel::None;
 };
 
-/// N unit spheres of about T triangles at seeded random positions and orientations in a cube sized
+/// N unit spheres of about T triangles (or objects of another mesh, of bounding radius 1) at seeded random positions and orientations in a cube sized
 /// for the density, under Brownian motion reflected by the cube's walls. Slow steps are 0.02 of
 /// the radius a frame, fast ones 0.5: fast motion breaks the frame-to-frame coherence that
 /// incremental sorts rely on.

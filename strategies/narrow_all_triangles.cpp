@@ -2,7 +2,7 @@
 // It works in the first object's model frame through the general inverse, and intersection is
 // invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
 #include "collide/pose.hpp"
-#include "collide/tri_tri.hpp"
+#include "collide/leaf_test.hpp"
 #include "cpu_strategies.hpp"
 
 namespace collide {
@@ -30,24 +30,15 @@ class AllTriangles final : public NarrowPhase {
       const Affine<T> b_in_a = cast<T>(relative_affine(poses[pair.i], poses[pair.j]));
       const auto& a = meshes_[geometry_->object_mesh[pair.i]];
       const auto& b = meshes_[geometry_->object_mesh[pair.j]];
-      if (any_contact(a, b, b_in_a)) out.push_back(pair);
+      if (first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_,
+                        counters_.triangle_tests))
+        out.push_back(pair);
     }
   }
 
   NarrowCounters counters() const override { return counters_; }
 
  private:
-  bool any_contact(const std::vector<Triangle<T>>& a, const std::vector<Triangle<T>>& b, const Affine<T>& b_in_a) {
-    for (const auto& tb : b) {
-      const Triangle<T> moved = b_in_a.apply(tb);
-      for (const auto& ta : a) {
-        ++counters_.triangle_tests;
-        if (triangles_intersect(test_, ta, moved)) return true;
-      }
-    }
-    return false;
-  }
-
   TriTest test_;
   const SceneGeometry* geometry_ = nullptr;
   std::vector<std::vector<Triangle<T>>> meshes_;

@@ -7,7 +7,7 @@
 #include "collide/error.hpp"
 #include "collide/obb_tree.hpp"
 #include "collide/pose.hpp"
-#include "collide/tri_tri.hpp"
+#include "collide/leaf_test.hpp"
 #include "cpu_strategies.hpp"
 
 namespace collide {
@@ -53,17 +53,6 @@ class ObbTreeNarrow final : public NarrowPhase {
     T scale;
   };
 
-  bool leaves_touch(const Walk& w, const ObbNode<T>& na, const ObbNode<T>& nb) {
-    for (uint32_t tb = nb.first; tb < nb.first + nb.count; ++tb) {
-      const Triangle<T> moved = w.b_in_a.apply(w.b.triangles[tb]);
-      for (uint32_t ta = na.first; ta < na.first + na.count; ++ta) {
-        ++counters_.triangle_tests;
-        if (triangles_intersect(test_, w.a.triangles[ta], moved)) return true;
-      }
-    }
-    return false;
-  }
-
   bool contact(const Walk& w) {
     if (w.a.nodes.empty() || w.b.nodes.empty()) return false;
     stack_.clear();
@@ -76,7 +65,9 @@ class ObbTreeNarrow final : public NarrowPhase {
       ++counters_.box_tests;
       if (obb_disjoint(na.box, nb.box, w.rotation, w.b_in_a.translation, w.scale)) continue;
       if (na.leaf() && nb.leaf()) {
-        if (leaves_touch(w, na, nb)) return true;
+        if (first_contact(&w.a.triangles[na.first], na.count, &w.b.triangles[nb.first], nb.count, w.b_in_a, test_,
+                          counters_.triangle_tests))
+          return true;
         continue;
       }
       // RAPID descends into the larger box; right child pushed first so the left is visited first.

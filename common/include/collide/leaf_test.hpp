@@ -1,0 +1,24 @@
+#pragma once
+// The one leaf test every narrow phase shares, on host and device: triangles of B, moved into A's
+// model frame, against triangles of A, stopping at the first contact. Only the walk that picks
+// the leaves differs between strategies.
+#include <cstdint>
+
+#include "collide/tri_tri.hpp"
+
+namespace collide {
+
+template <class T>
+COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
+                              const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests) {
+  for (uint32_t j = 0; j < b_count; ++j) {
+    const Triangle<T> moved = b_in_a.apply(b[j]);
+    for (uint32_t i = 0; i < a_count; ++i) {
+      ++triangle_tests;
+      if (triangles_intersect(test, a[i], moved)) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace collide
