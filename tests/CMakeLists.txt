@@ -20,7 +20,7 @@ if(COLLIDE_HAVE_CUDA)
   target_sources(collide_tests PRIVATE test_device_geometry.cu)
   target_link_libraries(collide_tests PRIVATE CUDA::cudart_static)
 endif()
-gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 
 # The command line, end to end: exit codes and one-line errors on bad input.
 add_test(NAME cli_end_to_end

@@ -160,8 +160,14 @@ TEST_F(Files, ObjRoundTripAndErrors) {
 }
 
 TEST_F(Files, SceneJsonRoundTrip) {
-  SceneDescription scene = make_brownian({.objects = 20, .triangles = 24, .speed = Speed::Fast, .density = 0.1, .seed = 5,
-                                          .frames = 7, .response = ResponseModel::Elastic});
+  BrownianOptions options;
+  options.objects = 20;
+  options.speed = Speed::Fast;
+  options.density = 0.1;
+  options.seed = 5;
+  options.frames = 7;
+  options.response = ResponseModel::Elastic;
+  SceneDescription scene = make_brownian(options);
   scene.mesh_specs.push_back({{"file", "box.obj"}});
   write_obj((dir_ / "box.obj").string(), make_cube(1.0));
   scene.meshes.push_back(make_cube(1.0));

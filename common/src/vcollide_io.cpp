@@ -142,6 +142,9 @@ std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objec
 }
 
 Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects) {
+  // Object ids are 32-bit throughout (pairs, device arrays).
+  if (objects >= (std::size_t(1) << 32))
+    throw InputError(trans_path + ": " + std::to_string(objects) + " objects is more than the 2^32 - 1 supported");
   Replay replay;
   replay.geometry.meshes = read_vcollide_meshes(mesh_path);
   const std::size_t blocks = replay.geometry.meshes.size();
