@@ -52,6 +52,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(absl REQUIRED)
+find_package(benchmark REQUIRED)
+if(COLLIDE_HAVE_CUDA)
+  find_package(CUDAToolkit REQUIRED)
+endif()
 
 # common/: geometry shared by host and device, scene types, file formats, OBB trees, boxes.
 add_library(collide_common STATIC
@@ -88,9 +92,19 @@ add_library(collide_generators STATIC
   generators/scenes.cpp)
 target_link_libraries(collide_generators PUBLIC collide_pipeline)
 
+# bench/: the harness (Google Benchmark), its suites and the machine context of every result.
+add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp)
+target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
+target_compile_definitions(collide_bench PRIVATE
+  COLLIDE_BUILD_TYPE="${CMAKE_BUILD_TYPE}" COLLIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+if(COLLIDE_HAVE_CUDA)
+  target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
+endif()
+
 # The command-line program.
 add_executable(collide cli/main.cpp cli/demo.cpp)
-target_link_libraries(collide PRIVATE collide_generators CLI11::CLI11)
+target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "bench/bench.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "generators/meshes.hpp"
@@ -254,6 +255,16 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "elastic"}));
   gen_flags.add_to(gen);
 
+  bench::BenchOptions bench_options;
+  bool list_suites = false;
+  CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
+  bench_cmd->add_option("--suite", bench_options.suite, "quick, seed, movement, blocksize or scaling");
+  bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
+  bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex");
+  bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");
+  bench_cmd->add_flag("--list", list_suites, "list the suites");
+  bench_cmd->add_option("--benchmark", bench_options.extra, "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
+
   CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device");
   std::size_t demo_frames = 20;
   CLI::App* demo = app.add_subcommand("demo", "the default job: the seed's correctness scene and a strategy comparison");
@@ -275,6 +286,15 @@ int main(int argc, char** argv) {
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, sim_flags);
     if (gen->parsed()) return command_generate(g, gen_flags);
     if (list->parsed()) return command_list();
+    if (bench_cmd->parsed()) {
+      if (list_suites || bench_options.suite.empty()) {
+        for (const auto& name : bench::suite_names()) std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
+        return list_suites ? 0 : 2;
+      }
+      const std::string out = bench::run_bench(bench_options);
+      std::fprintf(stderr, "wrote %s\n", out.c_str());
+      return 0;
+    }
     if (demo->parsed()) return run_demo(demo_frames);
   } catch (const InputError& e) {
     std::fprintf(stderr, "collide: error: %s\n", e.what());

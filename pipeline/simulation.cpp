@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "collide/bounds.hpp"
+#include "collide/error.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 
@@ -65,6 +66,20 @@ void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, s
       }
     }
   }
+}
+
+Replay record_motion(const SceneDescription& scene) {
+  if (scene.response != ResponseModel::None)
+    throw UnsupportedError("record_motion: a scene with a response needs detection every frame; use simulate");
+  Replay replay;
+  replay.geometry = scene.geometry();
+  std::vector<ObjectState> objects = scene.objects;
+  replay.poses.reserve(scene.frames * objects.size());
+  for (std::size_t f = 0; f < scene.frames; ++f) {
+    for (const ObjectState& o : objects) replay.poses.push_back(pose_of(o));
+    if (f + 1 < scene.frames) advance(scene, objects, f);
+  }
+  return replay;
 }
 
 SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,

@@ -22,6 +22,10 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
 /// rotation by the angular velocity, and reflection off the walls.
 void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, std::size_t frame);
 
+/// The poses of every frame when motion does not depend on detection (no response): the frames a
+/// simulation would record, without detecting anything. Throws for a scene with a response.
+Replay record_motion(const SceneDescription& scene);
+
 struct SimulationResult {
   Replay replay;  ///< the poses of every frame, as a V-Collide run would record them
   RunResult run;

@@ -16,7 +16,6 @@ target_compile_definitions(collide_tests PRIVATE
   COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 if(COLLIDE_HAVE_CUDA)
   # The shared geometry compiled for the device; these tests skip when no GPU is present.
-  find_package(CUDAToolkit REQUIRED)
   target_sources(collide_tests PRIVATE test_device_geometry.cu)
   target_link_libraries(collide_tests PRIVATE CUDA::cudart_static)
 endif()
@@ -26,3 +25,13 @@ gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_SHARED_DATA=${COLLIDE_SHARED_DATA}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
+
+# The quick benchmark suite once, and its JSON checked against the pipeline's own answer.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME bench_quick_json
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench_quick_check.py)
+
+# The report scripts, on a small fixed JSON file.
+add_test(NAME scripts_pytest
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE_DIR}/scripts/tests
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 
+#include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/random.hpp"
 #include "generators/scenes.hpp"
@@ -186,6 +187,28 @@ TEST(Replay, SimulatedRunWrittenAsVCollideFilesReplaysTheSamePairs) {
   std::size_t pairs = 0;
   for (const auto& f : sim.run.frames) pairs += f.size();
   EXPECT_GT(pairs, 0u);
+}
+
+}  // namespace
+}  // namespace collide
+
+namespace collide {
+namespace {
+
+TEST(Replay, RecordedMotionEqualsTheSimulatedPosesWithoutResponse) {
+  BrownianOptions o;
+  o.objects = 100;
+  o.frames = 6;
+  const SceneDescription scene = make_brownian(o);
+  const Replay motion = record_motion(scene), simulated = simulate(scene, PipelineConfig{}).replay;
+  ASSERT_EQ(motion.poses.size(), simulated.poses.size());
+  for (std::size_t k = 0; k < motion.poses.size(); ++k) {
+    ASSERT_TRUE(motion.poses[k].affine.translation == simulated.poses[k].affine.translation);
+    for (int r = 0; r < 3; ++r) ASSERT_TRUE(motion.poses[k].affine.linear.row[r] == simulated.poses[k].affine.linear.row[r]);
+  }
+  SceneDescription bouncing = scene;
+  bouncing.response = ResponseModel::Elastic;
+  EXPECT_THROW(record_motion(bouncing), UnsupportedError);
 }
 
 }  // namespace

@@ -1,0 +1,50 @@
+#pragma once
+// The benchmark harness: suites of strategy x scene x size, run through Google Benchmark, written as
+// its JSON (so tools/compare.py works on it) under results/.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "generators/scenes.hpp"
+#include "pipeline/pipeline.hpp"
+
+namespace collide::bench {
+
+struct BenchCase {
+  BrownianOptions scene;
+  PipelineConfig config;
+  int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
+  std::string name(const std::string& suite) const;
+};
+
+struct Suite {
+  std::string name, description;
+  double min_time = 0.5;  ///< seconds per benchmark
+  std::vector<BenchCase> cases;
+  std::vector<std::string> skipped;  ///< combinations not run, each with its reason
+};
+
+const std::vector<std::string>& suite_names();
+/// Throws UnsupportedError for an unknown suite.
+Suite make_suite(const std::string& name);
+
+struct BenchOptions {
+  std::string suite;
+  std::string out_dir = "results";
+  std::string filter;               ///< a Google Benchmark filter regex
+  std::optional<double> min_time;   ///< overrides the suite's
+  std::vector<std::string> extra;   ///< further --benchmark_* flags
+};
+
+/// Runs a suite; returns the path of the JSON written. Throws on failure.
+std::string run_bench(const BenchOptions& options);
+
+/// Machine and build facts recorded with every result.
+struct Context {
+  std::string gpu_name = "none", gpu_sms = "0", driver = "none", cuda_runtime = "none";
+  std::string cpu_model, build_type, commit;
+  std::string device_slug() const;  ///< for file names: the GPU's name, or "cpu"
+};
+Context machine_context();
+
+}  // namespace collide::bench

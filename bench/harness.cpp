@@ -1,0 +1,189 @@
+// Registers every case of a suite with Google Benchmark and runs it. Each timed iteration is one
+// frame; frames are replayed forth and back (0..F-1, F-2..0, 1..) so that consecutive frames stay
+// coherent, as incremental strategies need. Before timing, one full pass over the frames warms
+// up and records the pipeline's own answer (candidate and colliding pairs over all frames).
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+
+#include "bench.hpp"
+#include "collide/error.hpp"
+#include "pipeline/simulation.hpp"
+
+namespace collide::bench {
+namespace {
+
+// One scene alive at a time: cases of a scene are registered together, so each is made once.
+class SceneCache {
+ public:
+  const Replay& get(const BrownianOptions& o) {
+    const std::string key = BenchCase{o, {}}.name("");
+    if (key != key_) {
+      replay_.reset();  // free the previous scene first: large scenes take gigabytes
+      replay_ = std::make_unique<Replay>(record_motion(make_brownian(o)));
+      key_ = key;
+    }
+    return *replay_;
+  }
+
+ private:
+  std::string key_;
+  std::unique_ptr<Replay> replay_;
+};
+
+std::size_t pingpong(std::size_t step, std::size_t frames) {
+  if (frames <= 1) return 0;
+  const std::size_t period = 2 * (frames - 1), p = step % period;
+  return p < frames ? p : period - p;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
+  const Replay& replay = cache.get(c.scene);
+  const auto setup_start = std::chrono::steady_clock::now();
+  Pipeline pipeline(replay.geometry, c.config);
+  const std::size_t frames = replay.frame_count();
+  double candidates_total = 0, colliding_total = 0;
+  FrameStats stats;
+  for (std::size_t f = 0; f < frames; ++f) {
+    colliding_total += double(pipeline.detect(replay.frame(f), &stats).size());
+    candidates_total += double(stats.candidates);
+  }
+  const double warmup_seconds = seconds_since(setup_start);
+  const NarrowCounters before = pipeline.counters();
+
+  double candidates = 0, colliding = 0, broad = 0, narrow = 0;
+  std::size_t step = frames;  // continue backwards from the last frame
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames)), &stats).size();
+    state.SetIterationTime(seconds_since(start));
+    candidates += double(stats.candidates);
+    colliding += double(pairs);
+    broad += stats.broad_seconds;
+    narrow += stats.narrow_seconds;
+  }
+  const NarrowCounters after = pipeline.counters();
+  using benchmark::Counter;
+  const auto per_frame = Counter::kAvgIterations;
+  double triangles = 0;
+  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
+  state.counters["frames"] = double(frames);
+  state.counters["objects"] = double(replay.geometry.object_count());
+  state.counters["triangles"] = triangles;
+  state.counters["triangles_per_object"] = triangles / double(replay.geometry.object_count());
+  state.counters["candidate_pairs"] = Counter(candidates, per_frame);
+  state.counters["colliding_pairs"] = Counter(colliding, per_frame);
+  state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);
+  state.counters["narrow_ms"] = Counter(1e3 * narrow, per_frame);
+  state.counters["transfer_ms"] = Counter(0, per_frame);  // CPU strategies move nothing
+  state.counters["triangle_tests"] = Counter(double(after.triangle_tests - before.triangle_tests), per_frame);
+  state.counters["box_tests"] = Counter(double(after.box_tests - before.box_tests), per_frame);
+  state.counters["candidate_pairs_all_frames"] = candidates_total;
+  state.counters["colliding_pairs_all_frames"] = colliding_total;
+  state.counters["warmup_s"] = warmup_seconds;
+}
+
+// Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,
+// one plain line per benchmark otherwise.
+class ProgressReporter : public benchmark::BenchmarkReporter {
+ public:
+  ProgressReporter(std::size_t total, std::string out) : total_(total), out_(std::move(out)), terminal_(isatty(2)) {}
+
+  bool ReportContext(const Context&) override {
+    std::fprintf(stderr, "%zu benchmarks; results go to %s\n", total_, out_.c_str());
+    start_ = std::chrono::steady_clock::now();
+    return true;
+  }
+
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& run : runs) {
+      if (run.run_type != Run::RT_Iteration) continue;
+      ++done_;
+      const double elapsed = seconds_since(start_);
+      const double eta = elapsed / double(done_) * double(total_ - done_);
+      const double per_frame_us = run.GetAdjustedRealTime() * (run.time_unit == benchmark::kMillisecond ? 1e3 : 1.0);
+      if (terminal_) {
+        const int width = 30, filled = int(double(width) * double(done_) / double(std::max<std::size_t>(total_, 1)));
+        std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  ETA %3.0f s  %-60.60s", filled, "##############################",
+                     width - filled, "", done_, total_, eta, run.benchmark_name().c_str());
+      } else {
+        std::fprintf(stderr, "[%zu/%zu] %s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_, run.benchmark_name().c_str(),
+                     per_frame_us, run.error_occurred ? " ERROR" : "", eta);
+      }
+    }
+  }
+
+  void Finalize() override {
+    if (terminal_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::size_t total_, done_ = 0;
+  std::string out_;
+  bool terminal_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+std::string today() {
+  const std::time_t now = std::time(nullptr);
+  char buffer[16];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%d", std::gmtime(&now));
+  return buffer;
+}
+
+}  // namespace
+
+std::string run_bench(const BenchOptions& options) {
+  const Suite suite = make_suite(options.suite);
+  const Context context = machine_context();
+  std::filesystem::create_directories(options.out_dir);
+  const std::string out = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today() + ".json";
+
+  std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + out, "--benchmark_out_format=json"};
+  if (!options.filter.empty()) args.push_back("--benchmark_filter=" + options.filter);
+  args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
+  args.insert(args.end(), options.extra.begin(), options.extra.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  int argc = int(argv.size());
+  benchmark::Initialize(&argc, argv.data());
+  if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) throw UnsupportedError("unrecognized benchmark flags");
+
+  benchmark::AddCustomContext("suite", suite.name);
+  benchmark::AddCustomContext("suite_description", suite.description);
+  benchmark::AddCustomContext("gpu_name", context.gpu_name);
+  benchmark::AddCustomContext("gpu_sms", context.gpu_sms);
+  benchmark::AddCustomContext("gpu_driver", context.driver);
+  benchmark::AddCustomContext("cuda_runtime", context.cuda_runtime);
+  benchmark::AddCustomContext("cpu_model", context.cpu_model);
+  benchmark::AddCustomContext("build_type", context.build_type);
+  benchmark::AddCustomContext("commit", context.commit);
+  std::string skipped;
+  for (const auto& s : suite.skipped) skipped += (skipped.empty() ? "" : "\n") + s;
+  benchmark::AddCustomContext("skipped", skipped);
+
+  auto cache = std::make_shared<SceneCache>();
+  for (const BenchCase& c : suite.cases) {
+    auto* b = benchmark::RegisterBenchmark(c.name(suite.name).c_str(),
+                                           [c, cache](benchmark::State& state) { run_case(state, c, *cache); });
+    b->UseManualTime()->Unit(benchmark::kMicrosecond);
+    if (c.iterations > 0) b->Iterations(c.iterations);
+  }
+  ProgressReporter progress(suite.cases.size(), out);
+  benchmark::RunSpecifiedBenchmarks(&progress);
+  benchmark::ClearRegisteredBenchmarks();
+  benchmark::Shutdown();
+  for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
+  return out;
+}
+
+}  // namespace collide::bench

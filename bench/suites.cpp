@@ -1,0 +1,139 @@
+// The suites. A strategy registered in strategies/registry.cpp joins every suite whose phase and
+// device it fits; combinations that cannot finish in reasonable time are skipped with a reason.
+#include <functional>
+
+#include "bench.hpp"
+#include "collide/error.hpp"
+
+namespace collide::bench {
+namespace {
+
+std::string speed_name(Speed s) { return s == Speed::Fast ? "fast" : "slow"; }
+
+BrownianOptions brownian(std::size_t objects, std::size_t triangles, Speed speed, std::size_t frames) {
+  BrownianOptions o;
+  o.objects = objects;
+  o.triangles = triangles;
+  o.speed = speed;
+  o.frames = frames;
+  return o;
+}
+
+PipelineConfig pair_of(const std::string& broad, const std::string& narrow) {
+  PipelineConfig c;
+  c.broad = broad;
+  c.narrow = narrow;
+  return c;
+}
+
+// Every broad x narrow pair of the registry, on the given devices.
+std::vector<PipelineConfig> every_pair() {
+  std::vector<PipelineConfig> out;
+  for (const auto& b : broad_strategies())
+    for (const auto& n : narrow_strategies()) out.push_back(pair_of(b.name, n.name));
+  return out;
+}
+
+// Frames for a scene: enough to replay coherent motion, few where one frame is already costly.
+std::size_t frames_for(std::size_t objects) { return objects >= (1u << 20) ? 3 : objects >= (1u << 16) ? 6 : 24; }
+
+// Predicted seconds a frame for CPU strategies, from their complexity at the suites' density, so
+// that hopeless combinations are skipped with a reason instead of running for hours.
+std::optional<std::string> cpu_limit(const BenchCase& c) {
+  const std::size_t n = c.scene.objects, t = c.scene.triangles;
+  const auto& broad = find_broad(c.config.broad);
+  const auto& narrow = find_narrow(c.config.narrow);
+  if (broad.device == Device::Cpu) {
+    if (c.config.broad == "brute-force" && n > 16384) return "brute force is O(N^2): over 1 s a frame above 16K objects";
+    if (c.config.broad == "linked-list" && n > 65536)
+      return "linked-list's first frame stores every pair overlapping on one axis, O(N^5/3) at fixed density: "
+             "tens of GB above 64K objects";
+    if (n > (1u << 20)) return "CPU broad phases take over 10 s a frame above 1M objects";
+  }
+  if (narrow.device == Device::Cpu) {
+    if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
+    if (n > (1u << 20)) return "CPU narrow phases take over 10 s a frame above 1M objects";
+  }
+  return std::nullopt;
+}
+
+void add(Suite& suite, BenchCase c) {
+  if (auto why = cpu_limit(c)) {
+    suite.skipped.push_back(c.name(suite.name) + ": " + *why);
+    return;
+  }
+  if (c.scene.objects >= (1u << 18)) c.iterations = 2;  // a few frames are seconds already
+  suite.cases.push_back(std::move(c));
+}
+
+Suite quick() {
+  Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {}};
+  for (const auto& config : every_pair()) add(s, {brownian(256, 24, Speed::Slow, 8), config});
+  return s;
+}
+
+Suite seed() {
+  Suite s{"seed", "the seed's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}};
+  for (std::size_t n : {1024u, 2048u, 4096u})
+    for (std::size_t t : {8u, 24u})
+      for (const auto& config : every_pair()) add(s, {brownian(n, t, Speed::Slow, 24), config});
+  return s;
+}
+
+Suite movement() {
+  Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart", 0.3, {}, {}};
+  for (Speed speed : {Speed::Slow, Speed::Fast})
+    for (const auto& b : broad_strategies()) add(s, {brownian(4096, 24, speed, 24), pair_of(b.name, "obb-tree")});
+  return s;
+}
+
+Suite blocksize() {
+  Suite s{"blocksize", "threads per block from 32 to 1024 for each GPU strategy", 0.3, {}, {}};
+  bool any = false;
+  for (const auto& b : broad_strategies()) any = any || b.device == Device::Gpu;
+  for (const auto& n : narrow_strategies()) any = any || n.device == Device::Gpu;
+  if (!any) s.skipped.push_back("blocksize: no GPU strategy is registered yet (they come with the GPU issues)");
+  return s;
+}
+
+Suite scaling() {
+  Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}};
+  for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
+    for (const auto& b : broad_strategies()) add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "obb-tree")});
+  for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u})
+    for (const auto& n : narrow_strategies()) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("sort-sweep", n.name)});
+  return s;
+}
+
+const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
+  static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
+      {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"scaling", scaling}};
+  return t;
+}
+
+}  // namespace
+
+std::string BenchCase::name(const std::string& suite) const {
+  return suite + "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
+         "/T:" + std::to_string(scene.triangles) + "/broad:" + config.broad + "/narrow:" + config.narrow +
+         "/precision:" + std::string(to_string(config.options.precision));
+}
+
+const std::vector<std::string>& suite_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const auto& [name, make] : table()) v.push_back(name);
+    return v;
+  }();
+  return names;
+}
+
+Suite make_suite(const std::string& name) {
+  for (const auto& [n, make] : table())
+    if (n == name) return make();
+  std::string known;
+  for (const auto& n : suite_names()) known += (known.empty() ? "" : ", ") + n;
+  throw UnsupportedError("unknown suite '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace collide::bench

@@ -1,0 +1,1 @@
+"""Turns collide-lab's benchmark JSON (Google Benchmark's format) into tables, plots and a report."""

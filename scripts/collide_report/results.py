@@ -1,0 +1,100 @@
+"""Reading result files: one row per benchmark, with the parameters parsed from its name."""
+import glob
+import json
+import os
+from dataclasses import dataclass, field
+
+# The CPU pipeline of V-Collide, against which every speedup is computed.
+BASELINE = ("linked-list", "obb-tree")
+UNIT_TO_US = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
+
+
+@dataclass
+class Row:
+    suite: str
+    scene: str
+    objects: int
+    triangles: int
+    broad: str
+    narrow: str
+    precision: str
+    us_per_frame: float
+    counters: dict = field(default_factory=dict)
+
+    @property
+    def pair(self):
+        return (self.broad, self.narrow)
+
+    @property
+    def label(self):
+        return f"{self.broad} + {self.narrow}" + ("" if self.precision == "double" else f" ({self.precision})")
+
+    @property
+    def device(self):
+        return "gpu" if self.broad.startswith("gpu-") or self.narrow.startswith("gpu-") else "cpu"
+
+    @property
+    def ms_per_frame(self):
+        return self.us_per_frame / 1e3
+
+
+@dataclass
+class ResultFile:
+    path: str
+    context: dict
+    rows: list
+
+    @property
+    def suite(self):
+        return self.context.get("suite", "?")
+
+    @property
+    def skipped(self):
+        text = self.context.get("skipped", "")
+        return [line for line in text.split("\n") if line]
+
+    def provenance(self):
+        """Where every number of this file comes from: device, CPU, commit, date."""
+        c = self.context
+        gpu = c.get("gpu_name", "none")
+        device = f"{gpu} ({c.get('gpu_sms', '?')} SMs, driver {c.get('gpu_driver', '?')}, CUDA {c.get('cuda_runtime', '?')})" \
+            if gpu != "none" else "no GPU"
+        return (f"{device}; CPU {c.get('cpu_model', '?')}; {c.get('build_type', '?')} build; "
+                f"commit {c.get('commit', '?')}; run {c.get('date', '?')}")
+
+
+def parse_name(name):
+    """'seed/scene:brownian-slow/N:1024/T:24/broad:b/narrow:n/precision:double/manual_time' -> dict."""
+    parts = name.split("/")
+    fields = {"suite": parts[0]}
+    for part in parts[1:]:
+        if ":" in part:
+            key, value = part.split(":", 1)
+            fields[key] = value
+    return fields
+
+
+def load(path):
+    with open(path) as f:
+        doc = json.load(f)
+    rows = []
+    for b in doc.get("benchmarks", []):
+        if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
+            continue
+        f = parse_name(b["name"])
+        counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+        rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),
+                        broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
+                        us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters))
+    return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
+
+
+def latest_per_suite(folder):
+    """The newest file of each suite and device in a results folder (names: suite-device-date.json)."""
+    newest = {}
+    for path in sorted(glob.glob(os.path.join(folder, "*.json"))):
+        stem = os.path.basename(path)[:-5]
+        suite_device, date = stem.rsplit("-", 3)[0], "-".join(stem.rsplit("-", 3)[1:])
+        if suite_device not in newest or date >= newest[suite_device][0]:
+            newest[suite_device] = (date, path)
+    return [load(path) for _, (_, path) in sorted(newest.items())]

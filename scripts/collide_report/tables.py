@@ -1,0 +1,82 @@
+"""Speedup tables in Markdown and CSV, laid out like the seed's: per scene size, CPU time, GPU time
+and the speedup over the CPU baseline (V-Collide's linked-list sweep and prune with RAPID)."""
+import csv
+import io
+from collections import defaultdict
+
+from .results import BASELINE
+
+
+def by_size(rows):
+    sizes = defaultdict(list)
+    for r in rows:
+        sizes[(r.scene, r.objects, r.triangles)].append(r)
+    return dict(sorted(sizes.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2])))
+
+
+def baseline_of(rows):
+    for r in rows:
+        if r.pair == BASELINE and r.precision == "double":
+            return r
+    return None
+
+
+def speedup_rows(rows):
+    """(size key, row, speedup or None) for every row, speedup against the baseline of its size."""
+    out = []
+    for key, group in by_size(rows).items():
+        base = baseline_of(group)
+        for r in sorted(group, key=lambda r: r.us_per_frame):
+            out.append((key, r, base.us_per_frame / r.us_per_frame if base else None))
+    return out
+
+
+def _fmt_ms(row):
+    return "—" if row is None else f"{row.ms_per_frame:.3f}"
+
+
+def seed_table_markdown(rows):
+    """One line per scene size: baseline, best CPU and best GPU strategy pair, their speedups."""
+    lines = ["| scene | N | T | CPU baseline ms/frame | best CPU pair | ms/frame | speedup | best GPU pair | ms/frame | speedup |",
+             "|---|---:|---:|---:|---|---:|---:|---|---:|---:|"]
+    for (scene, n, t), group in by_size(rows).items():
+        base = baseline_of(group)
+        best = {}
+        for device in ("cpu", "gpu"):
+            candidates = [r for r in group if r.device == device]
+            best[device] = min(candidates, key=lambda r: r.us_per_frame) if candidates else None
+
+        def speed(r):
+            return "—" if r is None or base is None else f"{base.us_per_frame / r.us_per_frame:.2f}x"
+
+        cells = [scene, str(n), str(t), _fmt_ms(base)]
+        for device in ("cpu", "gpu"):
+            r = best[device]
+            cells += ["—" if r is None else r.label, _fmt_ms(r), speed(r)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def full_table_markdown(rows):
+    """Every strategy pair at every size, with phase times and work counters."""
+    lines = ["| scene | N | T | strategy pair | device | ms/frame | speedup | broad ms | narrow ms | candidates | colliding |",
+             "|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+    for (scene, n, t), r, s in speedup_rows(rows):
+        c = r.counters
+        lines.append(f"| {scene} | {n} | {t} | {r.label} | {r.device} | {r.ms_per_frame:.3f} | "
+                     f"{'—' if s is None else f'{s:.2f}x'} | {c.get('broad_ms', 0):.3f} | {c.get('narrow_ms', 0):.3f} | "
+                     f"{c.get('candidate_pairs', 0):.1f} | {c.get('colliding_pairs', 0):.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def speedup_csv(rows):
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["suite", "scene", "objects", "triangles", "broad", "narrow", "precision", "device", "ms_per_frame",
+                "broad_ms", "narrow_ms", "transfer_ms", "speedup_vs_baseline"])
+    for (scene, n, t), r, s in speedup_rows(rows):
+        c = r.counters
+        w.writerow([r.suite, scene, n, t, r.broad, r.narrow, r.precision, r.device, f"{r.ms_per_frame:.6g}",
+                    f"{c.get('broad_ms', 0):.6g}", f"{c.get('narrow_ms', 0):.6g}", f"{c.get('transfer_ms', 0):.6g}",
+                    "" if s is None else f"{s:.6g}"])
+    return out.getvalue()

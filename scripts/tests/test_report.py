@@ -1,0 +1,83 @@
+"""The report scripts on a small fixed result file: the tables carry the file's numbers, the plots
+are written, the report says where every number comes from."""
+import csv
+import io
+import os
+import shutil
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from collide_report import plots, report, results, tables  # noqa: E402
+
+FIXTURE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixture-seed.json")
+
+
+@pytest.fixture
+def rows():
+    return results.load(FIXTURE).rows
+
+
+def test_names_are_parsed_and_aggregates_dropped(rows):
+    assert len(rows) == 5
+    gpu = [r for r in rows if r.device == "gpu"]
+    assert len(gpu) == 1 and gpu[0].broad == "gpu-radix" and gpu[0].narrow == "gpu-dfs"
+    assert gpu[0].us_per_frame == pytest.approx(40.0)  # 0.04 ms in the file
+    assert {r.objects for r in rows} == {1024, 4096} and {r.triangles for r in rows} == {24}
+
+
+def test_seed_table_has_the_files_numbers(rows):
+    text = tables.seed_table_markdown(rows)
+    line_1024 = next(l for l in text.splitlines() if "| 1024 |" in l)
+    # Baseline 2 ms; best CPU sort-sweep 1.6 ms = 1.25x; best GPU 0.04 ms = 50x.
+    assert "| 2.000 |" in line_1024
+    assert "sort-sweep + obb-tree | 1.600 | 1.25x" in line_1024
+    assert "gpu-radix + gpu-dfs | 0.040 | 50.00x" in line_1024
+    line_4096 = next(l for l in text.splitlines() if "| 4096 |" in l)
+    assert "linked-list + obb-tree | 8.000 | 1.00x" in line_4096  # the baseline is the best CPU pair here
+    assert line_4096.rstrip().endswith("| — | — | — |")  # no GPU row at this size
+
+
+def test_csv_speedups_are_baseline_over_strategy(rows):
+    parsed = list(csv.DictReader(io.StringIO(tables.speedup_csv(rows))))
+    assert len(parsed) == 5
+    by_key = {(int(r["objects"]), r["broad"]): r for r in parsed}
+    assert float(by_key[(4096, "sort-sweep")]["speedup_vs_baseline"]) == pytest.approx(0.8)
+    assert float(by_key[(1024, "gpu-radix")]["speedup_vs_baseline"]) == pytest.approx(50.0)
+    assert float(by_key[(1024, "gpu-radix")]["transfer_ms"]) == pytest.approx(0.005)
+
+
+def test_plots_are_written_as_png_and_svg(rows, tmp_path):
+    written = []
+    written += plots.time_against_objects(rows, tmp_path)
+    written += plots.speedup_against_objects(rows, tmp_path)
+    written += plots.cost_per_object(rows, tmp_path)
+    written += plots.phase_bars(rows, tmp_path)
+    assert len(written) == 8
+    for path in written:
+        assert os.path.getsize(path) > 1000
+    assert plots.block_size_sweep(rows, tmp_path) == []  # no block_size counter in the fixture
+
+
+def test_report_names_device_commit_and_what_was_skipped(tmp_path):
+    results_dir = tmp_path / "results"
+    results_dir.mkdir()
+    shutil.copy(FIXTURE, results_dir / "seed-nvidia-h100-80gb-hbm3-2026-12-01.json")
+    path = report.build_report(str(results_dir), str(tmp_path / "report"))
+    text = open(path).read()
+    assert "NVIDIA H100 80GB HBM3 (132 SMs, driver 580.00, CUDA 13.0)" in text
+    assert "commit 0123456789abcdef" in text
+    assert "too slow for the fixture" in text
+    assert "| 1024 | 24 | 2.000 |" in text
+    for link in [l for l in text.splitlines() if l.startswith("![")]:
+        target = link[link.index("(") + 1:-1]
+        assert os.path.exists(os.path.join(tmp_path / "report", target)), target
+    assert os.path.exists(tmp_path / "report" / "tables" / "seed-nvidia-h100-80gb-hbm3-2026-12-01.csv")
+
+
+def test_latest_file_of_each_suite_wins(tmp_path):
+    for date in ("2026-11-30", "2026-12-01"):
+        shutil.copy(FIXTURE, tmp_path / f"seed-cpu-{date}.json")
+    files = results.latest_per_suite(str(tmp_path))
+    assert [os.path.basename(f.path) for f in files] == ["seed-cpu-2026-12-01.json"]

@@ -1,0 +1,60 @@
+"""ctest: runs the quick suite once and checks the JSON it writes: the schema, the counters on every
+benchmark, and pair counts equal to the pipeline's own answer from `collide run` on the same scene."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+COLLIDE = os.environ["COLLIDE"]
+CONTEXT_KEYS = ["suite", "gpu_name", "gpu_sms", "gpu_driver", "cuda_runtime", "cpu_model", "build_type", "commit", "skipped"]
+COUNTERS = ["frames", "objects", "triangles", "candidate_pairs", "colliding_pairs", "broad_ms", "narrow_ms", "transfer_ms",
+            "triangle_tests", "box_tests", "candidate_pairs_all_frames", "colliding_pairs_all_frames"]
+failures = []
+
+
+def check(condition, message):
+    if not condition:
+        failures.append(message)
+
+
+with tempfile.TemporaryDirectory() as work:
+    bench = subprocess.run([COLLIDE, "bench", "--suite", "quick", "--out-dir", work], capture_output=True, text=True)
+    check(bench.returncode == 0, f"collide bench failed: {bench.stderr[-2000:]}")
+    files = [f for f in os.listdir(work) if f.startswith("quick-") and f.endswith(".json")]
+    check(len(files) == 1, f"expected one quick-<device>-<date>.json, got {files}")
+    doc = json.load(open(os.path.join(work, files[0])))
+    for key in CONTEXT_KEYS:
+        check(key in doc["context"], f"context lacks {key}")
+    check(doc["context"].get("suite") == "quick", "context.suite is not quick")
+    benchmarks = doc["benchmarks"]
+    check(len(benchmarks) >= 6, f"only {len(benchmarks)} benchmarks")
+
+    # The pipeline's own answer on the same scene, through the files a user would replay.
+    scene = os.path.join(work, "scene")
+    subprocess.run([COLLIDE, "generate", "brownian", "--objects", "256", "--triangles", "24", "--frames", "8",
+                    "--speed", "slow", "--seed", "1", "--response", "none", "--out", scene, "-q"], check=True)
+    run = subprocess.run([COLLIDE, "run", "--mesh", f"{scene}/mesh.inp", "--trans", f"{scene}/trans", "--objects", "256",
+                          "-q"], check=True, capture_output=True, text=True)
+    expected_pairs = len(run.stdout.splitlines())
+    check(expected_pairs > 0, "the quick scene has no collisions")
+
+    candidates = set()
+    for b in benchmarks:
+        name = b["name"]
+        for key in COUNTERS:
+            check(key in b, f"{name}: counter {key} missing")
+        if any(key not in b for key in COUNTERS):
+            continue
+        check(b["iterations"] > 0 and b["real_time"] > 0, f"{name}: no timed iterations")
+        check(b["colliding_pairs_all_frames"] == expected_pairs,
+              f"{name}: {b['colliding_pairs_all_frames']} colliding pairs, collide run says {expected_pairs}")
+        check(b["frames"] == 8 and b["objects"] == 256, f"{name}: wrong scene size")
+        check(b["broad_ms"] > 0 and b["narrow_ms"] >= 0, f"{name}: phase times missing")
+        candidates.add(b["candidate_pairs_all_frames"])
+    check(len(candidates) == 1, f"strategies disagree on candidate pairs: {candidates}")
+
+for f in failures:
+    print("FAIL:", f)
+print(f"bench quick: {0 if failures else 1} passed, {1 if failures else 0} failed")
+sys.exit(1 if failures else 0)
