@@ -48,11 +48,12 @@ std::optional<std::string> cpu_limit(const BenchCase& c) {
     if (c.config.broad == "linked-list" && n > 65536)
       return "linked-list's first frame stores every pair overlapping on one axis, O(N^5/3) at fixed density: "
              "tens of GB above 64K objects";
-    if (n > (1u << 20)) return "CPU broad phases take over 10 s a frame above 1M objects";
+    // A 1-D sweep at fixed density tests about N^(2/3) neighbours per object: O(N^5/3) in all.
+    if (n > (1u << 18)) return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
   }
   if (narrow.device == Device::Cpu) {
     if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
-    if (n > (1u << 20)) return "CPU narrow phases take over 10 s a frame above 1M objects";
+    if (n > (1u << 18)) return "CPU narrow phases take seconds a frame above 256K objects";
   }
   return std::nullopt;
 }
