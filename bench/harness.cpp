@@ -9,7 +9,10 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <regex>
+#include <nlohmann/json.hpp>
 
 #include "bench.hpp"
 #include "collide/error.hpp"
@@ -149,7 +152,6 @@ std::string run_bench(const BenchOptions& options) {
   const std::string out = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today() + ".json";
 
   std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + out, "--benchmark_out_format=json"};
-  if (!options.filter.empty()) args.push_back("--benchmark_filter=" + options.filter);
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   args.insert(args.end(), options.extra.begin(), options.extra.end());
   std::vector<char*> argv;
@@ -158,27 +160,45 @@ std::string run_bench(const BenchOptions& options) {
   benchmark::Initialize(&argc, argv.data());
   if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) throw UnsupportedError("unrecognized benchmark flags");
 
-  benchmark::AddCustomContext("suite", suite.name);
-  benchmark::AddCustomContext("suite_description", suite.description);
-  benchmark::AddCustomContext("gpu_name", context.gpu_name);
-  benchmark::AddCustomContext("gpu_sms", context.gpu_sms);
-  benchmark::AddCustomContext("gpu_driver", context.driver);
-  benchmark::AddCustomContext("cuda_runtime", context.cuda_runtime);
-  benchmark::AddCustomContext("cpu_model", context.cpu_model);
-  benchmark::AddCustomContext("build_type", context.build_type);
-  benchmark::AddCustomContext("commit", context.commit);
   std::string skipped;
   for (const auto& s : suite.skipped) skipped += (skipped.empty() ? "" : "\n") + s;
-  benchmark::AddCustomContext("skipped", skipped);
+  const std::vector<std::pair<std::string, std::string>> facts = {
+      {"suite", suite.name},         {"suite_description", suite.description}, {"gpu_name", context.gpu_name},
+      {"gpu_sms", context.gpu_sms},  {"gpu_driver", context.driver},           {"cuda_runtime", context.cuda_runtime},
+      {"cpu_model", context.cpu_model}, {"build_type", context.build_type},    {"commit", context.commit},
+      {"skipped", skipped}};
+  for (const auto& [key, value] : facts) benchmark::AddCustomContext(key, value);
+
+  if (suite.cases.empty()) {
+    // Google Benchmark writes nothing when nothing is registered; the suite's file still records
+    // the machine and why nothing ran, in the same layout.
+    nlohmann::json doc{{"context", {{"date", today()}}}, {"benchmarks", nlohmann::json::array()}};
+    for (const auto& [key, value] : facts) doc["context"][key] = value;
+    std::ofstream(out) << doc.dump(2) << "\n";
+    for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
+    return out;
+  }
+
+  // Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear error.
+  std::regex filter;
+  try {
+    filter = std::regex(options.filter.empty() ? ".*" : options.filter);
+  } catch (const std::regex_error& e) {
+    throw UnsupportedError("--filter '" + options.filter + "' is not a valid regular expression: " + e.what());
+  }
+  std::vector<BenchCase> cases;
+  for (const BenchCase& c : suite.cases)
+    if (std::regex_search(c.name(suite.name), filter)) cases.push_back(c);
+  if (cases.empty()) throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter + "'");
 
   auto cache = std::make_shared<SceneCache>();
-  for (const BenchCase& c : suite.cases) {
+  for (const BenchCase& c : cases) {
     auto* b = benchmark::RegisterBenchmark(c.name(suite.name).c_str(),
                                            [c, cache](benchmark::State& state) { run_case(state, c, *cache); });
     b->UseManualTime()->Unit(benchmark::kMicrosecond);
     if (c.iterations > 0) b->Iterations(c.iterations);
   }
-  ProgressReporter progress(suite.cases.size(), out);
+  ProgressReporter progress(cases.size(), out);
   benchmark::RunSpecifiedBenchmarks(&progress);
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();

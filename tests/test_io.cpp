@@ -53,7 +53,7 @@ const std::string kIdentity = "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
 
 TEST_F(Files, VCollideMeshesInAnyLayout) {
   const std::string one_line = write("a.inp", "2 0 0 0 1 0 0 0 1 0 0 0 1 1 0 1 0 1 1");
-  const std::string spread = write("b.inp", "2\n\n0\n0 0\n1 0 0 0 1 0\n\n\n0 0 1\t1 0 1\r\n0 1 1\n");
+  const std::string spread = write("b.inp", "+2\n\n0\n0 0\n1e0 0 0 0 +1 0\n\n\n0 0 1.\t1 0 1\r\n.0 1 1\n");
   const auto a = read_vcollide_meshes(one_line), b = read_vcollide_meshes(spread);
   ASSERT_EQ(a.size(), 1u);
   ASSERT_EQ(a[0].size(), 2u);

@@ -41,10 +41,11 @@ class Tokens {
 
   double number(const char* what) {
     const std::string_view token = next(what);
+    const std::string_view digits = unsigned_part(token);
     double value = 0;
-    const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
     if (ec == std::errc::result_out_of_range) fail(std::string(what) + " '" + std::string(token) + "' is out of range");
-    if (ec != std::errc() || end != token.data() + token.size())
+    if (ec != std::errc() || end != digits.data() + digits.size())
       fail("expected " + std::string(what) + ", got '" + std::string(token) + "'");
     if (!std::isfinite(value)) fail(std::string(what) + " is '" + std::string(token) + "', not a finite number");
     return value;
@@ -52,14 +53,20 @@ class Tokens {
 
   long long integer(const char* what) {
     const std::string_view token = next(what);
+    const std::string_view digits = unsigned_part(token);
     long long value = 0;
-    const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-    if (ec != std::errc() || end != token.data() + token.size())
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (ec != std::errc() || end != digits.data() + digits.size())
       fail("expected " + std::string(what) + " (an integer), got '" + std::string(token) + "'");
     return value;
   }
 
  private:
+  // from_chars takes no leading '+', which text written by printf-style tools may carry.
+  static std::string_view unsigned_part(std::string_view token) {
+    return token.size() > 1 && token[0] == '+' && token[1] != '-' ? token.substr(1) : token;
+  }
+
   void skip_space() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) {
       if (text_[pos_] == '\n') ++line_;
