@@ -93,11 +93,16 @@ add_library(collide_generators STATIC
 target_link_libraries(collide_generators PUBLIC collide_pipeline)
 
 # bench/: the harness (Google Benchmark), its suites and the machine context of every result.
+add_custom_target(collide_commit_header
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_BINARY_DIR}/generated/collide_commit.hpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/commit.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/collide_commit.hpp)
 add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp)
+add_dependencies(collide_bench collide_commit_header)
+target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
 target_compile_definitions(collide_bench PRIVATE
-  COLLIDE_BUILD_TYPE="${CMAKE_BUILD_TYPE}" COLLIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+  COLLIDE_BUILD_TYPE="${CMAKE_BUILD_TYPE}" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
 endif()

@@ -1,10 +1,10 @@
 // Machine and build facts for every result file: GPU, driver, CUDA runtime, CPU, build, commit.
 #include <cctype>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 
 #include "bench.hpp"
+#include "collide_commit.hpp"
 
 #if COLLIDE_HAVE_CUDA
 #include <cuda_runtime.h>
@@ -65,14 +65,7 @@ Context machine_context() {
       break;
     }
   c.build_type = COLLIDE_BUILD_TYPE;
-  if (const char* commit = std::getenv("COLLIDE_COMMIT")) {
-    c.commit = commit;
-  } else {
-    c.commit = command_output("git -C '" COLLIDE_SOURCE_DIR "' rev-parse HEAD 2>/dev/null");
-    if (!c.commit.empty() && !command_output("git -C '" COLLIDE_SOURCE_DIR "' status --porcelain -uno 2>/dev/null").empty())
-      c.commit += "+dirty";
-    if (c.commit.empty()) c.commit = "unknown";
-  }
+  c.commit = COLLIDE_COMMIT;  // the commit the binary was built from, recorded at build time
   return c;
 }
 
