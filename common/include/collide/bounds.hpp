@@ -1,5 +1,6 @@
 #pragma once
 // Per-object axis-aligned boxes for the broad phase.
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -30,8 +31,37 @@ struct MeshSphere {
 
 MeshSphere bounding_sphere(const Mesh& mesh);
 
-/// Computes each object's box for one frame. Boxes are padded by a few ulps of their coordinates so
-/// that rounding in the transform never shrinks a box below the vertices it must contain.
+/// Pads a box by a few ulps of its coordinates, so that rounding in the transform never shrinks it
+/// below the vertices it must contain.
+COLLIDE_HD_INLINE Aabb padded(Aabb box) {
+  const double magnitude = fmax(max_abs(box.lo), max_abs(box.hi));
+  const double pad = 4 * 0x1p-52 * magnitude;  // 4 double epsilons
+  box.lo = box.lo - Vec3<double>{pad, pad, pad};
+  box.hi = box.hi + Vec3<double>{pad, pad, pad};
+  return box;
+}
+
+/// V-Collide's cube: the largest singular value (`stretch`) bounds how far any vertex can land from
+/// the mapped centroid. Host and device compute it with the same code, so their boxes are identical.
+COLLIDE_HD_INLINE Aabb cube_box(const Affine<double>& pose, double stretch, const MeshSphere& sphere) {
+  const Vec3<double> c = pose.apply(sphere.center);
+  const double r = sphere.radius * stretch;
+  return padded({c - Vec3<double>{r, r, r}, c + Vec3<double>{r, r, r}});
+}
+
+/// The box of a mesh's vertices under a pose.
+COLLIDE_HD_INLINE Aabb tight_box(const Affine<double>& pose, const Triangle<double>* triangles, std::size_t count) {
+  Aabb box{pose.apply(triangles[0].v[0]), pose.apply(triangles[0].v[0])};
+  for (std::size_t t = 0; t < count; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3<double> w = pose.apply(triangles[t].v[k]);
+      box.lo = {fmin(box.lo.x, w.x), fmin(box.lo.y, w.y), fmin(box.lo.z, w.z)};
+      box.hi = {fmax(box.hi.x, w.x), fmax(box.hi.y, w.y), fmax(box.hi.z, w.z)};
+    }
+  return padded(box);
+}
+
+/// Computes each object's box for one frame on the host.
 class BoxBuilder {
  public:
   BoxBuilder(const SceneGeometry& geometry, BoundsKind kind);
