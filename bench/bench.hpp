@@ -12,7 +12,7 @@ namespace collide::bench {
 
 struct BenchCase {
   BrownianOptions scene;
-  PipelineConfig config;
+  PipelineConfig config;  ///< an empty narrow name times the broad phase alone
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
 };
@@ -22,6 +22,7 @@ struct Suite {
   double min_time = 0.5;  ///< seconds per benchmark
   std::vector<BenchCase> cases;
   std::vector<std::string> skipped;  ///< combinations not run, each with its reason
+  std::vector<uint32_t> sort_references;  ///< sizes at which a bare CUB radix sort is timed too
 };
 
 const std::vector<std::string>& suite_names();

@@ -17,6 +17,9 @@
 #include "bench.hpp"
 #include "collide/error.hpp"
 #include "pipeline/simulation.hpp"
+#if COLLIDE_HAVE_CUDA
+#include "strategies/gpu_strategies.hpp"
+#endif
 
 namespace collide::bench {
 namespace {
@@ -49,8 +52,46 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// The broad phase alone: candidates only, no narrow phase to hide its cost.
+void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
+  auto broad = find_broad(c.config.broad).make(c.config.options);
+  broad->prepare(replay.geometry);
+  const std::size_t frames = replay.frame_count();
+  std::vector<Pair> pairs;
+  double candidates_total = 0;
+  const auto setup_start = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < frames; ++f) {
+    broad->find_pairs(replay.frame(f), pairs);
+    candidates_total += double(pairs.size());
+  }
+  const double warmup_seconds = seconds_since(setup_start);
+  double candidates = 0, seconds = 0;
+  std::size_t step = frames;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    broad->find_pairs(replay.frame(pingpong(step++, frames)), pairs);
+    const double t = seconds_since(start);
+    state.SetIterationTime(t);
+    seconds += t;
+    candidates += double(pairs.size());
+  }
+  using benchmark::Counter;
+  const auto per_frame = Counter::kAvgIterations;
+  double triangles = 0;
+  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
+  state.counters["frames"] = double(frames);
+  state.counters["objects"] = double(replay.geometry.object_count());
+  state.counters["triangles"] = triangles;
+  state.counters["candidate_pairs"] = Counter(candidates, per_frame);
+  state.counters["broad_ms"] = Counter(1e3 * seconds, per_frame);
+  state.counters["candidate_pairs_all_frames"] = candidates_total;
+  state.counters["warmup_s"] = warmup_seconds;
+  state.counters["block_size"] = c.config.options.block_size;
+}
+
 void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const Replay& replay = cache.get(c.scene);
+  if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(replay.geometry, c.config);
   const std::size_t frames = replay.frame_count();
@@ -93,6 +134,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;
+  if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
 }
 
 // Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,
@@ -192,13 +234,27 @@ std::string run_bench(const BenchOptions& options) {
   if (cases.empty()) throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter + "'");
 
   auto cache = std::make_shared<SceneCache>();
+  std::size_t registered = cases.size();
   for (const BenchCase& c : cases) {
     auto* b = benchmark::RegisterBenchmark(c.name(suite.name).c_str(),
                                            [c, cache](benchmark::State& state) { run_case(state, c, *cache); });
     b->UseManualTime()->Unit(benchmark::kMicrosecond);
     if (c.iterations > 0) b->Iterations(c.iterations);
   }
-  ProgressReporter progress(cases.size(), out);
+#if COLLIDE_HAVE_CUDA
+  for (uint32_t n : suite.sort_references) {
+    const std::string name = suite.name + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
+    if (!std::regex_search(name, filter)) continue;
+    benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& state) {
+      CubSortReference sort(n);
+      sort.run();  // warm-up
+      for (auto _ : state) state.SetIterationTime(sort.run());
+      state.counters["objects"] = n;
+    })->UseManualTime()->Unit(benchmark::kMicrosecond);
+    ++registered;
+  }
+#endif
+  ProgressReporter progress(registered, out);
   benchmark::RunSpecifiedBenchmarks(&progress);
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();

@@ -42,7 +42,6 @@ std::size_t frames_for(std::size_t objects) { return objects >= (1u << 20) ? 3 :
 std::optional<std::string> cpu_limit(const BenchCase& c) {
   const std::size_t n = c.scene.objects, t = c.scene.triangles;
   const auto& broad = find_broad(c.config.broad);
-  const auto& narrow = find_narrow(c.config.narrow);
   if (broad.device == Device::Cpu) {
     if (c.config.broad == "brute-force" && n > 16384) return "brute force is O(N^2): over 1 s a frame above 16K objects";
     if (c.config.broad == "linked-list" && n > 65536)
@@ -51,7 +50,7 @@ std::optional<std::string> cpu_limit(const BenchCase& c) {
     // A 1-D sweep at fixed density tests about N^(2/3) neighbours per object: O(N^5/3) in all.
     if (n > (1u << 18)) return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
   }
-  if (narrow.device == Device::Cpu) {
+  if (!c.config.narrow.empty() && find_narrow(c.config.narrow).device == Device::Cpu) {
     if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
     if (n > (1u << 18)) return "CPU narrow phases take seconds a frame above 256K objects";
   }
@@ -59,6 +58,13 @@ std::optional<std::string> cpu_limit(const BenchCase& c) {
 }
 
 void add(Suite& suite, BenchCase c) {
+  std::string why_not;
+  const bool broad_here = device_available(find_broad(c.config.broad).device, &why_not);
+  const bool narrow_here = c.config.narrow.empty() || device_available(find_narrow(c.config.narrow).device, &why_not);
+  if (!broad_here || !narrow_here) {
+    suite.skipped.push_back(c.name(suite.name) + ": GPU strategy, and no GPU here (" + why_not + ")");
+    return;
+  }
   if (auto why = cpu_limit(c)) {
     suite.skipped.push_back(c.name(suite.name) + ": " + *why);
     return;
@@ -68,13 +74,13 @@ void add(Suite& suite, BenchCase c) {
 }
 
 Suite quick() {
-  Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {}};
+  Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {}, {}};
   for (const auto& config : every_pair()) add(s, {brownian(256, 24, Speed::Slow, 8), config});
   return s;
 }
 
 Suite seed() {
-  Suite s{"seed", "the seed's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}};
+  Suite s{"seed", "the seed's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}, {}};
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u})
       for (const auto& config : every_pair()) add(s, {brownian(n, t, Speed::Slow, 24), config});
@@ -82,25 +88,38 @@ Suite seed() {
 }
 
 Suite movement() {
-  Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart", 0.3, {}, {}};
+  Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart", 0.3, {}, {}, {}};
   for (Speed speed : {Speed::Slow, Speed::Fast})
     for (const auto& b : broad_strategies()) add(s, {brownian(4096, 24, speed, 24), pair_of(b.name, "obb-tree")});
   return s;
 }
 
 Suite blocksize() {
-  Suite s{"blocksize", "threads per block from 32 to 1024 for each GPU strategy", 0.3, {}, {}};
+  Suite s{"blocksize", "threads per block from 32 to 1024 for each GPU strategy (broad phase alone, 64K objects)", 0.3, {}, {}, {}};
   bool any = false;
-  for (const auto& b : broad_strategies()) any = any || b.device == Device::Gpu;
-  for (const auto& n : narrow_strategies()) any = any || n.device == Device::Gpu;
-  if (!any) s.skipped.push_back("blocksize: no GPU strategy is registered yet (they come with the GPU issues)");
+  for (const auto& b : broad_strategies())
+    if (b.device == Device::Gpu) {
+      any = true;
+      for (int block : {32, 64, 128, 256, 512, 1024}) {
+        PipelineConfig c = pair_of(b.name, "");
+        c.options.block_size = block;
+        add(s, {brownian(65536, 24, Speed::Slow, 12), c});
+      }
+    }
+  if (!any) s.skipped.push_back("blocksize: no GPU strategy in this build");
   return s;
 }
 
 Suite scaling() {
-  Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}};
+  Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}, {}};
   for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
-    for (const auto& b : broad_strategies()) add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "obb-tree")});
+    for (const auto& b : broad_strategies()) {
+      add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "obb-tree")});
+      // The broad phase alone too, where the narrow phase would hide it.
+      add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "")});
+    }
+  if (device_available(Device::Gpu))
+    for (uint32_t n = 1024; n <= (4u << 20); n *= 4) s.sort_references.push_back(n);
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u})
     for (const auto& n : narrow_strategies()) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("sort-sweep", n.name)});
   return s;
@@ -115,9 +134,13 @@ const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
 }  // namespace
 
 std::string BenchCase::name(const std::string& suite) const {
-  return suite + "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
-         "/T:" + std::to_string(scene.triangles) + "/broad:" + config.broad + "/narrow:" + config.narrow +
-         "/precision:" + std::string(to_string(config.options.precision));
+  std::string name = suite + "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
+                     "/T:" + std::to_string(scene.triangles) + "/broad:" + config.broad +
+                     "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
+                     "/precision:" + std::string(to_string(config.options.precision));
+  if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
+    name += "/block:" + std::to_string(config.options.block_size);
+  return name;
 }
 
 const std::vector<std::string>& suite_names() {

@@ -2,6 +2,10 @@
 
 #include "collide/error.hpp"
 #include "cpu_strategies.hpp"
+#if COLLIDE_HAVE_CUDA
+#include "collide/cuda_check.hpp"
+#include "gpu_strategies.hpp"
+#endif
 
 namespace collide {
 
@@ -11,6 +15,14 @@ const std::vector<BroadStrategy>& broad_strategies() {
        make_linked_list},
       {"brute-force", Device::Cpu, "every pair of boxes (the reference)", make_brute_force},
       {"sort-sweep", Device::Cpu, "sort box minima on the axis of largest spread each frame, sweep", make_sort_sweep},
+#if COLLIDE_HAVE_CUDA
+      {"gpu-brute", Device::Gpu, "every pair of boxes, tiled through shared memory (the device reference)", make_gpu_brute},
+      {"gpu-odd-even", Device::Gpu, "odd-even transposition passes repairing the previous frame's order, sweep",
+       make_gpu_odd_even},
+      {"gpu-merge-seed", Device::Gpu, "bottom-up merge sort, one thread per run pair (the seed's), sweep", make_gpu_merge_seed},
+      {"gpu-merge-path", Device::Gpu, "bottom-up merge sort with merge-path partitions, sweep", make_gpu_merge_path},
+      {"gpu-radix", Device::Gpu, "CUB radix sort of order-preserving integer keys, sweep", make_gpu_radix},
+#endif
   };
   return table;
 }
@@ -21,6 +33,18 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
       {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, make_all_triangles},
   };
   return table;
+}
+
+bool device_available(Device device, std::string* why) {
+  if (device == Device::Cpu) return true;
+#if COLLIDE_HAVE_CUDA
+  std::string reason;
+  if (cuda_device_available(reason)) return true;
+  if (why) *why = reason;
+#else
+  if (why) *why = "built without CUDA";
+#endif
+  return false;
 }
 
 namespace {

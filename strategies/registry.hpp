@@ -19,6 +19,9 @@ struct StrategyOptions {
   Precision precision = Precision::Double;
   TriTest triangle_test = TriTest::Sat;
   BoundsKind bounds = BoundsKind::Cube;
+  int block_size = 256;  ///< GPU strategies: threads per block of their main kernels (a policy)
+  int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
+  std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
 };
 
 struct BroadStrategy {
@@ -37,6 +40,8 @@ struct NarrowStrategy {
 };
 
 const std::vector<BroadStrategy>& broad_strategies();
+/// Whether a strategy of this device can run here (a GPU one needs a CUDA device); `why` says why not.
+bool device_available(Device device, std::string* why = nullptr);
 const std::vector<NarrowStrategy>& narrow_strategies();
 
 /// Looks a strategy up by name; throws UnsupportedError listing the known names when absent.

@@ -130,6 +130,7 @@ TEST(Motion, LinearMotionAndSpin) {
 TEST(SeedScenes, TwoSpheresMeetOnceInTheMiddleWithResponse) {
   for (const auto& b : broad_strategies())
     for (const auto& n : narrow_strategies()) {
+      if (!test::runs_here(b) || !test::runs_here(n)) continue;
       const SimulationResult sim = simulate(make_two_spheres(), test::config(b.name, n.name));
       EXPECT_EQ(frames_with_contact(sim.run), (std::vector<std::size_t>{46})) << b.name << " x " << n.name;
       EXPECT_EQ(sim.run.frames[46], (std::vector<Pair>{{0, 1}}));

@@ -32,9 +32,12 @@ void expect_same_candidates(const Replay& replay, BoundsKind bounds) {
   auto reference = find_broad(kReferenceBroad).make(options);
   reference->prepare(replay.geometry);
   std::vector<std::unique_ptr<BroadPhase>> others;
+  std::vector<std::string> names;
   for (const auto& s : broad_strategies()) {
+    if (!test::runs_here(s)) continue;
     others.push_back(s.make(options));
     others.back()->prepare(replay.geometry);
+    names.push_back(s.name);
   }
   std::vector<Pair> expected, got;
   std::size_t total = 0;
@@ -44,11 +47,11 @@ void expect_same_candidates(const Replay& replay, BoundsKind bounds) {
     total += expected.size();
     for (std::size_t k = 0; k < others.size(); ++k) {
       others[k]->find_pairs(replay.frame(f), got);
-      for (const Pair& p : got) ASSERT_LT(p.i, p.j) << broad_strategies()[k].name << " emitted a non-canonical pair";
+      for (const Pair& p : got) ASSERT_LT(p.i, p.j) << names[k] << " emitted a non-canonical pair";
       got = sorted(got);
       ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end())
-          << broad_strategies()[k].name << " emitted a pair twice in frame " << f;
-      ASSERT_EQ(got, expected) << broad_strategies()[k].name << " frame " << f;
+          << names[k] << " emitted a pair twice in frame " << f;
+      ASSERT_EQ(got, expected) << names[k] << " frame " << f;
     }
   }
   EXPECT_GT(total, replay.frame_count()) << "the scene must produce candidates";
@@ -82,6 +85,7 @@ TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {
                                                 {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
   }
   for (const auto& s : broad_strategies()) {
+    if (!test::runs_here(s)) continue;
     StrategyOptions options;
     options.bounds = BoundsKind::Tight;
     auto broad = s.make(options);
@@ -179,6 +183,7 @@ TEST(Pipeline, ShearedPosesAreRejectedOrHandledExactly) {
                         triangles_intersect_sat(replay.poses[0].affine.apply(ta), replay.poses[1].affine.apply(tb));
     EXPECT_EQ(world_contact, x < 3.5);
     for (const auto& b : broad_strategies()) {
+      if (!test::runs_here(b)) continue;
       const RunResult run = run_replay(replay, config(b.name, "all-triangles"));
       EXPECT_EQ(!run.frames[0].empty(), world_contact) << b.name << " x=" << x;
     }
@@ -202,6 +207,7 @@ TEST(Pipeline, NestedObjectsDoNotCollide) {
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {4.5, 0, 0})};
   for (const auto& b : broad_strategies())
     for (const auto& n : narrow_strategies()) {
+      if (!test::runs_here(b) || !test::runs_here(n)) continue;
       const RunResult run = run_replay(replay, config(b.name, n.name));
       EXPECT_TRUE(run.frames[0].empty()) << b.name << " x " << n.name << ": nested";
       EXPECT_EQ(run.frames[1], (std::vector<Pair>{{0, 1}})) << b.name << " x " << n.name << ": poking out";

@@ -20,6 +20,12 @@ inline uint64_t test_seed() {
 
 #define COLLIDE_SEED_TRACE(seed) SCOPED_TRACE("replay with COLLIDE_TEST_SEED=" + std::to_string(seed))
 
+/// Strategies that can run here: GPU ones only with a CUDA device (their own tests report skipped).
+template <class Strategy>
+bool runs_here(const Strategy& s) {
+  return device_available(s.device);
+}
+
 inline PipelineConfig config(const std::string& broad, const std::string& narrow, Precision p = Precision::Double,
                              TriTest t = TriTest::Sat, BoundsKind b = BoundsKind::Cube) {
   PipelineConfig c;

@@ -17,7 +17,7 @@ struct Pair {
   friend auto operator<=>(const Pair&, const Pair&) = default;
 };
 
-inline Pair canonical_pair(uint32_t a, uint32_t b) { return a < b ? Pair{a, b} : Pair{b, a}; }
+COLLIDE_HD_INLINE Pair canonical_pair(uint32_t a, uint32_t b) { return a < b ? Pair{a, b} : Pair{b, a}; }
 
 /// An object's placement for one frame: p_world = affine.apply(p_model).
 struct Pose {

@@ -1,0 +1,91 @@
+#pragma once
+// Grow-only device and pinned host buffers. Unlike thrust's vectors they never initialize or copy
+// on growth: each frame overwrites them, and a resize must not cost a kernel launch.
+#include <cstddef>
+#include <utility>
+
+#include "collide/cuda_check.hpp"
+
+namespace collide::gpu {
+
+template <class T>
+class DeviceBuffer {
+ public:
+  DeviceBuffer() = default;
+  explicit DeviceBuffer(std::size_t n) { reserve(n); }
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  DeviceBuffer(DeviceBuffer&& o) noexcept { swap(o); }
+  DeviceBuffer& operator=(DeviceBuffer&& o) noexcept {
+    swap(o);
+    return *this;
+  }
+  ~DeviceBuffer() { cudaFree(data_); }
+
+  /// Makes room for n elements; the contents are not kept when it grows.
+  void reserve(std::size_t n) {
+    if (n <= capacity_) return;
+    cudaFree(data_);
+    data_ = nullptr;
+    capacity_ = 0;
+    COLLIDE_CUDA_CHECK(cudaMalloc(&data_, n * sizeof(T)));
+    capacity_ = n;
+  }
+  void upload(const T* host, std::size_t n, cudaStream_t stream) {
+    reserve(n);
+    if (n) COLLIDE_CUDA_CHECK(cudaMemcpyAsync(data_, host, n * sizeof(T), cudaMemcpyHostToDevice, stream));
+  }
+  T* data() const { return data_; }
+  std::size_t capacity() const { return capacity_; }
+  void swap(DeviceBuffer& o) noexcept {
+    std::swap(data_, o.data_);
+    std::swap(capacity_, o.capacity_);
+  }
+
+ private:
+  T* data_ = nullptr;
+  std::size_t capacity_ = 0;
+};
+
+/// Page-locked host memory: transfers from it are asynchronous and run at full bus speed.
+template <class T>
+class PinnedBuffer {
+ public:
+  PinnedBuffer() = default;
+  PinnedBuffer(const PinnedBuffer&) = delete;
+  PinnedBuffer& operator=(const PinnedBuffer&) = delete;
+  ~PinnedBuffer() { cudaFreeHost(data_); }
+  void reserve(std::size_t n) {
+    if (n <= capacity_) return;
+    cudaFreeHost(data_);
+    data_ = nullptr;
+    capacity_ = 0;
+    COLLIDE_CUDA_CHECK(cudaMallocHost(&data_, n * sizeof(T)));
+    capacity_ = n;
+  }
+  T* data() const { return data_; }
+  T& operator[](std::size_t k) const { return data_[k]; }
+
+ private:
+  T* data_ = nullptr;
+  std::size_t capacity_ = 0;
+};
+
+/// An owned stream; each strategy queues its frame on its own.
+class Stream {
+ public:
+  Stream() { COLLIDE_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking)); }
+  Stream(const Stream&) = delete;
+  Stream& operator=(const Stream&) = delete;
+  ~Stream() { cudaStreamDestroy(stream_); }
+  operator cudaStream_t() const { return stream_; }
+  void synchronize() const { COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_)); }
+
+ private:
+  cudaStream_t stream_ = nullptr;
+};
+
+/// Kernel launches are checked right after they are queued.
+#define COLLIDE_CUDA_CHECK_LAUNCH() COLLIDE_CUDA_CHECK(cudaGetLastError())
+
+}  // namespace collide::gpu

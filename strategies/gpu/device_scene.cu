@@ -1,0 +1,64 @@
+#include <vector>
+
+#include "device_scene.cuh"
+
+namespace collide::gpu {
+namespace {
+
+__global__ void cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n,
+                           Aabb* boxes) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) boxes[i] = cube_box(poses[i].affine, poses[i].stretch, spheres[object_mesh[i]]);
+}
+
+__global__ void tight_boxes(const DevicePose* poses, const uint32_t* object_mesh, const Triangle<double>* triangles,
+                            const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) {
+    const uint32_t m = object_mesh[i];
+    boxes[i] = tight_box(poses[i].affine, triangles + mesh_first[m], mesh_count[m]);
+  }
+}
+
+}  // namespace
+
+DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
+    : kind_(kind), objects_(uint32_t(geometry.object_count())) {
+  std::vector<MeshSphere> spheres;
+  std::vector<Triangle<double>> triangles;
+  std::vector<uint32_t> first, count;
+  for (const Mesh& mesh : geometry.meshes) {
+    spheres.push_back(bounding_sphere(mesh));
+    first.push_back(uint32_t(triangles.size()));
+    count.push_back(uint32_t(mesh.size()));
+    if (kind == BoundsKind::Tight) triangles.insert(triangles.end(), mesh.begin(), mesh.end());
+  }
+  // Uploaded once, synchronously: set-up is not part of any frame.
+  object_mesh_.upload(geometry.object_mesh.data(), objects_, nullptr);
+  spheres_.upload(spheres.data(), spheres.size(), nullptr);
+  mesh_first_.upload(first.data(), first.size(), nullptr);
+  mesh_count_.upload(count.data(), count.size(), nullptr);
+  if (kind == BoundsKind::Tight) triangles_.upload(triangles.data(), triangles.size(), nullptr);
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+  staged_.reserve(objects_);
+  poses_.reserve(objects_);
+  boxes_.reserve(objects_);
+}
+
+void DeviceScene::update(std::span<const Pose> poses, cudaStream_t stream, int block_size) {
+  // The previous frame's upload has finished: every frame ends with a synchronization.
+  for (uint32_t i = 0; i < objects_; ++i) staged_[i] = {poses[i].affine, poses[i].stretch};
+  poses_.upload(staged_.data(), objects_, stream);
+  const uint32_t blocks = (objects_ + block_size - 1) / block_size;
+  if (objects_ == 0) return;
+  if (kind_ == BoundsKind::Cube) {
+    cube_boxes<<<blocks, block_size, 0, stream>>>(poses_.data(), object_mesh_.data(), spheres_.data(), objects_,
+                                                  boxes_.data());
+  } else {
+    tight_boxes<<<blocks, block_size, 0, stream>>>(poses_.data(), object_mesh_.data(), triangles_.data(),
+                                                   mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data());
+  }
+  COLLIDE_CUDA_CHECK_LAUNCH();
+}
+
+}  // namespace collide::gpu

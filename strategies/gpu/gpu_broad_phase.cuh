@@ -1,0 +1,75 @@
+#pragma once
+// The GPU side of the broad phase. Each frame: poses up, boxes on the device (DeviceScene), an
+// optional ordering step (a sort), then kernels that push every overlapping pair into a sink; the
+// pairs come back once per frame through pinned memory.
+#include <optional>
+
+#include "collide/error.hpp"
+#include "device_scene.cuh"
+#include "pair_output.cuh"
+#include "strategies/broad_phase.hpp"
+#include "strategies/registry.hpp"
+
+namespace collide::gpu {
+
+class GpuBroadPhase : public BroadPhase {
+ public:
+  explicit GpuBroadPhase(const StrategyOptions& options) : options_(options), output_(options.pair_capacity) {
+    if (options.block_size < 32 || options.block_size > 1024 || options.block_size % 32)
+      throw UnsupportedError("block size must be a multiple of 32 from 32 to 1024, not " + std::to_string(options.block_size));
+  }
+  void prepare(const SceneGeometry& geometry) final {
+    scene_.emplace(geometry, options_.bounds);
+    restart(scene_->objects());
+  }
+  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
+    scene_->update(poses, stream_, options_.block_size);
+    order(scene_->boxes(), scene_->objects());
+    output_.collect([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, out);
+  }
+ protected:
+  virtual void restart(uint32_t objects) = 0;
+  /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
+  virtual void order(const Aabb* boxes, uint32_t n) = 0;
+  /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
+  virtual void emit(const Aabb* boxes, uint32_t n, PairSink sink) = 0;
+
+  StrategyOptions options_;
+  Stream stream_;
+  std::optional<DeviceScene> scene_;
+  PairOutput output_;
+};
+
+/// Sorting strategies share the rest: the sweep axis, the keys, and the sweep over sorted keys.
+/// Keys are the boxes' minima on the axis rounded down to float, as order-preserving integers;
+/// rounding down keeps the sweep exact, since a key never exceeds the minimum it stands for.
+class SortedSweep : public GpuBroadPhase {
+ public:
+  using GpuBroadPhase::GpuBroadPhase;
+
+ protected:
+  void restart(uint32_t objects) override;
+  void order(const Aabb* boxes, uint32_t n) final;
+  void emit(const Aabb* boxes, uint32_t n, PairSink sink) final;
+  /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along *axis_.
+  virtual void sort(const Aabb* boxes, uint32_t n) = 0;
+
+  /// keys_[i], ids_[i] = key of box i, i (in object order).
+  void keys_in_object_order(const Aabb* boxes, uint32_t n);
+  /// keys_[k] = key of box ids_[k] (in the order ids_ holds from the previous frame).
+  void keys_in_previous_order(const Aabb* boxes, uint32_t n);
+  /// Sorts keys_ and ids_ with CUB's radix sort.
+  void radix_sort(uint32_t n);
+
+  DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
+  DeviceBuffer<int> axis_;
+  DeviceBuffer<double> moments_;
+  DeviceBuffer<unsigned char> sort_temp_;
+};
+
+inline void require_device(const char* strategy) {
+  std::string why;
+  if (!cuda_device_available(why)) throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
+}
+
+}  // namespace collide::gpu

@@ -1,0 +1,131 @@
+#include <cub/block/block_reduce.cuh>
+#include <cub/device/device_radix_sort.cuh>
+
+#include "collide/error.hpp"
+#include "gpu_broad_phase.cuh"
+#include "sweep_keys.cuh"
+
+namespace collide::gpu {
+namespace {
+
+constexpr int kMomentBlock = 256;
+
+// Sums of the box centres and of their squares per axis, for the axis of largest spread.
+__global__ void centre_moments(const Aabb* boxes, uint32_t n, double* moments) {
+  double local[6] = {0, 0, 0, 0, 0, 0};
+  for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x)
+    for (int k = 0; k < 3; ++k) {
+      const double c = 0.5 * (boxes[i].lo[k] + boxes[i].hi[k]);
+      local[k] += c;
+      local[3 + k] += c * c;
+    }
+  using Reduce = cub::BlockReduce<double, kMomentBlock>;
+  __shared__ typename Reduce::TempStorage temp;
+  for (int k = 0; k < 6; ++k) {
+    const double sum = Reduce(temp).Sum(local[k]);
+    __syncthreads();  // the temp storage is reused by the next reduction
+    if (threadIdx.x == 0) atomicAdd(&moments[k], sum);
+  }
+}
+
+__global__ void pick_axis(const double* moments, uint32_t n, int fixed, int* axis) {
+  if (fixed >= 0) {
+    *axis = fixed;
+    return;
+  }
+  int best = 0;
+  double best_variance = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double mean = moments[k] / n, variance = moments[3 + k] / n - mean * mean;
+    if (variance > best_variance) {
+      best_variance = variance;
+      best = k;
+    }
+  }
+  *axis = best;
+}
+
+__global__ void object_order_keys(const Aabb* boxes, uint32_t n, const int* axis, uint32_t* keys, uint32_t* ids) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) {
+    keys[i] = sweep_key(boxes[i].lo[*axis]);
+    ids[i] = i;
+  }
+}
+
+__global__ void previous_order_keys(const Aabb* boxes, uint32_t n, const int* axis, const uint32_t* ids, uint32_t* keys) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) keys[k] = sweep_key(boxes[ids[k]].lo[*axis]);
+}
+
+// One thread per sorted position scans forward while the next minimum is not beyond its maximum,
+// with the full 3-D test; each pair is found once, by its earlier member in the sorted order.
+__global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n, const int* axis,
+                      PairSink sink) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= n) return;
+  const uint32_t a = ids[k];
+  const Aabb box = boxes[a];
+  const double hi = box.hi[*axis];
+  for (uint32_t m = k + 1; m < n && double(key_value(keys[m])) <= hi; ++m) {
+    const uint32_t b = ids[m];
+    if (overlaps(box, boxes[b])) sink.push(canonical_pair(a, b));
+  }
+}
+
+}  // namespace
+
+void SortedSweep::restart(uint32_t objects) {
+  keys_.reserve(objects);
+  ids_.reserve(objects);
+  keys_alt_.reserve(objects);
+  ids_alt_.reserve(objects);
+  axis_.reserve(1);
+  moments_.reserve(6);
+  if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+}
+
+void SortedSweep::order(const Aabb* boxes, uint32_t n) {
+  if (n == 0) return;
+  if (options_.sweep_axis < 0) {
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(moments_.data(), 0, 6 * sizeof(double), stream_));
+    const uint32_t blocks = std::min<uint32_t>((n + kMomentBlock - 1) / kMomentBlock, 1024);
+    centre_moments<<<blocks, kMomentBlock, 0, stream_>>>(boxes, n, moments_.data());
+    COLLIDE_CUDA_CHECK_LAUNCH();
+  }
+  pick_axis<<<1, 1, 0, stream_>>>(moments_.data(), n, options_.sweep_axis, axis_.data());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+  sort(boxes, n);
+}
+
+void SortedSweep::emit(const Aabb* boxes, uint32_t n, PairSink sink) {
+  if (n == 0) return;
+  const int block = options_.block_size;
+  sweep<<<(n + block - 1) / block, block, 0, stream_>>>(keys_.data(), ids_.data(), boxes, n, axis_.data(), sink);
+  COLLIDE_CUDA_CHECK_LAUNCH();
+}
+
+void SortedSweep::keys_in_object_order(const Aabb* boxes, uint32_t n) {
+  const int block = options_.block_size;
+  object_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, axis_.data(), keys_.data(), ids_.data());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+}
+
+void SortedSweep::keys_in_previous_order(const Aabb* boxes, uint32_t n) {
+  const int block = options_.block_size;
+  previous_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, axis_.data(), ids_.data(), keys_.data());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+}
+
+void SortedSweep::radix_sort(uint32_t n) {
+  std::size_t temp_bytes = 0;
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, temp_bytes, keys_.data(), keys_alt_.data(), ids_.data(),
+                                                     ids_alt_.data(), n, 0, 32, stream_));
+  sort_temp_.reserve(temp_bytes);
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), temp_bytes, keys_.data(), keys_alt_.data(),
+                                                     ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
+  keys_.swap(keys_alt_);
+  ids_.swap(ids_alt_);
+}
+
+}  // namespace collide::gpu

@@ -1,0 +1,152 @@
+// GPU broad phases against the CPU's brute force: the same candidates, canonical and once, frame
+// after frame, under every policy (block size, sweep axis, a pair buffer that must grow), and the
+// full pipeline with them equal to the reference. Without a GPU every test reports skipped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "collide/error.hpp"
+#include "collide/pose.hpp"
+#include "strategies/registry.hpp"
+#include "generators/scenes.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::record;
+
+std::vector<const BroadStrategy*> gpu_broad() {
+  std::vector<const BroadStrategy*> out;
+  for (const auto& s : broad_strategies())
+    if (s.device == Device::Gpu) out.push_back(&s);
+  return out;
+}
+
+#define SKIP_WITHOUT_GPU_STRATEGIES()                                            \
+  do {                                                                           \
+    std::string why;                                                             \
+    if (gpu_broad().empty()) GTEST_SKIP() << "no GPU strategy in this build";   \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+  } while (0)
+
+std::vector<Pair> sorted(std::vector<Pair> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// Every frame in order through `strategy` and through CPU brute force with the same options.
+void expect_brute_force_candidates(const Replay& replay, const BroadStrategy& strategy, const StrategyOptions& options,
+                                   const std::string& what) {
+  auto reference = find_broad(kReferenceBroad).make(options);
+  auto gpu = strategy.make(options);
+  reference->prepare(replay.geometry);
+  gpu->prepare(replay.geometry);
+  std::vector<Pair> expected, got;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    reference->find_pairs(replay.frame(f), expected);
+    gpu->find_pairs(replay.frame(f), got);
+    for (const Pair& p : got) ASSERT_LT(p.i, p.j) << strategy.name << " " << what;
+    got = sorted(got);
+    ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end()) << strategy.name << " " << what << ": a pair twice";
+    ASSERT_EQ(got, sorted(expected)) << strategy.name << " " << what << " frame " << f;
+  }
+}
+
+TEST(GpuBroad, SameCandidatesAsBruteForceSlowAndFast) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription slow = test::random_scene(seed, 600, 10, 1.5);
+  SceneDescription fast = slow;
+  fast.motion = MotionModel::Brownian;
+  fast.brownian_sigma = 3.0;  // objects pass each other every frame: odd-even must do real work
+  const Replay slow_run = record(slow), fast_run = record(fast);
+  for (const BroadStrategy* s : gpu_broad())
+    for (BoundsKind bounds : {BoundsKind::Cube, BoundsKind::Tight}) {
+      StrategyOptions options;
+      options.bounds = bounds;
+      expect_brute_force_candidates(slow_run, *s, options, "slow");
+      expect_brute_force_candidates(fast_run, *s, options, "fast");
+    }
+}
+
+TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 1500, 4, 2.0));
+  for (const BroadStrategy* s : gpu_broad()) {
+    for (int block : {32, 64, 128, 256, 512, 1024}) {
+      StrategyOptions options;
+      options.block_size = block;
+      expect_brute_force_candidates(replay, *s, options, "block " + std::to_string(block));
+    }
+    for (int axis : {-1, 0, 1, 2}) {
+      StrategyOptions options;
+      options.sweep_axis = axis;
+      expect_brute_force_candidates(replay, *s, options, "axis " + std::to_string(axis));
+    }
+    // A pair buffer of one pair must grow, never drop.
+    StrategyOptions tiny;
+    tiny.pair_capacity = 1;
+    expect_brute_force_candidates(replay, *s, tiny, "pair capacity 1");
+  }
+}
+
+TEST(GpuBroad, LargeScenesSortCorrectly) {
+  // Enough objects for many merge levels and several radix passes' worth of blocks.
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  BrownianOptions o;
+  o.objects = 70000;
+  o.triangles = 8;
+  o.frames = 3;
+  o.seed = test::test_seed();
+  COLLIDE_SEED_TRACE(o.seed);
+  const Replay replay = record_motion(make_brownian(o));
+  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, "70K objects");
+}
+
+TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  Replay replay;
+  replay.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 1.0}}, "test", "")};
+  for (int k = 0; k < 27; ++k) {
+    replay.geometry.object_mesh.push_back(0);
+    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
+  }
+  StrategyOptions tight;
+  tight.bounds = BoundsKind::Tight;
+  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, tight, "touching lattice");
+  // One object and two objects: the smallest sorts and sweeps.
+  for (std::size_t n : {1u, 2u}) {
+    Replay small;
+    small.geometry.meshes = replay.geometry.meshes;
+    small.geometry.object_mesh.assign(n, 0);
+    small.poses.assign(replay.poses.begin(), replay.poses.begin() + n);
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(small, *s, tight, std::to_string(n) + " objects");
+  }
+}
+
+TEST(GpuBroad, FullPipelineEqualsTheReference) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 6));
+  const RunResult reference = run_replay(replay, test::reference_config());
+  for (const BroadStrategy* s : gpu_broad())
+    for (const auto& n : narrow_strategies()) {
+      if (!test::runs_here(n)) continue;
+      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
+    }
+}
+
+TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  StrategyOptions options;
+  options.block_size = 100;
+  for (const BroadStrategy* s : gpu_broad()) EXPECT_THROW(s->make(options), UnsupportedError) << s->name;
+}
+
+}  // namespace
+}  // namespace collide
