@@ -35,10 +35,11 @@ std::vector<Pair> sorted(std::vector<Pair> v) {
   return v;
 }
 
-// Every frame in order through `strategy` and through CPU brute force with the same options.
+// Every frame in order through `strategy` and through a CPU strategy (brute force unless the scene
+// is too large for it; the CPU strategies are checked against brute force in their own tests).
 void expect_brute_force_candidates(const Replay& replay, const BroadStrategy& strategy, const StrategyOptions& options,
-                                   const std::string& what) {
-  auto reference = find_broad(kReferenceBroad).make(options);
+                                   const std::string& what, const std::string& cpu = kReferenceBroad) {
+  auto reference = find_broad(cpu).make(options);
   auto gpu = strategy.make(options);
   reference->prepare(replay.geometry);
   gpu->prepare(replay.geometry);
@@ -104,7 +105,7 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
   o.seed = test::test_seed();
   COLLIDE_SEED_TRACE(o.seed);
   const Replay replay = record_motion(make_brownian(o));
-  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, "70K objects");
+  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
 }
 
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
