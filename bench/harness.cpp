@@ -52,6 +52,15 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+void scene_counters(benchmark::State& state, const Replay& replay) {
+  double triangles = 0;
+  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
+  state.counters["frames"] = double(replay.frame_count());
+  state.counters["objects"] = double(replay.geometry.object_count());
+  state.counters["triangles"] = triangles;
+  state.counters["triangles_per_object"] = triangles / double(replay.geometry.object_count());
+}
+
 // The broad phase alone: candidates only, no narrow phase to hide its cost.
 void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
   auto broad = find_broad(c.config.broad).make(c.config.options);
@@ -77,11 +86,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   }
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
-  double triangles = 0;
-  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
-  state.counters["frames"] = double(frames);
-  state.counters["objects"] = double(replay.geometry.object_count());
-  state.counters["triangles"] = triangles;
+  scene_counters(state, replay);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * seconds, per_frame);
   state.counters["candidate_pairs_all_frames"] = candidates_total;
@@ -118,12 +123,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const NarrowCounters after = pipeline.counters();
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
-  double triangles = 0;
-  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
-  state.counters["frames"] = double(frames);
-  state.counters["objects"] = double(replay.geometry.object_count());
-  state.counters["triangles"] = triangles;
-  state.counters["triangles_per_object"] = triangles / double(replay.geometry.object_count());
+  scene_counters(state, replay);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["colliding_pairs"] = Counter(colliding, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);

@@ -17,17 +17,7 @@ class GpuMergePath final : public gpu::SortedSweep {
  protected:
   void sort(const Aabb* boxes, uint32_t n) override {
     keys_in_object_order(boxes, n);
-    const int block = options_.block_size;
-    for (uint32_t width = 1; width < n; width *= 2) {
-      const uint64_t pair_span = 2ull * width, pairs = (uint64_t(n) + pair_span - 1) / pair_span;
-      const uint64_t threads = pairs * ((pair_span + kOutputsPerThread - 1) / kOutputsPerThread);
-      const auto blocks = uint32_t((threads + block - 1) / block);
-      gpu::merge_level<<<blocks, block, 0, stream_>>>(keys_.data(), ids_.data(), n, width, kOutputsPerThread,
-                                                      keys_alt_.data(), ids_alt_.data());
-      COLLIDE_CUDA_CHECK_LAUNCH();
-      keys_.swap(keys_alt_);
-      ids_.swap(ids_alt_);
-    }
+    gpu::merge_sort(keys_, ids_, keys_alt_, ids_alt_, n, kOutputsPerThread, options_.block_size, stream_);
   }
 };
 

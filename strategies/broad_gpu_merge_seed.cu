@@ -15,15 +15,7 @@ class GpuMergeSeed final : public gpu::SortedSweep {
  protected:
   void sort(const Aabb* boxes, uint32_t n) override {
     keys_in_object_order(boxes, n);
-    const int block = options_.block_size;
-    for (uint32_t width = 1; width < n; width *= 2) {
-      const uint64_t pairs = (uint64_t(n) + 2ull * width - 1) / (2ull * width);
-      const auto blocks = uint32_t((pairs + block - 1) / block);
-      gpu::merge_level<<<blocks, block, 0, stream_>>>(keys_.data(), ids_.data(), n, width, 0, keys_alt_.data(), ids_alt_.data());
-      COLLIDE_CUDA_CHECK_LAUNCH();
-      keys_.swap(keys_alt_);
-      ids_.swap(ids_alt_);
-    }
+    gpu::merge_sort(keys_, ids_, keys_alt_, ids_alt_, n, 0, options_.block_size, stream_);
   }
 };
 
