@@ -1,11 +1,10 @@
-// collide: the command-line program. Subcommands: run, simulate, generate, list, demo.
+// collide: the command-line program. Subcommands: run, simulate, generate, list, demo, bench.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <nlohmann/json.hpp>
 
 #include "bench/bench.hpp"
