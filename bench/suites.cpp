@@ -58,6 +58,10 @@ std::optional<std::string> cpu_limit(const BenchCase& c) {
 }
 
 void add(Suite& suite, BenchCase c) {
+  // Sweeps of a suite may cross (N = 1024, T = 24 is on both axes of scaling): each case runs once.
+  const std::string name = c.name(suite.name);
+  for (const BenchCase& existing : suite.cases)
+    if (existing.name(suite.name) == name) return;
   std::string why_not;
   const bool broad_here = device_available(find_broad(c.config.broad).device, &why_not);
   const bool narrow_here = c.config.narrow.empty() || device_available(find_narrow(c.config.narrow).device, &why_not);

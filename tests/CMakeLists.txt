@@ -10,8 +10,9 @@ add_executable(collide_tests
   test_io.cpp
   test_strategies.cpp
   test_simulation.cpp
-  test_gpu_broad.cpp)
-target_link_libraries(collide_tests PRIVATE collide_generators GTest::gtest_main)
+  test_gpu_broad.cpp
+  test_bench.cpp)
+target_link_libraries(collide_tests PRIVATE collide_bench GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE
   COLLIDE_SHARED_DATA="${COLLIDE_SHARED_DATA}"
   COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
