@@ -52,13 +52,15 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-void scene_counters(benchmark::State& state, const Replay& replay) {
+// Counters every benchmark carries: the scene's size, and the block size where a GPU strategy has one.
+void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
   double triangles = 0;
   for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
   state.counters["frames"] = double(replay.frame_count());
   state.counters["objects"] = double(replay.geometry.object_count());
   state.counters["triangles"] = triangles;
   state.counters["triangles_per_object"] = triangles / double(replay.geometry.object_count());
+  if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
 }
 
 // The broad phase alone: candidates only, no narrow phase to hide its cost.
@@ -86,12 +88,11 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   }
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
-  scene_counters(state, replay);
+  scene_counters(state, replay, c);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * seconds, per_frame);
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["warmup_s"] = warmup_seconds;
-  state.counters["block_size"] = c.config.options.block_size;
 }
 
 void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
@@ -123,18 +124,18 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const NarrowCounters after = pipeline.counters();
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
-  scene_counters(state, replay);
+  scene_counters(state, replay, c);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["colliding_pairs"] = Counter(colliding, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);
   state.counters["narrow_ms"] = Counter(1e3 * narrow, per_frame);
-  state.counters["transfer_ms"] = Counter(0, per_frame);  // CPU strategies move nothing
+  // Not yet measured apart: a GPU broad phase's copies are inside its broad time.
+  state.counters["transfer_ms"] = Counter(0, per_frame);
   state.counters["triangle_tests"] = Counter(double(after.triangle_tests - before.triangle_tests), per_frame);
   state.counters["box_tests"] = Counter(double(after.box_tests - before.box_tests), per_frame);
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;
-  if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
 }
 
 // Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,

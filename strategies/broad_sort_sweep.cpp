@@ -8,7 +8,6 @@
 namespace collide {
 namespace {
 
-// The axis along which the box centers spread most separates the most pairs early.
 int axis_of_largest_variance(std::span<const Aabb> boxes) {
   double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
   for (const Aabb& b : boxes)
@@ -17,17 +16,7 @@ int axis_of_largest_variance(std::span<const Aabb> boxes) {
       sum[k] += c;
       sum2[k] += c * c;
     }
-  const double n = double(std::max<std::size_t>(boxes.size(), 1));
-  int best = 0;
-  double best_variance = -1;
-  for (int k = 0; k < 3; ++k) {
-    const double variance = sum2[k] / n - (sum[k] / n) * (sum[k] / n);
-    if (variance > best_variance) {
-      best_variance = variance;
-      best = k;
-    }
-  }
-  return best;
+  return axis_of_largest_spread(sum, sum2, double(std::max<std::size_t>(boxes.size(), 1)));
 }
 
 class SortSweep final : public BoxBroadPhase {

@@ -29,20 +29,7 @@ __global__ void centre_moments(const Aabb* boxes, uint32_t n, double* moments) {
 }
 
 __global__ void pick_axis(const double* moments, uint32_t n, int fixed, int* axis) {
-  if (fixed >= 0) {
-    *axis = fixed;
-    return;
-  }
-  int best = 0;
-  double best_variance = -1;
-  for (int k = 0; k < 3; ++k) {
-    const double mean = moments[k] / n, variance = moments[3 + k] / n - mean * mean;
-    if (variance > best_variance) {
-      best_variance = variance;
-      best = k;
-    }
-  }
-  *axis = best;
+  *axis = fixed >= 0 ? fixed : axis_of_largest_spread(moments, moments + 3, double(n));
 }
 
 __global__ void object_order_keys(const Aabb* boxes, uint32_t n, const int* axis, uint32_t* keys, uint32_t* ids) {

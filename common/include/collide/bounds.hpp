@@ -18,6 +18,21 @@ COLLIDE_HD_INLINE bool overlaps(const Aabb& a, const Aabb& b) {
          b.lo.z <= a.hi.z;
 }
 
+/// The axis along which box centres spread most, from per-axis sums of the centres and of their
+/// squares over n boxes: sweeping along it separates the most pairs early. CPU and GPU sweeps share it.
+COLLIDE_HD_INLINE int axis_of_largest_spread(const double* sum, const double* sum_of_squares, double n) {
+  int best = 0;
+  double best_variance = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double mean = sum[k] / n, variance = sum_of_squares[k] / n - mean * mean;
+    if (variance > best_variance) {
+      best_variance = variance;
+      best = k;
+    }
+  }
+  return best;
+}
+
 enum class BoundsKind {
   Cube,   ///< V-Collide's: a cube around the vertex centroid, half side = the farthest vertex's distance
   Tight,  ///< the box of the transformed vertices, recomputed every frame
