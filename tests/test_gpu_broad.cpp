@@ -96,7 +96,8 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
 }
 
 TEST(GpuBroad, LargeScenesSortCorrectly) {
-  // Enough objects for many merge levels and several radix passes' worth of blocks.
+  // Enough objects for many merge levels and several radix passes' worth of blocks. The brute force
+  // sorts nothing and would cost 2.5G box tests a frame under the sanitizers, so it sits this out.
   SKIP_WITHOUT_GPU_STRATEGIES();
   BrownianOptions o;
   o.objects = 70000;
@@ -105,7 +106,8 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
   o.seed = test::test_seed();
   COLLIDE_SEED_TRACE(o.seed);
   const Replay replay = record_motion(make_brownian(o));
-  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
+  for (const BroadStrategy* s : gpu_broad())
+    if (s->name != "gpu-brute") expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
 }
 
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
