@@ -23,6 +23,7 @@ struct Suite {
   std::vector<BenchCase> cases;
   std::vector<std::string> skipped;  ///< combinations not run, each with its reason
   std::vector<uint32_t> sort_references;  ///< sizes at which a bare CUB radix sort is timed too
+  std::size_t cpu_object_cap = 1u << 18;  ///< CPU strategies run up to this many objects
 };
 
 const std::vector<std::string>& suite_names();

@@ -63,6 +63,33 @@ void scene_counters(benchmark::State& state, const Replay& replay, const BenchCa
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
 }
 
+// Device profile of GPU broad phases, summed over the timed frames.
+struct ProfileSums {
+  double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0;
+  bool any = false;
+  void add(const std::optional<BroadProfile>& p) {
+    if (!p) return;
+    any = true;
+    transfer += p->transfer_seconds;
+    device += p->device_seconds;
+    operations += double(p->device_operations);
+    submissions += double(p->host_submissions);
+    passes += double(p->sort_passes);
+  }
+  // transfer_ms is on every row (0 where nothing crosses a bus); the launch counters only where a
+  // device ran the broad phase.
+  void write(benchmark::State& state) const {
+    using benchmark::Counter;
+    const auto per_frame = Counter::kAvgIterations;
+    state.counters["transfer_ms"] = Counter(1e3 * transfer, per_frame);
+    if (!any) return;
+    state.counters["device_ms"] = Counter(1e3 * device, per_frame);
+    state.counters["device_operations"] = Counter(operations, per_frame);
+    state.counters["host_submissions"] = Counter(submissions, per_frame);
+    state.counters["sort_passes"] = Counter(passes, per_frame);
+  }
+};
+
 // The broad phase alone: candidates only, no narrow phase to hide its cost.
 void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
   auto broad = find_broad(c.config.broad).make(c.config.options);
@@ -77,6 +104,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   }
   const double warmup_seconds = seconds_since(setup_start);
   double candidates = 0, seconds = 0;
+  ProfileSums profile;
   std::size_t step = frames;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
@@ -85,12 +113,14 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
     state.SetIterationTime(t);
     seconds += t;
     candidates += double(pairs.size());
+    profile.add(broad->last_profile());
   }
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
   scene_counters(state, replay, c);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * seconds, per_frame);
+  profile.write(state);
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["warmup_s"] = warmup_seconds;
 }
@@ -111,6 +141,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const NarrowCounters before = pipeline.counters();
 
   double candidates = 0, colliding = 0, broad = 0, narrow = 0;
+  ProfileSums profile;
   std::size_t step = frames;  // continue backwards from the last frame
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
@@ -120,6 +151,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
     colliding += double(pairs);
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
+    profile.add(stats.broad_profile);
   }
   const NarrowCounters after = pipeline.counters();
   using benchmark::Counter;
@@ -129,8 +161,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["colliding_pairs"] = Counter(colliding, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);
   state.counters["narrow_ms"] = Counter(1e3 * narrow, per_frame);
-  // Not yet measured apart: a GPU broad phase's copies are inside its broad time.
-  state.counters["transfer_ms"] = Counter(0, per_frame);
+  profile.write(state);  // a GPU broad phase's transfers are inside its broad time too
   state.counters["triangle_tests"] = Counter(double(after.triangle_tests - before.triangle_tests), per_frame);
   state.counters["box_tests"] = Counter(double(after.box_tests - before.box_tests), per_frame);
   state.counters["candidate_pairs_all_frames"] = candidates_total;

@@ -37,11 +37,15 @@ std::vector<PipelineConfig> every_pair() {
 // Frames for a scene: enough to replay coherent motion, few where one frame is already costly.
 std::size_t frames_for(std::size_t objects) { return objects >= (1u << 20) ? 3 : objects >= (1u << 16) ? 6 : 24; }
 
-// Predicted seconds a frame for CPU strategies, from their complexity at the suites' density, so
+// Predicted seconds a frame for CPU strategies (and the GPU brute force), from their complexity at the suites' density, so
 // that hopeless combinations are skipped with a reason instead of running for hours.
-std::optional<std::string> cpu_limit(const BenchCase& c) {
+std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
   const std::size_t n = c.scene.objects, t = c.scene.triangles;
   const auto& broad = find_broad(c.config.broad);
+  if (c.config.broad == "gpu-brute" && n > (1u << 18))
+    return "gpu-brute is O(N^2): minutes a frame above 256K objects";
+  const std::string cap_reason = "CPU strategies stop at " + std::to_string(cpu_cap) +
+                                 " objects in this suite, so that it fits one GPU machine call";
   if (broad.device == Device::Cpu) {
     if (c.config.broad == "brute-force" && n > 16384) return "brute force is O(N^2): over 1 s a frame above 16K objects";
     if (c.config.broad == "linked-list" && n > 65536)
@@ -49,10 +53,12 @@ std::optional<std::string> cpu_limit(const BenchCase& c) {
              "tens of GB above 64K objects";
     // A 1-D sweep at fixed density tests about N^(2/3) neighbours per object: O(N^5/3) in all.
     if (n > (1u << 18)) return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
+    if (n > cpu_cap) return cap_reason;
   }
   if (!c.config.narrow.empty() && find_narrow(c.config.narrow).device == Device::Cpu) {
     if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
     if (n > (1u << 18)) return "CPU narrow phases take seconds a frame above 256K objects";
+    if (n > cpu_cap) return cap_reason;
   }
   return std::nullopt;
 }
@@ -69,7 +75,7 @@ void add(Suite& suite, BenchCase c) {
     suite.skipped.push_back(c.name(suite.name) + ": GPU strategy, and no GPU here (" + why_not + ")");
     return;
   }
-  if (auto why = cpu_limit(c)) {
+  if (auto why = too_slow(c, suite.cpu_object_cap)) {
     suite.skipped.push_back(c.name(suite.name) + ": " + *why);
     return;
   }
@@ -114,8 +120,29 @@ Suite blocksize() {
   return s;
 }
 
+Suite launches() {
+  Suite s{"launches", "the seed's sizes are bound by launches: device operations and host submissions a frame, "
+                      "each GPU broad phase with and without CUDA graphs (broad phase alone, 24 triangles)", 0.3, {}, {}, {}};
+  bool any = false;
+  for (std::size_t n : {1024u, 2048u, 4096u})
+    for (const auto& b : broad_strategies())
+      if (b.device == Device::Gpu) {
+        any = true;
+        for (bool graphs : {true, false}) {
+          PipelineConfig c = pair_of(b.name, "");
+          c.options.graphs = graphs;
+          add(s, {brownian(n, 24, Speed::Slow, 24), c});
+        }
+      }
+  if (!any) s.skipped.push_back("launches: no GPU strategy in this build");
+  return s;
+}
+
 Suite scaling() {
   Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}, {}};
+  // The CPU rows at 64K to 256K objects take minutes (linked-list's first frame alone, tens of
+  // seconds); results/scaling-cpu-2026-12-12.json has them from the development machine.
+  s.cpu_object_cap = 1u << 14;
   for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
     for (const auto& b : broad_strategies()) {
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "obb-tree")});
@@ -131,7 +158,8 @@ Suite scaling() {
 
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
-      {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"scaling", scaling}};
+      {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
+      {"scaling", scaling}};
   return t;
 }
 
@@ -143,7 +171,7 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
-    name += "/block:" + std::to_string(config.options.block_size);
+    name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off");
   return name;
 }
 

@@ -73,7 +73,7 @@ namespace {
 
 struct StrategyFlags {
   PipelineConfig config;
-  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text";
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on";
   bool quiet = false;
 
   void add_to(CLI::App* app) {
@@ -86,6 +86,14 @@ struct StrategyFlags {
         ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
     app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
+    app->add_option("--block-size", config.options.block_size, "GPU strategies: threads per block (32 to 1024, by 32)")
+        ->capture_default_str();
+    app->add_option("--sweep-axis", config.options.sweep_axis, "sweep strategies: 0, 1, 2, or -1 for the largest spread")
+        ->check(CLI::Range(-1, 2))->capture_default_str();
+    app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   }
 
   PipelineConfig resolved() const {
@@ -93,6 +101,7 @@ struct StrategyFlags {
     c.options.precision = *parse_precision(precision);
     c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
     c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+    c.options.graphs = graphs == "on";
     find_broad(c.broad);  // unknown names fail before any file is read
     find_narrow(c.narrow);
     return c;
@@ -257,7 +266,7 @@ int main(int argc, char** argv) {
   bench::BenchOptions bench_options;
   bool list_suites = false;
   CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
-  bench_cmd->add_option("--suite", bench_options.suite, "quick, seed, movement, blocksize or scaling");
+  bench_cmd->add_option("--suite", bench_options.suite, "quick, seed, movement, blocksize, launches or scaling");
   bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
   bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex");
   bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");

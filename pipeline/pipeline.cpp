@@ -38,7 +38,7 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
   std::vector<Pair> colliding;
   narrow_->collide(poses, candidates_, colliding);
   std::sort(colliding.begin(), colliding.end());
-  if (stats) *stats = {candidates_.size(), broad_seconds, seconds_since(start)};
+  if (stats) *stats = {candidates_.size(), broad_seconds, seconds_since(start), broad_->last_profile()};
   return colliding;
 }
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct FrameStats {
   std::size_t candidates = 0;
   double broad_seconds = 0;
   double narrow_seconds = 0;
+  std::optional<BroadProfile> broad_profile;  ///< GPU broad phases: transfers and launches
 };
 
 class Pipeline {

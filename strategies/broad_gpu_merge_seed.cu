@@ -15,7 +15,8 @@ class GpuMergeSeed final : public gpu::SortedSweep {
  protected:
   void sort(const Aabb* boxes, uint32_t n) override {
     keys_in_object_order(boxes, n);
-    gpu::merge_sort(keys_, ids_, keys_alt_, ids_alt_, n, 0, options_.block_size, stream_);
+    gpu::merge_sort(keys_, ids_, keys_alt_, ids_alt_, n, 0, options_.block_size, stream_,
+                    tally_);
   }
 };
 

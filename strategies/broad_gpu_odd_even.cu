@@ -54,10 +54,12 @@ class GpuOddEven final : public gpu::SortedSweep {
       keys_in_object_order(boxes, n);
       radix_sort(n);
       sorted_once_ = true;
+      passes_ = 0;
       return;
     }
     keys_in_previous_order(boxes, n);
     COLLIDE_CUDA_CHECK(cudaMemsetAsync(state_.data(), 0, 3 * sizeof(unsigned), stream_));
+    tally_.add();
     const int block = options_.block_size;
     const uint32_t pairs = (n + 1) / 2, blocks = (pairs + block - 1) / block;
     for (;;) {
@@ -68,19 +70,25 @@ class GpuOddEven final : public gpu::SortedSweep {
       }
       COLLIDE_CUDA_CHECK_LAUNCH();
       COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_state_.data(), state_.data(), 3 * sizeof(unsigned), cudaMemcpyDeviceToHost, stream_));
+      tally_.add(3 * std::size_t(batch_) + 1);
       stream_.synchronize();
       if (host_state_[0]) break;
       batch_ = std::min(batch_ * 2, 1 << 14);  // far from sorted: fewer checks
     }
     // Next frame's batch: what this one needed, plus one pair to see that nothing swaps.
     batch_ = std::max<int>(2, int(host_state_[2] / 2) + 1);
+    passes_ = host_state_[2];
   }
+  // The host reads the flag between batches of passes.
+  bool frame_capturable() const override { return false; }
+  std::size_t sort_passes() const override { return passes_; }
 
  private:
   gpu::DeviceBuffer<unsigned> state_;
   gpu::PinnedBuffer<unsigned> host_state_;
   bool sorted_once_ = false;
   int batch_ = 4;
+  unsigned passes_ = 0;
 };
 
 }  // namespace

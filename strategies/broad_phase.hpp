@@ -10,6 +10,15 @@
 
 namespace collide {
 
+/// What the last frame of a broad phase cost on a device (GPU strategies; CPU ones have none).
+struct BroadProfile {
+  double transfer_seconds = 0;        ///< poses up and pairs down, timed with device events
+  double device_seconds = 0;          ///< the device's own work between them: boxes, sort, sweep, pair output
+  std::size_t device_operations = 0;  ///< kernels, copies and memsets the device ran this frame
+  std::size_t host_submissions = 0;   ///< calls that queued them (a CUDA graph's launch is one)
+  std::size_t sort_passes = 0;        ///< passes of an iterative sort (odd-even transposition; 0: sorted afresh)
+};
+
 class BroadPhase {
  public:
   virtual ~BroadPhase() = default;
@@ -18,6 +27,8 @@ class BroadPhase {
   /// Replaces `out` with this frame's candidates: every pair whose boxes overlap, canonical, each
   /// once, in any order. Frames come in order; a strategy may keep state from the previous one.
   virtual void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) = 0;
+  /// The last frame's device profile, where the strategy runs on a device.
+  virtual std::optional<BroadProfile> last_profile() const { return std::nullopt; }
 };
 
 /// CPU strategies share the box computation and work on boxes alone.

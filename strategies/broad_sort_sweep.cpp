@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "collide/error.hpp"
 #include "cpu_strategies.hpp"
 
 namespace collide {
@@ -21,12 +22,12 @@ int axis_of_largest_variance(std::span<const Aabb> boxes) {
 
 class SortSweep final : public BoxBroadPhase {
  public:
-  using BoxBroadPhase::BoxBroadPhase;
+  SortSweep(BoundsKind bounds, int fixed_axis) : BoxBroadPhase(bounds), fixed_axis_(fixed_axis) {}
 
  protected:
   void restart(std::size_t) override {}
   void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
-    const int axis = axis_of_largest_variance(boxes);
+    const int axis = fixed_axis_ >= 0 ? fixed_axis_ : axis_of_largest_variance(boxes);
     order_.resize(boxes.size());
     std::iota(order_.begin(), order_.end(), 0u);
     std::sort(order_.begin(), order_.end(), [&](uint32_t a, uint32_t b) { return boxes[a].lo[axis] < boxes[b].lo[axis]; });
@@ -38,13 +39,15 @@ class SortSweep final : public BoxBroadPhase {
   }
 
  private:
+  int fixed_axis_;
   std::vector<uint32_t> order_;
 };
 
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options) {
-  return std::make_unique<SortSweep>(options.bounds);
+  if (options.sweep_axis < -1 || options.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+  return std::make_unique<SortSweep>(options.bounds, options.sweep_axis);
 }
 
 }  // namespace collide

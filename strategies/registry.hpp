@@ -22,6 +22,7 @@ struct StrategyOptions {
   int block_size = 256;  ///< GPU strategies: threads per block of their main kernels (a policy)
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
+  bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
 };
 
 struct BroadStrategy {

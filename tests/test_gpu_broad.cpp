@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 
 #include "collide/error.hpp"
+#include "collide/io.hpp"
 #include "collide/pose.hpp"
 #include "strategies/registry.hpp"
 #include "generators/scenes.hpp"
@@ -88,10 +90,52 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
       options.sweep_axis = axis;
       expect_brute_force_candidates(replay, *s, options, "axis " + std::to_string(axis));
     }
-    // A pair buffer of one pair must grow, never drop.
-    StrategyOptions tiny;
-    tiny.pair_capacity = 1;
-    expect_brute_force_candidates(replay, *s, tiny, "pair capacity 1");
+    // A pair buffer of one pair must grow, never drop, with a captured frame captured again.
+    for (bool graphs : {true, false}) {
+      StrategyOptions tiny;
+      tiny.pair_capacity = 1;
+      tiny.graphs = graphs;
+      expect_brute_force_candidates(replay, *s, tiny, std::string("pair capacity 1, graphs ") + (graphs ? "on" : "off"));
+    }
+  }
+}
+
+TEST(GpuBroad, ProfilesCountWhatRan) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = test::random_scene(seed, 800, 6, 1.5);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 2.0;  // objects pass each other: the odd-even sort has real repairs to make
+  const Replay replay = record(scene);
+  for (const BroadStrategy* s : gpu_broad()) {
+    StrategyOptions direct, graphed;
+    direct.graphs = false;
+    auto a = s->make(direct), b = s->make(graphed);
+    a->prepare(replay.geometry);
+    b->prepare(replay.geometry);
+    std::vector<Pair> pa, pb;
+    std::size_t most_passes = 0;
+    for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+      a->find_pairs(replay.frame(f), pa);
+      b->find_pairs(replay.frame(f), pb);
+      const auto da = a->last_profile(), db = b->last_profile();
+      ASSERT_TRUE(da && db) << s->name;
+      // Each launch site's tally against the nodes of the captured graph: the same operations.
+      EXPECT_EQ(da->device_operations, db->device_operations) << s->name << " frame " << f;
+      EXPECT_EQ(da->host_submissions, da->device_operations) << s->name << " frame " << f;
+      EXPECT_GT(da->transfer_seconds, 0.0) << s->name;
+      EXPECT_GT(db->device_seconds, 0.0) << s->name;
+      if (s->name != "gpu-odd-even" && f > 0) {
+        EXPECT_LT(db->host_submissions, da->host_submissions) << s->name << " frame " << f << ": a graph is one launch";
+        EXPECT_EQ(db->host_submissions, pb.empty() ? 2u : 3u) << s->name << " frame " << f << ": upload, graph, pairs";
+      }
+      most_passes = std::max(most_passes, da->sort_passes);
+      EXPECT_EQ(sorted(pa), sorted(pb)) << s->name << " frame " << f;
+    }
+    // Two passes only find the order sorted already; objects that passed each other need more.
+    if (s->name == "gpu-odd-even") EXPECT_GT(most_passes, 2u) << "objects passed each other, yet no pass swapped";
+    else EXPECT_EQ(most_passes, 0u) << s->name;
   }
 }
 
@@ -142,6 +186,25 @@ TEST(GpuBroad, FullPipelineEqualsTheReference) {
       if (!test::runs_here(n)) continue;
       EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
     }
+}
+
+TEST(GpuBroad, VCollideSampleEqualsTheReference) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const std::string dir = test::vcollide_sample_dir();
+  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  const RunResult reference = run_replay(replay, test::reference_config());
+  for (const BroadStrategy* s : gpu_broad()) {
+    for (BoundsKind bounds : {BoundsKind::Cube, BoundsKind::Tight}) {
+      StrategyOptions options;
+      options.bounds = bounds;
+      expect_brute_force_candidates(replay, *s, options, "V-Collide sample");
+    }
+    for (const auto& n : narrow_strategies()) {
+      if (!test::runs_here(n)) continue;
+      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
+    }
+  }
 }
 
 TEST(GpuBroad, BadPoliciesAreRefusedClearly) {

@@ -26,9 +26,10 @@ std::vector<Pair> sorted(std::vector<Pair> v) {
 }
 
 // All broad phases see the same frames in order (linked-list keeps state between them).
-void expect_same_candidates(const Replay& replay, BoundsKind bounds) {
+void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1) {
   StrategyOptions options;
   options.bounds = bounds;
+  options.sweep_axis = sweep_axis;
   auto reference = find_broad(kReferenceBroad).make(options);
   reference->prepare(replay.geometry);
   std::vector<std::unique_ptr<BroadPhase>> others;
@@ -63,6 +64,7 @@ TEST(BroadPhase, EveryStrategyFindsBruteForceCandidates) {
   const Replay replay = record(test::random_scene(seed, 300, 12, 1.5));
   expect_same_candidates(replay, BoundsKind::Cube);
   expect_same_candidates(replay, BoundsKind::Tight);
+  for (int axis : {0, 1, 2}) expect_same_candidates(replay, BoundsKind::Cube, axis);  // a fixed sweep axis
 }
 
 TEST(BroadPhase, FastMotionReordersEndpointsHeavily) {
@@ -215,8 +217,7 @@ TEST(Pipeline, NestedObjectsDoNotCollide) {
 }
 
 TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
-  const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
-  const std::string dir = std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+  const std::string dir = test::vcollide_sample_dir();
   if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   ASSERT_EQ(replay.frame_count(), 100u);

@@ -65,6 +65,12 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
   return scene;
 }
 
+/// The V-Collide demo's folder (COLLIDE_SHARED_DATA overrides where it was at configure time).
+inline std::string vcollide_sample_dir() {
+  const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
+  return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+}
+
 /// The poses of a scene's run, recorded once so that every strategy replays the same frames.
 inline Replay record(const SceneDescription& scene) { return simulate(scene, PipelineConfig{}).replay; }
 

@@ -45,12 +45,19 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   boxes_.reserve(objects_);
 }
 
-void DeviceScene::update(std::span<const Pose> poses, cudaStream_t stream, int block_size) {
-  // The previous frame's upload has finished: every frame ends with a synchronization.
+void DeviceScene::stage(std::span<const Pose> poses) {
   for (uint32_t i = 0; i < objects_; ++i) staged_[i] = {poses[i].affine, poses[i].stretch};
-  poses_.upload(staged_.data(), objects_, stream);
-  const uint32_t blocks = (objects_ + block_size - 1) / block_size;
+}
+
+void DeviceScene::upload(cudaStream_t stream, LaunchTally& tally) {
   if (objects_ == 0) return;
+  poses_.upload(staged_.data(), objects_, stream);
+  tally.add();
+}
+
+void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally) {
+  if (objects_ == 0) return;
+  const uint32_t blocks = (objects_ + block_size - 1) / block_size;
   if (kind_ == BoundsKind::Cube) {
     cube_boxes<<<blocks, block_size, 0, stream>>>(poses_.data(), object_mesh_.data(), spheres_.data(), objects_,
                                                   boxes_.data());
@@ -59,6 +66,7 @@ void DeviceScene::update(std::span<const Pose> poses, cudaStream_t stream, int b
                                                    mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data());
   }
   COLLIDE_CUDA_CHECK_LAUNCH();
+  tally.add();
 }
 
 }  // namespace collide::gpu

@@ -6,6 +6,7 @@
 
 #include "collide/bounds.hpp"
 #include "device_memory.cuh"
+#include "frame_graph.cuh"
 
 namespace collide::gpu {
 
@@ -17,8 +18,13 @@ struct DevicePose {
 class DeviceScene {
  public:
   DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
-  /// Queues this frame's pose upload and box computation on `stream`.
-  void update(std::span<const Pose> poses, cudaStream_t stream, int block_size);
+  /// Copies this frame's poses into pinned memory (the previous frame's upload has finished:
+  /// every frame ends with a synchronization).
+  void stage(std::span<const Pose> poses);
+  /// Queues the staged poses' upload.
+  void upload(cudaStream_t stream, LaunchTally& tally);
+  /// Queues the box computation from the uploaded poses.
+  void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally);
   const Aabb* boxes() const { return boxes_.data(); }
   uint32_t objects() const { return objects_; }
 

@@ -6,6 +6,7 @@
 
 #include "collide/error.hpp"
 #include "device_scene.cuh"
+#include "frame_graph.cuh"
 #include "pair_output.cuh"
 #include "strategies/broad_phase.hpp"
 #include "strategies/registry.hpp"
@@ -20,24 +21,64 @@ class GpuBroadPhase : public BroadPhase {
   }
   void prepare(const SceneGeometry& geometry) final {
     scene_.emplace(geometry, options_.bounds);
+    graph_.reset();
+    frames_ = 0;
     restart(scene_->objects());
   }
   void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
-    scene_->update(poses, stream_, options_.block_size);
-    order(scene_->boxes(), scene_->objects());
-    output_.collect([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, out);
+    tally_ = {};
+    scene_->stage(poses);
+    upload_.begin(stream_);
+    scene_->upload(stream_, tally_);
+    upload_.end(stream_);
+    compute_.begin(stream_);
+    const auto device_frame = [&] {
+      scene_->compute_boxes(stream_, options_.block_size, tally_);
+      order(scene_->boxes(), scene_->objects());
+      output_.reset_count(stream_, tally_);
+      emit(scene_->boxes(), scene_->objects(), output_.sink());
+      output_.request_count(stream_, tally_);
+    };
+    // The first frame runs directly: it sizes every buffer that the captured frames then reuse.
+    if (options_.graphs && frame_capturable() && frames_ > 0) {
+      const LaunchTally before = tally_;  // what capturing tallies is replaced by the graph's nodes
+      const std::size_t nodes = graph_.launch(stream_, output_.version(), device_frame);
+      tally_ = before;
+      tally_.operations += nodes;
+      tally_.submissions += 1;
+    } else {
+      device_frame();
+    }
+    compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
+    output_.finish([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_, download_,
+                   out);
+    profile_ = {upload_.seconds() + download_.seconds(), compute_.seconds(), tally_.operations, tally_.submissions,
+                sort_passes()};
+    ++frames_;
   }
+  std::optional<BroadProfile> last_profile() const final { return profile_; }
+
  protected:
   virtual void restart(uint32_t objects) = 0;
   /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
   virtual void order(const Aabb* boxes, uint32_t n) = 0;
   /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
   virtual void emit(const Aabb* boxes, uint32_t n, PairSink sink) = 0;
+  /// Whether a frame's device work is the same fixed sequence every frame, so a graph can replay it
+  /// (not where the host decides mid-frame how many passes to run).
+  virtual bool frame_capturable() const { return true; }
+  /// Passes of an iterative sort in the last frame (odd-even transposition).
+  virtual std::size_t sort_passes() const { return 0; }
 
   StrategyOptions options_;
   Stream stream_;
   std::optional<DeviceScene> scene_;
   PairOutput output_;
+  LaunchTally tally_;  ///< every launch site of the frame adds to it
+  FrameGraph graph_;
+  EventPair upload_, compute_, download_;
+  BroadProfile profile_;
+  std::size_t frames_ = 0;
 };
 
 /// Sorting strategies share the rest: the sweep axis, the keys, and the sweep over sorted keys.
@@ -62,9 +103,10 @@ class SortedSweep : public GpuBroadPhase {
   void radix_sort(uint32_t n);
 
   DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
-  DeviceBuffer<int> axis_;
-  DeviceBuffer<double> moments_;
+  DeviceBuffer<double> moments_;  ///< sums of box centres and their squares, for the sweep axis
   DeviceBuffer<unsigned char> sort_temp_;
+  std::size_t sort_temp_bytes_ = 0;
+  std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
 };
 
 inline void require_device(const char* strategy) {

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "device_memory.cuh"
+#include "frame_graph.cuh"
 
 namespace collide::gpu {
 
@@ -54,13 +55,15 @@ __global__ inline void merge_level(const uint32_t* keys, const uint32_t* ids, ui
 /// Sorts (keys, ids) of length n; the result ends in keys and ids (the buffers are swapped as levels
 /// alternate). `chunk` outputs per thread, or 0 for one thread per pair of runs.
 inline void merge_sort(DeviceBuffer<uint32_t>& keys, DeviceBuffer<uint32_t>& ids, DeviceBuffer<uint32_t>& keys_alt,
-                       DeviceBuffer<uint32_t>& ids_alt, uint32_t n, uint32_t chunk, int block, cudaStream_t stream) {
+                       DeviceBuffer<uint32_t>& ids_alt, uint32_t n, uint32_t chunk, int block, cudaStream_t stream,
+                       LaunchTally& tally) {
   for (uint32_t width = 1; width < n; width *= 2) {
     const uint64_t pair_span = 2ull * width, pairs = (uint64_t(n) + pair_span - 1) / pair_span;
     const uint64_t threads = chunk ? pairs * ((pair_span + chunk - 1) / chunk) : pairs;
     const auto blocks = uint32_t((threads + block - 1) / block);
     merge_level<<<blocks, block, 0, stream>>>(keys.data(), ids.data(), n, width, chunk, keys_alt.data(), ids_alt.data());
     COLLIDE_CUDA_CHECK_LAUNCH();
+    tally.add();
     keys.swap(keys_alt);
     ids.swap(ids_alt);
   }

@@ -6,6 +6,7 @@
 
 #include "collide/scene.hpp"
 #include "device_memory.cuh"
+#include "frame_graph.cuh"
 
 namespace collide::gpu {
 
@@ -28,29 +29,49 @@ class PairOutput {
     grow(capacity ? capacity : 1);
   }
 
-  /// Runs `emit(sink)` (kernel launches on `stream`) until its pairs fit, then copies them to `out`.
-  /// The one count read back per frame is inherent: the host must know how many pairs to copy.
+  PairSink sink() const { return {pairs_.data(), capacity_, count_.data()}; }
+  /// Changes whenever the buffer moves, so that a graph captured with the old sink is not replayed.
+  std::size_t version() const { return version_; }
+
+  /// Queues the reset of the count before the emitting kernels.
+  void reset_count(cudaStream_t stream, LaunchTally& tally) {
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(count_.data(), 0, sizeof(unsigned long long), stream));
+    tally.add();
+  }
+  /// Queues the copy of the count to the host after them. The one read back per frame is
+  /// inherent: the host must know how many pairs to copy.
+  void request_count(cudaStream_t stream, LaunchTally& tally) {
+    COLLIDE_CUDA_CHECK(
+        cudaMemcpyAsync(host_count_.data(), count_.data(), sizeof(unsigned long long), cudaMemcpyDeviceToHost, stream));
+    tally.add();
+  }
+
+  /// Once reset_count, the emitting kernels and request_count are queued: waits for the count,
+  /// emits again into a larger buffer (`emit(sink)`) while the pairs did not fit, then copies them
+  /// into `out`, the copy timed by `download`.
   template <class Emit>
-  void collect(Emit&& emit, cudaStream_t stream, std::vector<Pair>& out) {
-    for (;;) {
-      COLLIDE_CUDA_CHECK(cudaMemsetAsync(count_.data(), 0, sizeof(unsigned long long), stream));
-      emit(PairSink{pairs_.data(), capacity_, count_.data()});
-      COLLIDE_CUDA_CHECK(
-          cudaMemcpyAsync(host_count_.data(), count_.data(), sizeof(unsigned long long), cudaMemcpyDeviceToHost, stream));
-      COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
-      const unsigned long long count = host_count_[0];
-      if (count <= capacity_) {
-        host_pairs_.reserve(count);
-        if (count)
-          COLLIDE_CUDA_CHECK(
-              cudaMemcpyAsync(host_pairs_.data(), pairs_.data(), count * sizeof(Pair), cudaMemcpyDeviceToHost, stream));
-        COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
-        out.assign(host_pairs_.data(), host_pairs_.data() + count);
-        return;
-      }
+  void finish(Emit&& emit, cudaStream_t stream, LaunchTally& tally, EventPair& download, std::vector<Pair>& out) {
+    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    unsigned long long count = host_count_[0];
+    while (count > capacity_) {
       grow(count + count / 2);
       ++overflows_;
+      reset_count(stream, tally);
+      emit(sink());
+      request_count(stream, tally);
+      COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+      count = host_count_[0];
     }
+    host_pairs_.reserve(count);
+    download.begin(stream);
+    if (count) {
+      COLLIDE_CUDA_CHECK(
+          cudaMemcpyAsync(host_pairs_.data(), pairs_.data(), count * sizeof(Pair), cudaMemcpyDeviceToHost, stream));
+      tally.add();
+    }
+    download.end(stream);
+    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    out.assign(host_pairs_.data(), host_pairs_.data() + count);
   }
 
   /// Times a frame's pairs did not fit and were emitted again.
@@ -60,10 +81,12 @@ class PairOutput {
   void grow(unsigned long long capacity) {
     pairs_.reserve(capacity);
     capacity_ = capacity;
+    ++version_;
   }
 
   DeviceBuffer<Pair> pairs_;
   unsigned long long capacity_ = 0;
+  std::size_t version_ = 0;
   DeviceBuffer<unsigned long long> count_;
   PinnedBuffer<unsigned long long> host_count_;
   PinnedBuffer<Pair> host_pairs_;

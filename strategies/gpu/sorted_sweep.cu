@@ -28,32 +28,36 @@ __global__ void centre_moments(const Aabb* boxes, uint32_t n, double* moments) {
   }
 }
 
-__global__ void pick_axis(const double* moments, uint32_t n, int fixed, int* axis) {
-  *axis = fixed >= 0 ? fixed : axis_of_largest_spread(moments, moments + 3, double(n));
+// The sweep axis: fixed, or the largest spread of this frame's box centres. Every thread works it
+// out from the same six sums, which costs less than a kernel launch that would store it.
+__device__ __forceinline__ int sweep_axis(const double* moments, uint32_t n, int fixed) {
+  return fixed >= 0 ? fixed : axis_of_largest_spread(moments, moments + 3, double(n));
 }
 
-__global__ void object_order_keys(const Aabb* boxes, uint32_t n, const int* axis, uint32_t* keys, uint32_t* ids) {
+__global__ void object_order_keys(const Aabb* boxes, uint32_t n, const double* moments, int fixed, uint32_t* keys,
+                                  uint32_t* ids) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < n) {
-    keys[i] = sweep_key(boxes[i].lo[*axis]);
+    keys[i] = sweep_key(boxes[i].lo[sweep_axis(moments, n, fixed)]);
     ids[i] = i;
   }
 }
 
-__global__ void previous_order_keys(const Aabb* boxes, uint32_t n, const int* axis, const uint32_t* ids, uint32_t* keys) {
+__global__ void previous_order_keys(const Aabb* boxes, uint32_t n, const double* moments, int fixed, const uint32_t* ids,
+                                    uint32_t* keys) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k < n) keys[k] = sweep_key(boxes[ids[k]].lo[*axis]);
+  if (k < n) keys[k] = sweep_key(boxes[ids[k]].lo[sweep_axis(moments, n, fixed)]);
 }
 
 // One thread per sorted position scans forward while the next minimum is not beyond its maximum,
 // with the full 3-D test; each pair is found once, by its earlier member in the sorted order.
-__global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n, const int* axis,
-                      PairSink sink) {
+__global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n, const double* moments,
+                      int fixed, PairSink sink) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
   const uint32_t a = ids[k];
   const Aabb box = boxes[a];
-  const double hi = box.hi[*axis];
+  const double hi = box.hi[sweep_axis(moments, n, fixed)];
   for (uint32_t m = k + 1; m < n && double(key_value(keys[m])) <= hi; ++m) {
     const uint32_t b = ids[m];
     if (overlaps(box, boxes[b])) sink.push(canonical_pair(a, b));
@@ -63,13 +67,17 @@ __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* box
 }  // namespace
 
 void SortedSweep::restart(uint32_t objects) {
+  if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
   keys_.reserve(objects);
   ids_.reserve(objects);
   keys_alt_.reserve(objects);
   ids_alt_.reserve(objects);
-  axis_.reserve(1);
   moments_.reserve(6);
-  if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+  // Sized here, so that no frame allocates (a captured frame must not).
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_temp_bytes_, keys_.data(), keys_alt_.data(),
+                                                     ids_.data(), ids_alt_.data(), objects, 0, 32, stream_));
+  sort_temp_.reserve(std::max<std::size_t>(sort_temp_bytes_, 1));
+  radix_operations_.reset();
 }
 
 void SortedSweep::order(const Aabb* boxes, uint32_t n) {
@@ -79,38 +87,45 @@ void SortedSweep::order(const Aabb* boxes, uint32_t n) {
     const uint32_t blocks = std::min<uint32_t>((n + kMomentBlock - 1) / kMomentBlock, 1024);
     centre_moments<<<blocks, kMomentBlock, 0, stream_>>>(boxes, n, moments_.data());
     COLLIDE_CUDA_CHECK_LAUNCH();
+    tally_.add(2);
   }
-  pick_axis<<<1, 1, 0, stream_>>>(moments_.data(), n, options_.sweep_axis, axis_.data());
-  COLLIDE_CUDA_CHECK_LAUNCH();
   sort(boxes, n);
 }
 
 void SortedSweep::emit(const Aabb* boxes, uint32_t n, PairSink sink) {
   if (n == 0) return;
   const int block = options_.block_size;
-  sweep<<<(n + block - 1) / block, block, 0, stream_>>>(keys_.data(), ids_.data(), boxes, n, axis_.data(), sink);
+  sweep<<<(n + block - 1) / block, block, 0, stream_>>>(keys_.data(), ids_.data(), boxes, n, moments_.data(),
+                                                        options_.sweep_axis, sink);
   COLLIDE_CUDA_CHECK_LAUNCH();
+  tally_.add();
 }
 
 void SortedSweep::keys_in_object_order(const Aabb* boxes, uint32_t n) {
   const int block = options_.block_size;
-  object_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, axis_.data(), keys_.data(), ids_.data());
+  object_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, moments_.data(), options_.sweep_axis,
+                                                                    keys_.data(), ids_.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
+  tally_.add();
 }
 
 void SortedSweep::keys_in_previous_order(const Aabb* boxes, uint32_t n) {
   const int block = options_.block_size;
-  previous_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, axis_.data(), ids_.data(), keys_.data());
+  previous_order_keys<<<(n + block - 1) / block, block, 0, stream_>>>(boxes, n, moments_.data(), options_.sweep_axis,
+                                                                      ids_.data(), keys_.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
+  tally_.add();
 }
 
 void SortedSweep::radix_sort(uint32_t n) {
-  std::size_t temp_bytes = 0;
-  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, temp_bytes, keys_.data(), keys_alt_.data(), ids_.data(),
-                                                     ids_alt_.data(), n, 0, 32, stream_));
-  sort_temp_.reserve(temp_bytes);
-  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), temp_bytes, keys_.data(), keys_alt_.data(),
-                                                     ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
+  const auto queue_sort = [&] {
+    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), sort_temp_bytes_, keys_.data(),
+                                                       keys_alt_.data(), ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
+  };
+  // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
+  if (!radix_operations_) radix_operations_ = count_operations(stream_, queue_sort);
+  queue_sort();
+  tally_.add(*radix_operations_);
   keys_.swap(keys_alt_);
   ids_.swap(ids_alt_);
 }

@@ -1,0 +1,114 @@
+#pragma once
+// Launch accounting and CUDA graphs. At the seed's sizes a frame is a dozen tiny kernels, so it
+// costs what their launches cost; a graph replays the same fixed sequence with one submission.
+#include <cstddef>
+#include <utility>
+
+#include "collide/cuda_check.hpp"
+
+namespace collide::gpu {
+
+/// Device operations queued this frame (kernels, copies, memsets) and the host calls that queued
+/// them. Every launch site tallies itself; CUB's sort is counted once by capturing it (below).
+struct LaunchTally {
+  std::size_t operations = 0, submissions = 0;
+  void add(std::size_t n = 1) {
+    operations += n;
+    submissions += n;
+  }
+};
+
+/// Captures what `queue` puts on `stream` into a new graph, without running it. The capture is
+/// ended even when `queue` throws, so the stream stays usable.
+template <class Queue>
+cudaGraph_t capture(cudaStream_t stream, Queue&& queue) {
+  COLLIDE_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
+  cudaGraph_t graph = nullptr;
+  try {
+    queue();
+  } catch (...) {
+    cudaStreamEndCapture(stream, &graph);
+    if (graph) cudaGraphDestroy(graph);
+    throw;
+  }
+  COLLIDE_CUDA_CHECK(cudaStreamEndCapture(stream, &graph));
+  return graph;
+}
+
+inline std::size_t graph_nodes(cudaGraph_t graph) {
+  std::size_t nodes = 0;
+  COLLIDE_CUDA_CHECK(cudaGraphGetNodes(graph, nullptr, &nodes));
+  return nodes;
+}
+
+/// How many device operations `queue` puts on `stream` (captured, not run).
+template <class Queue>
+std::size_t count_operations(cudaStream_t stream, Queue&& queue) {
+  cudaGraph_t graph = capture(stream, std::forward<Queue>(queue));
+  const std::size_t nodes = graph_nodes(graph);
+  cudaGraphDestroy(graph);
+  return nodes;
+}
+
+/// A captured frame, replayed while what it was captured with (`version`) stays the same: the
+/// buffers it reads and writes. A new version captures again.
+class FrameGraph {
+ public:
+  FrameGraph() = default;
+  FrameGraph(const FrameGraph&) = delete;
+  FrameGraph& operator=(const FrameGraph&) = delete;
+  ~FrameGraph() { reset(); }
+
+  /// Queues the frame on `stream` as one graph launch; returns its device operations.
+  template <class Queue>
+  std::size_t launch(cudaStream_t stream, std::size_t version, Queue&& queue) {
+    if (!exec_ || version != version_) {
+      reset();
+      cudaGraph_t graph = capture(stream, std::forward<Queue>(queue));
+      nodes_ = graph_nodes(graph);
+      const cudaError_t status = cudaGraphInstantiate(&exec_, graph, 0);
+      cudaGraphDestroy(graph);
+      COLLIDE_CUDA_CHECK(status);
+      version_ = version;
+    }
+    COLLIDE_CUDA_CHECK(cudaGraphLaunch(exec_, stream));
+    return nodes_;
+  }
+
+  void reset() {
+    if (exec_) cudaGraphExecDestroy(exec_);
+    exec_ = nullptr;
+  }
+
+ private:
+  cudaGraphExec_t exec_ = nullptr;
+  std::size_t version_ = 0, nodes_ = 0;
+};
+
+/// Times a stretch of a stream with a pair of events.
+class EventPair {
+ public:
+  EventPair() {
+    COLLIDE_CUDA_CHECK(cudaEventCreate(&begin_));
+    COLLIDE_CUDA_CHECK(cudaEventCreate(&end_));
+  }
+  EventPair(const EventPair&) = delete;
+  EventPair& operator=(const EventPair&) = delete;
+  ~EventPair() {
+    cudaEventDestroy(begin_);
+    cudaEventDestroy(end_);
+  }
+  void begin(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(begin_, stream)); }
+  void end(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(end_, stream)); }
+  /// Seconds between the two; both must have completed (the stream was synchronized).
+  double seconds() const {
+    float ms = 0;
+    COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, begin_, end_));
+    return 1e-3 * double(ms);
+  }
+
+ private:
+  cudaEvent_t begin_ = nullptr, end_ = nullptr;
+};
+
+}  // namespace collide::gpu
