@@ -75,18 +75,21 @@ add_library(collide_strategies STATIC
   strategies/broad_brute_force.cpp
   strategies/broad_linked_list.cpp
   strategies/broad_sort_sweep.cpp
+  strategies/broad_cell_sweep.cpp
   strategies/narrow_all_triangles.cpp
   strategies/narrow_obb_tree.cpp)
 if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE
     strategies/gpu/device_scene.cu
+    strategies/gpu/key_sort.cu
     strategies/gpu/sorted_sweep.cu
     strategies/gpu/reference_sort.cu
     strategies/broad_gpu_brute.cu
     strategies/broad_gpu_odd_even.cu
     strategies/broad_gpu_merge_seed.cu
     strategies/broad_gpu_merge_path.cu
-    strategies/broad_gpu_radix.cu)
+    strategies/broad_gpu_radix.cu
+    strategies/broad_gpu_cell_sweep.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
 endif()
 target_compile_definitions(collide_strategies PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)

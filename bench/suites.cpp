@@ -52,8 +52,12 @@ std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
       return "linked-list's first frame stores every pair overlapping on one axis, O(N^5/3) at fixed density: "
              "tens of GB above 64K objects";
     // A 1-D sweep at fixed density tests about N^(2/3) neighbours per object: O(N^5/3) in all.
-    if (n > (1u << 18)) return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
-    if (n > cpu_cap) return cap_reason;
+    // cell-sweep is O(N log N): the fair CPU contender at every size, so it runs at every size.
+    if (c.config.broad != "cell-sweep") {
+      if (n > (1u << 18))
+        return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
+      if (n > cpu_cap) return cap_reason;
+    }
   }
   if (!c.config.narrow.empty() && find_narrow(c.config.narrow).device == Device::Cpu) {
     if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";

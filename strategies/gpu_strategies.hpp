@@ -12,6 +12,7 @@ std::unique_ptr<BroadPhase> make_gpu_odd_even(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_merge_seed(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_merge_path(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_radix(const StrategyOptions& options);
+std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options);
 
 /// A bare CUB radix sort of n (key, value) pairs, the broad phase's yardstick in the benchmarks.
 class CubSortReference {

@@ -15,6 +15,8 @@ const std::vector<BroadStrategy>& broad_strategies() {
        make_linked_list},
       {"brute-force", Device::Cpu, "every pair of boxes (the reference)", make_brute_force},
       {"sort-sweep", Device::Cpu, "sort box minima on the axis of largest spread each frame, sweep", make_sort_sweep},
+      {"cell-sweep", Device::Cpu, "sort by (grid column across the sweep axis, minimum), sweep own and 4 neighbour columns",
+       make_cell_sweep},
 #if COLLIDE_HAVE_CUDA
       {"gpu-brute", Device::Gpu, "every pair of boxes, tiled through shared memory (the device reference)", make_gpu_brute},
       {"gpu-odd-even", Device::Gpu, "odd-even transposition passes repairing the previous frame's order, sweep",
@@ -22,6 +24,8 @@ const std::vector<BroadStrategy>& broad_strategies() {
       {"gpu-merge-seed", Device::Gpu, "bottom-up merge sort, one thread per run pair (the seed's), sweep", make_gpu_merge_seed},
       {"gpu-merge-path", Device::Gpu, "bottom-up merge sort with merge-path partitions, sweep", make_gpu_merge_path},
       {"gpu-radix", Device::Gpu, "CUB radix sort of order-preserving integer keys, sweep", make_gpu_radix},
+      {"gpu-cell-sweep", Device::Gpu, "CUB radix sort by (grid column, minimum), sweep own and 4 neighbour columns",
+       make_gpu_cell_sweep},
 #endif
   };
   return table;

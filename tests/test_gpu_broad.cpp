@@ -154,6 +154,14 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
     if (s->name != "gpu-brute") expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
 }
 
+TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (const auto& [name, replay] : test::awkward_layouts(seed))
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+}
+
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   Replay replay;
@@ -194,16 +202,13 @@ TEST(GpuBroad, VCollideSampleEqualsTheReference) {
   if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   const RunResult reference = run_replay(replay, test::reference_config());
+  // The whole pipeline with V-Collide's cubes, the candidates alone with tight boxes: each GPU
+  // broad phase runs the 100 frames twice (the CPU test covers every narrow phase).
+  StrategyOptions tight;
+  tight.bounds = BoundsKind::Tight;
   for (const BroadStrategy* s : gpu_broad()) {
-    for (BoundsKind bounds : {BoundsKind::Cube, BoundsKind::Tight}) {
-      StrategyOptions options;
-      options.bounds = bounds;
-      expect_brute_force_candidates(replay, *s, options, "V-Collide sample");
-    }
-    for (const auto& n : narrow_strategies()) {
-      if (!test::runs_here(n)) continue;
-      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
-    }
+    expect_brute_force_candidates(replay, *s, tight, "V-Collide sample, tight boxes");
+    EXPECT_EQ(run_replay(replay, test::config(s->name, "obb-tree")).frames, reference.frames) << s->name;
   }
 }
 

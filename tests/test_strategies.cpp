@@ -77,6 +77,17 @@ TEST(BroadPhase, FastMotionReordersEndpointsHeavily) {
   expect_same_candidates(record(scene), BoundsKind::Cube);
 }
 
+TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
+  // Degenerate spans and extreme scales strain grids and quantized keys (cell-sweep) most.
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (const auto& [name, replay] : test::awkward_layouts(seed)) {
+    SCOPED_TRACE(name);
+    expect_same_candidates(replay, BoundsKind::Cube);
+    expect_same_candidates(replay, BoundsKind::Cube, 2);
+  }
+}
+
 TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {
   // Cubes of half side 1 centred on a lattice of spacing 2: neighbours share faces exactly.
   Replay replay;

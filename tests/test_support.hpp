@@ -6,8 +6,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "collide/random.hpp"
+#include "collide/pose.hpp"
 #include "generators/meshes.hpp"
 #include "pipeline/simulation.hpp"
 
@@ -69,6 +72,40 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
 inline std::string vcollide_sample_dir() {
   const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
   return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+}
+
+/// Layouts that strain a broad phase's assumptions, each two frames of cubes: flat, on a line, all
+/// at one point, far from the origin, one huge box among small ones, and enough objects for a fine
+/// grid. Named for failure messages.
+inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed) {
+  std::vector<std::pair<std::string, Replay>> out;
+  const auto layout = [&](const std::string& name, std::size_t n, auto&& place) {
+    Replay r;
+    r.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 0.5}}, "test", "")};
+    r.geometry.object_mesh.assign(n, 0);
+    for (std::size_t frame = 0; frame < 2; ++frame)
+      for (std::size_t i = 0; i < n; ++i) {
+        double scale = 1;
+        const Vec3<double> at = place(i, frame, scale);
+        r.poses.push_back(make_similarity_pose(Mat3<double>::identity(), scale, at));
+      }
+    out.emplace_back(name, std::move(r));
+  };
+  const auto u = [&](std::size_t i, std::size_t frame, int k) { return uniform(seed, i, 100 * frame + k); };
+  layout("flat", 400, [&](std::size_t i, std::size_t f, double&) { return Vec3<double>{30 * u(i, f, 0), 30 * u(i, f, 1), 0}; });
+  layout("line", 300, [&](std::size_t i, std::size_t f, double&) { return Vec3<double>{100 * u(i, f, 0), 0, 0}; });
+  layout("one point", 50, [&](std::size_t, std::size_t, double&) { return Vec3<double>{1, 2, 3}; });
+  layout("far away", 300, [&](std::size_t i, std::size_t f, double&) {
+    return Vec3<double>{1e9 + 8 * u(i, f, 0), -1e9 + 8 * u(i, f, 1), 1e9 + 8 * u(i, f, 2)};
+  });
+  layout("one huge box", 500, [&](std::size_t i, std::size_t f, double& scale) {
+    if (i == 7) scale = 60;
+    return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  layout("fine grid", 4000, [&](std::size_t i, std::size_t f, double&) {
+    return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  return out;
 }
 
 /// The poses of a scene's run, recorded once so that every strategy replays the same frames.

@@ -81,32 +81,44 @@ class GpuBroadPhase : public BroadPhase {
   std::size_t frames_ = 0;
 };
 
+/// Strategies that sort (key, object) pairs by 32-bit keys with CUB's radix sort.
+class KeySortPhase : public GpuBroadPhase {
+ public:
+  using GpuBroadPhase::GpuBroadPhase;
+
+ protected:
+  /// Sizes the key buffers and the sort's scratch for n objects, so that no frame allocates (a
+  /// captured frame must not).
+  void reserve_keys(uint32_t n);
+  /// Sorts keys_ and ids_ (n of them) by key.
+  void radix_sort(uint32_t n);
+
+  DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
+  DeviceBuffer<unsigned char> sort_temp_;
+  std::size_t sort_temp_bytes_ = 0;
+  std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
+};
+
 /// Sorting strategies share the rest: the sweep axis, the keys, and the sweep over sorted keys.
 /// Keys are the boxes' minima on the axis rounded down to float, as order-preserving integers;
 /// rounding down keeps the sweep exact, since a key never exceeds the minimum it stands for.
-class SortedSweep : public GpuBroadPhase {
+class SortedSweep : public KeySortPhase {
  public:
-  using GpuBroadPhase::GpuBroadPhase;
+  using KeySortPhase::KeySortPhase;
 
  protected:
   void restart(uint32_t objects) override;
   void order(const Aabb* boxes, uint32_t n) final;
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) final;
-  /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along *axis_.
+  /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along the sweep axis.
   virtual void sort(const Aabb* boxes, uint32_t n) = 0;
 
   /// keys_[i], ids_[i] = key of box i, i (in object order).
   void keys_in_object_order(const Aabb* boxes, uint32_t n);
   /// keys_[k] = key of box ids_[k] (in the order ids_ holds from the previous frame).
   void keys_in_previous_order(const Aabb* boxes, uint32_t n);
-  /// Sorts keys_ and ids_ with CUB's radix sort.
-  void radix_sort(uint32_t n);
 
-  DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
   DeviceBuffer<double> moments_;  ///< sums of box centres and their squares, for the sweep axis
-  DeviceBuffer<unsigned char> sort_temp_;
-  std::size_t sort_temp_bytes_ = 0;
-  std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
 };
 
 inline void require_device(const char* strategy) {

@@ -1,5 +1,4 @@
 #include <cub/block/block_reduce.cuh>
-#include <cub/device/device_radix_sort.cuh>
 
 #include "collide/error.hpp"
 #include "gpu_broad_phase.cuh"
@@ -68,16 +67,8 @@ __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* box
 
 void SortedSweep::restart(uint32_t objects) {
   if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
-  keys_.reserve(objects);
-  ids_.reserve(objects);
-  keys_alt_.reserve(objects);
-  ids_alt_.reserve(objects);
+  reserve_keys(objects);
   moments_.reserve(6);
-  // Sized here, so that no frame allocates (a captured frame must not).
-  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_temp_bytes_, keys_.data(), keys_alt_.data(),
-                                                     ids_.data(), ids_alt_.data(), objects, 0, 32, stream_));
-  sort_temp_.reserve(std::max<std::size_t>(sort_temp_bytes_, 1));
-  radix_operations_.reset();
 }
 
 void SortedSweep::order(const Aabb* boxes, uint32_t n) {
@@ -115,19 +106,6 @@ void SortedSweep::keys_in_previous_order(const Aabb* boxes, uint32_t n) {
                                                                       ids_.data(), keys_.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
   tally_.add();
-}
-
-void SortedSweep::radix_sort(uint32_t n) {
-  const auto queue_sort = [&] {
-    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), sort_temp_bytes_, keys_.data(),
-                                                       keys_alt_.data(), ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
-  };
-  // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
-  if (!radix_operations_) radix_operations_ = count_operations(stream_, queue_sort);
-  queue_sort();
-  tally_.add(*radix_operations_);
-  keys_.swap(keys_alt_);
-  ids_.swap(ids_alt_);
 }
 
 }  // namespace collide::gpu

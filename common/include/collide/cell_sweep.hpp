@@ -1,0 +1,170 @@
+#pragma once
+// Sweep and prune inside the columns of a grid. A 1-D sweep at fixed density tests about N^(2/3)
+// neighbours per object (every box whose extent along the sweep axis overlaps), so a million
+// objects cost billions of box tests. Cutting space across the sweep axis into columns at least
+// as wide as the largest box keeps that to a handful: each object is sorted once, by the key
+// (its home column, its minimum along the sweep axis), and meets only its own column and four
+// neighbouring ones. One sort of N 32-bit keys, as in the plain sweep, and O(N) box tests.
+//
+// Host and device run this same code: the CPU strategy `cell-sweep` and the GPU strategy
+// `gpu-cell-sweep` differ only in how they reduce, sort and loop.
+#include <cfloat>
+#include <cstddef>
+#include <cstdint>
+
+#include "collide/bounds.hpp"
+#include "collide/hd.hpp"
+
+namespace collide {
+
+/// What one frame's boxes span, reduced over every box.
+struct FrameExtent {
+  double lo[3], hi[3];       ///< smallest minimum and largest maximum per axis
+  double extent[3];          ///< largest box size per axis
+  double sum[3], sum_sq[3];  ///< of the box centres, for the axis of largest spread
+};
+
+/// The grid of one frame: the sweep axis, the columns across it and the quantized sweep keys.
+struct CellPlan {
+  int axis, u, v;                ///< sweep axis and the two across it
+  double origin[3];              ///< the frame's smallest minima
+  double inverse_cell[2];        ///< 1 / column width along u and v
+  int cells[2];                  ///< columns along u and v
+  uint32_t v_bits, x_bits;       ///< key layout: [u cell | v cell | quantized minimum]
+  double x_scale;                ///< quantization of the sweep axis
+  double reach;                  ///< largest extent along the sweep axis: how far before a box a neighbour may start
+};
+
+namespace cells {
+
+COLLIDE_HD_INLINE uint32_t bits_for(uint32_t count) {
+  uint32_t bits = 0;
+  while ((1u << bits) < count) ++bits;
+  return bits;
+}
+
+/// Column index of a coordinate: monotone in x, so that boxes that overlap have home columns at
+/// most one apart (a column is wider than any box, with margin for the rounding of this formula).
+COLLIDE_HD_INLINE int cell_of(double x, double origin, double inverse, int cells) {
+  const double t = (x - origin) * inverse;
+  if (!(t > 0)) return 0;
+  return t >= double(cells - 1) ? cells - 1 : int(t);
+}
+
+/// Minimum along the sweep axis, rounded down to x_bits: monotone, so sorted keys keep the order
+/// of the minima up to ties, and a key never exceeds the minimum it stands for.
+COLLIDE_HD_INLINE uint32_t quantize(const CellPlan& p, double x) {
+  const double t = (x - p.origin[p.axis]) * p.x_scale;
+  const double top = double((uint64_t(1) << p.x_bits) - 1);
+  if (!(t > 0)) return 0;
+  return t >= top ? uint32_t(top) : uint32_t(t);
+}
+
+COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quantized) {
+  const uint64_t column = (uint64_t(cu) << p.v_bits) | uint64_t(cv);
+  return uint32_t((column << p.x_bits) | quantized);
+}
+
+}  // namespace cells
+
+/// The extent of boxes[0, n), as the GPU's reduction computes it.
+inline FrameExtent frame_extent(const Aabb* boxes, std::size_t n) {
+  FrameExtent e{};
+  for (int k = 0; k < 3; ++k) {
+    e.lo[k] = n ? boxes[0].lo[k] : 0;
+    e.hi[k] = n ? boxes[0].hi[k] : 0;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const Aabb& b = boxes[i];
+      e.lo[k] = b.lo[k] < e.lo[k] ? b.lo[k] : e.lo[k];
+      e.hi[k] = b.hi[k] > e.hi[k] ? b.hi[k] : e.hi[k];
+      const double size = b.hi[k] - b.lo[k], centre = 0.5 * (b.lo[k] + b.hi[k]);
+      e.extent[k] = size > e.extent[k] ? size : e.extent[k];
+      e.sum[k] += centre;
+      e.sum_sq[k] += centre * centre;
+    }
+  return e;
+}
+
+/// The plan for n boxes of this extent; `fixed_axis` -1 picks the axis of largest spread.
+COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixed_axis) {
+  CellPlan p{};
+  p.axis = fixed_axis >= 0 ? fixed_axis : axis_of_largest_spread(e.sum, e.sum_sq, double(n > 0 ? n : 1));
+  p.u = (p.axis + 1) % 3;
+  p.v = (p.axis + 2) % 3;
+  for (int k = 0; k < 3; ++k) p.origin[k] = e.lo[k];
+  // About 32 objects a column, at most 2^16 columns (the sweep axis keeps 16 bits or more).
+  uint32_t bits = 0;
+  while (bits < 16 && (uint64_t(32) << bits) < n) ++bits;
+  const uint32_t axis_bits[2] = {(bits + 1) / 2, bits / 2};
+  const int across[2] = {p.u, p.v};
+  for (int w = 0; w < 2; ++w) {
+    const int a = across[w];
+    const double span = e.hi[a] - e.lo[a];
+    const int target = 1 << axis_bits[w];
+    double width = span / double(target);
+    // A column wider than the largest box by a margin far above the rounding of cell_of.
+    const double at_least = e.extent[a] * (1 + 1e-6);
+    if (width < at_least) width = at_least;
+    if (!(width > 0)) width = 1;
+    const double fit = span / width;
+    p.cells[w] = fit >= double(target - 1) ? target : int(fit) + 1;
+    p.inverse_cell[w] = 1 / width;
+  }
+  p.v_bits = cells::bits_for(uint32_t(p.cells[1]));
+  p.x_bits = 32 - cells::bits_for(uint32_t(p.cells[0])) - p.v_bits;
+  const double span_x = e.hi[p.axis] - e.lo[p.axis];
+  p.x_scale = span_x > 0 ? double((uint64_t(1) << p.x_bits) - 1) / span_x : 0;
+  p.reach = e.extent[p.axis];
+  return p;
+}
+
+COLLIDE_HD_INLINE uint32_t cell_sweep_key(const CellPlan& p, const Aabb& b) {
+  return cells::key(p, cells::cell_of(b.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]),
+                    cells::cell_of(b.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]), cells::quantize(p, b.lo[p.axis]));
+}
+
+/// First position of keys[0, n) not below `k`.
+COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uint32_t k) {
+  uint32_t lo = 0, hi = n;
+  while (lo < hi) {
+    const uint32_t mid = lo + (hi - lo) / 2;
+    if (keys[mid] < k) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+/// Every pair that the box at sorted position `k` owns: with later boxes of its own column, and
+/// with boxes of the four neighbouring columns that come after its own in key order (the other
+/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k.
+#if defined(__CUDACC__)
+#pragma nv_exec_check_disable  // Emit is device-only on the device (an atomic push), host-only on the host
+#endif
+template <class Emit>
+COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
+                                       uint32_t n, const CellPlan& p, Emit&& emit) {
+  const uint32_t a = ids[k];
+  const Aabb box = boxes[a];
+  const int cu = cells::cell_of(box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
+  const int cv = cells::cell_of(box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
+  const uint32_t last = cells::quantize(p, box.hi[p.axis]);
+  for (uint32_t m = k + 1, limit = cells::key(p, cu, cv, last); m < n && keys[m] <= limit; ++m)
+    if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
+  // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
+  // of the subtraction, so the bound stays below every such start.
+  const double x = box.lo[p.axis];
+  const double from = x - (p.reach * (1 + 1e-6) + 4 * DBL_EPSILON * (x < 0 ? -x : x));
+  const uint32_t first = cells::quantize(p, from);
+  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
+  for (int d = 0; d < 4; ++d) {
+    const int nu = cu + du[d], nv = cv + dv[d];
+    if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) continue;
+    const uint32_t limit = cells::key(p, nu, nv, last);
+    for (uint32_t m = lower_bound_key(keys, n, cells::key(p, nu, nv, first)); m < n && keys[m] <= limit; ++m)
+      if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
+  }
+}
+
+}  // namespace collide
