@@ -240,7 +240,7 @@ std::string run_bench(const BenchOptions& options) {
       {"suite", suite.name},         {"suite_description", suite.description}, {"gpu_name", context.gpu_name},
       {"gpu_sms", context.gpu_sms},  {"gpu_driver", context.driver},           {"cuda_runtime", context.cuda_runtime},
       {"cpu_model", context.cpu_model}, {"build_type", context.build_type},    {"commit", context.commit},
-      {"skipped", skipped}};
+      {"skipped", skipped},          {"filter", options.filter}};  // a filtered run holds only part of its suite
   for (const auto& [key, value] : facts) benchmark::AddCustomContext(key, value);
 
   if (suite.cases.empty()) {

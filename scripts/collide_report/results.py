@@ -20,6 +20,8 @@ class Row:
     precision: str
     us_per_frame: float
     counters: dict = field(default_factory=dict)
+    graphs: bool = True      # GPU strategies: frames replayed as CUDA graphs
+    reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
 
     @property
     def pair(self):
@@ -27,10 +29,15 @@ class Row:
 
     @property
     def label(self):
-        return f"{self.broad} + {self.narrow}" + ("" if self.precision == "double" else f" ({self.precision})")
+        if self.reference:
+            return f"reference: {self.reference}"
+        return (f"{self.broad} + {self.narrow}" + ("" if self.precision == "double" else f" ({self.precision})")
+                + ("" if self.graphs else " (graphs off)"))
 
     @property
     def device(self):
+        if self.reference:
+            return "gpu"
         return "gpu" if self.broad.startswith("gpu-") or self.narrow.startswith("gpu-") else "cpu"
 
     @property
@@ -85,7 +92,8 @@ def load(path):
         counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
         rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),
                         broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
-                        us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters))
+                        us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
+                        graphs=f.get("graphs", "on") != "off", reference=f.get("reference", "")))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

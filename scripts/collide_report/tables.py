@@ -10,6 +10,8 @@ from .results import BASELINE
 def by_size(rows):
     sizes = defaultdict(list)
     for r in rows:
+        if r.reference:
+            continue
         sizes[(r.scene, r.objects, r.triangles)].append(r)
     return dict(sorted(sizes.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2])))
 
@@ -59,12 +61,15 @@ def seed_table_markdown(rows):
 
 def full_table_markdown(rows):
     """Every strategy pair at every size, with phase times and work counters."""
-    lines = ["| scene | N | T | strategy pair | device | ms/frame | speedup | broad ms | narrow ms | candidates | colliding |",
-             "|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| scene | N | T | strategy pair | device | ms/frame | speedup | broad ms | of which device | of which transfer "
+             "| narrow ms | candidates | colliding |",
+             "|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for (scene, n, t), r, s in speedup_rows(rows):
         c = r.counters
+        device_ms = f"{c['device_ms']:.3f}" if "device_ms" in c else "—"
         lines.append(f"| {scene} | {n} | {t} | {r.label} | {r.device} | {r.ms_per_frame:.3f} | "
-                     f"{'—' if s is None else f'{s:.2f}x'} | {c.get('broad_ms', 0):.3f} | {c.get('narrow_ms', 0):.3f} | "
+                     f"{'—' if s is None else f'{s:.2f}x'} | {c.get('broad_ms', 0):.3f} | {device_ms} | "
+                     f"{c.get('transfer_ms', 0):.3f} | {c.get('narrow_ms', 0):.3f} | "
                      f"{c.get('candidate_pairs', 0):.1f} | {c.get('colliding_pairs', 0):.1f} |")
     return "\n".join(lines) + "\n"
 
@@ -80,3 +85,33 @@ def speedup_csv(rows):
                     f"{c.get('broad_ms', 0):.6g}", f"{c.get('narrow_ms', 0):.6g}", f"{c.get('transfer_ms', 0):.6g}",
                     "" if s is None else f"{s:.6g}"])
     return out.getvalue()
+
+
+def sort_reference_markdown(rows):
+    """GPU broad phases alone against a bare CUB radix sort of as many (key, value) pairs, measured
+    in the same run: their device time (boxes, sort, sweep, pair output) in multiples of the sort."""
+    refs = {r.objects: r for r in rows if r.reference}
+    lines = ["| N | broad phase | device ms/frame | CUB sort ms | device / sort | wall ms (host work and transfers too) | candidates |",
+             "|---:|---|---:|---:|---:|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.counters.get("device_ms", 0))):
+        ref = refs.get(r.objects)
+        if r.reference or ref is None or r.narrow != "none" or "device_ms" not in r.counters:
+            continue
+        d = r.counters["device_ms"]
+        lines.append(f"| {r.objects} | {r.broad} | {d:.3f} | {ref.ms_per_frame:.4f} | {d / ref.ms_per_frame:.1f}x | "
+                     f"{r.ms_per_frame:.3f} | {r.counters.get('candidate_pairs', 0):.0f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def launches_markdown(rows):
+    """Launch-bound frames: device operations and host submissions a frame, with and without graphs."""
+    lines = ["| N | broad phase | graphs | ms/frame | device ms | transfer ms | device operations | host submissions | sort passes |",
+             "|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.broad, not r.graphs)):
+        c = r.counters
+        if "device_operations" not in c:
+            continue
+        lines.append(f"| {r.objects} | {r.broad} | {'on' if r.graphs else 'off'} | {r.ms_per_frame:.3f} | "
+                     f"{c.get('device_ms', 0):.3f} | {c.get('transfer_ms', 0):.3f} | {c['device_operations']:.1f} | "
+                     f"{c['host_submissions']:.1f} | {c.get('sort_passes', 0):.1f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
