@@ -111,7 +111,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 
  protected:
   void restart(uint32_t objects) override {
-    if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+    require_sweep_axis(options_);
     reserve_keys(objects);
     extent_.reserve(1);
   }

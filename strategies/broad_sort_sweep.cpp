@@ -46,7 +46,7 @@ class SortSweep final : public BoxBroadPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options) {
-  if (options.sweep_axis < -1 || options.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+  require_sweep_axis(options);
   return std::make_unique<SortSweep>(options.bounds, options.sweep_axis);
 }
 

@@ -39,6 +39,11 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
   return table;
 }
 
+void require_sweep_axis(const StrategyOptions& options) {
+  if (options.sweep_axis < -1 || options.sweep_axis > 2)
+    throw UnsupportedError("sweep axis must be -1 (largest spread), 0, 1 or 2, not " + std::to_string(options.sweep_axis));
+}
+
 bool device_available(Device device, std::string* why) {
   if (device == Device::Cpu) return true;
 #if COLLIDE_HAVE_CUDA

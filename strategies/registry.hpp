@@ -25,6 +25,9 @@ struct StrategyOptions {
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
 };
 
+/// Sweep strategies refuse an axis other than -1, 0, 1 or 2 with an UnsupportedError.
+void require_sweep_axis(const StrategyOptions& options);
+
 struct BroadStrategy {
   std::string name;
   Device device;

@@ -247,6 +247,9 @@ TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {
   std::set<std::string> names;
   for (const auto& s : broad_strategies()) EXPECT_TRUE(names.insert("broad:" + s.name).second);
   for (const auto& s : narrow_strategies()) EXPECT_TRUE(names.insert("narrow:" + s.name).second);
+  StrategyOptions bad_axis;
+  bad_axis.sweep_axis = 3;
+  for (const char* sweep : {"sort-sweep", "cell-sweep"}) EXPECT_THROW(find_broad(sweep).make(bad_axis), UnsupportedError) << sweep;
   EXPECT_NO_THROW(find_broad(kReferenceBroad));
   EXPECT_NO_THROW(find_narrow(kReferenceNarrow));
   try {

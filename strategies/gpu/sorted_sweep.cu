@@ -66,7 +66,7 @@ __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* box
 }  // namespace
 
 void SortedSweep::restart(uint32_t objects) {
-  if (options_.sweep_axis < -1 || options_.sweep_axis > 2) throw UnsupportedError("sweep axis must be -1, 0, 1 or 2");
+  require_sweep_axis(options_);
   reserve_keys(objects);
   moments_.reserve(6);
 }
