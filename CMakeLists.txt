@@ -81,6 +81,7 @@ add_library(collide_strategies STATIC
 if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE
     strategies/gpu/device_scene.cu
+    strategies/gpu/frame_extent.cu
     strategies/gpu/key_sort.cu
     strategies/gpu/sorted_sweep.cu
     strategies/gpu/reference_sort.cu

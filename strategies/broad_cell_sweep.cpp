@@ -5,7 +5,6 @@
 #include <numeric>
 
 #include "collide/cell_sweep.hpp"
-#include "collide/error.hpp"
 #include "cpu_strategies.hpp"
 
 namespace collide {

@@ -3,22 +3,10 @@
 #include <algorithm>
 #include <numeric>
 
-#include "collide/error.hpp"
 #include "cpu_strategies.hpp"
 
 namespace collide {
 namespace {
-
-int axis_of_largest_variance(std::span<const Aabb> boxes) {
-  double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
-  for (const Aabb& b : boxes)
-    for (int k = 0; k < 3; ++k) {
-      const double c = 0.5 * (b.lo[k] + b.hi[k]);
-      sum[k] += c;
-      sum2[k] += c * c;
-    }
-  return axis_of_largest_spread(sum, sum2, double(std::max<std::size_t>(boxes.size(), 1)));
-}
 
 class SortSweep final : public BoxBroadPhase {
  public:
@@ -27,7 +15,8 @@ class SortSweep final : public BoxBroadPhase {
  protected:
   void restart(std::size_t) override {}
   void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
-    const int axis = fixed_axis_ >= 0 ? fixed_axis_ : axis_of_largest_variance(boxes);
+    const int axis =
+        fixed_axis_ >= 0 ? fixed_axis_ : axis_of_largest_spread(frame_extent(boxes.data(), boxes.size()), boxes.size());
     order_.resize(boxes.size());
     std::iota(order_.begin(), order_.end(), 0u);
     std::sort(order_.begin(), order_.end(), [&](uint32_t a, uint32_t b) { return boxes[a].lo[axis] < boxes[b].lo[axis]; });

@@ -3,9 +3,11 @@
 // optional ordering step (a sort), then kernels that push every overlapping pair into a sink; the
 // pairs come back once per frame through pinned memory.
 #include <optional>
+#include <utility>
 
 #include "collide/error.hpp"
 #include "device_scene.cuh"
+#include "frame_extent.cuh"
 #include "frame_graph.cuh"
 #include "pair_output.cuh"
 #include "strategies/broad_phase.hpp"
@@ -69,6 +71,15 @@ class GpuBroadPhase : public BroadPhase {
   virtual bool frame_capturable() const { return true; }
   /// Passes of an iterative sort in the last frame (odd-even transposition).
   virtual std::size_t sort_passes() const { return 0; }
+  /// Launches `kernel` with a thread for each of `items`, in blocks of the policy's size, on the
+  /// strategy's stream: checked and tallied like every launch of a frame.
+  template <class... Params, class... Args>
+  void launch_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
+    const uint32_t block = uint32_t(options_.block_size);
+    kernel<<<(items + block - 1) / block, block, 0, stream_>>>(std::forward<Args>(args)...);
+    COLLIDE_CUDA_CHECK_LAUNCH();
+    tally_.add();
+  }
 
   StrategyOptions options_;
   Stream stream_;
@@ -87,13 +98,14 @@ class KeySortPhase : public GpuBroadPhase {
   using GpuBroadPhase::GpuBroadPhase;
 
  protected:
-  /// Sizes the key buffers and the sort's scratch for n objects, so that no frame allocates (a
-  /// captured frame must not).
+  /// Sizes the key buffers, the extent and the sort's scratch for n objects, so that no frame
+  /// allocates (a captured frame must not).
   void reserve_keys(uint32_t n);
   /// Sorts keys_ and ids_ (n of them) by key.
   void radix_sort(uint32_t n);
 
   DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
+  DeviceBuffer<ReducedExtent> extent_;  ///< this frame's, where a strategy reduces it (the sweep axis, a grid)
   DeviceBuffer<unsigned char> sort_temp_;
   std::size_t sort_temp_bytes_ = 0;
   std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
@@ -118,7 +130,6 @@ class SortedSweep : public KeySortPhase {
   /// keys_[k] = key of box ids_[k] (in the order ids_ holds from the previous frame).
   void keys_in_previous_order(const Aabb* boxes, uint32_t n);
 
-  DeviceBuffer<double> moments_;  ///< sums of box centres and their squares, for the sweep axis
 };
 
 inline void require_device(const char* strategy) {

@@ -10,6 +10,7 @@ void KeySortPhase::reserve_keys(uint32_t n) {
   ids_.reserve(n);
   keys_alt_.reserve(n);
   ids_alt_.reserve(n);
+  extent_.reserve(1);
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_temp_bytes_, keys_.data(), keys_alt_.data(),
                                                      ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
   sort_temp_.reserve(std::max<std::size_t>(sort_temp_bytes_, 1));

@@ -3,8 +3,7 @@
 // The two merge strategies differ only in how a level is split among threads.
 #include <cstdint>
 
-#include "device_memory.cuh"
-#include "frame_graph.cuh"
+#include "gpu_broad_phase.cuh"
 
 namespace collide::gpu {
 
@@ -52,21 +51,27 @@ __global__ inline void merge_level(const uint32_t* keys, const uint32_t* ids, ui
               ids_out + start);
 }
 
-/// Sorts (keys, ids) of length n; the result ends in keys and ids (the buffers are swapped as levels
-/// alternate). `chunk` outputs per thread, or 0 for one thread per pair of runs.
-inline void merge_sort(DeviceBuffer<uint32_t>& keys, DeviceBuffer<uint32_t>& ids, DeviceBuffer<uint32_t>& keys_alt,
-                       DeviceBuffer<uint32_t>& ids_alt, uint32_t n, uint32_t chunk, int block, cudaStream_t stream,
-                       LaunchTally& tally) {
-  for (uint32_t width = 1; width < n; width *= 2) {
-    const uint64_t pair_span = 2ull * width, pairs = (uint64_t(n) + pair_span - 1) / pair_span;
-    const uint64_t threads = chunk ? pairs * ((pair_span + chunk - 1) / chunk) : pairs;
-    const auto blocks = uint32_t((threads + block - 1) / block);
-    merge_level<<<blocks, block, 0, stream>>>(keys.data(), ids.data(), n, width, chunk, keys_alt.data(), ids_alt.data());
-    COLLIDE_CUDA_CHECK_LAUNCH();
-    tally.add();
-    keys.swap(keys_alt);
-    ids.swap(ids_alt);
+/// The two merge strategies: bottom-up merge sort of the sweep keys, one launch per level of run
+/// width 1, 2, 4, ..., each thread writing `chunk` outputs (0: a whole pair of runs), then the sweep.
+class MergeSortSweep final : public SortedSweep {
+ public:
+  MergeSortSweep(const StrategyOptions& options, uint32_t chunk) : SortedSweep(options), chunk_(chunk) {}
+
+ protected:
+  void sort(const Aabb* boxes, uint32_t n) override {
+    keys_in_object_order(boxes, n);
+    for (uint32_t width = 1; width < n; width *= 2) {
+      const uint64_t pair_span = 2ull * width, pairs = (uint64_t(n) + pair_span - 1) / pair_span;
+      const uint64_t threads = chunk_ ? pairs * ((pair_span + chunk_ - 1) / chunk_) : pairs;
+      launch_per_item(uint32_t(threads), merge_level, keys_.data(), ids_.data(), n, width, chunk_, keys_alt_.data(),
+                      ids_alt_.data());
+      keys_.swap(keys_alt_);  // levels alternate; the result ends in keys_ and ids_
+      ids_.swap(ids_alt_);
+    }
   }
-}
+
+ private:
+  uint32_t chunk_;
+};
 
 }  // namespace collide::gpu

@@ -1,6 +1,7 @@
 #pragma once
 // Per-object axis-aligned boxes for the broad phase.
 #include <cmath>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -31,6 +32,38 @@ COLLIDE_HD_INLINE int axis_of_largest_spread(const double* sum, const double* su
     }
   }
   return best;
+}
+
+/// What one frame's boxes span, reduced over every box.
+struct FrameExtent {
+  double lo[3], hi[3];       ///< smallest minimum and largest maximum per axis
+  double extent[3];          ///< largest box size per axis
+  double sum[3], sum_sq[3];  ///< of the box centres, for the axis of largest spread
+};
+
+/// The axis of largest spread of the n boxes an extent was reduced from (n = 0 counts as 1).
+COLLIDE_HD_INLINE int axis_of_largest_spread(const FrameExtent& e, std::size_t n) {
+  return axis_of_largest_spread(e.sum, e.sum_sq, double(n > 0 ? n : 1));
+}
+
+/// The extent of boxes[0, n) (the GPU's sweeps reduce the same on the device).
+inline FrameExtent frame_extent(const Aabb* boxes, std::size_t n) {
+  FrameExtent e{};
+  for (int k = 0; k < 3; ++k) {
+    e.lo[k] = n ? boxes[0].lo[k] : 0;
+    e.hi[k] = n ? boxes[0].hi[k] : 0;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const Aabb& b = boxes[i];
+      e.lo[k] = b.lo[k] < e.lo[k] ? b.lo[k] : e.lo[k];
+      e.hi[k] = b.hi[k] > e.hi[k] ? b.hi[k] : e.hi[k];
+      const double size = b.hi[k] - b.lo[k], centre = 0.5 * (b.lo[k] + b.hi[k]);
+      e.extent[k] = size > e.extent[k] ? size : e.extent[k];
+      e.sum[k] += centre;
+      e.sum_sq[k] += centre * centre;
+    }
+  return e;
 }
 
 enum class BoundsKind {

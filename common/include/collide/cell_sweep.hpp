@@ -17,13 +17,6 @@
 
 namespace collide {
 
-/// What one frame's boxes span, reduced over every box.
-struct FrameExtent {
-  double lo[3], hi[3];       ///< smallest minimum and largest maximum per axis
-  double extent[3];          ///< largest box size per axis
-  double sum[3], sum_sq[3];  ///< of the box centres, for the axis of largest spread
-};
-
 /// The grid of one frame: the sweep axis, the columns across it and the quantized sweep keys.
 struct CellPlan {
   int axis, u, v;                ///< sweep axis and the two across it
@@ -67,30 +60,10 @@ COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quant
 
 }  // namespace cells
 
-/// The extent of boxes[0, n), as the GPU's reduction computes it.
-inline FrameExtent frame_extent(const Aabb* boxes, std::size_t n) {
-  FrameExtent e{};
-  for (int k = 0; k < 3; ++k) {
-    e.lo[k] = n ? boxes[0].lo[k] : 0;
-    e.hi[k] = n ? boxes[0].hi[k] : 0;
-  }
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const Aabb& b = boxes[i];
-      e.lo[k] = b.lo[k] < e.lo[k] ? b.lo[k] : e.lo[k];
-      e.hi[k] = b.hi[k] > e.hi[k] ? b.hi[k] : e.hi[k];
-      const double size = b.hi[k] - b.lo[k], centre = 0.5 * (b.lo[k] + b.hi[k]);
-      e.extent[k] = size > e.extent[k] ? size : e.extent[k];
-      e.sum[k] += centre;
-      e.sum_sq[k] += centre * centre;
-    }
-  return e;
-}
-
 /// The plan for n boxes of this extent; `fixed_axis` -1 picks the axis of largest spread.
 COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixed_axis) {
   CellPlan p{};
-  p.axis = fixed_axis >= 0 ? fixed_axis : axis_of_largest_spread(e.sum, e.sum_sq, double(n > 0 ? n : 1));
+  p.axis = fixed_axis >= 0 ? fixed_axis : axis_of_largest_spread(e, n);
   p.u = (p.axis + 1) % 3;
   p.v = (p.axis + 2) % 3;
   for (int k = 0; k < 3; ++k) p.origin[k] = e.lo[k];
