@@ -90,7 +90,12 @@ if(COLLIDE_HAVE_CUDA)
     strategies/broad_gpu_merge_seed.cu
     strategies/broad_gpu_merge_path.cu
     strategies/broad_gpu_radix.cu
-    strategies/broad_gpu_cell_sweep.cu)
+    strategies/broad_gpu_cell_sweep.cu
+    strategies/gpu/gpu_narrow_phase.cu
+    strategies/narrow_gpu_bfs.cu
+    strategies/narrow_gpu_dfs.cu
+    strategies/narrow_gpu_warp.cu
+    strategies/narrow_gpu_all_triangles.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
 endif()
 target_compile_definitions(collide_strategies PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)

@@ -63,11 +63,11 @@ void scene_counters(benchmark::State& state, const Replay& replay, const BenchCa
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
 }
 
-// Device profile of GPU broad phases, summed over the timed frames.
+// Device profile of a GPU phase, summed over the timed frames.
 struct ProfileSums {
   double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0;
   bool any = false;
-  void add(const std::optional<BroadProfile>& p) {
+  void add(const std::optional<DeviceProfile>& p) {
     if (!p) return;
     any = true;
     transfer += p->transfer_seconds;
@@ -76,19 +76,26 @@ struct ProfileSums {
     submissions += double(p->host_submissions);
     passes += double(p->sort_passes);
   }
-  // transfer_ms is on every row (0 where nothing crosses a bus); the launch counters only where a
-  // device ran the broad phase.
-  void write(benchmark::State& state) const {
-    using benchmark::Counter;
-    const auto per_frame = Counter::kAvgIterations;
-    state.counters["transfer_ms"] = Counter(1e3 * transfer, per_frame);
-    if (!any) return;
-    state.counters["device_ms"] = Counter(1e3 * device, per_frame);
-    state.counters["device_operations"] = Counter(operations, per_frame);
-    state.counters["host_submissions"] = Counter(submissions, per_frame);
-    state.counters["sort_passes"] = Counter(passes, per_frame);
-  }
 };
+
+// transfer_ms is on every row: both phases' transfers (0 where nothing crosses a bus). The broad
+// phase's device counters keep their names (device_ms, ...); the narrow phase's carry "narrow_".
+void write_profiles(benchmark::State& state, const ProfileSums& broad, const ProfileSums& narrow) {
+  using benchmark::Counter;
+  const auto per_frame = Counter::kAvgIterations;
+  state.counters["transfer_ms"] = Counter(1e3 * (broad.transfer + narrow.transfer), per_frame);
+  if (broad.any) {
+    state.counters["device_ms"] = Counter(1e3 * broad.device, per_frame);
+    state.counters["device_operations"] = Counter(broad.operations, per_frame);
+    state.counters["host_submissions"] = Counter(broad.submissions, per_frame);
+    state.counters["sort_passes"] = Counter(broad.passes, per_frame);
+  }
+  if (narrow.any) {
+    state.counters["narrow_device_ms"] = Counter(1e3 * narrow.device, per_frame);
+    state.counters["narrow_transfer_ms"] = Counter(1e3 * narrow.transfer, per_frame);
+    state.counters["narrow_device_operations"] = Counter(narrow.operations, per_frame);
+  }
+}
 
 // The broad phase alone: candidates only, no narrow phase to hide its cost.
 void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
@@ -120,7 +127,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   scene_counters(state, replay, c);
   state.counters["candidate_pairs"] = Counter(candidates, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * seconds, per_frame);
-  profile.write(state);
+  write_profiles(state, profile, {});
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["warmup_s"] = warmup_seconds;
 }
@@ -141,7 +148,8 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const NarrowCounters before = pipeline.counters();
 
   double candidates = 0, colliding = 0, broad = 0, narrow = 0;
-  ProfileSums profile;
+  ProfileSums broad_profile, narrow_profile;
+  bool on_device = false;
   std::size_t step = frames;  // continue backwards from the last frame
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
@@ -151,7 +159,9 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
     colliding += double(pairs);
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
-    profile.add(stats.broad_profile);
+    broad_profile.add(stats.broad_profile);
+    narrow_profile.add(stats.narrow_profile);
+    on_device = stats.pairs_stayed_on_device;
   }
   const NarrowCounters after = pipeline.counters();
   using benchmark::Counter;
@@ -161,9 +171,22 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["colliding_pairs"] = Counter(colliding, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);
   state.counters["narrow_ms"] = Counter(1e3 * narrow, per_frame);
-  profile.write(state);  // a GPU broad phase's transfers are inside its broad time too
-  state.counters["triangle_tests"] = Counter(double(after.triangle_tests - before.triangle_tests), per_frame);
-  state.counters["box_tests"] = Counter(double(after.box_tests - before.box_tests), per_frame);
+  write_profiles(state, broad_profile, narrow_profile);  // a phase's transfers are inside its time too
+  const double triangle_tests = double(after.triangle_tests - before.triangle_tests);
+  const double box_tests = double(after.box_tests - before.box_tests);
+  const double pairs_tested = double(after.pairs_tested - before.pairs_tested);
+  state.counters["triangle_tests"] = Counter(triangle_tests, per_frame);
+  state.counters["box_tests"] = Counter(box_tests, per_frame);
+  // Throughput on the narrow phase's own time; the share of candidates that collide; and the
+  // seed's load imbalance: the slowest pair's tests (over the whole run) against the mean pair's.
+  if (narrow > 0) {
+    state.counters["box_tests_per_s"] = box_tests / narrow;
+    state.counters["triangle_tests_per_s"] = triangle_tests / narrow;
+  }
+  if (candidates > 0) state.counters["colliding_share"] = colliding / candidates;
+  if (pairs_tested > 0 && box_tests + triangle_tests > 0)
+    state.counters["load_imbalance"] = double(after.max_pair_tests) * pairs_tested / (box_tests + triangle_tests);
+  state.counters["pairs_on_device"] = on_device ? 1 : 0;
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;

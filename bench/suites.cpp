@@ -26,11 +26,27 @@ PipelineConfig pair_of(const std::string& broad, const std::string& narrow) {
   return c;
 }
 
-// Every broad x narrow pair of the registry, on the given devices.
+// The GPU broad phases a GPU narrow phase is measured after: the two sorting contenders, the
+// small-N one, and the CPU baseline (candidates from the host). Every pairing is tested for
+// equality; timing all 6 x 4 would double the suites for nothing new.
+bool measured_before_gpu_narrow(const std::string& broad) {
+  return broad == "gpu-cell-sweep" || broad == "gpu-radix" || broad == "gpu-brute" || broad == "linked-list";
+}
+
+// Broad x narrow pairs of the registry: every CPU narrow phase after every broad phase, GPU
+// narrow phases after the broad phases above.
 std::vector<PipelineConfig> every_pair() {
   std::vector<PipelineConfig> out;
   for (const auto& b : broad_strategies())
-    for (const auto& n : narrow_strategies()) out.push_back(pair_of(b.name, n.name));
+    for (const auto& n : narrow_strategies())
+      if (n.device == Device::Cpu || measured_before_gpu_narrow(b.name)) out.push_back(pair_of(b.name, n.name));
+  return out;
+}
+
+std::vector<std::string> gpu_narrow_names() {
+  std::vector<std::string> out;
+  for (const auto& n : narrow_strategies())
+    if (n.device == Device::Gpu) out.push_back(n.name);
   return out;
 }
 
@@ -59,6 +75,8 @@ std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
       if (n > cpu_cap) return cap_reason;
     }
   }
+  if (c.config.narrow == "gpu-all-triangles" && t > 1536)
+    return "gpu-all-triangles is O(T^2) a pair on one thread: seconds a frame above 1536 triangles";
   if (!c.config.narrow.empty() && find_narrow(c.config.narrow).device == Device::Cpu) {
     if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
     if (n > (1u << 18)) return "CPU narrow phases take seconds a frame above 256K objects";
@@ -153,6 +171,9 @@ Suite scaling() {
       // The broad phase alone too, where the narrow phase would hide it.
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "")});
     }
+  for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
+    for (const std::string& narrow : gpu_narrow_names())
+      add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of("gpu-cell-sweep", narrow)});
   if (device_available(Device::Gpu))
     for (uint32_t n = 1024; n <= (4u << 20); n *= 4) s.sort_references.push_back(n);
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u})
@@ -160,10 +181,27 @@ Suite scaling() {
   return s;
 }
 
+Suite narrow() {
+  Suite s{"narrow", "GPU narrow phases against the CPU's: the seed's largest case (4096 x 24), 1M objects of 24 "
+                    "triangles, and T from 8 to 12K triangles at 1024 objects; candidates handed over on the device",
+          0.3, {}, {}, {}};
+  const auto gpu = gpu_narrow_names();
+  if (gpu.empty()) s.skipped.push_back("narrow: no GPU strategy in this build");
+  for (const char* broad : {"gpu-cell-sweep", "gpu-radix"})
+    for (const std::string& n : gpu) add(s, {brownian(4096, 24, Speed::Slow, 24), pair_of(broad, n)});
+  add(s, {brownian(4096, 24, Speed::Slow, 24), pair_of("linked-list", "obb-tree")});  // the CPU baseline
+  for (const std::string& n : gpu) add(s, {brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20)), pair_of("gpu-cell-sweep", n)});
+  for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
+    add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
+    for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});
+  }
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
       {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
-      {"scaling", scaling}};
+      {"narrow", narrow}, {"scaling", scaling}};
   return t;
 }
 

@@ -94,6 +94,10 @@ struct StrategyFlags {
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    app->add_option("--stack-depth", config.options.stack_depth,
+                    "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16x a warp); a full stack falls back "
+                    "to the breadth-first walk")
+        ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
   }
 
   PipelineConfig resolved() const {
@@ -203,10 +207,10 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
 
 int command_list() {
   auto device = [](Device d) { return d == Device::Cpu ? "cpu" : "gpu"; };
-  std::printf("%-16s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
-  for (const auto& s : broad_strategies()) std::printf("%-16s %-7s %-7s %s\n", s.name.c_str(), "broad", device(s.device), s.summary.c_str());
+  std::printf("%-18s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
+  for (const auto& s : broad_strategies()) std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "broad", device(s.device), s.summary.c_str());
   for (const auto& s : narrow_strategies())
-    std::printf("%-16s %-7s %-7s %s\n", s.name.c_str(), "narrow", device(s.device), s.summary.c_str());
+    std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "narrow", device(s.device), s.summary.c_str());
   return 0;
 }
 
@@ -266,7 +270,9 @@ int main(int argc, char** argv) {
   bench::BenchOptions bench_options;
   bool list_suites = false;
   CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
-  bench_cmd->add_option("--suite", bench_options.suite, "quick, seed, movement, blocksize, launches or scaling");
+  std::string suite_list;
+  for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
+  bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
   bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
   bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex");
   bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");

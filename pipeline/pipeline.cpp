@@ -31,14 +31,25 @@ void Pipeline::check_poses(std::span<const Pose> poses, std::size_t frame, const
 }
 
 std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
+  // Two GPU phases hand the candidates over on the device: only the colliding pairs come back.
+  const bool on_device = broad_->keeps_pairs_on_device() && narrow_->takes_device_pairs();
   auto start = std::chrono::steady_clock::now();
-  broad_->find_pairs(poses, candidates_);
+  DeviceCandidates device_candidates;
+  if (on_device)
+    device_candidates = broad_->find_device_pairs(poses);
+  else
+    broad_->find_pairs(poses, candidates_);
   const double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();
   std::vector<Pair> colliding;
-  narrow_->collide(poses, candidates_, colliding);
+  if (on_device)
+    narrow_->collide_device(device_candidates, colliding);
+  else
+    narrow_->collide(poses, candidates_, colliding);
   std::sort(colliding.begin(), colliding.end());
-  if (stats) *stats = {candidates_.size(), broad_seconds, seconds_since(start), broad_->last_profile()};
+  if (stats)
+    *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds, seconds_since(start),
+              broad_->last_profile(), narrow_->last_profile(), on_device};
   return colliding;
 }
 

@@ -22,7 +22,9 @@ struct FrameStats {
   std::size_t candidates = 0;
   double broad_seconds = 0;
   double narrow_seconds = 0;
-  std::optional<BroadProfile> broad_profile;  ///< GPU broad phases: transfers and launches
+  std::optional<DeviceProfile> broad_profile;   ///< GPU broad phases: transfers and launches
+  std::optional<DeviceProfile> narrow_profile;  ///< GPU narrow phases
+  bool pairs_stayed_on_device = false;  ///< a GPU broad phase handed its candidates to a GPU narrow phase
 };
 
 class Pipeline {

@@ -10,13 +10,25 @@
 
 namespace collide {
 
-/// What the last frame of a broad phase cost on a device (GPU strategies; CPU ones have none).
-struct BroadProfile {
-  double transfer_seconds = 0;        ///< poses up and pairs down, timed with device events
-  double device_seconds = 0;          ///< the device's own work between them: boxes, sort, sweep, pair output
+namespace gpu {
+struct DevicePose;
+}
+
+/// What the last frame of a phase cost on a device (GPU strategies; CPU ones have none).
+struct DeviceProfile {
+  double transfer_seconds = 0;        ///< host to device and back, timed with device events
+  double device_seconds = 0;          ///< the device's own work between them (broad: boxes, sort, sweep, pair output)
   std::size_t device_operations = 0;  ///< kernels, copies and memsets the device ran this frame
   std::size_t host_submissions = 0;   ///< calls that queued them (a CUDA graph's launch is one)
   std::size_t sort_passes = 0;        ///< passes of an iterative sort (odd-even transposition; 0: sorted afresh)
+};
+
+/// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take
+/// without a round trip through the host. Valid until the broad phase's next frame.
+struct DeviceCandidates {
+  const Pair* pairs = nullptr;             ///< device memory
+  std::size_t count = 0;
+  const gpu::DevicePose* poses = nullptr;  ///< the frame's poses, device memory, one per object
 };
 
 class BroadPhase {
@@ -27,8 +39,12 @@ class BroadPhase {
   /// Replaces `out` with this frame's candidates: every pair whose boxes overlap, canonical, each
   /// once, in any order. Frames come in order; a strategy may keep state from the previous one.
   virtual void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) = 0;
+  /// Whether find_device_pairs works (GPU strategies).
+  virtual bool keeps_pairs_on_device() const { return false; }
+  /// As find_pairs, but the pairs stay on the device and are not copied back.
+  virtual DeviceCandidates find_device_pairs(std::span<const Pose> poses);
   /// The last frame's device profile, where the strategy runs on a device.
-  virtual std::optional<BroadProfile> last_profile() const { return std::nullopt; }
+  virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }
 };
 
 /// CPU strategies share the box computation and work on boxes alone.

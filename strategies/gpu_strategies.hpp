@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "broad_phase.hpp"
+#include "narrow_phase.hpp"
 #include "registry.hpp"
 
 namespace collide {
@@ -13,6 +14,10 @@ std::unique_ptr<BroadPhase> make_gpu_merge_seed(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_merge_path(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_radix(const StrategyOptions& options);
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options);
+std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options);
+std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options);
+std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options);
+std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options);
 
 /// A bare CUB radix sort of n (key, value) pairs, the broad phase's yardstick in the benchmarks.
 class CubSortReference {

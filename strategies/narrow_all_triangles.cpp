@@ -30,9 +30,10 @@ class AllTriangles final : public NarrowPhase {
       const Affine<T> b_in_a = cast<T>(relative_affine(poses[pair.i], poses[pair.j]));
       const auto& a = meshes_[geometry_->object_mesh[pair.i]];
       const auto& b = meshes_[geometry_->object_mesh[pair.j]];
-      if (first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_,
-                        counters_.triangle_tests))
-        out.push_back(pair);
+      uint64_t tests = 0;
+      const bool contact = first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests);
+      counters_.add_pair(0, tests);
+      if (contact) out.push_back(pair);
     }
   }
 

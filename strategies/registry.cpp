@@ -35,8 +35,32 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
   static const std::vector<NarrowStrategy> table = {
       {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, make_obb_tree},
       {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, make_all_triangles},
+#if COLLIDE_HAVE_CUDA
+      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false,
+       make_gpu_bfs},
+      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false,
+       make_gpu_dfs},
+      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false,
+       make_gpu_warp},
+      {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true,
+       make_gpu_all_triangles},
+#endif
   };
   return table;
+}
+
+DeviceCandidates BroadPhase::find_device_pairs(std::span<const Pose>) {
+  throw UnsupportedError("this broad phase keeps no pairs on a device");
+}
+
+void NarrowPhase::collide_device(const DeviceCandidates&, std::vector<Pair>&) {
+  throw UnsupportedError("this narrow phase takes no pairs from a device");
+}
+
+void require_block_size(const StrategyOptions& options) {
+  if (options.block_size < 32 || options.block_size > 1024 || options.block_size % 32)
+    throw UnsupportedError("block size must be a multiple of 32 from 32 to 1024, not " +
+                           std::to_string(options.block_size));
 }
 
 void require_sweep_axis(const StrategyOptions& options) {

@@ -23,7 +23,14 @@ struct StrategyOptions {
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
+  /// gpu-dfs: node pairs its per-thread stack holds (1 to kMaxStackDepth); gpu-warp's shared stack
+  /// holds 16 times as many a warp. A pair that fills its stack is settled by the BFS walk instead.
+  int stack_depth = 32;
+  static constexpr int kMaxStackDepth = 64;
 };
+
+/// GPU strategies refuse a block size that is no multiple of 32 from 32 to 1024 (UnsupportedError).
+void require_block_size(const StrategyOptions& options);
 
 /// Sweep strategies refuse an axis other than -1, 0, 1 or 2 with an UnsupportedError.
 void require_sweep_axis(const StrategyOptions& options);

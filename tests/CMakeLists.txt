@@ -11,6 +11,7 @@ add_executable(collide_tests
   test_strategies.cpp
   test_simulation.cpp
   test_gpu_broad.cpp
+  test_gpu_narrow.cpp
   test_bench.cpp)
 target_link_libraries(collide_tests PRIVATE collide_bench GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE

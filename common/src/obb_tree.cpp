@@ -165,4 +165,39 @@ ObbTree<T> convert_tree(const ObbTree<double>& tree) {
 template ObbTree<float> convert_tree<float>(const ObbTree<double>&);
 template ObbTree<double> convert_tree<double>(const ObbTree<double>&);
 
+template <class T>
+ObbForest<T> flatten(const std::vector<ObbTree<T>>& trees) {
+  ObbForest<T> f;
+  for (const ObbTree<T>& tree : trees) {
+    const int32_t node_base = int32_t(f.axes.size());
+    const uint32_t triangle_base = uint32_t(f.triangles.size());
+    f.mesh_root.push_back(tree.nodes.empty() ? -1 : node_base);
+    f.mesh_depth.push_back(tree.depth);
+    for (const ObbNode<T>& n : tree.nodes) {
+      f.axes.push_back(n.box.axes);
+      f.center.push_back(n.box.center);
+      f.half.push_back(n.box.half);
+      f.left.push_back(n.leaf() ? -1 : node_base + n.left);
+      f.right.push_back(n.leaf() ? -1 : node_base + n.right);
+      f.first.push_back(triangle_base + n.first);
+      f.count.push_back(n.count);
+    }
+    f.triangles.insert(f.triangles.end(), tree.triangles.begin(), tree.triangles.end());
+  }
+  return f;
+}
+
+template <class T>
+ObbForest<T> build_forest(const std::vector<Mesh>& meshes, const ObbBuildOptions& options) {
+  std::vector<ObbTree<T>> trees;
+  trees.reserve(meshes.size());
+  for (const Mesh& mesh : meshes) trees.push_back(convert_tree<T>(build_obb_tree(mesh, options)));
+  return flatten(trees);
+}
+
+template ObbForest<float> flatten(const std::vector<ObbTree<float>>&);
+template ObbForest<double> flatten(const std::vector<ObbTree<double>>&);
+template ObbForest<float> build_forest<float>(const std::vector<Mesh>&, const ObbBuildOptions&);
+template ObbForest<double> build_forest<double>(const std::vector<Mesh>&, const ObbBuildOptions&);
+
 }  // namespace collide

@@ -14,12 +14,6 @@ Eigen::Matrix3d to_eigen(const Mat3<double>& m) {
   return e;
 }
 
-Mat3<double> from_eigen(const Eigen::Matrix3d& e) {
-  Mat3<double> m;
-  for (int r = 0; r < 3; ++r) m.row[r] = {e(r, 0), e(r, 1), e(r, 2)};
-  return m;
-}
-
 // Poses read from text carry about 1e-7 relative error when written with 6 digits; a tighter
 // tolerance would call most real-world rigid poses "sheared".
 constexpr double kSimilarityTolerance = 1e-6;
@@ -70,17 +64,6 @@ Pose make_similarity_pose(const Mat3<double>& rotation, double scale, Vec3<doubl
   pose.scale = scale;
   pose.stretch = scale;
   return pose;
-}
-
-Affine<double> relative_affine(const Pose& a, const Pose& b) {
-  Mat3<double> a_inverse;
-  if (a.similarity) {
-    // (s R)^-1 = R^T / s = (s R)^T / s^2, without a general inverse's rounding.
-    a_inverse = (1.0 / (a.scale * a.scale)) * transpose(a.affine.linear);
-  } else {
-    a_inverse = from_eigen(to_eigen(a.affine.linear).inverse());
-  }
-  return {a_inverse * b.affine.linear, a_inverse * (b.affine.translation - a.affine.translation)};
 }
 
 void pose_matrix(const Pose& pose, double (&m)[16]) {

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "collide/cuda_check.hpp"
+#include "collide/error.hpp"
 
 namespace collide::gpu {
 
@@ -84,6 +85,12 @@ class Stream {
  private:
   cudaStream_t stream_ = nullptr;
 };
+
+/// Strategy factories refuse to build without a device, naming the strategy and the reason.
+inline void require_device(const char* strategy) {
+  std::string why;
+  if (!cuda_device_available(why)) throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
+}
 
 /// Kernel launches are checked right after they are queued.
 #define COLLIDE_CUDA_CHECK_LAUNCH() COLLIDE_CUDA_CHECK(cudaGetLastError())

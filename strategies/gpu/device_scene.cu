@@ -23,7 +23,7 @@ __global__ void tight_boxes(const DevicePose* poses, const uint32_t* object_mesh
 }  // namespace
 
 DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
-    : kind_(kind), objects_(uint32_t(geometry.object_count())) {
+    : kind_(kind), objects_(uint32_t(geometry.object_count())), poses_(objects_) {
   std::vector<MeshSphere> spheres;
   std::vector<Triangle<double>> triangles;
   std::vector<uint32_t> first, count;
@@ -40,16 +40,15 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   mesh_count_.upload(count.data(), count.size(), nullptr);
   if (kind == BoundsKind::Tight) triangles_.upload(triangles.data(), triangles.size(), nullptr);
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
-  staged_.reserve(objects_);
-  poses_.reserve(objects_);
   boxes_.reserve(objects_);
 }
 
-void DeviceScene::stage(std::span<const Pose> poses) {
-  for (uint32_t i = 0; i < objects_; ++i) staged_[i] = {poses[i].affine, poses[i].stretch};
+void DevicePoses::stage(std::span<const Pose> poses) {
+  for (uint32_t i = 0; i < objects_; ++i)
+    staged_[i] = {poses[i].affine, poses[i].stretch, poses[i].similarity ? poses[i].scale : 0.0};
 }
 
-void DeviceScene::upload(cudaStream_t stream, LaunchTally& tally) {
+void DevicePoses::upload(cudaStream_t stream, LaunchTally& tally) {
   if (objects_ == 0) return;
   poses_.upload(staged_.data(), objects_, stream);
   tally.add();

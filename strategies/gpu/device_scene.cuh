@@ -12,17 +12,35 @@ namespace collide::gpu {
 
 struct DevicePose {
   Affine<double> affine;
-  double stretch;
+  double stretch;  ///< largest singular value of the linear part (boxes)
+  double scale;    ///< the uniform scale, or 0 where the pose is no similarity (narrow phases)
+};
+
+/// A frame's poses, staged in pinned memory and uploaded: the broad phase's, which a GPU narrow
+/// phase reads too, or a narrow phase's own when its candidates come from the host.
+class DevicePoses {
+ public:
+  explicit DevicePoses(uint32_t objects) : objects_(objects) {
+    staged_.reserve(objects);
+    poses_.reserve(objects);
+  }
+  /// Copies the poses into pinned memory (the previous frame's upload has finished: every frame
+  /// ends with a synchronization).
+  void stage(std::span<const Pose> poses);
+  /// Queues the staged poses' upload.
+  void upload(cudaStream_t stream, LaunchTally& tally);
+  const DevicePose* data() const { return poses_.data(); }
+
+ private:
+  uint32_t objects_;
+  PinnedBuffer<DevicePose> staged_;
+  DeviceBuffer<DevicePose> poses_;
 };
 
 class DeviceScene {
  public:
   DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
-  /// Copies this frame's poses into pinned memory (the previous frame's upload has finished:
-  /// every frame ends with a synchronization).
-  void stage(std::span<const Pose> poses);
-  /// Queues the staged poses' upload.
-  void upload(cudaStream_t stream, LaunchTally& tally);
+  DevicePoses& poses() { return poses_; }
   /// Queues the box computation from the uploaded poses.
   void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally);
   const Aabb* boxes() const { return boxes_.data(); }
@@ -35,8 +53,7 @@ class DeviceScene {
   DeviceBuffer<MeshSphere> spheres_;
   DeviceBuffer<Triangle<double>> triangles_;  // every mesh, back to back (tight boxes only)
   DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
-  PinnedBuffer<DevicePose> staged_;
-  DeviceBuffer<DevicePose> poses_;
+  DevicePoses poses_;
   DeviceBuffer<Aabb> boxes_;
 };
 

@@ -18,6 +18,18 @@ struct LaunchTally {
   }
 };
 
+/// Launches `kernel` on `stream` with a thread for each of `items` (at least one block), in blocks
+/// of `block` threads and `shared` bytes of dynamic shared memory: checked and tallied like every
+/// launch of a frame.
+template <class... Params, class... Args>
+void launch_items(std::size_t items, unsigned block, std::size_t shared, cudaStream_t stream, LaunchTally& tally,
+                  void (*kernel)(Params...), Args&&... args) {
+  const std::size_t blocks = items ? (items + block - 1) / block : 1;
+  kernel<<<unsigned(blocks), block, shared, stream>>>(std::forward<Args>(args)...);
+  COLLIDE_CUDA_CHECK(cudaGetLastError());
+  tally.add();
+}
+
 /// Captures what `queue` puts on `stream` into a new graph, without running it. The capture is
 /// ended even when `queue` throws, so the stream stays usable.
 template <class Queue>

@@ -18,8 +18,7 @@ namespace collide::gpu {
 class GpuBroadPhase : public BroadPhase {
  public:
   explicit GpuBroadPhase(const StrategyOptions& options) : options_(options), output_(options.pair_capacity) {
-    if (options.block_size < 32 || options.block_size > 1024 || options.block_size % 32)
-      throw UnsupportedError("block size must be a multiple of 32 from 32 to 1024, not " + std::to_string(options.block_size));
+    require_block_size(options);
   }
   void prepare(const SceneGeometry& geometry) final {
     scene_.emplace(geometry, options_.bounds);
@@ -28,10 +27,46 @@ class GpuBroadPhase : public BroadPhase {
     restart(scene_->objects());
   }
   void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
+    const std::size_t count = run_frame(poses);
+    output_.download(count, stream_, tally_, download_, out);
+    finish_profile(upload_.seconds() + download_.seconds());
+  }
+  bool keeps_pairs_on_device() const final { return true; }
+  DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
+    const std::size_t count = run_frame(poses);
+    finish_profile(upload_.seconds());
+    return {output_.pairs(), count, scene_->poses().data()};
+  }
+  std::optional<DeviceProfile> last_profile() const final { return profile_; }
+
+ protected:
+  virtual void restart(uint32_t objects) = 0;
+  /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
+  virtual void order(const Aabb* boxes, uint32_t n) = 0;
+  /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
+  virtual void emit(const Aabb* boxes, uint32_t n, PairSink sink) = 0;
+  /// Whether a frame's device work is the same fixed sequence every frame, so a graph can replay it
+  /// (not where the host decides mid-frame how many passes to run).
+  virtual bool frame_capturable() const { return true; }
+  /// Passes of an iterative sort in the last frame (odd-even transposition).
+  virtual std::size_t sort_passes() const { return 0; }
+  /// Launches `kernel` with a thread for each of `items`, in blocks of the policy's size, on the
+  /// strategy's stream: checked and tallied like every launch of a frame.
+  template <class... Params, class... Args>
+  void launch_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
+    launch_items(items, unsigned(options_.block_size), 0, stream_, tally_, kernel, std::forward<Args>(args)...);
+  }
+
+  StrategyOptions options_;
+  Stream stream_;
+
+ private:
+  /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
+  std::size_t run_frame(std::span<const Pose> poses) {
     tally_ = {};
-    scene_->stage(poses);
+    scene_->poses().stage(poses);
     upload_.begin(stream_);
-    scene_->upload(stream_, tally_);
+    scene_->poses().upload(stream_, tally_);
     upload_.end(stream_);
     compute_.begin(stream_);
     const auto device_frame = [&] {
@@ -52,43 +87,20 @@ class GpuBroadPhase : public BroadPhase {
       device_frame();
     }
     compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
-    output_.finish([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_, download_,
-                   out);
-    profile_ = {upload_.seconds() + download_.seconds(), compute_.seconds(), tally_.operations, tally_.submissions,
-                sort_passes()};
+    return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_);
+  }
+  void finish_profile(double transfer_seconds) {
+    profile_ = {transfer_seconds, compute_.seconds(), tally_.operations, tally_.submissions, sort_passes()};
     ++frames_;
   }
-  std::optional<BroadProfile> last_profile() const final { return profile_; }
 
  protected:
-  virtual void restart(uint32_t objects) = 0;
-  /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
-  virtual void order(const Aabb* boxes, uint32_t n) = 0;
-  /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
-  virtual void emit(const Aabb* boxes, uint32_t n, PairSink sink) = 0;
-  /// Whether a frame's device work is the same fixed sequence every frame, so a graph can replay it
-  /// (not where the host decides mid-frame how many passes to run).
-  virtual bool frame_capturable() const { return true; }
-  /// Passes of an iterative sort in the last frame (odd-even transposition).
-  virtual std::size_t sort_passes() const { return 0; }
-  /// Launches `kernel` with a thread for each of `items`, in blocks of the policy's size, on the
-  /// strategy's stream: checked and tallied like every launch of a frame.
-  template <class... Params, class... Args>
-  void launch_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
-    const uint32_t block = uint32_t(options_.block_size);
-    kernel<<<(items + block - 1) / block, block, 0, stream_>>>(std::forward<Args>(args)...);
-    COLLIDE_CUDA_CHECK_LAUNCH();
-    tally_.add();
-  }
-
-  StrategyOptions options_;
-  Stream stream_;
   std::optional<DeviceScene> scene_;
   PairOutput output_;
   LaunchTally tally_;  ///< every launch site of the frame adds to it
   FrameGraph graph_;
   EventPair upload_, compute_, download_;
-  BroadProfile profile_;
+  DeviceProfile profile_;
   std::size_t frames_ = 0;
 };
 
@@ -131,10 +143,5 @@ class SortedSweep : public KeySortPhase {
   void keys_in_previous_order(const Aabb* boxes, uint32_t n);
 
 };
-
-inline void require_device(const char* strategy) {
-  std::string why;
-  if (!cuda_device_available(why)) throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
-}
 
 }  // namespace collide::gpu

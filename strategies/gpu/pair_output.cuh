@@ -46,11 +46,11 @@ class PairOutput {
     tally.add();
   }
 
-  /// Once reset_count, the emitting kernels and request_count are queued: waits for the count,
-  /// emits again into a larger buffer (`emit(sink)`) while the pairs did not fit, then copies them
-  /// into `out`, the copy timed by `download`.
+  /// Once reset_count, the emitting kernels and request_count are queued: waits for the count and
+  /// emits again into a larger buffer (`emit(sink)`) while the pairs did not fit. Returns the count;
+  /// the pairs are then in pairs().
   template <class Emit>
-  void finish(Emit&& emit, cudaStream_t stream, LaunchTally& tally, EventPair& download, std::vector<Pair>& out) {
+  std::size_t settle(Emit&& emit, cudaStream_t stream, LaunchTally& tally) {
     COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
     unsigned long long count = host_count_[0];
     while (count > capacity_) {
@@ -62,6 +62,11 @@ class PairOutput {
       COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
       count = host_count_[0];
     }
+    return count;
+  }
+
+  /// Copies the first `count` pairs into `out`, the copy timed by `download`.
+  void download(std::size_t count, cudaStream_t stream, LaunchTally& tally, EventPair& download, std::vector<Pair>& out) {
     host_pairs_.reserve(count);
     download.begin(stream);
     if (count) {
@@ -73,6 +78,8 @@ class PairOutput {
     COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
     out.assign(host_pairs_.data(), host_pairs_.data() + count);
   }
+
+  const Pair* pairs() const { return pairs_.data(); }
 
   /// Times a frame's pairs did not fit and were emitted again.
   std::size_t overflows() const { return overflows_; }

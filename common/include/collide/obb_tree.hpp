@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "collide/obb.hpp"
+#include "collide/obb_walk.hpp"
 #include "collide/scene.hpp"
 
 namespace collide {
@@ -41,5 +42,32 @@ ObbTree<double> build_obb_tree(const Mesh& mesh, const ObbBuildOptions& options 
 /// The same tree in another precision, boxes re-padded for that precision's rounding.
 template <class T>
 ObbTree<T> convert_tree(const ObbTree<double>& tree);
+
+/// Every mesh's tree back to back as a structure of arrays, the layout the device reads (each
+/// warp loads one field of many nodes at once) and the CPU walk shares. Node and triangle indices
+/// are global; mesh m's root is mesh_root[m], -1 for an empty mesh.
+template <class T>
+struct ObbForest {
+  std::vector<Mat3<T>> axes;
+  std::vector<Vec3<T>> center, half;
+  std::vector<int32_t> left, right;  ///< -1 marks a leaf
+  std::vector<uint32_t> first, count;
+  std::vector<Triangle<T>> triangles;  ///< in leaf order, mesh after mesh
+  std::vector<int32_t> mesh_root;
+  std::vector<std::size_t> mesh_depth;  ///< levels of each mesh's tree
+};
+
+template <class T>
+ObbForestView<T> view_of(const ObbForest<T>& f) {
+  return {f.axes.data(), f.center.data(), f.half.data(), f.left.data(), f.right.data(),
+          f.first.data(), f.count.data(), f.triangles.data(), f.mesh_root.data()};
+}
+
+template <class T>
+ObbForest<T> flatten(const std::vector<ObbTree<T>>& trees);
+
+/// Trees in precision T for every mesh of a scene, flattened.
+template <class T>
+ObbForest<T> build_forest(const std::vector<Mesh>& meshes, const ObbBuildOptions& options = {});
 
 }  // namespace collide

@@ -78,6 +78,16 @@ COLLIDE_HD_INLINE Mat3<T> operator*(T s, const Mat3<T>& m) { return {{s * m.row[
 template <class U, class T>
 COLLIDE_HD_INLINE Mat3<U> cast(const Mat3<T>& m) { return {{cast<U>(m.row[0]), cast<U>(m.row[1]), cast<U>(m.row[2])}}; }
 
+/// The inverse through the adjugate (cofactors over the determinant): the same rounding on host
+/// and device, unlike a library inverse that exists on one side only. The caller ensures det != 0.
+template <class T>
+COLLIDE_HD_INLINE Mat3<T> inverse(const Mat3<T>& m) {
+  // The inverse's columns are the cross products of pairs of m's rows, over the determinant.
+  const Vec3<T> c0 = cross(m.row[1], m.row[2]), c1 = cross(m.row[2], m.row[0]), c2 = cross(m.row[0], m.row[1]);
+  const T det = dot(m.row[0], c0);
+  return (T(1) / det) * transpose(Mat3<T>{{c0, c1, c2}});
+}
+
 template <class T>
 struct Triangle {
   Vec3<T> v[3];

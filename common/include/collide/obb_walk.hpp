@@ -1,0 +1,107 @@
+#pragma once
+// RAPID's walk of two OBB trees, shared by every tree-based narrow phase on host and device. The
+// CPU's and the GPU's depth-first walks run walk_trees whole; the GPU's breadth-first and
+// warp-cooperative walks run walk_step on one node pair at a time. All of them therefore test the
+// same boxes and triangles with the same arithmetic, and differ only in the order of the pairs.
+#include <cstdint>
+
+#include "collide/leaf_test.hpp"
+#include "collide/obb.hpp"
+#include "collide/pose.hpp"
+
+namespace collide {
+
+/// An ObbForest seen through pointers, to host or device memory.
+template <class T>
+struct ObbForestView {
+  const Mat3<T>* axes;
+  const Vec3<T>* center;
+  const Vec3<T>* half;
+  const int32_t* left;
+  const int32_t* right;
+  const uint32_t* first;
+  const uint32_t* count;
+  const Triangle<T>* triangles;
+  const int32_t* mesh_root;
+
+  COLLIDE_HD_INLINE bool leaf(int32_t n) const { return left[n] < 0; }
+  COLLIDE_HD_INLINE T size(int32_t n) const { return max_component(half[n]); }
+  COLLIDE_HD_INLINE Obb<T> box(int32_t n) const { return {axes[n], center[n], half[n]}; }
+};
+
+/// How a candidate pair's trees meet: b's model frame in a's, and its rotation and scale apart
+/// for the box test (the triangles move with the full affine map, as in all-triangles, so the
+/// two strategies agree bit for bit on every triangle pair both test).
+template <class T>
+struct TreePairFrame {
+  Affine<T> b_in_a;
+  Mat3<T> rotation;
+  T scale;
+};
+
+/// For poses that are similarities (`scale` their uniform scales).
+template <class T>
+COLLIDE_HD_INLINE TreePairFrame<T> tree_pair_frame(const Affine<double>& a, double a_scale, const Affine<double>& b,
+                                                   double b_scale) {
+  const Affine<double> rel = relative_affine(a, a_scale, b);
+  const double scale = b_scale / a_scale;
+  return {cast<T>(rel), cast<T>((1.0 / scale) * rel.linear), T(scale)};
+}
+
+struct NodePair {
+  int32_t a, b;
+};
+
+struct WalkCounts {
+  uint64_t box_tests = 0;
+  uint64_t triangle_tests = 0;
+};
+
+enum class StepResult { Disjoint, LeafMiss, Contact, Split };
+
+/// Tests one node pair. On Split, `children` holds the two pairs to visit, the second first (a
+/// stack pushes children[0] then children[1]): RAPID descends into the larger box, left child first.
+template <class T>
+COLLIDE_HD StepResult walk_step(const ObbForestView<T>& f, NodePair p, const TreePairFrame<T>& w, TriTest test,
+                                WalkCounts& counts, NodePair (&children)[2]) {
+  ++counts.box_tests;
+  if (obb_disjoint(f.box(p.a), f.box(p.b), w.rotation, w.b_in_a.translation, w.scale)) return StepResult::Disjoint;
+  const bool leaf_a = f.leaf(p.a), leaf_b = f.leaf(p.b);
+  if (leaf_a && leaf_b)
+    return first_contact(f.triangles + f.first[p.a], f.count[p.a], f.triangles + f.first[p.b], f.count[p.b], w.b_in_a,
+                         test, counts.triangle_tests)
+               ? StepResult::Contact
+               : StepResult::LeafMiss;
+  if (leaf_b || (!leaf_a && f.size(p.a) > w.scale * f.size(p.b))) {
+    children[0] = {f.right[p.a], p.b};
+    children[1] = {f.left[p.a], p.b};
+  } else {
+    children[0] = {p.a, f.right[p.b]};
+    children[1] = {p.a, f.left[p.b]};
+  }
+  return StepResult::Split;
+}
+
+enum class WalkResult { NoContact, Contact, StackFull };
+
+/// The depth-first walk from the roots of meshes a and b, stopping at the first contact. `stack`
+/// has clear(), empty(), pop() and push(NodePair) -> false when full; a full stack ends the walk
+/// undecided (StackFull) and the caller decides the pair another way. A stack of
+/// depth(a) + depth(b) entries never fills: each descent leaves at most one sibling behind.
+template <class T, class Stack>
+COLLIDE_HD WalkResult walk_trees(const ObbForestView<T>& f, uint32_t mesh_a, uint32_t mesh_b, const TreePairFrame<T>& w,
+                                 TriTest test, Stack& stack, WalkCounts& counts) {
+  const int32_t root_a = f.mesh_root[mesh_a], root_b = f.mesh_root[mesh_b];
+  if (root_a < 0 || root_b < 0) return WalkResult::NoContact;
+  stack.clear();
+  if (!stack.push({root_a, root_b})) return WalkResult::StackFull;
+  while (!stack.empty()) {
+    NodePair children[2];
+    const StepResult r = walk_step(f, stack.pop(), w, test, counts, children);
+    if (r == StepResult::Contact) return WalkResult::Contact;
+    if (r == StepResult::Split && !(stack.push(children[0]) && stack.push(children[1]))) return WalkResult::StackFull;
+  }
+  return WalkResult::NoContact;
+}
+
+}  // namespace collide

@@ -1,0 +1,199 @@
+#include <algorithm>
+#include <stdexcept>
+
+#include "collide/error.hpp"
+#include "gpu_narrow_phase.cuh"
+
+namespace collide::gpu {
+
+GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(options) {
+  require_block_size(options);
+  tally_.reserve(1);
+  host_tally_.reserve(1);
+}
+
+void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
+  object_mesh_.upload(geometry.object_mesh.data(), geometry.object_count(), nullptr);
+  poses_.emplace(uint32_t(geometry.object_count()));
+  prepare_meshes(geometry);
+  // Set-up is not part of any frame.
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+  counters_ = {};
+}
+
+void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
+  launches_ = {};
+  poses_->stage(poses);
+  staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
+  std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
+  upload_.begin(stream_);
+  poses_->upload(stream_, launches_);
+  uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
+  if (!candidates.empty()) launches_.add();
+  upload_.end(stream_);
+  uploaded_ = true;
+  run({uploaded_pairs_.data(), uint32_t(candidates.size()), poses_->data(), object_mesh_.data()}, out);
+}
+
+void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
+  launches_ = {};
+  uploaded_ = false;
+  run({candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data()}, out);
+}
+
+void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32_t, PairSink, NarrowTally*) {
+  throw std::logic_error("a GPU narrow phase deferred pairs but has no walk to settle them");
+}
+
+void GpuNarrowPhase::read_tally() {
+  COLLIDE_CUDA_CHECK(
+      cudaMemcpyAsync(host_tally_.data(), tally_.data(), sizeof(NarrowTally), cudaMemcpyDeviceToHost, stream_));
+  launches_.add();
+  COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_));
+}
+
+void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
+  const std::size_t room = std::max<uint32_t>(frame.count, 1);
+  hits_.reserve(room);
+  deferred_.reserve(room);
+  const PairSink hits{hits_.data(), frame.count, &tally_.data()->hits};
+  compute_.begin(stream_);
+  COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally_.data(), 0, sizeof(NarrowTally), stream_));
+  launches_.add();
+  if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
+  compute_.end(stream_);
+  read_tally();
+  if (host_tally_[0].deferred) {
+    settle_deferred(frame, deferred_.data(), uint32_t(host_tally_[0].deferred), hits, tally_.data());
+    compute_.end(stream_);
+    read_tally();
+  }
+  const NarrowTally t = host_tally_[0];
+  host_hits_.reserve(std::max<unsigned long long>(t.hits, 1));
+  download_.begin(stream_);
+  if (t.hits) {
+    COLLIDE_CUDA_CHECK(
+        cudaMemcpyAsync(host_hits_.data(), hits_.data(), t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
+    launches_.add();
+  }
+  download_.end(stream_);
+  COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_));
+  out.assign(host_hits_.data(), host_hits_.data() + t.hits);
+  counters_.box_tests += t.box_tests;
+  counters_.triangle_tests += t.triangle_tests;
+  counters_.pairs_tested += t.pairs_tested;
+  counters_.max_pair_tests = std::max<uint64_t>(counters_.max_pair_tests, t.max_pair_tests);
+  profile_ = {(uploaded_ ? upload_.seconds() : 0.0) + download_.seconds(), compute_.seconds(), launches_.operations,
+              launches_.submissions, 0};
+}
+
+template <class T>
+void DeviceForest<T>::upload(const ObbForest<T>& f) {
+  axes_.upload(f.axes.data(), f.axes.size(), nullptr);
+  center_.upload(f.center.data(), f.center.size(), nullptr);
+  half_.upload(f.half.data(), f.half.size(), nullptr);
+  left_.upload(f.left.data(), f.left.size(), nullptr);
+  right_.upload(f.right.data(), f.right.size(), nullptr);
+  first_.upload(f.first.data(), f.first.size(), nullptr);
+  count_.upload(f.count.data(), f.count.size(), nullptr);
+  triangles_.upload(f.triangles.data(), f.triangles.size(), nullptr);
+  mesh_root_.upload(f.mesh_root.data(), f.mesh_root.size(), nullptr);
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before the caller's forest goes
+}
+
+namespace {
+
+template <class T>
+using Task = typename BreadthFirstWalk<T>::Task;
+
+// Level 0: each item's relative frame (kept for every level) and its root pair.
+template <class T>
+__global__ void bfs_start(NarrowFrame f, ObbForestView<T> forest, const uint32_t* subset, uint32_t count,
+                          TreePairFrame<T>* frames, uint32_t* work, unsigned char* settled, Task<T>* tasks) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= count) return;
+  const Pair p = f.pairs[subset ? subset[k] : k];
+  frames[k] = pair_tree_frame<T>(f, p);
+  work[k] = 0;
+  settled[k] = 0;
+  // An empty mesh has no root: its task is dead from the start.
+  tasks[k] = {k, {forest.mesh_root[f.object_mesh[p.i]], forest.mesh_root[f.object_mesh[p.j]]}};
+}
+
+template <class T>
+__global__ void bfs_level(ObbForestView<T> forest, TriTest test, const TreePairFrame<T>* frames, uint32_t* work,
+                          unsigned char* settled, const Task<T>* tasks, uint32_t count, Task<T>* next,
+                          unsigned long long* next_count, NarrowTally* tally) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  WalkCounts counts;
+  if (k < count) {
+    const Task<T> task = tasks[k];
+    // A pair is settled at its first hit: the rest of its tasks are dropped.
+    if (task.nodes.a >= 0 && task.nodes.b >= 0 && !settled[task.item]) {
+      NodePair children[2];
+      const StepResult r = walk_step(forest, task.nodes, frames[task.item], test, counts, children);
+      atomicAdd(&work[task.item], uint32_t(counts.box_tests + counts.triangle_tests));
+      if (r == StepResult::Contact) settled[task.item] = 1;
+      if (r == StepResult::Split) {
+        const unsigned long long slot = atomicAdd(next_count, 2ULL);
+        next[slot] = {task.item, children[0]};
+        next[slot + 1] = {task.item, children[1]};
+      }
+    }
+  }
+  tally_work(tally, counts.box_tests, counts.triangle_tests, 0, false);
+}
+
+template <class T>
+__global__ void bfs_finish(NarrowFrame f, const uint32_t* subset, uint32_t count, const uint32_t* work,
+                           const unsigned char* settled, PairSink hits, NarrowTally* tally) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool active = k < count;
+  if (active && settled[k]) hits.push(f.pairs[subset ? subset[k] : k]);
+  tally_work(tally, 0, 0, active ? work[k] : 0, active);
+}
+
+}  // namespace
+
+template <class T>
+void BreadthFirstWalk<T>::run(const NarrowFrame& frame, const ObbForestView<T>& forest, TriTest test,
+                              const uint32_t* subset, uint32_t count, PairSink hits, NarrowTally* tally, unsigned block,
+                              cudaStream_t stream, LaunchTally& launches) {
+  levels_ = 0;
+  if (count == 0) return;
+  frames_.reserve(count);
+  work_.reserve(count);
+  settled_.reserve(count);
+  tasks_[0].reserve(count);
+  next_count_.reserve(1);
+  host_next_count_.reserve(1);
+  launch_items(count, block, 0, stream, launches, bfs_start<T>, frame, forest, subset, count, frames_.data(),
+               work_.data(), settled_.data(), tasks_[0].data());
+  std::size_t tasks = count;
+  int current = 0;
+  while (tasks > 0) {
+    DeviceBuffer<Task>& next = tasks_[1 - current];
+    next.reserve(2 * tasks);
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(next_count_.data(), 0, sizeof(unsigned long long), stream));
+    launches.add();
+    launch_items(tasks, block, 0, stream, launches, bfs_level<T>, forest, test, frames_.data(), work_.data(),
+                 settled_.data(), tasks_[current].data(), uint32_t(tasks), next.data(), next_count_.data(), tally);
+    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_next_count_.data(), next_count_.data(), sizeof(unsigned long long),
+                                       cudaMemcpyDeviceToHost, stream));
+    launches.add();
+    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    tasks = host_next_count_[0];
+    if (tasks > 0xffffffffull) throw UnsupportedError("breadth-first walk: over 2^32 tasks in one level");
+    current = 1 - current;
+    ++levels_;
+  }
+  launch_items(count, block, 0, stream, launches, bfs_finish<T>, frame, subset, count, work_.data(), settled_.data(),
+               hits, tally);
+}
+
+template class DeviceForest<float>;
+template class DeviceForest<double>;
+template class BreadthFirstWalk<float>;
+template class BreadthFirstWalk<double>;
+
+}  // namespace collide::gpu

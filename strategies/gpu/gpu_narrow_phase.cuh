@@ -1,0 +1,190 @@
+#pragma once
+// The GPU side of the narrow phase. Candidates come straight from a GPU broad phase's device
+// memory, with its poses, or from the host (after a CPU broad phase: pairs and poses go up first).
+// Kernels push colliding pairs into a sink as large as the candidates, so it cannot overflow. A
+// strategy with a bounded stack defers the pairs that fill it, and the breadth-first walk, whose
+// buffers grow, settles them: no pair is ever decided wrongly for lack of room.
+#include <optional>
+
+#include "collide/obb_tree.hpp"
+#include "device_scene.cuh"
+#include "pair_output.cuh"
+#include "strategies/narrow_phase.hpp"
+#include "strategies/registry.hpp"
+
+namespace collide::gpu {
+
+/// What a narrow kernel reads of a frame.
+struct NarrowFrame {
+  const Pair* pairs;
+  uint32_t count;
+  const DevicePose* poses;
+  const uint32_t* object_mesh;
+};
+
+/// The frame's counters on the device: reset before its kernels, read back in one copy after them.
+struct NarrowTally {
+  unsigned long long hits;      ///< colliding pairs pushed into the sink
+  unsigned long long deferred;  ///< pairs left to the breadth-first walk
+  unsigned long long box_tests, triangle_tests, pairs_tested, max_pair_tests;
+};
+
+/// Indices of the candidates a bounded walk could not decide; as large as the candidates.
+struct DeferSink {
+  uint32_t* items;
+  unsigned long long* count;
+  __device__ void push(uint32_t k) const { items[atomicAdd(count, 1ULL)] = k; }
+};
+
+__device__ __forceinline__ unsigned long long warp_sum(unsigned long long v) {
+  for (int offset = 16; offset > 0; offset >>= 1) v += __shfl_down_sync(0xffffffffu, v, offset);
+  return v;
+}
+
+__device__ __forceinline__ unsigned long long warp_max(unsigned long long v) {
+  for (int offset = 16; offset > 0; offset >>= 1) v = max(v, __shfl_down_sync(0xffffffffu, v, offset));
+  return v;
+}
+
+/// Adds each lane's work: tests done, and where `decided`, one pair that took `pair_work` tests.
+/// Every lane of a full warp calls it (a lane with nothing adds zeros): one atomic a warp.
+__device__ __forceinline__ void tally_work(NarrowTally* tally, unsigned long long boxes, unsigned long long triangles,
+                                           unsigned long long pair_work, bool decided) {
+  const unsigned long long b = warp_sum(boxes), t = warp_sum(triangles);
+  const unsigned long long pairs = warp_sum(decided ? 1 : 0), most = warp_max(decided ? pair_work : 0);
+  if ((threadIdx.x & 31) == 0) {
+    if (b) atomicAdd(&tally->box_tests, b);
+    if (t) atomicAdd(&tally->triangle_tests, t);
+    if (pairs) atomicAdd(&tally->pairs_tested, pairs);
+    if (most) atomicMax(&tally->max_pair_tests, most);
+  }
+}
+
+/// The frame's relative pose in a kernel: the same double arithmetic as the host's.
+__device__ __forceinline__ Affine<double> pair_relative_affine(const NarrowFrame& f, Pair p) {
+  return relative_affine(f.poses[p.i].affine, f.poses[p.i].scale, f.poses[p.j].affine);
+}
+template <class T>
+__device__ __forceinline__ TreePairFrame<T> pair_tree_frame(const NarrowFrame& f, Pair p) {
+  const DevicePose& a = f.poses[p.i];
+  const DevicePose& b = f.poses[p.j];
+  return tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale);
+}
+
+class GpuNarrowPhase : public NarrowPhase {
+ public:
+  explicit GpuNarrowPhase(const StrategyOptions& options);
+  void prepare(const SceneGeometry& geometry) final;
+  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) final;
+  bool takes_device_pairs() const final { return true; }
+  void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) final;
+  NarrowCounters counters() const final { return counters_; }
+  std::optional<DeviceProfile> last_profile() const final { return profile_; }
+
+ protected:
+  /// Uploads what the strategy needs of the meshes, once.
+  virtual void prepare_meshes(const SceneGeometry& geometry) = 0;
+  /// Queues the kernels deciding every pair of `frame` (count > 0): hits into `hits`, work into
+  /// `tally`, undecided pairs into `deferred`.
+  virtual void detect(const NarrowFrame& frame, PairSink hits, NarrowTally* tally, DeferSink deferred) = 0;
+  /// Queues the decision of `count` deferred pairs (indices into frame.pairs); called only where
+  /// detect deferred some, after its kernels finished.
+  virtual void settle_deferred(const NarrowFrame& frame, const uint32_t* deferred, uint32_t count, PairSink hits,
+                               NarrowTally* tally);
+
+  template <class... Params, class... Args>
+  void launch(std::size_t threads, std::size_t shared, void (*kernel)(Params...), Args&&... args) {
+    launch_items(threads, unsigned(options_.block_size), shared, stream_, launches_, kernel, std::forward<Args>(args)...);
+  }
+
+  StrategyOptions options_;
+  Stream stream_;
+  LaunchTally launches_;
+
+ private:
+  void run(const NarrowFrame& frame, std::vector<Pair>& out);
+  void read_tally();
+
+  std::optional<DevicePoses> poses_;  // where candidates come from the host
+  DeviceBuffer<uint32_t> object_mesh_;
+  PinnedBuffer<Pair> staged_pairs_;
+  DeviceBuffer<Pair> uploaded_pairs_, hits_;
+  DeviceBuffer<uint32_t> deferred_;
+  DeviceBuffer<NarrowTally> tally_;
+  PinnedBuffer<NarrowTally> host_tally_;
+  PinnedBuffer<Pair> host_hits_;
+  EventPair upload_, compute_, download_;
+  bool uploaded_ = false;
+  NarrowCounters counters_;
+  DeviceProfile profile_;
+};
+
+/// Every mesh's OBB tree on the device, in precision T (structure of arrays), uploaded once.
+template <class T>
+class DeviceForest {
+ public:
+  void upload(const ObbForest<T>& forest);
+  ObbForestView<T> view() const {
+    return {axes_.data(), center_.data(), half_.data(), left_.data(), right_.data(),
+            first_.data(), count_.data(), triangles_.data(), mesh_root_.data()};
+  }
+
+ private:
+  DeviceBuffer<Mat3<T>> axes_;
+  DeviceBuffer<Vec3<T>> center_, half_;
+  DeviceBuffer<int32_t> left_, right_;
+  DeviceBuffer<uint32_t> first_, count_;
+  DeviceBuffer<Triangle<T>> triangles_;
+  DeviceBuffer<int32_t> mesh_root_;
+};
+
+/// The breadth-first walk (gpu-bfs, and the fallback of the bounded walks): a buffer of
+/// (pair, node A, node B) tasks, one tree level per kernel. The next level's buffer is sized from
+/// the current level's task count before the launch (a task makes at most two), so it never
+/// overflows; the host reads each level's count, the round trip the seed's design costs.
+template <class T>
+class BreadthFirstWalk {
+ public:
+  /// Queues the decision of frame.pairs[subset[k]] for k < count (subset null: frame.pairs[k]),
+  /// synchronizing once a level.
+  void run(const NarrowFrame& frame, const ObbForestView<T>& forest, TriTest test, const uint32_t* subset,
+           uint32_t count, PairSink hits, NarrowTally* tally, unsigned block, cudaStream_t stream,
+           LaunchTally& launches);
+  /// Levels the last run took.
+  std::size_t levels() const { return levels_; }
+
+  struct Task {
+    uint32_t item;
+    NodePair nodes;
+  };
+
+ private:
+  DeviceBuffer<TreePairFrame<T>> frames_;
+  DeviceBuffer<uint32_t> work_;
+  DeviceBuffer<unsigned char> settled_;
+  DeviceBuffer<Task> tasks_[2];
+  DeviceBuffer<unsigned long long> next_count_;
+  PinnedBuffer<unsigned long long> host_next_count_;
+  std::size_t levels_ = 0;
+};
+
+/// Strategies walking OBB trees: the forest in precision T, and the breadth-first walk for the
+/// pairs a bounded stack defers.
+template <class T>
+class GpuTreeNarrow : public GpuNarrowPhase {
+ public:
+  using GpuNarrowPhase::GpuNarrowPhase;
+
+ protected:
+  void prepare_meshes(const SceneGeometry& geometry) final { forest_.upload(build_forest<T>(geometry.meshes)); }
+  void settle_deferred(const NarrowFrame& frame, const uint32_t* deferred, uint32_t count, PairSink hits,
+                       NarrowTally* tally) final {
+    bfs_.run(frame, forest_.view(), options_.triangle_test, deferred, count, hits, tally, unsigned(options_.block_size),
+             stream_, launches_);
+  }
+
+  DeviceForest<T> forest_;
+  BreadthFirstWalk<T> bfs_;
+};
+
+}  // namespace collide::gpu

@@ -1,0 +1,30 @@
+// narrow `gpu-bfs`: the seed's breadth-first traversal. Every candidate's root pair starts a global
+// buffer of (pair, node A, node B) tasks; each kernel tests one level of them and writes the next,
+// dropping the tasks of pairs already hit (gpu/gpu_narrow_phase.cu, BreadthFirstWalk).
+#include "gpu/gpu_narrow_phase.cuh"
+#include "gpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+template <class T>
+class GpuBfs final : public gpu::GpuTreeNarrow<T> {
+ public:
+  using gpu::GpuTreeNarrow<T>::GpuTreeNarrow;
+
+ protected:
+  void detect(const gpu::NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink) override {
+    this->bfs_.run(frame, this->forest_.view(), this->options_.triangle_test, nullptr, frame.count, hits, tally,
+                   unsigned(this->options_.block_size), this->stream_, this->launches_);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options) {
+  gpu::require_device("gpu-bfs");
+  if (options.precision == Precision::Float) return std::make_unique<GpuBfs<float>>(options);
+  return std::make_unique<GpuBfs<double>>(options);
+}
+
+}  // namespace collide

@@ -1,0 +1,73 @@
+// narrow `gpu-dfs`: one thread per candidate pair walks both OBB trees depth first, exactly as the
+// CPU's obb-tree does (the same walk_trees), on an explicit stack in local memory of a depth the
+// policy sets. A pair whose walk fills the stack is deferred whole to the breadth-first walk, so a
+// shallow stack costs time, never a wrong answer.
+#include "collide/error.hpp"
+#include "gpu/gpu_narrow_phase.cuh"
+#include "gpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+using gpu::NarrowFrame;
+
+class LocalStack {
+ public:
+  __device__ explicit LocalStack(int depth) : depth_(depth) {}
+  __device__ void clear() { top_ = 0; }
+  __device__ bool empty() const { return top_ == 0; }
+  __device__ bool push(NodePair p) {
+    if (top_ == depth_) return false;
+    entries_[top_++] = p;
+    return true;
+  }
+  __device__ NodePair pop() { return entries_[--top_]; }
+
+ private:
+  NodePair entries_[StrategyOptions::kMaxStackDepth];
+  int top_ = 0;
+  int depth_;
+};
+
+template <class T>
+__global__ void depth_first(NarrowFrame f, ObbForestView<T> forest, TriTest test, int stack_depth, gpu::PairSink hits,
+                            gpu::NarrowTally* tally, gpu::DeferSink deferred) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  WalkCounts counts;
+  bool decided = false;
+  if (k < f.count) {
+    const Pair p = f.pairs[k];
+    LocalStack stack(stack_depth);
+    const WalkResult r = walk_trees(forest, f.object_mesh[p.i], f.object_mesh[p.j], gpu::pair_tree_frame<T>(f, p), test,
+                                    stack, counts);
+    if (r == WalkResult::Contact) hits.push(p);
+    if (r == WalkResult::StackFull) deferred.push(k);
+    decided = r != WalkResult::StackFull;
+  }
+  gpu::tally_work(tally, counts.box_tests, counts.triangle_tests, counts.box_tests + counts.triangle_tests, decided);
+}
+
+template <class T>
+class GpuDfs final : public gpu::GpuTreeNarrow<T> {
+ public:
+  using gpu::GpuTreeNarrow<T>::GpuTreeNarrow;
+
+ protected:
+  void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
+    this->launch(frame.count, 0, depth_first<T>, frame, this->forest_.view(), this->options_.triangle_test,
+                 this->options_.stack_depth, hits, tally, deferred);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options) {
+  gpu::require_device("gpu-dfs");
+  if (options.stack_depth < 1 || options.stack_depth > StrategyOptions::kMaxStackDepth)
+    throw UnsupportedError("stack depth must be from 1 to " + std::to_string(StrategyOptions::kMaxStackDepth) +
+                           ", not " + std::to_string(options.stack_depth));
+  if (options.precision == Precision::Float) return std::make_unique<GpuDfs<float>>(options);
+  return std::make_unique<GpuDfs<double>>(options);
+}
+
+}  // namespace collide

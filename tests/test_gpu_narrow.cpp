@@ -1,0 +1,239 @@
+// GPU narrow phases against the CPU's at the same precision: the same colliding pairs with every
+// broad phase (device hand-off and host candidates alike), meshes from 8 to 12,000 triangles,
+// deep unbalanced trees, pairs never hit and pairs hit everywhere, stacks too shallow to finish.
+// gpu-dfs runs the CPU's walk, so its work counters must equal the CPU's exactly. Without a GPU
+// every test reports skipped.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/obb_tree.hpp"
+#include "collide/pose.hpp"
+#include "generators/meshes.hpp"
+#include "strategies/registry.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::config;
+using test::record;
+
+std::vector<std::string> gpu_narrow() {
+  std::vector<std::string> out;
+  for (const auto& s : narrow_strategies())
+    if (s.device == Device::Gpu) out.push_back(s.name);
+  return out;
+}
+
+std::vector<std::string> gpu_broad() {
+  std::vector<std::string> out;
+  for (const auto& s : broad_strategies())
+    if (s.device == Device::Gpu) out.push_back(s.name);
+  return out;
+}
+
+#define SKIP_WITHOUT_GPU_NARROW()                                                \
+  do {                                                                           \
+    std::string why;                                                             \
+    if (gpu_narrow().empty()) GTEST_SKIP() << "no GPU strategy in this build";  \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+  } while (0)
+
+// The CPU's answer at this precision: obb-tree, which the CPU tests hold equal to all-triangles.
+RunResult cpu_answer(const Replay& replay, Precision p, const std::string& narrow = "obb-tree") {
+  return run_replay(replay, config(kReferenceBroad, narrow, p));
+}
+
+std::size_t hits(const RunResult& run) {
+  std::size_t n = 0;
+  for (const auto& f : run.frames) n += f.size();
+  return n;
+}
+
+TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 4, 1.5));
+  std::vector<std::string> broads = gpu_broad();
+  broads.push_back("sort-sweep");  // candidates from the host
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p);
+    ASSERT_GT(hits(expected), 0u);
+    for (const std::string& narrow : gpu_narrow())
+      for (const std::string& broad : broads) {
+        const RunResult got = run_replay(replay, config(broad, narrow, p));
+        EXPECT_EQ(got.frames, expected.frames) << broad << " x " << narrow << " " << to_string(p);
+        const bool gpu_pair = find_broad(broad).device == Device::Gpu;
+        for (const FrameStats& s : got.stats) {
+          EXPECT_EQ(s.pairs_stayed_on_device, gpu_pair) << broad << " x " << narrow;
+          ASSERT_TRUE(s.narrow_profile.has_value()) << narrow;
+          EXPECT_GT(s.narrow_profile->device_operations, 0u) << narrow;
+        }
+      }
+  }
+}
+
+TEST(GpuNarrow, DepthFirstDoesExactlyTheCpuWalksWork) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 3, 1.5));
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult cpu = run_replay(replay, config("sort-sweep", "obb-tree", p));
+    const RunResult gpu = run_replay(replay, config("gpu-radix", "gpu-dfs", p));
+    EXPECT_EQ(gpu.frames, cpu.frames);
+    // The same walk in the same order with the same arithmetic: the same tests, pair by pair.
+    EXPECT_EQ(gpu.counters.box_tests, cpu.counters.box_tests) << to_string(p);
+    EXPECT_EQ(gpu.counters.triangle_tests, cpu.counters.triangle_tests) << to_string(p);
+    EXPECT_EQ(gpu.counters.pairs_tested, cpu.counters.pairs_tested) << to_string(p);
+    EXPECT_EQ(gpu.counters.max_pair_tests, cpu.counters.max_pair_tests) << to_string(p);
+    // Every strategy decides every candidate once.
+    for (const std::string& narrow : gpu_narrow()) {
+      const RunResult run = run_replay(replay, config("gpu-radix", narrow, p));
+      EXPECT_EQ(run.counters.pairs_tested, cpu.counters.pairs_tested) << narrow;
+      EXPECT_GT(run.counters.triangle_tests, 0u) << narrow;
+    }
+  }
+}
+
+TEST(GpuNarrow, StacksTooShallowFallBackToTheBreadthFirstWalk) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 120, 3, 1.5));
+  const RunResult expected = cpu_answer(replay, Precision::Double);
+  for (const char* narrow : {"gpu-dfs", "gpu-warp"}) {
+    PipelineConfig deep = config("gpu-cell-sweep", narrow);
+    const RunResult normal = run_replay(replay, deep);
+    EXPECT_EQ(normal.frames, expected.frames) << narrow;
+    for (int depth : {1, 2, 3}) {
+      PipelineConfig shallow = deep;
+      shallow.options.stack_depth = depth;
+      const RunResult run = run_replay(replay, shallow);
+      EXPECT_EQ(run.frames, expected.frames) << narrow << " stack " << depth;
+      EXPECT_EQ(run.counters.pairs_tested, normal.counters.pairs_tested) << narrow << " stack " << depth;
+      // gpu-dfs's fallback must have run (a stack of 3 fills three levels down): each level of the
+      // breadth-first walk is three device operations more. gpu-warp's stack is 16 times larger.
+      std::size_t normal_ops = 0, shallow_ops = 0;
+      for (const auto& s : normal.stats) normal_ops += s.narrow_profile->device_operations;
+      for (const auto& s : run.stats) shallow_ops += s.narrow_profile->device_operations;
+      if (narrow == std::string("gpu-dfs")) {
+        EXPECT_GT(shallow_ops, normal_ops) << narrow << " stack " << depth;
+      }
+    }
+  }
+  StrategyOptions bad;
+  bad.stack_depth = StrategyOptions::kMaxStackDepth + 1;
+  EXPECT_THROW(find_narrow("gpu-dfs").make(bad), UnsupportedError);
+  bad.stack_depth = 0;
+  EXPECT_THROW(find_narrow("gpu-warp").make(bad), UnsupportedError);
+  bad.stack_depth = 8;
+  bad.block_size = 48;
+  EXPECT_THROW(find_narrow("gpu-bfs").make(bad), UnsupportedError);
+}
+
+// Triangles strung along a line at geometrically growing spacing: every mean split cuts off the
+// few farthest, so the tree is three times as deep as a balanced one (24 levels for 160).
+Mesh unbalanced_strip(std::size_t triangles) {
+  Mesh mesh;
+  double x = 0, step = 0.01;
+  for (std::size_t k = 0; k < triangles; ++k) {
+    mesh.push_back({{{x, 0, 0}, {x + 0.005, 0.3, 0}, {x, 0, 0.3}}});
+    x += step;
+    step *= 1.5;
+  }
+  return mesh;
+}
+
+TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
+  SKIP_WITHOUT_GPU_NARROW();
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0), make_uv_sphere(12000, 1.0), unbalanced_strip(160), make_torus(2000, 1.0, 0.3)};
+  const std::vector<uint32_t> meshes = {0, 1, 1, 2, 2, 3, 3, 1, 0};
+  replay.geometry.object_mesh = meshes;
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  // Three frames of objects jittered around a cluster: spheres and strips cross, tori interlock.
+  for (int frame = 0; frame < 3; ++frame)
+    for (std::size_t i = 0; i < meshes.size(); ++i) {
+      const double angle = 6.283185307179586 * uniform(seed, i, 10 + frame);
+      const Mat3<double> r{{{std::cos(angle), 0, std::sin(angle)}, {0, 1, 0}, {-std::sin(angle), 0, std::cos(angle)}}};
+      const Vec3<double> at{0.9 * double(i % 3) + 0.3 * uniform(seed, i, frame), 0.9 * double(i / 3 % 3), 0.2 * uniform(seed, i, 20 + frame)};
+      replay.poses.push_back(make_similarity_pose(r, 1.0, at));
+    }
+  const auto forest = build_forest<double>(replay.geometry.meshes);
+  ASSERT_GE(forest.mesh_depth[2], 20u) << "the strip's tree should be unbalanced";
+  ASSERT_GE(forest.mesh_depth[1], 14u);
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p);
+    ASSERT_GT(hits(expected), 0u);
+    for (const std::string& narrow : gpu_narrow())
+      for (int stack_depth : {32, 4}) {
+        if (narrow == "gpu-all-triangles") continue;  // 24M triangle tests a pair on one thread: for small meshes
+        PipelineConfig c = config("gpu-brute", narrow, p);
+        c.options.stack_depth = stack_depth;
+        const RunResult got = run_replay(replay, c);
+        EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p) << " stack " << stack_depth;
+      }
+  }
+}
+
+TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
+  SKIP_WITHOUT_GPU_NARROW();
+  Replay replay;
+  // Interlocked tori that do not touch (their boxes overlap), and two copies of one sphere in
+  // the same place (every triangle touches its twin), and an empty mesh whose box is a point.
+  replay.geometry.meshes = {make_torus(800, 1.0, 0.25), make_uv_sphere(500, 1.0), Mesh{}};
+  replay.geometry.object_mesh = {0, 0, 1, 1, 2};
+  const Mat3<double> flip{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
+  replay.poses = {make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0}), make_similarity_pose(flip, 1.0, {1, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0})};
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p, kReferenceNarrow);
+    ASSERT_EQ(expected.frames[0], (std::vector<Pair>{{2, 3}})) << "the tori must not touch, the twins must";
+    for (const std::string& narrow : gpu_narrow()) {
+      const RunResult got = run_replay(replay, config("gpu-brute", narrow, p));
+      EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p);
+    }
+  }
+}
+
+TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
+  SKIP_WITHOUT_GPU_NARROW();
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0)};
+  replay.geometry.object_mesh = {0, 0};
+  const double shear[16] = {1, 1.5, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  std::string why;
+  const Pose sheared = *make_pose(shear, why);
+  // The sheared cube reaches x = 2.5 at its top: a cube at 3.4 touches it there, one at 3.6 not.
+  for (double x : {3.4, 3.6}) {
+    replay.poses = {sheared, make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0})};
+    const RunResult got = run_replay(replay, config("gpu-brute", "gpu-all-triangles"));
+    EXPECT_EQ(got.frames[0].empty(), x > 3.5) << x;
+    EXPECT_EQ(got.frames, run_replay(replay, config("brute-force", "all-triangles")).frames) << x;
+  }
+}
+
+TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const std::string dir = test::vcollide_sample_dir();
+  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  const RunResult reference = run_replay(replay, test::reference_config());
+  ASSERT_GT(hits(reference), 0u);
+  for (const std::string& narrow : gpu_narrow())
+    for (const char* broad : {"gpu-cell-sweep", "linked-list"}) {
+      const RunResult got = run_replay(replay, config(broad, narrow));
+      EXPECT_EQ(got.frames, reference.frames) << broad << " x " << narrow;
+    }
+}
+
+}  // namespace
+}  // namespace collide
