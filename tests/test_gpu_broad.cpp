@@ -200,7 +200,7 @@ TEST(GpuBroad, VCollideSampleEqualsTheReference) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const std::string dir = test::vcollide_sample_dir();
   if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
-  const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
   const RunResult reference = run_replay(replay, test::reference_config());
   // The whole pipeline with V-Collide's cubes, the candidates alone with tight boxes: each GPU
   // broad phase runs the 100 frames twice (the CPU test covers every narrow phase).

@@ -3,6 +3,7 @@
 // COLLIDE_TEST_SEED is set, and every test prints its seed so a failure can be replayed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <string>
@@ -20,6 +21,11 @@ inline uint64_t test_seed() {
   if (const char* s = std::getenv("COLLIDE_TEST_SEED")) return std::strtoull(s, nullptr, 10);
   return uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
 }
+
+/// Under compute-sanitizer (scripts/gpu sets COLLIDE_SANITIZING) every kernel runs tens of times
+/// slower: the GPU tests keep their scenes and code paths but replay fewer frames.
+inline bool sanitizing() { return std::getenv("COLLIDE_SANITIZING") != nullptr; }
+inline std::size_t test_frames(std::size_t frames) { return sanitizing() ? std::min<std::size_t>(frames, 2) : frames; }
 
 #define COLLIDE_SEED_TRACE(seed) SCOPED_TRACE("replay with COLLIDE_TEST_SEED=" + std::to_string(seed))
 
@@ -45,7 +51,7 @@ inline PipelineConfig reference_config(Precision p = Precision::Double) { return
 inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::size_t frames, double crowding = 1.0) {
   SceneDescription scene;
   scene.seed = seed;
-  scene.frames = frames;
+  scene.frames = test_frames(frames);
   scene.mesh_specs = {sphere_spec(60, 1.0),
                       {{"generator", "cube"}, {"half_side", 0.8}},
                       {{"generator", "torus"}, {"triangles", 120}, {"major_radius", 1.0}, {"minor_radius", 0.35}},
@@ -72,6 +78,18 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
 inline std::string vcollide_sample_dir() {
   const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
   return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+}
+
+/// The sample's 100 frames, or under the sanitizer frames 50 to 59 (four of them with contacts).
+inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {
+  if (!sanitizing() || full.frame_count() < 60) return full;
+  Replay r;
+  r.geometry = full.geometry;
+  for (std::size_t f = 50; f < 60; ++f) {
+    const auto frame = full.frame(f);
+    r.poses.insert(r.poses.end(), frame.begin(), frame.end());
+  }
+  return r;
 }
 
 /// Layouts that strain a broad phase's assumptions, each two frames of cubes: flat, on a line, all

@@ -21,6 +21,38 @@ struct PairSink {
   }
 };
 
+/// A thread's pairs held back and written with one atomic a warp: a million threads pushing one
+/// by one would queue on the one counter. Pairs beyond what it holds go to the sink directly.
+template <int kHeld = 8>
+class WarpBatchedPush {
+ public:
+  __device__ explicit WarpBatchedPush(PairSink sink) : sink_(sink) {}
+  __device__ void operator()(Pair p) {
+    if (held_ < kHeld) pairs_[held_++] = p;
+    else sink_.push(p);
+  }
+  /// Every lane of a full warp calls it once, at the end.
+  __device__ void flush() {
+    const unsigned lane = threadIdx.x & 31;
+    unsigned inclusive = held_;
+    for (unsigned d = 1; d < 32; d <<= 1) {
+      const unsigned below = __shfl_up_sync(0xffffffffu, inclusive, d);
+      if (lane >= d) inclusive += below;
+    }
+    const unsigned total = __shfl_sync(0xffffffffu, inclusive, 31);
+    unsigned long long base = 0;
+    if (lane == 31 && total) base = atomicAdd(sink_.count, (unsigned long long)total);
+    base = __shfl_sync(0xffffffffu, base, 31) + (inclusive - held_);
+    for (int q = 0; q < held_; ++q)
+      if (base + q < sink_.capacity) sink_.pairs[base + q] = pairs_[q];
+  }
+
+ private:
+  PairSink sink_;
+  Pair pairs_[kHeld];
+  int held_ = 0;
+};
+
 class PairOutput {
  public:
   explicit PairOutput(unsigned long long capacity) {

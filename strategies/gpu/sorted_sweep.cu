@@ -26,14 +26,17 @@ __global__ void previous_order_keys(const Aabb* boxes, uint32_t n, const Reduced
 __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n,
                       const ReducedExtent* extent, int fixed, PairSink sink) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= n) return;
-  const uint32_t a = ids[k];
-  const Aabb box = boxes[a];
-  const double hi = box.hi[sweep_axis(*extent, n, fixed)];
-  for (uint32_t m = k + 1; m < n && double(key_value(keys[m])) <= hi; ++m) {
-    const uint32_t b = ids[m];
-    if (overlaps(box, boxes[b])) sink.push(canonical_pair(a, b));
+  WarpBatchedPush<> push(sink);
+  if (k < n) {
+    const uint32_t a = ids[k];
+    const Aabb box = boxes[a];
+    const double hi = box.hi[sweep_axis(*extent, n, fixed)];
+    for (uint32_t m = k + 1; m < n && double(key_value(keys[m])) <= hi; ++m) {
+      const uint32_t b = ids[m];
+      if (overlaps(box, boxes[b])) push(canonical_pair(a, b));
+    }
   }
+  push.flush();
 }
 
 }  // namespace

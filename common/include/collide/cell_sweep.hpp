@@ -58,7 +58,28 @@ COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quant
   return uint32_t((column << p.x_bits) | quantized);
 }
 
+/// The column part of a key: (u cell, v cell), below 2^16.
+COLLIDE_HD_INLINE uint32_t column_of_key(const CellPlan& p, uint32_t key) {
+  return uint32_t(uint64_t(key) >> p.x_bits);  // x_bits is 32 where there is one column
+}
+COLLIDE_HD_INLINE uint32_t column_count(const CellPlan& p) { return 1u << (32 - p.x_bits); }
+
 }  // namespace cells
+
+/// Room for column_starts: the most columns a plan has (2^16), and one past the last.
+inline constexpr uint32_t kColumnStartsSize = (1u << 16) + 1;
+
+/// The part of the column-start table that sorted position k fills: starts[c] is the first
+/// position whose column is c or later, for c from 0 to column_count (which gets n). Position k
+/// fills the columns after the previous position's, up to its own; the last position also fills
+/// the rest. Every entry is written by exactly one position, so all positions may run at once.
+COLLIDE_HD_INLINE void mark_column_starts(uint32_t k, const uint32_t* keys, uint32_t n, const CellPlan& p,
+                                          uint32_t* starts) {
+  const uint32_t column = cells::column_of_key(p, keys[k]);
+  for (uint32_t c = k == 0 ? 0 : cells::column_of_key(p, keys[k - 1]) + 1; c <= column; ++c) starts[c] = k;
+  if (k + 1 == n)
+    for (uint32_t c = column + 1; c <= cells::column_count(p); ++c) starts[c] = n;
+}
 
 /// The plan for n boxes of this extent; `fixed_axis` -1 picks the axis of largest spread.
 COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixed_axis) {
@@ -111,20 +132,22 @@ COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uin
 
 /// Every pair that the box at sorted position `k` owns: with later boxes of its own column, and
 /// with boxes of the four neighbouring columns that come after its own in key order (the other
-/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k.
+/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k, sorted[k]
+/// that box (gathered in key order, so the scans read memory in order), and starts[] the column
+/// starts (mark_column_starts): a neighbour column's search spans that column alone.
 #if defined(__CUDACC__)
 #pragma nv_exec_check_disable  // Emit is device-only on the device (an atomic push), host-only on the host
 #endif
 template <class Emit>
-COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
-                                       uint32_t n, const CellPlan& p, Emit&& emit) {
+COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* sorted,
+                                       const uint32_t* starts, uint32_t n, const CellPlan& p, Emit&& emit) {
   const uint32_t a = ids[k];
-  const Aabb box = boxes[a];
+  const Aabb box = sorted[k];
   const int cu = cells::cell_of(box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
   const int cv = cells::cell_of(box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
   const uint32_t last = cells::quantize(p, box.hi[p.axis]);
   for (uint32_t m = k + 1, limit = cells::key(p, cu, cv, last); m < n && keys[m] <= limit; ++m)
-    if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
+    if (overlaps(box, sorted[m])) emit(canonical_pair(a, ids[m]));
   // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
   // of the subtraction, so the bound stays below every such start.
   const double x = box.lo[p.axis];
@@ -134,9 +157,12 @@ COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const u
   for (int d = 0; d < 4; ++d) {
     const int nu = cu + du[d], nv = cv + dv[d];
     if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) continue;
+    const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
+    const uint32_t begin = starts[column], end = starts[column + 1];
     const uint32_t limit = cells::key(p, nu, nv, last);
-    for (uint32_t m = lower_bound_key(keys, n, cells::key(p, nu, nv, first)); m < n && keys[m] <= limit; ++m)
-      if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
+    for (uint32_t m = begin + lower_bound_key(keys + begin, end - begin, cells::key(p, nu, nv, first));
+         m < end && keys[m] <= limit; ++m)
+      if (overlaps(box, sorted[m])) emit(canonical_pair(a, ids[m]));
   }
 }
 
