@@ -1,8 +1,8 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
 // (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: one reduction of the
-// boxes' extent, one key per object, CUB's radix sort, the boxes gathered in key order with the
-// column starts, then one thread per sorted object meeting its own column and four neighbouring
-// ones: O(N) box tests where the plain sweep does O(N^5/3).
+// boxes' extent, one key per object, CUB's radix sort, the column starts, then one thread per
+// sorted object meeting its own column and four neighbouring ones: O(N) box tests where the plain
+// sweep does O(N^5/3).
 #include "collide/cell_sweep.hpp"
 #include "gpu/gpu_broad_phase.cuh"
 #include "gpu_strategies.hpp"
@@ -23,23 +23,21 @@ __global__ void cell_keys(const Aabb* boxes, uint32_t n, const ReducedExtent* ex
   ids[i] = i;
 }
 
-// After the sort: the boxes in key order, and the column starts.
-__global__ void gather_columns(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n,
-                               const ReducedExtent* extent, int fixed_axis, Aabb* sorted, uint32_t* starts) {
+// After the sort: where each column starts.
+__global__ void column_starts(const uint32_t* keys, uint32_t n, const ReducedExtent* extent, int fixed_axis,
+                              uint32_t* starts) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
-  const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
-  sorted[k] = boxes[ids[k]];
-  mark_column_starts(k, keys, n, plan, starts);
+  mark_column_starts(k, keys, n, plan_cells(gpu::decode(*extent), n, fixed_axis), starts);
 }
 
-__global__ void cell_sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* sorted, const uint32_t* starts,
+__global__ void cell_sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, const uint32_t* starts,
                            uint32_t n, const ReducedExtent* extent, int fixed_axis, PairSink sink) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   gpu::WarpBatchedPush<> push(sink);
   if (k < n) {
     const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
-    cell_sweep_from(k, keys, ids, sorted, starts, n, plan, push);
+    cell_sweep_from(k, keys, ids, boxes, starts, n, plan, push);
   }
   push.flush();
 }
@@ -52,7 +50,6 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   void restart(uint32_t objects) override {
     require_sweep_axis(options_);
     reserve_keys(objects);
-    sorted_.reserve(objects);
     starts_.reserve(kColumnStartsSize);
   }
   void order(const Aabb* boxes, uint32_t n) override {
@@ -60,17 +57,15 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     gpu::reduce_frame_extent(boxes, n, extent_.data(), stream_, tally_);
     launch_per_item(n, cell_keys, boxes, n, extent_.data(), options_.sweep_axis, keys_.data(), ids_.data());
     radix_sort(n);
-    launch_per_item(n, gather_columns, keys_.data(), ids_.data(), boxes, n, extent_.data(), options_.sweep_axis,
-                    sorted_.data(), starts_.data());
+    launch_per_item(n, column_starts, keys_.data(), n, extent_.data(), options_.sweep_axis, starts_.data());
   }
-  void emit(const Aabb*, uint32_t n, PairSink sink) override {
+  void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), sorted_.data(), starts_.data(), n, extent_.data(),
+    launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), boxes, starts_.data(), n, extent_.data(),
                     options_.sweep_axis, sink);
   }
 
  private:
-  gpu::DeviceBuffer<Aabb> sorted_;
   gpu::DeviceBuffer<uint32_t> starts_;
 };
 

@@ -132,22 +132,22 @@ COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uin
 
 /// Every pair that the box at sorted position `k` owns: with later boxes of its own column, and
 /// with boxes of the four neighbouring columns that come after its own in key order (the other
-/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k, sorted[k]
-/// that box (gathered in key order, so the scans read memory in order), and starts[] the column
-/// starts (mark_column_starts): a neighbour column's search spans that column alone.
+/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k, and
+/// starts[] the column starts (mark_column_starts): a neighbour column's search spans that
+/// column alone.
 #if defined(__CUDACC__)
 #pragma nv_exec_check_disable  // Emit is device-only on the device (an atomic push), host-only on the host
 #endif
 template <class Emit>
-COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* sorted,
+COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
                                        const uint32_t* starts, uint32_t n, const CellPlan& p, Emit&& emit) {
   const uint32_t a = ids[k];
-  const Aabb box = sorted[k];
+  const Aabb box = boxes[a];
   const int cu = cells::cell_of(box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
   const int cv = cells::cell_of(box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
   const uint32_t last = cells::quantize(p, box.hi[p.axis]);
   for (uint32_t m = k + 1, limit = cells::key(p, cu, cv, last); m < n && keys[m] <= limit; ++m)
-    if (overlaps(box, sorted[m])) emit(canonical_pair(a, ids[m]));
+    if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
   // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
   // of the subtraction, so the bound stays below every such start.
   const double x = box.lo[p.axis];
@@ -162,7 +162,7 @@ COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const u
     const uint32_t limit = cells::key(p, nu, nv, last);
     for (uint32_t m = begin + lower_bound_key(keys + begin, end - begin, cells::key(p, nu, nv, first));
          m < end && keys[m] <= limit; ++m)
-      if (overlaps(box, sorted[m])) emit(canonical_pair(a, ids[m]));
+      if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
   }
 }
 
