@@ -115,3 +115,21 @@ def launches_markdown(rows):
                      f"{c.get('device_ms', 0):.3f} | {c.get('transfer_ms', 0):.3f} | {c['device_operations']:.1f} | "
                      f"{c['host_submissions']:.1f} | {c.get('sort_passes', 0):.1f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def narrow_markdown(rows):
+    """Narrow phases at work: their time (and the device's part), throughput on their own time, the
+    share of candidates that collide, and the seed's load imbalance (slowest pair over mean pair)."""
+    lines = ["| N | T | strategy pair | ms/frame | narrow ms | of which device | box tests/s | triangle tests/s "
+             "| colliding share | load imbalance | pairs stay on device |",
+             "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
+        c = r.counters
+        if r.reference or r.narrow == "none" or "load_imbalance" not in c:
+            continue
+        device = f"{c['narrow_device_ms']:.3f}" if "narrow_device_ms" in c else "—"
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | {c.get('narrow_ms', 0):.3f} | "
+                     f"{device} | {c.get('box_tests_per_s', 0):.3g} | {c.get('triangle_tests_per_s', 0):.3g} | "
+                     f"{c.get('colliding_share', 0):.2f} | {c['load_imbalance']:.1f} | "
+                     f"{'yes' if c.get('pairs_on_device') else 'no'} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""

@@ -81,3 +81,15 @@ def test_latest_file_of_each_suite_wins(tmp_path):
         shutil.copy(FIXTURE, tmp_path / f"seed-cpu-{date}.json")
     files = results.latest_per_suite(str(tmp_path))
     assert [os.path.basename(f.path) for f in files] == ["seed-cpu-2026-12-01.json"]
+
+
+def test_narrow_table_shows_throughput_share_and_imbalance():
+    counters = {"narrow_ms": 0.5, "narrow_device_ms": 0.2, "box_tests_per_s": 2e9, "triangle_tests_per_s": 4e8,
+                "colliding_share": 0.375, "load_imbalance": 3.25, "pairs_on_device": 1}
+    gpu = results.Row("narrow", "brownian-slow", 4096, 24, "gpu-cell-sweep", "gpu-warp", "double", 700.0, counters)
+    broad_only = results.Row("narrow", "brownian-slow", 4096, 24, "gpu-radix", "none", "double", 100.0, {})
+    text = tables.narrow_markdown([gpu, broad_only])
+    line = next(l for l in text.splitlines() if "gpu-warp" in l)
+    assert "| 0.700 | 0.500 | 0.200 | 2e+09 | 4e+08 | 0.38 | 3.2 | yes |" in line
+    assert "gpu-radix" not in text  # a broad phase alone has no narrow phase to show
+    assert tables.narrow_markdown([broad_only]) == ""
