@@ -59,8 +59,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options) {
   gpu::require_device("gpu-all-triangles");
-  if (options.precision == Precision::Float) return std::make_unique<GpuAllTriangles<float>>(options);
-  return std::make_unique<GpuAllTriangles<double>>(options);
+  return gpu::make_in_precision<GpuAllTriangles>(options);
 }
 
 }  // namespace collide

@@ -23,8 +23,7 @@ class GpuBfs final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options) {
   gpu::require_device("gpu-bfs");
-  if (options.precision == Precision::Float) return std::make_unique<GpuBfs<float>>(options);
-  return std::make_unique<GpuBfs<double>>(options);
+  return gpu::make_in_precision<GpuBfs>(options);
 }
 
 }  // namespace collide

@@ -2,7 +2,6 @@
 // CPU's obb-tree does (the same walk_trees), on an explicit stack in local memory of a depth the
 // policy sets. A pair whose walk fills the stack is deferred whole to the breadth-first walk, so a
 // shallow stack costs time, never a wrong answer.
-#include "collide/error.hpp"
 #include "gpu/gpu_narrow_phase.cuh"
 #include "gpu_strategies.hpp"
 
@@ -63,11 +62,8 @@ class GpuDfs final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options) {
   gpu::require_device("gpu-dfs");
-  if (options.stack_depth < 1 || options.stack_depth > StrategyOptions::kMaxStackDepth)
-    throw UnsupportedError("stack depth must be from 1 to " + std::to_string(StrategyOptions::kMaxStackDepth) +
-                           ", not " + std::to_string(options.stack_depth));
-  if (options.precision == Precision::Float) return std::make_unique<GpuDfs<float>>(options);
-  return std::make_unique<GpuDfs<double>>(options);
+  require_stack_depth(options);
+  return gpu::make_in_precision<GpuDfs>(options);
 }
 
 }  // namespace collide

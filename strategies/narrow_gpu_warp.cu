@@ -4,7 +4,6 @@
 // offsets from a ballot. A vote ends the pair at the first contact. A round takes no more pairs
 // than the stack has room for their children, so the stack fills only when one lane alone cannot
 // go on; that pair is deferred to the breadth-first walk.
-#include "collide/error.hpp"
 #include "gpu/gpu_narrow_phase.cuh"
 #include "gpu_strategies.hpp"
 
@@ -94,11 +93,8 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options) {
   gpu::require_device("gpu-warp");
-  if (options.stack_depth < 1 || options.stack_depth > StrategyOptions::kMaxStackDepth)
-    throw UnsupportedError("stack depth must be from 1 to " + std::to_string(StrategyOptions::kMaxStackDepth) +
-                           ", not " + std::to_string(options.stack_depth));
-  if (options.precision == Precision::Float) return std::make_unique<GpuWarp<float>>(options);
-  return std::make_unique<GpuWarp<double>>(options);
+  require_stack_depth(options);
+  return gpu::make_in_precision<GpuWarp>(options);
 }
 
 }  // namespace collide

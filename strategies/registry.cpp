@@ -63,6 +63,12 @@ void require_block_size(const StrategyOptions& options) {
                            std::to_string(options.block_size));
 }
 
+void require_stack_depth(const StrategyOptions& options) {
+  if (options.stack_depth < 1 || options.stack_depth > StrategyOptions::kMaxStackDepth)
+    throw UnsupportedError("stack depth must be from 1 to " + std::to_string(StrategyOptions::kMaxStackDepth) +
+                           ", not " + std::to_string(options.stack_depth));
+}
+
 void require_sweep_axis(const StrategyOptions& options) {
   if (options.sweep_axis < -1 || options.sweep_axis > 2)
     throw UnsupportedError("sweep axis must be -1 (largest spread), 0, 1 or 2, not " + std::to_string(options.sweep_axis));

@@ -32,6 +32,9 @@ struct StrategyOptions {
 /// GPU strategies refuse a block size that is no multiple of 32 from 32 to 1024 (UnsupportedError).
 void require_block_size(const StrategyOptions& options);
 
+/// Bounded-stack strategies refuse a stack depth outside 1 to kMaxStackDepth (UnsupportedError).
+void require_stack_depth(const StrategyOptions& options);
+
 /// Sweep strategies refuse an axis other than -1, 0, 1 or 2 with an UnsupportedError.
 void require_sweep_axis(const StrategyOptions& options);
 

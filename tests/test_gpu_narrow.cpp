@@ -206,15 +206,8 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
 
 TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
   SKIP_WITHOUT_GPU_NARROW();
-  Replay replay;
-  replay.geometry.meshes = {make_cube(1.0)};
-  replay.geometry.object_mesh = {0, 0};
-  const double shear[16] = {1, 1.5, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  std::string why;
-  const Pose sheared = *make_pose(shear, why);
-  // The sheared cube reaches x = 2.5 at its top: a cube at 3.4 touches it there, one at 3.6 not.
   for (double x : {3.4, 3.6}) {
-    replay.poses = {sheared, make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0})};
+    const Replay replay = test::sheared_cube_and_cube(x);
     const RunResult got = run_replay(replay, config("gpu-brute", "gpu-all-triangles"));
     EXPECT_EQ(got.frames[0].empty(), x > 3.5) << x;
     EXPECT_EQ(got.frames, run_replay(replay, config("brute-force", "all-triangles")).frames) << x;

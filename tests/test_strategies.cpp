@@ -178,16 +178,9 @@ TEST(Pipeline, ObbTreeDoesFarFewerTriangleTestsThanAllTriangles) {
 
 // A sheared pose: the OBB tree cannot take it, all-triangles must get it right.
 TEST(Pipeline, ShearedPosesAreRejectedOrHandledExactly) {
-  Replay replay;
-  replay.geometry.meshes = {make_cube(1.0)};
-  replay.geometry.object_mesh = {0, 0};
-  const double shear[16] = {1, 1.5, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  std::string why;
-  const Pose sheared = *make_pose(shear, why);
-  EXPECT_FALSE(sheared.similarity);
-  // The sheared cube reaches x = 1 + 1.5 = 2.5 at its top; a cube at x = 3.4 touches it only there.
   for (double x : {3.4, 3.6}) {
-    replay.poses = {sheared, make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0})};
+    const Replay replay = test::sheared_cube_and_cube(x);
+    EXPECT_FALSE(replay.poses[0].similarity);
     // Ground truth in world coordinates, triangle by triangle.
     bool world_contact = false;
     for (const auto& ta : replay.geometry.meshes[0])

@@ -126,6 +126,18 @@ inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed
   return out;
 }
 
+/// Two unit cubes, the first sheared (x += 1.5 y: it reaches x = 2.5 at its top), the second at
+/// (x, 0, 0): they touch for x below 3.5 only.
+inline Replay sheared_cube_and_cube(double x) {
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0)};
+  replay.geometry.object_mesh = {0, 0};
+  const double shear[16] = {1, 1.5, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  std::string why;
+  replay.poses = {*make_pose(shear, why), make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0})};
+  return replay;
+}
+
 /// The poses of a scene's run, recorded once so that every strategy replays the same frames.
 inline Replay record(const SceneDescription& scene) { return simulate(scene, PipelineConfig{}).replay; }
 

@@ -4,6 +4,7 @@
 // Kernels push colliding pairs into a sink as large as the candidates, so it cannot overflow. A
 // strategy with a bounded stack defers the pairs that fill it, and the breadth-first walk, whose
 // buffers grow, settles them: no pair is ever decided wrongly for lack of room.
+#include <memory>
 #include <optional>
 
 #include "collide/obb_tree.hpp"
@@ -186,5 +187,12 @@ class GpuTreeNarrow : public GpuNarrowPhase {
   DeviceForest<T> forest_;
   BreadthFirstWalk<T> bfs_;
 };
+
+/// A narrow strategy in the options' precision.
+template <template <class> class Strategy>
+std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options) {
+  if (options.precision == Precision::Float) return std::make_unique<Strategy<float>>(options);
+  return std::make_unique<Strategy<double>>(options);
+}
 
 }  // namespace collide::gpu
