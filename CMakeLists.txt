@@ -53,6 +53,7 @@ find_package(CLI11 2.1 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(absl REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(CGAL 5 REQUIRED)  # the exact oracle (header-only, with GMP and MPFR)
 if(COLLIDE_HAVE_CUDA)
   find_package(CUDAToolkit REQUIRED)
 endif()
@@ -64,10 +65,11 @@ add_library(collide_common STATIC
   common/src/bounds.cpp
   common/src/vcollide_io.cpp
   common/src/obj_io.cpp
-  common/src/scene_json.cpp)
+  common/src/scene_json.cpp
+  common/src/exact.cpp)
 target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE tinyobjloader::tinyobjloader_double)
+  PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)
 
 # strategies/: one file per broad or narrow strategy, and the registry that names them.
 add_library(collide_strategies STATIC
@@ -111,7 +113,8 @@ target_link_libraries(collide_pipeline PUBLIC collide_strategies)
 # generators/: meshes and scenes.
 add_library(collide_generators STATIC
   generators/meshes.cpp
-  generators/scenes.cpp)
+  generators/scenes.cpp
+  generators/extreme.cpp)
 target_link_libraries(collide_generators PUBLIC collide_pipeline)
 
 # bench/: the harness (Google Benchmark), its suites and the machine context of every result.

@@ -13,6 +13,9 @@ namespace collide::bench {
 struct BenchCase {
   BrownianOptions scene;
   PipelineConfig config;  ///< an empty narrow name times the broad phase alone
+  /// An extreme scene's name (generators/extreme.hpp) instead of the Brownian scene: the case then
+  /// also counts its false negatives and positives against the exact oracle.
+  std::string extreme = {};
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
 };

@@ -5,7 +5,9 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -16,6 +18,7 @@
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "strategies/gpu_strategies.hpp"
@@ -27,7 +30,9 @@ namespace {
 // One scene alive at a time: cases of a scene are registered together, so each is made once.
 class SceneCache {
  public:
-  const Replay& get(const BrownianOptions& o) {
+  const Replay& get(const BenchCase& c) {
+    if (!c.extreme.empty()) return find_extreme_scene(c.extreme).replay;
+    const BrownianOptions& o = c.scene;
     const std::string key = BenchCase{o, {}}.name("");
     if (key != key_) {
       replay_.reset();  // free the previous scene first: large scenes take gigabytes
@@ -132,16 +137,45 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   state.counters["warmup_s"] = warmup_seconds;
 }
 
+// The accuracy study: this case's pairs against the exact oracle's, frame by frame.
+void count_errors(benchmark::State& state, const BenchCase& c, const Replay& replay,
+                  const std::vector<std::vector<Pair>>& answer) {
+  PipelineConfig oracle = c.config;
+  oracle.broad = kReferenceBroad;
+  oracle.narrow = kReferenceNarrow;
+  oracle.options.precision = Precision::Exact;
+  const RunResult truth = run_replay(replay, oracle);
+  double false_negatives = 0, false_positives = 0, oracle_pairs = 0;
+  for (std::size_t f = 0; f < answer.size(); ++f) {
+    std::vector<Pair> missed, extra;
+    std::set_difference(truth.frames[f].begin(), truth.frames[f].end(), answer[f].begin(), answer[f].end(),
+                        std::back_inserter(missed));
+    std::set_difference(answer[f].begin(), answer[f].end(), truth.frames[f].begin(), truth.frames[f].end(),
+                        std::back_inserter(extra));
+    false_negatives += double(missed.size());
+    false_positives += double(extra.size());
+    oracle_pairs += double(truth.frames[f].size());
+  }
+  state.counters["false_negatives"] = false_negatives;
+  state.counters["false_positives"] = false_positives;
+  state.counters["oracle_pairs"] = oracle_pairs;
+  // Where the scene's answer is known by construction, whether the oracle gives it (it must).
+  if (const auto expected = find_extreme_scene(c.extreme).collide)
+    state.counters["oracle_matches_construction"] = (oracle_pairs > 0) == *expected ? 1 : 0;
+}
+
 void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
-  const Replay& replay = cache.get(c.scene);
+  const Replay& replay = cache.get(c);
   if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(replay.geometry, c.config);
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0, colliding_total = 0;
   FrameStats stats;
+  std::vector<std::vector<Pair>> answer;
   for (std::size_t f = 0; f < frames; ++f) {
-    colliding_total += double(pipeline.detect(replay.frame(f), &stats).size());
+    answer.push_back(pipeline.detect(replay.frame(f), &stats));
+    colliding_total += double(answer.back().size());
     candidates_total += double(stats.candidates);
   }
   const double warmup_seconds = seconds_since(setup_start);
@@ -190,6 +224,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;
+  if (!c.extreme.empty()) count_errors(state, c, replay, answer);
 }
 
 // Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,

@@ -4,6 +4,7 @@
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "generators/extreme.hpp"
 
 namespace collide::bench {
 namespace {
@@ -198,18 +199,42 @@ Suite narrow() {
   return s;
 }
 
+Suite accuracy() {
+  Suite s{"accuracy", "speed against accuracy: every narrow phase in float and double, and the exact oracle "
+                      "(all-triangles with CGAL), on scenes at the extremes of floating point; false negatives and "
+                      "positives against the oracle", 0.02, {}, {}, {}};
+  s.skipped.push_back("accuracy: precision exact exists for all-triangles only (CGAL, CPU); obb-tree and the GPU narrow "
+                      "phases compute in float or double");
+  for (const ExtremeScene& e : extreme_scenes())
+    for (const auto& n : narrow_strategies())
+      for (Precision p : {Precision::Float, Precision::Double, Precision::Exact}) {
+        if (p == Precision::Exact && n.name != kReferenceNarrow) continue;
+        BenchCase c{{}, pair_of(kReferenceBroad, n.name)};
+        c.config.options.precision = p;
+        c.extreme = e.name;
+        add(s, c);
+      }
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
       {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
-      {"narrow", narrow}, {"scaling", scaling}};
+      {"narrow", narrow}, {"scaling", scaling}, {"accuracy", accuracy}};
   return t;
 }
 
 }  // namespace
 
 std::string BenchCase::name(const std::string& suite) const {
-  std::string name = suite + "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
-                     "/T:" + std::to_string(scene.triangles) + "/broad:" + config.broad +
+  std::string where = "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) + "/T:" +
+                      std::to_string(scene.triangles);
+  if (!extreme.empty()) {
+    const Replay& r = find_extreme_scene(extreme).replay;
+    where = "/scene:" + extreme + "/N:" + std::to_string(r.geometry.object_count()) + "/T:" +
+            std::to_string(r.geometry.meshes[0].size() + r.geometry.meshes[1].size());
+  }
+  std::string name = suite + where + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)

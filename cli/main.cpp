@@ -79,7 +79,11 @@ struct StrategyFlags {
   void add_to(CLI::App* app) {
     app->add_option("--broad", config.broad, "broad-phase strategy (collide list)")->capture_default_str();
     app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list)")->capture_default_str();
-    app->add_option("--precision", precision, "narrow-phase arithmetic")->check(CLI::IsMember({"float", "double"}))->capture_default_str();
+    app->add_option("--precision", precision,
+                    "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates "
+                    "(--narrow all-triangles, CPU)")
+        ->check(CLI::IsMember({"float", "double", "exact"}))
+        ->capture_default_str();
     app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
         ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
     app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")

@@ -1,6 +1,7 @@
 // narrow `all-triangles`: every triangle pair of each candidate, the reference for the narrow phase.
 // It works in the first object's model frame through the general inverse, and intersection is
 // invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
+#include "collide/exact.hpp"
 #include "collide/pose.hpp"
 #include "collide/leaf_test.hpp"
 #include "cpu_strategies.hpp"
@@ -46,9 +47,49 @@ class AllTriangles final : public NarrowPhase {
   NarrowCounters counters_;
 };
 
+// The oracle: both meshes moved into world coordinates in double (pose by pose, as the scene
+// defines them), then every triangle pair decided with exact predicates.
+class ExactAllTriangles final : public NarrowPhase {
+ public:
+  void prepare(const SceneGeometry& geometry) override {
+    geometry_ = &geometry;
+    counters_ = {};
+  }
+
+  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+    out.clear();
+    for (const Pair& pair : candidates) {
+      world(poses[pair.i], geometry_->mesh_of(pair.i), a_);
+      world(poses[pair.j], geometry_->mesh_of(pair.j), b_);
+      uint64_t tests = 0;
+      bool contact = false;
+      for (std::size_t j = 0; j < b_.size() && !contact; ++j)
+        for (std::size_t i = 0; i < a_.size() && !contact; ++i) {
+          ++tests;
+          contact = exact_triangles_intersect(a_[i], b_[j]);
+        }
+      counters_.add_pair(0, tests);
+      if (contact) out.push_back(pair);
+    }
+  }
+
+  NarrowCounters counters() const override { return counters_; }
+
+ private:
+  static void world(const Pose& pose, const Mesh& mesh, std::vector<Triangle<double>>& out) {
+    out.clear();
+    for (const auto& t : mesh) out.push_back(pose.affine.apply(t));
+  }
+
+  const SceneGeometry* geometry_ = nullptr;
+  std::vector<Triangle<double>> a_, b_;
+  NarrowCounters counters_;
+};
+
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
+  if (options.precision == Precision::Exact) return std::make_unique<ExactAllTriangles>();
   if (options.precision == Precision::Float) return std::make_unique<AllTriangles<float>>(options.triangle_test);
   return std::make_unique<AllTriangles<double>>(options.triangle_test);
 }

@@ -69,6 +69,10 @@ class ObbTreeNarrow final : public NarrowPhase {
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options) {
+  // Its box tests prune in floating point without a proven bound: an exact leaf test behind
+  // them would not make the answer exact.
+  if (options.precision == Precision::Exact)
+    throw UnsupportedError("narrow phase 'obb-tree' has no exact mode; use --narrow all-triangles --precision exact");
   if (options.precision == Precision::Float) return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test);
   return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test);
 }

@@ -50,6 +50,7 @@ expect_error "shear for obb-tree" "shear: frame 0 object 0" "all-triangles" -- r
 expect_error "unknown strategy" "unknown broad strategy 'bubble'" -- run "$work/tri.inp" "$work/id" 1 --broad bubble
 expect_error "zero objects" "objects" -- run "$work/tri.inp" "$work/id" 0
 expect_error "bad precision" "precision" -- run "$work/tri.inp" "$work/id" 1 --precision half
+expect_error "exact without its strategy" "no exact mode" "all-triangles" -- run "$work/tri.inp" "$work/id" 1 --precision exact
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
 
@@ -71,6 +72,8 @@ doc = json.load(open(sys.argv[1]))
 text = [tuple(map(int, l.split())) for l in open(sys.argv[2])]
 assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc['objects'] == 20
 " "$work/pairs.json" "$work/pairs"; then pass; else fail "JSON output differs from text output"; fi
+  run "$data/obj20.inp" "$data/trans" 20 -q --narrow all-triangles --precision exact >"$work/exact"
+  if cmp -s "$work/pairs" "$work/exact"; then pass; else fail "the exact oracle disagrees with the default on the sample"; fi
   for broad in brute-force sort-sweep; do
     run "$data/obj20.inp" "$data/trans" 20 -q --broad $broad --narrow all-triangles >"$work/other"
     if cmp -s "$work/pairs" "$work/other"; then pass; else fail "$broad x all-triangles differs on the sample"; fi

@@ -19,8 +19,12 @@ TEST(Suites, EveryCaseIsNamedOnceAndEverySkipHasAReason) {
     for (const BenchCase& c : suite.cases) {
       const std::string n = c.name(name);
       EXPECT_TRUE(names.insert(n).second) << "twice: " << n;
-      EXPECT_NE(n.find("/N:" + std::to_string(c.scene.objects) + "/"), std::string::npos) << n;
-      EXPECT_NE(n.find("/T:" + std::to_string(c.scene.triangles) + "/"), std::string::npos) << n;
+      if (c.extreme.empty()) {
+        EXPECT_NE(n.find("/N:" + std::to_string(c.scene.objects) + "/"), std::string::npos) << n;
+        EXPECT_NE(n.find("/T:" + std::to_string(c.scene.triangles) + "/"), std::string::npos) << n;
+      } else {
+        EXPECT_NE(n.find("/scene:" + c.extreme + "/N:2/"), std::string::npos) << n;
+      }
       EXPECT_NE(n.find("/broad:" + c.config.broad + "/"), std::string::npos) << n;
     }
     for (const std::string& s : suite.skipped) EXPECT_NE(s.find(": "), std::string::npos) << "no reason: " << s;

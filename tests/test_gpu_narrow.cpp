@@ -11,6 +11,7 @@
 #include "collide/io.hpp"
 #include "collide/obb_tree.hpp"
 #include "collide/pose.hpp"
+#include "generators/extreme.hpp"
 #include "generators/meshes.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
@@ -212,6 +213,18 @@ TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
     EXPECT_EQ(got.frames[0].empty(), x > 3.5) << x;
     EXPECT_EQ(got.frames, run_replay(replay, config("brute-force", "all-triangles")).frames) << x;
   }
+}
+
+TEST(GpuNarrow, ExtremeScenesGiveTheCpusAnswersAtEachPrecision) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const ExtremeScene& s : extreme_scenes())
+    for (Precision p : {Precision::Double, Precision::Float}) {
+      const RunResult expected = run_replay(s.replay, config(kReferenceBroad, "all-triangles", p));
+      for (const std::string& narrow : gpu_narrow()) {
+        const RunResult got = run_replay(s.replay, config("gpu-brute", narrow, p));
+        EXPECT_EQ(got.frames, expected.frames) << s.name << " " << narrow << " " << to_string(p);
+      }
+    }
 }
 
 TEST(GpuNarrow, VCollideSampleEqualsTheReference) {

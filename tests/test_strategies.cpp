@@ -234,6 +234,8 @@ TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
       const RunResult run = run_replay(replay, config(c.broad, c.narrow, p, c.test, c.bounds));
       EXPECT_EQ(run.frames, reference.frames) << c.broad << " x " << c.narrow << " " << to_string(p);
     }
+  // The exact oracle agrees with the double reference on the real input.
+  EXPECT_EQ(run_replay(replay, config(kReferenceBroad, kReferenceNarrow, Precision::Exact)).frames, reference.frames);
 }
 
 TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 
+#include "collide/exact.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "test_support.hpp"
@@ -90,6 +91,41 @@ TEST_P(KnownCases, EveryOrderEveryPrecision) {
 
 INSTANTIATE_TEST_SUITE_P(Tests, KnownCases, ::testing::Values(TriTest::Sat, TriTest::Moller),
                          [](const auto& info) { return info.param == TriTest::Sat ? "Sat" : "Moller"; });
+
+TEST(TriTri, ExactOracleGivesTheKnownAnswers) {
+  for (const Case& c : kCases) {
+    std::array<int, 3> pa{0, 1, 2};
+    do {
+      std::array<int, 3> pb{0, 1, 2};
+      do {
+        const T3 a = permuted<double>(c.a, pa), b = permuted<double>(c.b, pb);
+        ASSERT_EQ(exact_triangles_intersect(a, b), c.intersect) << c.name << " (a, b)";
+        ASSERT_EQ(exact_triangles_intersect(b, a), c.intersect) << c.name << " (b, a)";
+      } while (std::next_permutation(pb.begin(), pb.end()));
+    } while (std::next_permutation(pa.begin(), pa.end()));
+  }
+}
+
+TEST(TriTri, ExactOracleAgreesWithSeparatingAxesOnRandomTriangles) {
+  // Random coordinates almost never come within rounding of touching, so the two must agree.
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  int hits = 0;
+  const int trials = 20000;
+  for (int k = 0; k < trials; ++k) {
+    T3 a, b;
+    for (int v = 0; v < 3; ++v)
+      for (int c = 0; c < 3; ++c) {
+        a.v[v][c] = uniform(seed, k, 3 * v + c);
+        b.v[v][c] = uniform(seed, k, 9 + 3 * v + c);
+      }
+    const bool exact = exact_triangles_intersect(a, b);
+    ASSERT_EQ(exact, triangles_intersect_sat(a, b)) << "trial " << k;
+    hits += exact;
+  }
+  EXPECT_GT(hits, trials / 10);
+  EXPECT_LT(hits, trials * 9 / 10);
+}
 
 TEST(TriTri, TranslatedCasesKeepTheirAnswer) {
   // A shift by a power of two keeps the coordinates exact, so the answers must not change.

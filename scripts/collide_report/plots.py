@@ -97,3 +97,26 @@ def block_size_sweep(rows, folder, stem="block_size"):
     rows = [r for r in rows if "block_size" in r.counters]
     return _line_plot(_series(rows, lambda r: r.counters["block_size"], lambda r: r.ms_per_frame), "threads per block",
                       "ms per frame", "Block-size sweep", folder, stem)
+
+
+def time_against_errors(rows, folder, stem="time_vs_errors"):
+    """The accuracy study: mean time per frame against errors (false negatives plus positives
+    against the exact oracle), one point per narrow phase and precision."""
+    points = defaultdict(list)
+    for r in rows:
+        if "false_negatives" in r.counters:
+            points[f"{r.narrow} ({r.precision})"].append(r)
+    if not points:
+        return []
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, group in sorted(points.items()):
+        t = sum(r.us_per_frame for r in group) / len(group)
+        e = sum(r.counters["false_negatives"] + r.counters["false_positives"] for r in group)
+        ax.scatter([t], [e], label=label)
+        ax.annotate(label, (t, e), fontsize=7, xytext=(4, 4), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_xlabel("mean us per frame (extreme scenes, two objects)")
+    ax.set_ylabel("false negatives + false positives")
+    ax.set_title("Speed against accuracy")
+    ax.grid(True, which="both", alpha=0.3)
+    return _save(fig, folder, stem)

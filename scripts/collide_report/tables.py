@@ -133,3 +133,49 @@ def narrow_markdown(rows):
                      f"{c.get('colliding_share', 0):.2f} | {c['load_imbalance']:.1f} | "
                      f"{'yes' if c.get('pairs_on_device') else 'no'} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def _accuracy_groups(rows):
+    """Accuracy rows by narrow phase and precision: (narrow, precision) -> rows."""
+    groups = defaultdict(list)
+    for r in rows:
+        if "false_negatives" in r.counters:
+            groups[(r.narrow, r.precision)].append(r)
+    return dict(sorted(groups.items()))
+
+
+def family_of(row):
+    return row.scene.split("-", 1)[0]
+
+
+def accuracy_summary_markdown(rows):
+    """Per narrow phase and precision: false negatives and positives against the exact oracle over
+    every extreme scene, and the mean time per frame."""
+    lines = ["| narrow phase | precision | scenes | false negatives | false positives | mean us/frame |",
+             "|---|---|---:|---:|---:|---:|"]
+    for (narrow, precision), group in _accuracy_groups(rows).items():
+        fn = sum(r.counters["false_negatives"] for r in group)
+        fp = sum(r.counters["false_positives"] for r in group)
+        mean = sum(r.us_per_frame for r in group) / len(group)
+        lines.append(f"| {narrow} | {precision} | {len(group)} | {fn:.0f} | {fp:.0f} | {mean:.2f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def accuracy_errors_markdown(rows):
+    """Every scene where some narrow phase and precision disagrees with the oracle."""
+    groups = _accuracy_groups(rows)
+    keys = list(groups)
+    by_scene = defaultdict(dict)
+    truth = {}
+    for key, group in groups.items():
+        for r in group:
+            fn, fp = r.counters["false_negatives"], r.counters["false_positives"]
+            by_scene[r.scene][key] = "miss" if fn else "extra" if fp else ""
+            truth[r.scene] = "collide" if r.counters.get("oracle_pairs", 0) else "apart"
+    header = "| scene | oracle | " + " | ".join(f"{n} ({p})" for n, p in keys) + " |"
+    lines = [header, "|---|---|" + "---|" * len(keys)]
+    for scene in sorted(by_scene):
+        cells = [by_scene[scene].get(k, "") for k in keys]
+        if any(cells):
+            lines.append(f"| {scene} | {truth[scene]} | " + " | ".join(c or "ok" for c in cells) + " |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""

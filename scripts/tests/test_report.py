@@ -93,3 +93,17 @@ def test_narrow_table_shows_throughput_share_and_imbalance():
     assert "| 0.700 | 0.500 | 0.200 | 2e+09 | 4e+08 | 0.38 | 3.2 | yes |" in line
     assert "gpu-radix" not in text  # a broad phase alone has no narrow phase to show
     assert tables.narrow_markdown([broad_only]) == ""
+
+
+def test_accuracy_tables_count_errors_against_the_oracle():
+    def row(scene, narrow, precision, fn, fp, oracle):
+        counters = {"false_negatives": fn, "false_positives": fp, "oracle_pairs": oracle}
+        return results.Row("accuracy", scene, 2, 24, "brute-force", narrow, precision, 4.0, counters)
+    rows = [row("gap-2^-30", "obb-tree", "float", 0, 1, 0), row("gap-2^-30", "obb-tree", "double", 0, 0, 0),
+            row("touching-face", "obb-tree", "float", 0, 0, 1), row("touching-face", "obb-tree", "double", 0, 0, 1)]
+    summary = tables.accuracy_summary_markdown(rows)
+    assert "| obb-tree | float | 2 | 0 | 1 | 4.00 |" in summary
+    assert "| obb-tree | double | 2 | 0 | 0 | 4.00 |" in summary
+    errors = tables.accuracy_errors_markdown(rows)
+    assert "| gap-2^-30 | apart | ok | extra |" in errors  # columns: double, then float
+    assert "touching-face" not in errors  # no mode errs there

@@ -5,13 +5,22 @@
 namespace collide {
 
 /// The arithmetic the narrow phase computes in; the broad phase always works in double.
-enum class Precision { Float, Double };
+/// `Exact` decides every triangle pair with exact predicates on the double world coordinates
+/// (CGAL, on the CPU): the oracle the other precisions are measured against.
+enum class Precision { Float, Double, Exact };
 
-inline std::string_view to_string(Precision p) { return p == Precision::Float ? "float" : "double"; }
+inline std::string_view to_string(Precision p) {
+  switch (p) {
+    case Precision::Float: return "float";
+    case Precision::Double: return "double";
+    case Precision::Exact: return "exact";
+  }
+  return "?";
+}
 
 inline std::optional<Precision> parse_precision(std::string_view s) {
-  if (s == "float") return Precision::Float;
-  if (s == "double") return Precision::Double;
+  for (Precision p : {Precision::Float, Precision::Double, Precision::Exact})
+    if (s == to_string(p)) return p;
   return std::nullopt;
 }
 
