@@ -1,6 +1,9 @@
 // narrow `all-triangles`: every triangle pair of each candidate, the reference for the narrow phase.
 // It works in the first object's model frame through the general inverse, and intersection is
 // invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
+#include <cmath>
+
+#include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
 #include "collide/pose.hpp"
 #include "collide/leaf_test.hpp"
@@ -9,18 +12,26 @@
 namespace collide {
 namespace {
 
+// `conservative` (double only): every triangle test widened by the pair's error bound
+// (collide/error_bound.hpp), so that no pair the exact oracle sees is missed.
 template <class T>
 class AllTriangles final : public NarrowPhase {
  public:
-  explicit AllTriangles(TriTest test) : test_(test) {}
+  explicit AllTriangles(TriTest test, bool conservative = false) : test_(test), conservative_(conservative) {}
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     meshes_.clear();
+    radius_.clear();
     for (const Mesh& mesh : geometry.meshes) {
       std::vector<Triangle<T>>& converted = meshes_.emplace_back();
       converted.reserve(mesh.size());
-      for (const auto& t : mesh) converted.push_back(cast<T>(t));
+      double radius = 0;
+      for (const auto& t : mesh) {
+        converted.push_back(cast<T>(t));
+        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
+      }
+      radius_.push_back(radius);
     }
     counters_ = {};
   }
@@ -28,11 +39,18 @@ class AllTriangles final : public NarrowPhase {
   void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
     for (const Pair& pair : candidates) {
-      const Affine<T> b_in_a = cast<T>(relative_affine(poses[pair.i], poses[pair.j]));
-      const auto& a = meshes_[geometry_->object_mesh[pair.i]];
-      const auto& b = meshes_[geometry_->object_mesh[pair.j]];
+      const Pose& pa = poses[pair.i];
+      const Pose& pb = poses[pair.j];
+      const Affine<T> b_in_a = cast<T>(relative_affine(pa, pb));
+      const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
+      const auto& a = meshes_[ma];
+      const auto& b = meshes_[mb];
+      const T slack = conservative_ ? T(conservative_slack(pa.affine, pa.similarity ? pa.scale : 0.0, pb.affine,
+                                                           radius_[ma], radius_[mb]))
+                                    : T(0);
       uint64_t tests = 0;
-      const bool contact = first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests);
+      const bool contact =
+          first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests, slack);
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
     }
@@ -42,8 +60,10 @@ class AllTriangles final : public NarrowPhase {
 
  private:
   TriTest test_;
+  bool conservative_;
   const SceneGeometry* geometry_ = nullptr;
   std::vector<std::vector<Triangle<T>>> meshes_;
+  std::vector<double> radius_;  // largest absolute coordinate of each mesh
   NarrowCounters counters_;
 };
 
@@ -90,6 +110,8 @@ class ExactAllTriangles final : public NarrowPhase {
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
   if (options.precision == Precision::Exact) return std::make_unique<ExactAllTriangles>();
+  if (options.precision == Precision::Conservative)
+    return std::make_unique<AllTriangles<double>>(options.triangle_test, true);
   if (options.precision == Precision::Float) return std::make_unique<AllTriangles<float>>(options.triangle_test);
   return std::make_unique<AllTriangles<double>>(options.triangle_test);
 }

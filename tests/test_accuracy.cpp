@@ -6,7 +6,10 @@
 
 #include <set>
 
+#include <cmath>
+
 #include "collide/error.hpp"
+#include "collide/random.hpp"
 #include "generators/extreme.hpp"
 #include "test_support.hpp"
 
@@ -79,20 +82,84 @@ TEST(Accuracy, DoubleIsExactWhereCoordinatesAreAndFloatOnlyMergesTinyGaps) {
   EXPECT_GT(merged_by_float, 0u);
 }
 
-TEST(Accuracy, ExactModeIsTheCpuAllTrianglesOnly) {
-  StrategyOptions exact;
-  exact.precision = Precision::Exact;
-  EXPECT_NO_THROW(find_narrow(kReferenceNarrow).make(exact));
-  try {
-    find_narrow("obb-tree").make(exact);
-    ADD_FAILURE() << "obb-tree accepted precision exact";
-  } catch (const UnsupportedError& e) {
-    EXPECT_NE(std::string(e.what()).find("all-triangles"), std::string::npos) << e.what();
-  }
-  for (const auto& n : narrow_strategies())
-    if (n.device == Device::Gpu && device_available(Device::Gpu)) {
-      EXPECT_THROW(n.make(exact), UnsupportedError) << n.name;
+// Cubes touching face to face, edge to edge or vertex to vertex, or 2^-10 of their size apart,
+// turned by a random rotation, scaled and moved far out: rounding decides the touching ones.
+Replay random_touching_pair(uint64_t seed, int k, bool gap) {
+  const double angle = 6.283185307179586 * uniform(seed, k, 0);
+  Vec3<double> axis{normal(seed, k, 1), normal(seed, k, 3), normal(seed, k, 5)};
+  axis = (1 / std::sqrt(dot(axis, axis))) * axis;
+  const double c = std::cos(angle), sn = std::sin(angle), t = 1 - c;
+  const Mat3<double> r{{{t * axis.x * axis.x + c, t * axis.x * axis.y - sn * axis.z, t * axis.x * axis.z + sn * axis.y},
+                        {t * axis.x * axis.y + sn * axis.z, t * axis.y * axis.y + c, t * axis.y * axis.z - sn * axis.x},
+                        {t * axis.x * axis.z - sn * axis.y, t * axis.y * axis.z + sn * axis.x, t * axis.z * axis.z + c}}};
+  const double scale = std::ldexp(1.0, int(random_bits(seed, k, 7) % 21) - 10);
+  const double reach = std::pow(10.0, double(random_bits(seed, k, 8) % 7));  // offsets up to 1e6
+  const Vec3<double> offset{reach * uniform(seed, k, 9), reach * uniform(seed, k, 10), reach * uniform(seed, k, 11)};
+  const Vec3<double> touch[3] = {{2, 0.5, 0.25}, {2, 2, 0.5}, {2, 2, 2}};
+  Vec3<double> local = touch[k % 3];
+  if (gap) local.x += 0x1p-10;
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0)};
+  replay.geometry.object_mesh = {0, 0};
+  replay.poses = {make_similarity_pose(r, scale, offset), make_similarity_pose(r, scale, offset + scale * (r * local))};
+  return replay;
+}
+
+TEST(Accuracy, ConservativeNeverMissesWhatTheOracleSees) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  std::size_t oracle_contacts = 0, double_misses = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Replay touching = random_touching_pair(seed, k, false), apart = random_touching_pair(seed, k, true);
+    const auto hit = [](const Replay& r, Precision p) {
+      return !run_replay(r, config(kReferenceBroad, kReferenceNarrow, p)).frames[0].empty();
+    };
+    const bool truth = hit(touching, Precision::Exact);
+    oracle_contacts += truth;
+    double_misses += truth && !hit(touching, Precision::Double);
+    if (truth) {
+      EXPECT_TRUE(hit(touching, Precision::Conservative)) << "trial " << k << ": a contact missed";
     }
+    // A gap of 2^-10 of the size is far beyond the bound: the conservative mode must see it.
+    EXPECT_FALSE(hit(apart, Precision::Exact)) << "trial " << k;
+    EXPECT_FALSE(hit(apart, Precision::Conservative)) << "trial " << k << ": a clear gap reported";
+  }
+  // Rounding must have made the oracle see contacts, and double miss some of them (about one in
+  // six here), or the check would prove little.
+  EXPECT_GT(oracle_contacts, 30u);
+  EXPECT_GT(double_misses, 0u);
+  RecordProperty("double_misses", int(double_misses));
+}
+
+TEST(Accuracy, ConservativeMakesOnlyFalsePositivesOnTheExtremeScenes) {
+  for (const ExtremeScene& s : extreme_scenes()) {
+    const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
+    if (truth) {
+      EXPECT_TRUE(collides(s, kReferenceNarrow, Precision::Conservative)) << s.name;
+    }
+    // Clear gaps (2^-20 of the size and more, at the origin) stay gaps.
+    if (s.name == "gap-2^-10" || s.name == "gap-2^-20") {
+      EXPECT_FALSE(collides(s, kReferenceNarrow, Precision::Conservative)) << s.name;
+    }
+  }
+}
+
+TEST(Accuracy, ExactModeIsTheCpuAllTrianglesOnly) {  // and the conservative mode
+  for (Precision p : {Precision::Exact, Precision::Conservative}) {
+    StrategyOptions exact;
+    exact.precision = p;
+    EXPECT_NO_THROW(find_narrow(kReferenceNarrow).make(exact));
+    try {
+      find_narrow("obb-tree").make(exact);
+      ADD_FAILURE() << "obb-tree accepted precision " << to_string(p);
+    } catch (const UnsupportedError& e) {
+      EXPECT_NE(std::string(e.what()).find("all-triangles"), std::string::npos) << e.what();
+    }
+    for (const auto& n : narrow_strategies())
+      if (n.device == Device::Gpu && device_available(Device::Gpu)) {
+        EXPECT_THROW(n.make(exact), UnsupportedError) << n.name;
+      }
+  }
   EXPECT_EQ(parse_precision("exact"), Precision::Exact);
   EXPECT_EQ(to_string(Precision::Exact), "exact");
   EXPECT_FALSE(parse_precision("quad").has_value());

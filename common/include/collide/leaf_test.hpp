@@ -8,14 +8,16 @@
 
 namespace collide {
 
+/// A positive `slack` makes it the conservative test (the SAT with that slack, whatever `test`).
 template <class T>
 COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
-                              const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests) {
+                              const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests, T slack = T(0)) {
   for (uint32_t j = 0; j < b_count; ++j) {
     const Triangle<T> moved = b_in_a.apply(b[j]);
     for (uint32_t i = 0; i < a_count; ++i) {
       ++triangle_tests;
-      if (triangles_intersect(test, a[i], moved)) return true;
+      if (slack > T(0) ? triangles_intersect_sat(a[i], moved, slack) : triangles_intersect(test, a[i], moved))
+        return true;
     }
   }
   return false;

@@ -6,20 +6,23 @@ namespace collide {
 
 /// The arithmetic the narrow phase computes in; the broad phase always works in double.
 /// `Exact` decides every triangle pair with exact predicates on the double world coordinates
-/// (CGAL, on the CPU): the oracle the other precisions are measured against.
-enum class Precision { Float, Double, Exact };
+/// (CGAL, on the CPU): the oracle the other precisions are measured against. `Conservative`
+/// computes in double with every separation widened by a rigorous error bound, so it never
+/// misses a pair the oracle sees (only false positives).
+enum class Precision { Float, Double, Exact, Conservative };
 
 inline std::string_view to_string(Precision p) {
   switch (p) {
     case Precision::Float: return "float";
     case Precision::Double: return "double";
     case Precision::Exact: return "exact";
+    case Precision::Conservative: return "conservative";
   }
   return "?";
 }
 
 inline std::optional<Precision> parse_precision(std::string_view s) {
-  for (Precision p : {Precision::Float, Precision::Double, Precision::Exact})
+  for (Precision p : {Precision::Float, Precision::Double, Precision::Exact, Precision::Conservative})
     if (s == to_string(p)) return p;
   return std::nullopt;
 }

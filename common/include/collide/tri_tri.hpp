@@ -9,14 +9,17 @@ enum class TriTest { Sat, Moller };
 
 namespace detail {
 
-// Closed intervals: only a strict gap between the projections proves separation.
+// Closed intervals: only a gap between the projections wider than `slack` times the axis's
+// 1-norm proves separation. The plain test has no slack (a strict gap); the conservative one
+// widens it by its error bound.
 template <class T>
-COLLIDE_HD_INLINE bool separates(Vec3<T> axis, const Vec3<T> (&p)[3], const Vec3<T> (&q)[3]) {
+COLLIDE_HD_INLINE bool separates(Vec3<T> axis, const Vec3<T> (&p)[3], const Vec3<T> (&q)[3], T slack = T(0)) {
   const T p0 = dot(axis, p[0]), p1 = dot(axis, p[1]), p2 = dot(axis, p[2]);
   const T q0 = dot(axis, q[0]), q1 = dot(axis, q[1]), q2 = dot(axis, q[2]);
   const T pmin = std::fmin(p0, std::fmin(p1, p2)), pmax = std::fmax(p0, std::fmax(p1, p2));
   const T qmin = std::fmin(q0, std::fmin(q1, q2)), qmax = std::fmax(q0, std::fmax(q1, q2));
-  return pmax < qmin || qmax < pmin;
+  const T margin = slack == T(0) ? T(0) : slack * (std::fabs(axis.x) + std::fabs(axis.y) + std::fabs(axis.z));
+  return pmax + margin < qmin || qmax + margin < pmin;
 }
 
 template <class T>
@@ -33,22 +36,22 @@ COLLIDE_HD_INLINE Vec3<T> longest(const Vec3<T> (&e)[3]) {
 // segment-triangle, point-triangle, segment-segment, segment-point and point-point.
 template <class T>
 COLLIDE_HD bool degenerate_separated(const Vec3<T> (&p)[3], const Vec3<T> (&q)[3], const Vec3<T> (&e)[3],
-                                     const Vec3<T> (&f)[3], Vec3<T> n, Vec3<T> m) {
+                                     const Vec3<T> (&f)[3], Vec3<T> n, Vec3<T> m, T slack) {
   if (!is_zero(m)) {  // p is a segment or a point, q a proper triangle
     for (int i = 0; i < 3; ++i)
-      if (separates(cross(f[i], m), p, q) || separates(cross(e[i], m), p, q)) return true;
+      if (separates(cross(f[i], m), p, q, slack) || separates(cross(e[i], m), p, q, slack)) return true;
     return false;
   }
   if (!is_zero(n)) {  // q is a segment or a point, p a proper triangle
     for (int i = 0; i < 3; ++i)
-      if (separates(cross(e[i], n), p, q) || separates(cross(f[i], n), p, q)) return true;
+      if (separates(cross(e[i], n), p, q, slack) || separates(cross(f[i], n), p, q, slack)) return true;
     return false;
   }
   // Both are segments or points: the longest edge spans each one's hull.
   const Vec3<T> a = longest(e), b = longest(f), c = cross(a, b), d = q[0] - p[0];
   const Vec3<T> axes[7] = {cross(a, c), cross(b, c), a, b, cross(a, cross(d, a)), cross(b, cross(d, b)), d};
   for (const Vec3<T>& axis : axes)
-    if (separates(axis, p, q)) return true;
+    if (separates(axis, p, q, slack)) return true;
   return false;
 }
 
@@ -139,21 +142,27 @@ COLLIDE_HD_INLINE void shift_to_origin(const Triangle<T>& a, const Triangle<T>& 
 /// RAPID's division-free separating-axis test: both normals, the nine edge-edge cross products,
 /// and the six in-plane edge normals that decide coplanar pairs; degenerate (zero-area)
 /// triangles get the extra axes that make the test exact for segments and points.
+///
+/// With a `slack`, an axis proves separation only by a gap wider than slack times its 1-norm.
+/// Any direction that separates the exact triangles' projections proves them disjoint, so where
+/// `slack` bounds how far the computed projections may be from those of the triangles the answer
+/// must hold for (their vertices' displacement plus this test's own rounding, per unit of axis),
+/// the test never reports disjoint triangles that touch: the conservative mode.
 template <class T>
-COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>& b) {
+COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>& b, T slack = T(0)) {
   using detail::separates;
   Vec3<T> p[3], q[3];
   detail::shift_to_origin(a, b, p, q);
   const Vec3<T> e[3] = {p[1] - p[0], p[2] - p[1], p[0] - p[2]};
   const Vec3<T> f[3] = {q[1] - q[0], q[2] - q[1], q[0] - q[2]};
   const Vec3<T> n = cross(e[0], e[1]), m = cross(f[0], f[1]);
-  if (separates(n, p, q) || separates(m, p, q)) return false;
+  if (separates(n, p, q, slack) || separates(m, p, q, slack)) return false;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      if (separates(cross(e[i], f[j]), p, q)) return false;
-  if (is_zero(n) || is_zero(m)) return !detail::degenerate_separated(p, q, e, f, n, m);
+      if (separates(cross(e[i], f[j]), p, q, slack)) return false;
+  if (is_zero(n) || is_zero(m)) return !detail::degenerate_separated(p, q, e, f, n, m, slack);
   for (int i = 0; i < 3; ++i)
-    if (separates(cross(e[i], n), p, q) || separates(cross(f[i], m), p, q)) return false;
+    if (separates(cross(e[i], n), p, q, slack) || separates(cross(f[i], m), p, q, slack)) return false;
   return true;
 }
 

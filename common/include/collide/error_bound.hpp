@@ -1,0 +1,57 @@
+#pragma once
+// The conservative mode's error bound (double). The triangles a narrow phase tests are b's moved
+// into a's model frame through the relative pose, all in double; the oracle's are both meshes
+// rounded into world coordinates. Mapped back into a's frame exactly (intersection is invariant
+// under the invertible map a), the oracle's vertices lie within `displacement` of the tested
+// ones on every coordinate; the SAT's own rounding (the shift to a's first vertex and the dot
+// products, on coordinates up to `magnitude`) comes on top. Standard forward bounds: a sum of n
+// products carries at most gamma(n) = n u / (1 - n u) of the sum of their magnitudes, u = 2^-53;
+// the general inverse's error grows with the condition number. Every term is then doubled: the
+// bound needs to hold, not to be tight.
+#include <cfloat>
+
+#include "collide/vec.hpp"
+
+namespace collide {
+
+COLLIDE_HD_INLINE double gamma_of(int n) {
+  const double u = DBL_EPSILON / 2;
+  return n * u / (1 - n * u);
+}
+
+COLLIDE_HD_INLINE double norm_inf(const Mat3<double>& m) {
+  double most = 0;
+  for (int r = 0; r < 3; ++r) {
+    const double row = std::fabs(m.row[r].x) + std::fabs(m.row[r].y) + std::fabs(m.row[r].z);
+    most = row > most ? row : most;
+  }
+  return most;
+}
+
+COLLIDE_HD_INLINE double norm_inf(Vec3<double> v) { return max_abs(v); }
+
+/// The slack for triangles_intersect_sat (per unit of axis 1-norm) for a pair with poses a and b
+/// (a's uniform scale `a_scale`, 0 when a is no similarity) and meshes whose coordinates are at
+/// most `radius_a` and `radius_b` in absolute value.
+COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_scale, const Affine<double>& b,
+                                            double radius_a, double radius_b) {
+  const Mat3<double> a_inverse =
+      a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
+  const double inv = norm_inf(a_inverse), la = norm_inf(a.linear), lb = norm_inf(b.linear);
+  const double ta = norm_inf(a.translation), tb = norm_inf(b.translation);
+  const double condition = inv * la;
+  // World rounding of both meshes (L v + t: three products and three sums a coordinate).
+  const double world = gamma_of(4) * (la * radius_a + ta + lb * radius_b + tb);
+  // The relative pose (the inverse, its product with b, the translations' difference) and its
+  // application to b's vertices.
+  const double relative = gamma_of(16) * (condition + 1) * (lb * radius_b + ta + tb);
+  const double displacement = inv * (world + relative);
+  // Coordinates in a's frame: a's mesh, and b's moved there.
+  const double magnitude = radius_a + inv * (lb * radius_b + ta + tb);
+  // The SAT's shift (one rounding of a difference up to 2 magnitudes) and its dot products
+  // (three products and two sums, on both triangles' vertices).
+  const double own = gamma_of(1) * 2 * magnitude + gamma_of(3) * 2 * magnitude;
+  return 2 * (2 * displacement + 2 * own);
+}
+
+}  // namespace collide
