@@ -200,15 +200,16 @@ Suite narrow() {
 }
 
 Suite accuracy() {
-  Suite s{"accuracy", "speed against accuracy: every narrow phase in float and double, the conservative mode "
-                      "and the exact oracle (all-triangles), on scenes at the extremes of floating point; false negatives and "
+  Suite s{"accuracy", "speed against accuracy: every narrow phase in float and double, the conservative and "
+                      "filtered modes and the exact oracle (all-triangles), on scenes at the extremes of floating point; false negatives and "
                       "positives against the oracle", 0.02, {}, {}, {}};
-  s.skipped.push_back("accuracy: precisions exact and conservative exist for all-triangles only (CPU); obb-tree and the "
+  s.skipped.push_back("accuracy: precisions exact, conservative and filtered exist for all-triangles only (CPU); obb-tree and the "
                       "GPU narrow phases compute in float or double");
   for (const ExtremeScene& e : extreme_scenes())
     for (const auto& n : narrow_strategies())
-      for (Precision p : {Precision::Float, Precision::Double, Precision::Conservative, Precision::Exact}) {
-        const bool cpu_reference_only = p == Precision::Exact || p == Precision::Conservative;
+      for (Precision p :
+           {Precision::Float, Precision::Double, Precision::Conservative, Precision::Filtered, Precision::Exact}) {
+        const bool cpu_reference_only = p != Precision::Float && p != Precision::Double;
         if (cpu_reference_only && n.name != kReferenceNarrow) continue;
         BenchCase c{{}, pair_of(kReferenceBroad, n.name)};
         c.config.options.precision = p;

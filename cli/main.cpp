@@ -81,9 +81,10 @@ struct StrategyFlags {
     app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list)")->capture_default_str();
     app->add_option("--precision", precision,
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
-                    "conservative: double widened by its error bound, never missing a contact (both: --narrow "
+                    "conservative: double widened by its error bound, never missing a contact; filtered: the "
+                    "exact answers, the conservative test deciding what it can (all three: --narrow "
                     "all-triangles, CPU)")
-        ->check(CLI::IsMember({"float", "double", "exact", "conservative"}))
+        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered"}))
         ->capture_default_str();
     app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
         ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();

@@ -68,25 +68,49 @@ class AllTriangles final : public NarrowPhase {
 };
 
 // The oracle: both meshes moved into world coordinates in double (pose by pose, as the scene
-// defines them), then every triangle pair decided with exact predicates.
+// defines them), then every triangle pair decided with exact predicates. `filtered` first asks
+// the conservative test (double, in a's frame, widened by its error bound): where it proves the
+// triangles apart, they are; only the pairs it cannot decide go to the exact predicates, so the
+// answers are the oracle's.
 class ExactAllTriangles final : public NarrowPhase {
  public:
+  explicit ExactAllTriangles(bool filtered) : filtered_(filtered) {}
+
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
+    radius_.clear();
+    for (const Mesh& mesh : geometry.meshes) {
+      double radius = 0;
+      for (const auto& t : mesh)
+        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
+      radius_.push_back(radius);
+    }
     counters_ = {};
   }
 
   void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
     for (const Pair& pair : candidates) {
-      world(poses[pair.i], geometry_->mesh_of(pair.i), a_);
-      world(poses[pair.j], geometry_->mesh_of(pair.j), b_);
+      const Pose& pa = poses[pair.i];
+      const Pose& pb = poses[pair.j];
+      const Mesh& a = geometry_->mesh_of(pair.i);
+      const Mesh& b = geometry_->mesh_of(pair.j);
+      moved(pa.affine, a, a_world_);
+      moved(pb.affine, b, b_world_);
+      double slack = 0;
+      if (filtered_) {
+        moved(relative_affine(pa, pb), b, b_in_a_);
+        slack = conservative_slack(pa.affine, pa.similarity ? pa.scale : 0.0, pb.affine,
+                                   radius_[geometry_->object_mesh[pair.i]], radius_[geometry_->object_mesh[pair.j]]);
+      }
       uint64_t tests = 0;
       bool contact = false;
-      for (std::size_t j = 0; j < b_.size() && !contact; ++j)
-        for (std::size_t i = 0; i < a_.size() && !contact; ++i) {
+      for (std::size_t j = 0; j < b.size() && !contact; ++j)
+        for (std::size_t i = 0; i < a.size() && !contact; ++i) {
           ++tests;
-          contact = exact_triangles_intersect(a_[i], b_[j]);
+          if (filtered_ && !triangles_intersect_sat(a[i], b_in_a_[j], slack)) continue;  // proven apart
+          ++counters_.escalated_tests;
+          contact = exact_triangles_intersect(a_world_[i], b_world_[j]);
         }
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
@@ -96,20 +120,23 @@ class ExactAllTriangles final : public NarrowPhase {
   NarrowCounters counters() const override { return counters_; }
 
  private:
-  static void world(const Pose& pose, const Mesh& mesh, std::vector<Triangle<double>>& out) {
+  static void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<double>>& out) {
     out.clear();
-    for (const auto& t : mesh) out.push_back(pose.affine.apply(t));
+    for (const auto& t : mesh) out.push_back(pose.apply(t));
   }
 
+  bool filtered_;
   const SceneGeometry* geometry_ = nullptr;
-  std::vector<Triangle<double>> a_, b_;
+  std::vector<double> radius_;
+  std::vector<Triangle<double>> a_world_, b_world_, b_in_a_;
   NarrowCounters counters_;
 };
 
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
-  if (options.precision == Precision::Exact) return std::make_unique<ExactAllTriangles>();
+  if (options.precision == Precision::Exact || options.precision == Precision::Filtered)
+    return std::make_unique<ExactAllTriangles>(options.precision == Precision::Filtered);
   if (options.precision == Precision::Conservative)
     return std::make_unique<AllTriangles<double>>(options.triangle_test, true);
   if (options.precision == Precision::Float) return std::make_unique<AllTriangles<float>>(options.triangle_test);

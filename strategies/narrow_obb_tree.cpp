@@ -71,7 +71,7 @@ class ObbTreeNarrow final : public NarrowPhase {
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options) {
   // Its box tests prune in floating point without a proven bound: an exact leaf test behind
   // them would not make the answer exact.
-  if (options.precision == Precision::Exact || options.precision == Precision::Conservative)
+  if (options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("narrow phase 'obb-tree' has no " + std::string(to_string(options.precision)) +
                            " mode; use --narrow all-triangles --precision " + std::string(to_string(options.precision)));
   if (options.precision == Precision::Float) return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test);

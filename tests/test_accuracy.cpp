@@ -131,6 +131,29 @@ TEST(Accuracy, ConservativeNeverMissesWhatTheOracleSees) {
   RecordProperty("double_misses", int(double_misses));
 }
 
+TEST(Accuracy, FilteredGivesTheOraclesAnswersAndSendsFewTestsToIt) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (const ExtremeScene& s : extreme_scenes())
+    EXPECT_EQ(collides(s, kReferenceNarrow, Precision::Filtered), collides(s, kReferenceNarrow, Precision::Exact))
+        << s.name;
+  for (int k = 0; k < 100; ++k)
+    for (bool gap : {false, true}) {
+      const Replay r = random_touching_pair(seed, k, gap);
+      EXPECT_EQ(run_replay(r, config(kReferenceBroad, kReferenceNarrow, Precision::Filtered)).frames,
+                run_replay(r, config(kReferenceBroad, kReferenceNarrow, Precision::Exact)).frames)
+          << "trial " << k << (gap ? " apart" : " touching");
+    }
+  // On an ordinary scene the filter decides almost every triangle pair itself.
+  const Replay scene = test::record(test::random_scene(seed, 60, 2, 1.5));
+  const RunResult filtered = run_replay(scene, config(kReferenceBroad, kReferenceNarrow, Precision::Filtered));
+  const RunResult exact = run_replay(scene, config(kReferenceBroad, kReferenceNarrow, Precision::Exact));
+  EXPECT_EQ(filtered.frames, exact.frames);
+  ASSERT_GT(filtered.counters.triangle_tests, 0u);
+  EXPECT_LT(filtered.counters.escalated_tests * 10, filtered.counters.triangle_tests);
+  EXPECT_EQ(exact.counters.escalated_tests, exact.counters.triangle_tests);  // the oracle decides every test itself
+}
+
 TEST(Accuracy, ConservativeMakesOnlyFalsePositivesOnTheExtremeScenes) {
   for (const ExtremeScene& s : extreme_scenes()) {
     const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
@@ -145,7 +168,7 @@ TEST(Accuracy, ConservativeMakesOnlyFalsePositivesOnTheExtremeScenes) {
 }
 
 TEST(Accuracy, ExactModeIsTheCpuAllTrianglesOnly) {  // and the conservative mode
-  for (Precision p : {Precision::Exact, Precision::Conservative}) {
+  for (Precision p : {Precision::Exact, Precision::Conservative, Precision::Filtered}) {
     StrategyOptions exact;
     exact.precision = p;
     EXPECT_NO_THROW(find_narrow(kReferenceNarrow).make(exact));
