@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Before any find_package: CGAL's package declares BUILD_TESTING off when nothing has declared it.
+include(CTest)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -66,7 +68,8 @@ add_library(collide_common STATIC
   common/src/vcollide_io.cpp
   common/src/obj_io.cpp
   common/src/scene_json.cpp
-  common/src/exact.cpp)
+  common/src/exact.cpp
+  common/src/precision_choice.cpp)
 target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)
@@ -100,7 +103,25 @@ if(COLLIDE_HAVE_CUDA)
     strategies/narrow_gpu_all_triangles.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
 endif()
-target_compile_definitions(collide_strategies PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+# The peers, built where their Debian packages are: FCL, and Bullet's double-precision build.
+find_package(fcl 0.7 CONFIG QUIET)
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(BULLET_DOUBLE QUIET IMPORTED_TARGET bullet-float64)
+endif()
+set(COLLIDE_HAVE_FCL ${fcl_FOUND})
+set(COLLIDE_HAVE_BULLET ${BULLET_DOUBLE_FOUND})
+if(COLLIDE_HAVE_FCL)
+  target_sources(collide_strategies PRIVATE strategies/peers/fcl.cpp)
+  target_link_libraries(collide_strategies PRIVATE fcl)
+endif()
+if(COLLIDE_HAVE_BULLET)
+  target_sources(collide_strategies PRIVATE strategies/peers/bullet.cpp)
+  target_link_libraries(collide_strategies PRIVATE PkgConfig::BULLET_DOUBLE)
+endif()
+message(STATUS "collide-lab peers: FCL ${COLLIDE_HAVE_FCL}, Bullet ${COLLIDE_HAVE_BULLET}")
+target_compile_definitions(collide_strategies PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>
+  COLLIDE_HAVE_FCL=$<BOOL:${COLLIDE_HAVE_FCL}> COLLIDE_HAVE_BULLET=$<BOOL:${COLLIDE_HAVE_BULLET}>)
 target_include_directories(collide_strategies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(collide_strategies PUBLIC collide_common PRIVATE absl::flat_hash_map absl::flat_hash_set)
 
@@ -136,7 +157,6 @@ endif()
 add_executable(collide cli/main.cpp cli/demo.cpp)
 target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
 
-include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()

@@ -16,6 +16,8 @@ struct BenchCase {
   /// An extreme scene's name (generators/extreme.hpp) instead of the Brownian scene: the case then
   /// also counts its false negatives and positives against the exact oracle.
   std::string extreme = {};
+  /// A Brownian case that also counts its false negatives and positives against the oracle.
+  bool count_errors = false;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
 };

@@ -141,7 +141,8 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
 void count_errors(benchmark::State& state, const BenchCase& c, const Replay& replay,
                   const std::vector<std::vector<Pair>>& answer) {
   PipelineConfig oracle = c.config;
-  oracle.broad = kReferenceBroad;
+  // cell-sweep gives brute force's candidates (tests/test_strategies.cpp) without its N^2.
+  oracle.broad = replay.geometry.object_count() > 64 ? "cell-sweep" : kReferenceBroad;
   oracle.narrow = kReferenceNarrow;
   oracle.options.precision = Precision::Exact;
   const RunResult truth = run_replay(replay, oracle);
@@ -160,6 +161,7 @@ void count_errors(benchmark::State& state, const BenchCase& c, const Replay& rep
   state.counters["false_positives"] = false_positives;
   state.counters["oracle_pairs"] = oracle_pairs;
   // Where the scene's answer is known by construction, whether the oracle gives it (it must).
+  if (c.extreme.empty()) return;
   if (const auto expected = find_extreme_scene(c.extreme).collide)
     state.counters["oracle_matches_construction"] = (oracle_pairs > 0) == *expected ? 1 : 0;
 }
@@ -226,7 +228,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;
-  if (!c.extreme.empty()) count_errors(state, c, replay, answer);
+  if (!c.extreme.empty() || c.count_errors) count_errors(state, c, replay, answer);
 }
 
 // Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,

@@ -40,7 +40,8 @@ std::vector<PipelineConfig> every_pair() {
   std::vector<PipelineConfig> out;
   for (const auto& b : broad_strategies())
     for (const auto& n : narrow_strategies())
-      if (n.device == Device::Cpu || measured_before_gpu_narrow(b.name)) out.push_back(pair_of(b.name, n.name));
+      if (!b.peer && !n.peer && (n.device == Device::Cpu || measured_before_gpu_narrow(b.name)))
+        out.push_back(pair_of(b.name, n.name));
   return out;
 }
 
@@ -123,7 +124,8 @@ Suite seed() {
 Suite movement() {
   Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart", 0.3, {}, {}, {}};
   for (Speed speed : {Speed::Slow, Speed::Fast})
-    for (const auto& b : broad_strategies()) add(s, {brownian(4096, 24, speed, 24), pair_of(b.name, "obb-tree")});
+    for (const auto& b : broad_strategies())
+      if (!b.peer) add(s, {brownian(4096, 24, speed, 24), pair_of(b.name, "obb-tree")});
   return s;
 }
 
@@ -168,6 +170,7 @@ Suite scaling() {
   s.cpu_object_cap = 1u << 14;
   for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
     for (const auto& b : broad_strategies()) {
+      if (b.peer) continue;  // the peers suite measures them
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "obb-tree")});
       // The broad phase alone too, where the narrow phase would hide it.
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of(b.name, "")});
@@ -178,7 +181,8 @@ Suite scaling() {
   if (device_available(Device::Gpu))
     for (uint32_t n = 1024; n <= (4u << 20); n *= 4) s.sort_references.push_back(n);
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u})
-    for (const auto& n : narrow_strategies()) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("sort-sweep", n.name)});
+    for (const auto& n : narrow_strategies())
+      if (!n.peer) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("sort-sweep", n.name)});
   return s;
 }
 
@@ -200,17 +204,14 @@ Suite narrow() {
 }
 
 Suite accuracy() {
-  Suite s{"accuracy", "speed against accuracy: every narrow phase in float and double, the conservative and "
-                      "filtered modes and the exact oracle (all-triangles), on scenes at the extremes of floating point; false negatives and "
-                      "positives against the oracle", 0.02, {}, {}, {}};
-  s.skipped.push_back("accuracy: precisions exact, conservative and filtered exist for all-triangles only (CPU); obb-tree and the "
-                      "GPU narrow phases compute in float or double");
+  Suite s{"accuracy", "speed against accuracy: every narrow phase in every precision it has (float and double; the "
+                      "conservative, filtered and exact modes of all-triangles and gpu-all-triangles), on scenes at the "
+                      "extremes of floating point; false negatives and positives against the oracle", 0.02, {}, {}, {}};
+  s.skipped.push_back("accuracy: obb-tree and the GPU tree walks compute in float or double only");
   for (const ExtremeScene& e : extreme_scenes())
     for (const auto& n : narrow_strategies())
-      for (Precision p :
-           {Precision::Float, Precision::Double, Precision::Conservative, Precision::Filtered, Precision::Exact}) {
-        const bool cpu_reference_only = p != Precision::Float && p != Precision::Double;
-        if (cpu_reference_only && n.name != kReferenceNarrow) continue;
+      for (Precision p : n.precisions) {
+        if (n.peer) continue;  // the peers suite measures them, on the extreme scenes too
         BenchCase c{{}, pair_of(kReferenceBroad, n.name)};
         c.config.options.precision = p;
         c.extreme = e.name;
@@ -219,10 +220,48 @@ Suite accuracy() {
   return s;
 }
 
+// The libraries users would pick instead, beside our CPU baseline and our best CPU and GPU
+// pipelines, on the seed's scenes, larger N and larger meshes; every case counts its errors
+// against the oracle where the oracle finishes (all-triangles' exact predicates: T <= 384).
+Suite peers() {
+  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the seed's scenes, N to 64K, "
+                   "T to 6144; false negatives and positives against the exact oracle",
+          0.3, {}, {}, {}};
+  std::vector<PipelineConfig> ours = {pair_of("linked-list", "obb-tree"), pair_of("cell-sweep", "obb-tree"),
+                                      pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
+                                      pair_of("gpu-brute", "gpu-warp")};
+  std::vector<PipelineConfig> theirs;
+  for (const auto& n : narrow_strategies())
+    if (n.peer) theirs.push_back(pair_of(n.name == "fcl-obb" ? "fcl" : n.name, n.name));
+  if (theirs.empty()) s.skipped.push_back("peers: neither FCL nor Bullet was found when this build was configured");
+  bool oracle_skip_said = false;
+  auto add_scene = [&](const BrownianOptions& scene) {
+    for (const auto* list : {&ours, &theirs})
+      for (const PipelineConfig& config : *list) {
+        if (config.broad.rfind("gpu-", 0) == 0 && !device_available(Device::Gpu)) {
+          s.skipped.push_back("peers: " + config.broad + " + " + config.narrow + ": no GPU here");
+          continue;
+        }
+        BenchCase c{scene, config};
+        c.count_errors = scene.triangles <= 384;
+        add(s, c);
+      }
+    if (scene.triangles > 384 && !oracle_skip_said) {
+      s.skipped.push_back("peers: no error counts above 384 triangles (the oracle's all-triangles is O(T^2) a pair)");
+      oracle_skip_said = true;
+    }
+  };
+  for (std::size_t n : {1024u, 2048u, 4096u})
+    for (std::size_t t : {8u, 24u}) add_scene(brownian(n, t, Speed::Slow, 24));
+  for (std::size_t n : {16384u, 65536u}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
+  for (std::size_t t : {96u, 384u, 1536u, 6144u}) add_scene(brownian(1024, t, Speed::Slow, 12));
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
       {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
-      {"narrow", narrow}, {"scaling", scaling}, {"accuracy", accuracy}};
+      {"narrow", narrow}, {"scaling", scaling}, {"accuracy", accuracy}, {"peers", peers}};
   return t;
 }
 

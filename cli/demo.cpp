@@ -1,5 +1,6 @@
 // `collide demo`: the Quick start's job. The seed's correctness scene through every CPU strategy,
 // then a small comparison table on a Brownian scene, each row checked against the reference.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -14,7 +15,8 @@ std::vector<PipelineConfig> every_cpu_combination(Precision precision) {
   std::vector<PipelineConfig> configs;
   for (const auto& b : broad_strategies())
     for (const auto& n : narrow_strategies())
-      if (b.device == Device::Cpu && n.device == Device::Cpu) {
+      if (b.device == Device::Cpu && n.device == Device::Cpu &&
+          std::find(n.precisions.begin(), n.precisions.end(), precision) != n.precisions.end()) {
         PipelineConfig c;
         c.broad = b.name;
         c.narrow = n.name;

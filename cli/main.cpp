@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -10,6 +11,7 @@
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/precision_choice.hpp"
 #include "generators/meshes.hpp"
 #include "generators/scenes.hpp"
 #include "output.hpp"
@@ -74,6 +76,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on";
+  double tolerance = 1e-3;
   bool quiet = false;
 
   void add_to(CLI::App* app) {
@@ -83,9 +86,14 @@ struct StrategyFlags {
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
                     "conservative: double widened by its error bound, never missing a contact; filtered: the "
                     "exact answers, the conservative test deciding what it can (all three: --narrow "
-                    "all-triangles, CPU)")
-        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered"}))
+                    "all-triangles or gpu-all-triangles); auto: the cheapest whose error bound is within "
+                    "--tolerance, said on stderr")
+        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered", "auto"}))
         ->capture_default_str();
+    app->add_option("--tolerance", tolerance,
+                    "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
+                    "scene's shortest triangle edge")
+        ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
         ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
     app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
@@ -106,14 +114,22 @@ struct StrategyFlags {
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
   }
 
-  PipelineConfig resolved() const {
+  /// `extent` decides `--precision auto`; without it (no scene read yet) auto stands as double.
+  PipelineConfig resolved(const SceneExtent* extent = nullptr) const {
     PipelineConfig c = config;
-    c.options.precision = *parse_precision(precision);
+    c.options.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
     c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
     c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
     c.options.graphs = graphs == "on";
     find_broad(c.broad);  // unknown names fail before any file is read
-    find_narrow(c.narrow);
+    const NarrowStrategy& narrow = find_narrow(c.narrow);
+    if (precision == "auto" && extent) {
+      const bool has_filtered = std::find(narrow.precisions.begin(), narrow.precisions.end(), Precision::Filtered) !=
+                                narrow.precisions.end();
+      const PrecisionChoice choice = choose_precision(*extent, tolerance, has_filtered);
+      c.options.precision = choice.precision;
+      if (!quiet) std::fprintf(stderr, "precision auto: %s\n", choice.why.c_str());
+    }
     return c;
   }
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
@@ -122,8 +138,10 @@ struct StrategyFlags {
 ResponseModel parse_response(const std::string& s) { return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None; }
 
 int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
-  const PipelineConfig config = flags.resolved();
+  flags.resolved();  // bad flags fail before any file is read
   const Replay replay = load_vcollide(mesh, trans, objects);
+  const SceneExtent extent = extent_of(replay);
+  const PipelineConfig config = flags.resolved(&extent);
   const auto start = std::chrono::steady_clock::now();
   Progress progress(replay.frame_count(), flags.quiet);
   const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
@@ -140,8 +158,10 @@ void write_replay_files(const Replay& replay, const std::string& mesh_path, cons
 
 int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
                      const StrategyFlags& flags) {
-  const PipelineConfig config = flags.resolved();
+  flags.resolved();
   const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
+  const SceneExtent extent = extent_of(scene);
+  const PipelineConfig config = flags.resolved(&extent);
   const auto start = std::chrono::steady_clock::now();
   Progress progress(scene.frames, flags.quiet);
   const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
@@ -196,7 +216,8 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
   std::filesystem::create_directories(g.out_dir);
   const std::string dir = g.out_dir + "/";
   write_scene_json(dir + "scene.json", scene);
-  const PipelineConfig config = flags.resolved();
+  const SceneExtent extent = extent_of(scene);
+  const PipelineConfig config = flags.resolved(&extent);
   Progress progress(scene.frames, flags.quiet);
   const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();

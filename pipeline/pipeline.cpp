@@ -35,9 +35,10 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
   const bool on_device = broad_->keeps_pairs_on_device() && narrow_->takes_device_pairs();
   auto start = std::chrono::steady_clock::now();
   DeviceCandidates device_candidates;
-  if (on_device)
+  if (on_device) {
     device_candidates = broad_->find_device_pairs(poses);
-  else
+    device_candidates.host_poses = poses;
+  } else
     broad_->find_pairs(poses, candidates_);
   const double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();

@@ -29,6 +29,7 @@ struct DeviceCandidates {
   const Pair* pairs = nullptr;             ///< device memory
   std::size_t count = 0;
   const gpu::DevicePose* poses = nullptr;  ///< the frame's poses, device memory, one per object
+  std::span<const Pose> host_poses;        ///< the same poses on the host (set by the pipeline)
 };
 
 class BroadPhase {

@@ -6,6 +6,9 @@
 #include "collide/cuda_check.hpp"
 #include "gpu_strategies.hpp"
 #endif
+#if COLLIDE_HAVE_FCL || COLLIDE_HAVE_BULLET
+#include "peers/peers.hpp"
+#endif
 
 namespace collide {
 
@@ -27,23 +30,42 @@ const std::vector<BroadStrategy>& broad_strategies() {
       {"gpu-cell-sweep", Device::Gpu, "CUB radix sort by (grid column, minimum), sweep own and 4 neighbour columns",
        make_gpu_cell_sweep},
 #endif
+#if COLLIDE_HAVE_FCL
+      {"fcl", Device::Cpu, "peer: FCL's DynamicAABBTreeCollisionManager over its own boxes", make_fcl_broad, true},
+#endif
+#if COLLIDE_HAVE_BULLET
+      {"bullet", Device::Cpu, "peer: Bullet's btDbvtBroadphase over its own boxes", make_bullet_broad, true},
+#endif
   };
   return table;
 }
 
 const std::vector<NarrowStrategy>& narrow_strategies() {
+  const std::vector<Precision> fast = {Precision::Float, Precision::Double};
+  const std::vector<Precision> every = {Precision::Float, Precision::Double, Precision::Conservative,
+                                        Precision::Filtered, Precision::Exact};
   static const std::vector<NarrowStrategy> table = {
-      {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, make_obb_tree},
-      {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, make_all_triangles},
+      {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, fast, make_obb_tree},
+      {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles},
 #if COLLIDE_HAVE_CUDA
-      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false,
+      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, fast,
        make_gpu_bfs},
-      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false,
+      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false, fast,
        make_gpu_dfs},
-      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false,
+      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false, fast,
        make_gpu_warp},
-      {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true,
+      {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true, every,
        make_gpu_all_triangles},
+#endif
+#if COLLIDE_HAVE_FCL
+      {"fcl", Device::Cpu, "peer: FCL's BVHModel<OBBRSS> meshes, fcl::collide for one contact", false, {Precision::Double},
+       make_fcl_narrow, true},
+      {"fcl-obb", Device::Cpu, "peer: FCL's BVHModel<OBB> meshes, fcl::collide for one contact", false, {Precision::Double},
+       make_fcl_obb_narrow, true},
+#endif
+#if COLLIDE_HAVE_BULLET
+      {"bullet", Device::Cpu, "peer: Bullet's btGImpactMeshShape meshes and GImpact's collision algorithm", false,
+       {Precision::Double}, make_bullet_narrow, true},
 #endif
   };
   return table;

@@ -43,6 +43,7 @@ struct BroadStrategy {
   Device device;
   std::string summary;
   std::function<std::unique_ptr<BroadPhase>(const StrategyOptions&)> make;
+  bool peer = false;  ///< another library's (FCL, Bullet): measured in the peers suite
 };
 
 struct NarrowStrategy {
@@ -50,7 +51,9 @@ struct NarrowStrategy {
   Device device;
   std::string summary;
   bool handles_general_affine;  ///< poses with non-uniform scale or shear
+  std::vector<Precision> precisions;  ///< the modes it computes in; it refuses the others
   std::function<std::unique_ptr<NarrowPhase>(const StrategyOptions&)> make;
+  bool peer = false;  ///< another library's (FCL, Bullet): measured in the peers suite
 };
 
 const std::vector<BroadStrategy>& broad_strategies();

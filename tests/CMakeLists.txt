@@ -13,6 +13,7 @@ add_executable(collide_tests
   test_gpu_broad.cpp
   test_gpu_narrow.cpp
   test_accuracy.cpp
+  test_peers.cpp
   test_bench.cpp)
 target_link_libraries(collide_tests PRIVATE collide_bench GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE

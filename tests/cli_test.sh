@@ -74,6 +74,22 @@ assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc
 " "$work/pairs.json" "$work/pairs"; then pass; else fail "JSON output differs from text output"; fi
   run "$data/obj20.inp" "$data/trans" 20 -q --narrow all-triangles --precision exact >"$work/exact"
   if cmp -s "$work/pairs" "$work/exact"; then pass; else fail "the exact oracle disagrees with the default on the sample"; fi
+  # auto says what it picked and why (float: the sample is small and near the origin), and the
+  # sample's pairs are the same.
+  run "$data/obj20.inp" "$data/trans" 20 --precision auto >"$work/auto" 2>"$work/auto.err"
+  if grep -q "^precision auto: float: error bounds float" "$work/auto.err" && cmp -s "$work/pairs" "$work/auto"; then
+    pass
+  else
+    fail "precision auto: $(head -2 "$work/auto.err")"
+  fi
+  run "$data/obj20.inp" "$data/trans" 20 --precision auto --tolerance 1e-17 >"$work/auto" 2>"$work/auto.err"
+  if grep -q "^precision auto: double, though its bound exceeds" "$work/auto.err"; then pass; else fail "auto capped: $(head -1 "$work/auto.err")"; fi
+  for peer in fcl bullet; do
+    if "$collide" list | grep -q "^$peer "; then
+      run "$data/obj20.inp" "$data/trans" 20 -q --broad $peer --narrow $peer >"$work/other"
+      if cmp -s "$work/pairs" "$work/other"; then pass; else fail "peer $peer differs on the sample"; fi
+    fi
+  done
   for broad in brute-force sort-sweep; do
     run "$data/obj20.inp" "$data/trans" 20 -q --broad $broad --narrow all-triangles >"$work/other"
     if cmp -s "$work/pairs" "$work/other"; then pass; else fail "$broad x all-triangles differs on the sample"; fi

@@ -9,6 +9,8 @@
 #include <cmath>
 
 #include "collide/error.hpp"
+#include "collide/pose.hpp"
+#include "collide/precision_choice.hpp"
 #include "collide/random.hpp"
 #include "generators/extreme.hpp"
 #include "test_support.hpp"
@@ -186,6 +188,63 @@ TEST(Accuracy, ExactModeIsTheCpuAllTrianglesOnly) {  // and the conservative mod
   EXPECT_EQ(parse_precision("exact"), Precision::Exact);
   EXPECT_EQ(to_string(Precision::Exact), "exact");
   EXPECT_FALSE(parse_precision("quad").has_value());
+}
+
+}  // namespace
+}  // namespace collide
+
+namespace collide {
+namespace {
+
+TEST(PrecisionAuto, ExtentOfAReplayTakesEveryFrame) {
+  Replay r;
+  r.geometry.meshes = {{{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}}};  // edges 1, 1 and sqrt(2)
+  r.geometry.object_mesh = {0, 0};
+  const Mat3<double> identity = Mat3<double>::identity();
+  r.poses = {make_similarity_pose(identity, 1, {0, 0, 0}), make_similarity_pose(identity, 2, {3, 0, 0}),
+             make_similarity_pose(identity, 0.5, {0, -1000, 0}), make_similarity_pose(identity, 1, {5, 0, 0})};
+  const SceneExtent e = extent_of(r);
+  EXPECT_DOUBLE_EQ(e.offset, 1000);
+  EXPECT_DOUBLE_EQ(e.smallest_feature, 0.5);  // the edge of 1 at scale 0.5, in frame 1
+  EXPECT_NEAR(e.object_radius, 2 * std::sqrt(3.0), 1e-12);
+}
+
+TEST(PrecisionAuto, FloatForOrdinaryScenesMoreWhereTheToleranceIsTight) {
+  const SceneExtent e{100, 1, 0.1};
+  EXPECT_LT(decision_error_bound(Precision::Double, e), 1e-6 * decision_error_bound(Precision::Float, e));
+  EXPECT_EQ(choose_precision(e, 1e-3, true).precision, Precision::Float);
+  EXPECT_EQ(choose_precision(e, 1e-9, true).precision, Precision::Double);
+  const PrecisionChoice exact = choose_precision(e, 1e-16, true);
+  EXPECT_EQ(exact.precision, Precision::Filtered);
+  EXPECT_NE(exact.why.find("both bounds exceed"), std::string::npos) << exact.why;
+  const PrecisionChoice capped = choose_precision(e, 1e-16, false);
+  EXPECT_EQ(capped.precision, Precision::Double);
+  EXPECT_NE(capped.why.find("no filtered mode"), std::string::npos) << capped.why;
+  // Far from the origin double's share of the bound (the poses) grows, float's own does not.
+  const SceneExtent far{1e12, 1, 0.1};
+  EXPECT_GT(decision_error_bound(Precision::Double, far), 1e3 * decision_error_bound(Precision::Double, e));
+}
+
+// The bound is only useful if it holds: on every extreme scene with a gap, asking for a tolerance
+// a quarter of that gap must give a precision that sees the gap as the oracle does.
+TEST(PrecisionAuto, ThePickSeesEveryGapWiderThanTheTolerance) {
+  std::size_t checked = 0, above_float = 0;
+  for (const ExtremeScene& s : extreme_scenes()) {
+    const std::size_t at = s.name.rfind("gap-2^");
+    if (at == std::string::npos) continue;
+    const int k = std::stoi(s.name.substr(at + 6));
+    if (k < -40) continue;  // rotated copies round their gap by more than a quarter of it
+    const SceneExtent extent = extent_of(s.replay);
+    // Gaps are 2^k of the unit the cube's half side is; scaled cubes scale them along.
+    const double gap = std::ldexp(1.0, k) * s.replay.poses[0].scale;
+    const PrecisionChoice choice = choose_precision(extent, gap / 4 / extent.smallest_feature, true);
+    const bool oracle = collides(s, kReferenceNarrow, Precision::Exact);
+    EXPECT_EQ(collides(s, kReferenceNarrow, choice.precision), oracle) << s.name << ": " << choice.why;
+    ++checked;
+    above_float += choice.precision != Precision::Float;
+  }
+  EXPECT_GT(checked, 15u);
+  EXPECT_GT(above_float, 3u);  // the tight gaps need more than float
 }
 
 }  // namespace

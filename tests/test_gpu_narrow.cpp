@@ -227,6 +227,25 @@ TEST(GpuNarrow, ExtremeScenesGiveTheCpusAnswersAtEachPrecision) {
     }
 }
 
+// gpu-all-triangles' other modes: conservative gives the CPU's conservative answers (the same
+// bound in the same arithmetic); filtered and exact give the oracle's, whether the candidates stay
+// on the device (gpu-brute) or come from the host (linked-list).
+TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheFilteredAndExactModes) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const ExtremeScene& s : extreme_scenes()) {
+    const RunResult oracle = run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Exact));
+    const RunResult conservative =
+        run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Conservative));
+    EXPECT_EQ(run_replay(s.replay, config("gpu-brute", "gpu-all-triangles", Precision::Conservative)).frames,
+              conservative.frames)
+        << s.name;
+    for (Precision p : {Precision::Filtered, Precision::Exact})
+      for (const char* broad : {"gpu-brute", "linked-list"})
+        EXPECT_EQ(run_replay(s.replay, config(broad, "gpu-all-triangles", p)).frames, oracle.frames)
+            << s.name << " " << broad << " " << to_string(p);
+  }
+}
+
 TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
   SKIP_WITHOUT_GPU_NARROW();
   const std::string dir = test::vcollide_sample_dir();

@@ -35,7 +35,8 @@ void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_a
   std::vector<std::unique_ptr<BroadPhase>> others;
   std::vector<std::string> names;
   for (const auto& s : broad_strategies()) {
-    if (!test::runs_here(s)) continue;
+    // Peers pair their own boxes: Peers.BroadPhasesKeepEveryContact holds them to every contact.
+    if (!test::runs_here(s) || s.peer) continue;
     others.push_back(s.make(options));
     others.back()->prepare(replay.geometry);
     names.push_back(s.name);
@@ -98,7 +99,7 @@ TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {
                                                 {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
   }
   for (const auto& s : broad_strategies()) {
-    if (!test::runs_here(s)) continue;
+    if (!test::runs_here(s) || s.peer) continue;
     StrategyOptions options;
     options.bounds = BoundsKind::Tight;
     auto broad = s.make(options);
@@ -121,13 +122,21 @@ struct Combination {
   BoundsKind bounds;
 };
 
-std::vector<Combination> every_cpu_combination() {
+/// `peer_narrows`: with the peers' narrow phases too, which hold to the reference only where no
+/// pair is within their tolerances of touching (tests/test_peers.cpp).
+std::vector<Combination> every_cpu_combination(bool peer_narrows) {
   std::vector<Combination> out;
   for (const auto& b : broad_strategies())
     for (const auto& n : narrow_strategies())
-      if (b.device == Device::Cpu && n.device == Device::Cpu)
+      if (b.device == Device::Cpu && n.device == Device::Cpu && (peer_narrows || !n.peer)) {
+        // Peers ignore our triangle test and box kind: one combination each.
+        if (b.peer || n.peer) {
+          out.push_back({b.name, n.name, TriTest::Sat, BoundsKind::Cube});
+          continue;
+        }
         for (TriTest t : {TriTest::Sat, TriTest::Moller})
           for (BoundsKind k : {BoundsKind::Cube, BoundsKind::Tight}) out.push_back({b.name, n.name, t, k});
+      }
   return out;
 }
 
@@ -147,7 +156,7 @@ TEST(Pipeline, EveryCombinationEqualsTheReferenceOnRandomScenes) {
     const double rate = double(hits) / double(candidates);
     EXPECT_GT(rate, 0.10) << "scene " << scene_index;
     EXPECT_LT(rate, 0.90) << "scene " << scene_index;
-    for (const Combination& c : every_cpu_combination()) {
+    for (const Combination& c : every_cpu_combination(false)) {
       const RunResult run = run_replay(replay, config(c.broad, c.narrow, Precision::Double, c.test, c.bounds));
       for (std::size_t f = 0; f < run.frames.size(); ++f)
         ASSERT_EQ(run.frames[f], reference.frames[f]) << c.broad << " x " << c.narrow << " frame " << f << " scene "
@@ -190,6 +199,10 @@ TEST(Pipeline, ShearedPosesAreRejectedOrHandledExactly) {
     EXPECT_EQ(world_contact, x < 3.5);
     for (const auto& b : broad_strategies()) {
       if (!test::runs_here(b)) continue;
+      if (b.peer) {  // peers move objects rigidly
+        EXPECT_THROW(run_replay(replay, config(b.name, "all-triangles")), UnsupportedError) << b.name;
+        continue;
+      }
       const RunResult run = run_replay(replay, config(b.name, "all-triangles"));
       EXPECT_EQ(!run.frames[0].empty(), world_contact) << b.name << " x=" << x;
     }
@@ -230,7 +243,8 @@ TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
   for (const auto& f : reference.frames) pairs += f.size();
   EXPECT_GT(pairs, 0u);
   for (Precision p : {Precision::Double, Precision::Float})
-    for (const Combination& c : every_cpu_combination()) {
+    for (const Combination& c : every_cpu_combination(true)) {
+      if (p != Precision::Double && find_narrow(c.narrow).peer) continue;  // peers compute in double only
       const RunResult run = run_replay(replay, config(c.broad, c.narrow, p, c.test, c.bounds));
       EXPECT_EQ(run.frames, reference.frames) << c.broad << " x " << c.narrow << " " << to_string(p);
     }

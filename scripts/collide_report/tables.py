@@ -179,3 +179,52 @@ def accuracy_errors_markdown(rows):
         if any(cells):
             lines.append(f"| {scene} | {truth[scene]} | " + " | ".join(c or "ok" for c in cells) + " |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+PEER_BROADS = ("fcl", "bullet")
+
+
+def is_peer(row):
+    return row.broad in PEER_BROADS
+
+
+def peers_headline_markdown(rows):
+    """Per scene size: our best GPU pipeline against the best peer (FCL, Bullet), with our CPU
+    baseline and best CPU pipeline beside them."""
+    lines = ["| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
+             "GPU speedup over the best peer |",
+             "|---:|---:|---:|---|---:|---|---:|---|---:|---:|"]
+    for (scene, n, t), group in by_size(rows).items():
+        base = baseline_of(group)
+
+        def best(pred):
+            c = [r for r in group if pred(r)]
+            return min(c, key=lambda r: r.us_per_frame) if c else None
+
+        cpu = best(lambda r: r.device == "cpu" and not is_peer(r))
+        peer = best(is_peer)
+        gpu = best(lambda r: r.device == "gpu")
+        cell = lambda r: ["—", "—"] if r is None else [r.label, _fmt_ms(r)]
+        speedup = f"{peer.us_per_frame / gpu.us_per_frame:.1f}x" if peer and gpu else "—"
+        lines.append("| " + " | ".join([str(n), str(t), _fmt_ms(base)] + cell(cpu) + cell(peer) + cell(gpu) + [speedup]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def peers_agreement_markdown(rows):
+    """Every pipeline's errors against the exact oracle, summed over the sizes where it was counted;
+    where a row disagrees, the oracle (exact predicates on the double world coordinates) is right."""
+    totals = defaultdict(lambda: [0, 0, 0, 0])
+    for r in rows:
+        c = r.counters
+        if "false_negatives" not in c:
+            continue
+        t = totals[r.label]
+        t[0] += 1
+        t[1] += c["false_negatives"]
+        t[2] += c["false_positives"]
+        t[3] += c.get("oracle_pairs", 0)
+    lines = ["| pipeline | scenes | contacts (oracle, all frames) | missed | reported apart |",
+             "|---|---:|---:|---:|---:|"]
+    for label, (scenes, fn, fp, truth) in sorted(totals.items()):
+        lines.append(f"| {label} | {scenes} | {truth:.0f} | {fn:.0f} | {fp:.0f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
