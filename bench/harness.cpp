@@ -137,25 +137,40 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   state.counters["warmup_s"] = warmup_seconds;
 }
 
+// The oracle's pairs of a scene, kept while cases of that scene follow one another (they are
+// registered together): on large scenes the oracle costs more than the case it checks.
+const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const Replay& replay) {
+  static std::string key;
+  static std::vector<std::vector<Pair>> frames;
+  const std::string scene = c.extreme.empty() ? BenchCase{c.scene, {}}.name("") : c.extreme;
+  if (scene != key) {
+    PipelineConfig oracle;
+    // cell-sweep gives brute force's candidates (tests/test_strategies.cpp) without its N^2, and
+    // filtered all-triangles the exact predicates' answers (tests/test_accuracy.cpp) at a
+    // fraction of their cost.
+    oracle.broad = replay.geometry.object_count() > 64 ? "cell-sweep" : kReferenceBroad;
+    oracle.narrow = kReferenceNarrow;
+    oracle.options.precision = replay.geometry.object_count() > 64 ? Precision::Filtered : Precision::Exact;
+    frames = run_replay(replay, oracle).frames;
+    key = scene;
+  }
+  return frames;
+}
+
 // The accuracy study: this case's pairs against the exact oracle's, frame by frame.
 void count_errors(benchmark::State& state, const BenchCase& c, const Replay& replay,
                   const std::vector<std::vector<Pair>>& answer) {
-  PipelineConfig oracle = c.config;
-  // cell-sweep gives brute force's candidates (tests/test_strategies.cpp) without its N^2.
-  oracle.broad = replay.geometry.object_count() > 64 ? "cell-sweep" : kReferenceBroad;
-  oracle.narrow = kReferenceNarrow;
-  oracle.options.precision = Precision::Exact;
-  const RunResult truth = run_replay(replay, oracle);
+  const std::vector<std::vector<Pair>>& truth = oracle_pairs_of(c, replay);
   double false_negatives = 0, false_positives = 0, oracle_pairs = 0;
   for (std::size_t f = 0; f < answer.size(); ++f) {
     std::vector<Pair> missed, extra;
-    std::set_difference(truth.frames[f].begin(), truth.frames[f].end(), answer[f].begin(), answer[f].end(),
+    std::set_difference(truth[f].begin(), truth[f].end(), answer[f].begin(), answer[f].end(),
                         std::back_inserter(missed));
-    std::set_difference(answer[f].begin(), answer[f].end(), truth.frames[f].begin(), truth.frames[f].end(),
+    std::set_difference(answer[f].begin(), answer[f].end(), truth[f].begin(), truth[f].end(),
                         std::back_inserter(extra));
     false_negatives += double(missed.size());
     false_positives += double(extra.size());
-    oracle_pairs += double(truth.frames[f].size());
+    oracle_pairs += double(truth[f].size());
   }
   state.counters["false_negatives"] = false_negatives;
   state.counters["false_positives"] = false_positives;
