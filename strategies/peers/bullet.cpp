@@ -47,45 +47,32 @@ class BulletScene {
  public:
   BulletScene() : dispatcher_(&configuration_) { btGImpactCollisionAlgorithm::registerAlgorithm(&dispatcher_); }
 
-  void prepare(const SceneGeometry& geometry) {
-    geometry_ = &geometry;
-    objects_.clear();
-    shapes_.clear();
-    scales_.reset(geometry.object_count());
-  }
+  void prepare(const SceneGeometry& geometry) { objects_.prepare(geometry); }
   /// Poses every object; returns true on the first frame, when the objects were just made.
   bool pose(std::span<const Pose> poses) {
-    const bool fresh = objects_.empty();
-    if (fresh) objects_.resize(poses.size());
-    for (std::size_t i = 0; i < poses.size(); ++i) {
-      const peers::RigidPose rigid = scales_.rigid(i, poses[i], "Bullet");
-      const Mat3<double>& r = rigid.rotation;
-      const btTransform transform(btMatrix3x3(r.row[0].x, r.row[0].y, r.row[0].z, r.row[1].x, r.row[1].y, r.row[1].z,
-                                              r.row[2].x, r.row[2].y, r.row[2].z),
-                                  btVector3(rigid.translation.x, rigid.translation.y, rigid.translation.z));
-      if (!objects_[i]) {
-        auto& mesh = shapes_.get(geometry_->object_mesh[i], scales_[i], [&](uint32_t m, double s) {
-          return build_shape(geometry_->meshes[m], s);
+    return objects_.pose(
+        poses, "Bullet", build_shape,
+        [](std::size_t i, const std::unique_ptr<GimpactMesh>& mesh) {
+          auto object = std::make_unique<btCollisionObject>();
+          object->setCollisionShape(mesh->shape.get());
+          object->setUserIndex(int(i));
+          return object;
+        },
+        [](btCollisionObject& object, const peers::RigidPose& rigid) {
+          const Mat3<double>& r = rigid.rotation;
+          object.setWorldTransform(btTransform(btMatrix3x3(r.row[0].x, r.row[0].y, r.row[0].z, r.row[1].x, r.row[1].y,
+                                                           r.row[1].z, r.row[2].x, r.row[2].y, r.row[2].z),
+                                               btVector3(rigid.translation.x, rigid.translation.y, rigid.translation.z)));
         });
-        objects_[i] = std::make_unique<btCollisionObject>();
-        objects_[i]->setCollisionShape(mesh->shape.get());
-        objects_[i]->setUserIndex(int(i));
-      }
-      objects_[i]->setWorldTransform(transform);
-    }
-    return fresh;
   }
-  btCollisionObject& object(std::size_t i) { return *objects_[i]; }
+  btCollisionObject& object(std::size_t i) { return objects_[i]; }
   std::size_t size() const { return objects_.size(); }
   btCollisionDispatcher& dispatcher() { return dispatcher_; }
 
  private:
-  const SceneGeometry* geometry_ = nullptr;
   btDefaultCollisionConfiguration configuration_;
   btCollisionDispatcher dispatcher_;
-  peers::ScaledModels<std::unique_ptr<GimpactMesh>> shapes_;
-  std::vector<std::unique_ptr<btCollisionObject>> objects_;
-  peers::ObjectScales scales_;
+  peers::PeerObjects<btCollisionObject, std::unique_ptr<GimpactMesh>> objects_;
 };
 
 class BulletBroad final : public BroadPhase {

@@ -34,47 +34,34 @@ std::shared_ptr<fcl::BVHModel<Volume>> build_model(const Mesh& mesh, double scal
 template <class Volume>
 class FclScene {
  public:
-  void prepare(const SceneGeometry& geometry) {
-    geometry_ = &geometry;
-    models_.clear();
-    objects_.clear();
-    scales_.reset(geometry.object_count());
-  }
+  void prepare(const SceneGeometry& geometry) { objects_.prepare(geometry); }
   /// Poses every object; returns true on the first frame, when the objects were just made.
   bool pose(std::span<const Pose> poses) {
-    const bool fresh = objects_.empty();
-    if (fresh) objects_.resize(poses.size());
-    for (std::size_t i = 0; i < poses.size(); ++i) {
-      const peers::RigidPose rigid = scales_.rigid(i, poses[i], "FCL");
-      fcl::Matrix3d rotation;
-      for (int r = 0; r < 3; ++r) rotation.row(r) << rigid.rotation.row[r].x, rigid.rotation.row[r].y, rigid.rotation.row[r].z;
-      const fcl::Vector3d translation(rigid.translation.x, rigid.translation.y, rigid.translation.z);
-      if (!objects_[i]) {
-        const uint32_t mesh = geometry_->object_mesh[i];
-        auto& model = models_.get(mesh, scales_[i], [&](uint32_t m, double s) {
-          return build_model<Volume>(geometry_->meshes[m], s);
+    return objects_.pose(
+        poses, "FCL", build_model<Volume>,
+        [](std::size_t i, const Model& model) {
+          auto object = std::make_unique<fcl::CollisionObjectd>(model);
+          object->setUserData(reinterpret_cast<void*>(static_cast<uintptr_t>(i)));
+          return object;
+        },
+        [](fcl::CollisionObjectd& object, const peers::RigidPose& rigid) {
+          fcl::Matrix3d rotation;
+          for (int r = 0; r < 3; ++r)
+            rotation.row(r) << rigid.rotation.row[r].x, rigid.rotation.row[r].y, rigid.rotation.row[r].z;
+          object.setTransform(rotation, fcl::Vector3d(rigid.translation.x, rigid.translation.y, rigid.translation.z));
+          object.computeAABB();
         });
-        objects_[i] = std::make_unique<fcl::CollisionObjectd>(model, rotation, translation);
-        objects_[i]->setUserData(reinterpret_cast<void*>(static_cast<uintptr_t>(i)));
-      } else {
-        objects_[i]->setTransform(rotation, translation);
-      }
-      objects_[i]->computeAABB();
-    }
-    return fresh;
   }
-  fcl::CollisionObjectd& object(std::size_t i) { return *objects_[i]; }
+  fcl::CollisionObjectd& object(std::size_t i) { return objects_[i]; }
   std::vector<fcl::CollisionObjectd*> all() {
     std::vector<fcl::CollisionObjectd*> v;
-    for (auto& o : objects_) v.push_back(o.get());
+    for (std::size_t i = 0; i < objects_.size(); ++i) v.push_back(&objects_[i]);
     return v;
   }
 
  private:
-  const SceneGeometry* geometry_ = nullptr;
-  peers::ScaledModels<std::shared_ptr<fcl::BVHModel<Volume>>> models_;
-  std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects_;
-  peers::ObjectScales scales_;
+  using Model = std::shared_ptr<fcl::BVHModel<Volume>>;
+  peers::PeerObjects<fcl::CollisionObjectd, Model> objects_;
 };
 
 uint32_t index_of(const fcl::CollisionObjectd* o) {

@@ -4,6 +4,8 @@
 // same from frame to frame.
 #include <cmath>
 #include <map>
+#include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,6 +57,44 @@ class ScaledModels {
 
  private:
   std::map<std::pair<uint32_t, double>, Model> models_;
+};
+
+/// Every object of a scene as a peer library's object: made on its first pose from the model of
+/// its (mesh, scale), moved on each later one.
+template <class Object, class Model>
+class PeerObjects {
+ public:
+  void prepare(const SceneGeometry& geometry) {
+    geometry_ = &geometry;
+    models_.clear();
+    objects_.clear();
+    scales_.reset(geometry.object_count());
+  }
+  /// `build(mesh, scale)` makes a model, `make(object index, model)` an object, `move(object,
+  /// rigid pose)` places one. Returns true on the first frame, when the objects were just made.
+  template <class Build, class Make, class Move>
+  bool pose(std::span<const Pose> poses, const char* library, Build&& build, Make&& make, Move&& move) {
+    const bool fresh = objects_.empty();
+    if (fresh) objects_.resize(poses.size());
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      const RigidPose rigid = scales_.rigid(i, poses[i], library);
+      if (!objects_[i]) {
+        Model& model = models_.get(geometry_->object_mesh[i], scales_[i],
+                                   [&](uint32_t mesh, double scale) { return build(geometry_->meshes[mesh], scale); });
+        objects_[i] = make(i, model);
+      }
+      move(*objects_[i], rigid);
+    }
+    return fresh;
+  }
+  Object& operator[](std::size_t i) { return *objects_[i]; }
+  std::size_t size() const { return objects_.size(); }
+
+ private:
+  const SceneGeometry* geometry_ = nullptr;
+  ScaledModels<Model> models_;
+  std::vector<std::unique_ptr<Object>> objects_;
+  ObjectScales scales_;
 };
 
 }  // namespace collide::peers
