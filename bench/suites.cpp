@@ -205,13 +205,13 @@ Suite narrow() {
 
 Suite accuracy() {
   Suite s{"accuracy", "speed against accuracy: every narrow phase in every precision it has (float and double; the "
-                      "conservative, filtered and exact modes of all-triangles and gpu-all-triangles), on scenes at the "
-                      "extremes of floating point; false negatives and positives against the oracle", 0.02, {}, {}, {}};
+                      "conservative, filtered and exact modes of all-triangles and gpu-all-triangles; the peers in "
+                      "double), on scenes at the extremes of floating point; false negatives and positives against "
+                      "the oracle", 0.02, {}, {}, {}};
   s.skipped.push_back("accuracy: obb-tree and the GPU tree walks compute in float or double only");
   for (const ExtremeScene& e : extreme_scenes())
     for (const auto& n : narrow_strategies())
       for (Precision p : n.precisions) {
-        if (n.peer) continue;  // the peers suite measures them, on the extreme scenes too
         BenchCase c{{}, pair_of(kReferenceBroad, n.name)};
         c.config.options.precision = p;
         c.extreme = e.name;
