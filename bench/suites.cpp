@@ -216,6 +216,11 @@ Suite accuracy() {
         c.config.options.precision = p;
         c.extreme = e.name;
         add(s, c);
+        // The same arithmetic in world coordinates: what computing in one object's frame buys.
+        if (n.world_frame && (p == Precision::Float || p == Precision::Double)) {
+          c.config.options.frame = Frame::World;
+          add(s, c);
+        }
       }
   return s;
 }
@@ -278,6 +283,7 @@ std::string BenchCase::name(const std::string& suite) const {
   std::string name = suite + where + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
+  if (config.options.frame == Frame::World) name += "/frame:world";
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off");
   return name;

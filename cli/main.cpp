@@ -75,7 +75,7 @@ namespace {
 
 struct StrategyFlags {
   PipelineConfig config;
-  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on";
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", frame = "object";
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -94,6 +94,10 @@ struct StrategyFlags {
                     "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
                     "scene's shortest triangle edge")
         ->check(CLI::PositiveNumber)->capture_default_str();
+    app->add_option("--frame", frame,
+                    "float and double: compute in the first object's model frame (RAPID's way) or in world "
+                    "coordinates (--narrow all-triangles)")
+        ->check(CLI::IsMember({"object", "world"}))->capture_default_str();
     app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
         ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
     app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
@@ -120,6 +124,7 @@ struct StrategyFlags {
     c.options.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
     c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
     c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+    c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);

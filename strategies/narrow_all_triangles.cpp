@@ -3,6 +3,7 @@
 // invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
 #include <cmath>
 
+#include "collide/error.hpp"
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
 #include "collide/pose.hpp"
@@ -13,11 +14,13 @@ namespace collide {
 namespace {
 
 // `conservative` (double only): every triangle test widened by the pair's error bound
-// (collide/error_bound.hpp), so that no pair the exact oracle sees is missed.
+// (collide/error_bound.hpp), so that no pair the exact oracle sees is missed. `world`: both
+// meshes moved into world coordinates in double, as the oracle does, then rounded to T.
 template <class T>
 class AllTriangles final : public NarrowPhase {
  public:
-  explicit AllTriangles(TriTest test, bool conservative = false) : test_(test), conservative_(conservative) {}
+  explicit AllTriangles(TriTest test, bool conservative = false, Frame frame = Frame::Object)
+      : test_(test), conservative_(conservative), world_(frame == Frame::World) {}
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
@@ -38,6 +41,7 @@ class AllTriangles final : public NarrowPhase {
 
   void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
+    if (world_) return collide_in_world(poses, candidates, out);
     for (const Pair& pair : candidates) {
       const Pose& pa = poses[pair.i];
       const Pose& pb = poses[pair.j];
@@ -59,8 +63,29 @@ class AllTriangles final : public NarrowPhase {
   NarrowCounters counters() const override { return counters_; }
 
  private:
+  void collide_in_world(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
+    for (const Pair& pair : candidates) {
+      moved(poses[pair.i].affine, geometry_->mesh_of(pair.i), a_world_);
+      moved(poses[pair.j].affine, geometry_->mesh_of(pair.j), b_world_);
+      uint64_t tests = 0;
+      bool contact = false;
+      for (std::size_t j = 0; j < b_world_.size() && !contact; ++j)
+        for (std::size_t i = 0; i < a_world_.size() && !contact; ++i) {
+          ++tests;
+          contact = triangles_intersect(test_, a_world_[i], b_world_[j]);
+        }
+      counters_.add_pair(0, tests);
+      if (contact) out.push_back(pair);
+    }
+  }
+  static void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<T>>& out) {
+    out.clear();
+    for (const auto& t : mesh) out.push_back(cast<T>(pose.apply(t)));
+  }
+
   TriTest test_;
-  bool conservative_;
+  bool conservative_, world_;
+  std::vector<Triangle<T>> a_world_, b_world_;
   const SceneGeometry* geometry_ = nullptr;
   std::vector<std::vector<Triangle<T>>> meshes_;
   std::vector<double> radius_;  // largest absolute coordinate of each mesh
@@ -135,12 +160,17 @@ class ExactAllTriangles final : public NarrowPhase {
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
+  if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
+    throw UnsupportedError("the world frame is for float and double; " + std::string(to_string(options.precision)) +
+                           " has its own (exact: world coordinates in double; conservative: its bound is the object "
+                           "frame's)");
   if (options.precision == Precision::Exact || options.precision == Precision::Filtered)
     return std::make_unique<ExactAllTriangles>(options.precision == Precision::Filtered);
   if (options.precision == Precision::Conservative)
     return std::make_unique<AllTriangles<double>>(options.triangle_test, true);
-  if (options.precision == Precision::Float) return std::make_unique<AllTriangles<float>>(options.triangle_test);
-  return std::make_unique<AllTriangles<double>>(options.triangle_test);
+  if (options.precision == Precision::Float)
+    return std::make_unique<AllTriangles<float>>(options.triangle_test, false, options.frame);
+  return std::make_unique<AllTriangles<double>>(options.triangle_test, false, options.frame);
 }
 
 }  // namespace collide

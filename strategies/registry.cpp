@@ -46,7 +46,8 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
                                         Precision::Filtered, Precision::Exact};
   static const std::vector<NarrowStrategy> table = {
       {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, fast, make_obb_tree},
-      {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles},
+      {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles, false,
+       true},
 #if COLLIDE_HAVE_CUDA
       {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, fast,
        make_gpu_bfs},

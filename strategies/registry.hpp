@@ -27,6 +27,7 @@ struct StrategyOptions {
   /// holds 16 times as many a warp. A pair that fills its stack is settled by the BFS walk instead.
   int stack_depth = 32;
   static constexpr int kMaxStackDepth = 64;
+  Frame frame = Frame::Object;  ///< all-triangles in float or double: the frame it computes in
 };
 
 /// GPU strategies refuse a block size that is no multiple of 32 from 32 to 1024 (UnsupportedError).
@@ -54,6 +55,7 @@ struct NarrowStrategy {
   std::vector<Precision> precisions;  ///< the modes it computes in; it refuses the others
   std::function<std::unique_ptr<NarrowPhase>(const StrategyOptions&)> make;
   bool peer = false;  ///< another library's (FCL, Bullet): measured in the peers suite
+  bool world_frame = false;  ///< computes float and double in world coordinates on request (Frame::World)
 };
 
 const std::vector<BroadStrategy>& broad_strategies();

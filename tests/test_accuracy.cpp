@@ -249,3 +249,44 @@ TEST(PrecisionAuto, ThePickSeesEveryGapWiderThanTheTolerance) {
 
 }  // namespace
 }  // namespace collide
+
+namespace collide {
+namespace {
+
+bool collides_in(const ExtremeScene& s, Precision p, Frame frame) {
+  PipelineConfig c = test::config(kReferenceBroad, kReferenceNarrow, p);
+  c.options.frame = frame;
+  return !run_replay(s.replay, c).frames[0].empty();
+}
+
+// What computing in one object's frame buys: far from the origin, float in world coordinates
+// cannot hold a gap of 2^-10 (its spacing at 1e6 is 2^-4), while float in the first object's
+// frame keeps every gap above its own resolution at the objects' size. Double in world
+// coordinates computes on the oracle's own inputs: exact wherever the coordinates are.
+TEST(Accuracy, ObjectFrameKeepsFarGapsThatFloatInWorldCoordinatesLoses) {
+  for (const char* name : {"far-1e6-gap-2^-10", "far-1e9-gap-2^-10", "far-1e9-gap-2^-20"}) {
+    const ExtremeScene& s = find_extreme_scene(name);
+    ASSERT_EQ(s.collide, false) << name;
+    EXPECT_TRUE(collides_in(s, Precision::Float, Frame::World)) << name << ": world-frame float held the gap";
+  }
+  for (const ExtremeScene& s : extreme_scenes()) {
+    if (s.family == "rotated") continue;
+    const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
+    if (s.family == "far" && !below_float_resolution(s))
+      EXPECT_EQ(collides_in(s, Precision::Float, Frame::Object), truth) << s.name;
+    EXPECT_EQ(collides_in(s, Precision::Double, Frame::World), truth) << s.name;
+  }
+}
+
+TEST(Accuracy, WorldFrameIsAllTrianglesFloatAndDoubleOnly) {
+  const ExtremeScene& s = find_extreme_scene("gap-2^-10");
+  PipelineConfig c = test::config(kReferenceBroad, "obb-tree");
+  c.options.frame = Frame::World;
+  EXPECT_THROW(run_replay(s.replay, c), UnsupportedError);
+  c = test::config(kReferenceBroad, kReferenceNarrow, Precision::Conservative);
+  c.options.frame = Frame::World;
+  EXPECT_THROW(run_replay(s.replay, c), UnsupportedError);
+}
+
+}  // namespace
+}  // namespace collide

@@ -105,7 +105,7 @@ def time_against_errors(rows, folder, stem="time_vs_errors"):
     points = defaultdict(list)
     for r in rows:
         if "false_negatives" in r.counters:
-            points[f"{r.narrow} ({r.precision})"].append(r)
+            points[f"{r.narrow} ({r.mode})"].append(r)
     if not points:
         return []
     fig, ax = plt.subplots(figsize=(7, 4.5))

@@ -22,6 +22,12 @@ class Row:
     counters: dict = field(default_factory=dict)
     graphs: bool = True      # GPU strategies: frames replayed as CUDA graphs
     reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
+    frame: str = "object"    # float and double: the frame the narrow phase computed in
+
+    @property
+    def mode(self):
+        """The precision, and the frame where it is not the default one."""
+        return self.precision if self.frame == "object" else f"{self.precision}, world frame"
 
     @property
     def pair(self):
@@ -31,7 +37,7 @@ class Row:
     def label(self):
         if self.reference:
             return f"reference: {self.reference}"
-        return (f"{self.broad} + {self.narrow}" + ("" if self.precision == "double" else f" ({self.precision})")
+        return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
                 + ("" if self.graphs else " (graphs off)"))
 
     @property
@@ -93,7 +99,8 @@ def load(path):
         rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),
                         broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
                         us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
-                        graphs=f.get("graphs", "on") != "off", reference=f.get("reference", "")))
+                        graphs=f.get("graphs", "on") != "off", reference=f.get("reference", ""),
+                        frame=f.get("frame", "object")))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

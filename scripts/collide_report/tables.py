@@ -140,7 +140,7 @@ def _accuracy_groups(rows):
     groups = defaultdict(list)
     for r in rows:
         if "false_negatives" in r.counters:
-            groups[(r.narrow, r.precision)].append(r)
+            groups[(r.narrow, r.mode)].append(r)
     return dict(sorted(groups.items()))
 
 

@@ -23,6 +23,13 @@ inline std::string_view to_string(Precision p) {
   return "?";
 }
 
+/// Where float and double compute a pair: in the first object's model frame, the other moved
+/// there through the relative pose (RAPID's way, the default), or both in world coordinates
+/// (rounded from double to the precision, as a user storing world vertices would have them).
+enum class Frame { Object, World };
+
+inline std::string_view to_string(Frame f) { return f == Frame::Object ? "object" : "world"; }
+
 inline std::optional<Precision> parse_precision(std::string_view s) {
   for (Precision p : {Precision::Float, Precision::Double, Precision::Exact, Precision::Conservative, Precision::Filtered})
     if (s == to_string(p)) return p;
