@@ -3,7 +3,18 @@
 // and leaf pairs go to the triangle test; a pair stops at its first contact. The walk is the one
 // the GPU's per-thread strategy runs (collide/obb_walk.hpp), on a stack that grows, so deep,
 // unbalanced trees cannot overflow it.
+//
+// Precisions: float and double; and in double, with every box widened by the pair's error bound
+// (collide/error_bound.hpp) so that no box pair holding a contact the oracle sees is pruned, the
+// leaves decided by the conservative triangle test (`conservative`), by it and then the exact
+// predicates on what it cannot prove apart (`filtered`), or by the exact predicates alone
+// (`exact`): the oracle's answers at a tree walk's cost.
+#include <cmath>
+#include <type_traits>
+
 #include "collide/error.hpp"
+#include "collide/error_bound.hpp"
+#include "collide/exact.hpp"
 #include "collide/obb_tree.hpp"
 #include "cpu_strategies.hpp"
 
@@ -28,14 +39,51 @@ class GrowingStack {
   std::vector<NodePair> entries_;
 };
 
+/// The walk's tests in the bounded modes: a's boxes widened by `box_slack`; leaves by the SAT
+/// with `triangle_slack` (conservative), then exact predicates on the world coordinates of what
+/// it cannot prove apart (filtered), or exact predicates alone (exact).
+struct BoundedTests {
+  Precision mode;
+  double box_slack, triangle_slack;
+  const Affine<double>* a_pose;  // world poses: the oracle's coordinates for the exact predicates
+  const Affine<double>* b_pose;
+  uint64_t* escalated;
+
+  bool disjoint(const Obb<double>& a, const Obb<double>& b, const TreePairFrame<double>& w) const {
+    const Obb<double> widened{a.axes, a.center, a.half + Vec3<double>{box_slack, box_slack, box_slack}};
+    return obb_disjoint(widened, b, w.rotation, w.b_in_a.translation, w.scale);
+  }
+  bool leaf_contact(const Triangle<double>* a, uint32_t a_count, const Triangle<double>* b, uint32_t b_count,
+                    const TreePairFrame<double>& w, TriTest, uint64_t& triangle_tests) const {
+    for (uint32_t j = 0; j < b_count; ++j) {
+      const Triangle<double> moved = w.b_in_a.apply(b[j]);
+      for (uint32_t i = 0; i < a_count; ++i) {
+        ++triangle_tests;
+        if (mode != Precision::Exact && !triangles_intersect_sat(a[i], moved, triangle_slack)) continue;  // apart
+        if (mode == Precision::Conservative) return true;
+        ++*escalated;
+        if (exact_triangles_intersect(a_pose->apply(a[i]), b_pose->apply(b[j]))) return true;
+      }
+    }
+    return false;
+  }
+};
+
 template <class T>
 class ObbTreeNarrow final : public NarrowPhase {
  public:
-  explicit ObbTreeNarrow(TriTest test) : test_(test) {}
+  explicit ObbTreeNarrow(TriTest test, Precision mode = Precision::Double) : test_(test), mode_(mode) {}
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     forest_ = build_forest<T>(geometry.meshes);
+    radius_.clear();
+    for (const Mesh& mesh : geometry.meshes) {
+      double radius = 0;
+      for (const auto& t : mesh)
+        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
+      radius_.push_back(radius);
+    }
     counters_ = {};
   }
 
@@ -48,9 +96,21 @@ class ObbTreeNarrow final : public NarrowPhase {
       if (!pa.similarity || !pb.similarity)
         throw UnsupportedError("narrow phase 'obb-tree' needs rigid poses with uniform scale");
       const TreePairFrame<T> frame = tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
+      const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
       WalkCounts counts;
-      const WalkResult r = walk_trees(forest, geometry_->object_mesh[pair.i], geometry_->object_mesh[pair.j], frame,
-                                      test_, stack_, counts);
+      WalkResult r;
+      if constexpr (std::is_same_v<T, double>) {
+        if (mode_ != Precision::Double) {
+          const PairErrorBound e = pair_error_bound(pa.affine, pa.scale, pb.affine, radius_[ma], radius_[mb]);
+          const BoundedTests bounded{mode_, box_slack(e), conservative_slack(e), &pa.affine, &pb.affine,
+                                     &counters_.escalated_tests};
+          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts, bounded);
+        } else {
+          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts);
+        }
+      } else {
+        r = walk_trees(forest, ma, mb, frame, test_, stack_, counts);
+      }
       counters_.add_pair(counts.box_tests, counts.triangle_tests);
       if (r == WalkResult::Contact) out.push_back(pair);
     }
@@ -60,8 +120,10 @@ class ObbTreeNarrow final : public NarrowPhase {
 
  private:
   TriTest test_;
+  Precision mode_;  // Double, or a bounded mode (Conservative, Filtered, Exact) in double
   const SceneGeometry* geometry_ = nullptr;
   ObbForest<T> forest_;
+  std::vector<double> radius_;  // largest absolute coordinate of each mesh
   GrowingStack stack_;
   NarrowCounters counters_;
 };
@@ -69,13 +131,8 @@ class ObbTreeNarrow final : public NarrowPhase {
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options) {
-  // Its box tests prune in floating point without a proven bound: an exact leaf test behind
-  // them would not make the answer exact.
-  if (options.precision != Precision::Float && options.precision != Precision::Double)
-    throw UnsupportedError("narrow phase 'obb-tree' has no " + std::string(to_string(options.precision)) +
-                           " mode; use --narrow all-triangles --precision " + std::string(to_string(options.precision)));
   if (options.precision == Precision::Float) return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test);
-  return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test);
+  return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test, options.precision);
 }
 
 }  // namespace collide

@@ -45,7 +45,7 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
   const std::vector<Precision> every = {Precision::Float, Precision::Double, Precision::Conservative,
                                         Precision::Filtered, Precision::Exact};
   static const std::vector<NarrowStrategy> table = {
-      {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, fast, make_obb_tree},
+      {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, every, make_obb_tree},
       {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles, false,
        true},
 #if COLLIDE_HAVE_CUDA

@@ -4,6 +4,7 @@
 // test_gpu_narrow.cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include <cmath>
@@ -156,6 +157,35 @@ TEST(Accuracy, FilteredGivesTheOraclesAnswersAndSendsFewTestsToIt) {
   EXPECT_EQ(exact.counters.escalated_tests, exact.counters.triangle_tests);  // the oracle decides every test itself
 }
 
+// The tree walk in the bounded modes: its widened boxes prune no box pair holding a contact, so
+// filtered and exact give the oracle's answers, conservative misses none.
+TEST(Accuracy, ObbTreeInTheBoundedModesGivesTheOraclesAnswers) {
+  for (const ExtremeScene& s : extreme_scenes()) {
+    const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
+    EXPECT_EQ(collides(s, "obb-tree", Precision::Exact), truth) << s.name;
+    EXPECT_EQ(collides(s, "obb-tree", Precision::Filtered), truth) << s.name;
+    if (truth) {
+      EXPECT_TRUE(collides(s, "obb-tree", Precision::Conservative)) << s.name;
+    }
+  }
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (int k = 0; k < 100; ++k)
+    for (bool gap : {false, true}) {
+      const Replay r = random_touching_pair(seed, k, gap);
+      EXPECT_EQ(run_replay(r, config(kReferenceBroad, "obb-tree", Precision::Filtered)).frames,
+                run_replay(r, config(kReferenceBroad, kReferenceNarrow, Precision::Exact)).frames)
+          << "trial " << k << (gap ? " apart" : " touching");
+    }
+  // On a scene of larger meshes: the same pairs as all-triangles' oracle, from far fewer tests.
+  const Replay scene = test::record(test::random_scene(seed, 60, 2, 1.5));
+  const RunResult tree = run_replay(scene, config(kReferenceBroad, "obb-tree", Precision::Filtered));
+  const RunResult all = run_replay(scene, config(kReferenceBroad, kReferenceNarrow, Precision::Filtered));
+  EXPECT_EQ(tree.frames, all.frames);
+  EXPECT_LT(tree.counters.triangle_tests * 5, all.counters.triangle_tests);
+  EXPECT_EQ(run_replay(scene, config(kReferenceBroad, "obb-tree", Precision::Exact)).frames, all.frames);
+}
+
 TEST(Accuracy, ConservativeMakesOnlyFalsePositivesOnTheExtremeScenes) {
   for (const ExtremeScene& s : extreme_scenes()) {
     const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
@@ -169,22 +199,23 @@ TEST(Accuracy, ConservativeMakesOnlyFalsePositivesOnTheExtremeScenes) {
   }
 }
 
-TEST(Accuracy, ExactModeIsTheCpuAllTrianglesOnly) {  // and the conservative mode
-  for (Precision p : {Precision::Exact, Precision::Conservative, Precision::Filtered}) {
-    StrategyOptions exact;
-    exact.precision = p;
-    EXPECT_NO_THROW(find_narrow(kReferenceNarrow).make(exact));
-    try {
-      find_narrow("obb-tree").make(exact);
-      ADD_FAILURE() << "obb-tree accepted precision " << to_string(p);
-    } catch (const UnsupportedError& e) {
-      EXPECT_NE(std::string(e.what()).find("all-triangles"), std::string::npos) << e.what();
-    }
-    for (const auto& n : narrow_strategies())
-      if (n.device == Device::Gpu && device_available(Device::Gpu)) {
-        EXPECT_THROW(n.make(exact), UnsupportedError) << n.name;
+// A strategy computes in exactly the precisions the registry lists for it and refuses the others.
+TEST(Accuracy, EveryNarrowPhaseHasTheModesItLists) {
+  const Precision all[] = {Precision::Float, Precision::Double, Precision::Exact, Precision::Conservative,
+                           Precision::Filtered};
+  for (const auto& n : narrow_strategies()) {
+    if (!test::runs_here(n)) continue;
+    for (Precision p : all) {
+      StrategyOptions options;
+      options.precision = p;
+      if (std::find(n.precisions.begin(), n.precisions.end(), p) != n.precisions.end()) {
+        EXPECT_NO_THROW(n.make(options)) << n.name << " " << to_string(p);
+      } else {
+        EXPECT_THROW(n.make(options), UnsupportedError) << n.name << " " << to_string(p);
       }
+    }
   }
+  for (const char* every : {"all-triangles", "obb-tree"}) EXPECT_EQ(find_narrow(every).precisions.size(), 5u) << every;
   EXPECT_EQ(parse_precision("exact"), Precision::Exact);
   EXPECT_EQ(to_string(Precision::Exact), "exact");
   EXPECT_FALSE(parse_precision("quad").has_value());

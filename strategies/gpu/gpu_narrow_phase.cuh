@@ -193,7 +193,7 @@ template <template <class> class Strategy>
 std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options) {
   if (options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("GPU narrow phases compute in float or double; precision '" +
-                           std::string(to_string(options.precision)) + "' is all-triangles' and gpu-all-triangles'");
+                           std::string(to_string(options.precision)) + "' is all-triangles', obb-tree's and gpu-all-triangles'");
   if (options.precision == Precision::Float) return std::make_unique<Strategy<float>>(options);
   return std::make_unique<Strategy<double>>(options);
 }

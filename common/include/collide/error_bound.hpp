@@ -30,11 +30,18 @@ COLLIDE_HD_INLINE double norm_inf(const Mat3<double>& m) {
 
 COLLIDE_HD_INLINE double norm_inf(Vec3<double> v) { return max_abs(v); }
 
-/// The slack for triangles_intersect_sat (per unit of axis 1-norm) for a pair with poses a and b
-/// (a's uniform scale `a_scale`, 0 when a is no similarity) and meshes whose coordinates are at
-/// most `radius_a` and `radius_b` in absolute value.
-COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_scale, const Affine<double>& b,
-                                            double radius_a, double radius_b) {
+/// How far a pair's tested geometry may be from the oracle's, in a's model frame: on every
+/// coordinate, b's vertices are within `displacement` of where the oracle's world coordinates put
+/// them (mapped back into a's frame), and every coordinate is at most `magnitude`.
+struct PairErrorBound {
+  double displacement;
+  double magnitude;
+};
+
+/// For a pair with poses a and b (a's uniform scale `a_scale`, 0 when a is no similarity) and
+/// meshes whose coordinates are at most `radius_a` and `radius_b` in absolute value.
+COLLIDE_HD_INLINE PairErrorBound pair_error_bound(const Affine<double>& a, double a_scale, const Affine<double>& b,
+                                                  double radius_a, double radius_b) {
   const Mat3<double> a_inverse =
       a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
   const double inv = norm_inf(a_inverse), la = norm_inf(a.linear), lb = norm_inf(b.linear);
@@ -45,13 +52,33 @@ COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_sc
   // The relative pose (the inverse, its product with b, the translations' difference) and its
   // application to b's vertices.
   const double relative = gamma_of(16) * (condition + 1) * (lb * radius_b + ta + tb);
-  const double displacement = inv * (world + relative);
   // Coordinates in a's frame: a's mesh, and b's moved there.
-  const double magnitude = radius_a + inv * (lb * radius_b + ta + tb);
-  // The SAT's shift (one rounding of a difference up to 2 magnitudes) and its dot products
-  // (three products and two sums, on both triangles' vertices).
-  const double own = gamma_of(1) * 2 * magnitude + gamma_of(3) * 2 * magnitude;
-  return 2 * (2 * displacement + 2 * own);
+  return {inv * (world + relative), radius_a + inv * (lb * radius_b + ta + tb)};
+}
+
+/// The slack for triangles_intersect_sat (per unit of axis 1-norm): the displacement, and the
+/// SAT's shift (one rounding of a difference up to 2 magnitudes) and dot products (three products
+/// and two sums, on both triangles' vertices).
+COLLIDE_HD_INLINE double conservative_slack(const PairErrorBound& e) {
+  const double own = gamma_of(1) * 2 * e.magnitude + gamma_of(3) * 2 * e.magnitude;
+  return 2 * (2 * e.displacement + 2 * own);
+}
+
+COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_scale, const Affine<double>& b,
+                                            double radius_a, double radius_b) {
+  return conservative_slack(pair_error_bound(a, a_scale, b, radius_a, radius_b));
+}
+
+/// How much to widen a's boxes (on each half extent) so that the OBB test never prunes a box pair
+/// holding triangles the oracle sees touching. b's geometry is within sqrt(3) displacements of
+/// the oracle's along any of a box's axes. The test's own rounding: its rotation entries (products
+/// of unit rotations, at most 1) carry at most gamma(8) times 8, which RAPID's pad of 1e-6 on
+/// their magnitudes covers up to a factor 1e6 of the coordinates; its centres, distances and
+/// radii (coordinates up to 2 magnitudes, sums of a few products) at most gamma(16) of 16
+/// magnitudes. Doubled: the bound needs to hold, not to be tight.
+COLLIDE_HD_INLINE double box_slack(const PairErrorBound& e) {
+  return 2 * (1.7320508075688772 * e.displacement + gamma_of(16) * 16 * e.magnitude +
+              1e6 * gamma_of(8) * 8 * e.magnitude);
 }
 
 }  // namespace collide

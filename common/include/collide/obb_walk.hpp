@@ -59,17 +59,31 @@ struct WalkCounts {
 
 enum class StepResult { Disjoint, LeafMiss, Contact, Split };
 
+/// What a walk does with a box pair and with a leaf pair: RAPID's 15-axis test, then the
+/// triangle test up to the first contact. The CPU's conservative and exact modes widen the box
+/// test and decide the leaves their own way (strategies/narrow_obb_tree.cpp).
+template <class T>
+struct RapidTests {
+  COLLIDE_HD_INLINE bool disjoint(const Obb<T>& a, const Obb<T>& b, const TreePairFrame<T>& w) const {
+    return obb_disjoint(a, b, w.rotation, w.b_in_a.translation, w.scale);
+  }
+  COLLIDE_HD_INLINE bool leaf_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
+                                      const TreePairFrame<T>& w, TriTest test, uint64_t& triangle_tests) const {
+    return first_contact(a, a_count, b, b_count, w.b_in_a, test, triangle_tests);
+  }
+};
+
 /// Tests one node pair. On Split, `children` holds the two pairs to visit, the second first (a
 /// stack pushes children[0] then children[1]): RAPID descends into the larger box, left child first.
-template <class T>
+template <class T, class Tests = RapidTests<T>>
 COLLIDE_HD StepResult walk_step(const ObbForestView<T>& f, NodePair p, const TreePairFrame<T>& w, TriTest test,
-                                WalkCounts& counts, NodePair (&children)[2]) {
+                                WalkCounts& counts, NodePair (&children)[2], const Tests& tests = Tests{}) {
   ++counts.box_tests;
-  if (obb_disjoint(f.box(p.a), f.box(p.b), w.rotation, w.b_in_a.translation, w.scale)) return StepResult::Disjoint;
+  if (tests.disjoint(f.box(p.a), f.box(p.b), w)) return StepResult::Disjoint;
   const bool leaf_a = f.leaf(p.a), leaf_b = f.leaf(p.b);
   if (leaf_a && leaf_b)
-    return first_contact(f.triangles + f.first[p.a], f.count[p.a], f.triangles + f.first[p.b], f.count[p.b], w.b_in_a,
-                         test, counts.triangle_tests)
+    return tests.leaf_contact(f.triangles + f.first[p.a], f.count[p.a], f.triangles + f.first[p.b], f.count[p.b], w,
+                              test, counts.triangle_tests)
                ? StepResult::Contact
                : StepResult::LeafMiss;
   if (leaf_b || (!leaf_a && f.size(p.a) > w.scale * f.size(p.b))) {
@@ -88,16 +102,16 @@ enum class WalkResult { NoContact, Contact, StackFull };
 /// has clear(), empty(), pop() and push(NodePair) -> false when full; a full stack ends the walk
 /// undecided (StackFull) and the caller decides the pair another way. A stack of
 /// depth(a) + depth(b) entries never fills: each descent leaves at most one sibling behind.
-template <class T, class Stack>
+template <class T, class Stack, class Tests = RapidTests<T>>
 COLLIDE_HD WalkResult walk_trees(const ObbForestView<T>& f, uint32_t mesh_a, uint32_t mesh_b, const TreePairFrame<T>& w,
-                                 TriTest test, Stack& stack, WalkCounts& counts) {
+                                 TriTest test, Stack& stack, WalkCounts& counts, const Tests& tests = Tests{}) {
   const int32_t root_a = f.mesh_root[mesh_a], root_b = f.mesh_root[mesh_b];
   if (root_a < 0 || root_b < 0) return WalkResult::NoContact;
   stack.clear();
   if (!stack.push({root_a, root_b})) return WalkResult::StackFull;
   while (!stack.empty()) {
     NodePair children[2];
-    const StepResult r = walk_step(f, stack.pop(), w, test, counts, children);
+    const StepResult r = walk_step(f, stack.pop(), w, test, counts, children, tests);
     if (r == StepResult::Contact) return WalkResult::Contact;
     if (r == StepResult::Split && !(stack.push(children[0]) && stack.push(children[1]))) return WalkResult::StackFull;
   }
