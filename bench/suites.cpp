@@ -229,8 +229,8 @@ Suite accuracy() {
 // pipelines, on the seed's scenes, larger N and larger meshes; every case counts its errors
 // against the oracle where the oracle finishes (all-triangles' exact predicates: T <= 384).
 Suite peers() {
-  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the seed's scenes, N to 64K, "
-                   "T to 6144; false negatives and positives against the exact oracle",
+  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the seed's scenes, N to "
+                   "256K, T to 6144; false negatives and positives against the exact oracle",
           0.3, {}, {}, {}};
   std::vector<PipelineConfig> ours = {pair_of("linked-list", "obb-tree"), pair_of("cell-sweep", "obb-tree"),
                                       pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
@@ -248,7 +248,7 @@ Suite peers() {
           continue;
         }
         BenchCase c{scene, config};
-        c.count_errors = scene.triangles <= 384;
+        c.count_errors = scene.triangles <= 384 && scene.objects <= 65536;
         add(s, c);
       }
     if (scene.triangles > 384 && !oracle_skip_said) {
@@ -258,7 +258,8 @@ Suite peers() {
   };
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u}) add_scene(brownian(n, t, Speed::Slow, 24));
-  for (std::size_t n : {16384u, 65536u}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
+  for (std::size_t n : {16384u, 65536u, 262144u}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
+  s.skipped.push_back("peers: no error counts at 256K objects (the oracle would take minutes a case)");
   for (std::size_t t : {96u, 384u, 1536u, 6144u}) add_scene(brownian(1024, t, Speed::Slow, 12));
   return s;
 }

@@ -50,7 +50,7 @@ expect_error "shear for obb-tree" "shear: frame 0 object 0" "all-triangles" -- r
 expect_error "unknown strategy" "unknown broad strategy 'bubble'" -- run "$work/tri.inp" "$work/id" 1 --broad bubble
 expect_error "zero objects" "objects" -- run "$work/tri.inp" "$work/id" 0
 expect_error "bad precision" "precision" -- run "$work/tri.inp" "$work/id" 1 --precision half
-expect_error "exact without its strategy" "no exact mode" "all-triangles" -- run "$work/tri.inp" "$work/id" 1 --precision exact
+expect_error "world frame without its strategy" "obb-tree" "first object's frame only" -- run "$work/tri.inp" "$work/id" 1 --frame world
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
 
@@ -83,7 +83,16 @@ assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc
     fail "precision auto: $(head -2 "$work/auto.err")"
   fi
   run "$data/obj20.inp" "$data/trans" 20 --precision auto --tolerance 1e-17 >"$work/auto" 2>"$work/auto.err"
-  if grep -q "^precision auto: double, though its bound exceeds" "$work/auto.err"; then pass; else fail "auto capped: $(head -1 "$work/auto.err")"; fi
+  if grep -q "^precision auto: filtered (exact answers)" "$work/auto.err" && cmp -s "$work/pairs" "$work/auto"; then
+    pass
+  else
+    fail "auto at a tolerance no bound meets: $(head -1 "$work/auto.err")"
+  fi
+  if "$collide" list | grep -q "^fcl "; then  # a narrow phase without the filtered mode
+    run "$data/obj20.inp" "$data/trans" 20 --broad fcl --narrow fcl --precision auto --tolerance 1e-17 >"$work/auto" \
+      2>"$work/auto.err"
+    if grep -q "^precision auto: double, though its bound exceeds" "$work/auto.err"; then pass; else fail "auto capped: $(head -1 "$work/auto.err")"; fi
+  fi
   for peer in fcl bullet; do
     if "$collide" list | grep -q "^$peer "; then
       run "$data/obj20.inp" "$data/trans" 20 -q --broad $peer --narrow $peer >"$work/other"
