@@ -157,6 +157,22 @@ endif()
 add_executable(collide cli/main.cpp cli/demo.cpp)
 target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
 
+# distributed/: the slab decomposition (plain C++, tested without MPI) and `collide_mpi`, the
+# detection over MPI ranks, built where Open MPI is (Debian's libopenmpi-dev).
+add_library(collide_distributed STATIC distributed/slabs.cpp)
+target_link_libraries(collide_distributed PUBLIC collide_common)
+target_include_directories(collide_distributed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(MPI COMPONENTS CXX QUIET)
+set(COLLIDE_HAVE_MPI ${MPI_CXX_FOUND})
+message(STATUS "collide-lab MPI: ${COLLIDE_HAVE_MPI}")
+if(COLLIDE_HAVE_MPI)
+  add_executable(collide_mpi distributed/mpi_main.cpp)
+  target_link_libraries(collide_mpi PRIVATE collide_distributed collide_pipeline CLI11::CLI11 MPI::MPI_CXX)
+  if(COLLIDE_HAVE_CUDA)
+    target_link_libraries(collide_mpi PRIVATE CUDA::cudart_static)
+  endif()
+endif()
+
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()

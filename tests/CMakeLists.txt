@@ -14,8 +14,9 @@ add_executable(collide_tests
   test_gpu_narrow.cpp
   test_accuracy.cpp
   test_peers.cpp
+  test_distributed.cpp
   test_bench.cpp)
-target_link_libraries(collide_tests PRIVATE collide_bench GTest::gtest_main)
+target_link_libraries(collide_tests PRIVATE collide_bench collide_distributed GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE
   COLLIDE_SHARED_DATA="${COLLIDE_SHARED_DATA}"
   COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -30,6 +31,13 @@ gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_SHARED_DATA=${COLLIDE_SHARED_DATA}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
+
+# The slab decomposition over MPI ranks (mpirun -np 1 to 4) against the single-process run;
+# skipped (exit 77) where Open MPI was not found.
+add_test(NAME mpi_decomposition
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide>
+          COLLIDE_MPI=$<$<BOOL:${COLLIDE_HAVE_MPI}>:$<TARGET_FILE:collide_mpi>> bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh)
+set_tests_properties(mpi_decomposition PROPERTIES SKIP_RETURN_CODE 77)
 
 # The quick benchmark suite once, and its JSON checked against the pipeline's own answer.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

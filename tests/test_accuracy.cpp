@@ -303,8 +303,9 @@ TEST(Accuracy, ObjectFrameKeepsFarGapsThatFloatInWorldCoordinatesLoses) {
   for (const ExtremeScene& s : extreme_scenes()) {
     if (s.family == "rotated") continue;
     const bool truth = collides(s, kReferenceNarrow, Precision::Exact);
-    if (s.family == "far" && !below_float_resolution(s))
+    if (s.family == "far" && !below_float_resolution(s)) {
       EXPECT_EQ(collides_in(s, Precision::Float, Frame::Object), truth) << s.name;
+    }
     EXPECT_EQ(collides_in(s, Precision::Double, Frame::World), truth) << s.name;
   }
 }

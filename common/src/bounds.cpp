@@ -26,15 +26,14 @@ BoxBuilder::BoxBuilder(const SceneGeometry& geometry, BoundsKind kind) : geometr
 
 void BoxBuilder::build(std::span<const Pose> poses, std::vector<Aabb>& boxes) const {
   boxes.resize(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    const uint32_t mesh = geometry_->object_mesh[i];
-    if (kind_ == BoundsKind::Cube) {
-      boxes[i] = cube_box(poses[i].affine, poses[i].stretch, spheres_[mesh]);
-    } else {
-      const Mesh& m = geometry_->meshes[mesh];
-      boxes[i] = tight_box(poses[i].affine, m.data(), m.size());
-    }
-  }
+  for (std::size_t i = 0; i < poses.size(); ++i) boxes[i] = box_of(i, poses[i]);
+}
+
+Aabb BoxBuilder::box_of(std::size_t object, const Pose& pose) const {
+  const uint32_t mesh = geometry_->object_mesh[object];
+  if (kind_ == BoundsKind::Cube) return cube_box(pose.affine, pose.stretch, spheres_[mesh]);
+  const Mesh& m = geometry_->meshes[mesh];
+  return tight_box(pose.affine, m.data(), m.size());
 }
 
 }  // namespace collide

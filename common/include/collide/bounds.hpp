@@ -114,6 +114,8 @@ class BoxBuilder {
  public:
   BoxBuilder(const SceneGeometry& geometry, BoundsKind kind);
   void build(std::span<const Pose> poses, std::vector<Aabb>& boxes) const;
+  /// One object's box (the same as build's).
+  Aabb box_of(std::size_t object, const Pose& pose) const;
   BoundsKind kind() const { return kind_; }
 
  private:
