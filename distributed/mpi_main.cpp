@@ -16,6 +16,10 @@
 #include <string>
 #include <vector>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "bench/bench.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "pipeline/pipeline.hpp"
@@ -224,7 +228,43 @@ struct Options {
   int axis = 0;
   double tolerance = 0.1;
   bool quiet = false;
+  std::string json;  ///< where rank 0 writes the run as a Google Benchmark result file
+  std::string scene = "replay";  ///< the scene's name in that file
 };
+
+/// The run as one Google Benchmark entry (scripts/mpi_scaling merges several into results/), so
+/// that the report reads it like every other result file.
+void write_json(const Options& o, const Replay& replay, int ranks, double wall_seconds, const Totals& totals,
+                std::size_t ghosts, std::size_t migrations, std::size_t owned_min, std::size_t owned_max) {
+  const bench::Context c = bench::machine_context();
+  const double frames = double(std::max<std::size_t>(totals.frames, 1));
+  const std::string name = "mpi/scene:" + o.scene + "/N:" + std::to_string(o.objects) + "/T:" +
+                           std::to_string(replay.geometry.meshes[0].size()) + "/broad:" + o.config.broad +
+                           "/narrow:" + o.config.narrow + "/precision:" + o.precision + "/ranks:" + std::to_string(ranks);
+  const nlohmann::json doc{
+      {"context",
+       {{"suite", "mpi"},
+        {"suite_description", "the detection over MPI ranks (collide_mpi): time a frame against the ranks"},
+        {"cpu_model", c.cpu_model}, {"build_type", c.build_type}, {"commit", c.commit}, {"gpu_name", "none"}}},
+      {"benchmarks",
+       {{{"name", name},
+         {"run_type", "iteration"},
+         {"real_time", 1e3 * wall_seconds / frames},
+         {"time_unit", "ms"},
+         {"frames", totals.frames},
+         {"objects", o.objects},
+         {"ranks", ranks},
+         {"exchange_ms", 1e3 * totals.exchange_seconds / frames},
+         {"detect_ms", 1e3 * totals.detect_seconds / frames},
+         {"ghosts_per_frame", double(ghosts) / frames},
+         {"migrations", migrations},
+         {"rebalances", totals.rebalances},
+         {"owned_min", owned_min},
+         {"owned_max", owned_max}}}}};
+  std::ofstream out(o.json);
+  out << doc.dump(2) << "\n";
+  if (!out) throw InputError(o.json + ": cannot write");
+}
 
 int run(const Options& o, const Ranks& ranks) {
   PipelineConfig config = o.config;
@@ -237,6 +277,8 @@ int run(const Options& o, const Ranks& ranks) {
   RankDetector detector(replay, config, ranks, o.axis, o.tolerance);
   Totals totals;
   std::string out;
+  check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier");
+  const auto start = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
     const std::vector<Pair> mine = detector.frame(f, totals);
     std::vector<uint32_t> flat;
@@ -249,20 +291,23 @@ int run(const Options& o, const Ranks& ranks) {
     for (const Pair& p : pairs) out += std::to_string(f) + ' ' + std::to_string(p.i) + ' ' + std::to_string(p.j) + '\n';
     ++totals.frames;
   }
+  const double wall_seconds = seconds_since(start);
   // Every rank's own figures, summed or bounded on rank 0.
   const std::vector<std::size_t> ghosts = ranks.all_counts(totals.ghosts), lows = ranks.all_counts(totals.owned_min),
                                  highs = ranks.all_counts(totals.owned_max), moves = ranks.all_counts(totals.migrations);
   if (ranks.rank() != 0) return 0;
   std::fputs(out.c_str(), stdout);
+  const std::size_t owned_min = *std::min_element(lows.begin(), lows.end()),
+                    owned_max = *std::max_element(highs.begin(), highs.end());
   std::size_t ghost_total = 0, migrations = 0;
   for (std::size_t g : ghosts) ghost_total += g;
   for (std::size_t m : moves) migrations += m;
+  if (!o.json.empty()) write_json(o, replay, ranks.size(), wall_seconds, totals, ghost_total, migrations, owned_min, owned_max);
   if (!o.quiet)
     std::fprintf(stderr,
                  "collide_mpi: %d ranks, %zu frames, %zu objects: owned per rank %zu to %zu, %zu ghosts a frame, "
                  "%zu rebalances, %zu migrations (the first frame's included; rank 0: %.3f ms a frame exchanging, %.3f ms detecting)\n",
-                 ranks.size(), totals.frames, o.objects, *std::min_element(lows.begin(), lows.end()),
-                 *std::max_element(highs.begin(), highs.end()), ghost_total / std::max<std::size_t>(totals.frames, 1),
+                 ranks.size(), totals.frames, o.objects, owned_min, owned_max, ghost_total / std::max<std::size_t>(totals.frames, 1),
                  totals.rebalances, migrations, 1e3 * totals.exchange_seconds / double(std::max<std::size_t>(totals.frames, 1)),
                  1e3 * totals.detect_seconds / double(std::max<std::size_t>(totals.frames, 1)));
   return 0;
@@ -294,6 +339,8 @@ int main(int argc, char** argv) {
     app.add_option("--rebalance", o.tolerance, "recompute the slabs when a rank holds this much over the mean")
         ->check(CLI::NonNegativeNumber)->capture_default_str();
     app.add_flag("--quiet,-q", o.quiet, "no summary on stderr");
+    app.add_option("--json", o.json, "rank 0 also writes the run's figures here (Google Benchmark's format)");
+    app.add_option("--scene-name", o.scene, "the scene's name in --json")->capture_default_str();
     try {
       app.parse(argc, argv);
       find_broad(o.config.broad);

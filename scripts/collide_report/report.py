@@ -32,6 +32,11 @@ def suite_section(result, report_dir):
         paths = plots.time_against_errors(rows, figures, f"{stem}-time_vs_errors")
         if paths:
             out += ["### Figures", "", _figure_links(paths, report_dir)]
+    elif rows and result.suite == "mpi":
+        out += ["### Strong scaling over MPI ranks", "",
+                f"One scene of {rows[0].objects} objects of {rows[0].triangles} triangles, "
+                f"{rows[0].broad} + {rows[0].narrow} on every rank (`scripts/mpi_scaling`). Ranks beyond the "
+                "machine's cores share them.", "", tables.mpi_scaling_markdown(rows)]
     elif rows and result.suite == "peers":
         out += ["### Our best GPU pipeline against the best peer", "",
                 "Peers: FCL (DynamicAABBTreeCollisionManager, BVHModel OBBRSS or OBB meshes) and Bullet (btDbvtBroadphase, "
@@ -94,7 +99,7 @@ def build_report(results_dir, report_dir):
              "per frame (one broad plus narrow phase), averaged over the timed frames after a warm-up pass.", "",
              RERUN, ""]
     order = {"seed": 0, "peers": 0.5, "narrow": 1, "accuracy": 2, "movement": 3, "scaling": 4, "launches": 5, "blocksize": 6,
-             "quick": 7}
+             "quick": 7, "mpi": 8}
     for result in sorted(results, key=lambda r: (order.get(r.suite, 9), r.path)):
         parts.append(suite_section(result, report_dir))
     text = "\n".join(parts)

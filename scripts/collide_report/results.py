@@ -23,6 +23,7 @@ class Row:
     graphs: bool = True      # GPU strategies: frames replayed as CUDA graphs
     reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
     frame: str = "object"    # float and double: the frame the narrow phase computed in
+    ranks: int = 0           # collide_mpi: the MPI ranks of the run
 
     @property
     def mode(self):
@@ -38,7 +39,7 @@ class Row:
         if self.reference:
             return f"reference: {self.reference}"
         return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
-                + ("" if self.graphs else " (graphs off)"))
+                + ("" if self.graphs else " (graphs off)") + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
     def device(self):
@@ -100,7 +101,7 @@ def load(path):
                         broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
                         us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
                         graphs=f.get("graphs", "on") != "off", reference=f.get("reference", ""),
-                        frame=f.get("frame", "object")))
+                        frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0))))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

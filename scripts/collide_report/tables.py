@@ -228,3 +228,21 @@ def peers_agreement_markdown(rows):
     for label, (scenes, fn, fp, truth) in sorted(totals.items()):
         lines.append(f"| {label} | {scenes} | {truth:.0f} | {fn:.0f} | {fp:.0f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def mpi_scaling_markdown(rows):
+    """collide_mpi's strong scaling: time a frame per rank count, speedup and efficiency against
+    one rank, and where the time went on rank 0."""
+    rows = sorted((r for r in rows if r.ranks), key=lambda r: r.ranks)
+    one = next((r for r in rows if r.ranks == 1), None)
+    lines = ["| ranks | ms/frame | speedup | efficiency | rank 0 exchanging ms | rank 0 detecting ms | ghosts a frame "
+             "| migrations | rebalances | owned per rank |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        c = r.counters
+        speedup = one.us_per_frame / r.us_per_frame if one else None
+        lines.append(f"| {r.ranks} | {r.ms_per_frame:.2f} | {'—' if speedup is None else f'{speedup:.2f}x'} | "
+                     f"{'—' if speedup is None else f'{100 * speedup / r.ranks:.0f}%'} | {c.get('exchange_ms', 0):.2f} | "
+                     f"{c.get('detect_ms', 0):.2f} | {c.get('ghosts_per_frame', 0):.0f} | {c.get('migrations', 0):.0f} | "
+                     f"{c.get('rebalances', 0):.0f} | {c.get('owned_min', 0):.0f} to {c.get('owned_max', 0):.0f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
