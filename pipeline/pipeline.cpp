@@ -50,7 +50,8 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
     narrow_->collide_device(device_candidates, colliding);
   else
     narrow_->collide(poses, candidates_, colliding);
-  std::sort(colliding.begin(), colliding.end());
+  // GPU narrow phases return their pairs sorted already (on the device): checking is O(N).
+  if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   if (stats)
     *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds, seconds_since(start),
               broad_->last_profile(), narrow_->last_profile(), on_device};

@@ -5,6 +5,7 @@
 // every test reports skipped.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "collide/error.hpp"
@@ -52,6 +53,32 @@ std::size_t hits(const RunResult& run) {
   std::size_t n = 0;
   for (const auto& f : run.frames) n += f.size();
   return n;
+}
+
+// GPU narrow phases sort their hits on the device, so that the host's sort is a check.
+TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const Replay replay = record(test::random_scene(test::test_seed(), 200, 1, 3.0));
+  std::vector<Pair> candidates;
+  auto broad = find_broad(kReferenceBroad).make({});
+  broad->prepare(replay.geometry);
+  broad->find_pairs(replay.frame(0), candidates);
+  std::reverse(candidates.begin(), candidates.end());  // no help from the input's order
+  std::vector<Pair> expected;
+  auto reference = find_narrow("all-triangles").make({});
+  reference->prepare(replay.geometry);
+  reference->collide(replay.frame(0), candidates, expected);
+  std::sort(expected.begin(), expected.end());
+  ASSERT_GT(expected.size(), 10u);
+  for (const std::string& name : gpu_narrow()) {
+    auto narrow = find_narrow(name).make({});
+    narrow->prepare(replay.geometry);
+    std::vector<Pair> got;
+    narrow->collide(replay.frame(0), candidates, got);
+    EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name;
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, expected) << name;
+  }
 }
 
 TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {

@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <cub/device/device_radix_sort.cuh>
+#include <cuda/std/tuple>
 #include <stdexcept>
 
 #include "collide/error.hpp"
@@ -52,6 +54,33 @@ void GpuNarrowPhase::read_tally() {
   COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_));
 }
 
+namespace {
+
+// Pairs sort as (i, j): CUB radix-sorts the two members, most significant first.
+struct PairDigits {
+  __host__ __device__ cuda::std::tuple<uint32_t&, uint32_t&> operator()(Pair& p) const { return {p.i, p.j}; }
+};
+
+}  // namespace
+
+// Hits leave the kernels in the order their atomics gave them; sorting them here costs tens of
+// microseconds where the host's sort of a million-object frame's hits costs milliseconds.
+void GpuNarrowPhase::sort_hits(std::size_t count) {
+  sorted_hits_.reserve(count);
+  std::size_t bytes = 0;
+  COLLIDE_CUDA_CHECK(
+      cub::DeviceRadixSort::SortKeys(nullptr, bytes, hits_.data(), sorted_hits_.data(), count, PairDigits{}, stream_));
+  sort_temp_.reserve(std::max<std::size_t>(bytes, 1));
+  const auto queue_sort = [&] {
+    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(sort_temp_.data(), bytes, hits_.data(), sorted_hits_.data(), count,
+                                                      PairDigits{}, stream_));
+  };
+  // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
+  if (!sort_operations_) sort_operations_ = count_operations(stream_, queue_sort);
+  queue_sort();
+  launches_.add(*sort_operations_);
+}
+
 void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
   const std::size_t room = std::max<uint32_t>(frame.count, 1);
   hits_.reserve(room);
@@ -69,11 +98,17 @@ void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
     read_tally();
   }
   const NarrowTally t = host_tally_[0];
+  const Pair* hits_to_copy = hits_.data();
+  if (t.hits > 1) {
+    sort_hits(t.hits);
+    compute_.end(stream_);
+    hits_to_copy = sorted_hits_.data();
+  }
   host_hits_.reserve(std::max<unsigned long long>(t.hits, 1));
   download_.begin(stream_);
   if (t.hits) {
     COLLIDE_CUDA_CHECK(
-        cudaMemcpyAsync(host_hits_.data(), hits_.data(), t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
+        cudaMemcpyAsync(host_hits_.data(), hits_to_copy, t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
     launches_.add();
   }
   download_.end(stream_);

@@ -105,11 +105,15 @@ class GpuNarrowPhase : public NarrowPhase {
  private:
   void run(const NarrowFrame& frame, std::vector<Pair>& out);
   void read_tally();
+  /// Queues the sort of the first `count` hits into sorted_hits_, in (i, j) order.
+  void sort_hits(std::size_t count);
 
   std::optional<DevicePoses> poses_;  // where candidates come from the host
   DeviceBuffer<uint32_t> object_mesh_;
   PinnedBuffer<Pair> staged_pairs_;
-  DeviceBuffer<Pair> uploaded_pairs_, hits_;
+  DeviceBuffer<Pair> uploaded_pairs_, hits_, sorted_hits_;
+  DeviceBuffer<unsigned char> sort_temp_;
+  std::optional<std::size_t> sort_operations_;
   DeviceBuffer<uint32_t> deferred_;
   DeviceBuffer<NarrowTally> tally_;
   PinnedBuffer<NarrowTally> host_tally_;
