@@ -86,6 +86,7 @@ add_library(collide_strategies STATIC
 if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE
     strategies/gpu/device_scene.cu
+    strategies/gpu/device_pose.cpp
     strategies/gpu/frame_extent.cu
     strategies/gpu/key_sort.cu
     strategies/gpu/sorted_sweep.cu
@@ -102,6 +103,11 @@ if(COLLIDE_HAVE_CUDA)
     strategies/narrow_gpu_warp.cu
     strategies/narrow_gpu_all_triangles.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
+  # Staging a large frame's poses for the device on every core (strategies/gpu/device_pose.cpp).
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(collide_strategies PRIVATE OpenMP::OpenMP_CXX)
+  endif()
 endif()
 # The peers, built where their Debian packages are: FCL, and Bullet's double-precision build.
 find_package(fcl 0.7 CONFIG QUIET)

@@ -6,8 +6,10 @@
 
 #include "collide/cuda_check.hpp"
 #include "collide/obb.hpp"
+#include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
+#include "strategies/gpu/device_pose.hpp"
 #include "test_support.hpp"
 
 namespace collide {
@@ -113,6 +115,27 @@ TEST(DeviceGeometry, BoxTestGivesTheHostsAnswers) {
   }
   EXPECT_GT(disjoint, n / 10);
   EXPECT_LT(disjoint, n * 9 / 10);
+}
+
+// The staging of a frame's poses (host only, no GPU needed): every pose as the device reads it,
+// on every core for large frames, the same as one pose at a time.
+TEST(PoseStaging, EveryCoreWritesWhatOneWould) {
+  for (std::size_t n : {std::size_t(1000), std::size_t(200000)}) {
+    std::vector<Pose> poses(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double s = 0.5 + uniform(3, i, 0);
+      poses[i] = make_similarity_pose(Mat3<double>::identity(), s, {double(i), uniform(3, i, 1), 0});
+      if (i % 7 == 0) poses[i].similarity = false;  // its scale must read as 0
+    }
+    std::vector<gpu::DevicePose> staged(n);
+    gpu::stage_poses(poses, staged.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_EQ(staged[i].affine.translation.x, poses[i].affine.translation.x) << i;
+      ASSERT_EQ(staged[i].affine.linear(0, 0), poses[i].affine.linear(0, 0)) << i;
+      ASSERT_EQ(staged[i].stretch, poses[i].stretch) << i;
+      ASSERT_EQ(staged[i].scale, poses[i].similarity ? poses[i].scale : 0.0) << i;
+    }
+  }
 }
 
 }  // namespace

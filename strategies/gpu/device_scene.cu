@@ -43,10 +43,7 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   boxes_.reserve(objects_);
 }
 
-void DevicePoses::stage(std::span<const Pose> poses) {
-  for (uint32_t i = 0; i < objects_; ++i)
-    staged_[i] = {poses[i].affine, poses[i].stretch, poses[i].similarity ? poses[i].scale : 0.0};
-}
+void DevicePoses::stage(std::span<const Pose> poses) { stage_poses(poses.first(objects_), staged_.data()); }
 
 void DevicePoses::upload(cudaStream_t stream, LaunchTally& tally) {
   if (objects_ == 0) return;

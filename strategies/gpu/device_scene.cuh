@@ -6,15 +6,10 @@
 
 #include "collide/bounds.hpp"
 #include "device_memory.cuh"
+#include "device_pose.hpp"
 #include "frame_graph.cuh"
 
 namespace collide::gpu {
-
-struct DevicePose {
-  Affine<double> affine;
-  double stretch;  ///< largest singular value of the linear part (boxes)
-  double scale;    ///< the uniform scale, or 0 where the pose is no similarity (narrow phases)
-};
 
 /// A frame's poses, staged in pinned memory and uploaded: the broad phase's, which a GPU narrow
 /// phase reads too, or a narrow phase's own when its candidates come from the host.
