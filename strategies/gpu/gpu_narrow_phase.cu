@@ -63,8 +63,8 @@ struct PairDigits {
 
 }  // namespace
 
-// Hits leave the kernels in the order their atomics gave them; sorting them here costs tens of
-// microseconds where the host's sort of a million-object frame's hits costs milliseconds.
+// Hits leave the kernels in the order their atomics gave them; sorting many of them here costs
+// tens of microseconds where the host's sort of a million-object frame's hits costs milliseconds.
 void GpuNarrowPhase::sort_hits(std::size_t count) {
   sorted_hits_.reserve(count);
   std::size_t bytes = 0;
@@ -99,7 +99,9 @@ void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
   }
   const NarrowTally t = host_tally_[0];
   const Pair* hits_to_copy = hits_.data();
-  if (t.hits > 1) {
+  // A few thousand hits sort faster on the host than CUB's several launches take.
+  constexpr unsigned long long kSortOnDeviceAbove = 16384;
+  if (t.hits > kSortOnDeviceAbove) {
     sort_hits(t.hits);
     compute_.end(stream_);
     hits_to_copy = sorted_hits_.data();
