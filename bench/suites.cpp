@@ -205,10 +205,9 @@ Suite narrow() {
 
 Suite accuracy() {
   Suite s{"accuracy", "speed against accuracy: every narrow phase in every precision it has (float and double; the "
-                      "conservative, filtered and exact modes of all-triangles, obb-tree and gpu-all-triangles; the peers in "
+                      "conservative, filtered and exact modes of every narrow phase of ours; the peers in "
                       "double), on scenes at the extremes of floating point; false negatives and positives against "
                       "the oracle", 0.02, {}, {}, {}};
-  s.skipped.push_back("accuracy: the GPU tree walks compute in float or double only");
   for (const ExtremeScene& e : extreme_scenes())
     for (const auto& n : narrow_strategies())
       for (Precision p : n.precisions) {

@@ -86,7 +86,7 @@ struct StrategyFlags {
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
                     "conservative: double widened by its error bound, never missing a contact; filtered: the "
                     "exact answers, the conservative test deciding what it can (all three: --narrow "
-                    "all-triangles, obb-tree or gpu-all-triangles); auto: the cheapest whose error bound is within "
+                    "every narrow phase but the peers'); auto: the cheapest whose error bound is within "
                     "--tolerance, said on stderr")
         ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered", "auto"}))
         ->capture_default_str();

@@ -23,7 +23,7 @@ class GpuBfs final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options) {
   gpu::require_device("gpu-bfs");
-  return gpu::make_in_precision<GpuBfs>(options);
+  return gpu::make_in_precision<GpuBfs>(options, "obb-tree");
 }
 
 }  // namespace collide

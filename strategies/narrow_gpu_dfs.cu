@@ -63,7 +63,7 @@ class GpuDfs final : public gpu::GpuTreeNarrow<T> {
 std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options) {
   gpu::require_device("gpu-dfs");
   require_stack_depth(options);
-  return gpu::make_in_precision<GpuDfs>(options);
+  return gpu::make_in_precision<GpuDfs>(options, "obb-tree");
 }
 
 }  // namespace collide

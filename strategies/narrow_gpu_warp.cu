@@ -94,7 +94,7 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options) {
   gpu::require_device("gpu-warp");
   require_stack_depth(options);
-  return gpu::make_in_precision<GpuWarp>(options);
+  return gpu::make_in_precision<GpuWarp>(options, "obb-tree");
 }
 
 }  // namespace collide

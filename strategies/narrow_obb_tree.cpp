@@ -39,28 +39,23 @@ class GrowingStack {
   std::vector<NodePair> entries_;
 };
 
-/// The walk's tests in the bounded modes: a's boxes widened by `box_slack`; leaves by the SAT
-/// with `triangle_slack` (conservative), then exact predicates on the world coordinates of what
-/// it cannot prove apart (filtered), or exact predicates alone (exact).
-struct BoundedTests {
-  Precision mode;
-  double box_slack, triangle_slack;
-  const Affine<double>* a_pose;  // world poses: the oracle's coordinates for the exact predicates
+/// The leaves in the filtered and exact modes: the conservative test (the frame's slack) proves
+/// apart what it can (filtered), and exact predicates on the world coordinates decide the rest
+/// (the oracle's coordinates: the same double poses applied to the same model triangles). The
+/// boxes are RapidTests', widened by the frame's slack.
+struct ExactLeaves : RapidTests<double> {
+  bool filtered;
+  const Affine<double>* a_pose;
   const Affine<double>* b_pose;
   uint64_t* escalated;
 
-  bool disjoint(const Obb<double>& a, const Obb<double>& b, const TreePairFrame<double>& w) const {
-    const Obb<double> widened{a.axes, a.center, a.half + Vec3<double>{box_slack, box_slack, box_slack}};
-    return obb_disjoint(widened, b, w.rotation, w.b_in_a.translation, w.scale);
-  }
   bool leaf_contact(const Triangle<double>* a, uint32_t a_count, const Triangle<double>* b, uint32_t b_count,
                     const TreePairFrame<double>& w, TriTest, uint64_t& triangle_tests) const {
     for (uint32_t j = 0; j < b_count; ++j) {
       const Triangle<double> moved = w.b_in_a.apply(b[j]);
       for (uint32_t i = 0; i < a_count; ++i) {
         ++triangle_tests;
-        if (mode != Precision::Exact && !triangles_intersect_sat(a[i], moved, triangle_slack)) continue;  // apart
-        if (mode == Precision::Conservative) return true;
+        if (filtered && !triangles_intersect_sat(a[i], moved, w.triangle_slack)) continue;  // proven apart
         ++*escalated;
         if (exact_triangles_intersect(a_pose->apply(a[i]), b_pose->apply(b[j]))) return true;
       }
@@ -95,16 +90,21 @@ class ObbTreeNarrow final : public NarrowPhase {
       const Pose& pb = poses[pair.j];
       if (!pa.similarity || !pb.similarity)
         throw UnsupportedError("narrow phase 'obb-tree' needs rigid poses with uniform scale");
-      const TreePairFrame<T> frame = tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
       const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
+      const bool bounded = mode_ != Precision::Double && mode_ != Precision::Float;
+      const TreePairFrame<T> frame =
+          bounded ? bounded_tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale, radius_[ma], radius_[mb])
+                  : tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
       WalkCounts counts;
       WalkResult r;
       if constexpr (std::is_same_v<T, double>) {
-        if (mode_ != Precision::Double) {
-          const PairErrorBound e = pair_error_bound(pa.affine, pa.scale, pb.affine, radius_[ma], radius_[mb]);
-          const BoundedTests bounded{mode_, box_slack(e), conservative_slack(e), &pa.affine, &pb.affine,
-                                     &counters_.escalated_tests};
-          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts, bounded);
+        if (mode_ == Precision::Filtered || mode_ == Precision::Exact) {
+          ExactLeaves leaves;
+          leaves.filtered = mode_ == Precision::Filtered;
+          leaves.a_pose = &pa.affine;
+          leaves.b_pose = &pb.affine;
+          leaves.escalated = &counters_.escalated_tests;
+          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts, leaves);
         } else {
           r = walk_trees(forest, ma, mb, frame, test_, stack_, counts);
         }
@@ -120,7 +120,7 @@ class ObbTreeNarrow final : public NarrowPhase {
 
  private:
   TriTest test_;
-  Precision mode_;  // Double, or a bounded mode (Conservative, Filtered, Exact) in double
+  Precision mode_;  // Float, Double, or a bounded mode (Conservative, Filtered, Exact) in double
   const SceneGeometry* geometry_ = nullptr;
   ObbForest<T> forest_;
   std::vector<double> radius_;  // largest absolute coordinate of each mesh

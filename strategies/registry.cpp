@@ -41,7 +41,6 @@ const std::vector<BroadStrategy>& broad_strategies() {
 }
 
 const std::vector<NarrowStrategy>& narrow_strategies() {
-  const std::vector<Precision> fast = {Precision::Float, Precision::Double};
   const std::vector<Precision> every = {Precision::Float, Precision::Double, Precision::Conservative,
                                         Precision::Filtered, Precision::Exact};
   static const std::vector<NarrowStrategy> table = {
@@ -49,11 +48,11 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
       {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles, false,
        true},
 #if COLLIDE_HAVE_CUDA
-      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, fast,
+      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, every,
        make_gpu_bfs},
-      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false, fast,
+      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false, every,
        make_gpu_dfs},
-      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false, fast,
+      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false, every,
        make_gpu_warp},
       {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true, every,
        make_gpu_all_triangles},

@@ -265,22 +265,24 @@ TEST(GpuNarrow, ExtremeScenesGiveTheCpusAnswersAtEachPrecision) {
     }
 }
 
-// gpu-all-triangles' other modes: conservative gives the CPU's conservative answers (the same
-// bound in the same arithmetic); filtered and exact give the oracle's, whether the candidates stay
-// on the device (gpu-brute) or come from the host (linked-list).
-TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheFilteredAndExactModes) {
+// The bounded modes: conservative gives the answers of the CPU strategy computing the same thing
+// (obb-tree for the tree walks, all-triangles for gpu-all-triangles: the same bounds in the same
+// double arithmetic); filtered and exact give the oracle's, whether the candidates stay on the
+// device (gpu-brute) or come from the host (linked-list).
+TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheBoundedModes) {
   SKIP_WITHOUT_GPU_NARROW();
   for (const ExtremeScene& s : extreme_scenes()) {
     const RunResult oracle = run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Exact));
-    const RunResult conservative =
-        run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Conservative));
-    EXPECT_EQ(run_replay(s.replay, config("gpu-brute", "gpu-all-triangles", Precision::Conservative)).frames,
-              conservative.frames)
-        << s.name;
-    for (Precision p : {Precision::Filtered, Precision::Exact})
-      for (const char* broad : {"gpu-brute", "linked-list"})
-        EXPECT_EQ(run_replay(s.replay, config(broad, "gpu-all-triangles", p)).frames, oracle.frames)
-            << s.name << " " << broad << " " << to_string(p);
+    for (const std::string& narrow : gpu_narrow()) {
+      const std::string cpu = narrow == "gpu-all-triangles" ? "all-triangles" : "obb-tree";
+      EXPECT_EQ(run_replay(s.replay, config("gpu-brute", narrow, Precision::Conservative)).frames,
+                run_replay(s.replay, config(kReferenceBroad, cpu, Precision::Conservative)).frames)
+          << s.name << " " << narrow;
+      for (Precision p : {Precision::Filtered, Precision::Exact})
+        for (const char* broad : {"gpu-brute", "linked-list"})
+          EXPECT_EQ(run_replay(s.replay, config(broad, narrow, p)).frames, oracle.frames)
+              << s.name << " " << narrow << " " << broad << " " << to_string(p);
+    }
   }
 }
 

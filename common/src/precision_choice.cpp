@@ -106,7 +106,7 @@ PrecisionChoice choose_precision(const SceneExtent& extent, double tolerance, bo
   if (has_filtered)
     return {Precision::Filtered, "filtered (exact answers): both bounds exceed the tolerance; " + std::string(numbers)};
   return {Precision::Double, "double, though its bound exceeds the tolerance too (this narrow phase has no filtered "
-                             "mode; all-triangles, obb-tree and gpu-all-triangles have): " + std::string(numbers)};
+                             "mode; every narrow phase of collide-lab's own has): " + std::string(numbers)};
 }
 
 }  // namespace collide

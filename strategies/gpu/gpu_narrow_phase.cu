@@ -1,7 +1,9 @@
 #include <algorithm>
+#include <cmath>
 #include <cub/device/device_radix_sort.cuh>
 #include <cuda/std/tuple>
 #include <stdexcept>
+#include <vector>
 
 #include "collide/error.hpp"
 #include "gpu_narrow_phase.cuh"
@@ -16,6 +18,17 @@ GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(option
 
 void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   object_mesh_.upload(geometry.object_mesh.data(), geometry.object_count(), nullptr);
+  if (bounded()) {
+    std::vector<double> radius;
+    for (const Mesh& mesh : geometry.meshes) {
+      double largest = 0;
+      for (const auto& t : mesh)
+        for (const auto& v : t.v) largest = std::fmax(largest, max_abs(v));
+      radius.push_back(largest);
+    }
+    mesh_radius_.upload(radius.data(), radius.size(), nullptr);
+    COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
+  }
   poses_.emplace(uint32_t(geometry.object_count()));
   prepare_meshes(geometry);
   // Set-up is not part of any frame.
@@ -34,13 +47,17 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
   if (!candidates.empty()) launches_.add();
   upload_.end(stream_);
   uploaded_ = true;
-  run({uploaded_pairs_.data(), uint32_t(candidates.size()), poses_->data(), object_mesh_.data()}, out);
+  run({uploaded_pairs_.data(), uint32_t(candidates.size()), poses_->data(), object_mesh_.data(),
+       bounded() ? mesh_radius_.data() : nullptr},
+      out);
 }
 
 void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
   launches_ = {};
   uploaded_ = false;
-  run({candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data()}, out);
+  run({candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
+       bounded() ? mesh_radius_.data() : nullptr},
+      out);
 }
 
 void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32_t, PairSink, NarrowTally*) {

@@ -21,6 +21,9 @@ struct NarrowFrame {
   uint32_t count;
   const DevicePose* poses;
   const uint32_t* object_mesh;
+  /// Each mesh's largest absolute coordinate, in the bounded modes (the tests widened by the pair's
+  /// error bound); null otherwise.
+  const double* mesh_radius;
 };
 
 /// The frame's counters on the device: reset before its kernels, read back in one copy after them.
@@ -69,7 +72,17 @@ template <class T>
 __device__ __forceinline__ TreePairFrame<T> pair_tree_frame(const NarrowFrame& f, Pair p) {
   const DevicePose& a = f.poses[p.i];
   const DevicePose& b = f.poses[p.j];
+  if (f.mesh_radius)
+    return bounded_tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale, f.mesh_radius[f.object_mesh[p.i]],
+                                      f.mesh_radius[f.object_mesh[p.j]]);
   return tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale);
+}
+/// The conservative triangle test's slack for a pair (bounded modes), or 0.
+__device__ __forceinline__ double pair_triangle_slack(const NarrowFrame& f, Pair p) {
+  if (!f.mesh_radius) return 0.0;
+  const DevicePose& a = f.poses[p.i];
+  return conservative_slack(a.affine, a.scale, f.poses[p.j].affine, f.mesh_radius[f.object_mesh[p.i]],
+                            f.mesh_radius[f.object_mesh[p.j]]);
 }
 
 class GpuNarrowPhase : public NarrowPhase {
@@ -103,6 +116,9 @@ class GpuNarrowPhase : public NarrowPhase {
   LaunchTally launches_;
 
  private:
+  /// The conservative mode, and the device's part of filtered and exact: tests widened by bounds.
+  bool bounded() const { return options_.precision != Precision::Float && options_.precision != Precision::Double; }
+
   void run(const NarrowFrame& frame, std::vector<Pair>& out);
   void read_tally();
   /// Queues the sort of the first `count` hits into sorted_hits_, in (i, j) order.
@@ -110,6 +126,7 @@ class GpuNarrowPhase : public NarrowPhase {
 
   std::optional<DevicePoses> poses_;  // where candidates come from the host
   DeviceBuffer<uint32_t> object_mesh_;
+  DeviceBuffer<double> mesh_radius_;  // bounded modes only
   PinnedBuffer<Pair> staged_pairs_;
   DeviceBuffer<Pair> uploaded_pairs_, hits_, sorted_hits_;
   DeviceBuffer<unsigned char> sort_temp_;
@@ -192,14 +209,57 @@ class GpuTreeNarrow : public GpuNarrowPhase {
   BreadthFirstWalk<T> bfs_;
 };
 
-/// A narrow strategy in the options' precision.
+/// The filtered and exact modes of a GPU strategy: its conservative walk on the device decides
+/// every pair it proves apart; a CPU strategy's filtered mode (exact predicates on what its own
+/// bound cannot prove apart) decides the pairs the device reports. The answers are the oracle's.
+class DeviceThenHost final : public NarrowPhase {
+ public:
+  DeviceThenHost(std::unique_ptr<NarrowPhase> device, std::unique_ptr<NarrowPhase> host)
+      : device_(std::move(device)), host_(std::move(host)) {}
+  void prepare(const SceneGeometry& geometry) override {
+    device_->prepare(geometry);
+    host_->prepare(geometry);
+  }
+  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+    device_->collide(poses, candidates, undecided_);
+    host_->collide(poses, undecided_, out);
+  }
+  bool takes_device_pairs() const override { return true; }
+  void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) override {
+    device_->collide_device(candidates, undecided_);
+    host_->collide(candidates.host_poses, undecided_, out);
+  }
+  /// The device's work; escalated_tests are the host's exact predicate calls.
+  NarrowCounters counters() const override {
+    NarrowCounters c = device_->counters();
+    c.escalated_tests = host_->counters().escalated_tests;
+    return c;
+  }
+  std::optional<DeviceProfile> last_profile() const override { return device_->last_profile(); }
+
+ private:
+  std::unique_ptr<NarrowPhase> device_, host_;
+  std::vector<Pair> undecided_;
+};
+
+/// A narrow strategy in the options' precision: float or double; conservative in double with
+/// widened tests; filtered and exact as the conservative walk then `host_narrow`'s filtered mode
+/// on the host (the CPU strategy computing what this one does: obb-tree or all-triangles).
 template <template <class> class Strategy>
-std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options) {
-  if (options.precision != Precision::Float && options.precision != Precision::Double)
-    throw UnsupportedError("GPU narrow phases compute in float or double; precision '" +
-                           std::string(to_string(options.precision)) + "' is all-triangles', obb-tree's and gpu-all-triangles'");
-  if (options.precision == Precision::Float) return std::make_unique<Strategy<float>>(options);
-  return std::make_unique<Strategy<double>>(options);
+std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, const std::string& host_narrow) {
+  switch (options.precision) {
+    case Precision::Float: return std::make_unique<Strategy<float>>(options);
+    case Precision::Double:
+    case Precision::Conservative: return std::make_unique<Strategy<double>>(options);
+    case Precision::Filtered:
+    case Precision::Exact: {
+      StrategyOptions host = options;
+      host.precision = Precision::Filtered;
+      return std::make_unique<DeviceThenHost>(std::make_unique<Strategy<double>>(options),
+                                              find_narrow(host_narrow).make(host));
+    }
+  }
+  throw UnsupportedError("unknown precision");
 }
 
 }  // namespace collide::gpu

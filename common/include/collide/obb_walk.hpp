@@ -5,6 +5,7 @@
 // same boxes and triangles with the same arithmetic, and differ only in the order of the pairs.
 #include <cstdint>
 
+#include "collide/error_bound.hpp"
 #include "collide/leaf_test.hpp"
 #include "collide/obb.hpp"
 #include "collide/pose.hpp"
@@ -32,11 +33,17 @@ struct ObbForestView {
 /// How a candidate pair's trees meet: b's model frame in a's, and its rotation and scale apart
 /// for the box test (the triangles move with the full affine map, as in all-triangles, so the
 /// two strategies agree bit for bit on every triangle pair both test).
+///
+/// In the bounded modes (conservative, and the device's part of filtered and exact) a's boxes are
+/// widened by `box_slack` and the triangle test by `triangle_slack` (collide/error_bound.hpp), so
+/// that the walk never prunes nor misses a contact the exact oracle sees; both are 0 otherwise.
 template <class T>
 struct TreePairFrame {
   Affine<T> b_in_a;
   Mat3<T> rotation;
   T scale;
+  T box_slack = T(0);
+  T triangle_slack = T(0);
 };
 
 /// For poses that are similarities (`scale` their uniform scales).
@@ -46,6 +53,19 @@ COLLIDE_HD_INLINE TreePairFrame<T> tree_pair_frame(const Affine<double>& a, doub
   const Affine<double> rel = relative_affine(a, a_scale, b);
   const double scale = b_scale / a_scale;
   return {cast<T>(rel), cast<T>((1.0 / scale) * rel.linear), T(scale)};
+}
+
+/// The same, widened by the pair's error bound (meshes whose coordinates are at most `radius_a`
+/// and `radius_b` in absolute value); meant for double.
+template <class T>
+COLLIDE_HD_INLINE TreePairFrame<T> bounded_tree_pair_frame(const Affine<double>& a, double a_scale,
+                                                           const Affine<double>& b, double b_scale, double radius_a,
+                                                           double radius_b) {
+  TreePairFrame<T> w = tree_pair_frame<T>(a, a_scale, b, b_scale);
+  const PairErrorBound e = pair_error_bound(a, a_scale, b, radius_a, radius_b);
+  w.box_slack = T(box_slack(e));
+  w.triangle_slack = T(conservative_slack(e));
+  return w;
 }
 
 struct NodePair {
@@ -60,16 +80,20 @@ struct WalkCounts {
 enum class StepResult { Disjoint, LeafMiss, Contact, Split };
 
 /// What a walk does with a box pair and with a leaf pair: RAPID's 15-axis test, then the
-/// triangle test up to the first contact. The CPU's conservative and exact modes widen the box
-/// test and decide the leaves their own way (strategies/narrow_obb_tree.cpp).
+/// triangle test up to the first contact, both widened by the frame's slacks where it has them.
+/// The CPU's filtered and exact modes decide the leaves their own way (strategies/narrow_obb_tree.cpp).
 template <class T>
 struct RapidTests {
   COLLIDE_HD_INLINE bool disjoint(const Obb<T>& a, const Obb<T>& b, const TreePairFrame<T>& w) const {
+    if (w.box_slack > T(0)) {
+      const Obb<T> widened{a.axes, a.center, a.half + Vec3<T>{w.box_slack, w.box_slack, w.box_slack}};
+      return obb_disjoint(widened, b, w.rotation, w.b_in_a.translation, w.scale);
+    }
     return obb_disjoint(a, b, w.rotation, w.b_in_a.translation, w.scale);
   }
   COLLIDE_HD_INLINE bool leaf_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
                                       const TreePairFrame<T>& w, TriTest test, uint64_t& triangle_tests) const {
-    return first_contact(a, a_count, b, b_count, w.b_in_a, test, triangle_tests);
+    return first_contact(a, a_count, b, b_count, w.b_in_a, test, triangle_tests, w.triangle_slack);
   }
 };
 
