@@ -85,8 +85,8 @@ struct StrategyFlags {
     app->add_option("--precision", precision,
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
                     "conservative: double widened by its error bound, never missing a contact; filtered: the "
-                    "exact answers, the conservative test deciding what it can (all three: --narrow "
-                    "every narrow phase but the peers'); auto: the cheapest whose error bound is within "
+                    "exact answers, the conservative test deciding what it can (all three: every narrow phase "
+                    "but the peers); auto: the cheapest whose error bound is within "
                     "--tolerance, said on stderr")
         ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered", "auto"}))
         ->capture_default_str();

@@ -251,6 +251,8 @@ TEST(PrecisionAuto, FloatForOrdinaryScenesMoreWhereTheToleranceIsTight) {
   const PrecisionChoice capped = choose_precision(e, 1e-16, false);
   EXPECT_EQ(capped.precision, Precision::Double);
   EXPECT_NE(capped.why.find("no filtered mode"), std::string::npos) << capped.why;
+  // A scene of points alone has no size to scale a tolerance by.
+  EXPECT_EQ(choose_precision(SceneExtent{1, 1}, 0.5, true).precision, Precision::Filtered);
   // Far from the origin double's share of the bound (the poses) grows, float's own does not.
   const SceneExtent far{1e12, 1, 0.1};
   EXPECT_GT(decision_error_bound(Precision::Double, far), 1e3 * decision_error_bound(Precision::Double, e));

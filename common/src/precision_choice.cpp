@@ -101,6 +101,11 @@ PrecisionChoice choose_precision(const SceneExtent& extent, double tolerance, bo
                 "%.3g; objects up to %.3g, origins up to %.3g from the world origin)",
                 float_bound, double_bound, allowed, tolerance, extent.smallest_feature, extent.object_radius,
                 extent.offset);
+  // Only zero-length edges: no feature to scale the tolerance by, so nothing but exact answers is safe.
+  if (!std::isfinite(extent.smallest_feature))
+    return {has_filtered ? Precision::Filtered : Precision::Double,
+            std::string(has_filtered ? "filtered (exact answers)" : "double (this narrow phase has no filtered mode)") +
+                ": every triangle edge has zero length, so no tolerance can be scaled to the scene"};
   if (float_bound <= allowed) return {Precision::Float, "float: " + std::string(numbers)};
   if (double_bound <= allowed) return {Precision::Double, "double: float's bound exceeds the tolerance; " + std::string(numbers)};
   if (has_filtered)
