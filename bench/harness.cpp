@@ -145,12 +145,14 @@ const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const 
   const std::string scene = c.extreme.empty() ? BenchCase{c.scene, {}}.name("") : c.extreme;
   if (scene != key) {
     PipelineConfig oracle;
-    // cell-sweep gives brute force's candidates (tests/test_strategies.cpp) without its N^2, and
-    // filtered all-triangles the exact predicates' answers (tests/test_accuracy.cpp) at a
-    // fraction of their cost.
-    oracle.broad = replay.geometry.object_count() > 64 ? "cell-sweep" : kReferenceBroad;
-    oracle.narrow = kReferenceNarrow;
-    oracle.options.precision = replay.geometry.object_count() > 64 ? Precision::Filtered : Precision::Exact;
+    // The extreme scenes (two objects, any pose) get the oracle itself. Larger scenes get the
+    // same answers cheaper: cell-sweep gives brute force's candidates (tests/test_strategies.cpp)
+    // without its N^2, and obb-tree's filtered mode the exact predicates' answers
+    // (tests/test_accuracy.cpp) at a tree walk's cost, for the similarity poses they have.
+    const bool large = replay.geometry.object_count() > 64;
+    oracle.broad = large ? "cell-sweep" : kReferenceBroad;
+    oracle.narrow = large ? "obb-tree" : kReferenceNarrow;
+    oracle.options.precision = large ? Precision::Filtered : Precision::Exact;
     frames = run_replay(replay, oracle).frames;
     key = scene;
   }

@@ -226,7 +226,7 @@ Suite accuracy() {
 
 // The libraries users would pick instead, beside our CPU baseline and our best CPU and GPU
 // pipelines, on the seed's scenes, larger N and larger meshes; every case counts its errors
-// against the oracle where the oracle finishes (all-triangles' exact predicates: T <= 384).
+// against the oracle's answers.
 Suite peers() {
   Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the seed's scenes, N to "
                    "256K, T to 6144; false negatives and positives against the exact oracle",
@@ -238,7 +238,6 @@ Suite peers() {
   for (const auto& n : narrow_strategies())
     if (n.peer) theirs.push_back(pair_of(n.name == "fcl-obb" ? "fcl" : n.name, n.name));
   if (theirs.empty()) s.skipped.push_back("peers: neither FCL nor Bullet was found when this build was configured");
-  bool oracle_skip_said = false;
   auto add_scene = [&](const BrownianOptions& scene) {
     for (const auto* list : {&ours, &theirs})
       for (const PipelineConfig& config : *list) {
@@ -247,18 +246,13 @@ Suite peers() {
           continue;
         }
         BenchCase c{scene, config};
-        c.count_errors = scene.triangles <= 384 && scene.objects <= 65536;
+        c.count_errors = true;
         add(s, c);
       }
-    if (scene.triangles > 384 && !oracle_skip_said) {
-      s.skipped.push_back("peers: no error counts above 384 triangles (the oracle's all-triangles is O(T^2) a pair)");
-      oracle_skip_said = true;
-    }
   };
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u}) add_scene(brownian(n, t, Speed::Slow, 24));
   for (std::size_t n : {16384u, 65536u, 262144u}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
-  s.skipped.push_back("peers: no error counts at 256K objects (the oracle would take minutes a case)");
   for (std::size_t t : {96u, 384u, 1536u, 6144u}) add_scene(brownian(1024, t, Speed::Slow, 12));
   return s;
 }

@@ -44,8 +44,9 @@ def suite_section(result, report_dir):
                 tables.peers_headline_markdown(rows),
                 "### Agreement with the exact oracle", "",
                 "Missed: contacts the oracle sees that the pipeline did not report; reported apart: pairs it reported "
-                "that the oracle sees apart. Where a pipeline and the oracle disagree, the oracle is right: it decides "
-                "every triangle pair with exact predicates on the same double world coordinates.", "",
+                "that the oracle sees apart. Where a pipeline and the oracle disagree, the oracle is right: its answers "
+                "are exact predicates' on the same double world coordinates (computed here as obb-tree's filtered "
+                "mode, which the tests hold equal to all-triangles' exact mode).", "",
                 tables.peers_agreement_markdown(rows),
                 "### Every pipeline", "", tables.full_table_markdown(rows)]
     elif rows:
