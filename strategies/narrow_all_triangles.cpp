@@ -3,6 +3,7 @@
 // invariant under invertible affine maps, so it is exact for any pose, sheared ones included.
 #include <cmath>
 
+#include "collide/bounds.hpp"
 #include "collide/error.hpp"
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
@@ -25,17 +26,12 @@ class AllTriangles final : public NarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     meshes_.clear();
-    radius_.clear();
     for (const Mesh& mesh : geometry.meshes) {
       std::vector<Triangle<T>>& converted = meshes_.emplace_back();
       converted.reserve(mesh.size());
-      double radius = 0;
-      for (const auto& t : mesh) {
-        converted.push_back(cast<T>(t));
-        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
-      }
-      radius_.push_back(radius);
+      for (const auto& t : mesh) converted.push_back(cast<T>(t));
     }
+    radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
   }
 
@@ -103,13 +99,7 @@ class ExactAllTriangles final : public NarrowPhase {
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
-    radius_.clear();
-    for (const Mesh& mesh : geometry.meshes) {
-      double radius = 0;
-      for (const auto& t : mesh)
-        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
-      radius_.push_back(radius);
-    }
+    radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
   }
 

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <type_traits>
 
+#include "collide/bounds.hpp"
 #include "collide/error.hpp"
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
@@ -72,13 +73,7 @@ class ObbTreeNarrow final : public NarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     forest_ = build_forest<T>(geometry.meshes);
-    radius_.clear();
-    for (const Mesh& mesh : geometry.meshes) {
-      double radius = 0;
-      for (const auto& t : mesh)
-        for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
-      radius_.push_back(radius);
-    }
+    radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
   }
 

@@ -36,4 +36,15 @@ Aabb BoxBuilder::box_of(std::size_t object, const Pose& pose) const {
   return tight_box(pose.affine, m.data(), m.size());
 }
 
+std::vector<double> mesh_radii(const std::vector<Mesh>& meshes) {
+  std::vector<double> radii;
+  for (const Mesh& mesh : meshes) {
+    double radius = 0;
+    for (const auto& t : mesh)
+      for (const auto& v : t.v) radius = std::fmax(radius, max_abs(v));
+    radii.push_back(radius);
+  }
+  return radii;
+}
+
 }  // namespace collide

@@ -19,13 +19,7 @@ GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(option
 void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   object_mesh_.upload(geometry.object_mesh.data(), geometry.object_count(), nullptr);
   if (bounded()) {
-    std::vector<double> radius;
-    for (const Mesh& mesh : geometry.meshes) {
-      double largest = 0;
-      for (const auto& t : mesh)
-        for (const auto& v : t.v) largest = std::fmax(largest, max_abs(v));
-      radius.push_back(largest);
-    }
+    const std::vector<double> radius = mesh_radii(geometry.meshes);
     mesh_radius_.upload(radius.data(), radius.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
   }

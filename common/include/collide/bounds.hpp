@@ -79,6 +79,10 @@ struct MeshSphere {
 
 MeshSphere bounding_sphere(const Mesh& mesh);
 
+/// Each mesh's largest absolute vertex coordinate: the radius the error bounds take
+/// (collide/error_bound.hpp).
+std::vector<double> mesh_radii(const std::vector<Mesh>& meshes);
+
 /// Pads a box by a few ulps of its coordinates, so that rounding in the transform never shrinks it
 /// below the vertices it must contain.
 COLLIDE_HD_INLINE Aabb padded(Aabb box) {
