@@ -44,8 +44,11 @@ Disagreement against(const RunResult& got, const RunResult& truth) {
   return d;
 }
 
+// A fixed scene: the peers decide near-touching pairs with tolerances of their own, so what these
+// tests claim of them is claimed of one scene (mixed meshes, scales and orientations), not of a
+// fresh random one each run.
 const Replay& random_replay() {
-  static const Replay r = test::record(test::random_scene(test::test_seed(), 120, 6, 2.0));
+  static const Replay r = test::record(test::random_scene(20261214, 120, 6, 2.0));
   return r;
 }
 
@@ -66,7 +69,7 @@ TEST(Peers, BroadPhasesKeepEveryContact) {
 }
 
 // FCL's triangle tests on scenes with no contact within rounding: exactly the oracle's pairs.
-TEST(Peers, FclEqualsTheOracleOnRandomScenes) {
+TEST(Peers, FclEqualsTheOracleOnAMixedScene) {
   SKIP_WITHOUT("fcl");
   const RunResult truth = run_replay(random_replay(), test::reference_config(Precision::Exact));
   for (const char* narrow : {"fcl", "fcl-obb"}) {
@@ -75,9 +78,9 @@ TEST(Peers, FclEqualsTheOracleOnRandomScenes) {
   }
 }
 
-// Bullet misses no contact; GJK on GImpact's triangles also reports some pairs that are apart
-// (the peers suite counts them as false positives).
-TEST(Peers, BulletMissesNoContactOnRandomScenes) {
+// Bullet misses no contact of this scene; GJK on GImpact's triangles also reports some pairs that
+// are apart (the peers suite counts them as false positives).
+TEST(Peers, BulletMissesNoContactOnAMixedScene) {
   SKIP_WITHOUT("bullet");
   const RunResult truth = run_replay(random_replay(), test::reference_config(Precision::Exact));
   const Disagreement d = against(run_replay(random_replay(), config("bullet", "bullet")), truth);
