@@ -71,11 +71,13 @@ COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_sc
 
 /// How much to widen a's boxes (on each half extent) so that the OBB test never prunes a box pair
 /// holding triangles the oracle sees touching. b's geometry is within sqrt(3) displacements of
-/// the oracle's along any of a box's axes. The test's own rounding: its rotation entries (products
-/// of unit rotations, at most 1) carry at most gamma(8) times 8, which RAPID's pad of 1e-6 on
-/// their magnitudes covers up to a factor 1e6 of the coordinates; its centres, distances and
-/// radii (coordinates up to 2 magnitudes, sums of a few products) at most gamma(16) of 16
-/// magnitudes. Doubled: the bound needs to hold, not to be tight.
+/// the oracle's along any of a box's axes. The test's own rounding: its rotation entries (sums of
+/// products of unit rotations, at most 1) are off by at most gamma(8) times 8, which RAPID's pad
+/// of 1e-6 on their magnitudes absorbs on the radius side; on the distance side those errors
+/// times the centres (up to 2 magnitudes), and the centres', distances' and radii's own rounding
+/// (sums of a few products), stay below gamma(16) of 16 magnitudes. On top, 1e6 times gamma(8)
+/// of 8 magnitudes (about 7e-9 of the coordinates) as a margin for what this accounting may have
+/// missed: it costs no measurable pruning. Doubled: the bound needs to hold, not to be tight.
 COLLIDE_HD_INLINE double box_slack(const PairErrorBound& e) {
   return 2 * (1.7320508075688772 * e.displacement + gamma_of(16) * 16 * e.magnitude +
               1e6 * gamma_of(8) * 8 * e.magnitude);
