@@ -39,6 +39,15 @@ for speed in slow fast; do
     fi
   done
 done
+# A tight rebalancing tolerance recomputes the slabs nearly every frame; the pairs stay the same.
+"$collide" run --mesh "$work/fast/mesh.inp" --trans "$work/fast/trans" --objects 500 -q >"$work/single"
+launch 4 "$mpi" --mesh "$work/fast/mesh.inp" --trans "$work/fast/trans" --objects 500 --rebalance 0.01 \
+  >"$work/ranks" 2>"$work/summary"
+if cmp -s "$work/single" "$work/ranks" && grep -qE " ([2-9]|[1-9][0-9]+) rebalances" "$work/summary"; then
+  pass
+else
+  fail "rebalancing every frame: $(tail -1 "$work/summary")"
+fi
 # Other broad phases and box kinds on the ranks.
 for broad in sort-sweep brute-force; do
   "$collide" run --mesh "$work/fast/mesh.inp" --trans "$work/fast/trans" --objects 500 --bounds tight -q >"$work/single"
