@@ -17,7 +17,7 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
     : config_(config), narrow_info_(&find_narrow(config.narrow)) {
   if (config.options.frame == Frame::World && !narrow_info_->world_frame)
     throw UnsupportedError("narrow phase '" + config.narrow +
-                           "' computes in the first object's frame only; --frame world is all-triangles'");
+                           "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
   broad_ = find_broad(config.broad).make(config.options);
   narrow_ = narrow_info_->make(config.options);
   broad_->prepare(geometry);

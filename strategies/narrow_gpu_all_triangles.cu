@@ -5,7 +5,9 @@
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
 // conservative test here and hand only the pairs it could not prove apart to the CPU's filtered
-// all-triangles (exact predicates on the host), so their answers are the oracle's.
+// all-triangles (exact predicates on the host), so their answers are the oracle's. `--frame world`
+// (float and double) moves both triangles into world coordinates in double, then rounds them, as
+// the CPU's all-triangles does in that frame.
 #include <vector>
 
 #include "gpu/gpu_narrow_phase.cuh"
@@ -31,6 +33,33 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
   gpu::tally_work(tally, 0, tests, tests, k < f.count);
 }
 
+/// The world frame: every triangle moved by its object's pose in double, then rounded to T.
+template <class T>
+__global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* triangles, const uint32_t* mesh_first,
+                                        const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                                        gpu::NarrowTally* tally) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  uint64_t tests = 0;
+  if (k < f.count) {
+    const Pair p = f.pairs[k];
+    const Triangle<double>* a = triangles + mesh_first[f.object_mesh[p.i]];
+    const Triangle<double>* b = triangles + mesh_first[f.object_mesh[p.j]];
+    const uint32_t na = mesh_count[f.object_mesh[p.i]], nb = mesh_count[f.object_mesh[p.j]];
+    const Affine<double>& pa = f.poses[p.i].affine;
+    const Affine<double>& pb = f.poses[p.j].affine;
+    bool contact = false;
+    for (uint32_t j = 0; j < nb && !contact; ++j) {
+      const Triangle<T> bw = cast<T>(pb.apply(b[j]));
+      for (uint32_t i = 0; i < na && !contact; ++i) {
+        ++tests;
+        contact = triangles_intersect(test, cast<T>(pa.apply(a[i])), bw);
+      }
+    }
+    if (contact) hits.push(p);
+  }
+  gpu::tally_work(tally, 0, tests, tests, k < f.count);
+}
+
 template <class T>
 class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  public:
@@ -39,23 +68,32 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
     std::vector<Triangle<T>> triangles;
+    std::vector<Triangle<double>> model;  // the world frame moves the model triangles in double
     std::vector<uint32_t> first, count;
     for (const Mesh& mesh : geometry.meshes) {
       first.push_back(uint32_t(triangles.size()));
       count.push_back(uint32_t(mesh.size()));
       for (const auto& t : mesh) triangles.push_back(cast<T>(t));
+      if (world()) model.insert(model.end(), mesh.begin(), mesh.end());
     }
     triangles_.upload(triangles.data(), triangles.size(), nullptr);
+    if (world()) model_.upload(model.data(), model.size(), nullptr);
     mesh_first_.upload(first.data(), first.size(), nullptr);
     mesh_count_.upload(count.data(), count.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // the host vectors go out of scope
   }
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink) override {
-    launch(frame.count, 0, every_triangle<T>, frame, triangles_.data(), mesh_first_.data(), mesh_count_.data(),
-           options_.triangle_test, hits, tally);
+    if (world())
+      launch(frame.count, 0, every_triangle_in_world<T>, frame, model_.data(), mesh_first_.data(), mesh_count_.data(),
+             options_.triangle_test, hits, tally);
+    else
+      launch(frame.count, 0, every_triangle<T>, frame, triangles_.data(), mesh_first_.data(), mesh_count_.data(),
+             options_.triangle_test, hits, tally);
   }
 
  private:
+  bool world() const { return options_.frame == Frame::World; }
+  gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
   gpu::DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
 };
@@ -64,6 +102,8 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options) {
   gpu::require_device("gpu-all-triangles");
+  if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
+    throw UnsupportedError("the world frame is for float and double, not " + std::string(to_string(options.precision)));
   return gpu::make_in_precision<GpuAllTriangles>(options, "all-triangles");
 }
 

@@ -55,7 +55,7 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
       {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false, every,
        make_gpu_warp},
       {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true, every,
-       make_gpu_all_triangles},
+       make_gpu_all_triangles, false, true},
 #endif
 #if COLLIDE_HAVE_FCL
       {"fcl", Device::Cpu, "peer: FCL's BVHModel<OBBRSS> meshes, fcl::collide for one contact", false, {Precision::Double},

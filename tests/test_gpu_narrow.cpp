@@ -265,6 +265,17 @@ TEST(GpuNarrow, ExtremeScenesGiveTheCpusAnswersAtEachPrecision) {
     }
 }
 
+// gpu-all-triangles in world coordinates: the CPU's all-triangles in that frame, bit for bit.
+TEST(GpuNarrow, WorldFrameGivesTheCpusAnswers) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const ExtremeScene& s : extreme_scenes())
+    for (Precision p : {Precision::Double, Precision::Float}) {
+      PipelineConfig cpu = config(kReferenceBroad, "all-triangles", p), gpu = config("gpu-brute", "gpu-all-triangles", p);
+      cpu.options.frame = gpu.options.frame = Frame::World;
+      EXPECT_EQ(run_replay(s.replay, gpu).frames, run_replay(s.replay, cpu).frames) << s.name << " " << to_string(p);
+    }
+}
+
 // The bounded modes: conservative gives the answers of the CPU strategy computing the same thing
 // (obb-tree for the tree walks, all-triangles for gpu-all-triangles: the same bounds in the same
 // double arithmetic); filtered and exact give the oracle's, whether the candidates stay on the
