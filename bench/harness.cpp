@@ -240,8 +240,10 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   if (pairs_tested > 0 && box_tests + triangle_tests > 0)
     state.counters["load_imbalance"] = double(after.max_pair_tests) * pairs_tested / (box_tests + triangle_tests);
   state.counters["pairs_on_device"] = on_device ? 1 : 0;
-  if (triangle_tests > 0)
+  if (triangle_tests > 0) {
     state.counters["escalated_share"] = double(after.escalated_tests - before.escalated_tests) / triangle_tests;
+    state.counters["refined_share"] = double(after.refined_tests - before.refined_tests) / triangle_tests;
+  }
   state.counters["candidate_pairs_all_frames"] = candidates_total;
   state.counters["colliding_pairs_all_frames"] = colliding_total;
   state.counters["warmup_s"] = warmup_seconds;

@@ -90,9 +90,9 @@ class AllTriangles final : public NarrowPhase {
 
 // The oracle: both meshes moved into world coordinates in double (pose by pose, as the scene
 // defines them), then every triangle pair decided with exact predicates. `filtered` first asks
-// the conservative test (double, in a's frame, widened by its error bound): where it proves the
-// triangles apart, they are; only the pairs it cannot decide go to the exact predicates, so the
-// answers are the oracle's.
+// the conservative test in float, then in double (in a's frame, each widened by its own error
+// bound): where one proves the triangles apart, they are; only the pairs neither can decide go to
+// the exact predicates, so the answers are the oracle's.
 class ExactAllTriangles final : public NarrowPhase {
  public:
   explicit ExactAllTriangles(bool filtered) : filtered_(filtered) {}
@@ -100,6 +100,11 @@ class ExactAllTriangles final : public NarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     radius_ = mesh_radii(geometry.meshes);
+    meshes_f_.clear();
+    for (const Mesh& mesh : geometry.meshes) {
+      std::vector<Triangle<float>>& converted = meshes_f_.emplace_back();
+      for (const auto& t : mesh) converted.push_back(cast<float>(t));
+    }
     counters_ = {};
   }
 
@@ -108,23 +113,39 @@ class ExactAllTriangles final : public NarrowPhase {
     for (const Pair& pair : candidates) {
       const Pose& pa = poses[pair.i];
       const Pose& pb = poses[pair.j];
-      const Mesh& a = geometry_->mesh_of(pair.i);
-      const Mesh& b = geometry_->mesh_of(pair.j);
-      moved(pa.affine, a, a_world_);
-      moved(pb.affine, b, b_world_);
-      double slack = 0;
+      const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
+      const Mesh& a = geometry_->meshes[ma];
+      const Mesh& b = geometry_->meshes[mb];
+      bool in_world = false;  // the world coordinates are made on the first escalation only
+      double slack = 0, slack_f = 0;
       if (filtered_) {
-        moved(relative_affine(pa, pb), b, b_in_a_);
-        slack = conservative_slack(pa.affine, pa.similarity ? pa.scale : 0.0, pb.affine,
-                                   radius_[geometry_->object_mesh[pair.i]], radius_[geometry_->object_mesh[pair.j]]);
+        const Affine<double> rel = relative_affine(pa, pb);
+        moved(rel, b, b_in_a_);
+        const Affine<float> rel_f = cast<float>(rel);
+        b_in_a_f_.clear();
+        for (const auto& t : meshes_f_[mb]) b_in_a_f_.push_back(rel_f.apply(t));
+        const PairErrorBound e = pair_error_bound(pa.affine, pa.similarity ? pa.scale : 0.0, pb.affine, radius_[ma],
+                                                  radius_[mb]);
+        slack = conservative_slack(e);
+        slack_f = conservative_slack_float(e);
       }
+      const std::vector<Triangle<float>>& a_f = meshes_f_[ma];
       uint64_t tests = 0;
       bool contact = false;
       for (std::size_t j = 0; j < b.size() && !contact; ++j)
         for (std::size_t i = 0; i < a.size() && !contact; ++i) {
           ++tests;
-          if (filtered_ && !triangles_intersect_sat(a[i], b_in_a_[j], slack)) continue;  // proven apart
+          if (filtered_) {
+            if (!triangles_intersect_sat(a_f[i], b_in_a_f_[j], float(slack_f))) continue;  // proven apart in float
+            ++counters_.refined_tests;
+            if (!triangles_intersect_sat(a[i], b_in_a_[j], slack)) continue;  // proven apart in double
+          }
           ++counters_.escalated_tests;
+          if (!in_world) {
+            moved(pa.affine, a, a_world_);
+            moved(pb.affine, b, b_world_);
+            in_world = true;
+          }
           contact = exact_triangles_intersect(a_world_[i], b_world_[j]);
         }
       counters_.add_pair(0, tests);
@@ -144,6 +165,8 @@ class ExactAllTriangles final : public NarrowPhase {
   const SceneGeometry* geometry_ = nullptr;
   std::vector<double> radius_;
   std::vector<Triangle<double>> a_world_, b_world_, b_in_a_;
+  std::vector<std::vector<Triangle<float>>> meshes_f_;  // the float stage's copies of the meshes
+  std::vector<Triangle<float>> b_in_a_f_;
   NarrowCounters counters_;
 };
 

@@ -4,8 +4,9 @@
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
-// conservative test here and hand only the pairs it could not prove apart to the CPU's filtered
-// all-triangles (exact predicates on the host), so their answers are the oracle's. `--frame world`
+// conservative test here in float (with float's bound) and hand only the pairs it could not prove
+// apart to the CPU's filtered all-triangles (float, double, then exact predicates on the host), so
+// their answers are the oracle's. `--frame world`
 // (float and double) moves both triangles into world coordinates in double, then rounds them, as
 // the CPU's all-triangles does in that frame.
 #include <vector>
@@ -27,7 +28,7 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
     const Pair p = f.pairs[k];
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
     if (first_contact(triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
-                      cast<T>(gpu::pair_relative_affine(f, p)), test, tests, T(gpu::pair_triangle_slack(f, p))))
+                      cast<T>(gpu::pair_relative_affine(f, p)), test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
       hits.push(p);
   }
   gpu::tally_work(tally, 0, tests, tests, k < f.count);
@@ -104,7 +105,7 @@ std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& optio
   gpu::require_device("gpu-all-triangles");
   if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("the world frame is for float and double, not " + std::string(to_string(options.precision)));
-  return gpu::make_in_precision<GpuAllTriangles>(options, "all-triangles");
+  return gpu::make_in_precision<GpuAllTriangles>(options, "all-triangles", /*float_stage=*/true);
 }
 
 }  // namespace collide

@@ -154,6 +154,12 @@ TEST(Accuracy, FilteredGivesTheOraclesAnswersAndSendsFewTestsToIt) {
   EXPECT_EQ(filtered.frames, exact.frames);
   ASSERT_GT(filtered.counters.triangle_tests, 0u);
   EXPECT_LT(filtered.counters.escalated_tests * 10, filtered.counters.triangle_tests);
+  // The float stage decides most itself; the double stage gets only what float passed on.
+  EXPECT_LT(filtered.counters.refined_tests * 2, filtered.counters.triangle_tests);
+  EXPECT_LE(filtered.counters.escalated_tests, filtered.counters.refined_tests);
+  std::printf("filtered: %llu triangle tests, %llu to double, %llu to exact\n",
+              (unsigned long long)filtered.counters.triangle_tests, (unsigned long long)filtered.counters.refined_tests,
+              (unsigned long long)filtered.counters.escalated_tests);
   EXPECT_EQ(exact.counters.escalated_tests, exact.counters.triangle_tests);  // the oracle decides every test itself
 }
 

@@ -6,6 +6,7 @@
 // buffers grow, settles them: no pair is ever decided wrongly for lack of room.
 #include <memory>
 #include <optional>
+#include <type_traits>
 
 #include "collide/obb_tree.hpp"
 #include "device_scene.cuh"
@@ -72,17 +73,21 @@ template <class T>
 __device__ __forceinline__ TreePairFrame<T> pair_tree_frame(const NarrowFrame& f, Pair p) {
   const DevicePose& a = f.poses[p.i];
   const DevicePose& b = f.poses[p.j];
-  if (f.mesh_radius)
-    return bounded_tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale, f.mesh_radius[f.object_mesh[p.i]],
-                                      f.mesh_radius[f.object_mesh[p.j]]);
+  // The box slack is derived for double only: tree walks run the bounded modes in double.
+  if constexpr (std::is_same_v<T, double>)
+    if (f.mesh_radius)
+      return bounded_tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale, f.mesh_radius[f.object_mesh[p.i]],
+                                        f.mesh_radius[f.object_mesh[p.j]]);
   return tree_pair_frame<T>(a.affine, a.scale, b.affine, b.scale);
 }
-/// The conservative triangle test's slack for a pair (bounded modes), or 0.
+/// The conservative triangle test's slack for a pair tested in T (bounded modes), or 0.
+template <class T>
 __device__ __forceinline__ double pair_triangle_slack(const NarrowFrame& f, Pair p) {
   if (!f.mesh_radius) return 0.0;
   const DevicePose& a = f.poses[p.i];
-  return conservative_slack(a.affine, a.scale, f.poses[p.j].affine, f.mesh_radius[f.object_mesh[p.i]],
-                            f.mesh_radius[f.object_mesh[p.j]]);
+  const PairErrorBound e = pair_error_bound(a.affine, a.scale, f.poses[p.j].affine, f.mesh_radius[f.object_mesh[p.i]],
+                                            f.mesh_radius[f.object_mesh[p.j]]);
+  return std::is_same_v<T, float> ? conservative_slack_float(e) : conservative_slack(e);
 }
 
 class GpuNarrowPhase : public NarrowPhase {
@@ -244,9 +249,12 @@ class DeviceThenHost final : public NarrowPhase {
 
 /// A narrow strategy in the options' precision: float or double; conservative in double with
 /// widened tests; filtered and exact as the conservative walk then `host_narrow`'s filtered mode
-/// on the host (the CPU strategy computing what this one does: obb-tree or all-triangles).
+/// on the host (the CPU strategy computing what this one does: obb-tree or all-triangles). With
+/// `float_stage`, the device's part of filtered and exact computes in float with float's bound
+/// (about twice the double rate on an H100); the host's filtered mode then refines in double.
 template <template <class> class Strategy>
-std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, const std::string& host_narrow) {
+std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, const std::string& host_narrow,
+                                               bool float_stage = false) {
   switch (options.precision) {
     case Precision::Float: return std::make_unique<Strategy<float>>(options);
     case Precision::Double:
@@ -255,8 +263,12 @@ std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, c
     case Precision::Exact: {
       StrategyOptions host = options;
       host.precision = Precision::Filtered;
-      return std::make_unique<DeviceThenHost>(std::make_unique<Strategy<double>>(options),
-                                              find_narrow(host_narrow).make(host));
+      std::unique_ptr<NarrowPhase> device;
+      if (float_stage)
+        device = std::make_unique<Strategy<float>>(options);
+      else
+        device = std::make_unique<Strategy<double>>(options);
+      return std::make_unique<DeviceThenHost>(std::move(device), find_narrow(host_narrow).make(host));
     }
   }
   throw UnsupportedError("unknown precision");

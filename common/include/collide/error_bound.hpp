@@ -69,6 +69,18 @@ COLLIDE_HD_INLINE double conservative_slack(const Affine<double>& a, double a_sc
   return conservative_slack(pair_error_bound(a, a_scale, b, radius_a, radius_b));
 }
 
+/// The slack for the same test computed in float: a's triangles, b's, and the relative pose
+/// rounded to float (one rounding each), the pose applied in float (three products and three
+/// sums), all on coordinates up to `magnitude`, come on top of the double displacement; then the
+/// SAT's shift and dot products in float. Doubled, like the double one.
+COLLIDE_HD_INLINE double conservative_slack_float(const PairErrorBound& e) {
+  const double u = FLT_EPSILON / 2;
+  const auto gamma_f = [u](int n) { return n * u / (1 - n * u); };
+  const double displacement = e.displacement + gamma_f(8) * e.magnitude;
+  const double own = gamma_f(1) * 2 * e.magnitude + gamma_f(3) * 2 * e.magnitude;
+  return 2 * (2 * displacement + 2 * own);
+}
+
 /// How much to widen a's boxes (on each half extent) so that the OBB test never prunes a box pair
 /// holding triangles the oracle sees touching. b's geometry is within sqrt(3) displacements of
 /// the oracle's along any of a box's axes. The test's own rounding: its rotation entries (sums of
