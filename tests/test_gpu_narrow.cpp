@@ -282,7 +282,10 @@ TEST(GpuNarrow, WorldFrameGivesTheCpusAnswers) {
 // device (gpu-brute) or come from the host (linked-list).
 TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheBoundedModes) {
   SKIP_WITHOUT_GPU_NARROW();
+  std::size_t k = 0;
   for (const ExtremeScene& s : extreme_scenes()) {
+    // Under the sanitizer every fourth scene (every family still): 1,280 pipelines otherwise.
+    if (test::sanitizing() && k++ % 4) continue;
     const RunResult oracle = run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Exact));
     for (const std::string& narrow : gpu_narrow()) {
       const std::string cpu = narrow == "gpu-all-triangles" ? "all-triangles" : "obb-tree";
