@@ -283,9 +283,12 @@ TEST(GpuNarrow, WorldFrameGivesTheCpusAnswers) {
 TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheBoundedModes) {
   SKIP_WITHOUT_GPU_NARROW();
   std::size_t k = 0;
+  std::string family;
   for (const ExtremeScene& s : extreme_scenes()) {
-    // Under the sanitizer every fourth scene (every family still): 1,280 pipelines otherwise.
-    if (test::sanitizing() && k++ % 4) continue;
+    // Under the sanitizer the first scene of each family and every fourth: 1,280 pipelines otherwise.
+    const bool first_of_family = s.family != family;
+    family = s.family;
+    if (test::sanitizing() && !first_of_family && k++ % 4) continue;
     const RunResult oracle = run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Exact));
     for (const std::string& narrow : gpu_narrow()) {
       const std::string cpu = narrow == "gpu-all-triangles" ? "all-triangles" : "obb-tree";
