@@ -6,6 +6,8 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")
+# The same results give the same files: fixed SVG ids, no dates (regenerating changes no figure).
+matplotlib.rcParams["svg.hashsalt"] = "collide-lab"
 import matplotlib.pyplot as plt  # noqa: E402
 
 from .results import BASELINE  # noqa: E402
@@ -16,7 +18,7 @@ def _save(fig, folder, stem):
     paths = []
     for ext in ("png", "svg"):
         path = os.path.join(folder, f"{stem}.{ext}")
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Date": None} if ext == "svg" else None)
         paths.append(path)
     plt.close(fig)
     return paths
