@@ -163,19 +163,11 @@ const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const 
 void count_errors(benchmark::State& state, const BenchCase& c, const Replay& replay,
                   const std::vector<std::vector<Pair>>& answer) {
   const std::vector<std::vector<Pair>>& truth = oracle_pairs_of(c, replay);
-  double false_negatives = 0, false_positives = 0, oracle_pairs = 0;
-  for (std::size_t f = 0; f < answer.size(); ++f) {
-    std::vector<Pair> missed, extra;
-    std::set_difference(truth[f].begin(), truth[f].end(), answer[f].begin(), answer[f].end(),
-                        std::back_inserter(missed));
-    std::set_difference(answer[f].begin(), answer[f].end(), truth[f].begin(), truth[f].end(),
-                        std::back_inserter(extra));
-    false_negatives += double(missed.size());
-    false_positives += double(extra.size());
-    oracle_pairs += double(truth[f].size());
-  }
-  state.counters["false_negatives"] = false_negatives;
-  state.counters["false_positives"] = false_positives;
+  const Disagreement d = disagreement(truth, answer);
+  double oracle_pairs = 0;
+  for (std::size_t f = 0; f < answer.size(); ++f) oracle_pairs += double(truth[f].size());
+  state.counters["false_negatives"] = double(d.missed);
+  state.counters["false_positives"] = double(d.extra);
   state.counters["oracle_pairs"] = oracle_pairs;
   // Where the scene's answer is known by construction, whether the oracle gives it (it must).
   if (c.extreme.empty()) return;

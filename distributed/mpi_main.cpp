@@ -133,9 +133,12 @@ class RankDetector {
   std::vector<Pair> frame(std::size_t f, Totals& totals) {
     const std::span<const Pose> poses = replay_.frame(f);
     auto start = std::chrono::steady_clock::now();
-    rebalance_if_needed(poses, f == 0, totals);
+    // Each object's box once a frame, on its owner (and on each rank holding it as a ghost).
+    owned_boxes_.clear();
+    for (uint32_t id : owned_) owned_boxes_.push_back(boxes_.box_of(id, poses[id]));
+    rebalance_if_needed(f == 0, totals);
     migrate(poses, totals);
-    const std::vector<uint32_t> ghosts = send_ghosts(poses);
+    const std::vector<uint32_t> ghosts = send_ghosts();
     totals.exchange_seconds += seconds_since(start);
     start = std::chrono::steady_clock::now();
 
@@ -144,11 +147,11 @@ class RankDetector {
     held.insert(held.end(), ghosts.begin(), ghosts.end());
     local_.object_mesh.clear();
     std::vector<Pose> local_poses;
-    std::vector<Aabb> boxes;
+    std::vector<Aabb> boxes = owned_boxes_;
+    for (uint32_t id : ghosts) boxes.push_back(boxes_.box_of(id, poses[id]));
     for (uint32_t id : held) {
       local_.object_mesh.push_back(replay_.geometry.object_mesh[id]);
       local_poses.push_back(poses[id]);
-      boxes.push_back(boxes_.box_of(id, poses[id]));
     }
     broad_->prepare(local_);  // the set of objects changes from frame to frame
     broad_->find_pairs(local_poses, local_candidates_);
@@ -166,16 +169,12 @@ class RankDetector {
   }
 
  private:
-  double position_of(uint32_t id, std::span<const Pose> poses) const {
-    return position(boxes_.box_of(id, poses[id]), axis_);
-  }
-
-  void rebalance_if_needed(std::span<const Pose> poses, bool first, Totals& totals) {
+  void rebalance_if_needed(bool first, Totals& totals) {
     const std::vector<std::size_t> counts = ranks_.all_counts(owned_.size());
     if (!first && !needs_rebalance(counts, tolerance_)) return;
     // Each rank's regular sample of its positions; the quantiles of all samples cut the slabs.
     std::vector<double> positions;
-    for (uint32_t id : owned_) positions.push_back(position_of(id, poses));
+    for (const Aabb& box : owned_boxes_) positions.push_back(position(box, axis_));
     slabs_ = Slabs::at_quantiles(ranks_.all_values(regular_sample(std::move(positions), 64)), ranks_.size());
     ++totals.rebalances;
   }
@@ -183,26 +182,32 @@ class RankDetector {
   void migrate(std::span<const Pose> poses, Totals& totals) {
     std::vector<std::vector<uint32_t>> leaving(std::size_t(ranks_.size()));
     std::vector<uint32_t> staying;
-    for (uint32_t id : owned_) {
-      const int slab = slabs_.of(position_of(id, poses));
-      if (slab == ranks_.rank())
-        staying.push_back(id);
-      else
-        leaving[std::size_t(slab)].push_back(id);
+    std::vector<Aabb> staying_boxes;
+    for (std::size_t k = 0; k < owned_.size(); ++k) {
+      const int slab = slabs_.of(position(owned_boxes_[k], axis_));
+      if (slab == ranks_.rank()) {
+        staying.push_back(owned_[k]);
+        staying_boxes.push_back(owned_boxes_[k]);
+      } else {
+        leaving[std::size_t(slab)].push_back(owned_[k]);
+      }
     }
     const std::vector<uint32_t> arriving = ranks_.exchange(leaving);
     totals.migrations += arriving.size();
     owned_ = std::move(staying);
-    owned_.insert(owned_.end(), arriving.begin(), arriving.end());
+    owned_boxes_ = std::move(staying_boxes);
+    for (uint32_t id : arriving) {
+      owned_.push_back(id);
+      owned_boxes_.push_back(boxes_.box_of(id, poses[id]));
+    }
   }
 
-  std::vector<uint32_t> send_ghosts(std::span<const Pose> poses) const {
+  std::vector<uint32_t> send_ghosts() const {
     std::vector<std::vector<uint32_t>> copies(std::size_t(ranks_.size()));
-    for (uint32_t id : owned_) {
-      const Aabb box = boxes_.box_of(id, poses[id]);
-      const auto [first, last] = slabs_.reach(box.lo[axis_], box.hi[axis_]);
+    for (std::size_t k = 0; k < owned_.size(); ++k) {
+      const auto [first, last] = slabs_.reach(owned_boxes_[k].lo[axis_], owned_boxes_[k].hi[axis_]);
       for (int s = first; s <= last; ++s)
-        if (s != ranks_.rank()) copies[std::size_t(s)].push_back(id);
+        if (s != ranks_.rank()) copies[std::size_t(s)].push_back(owned_[k]);
     }
     return ranks_.exchange(copies);
   }
@@ -217,6 +222,7 @@ class RankDetector {
   Slabs slabs_;
   SceneGeometry local_;
   std::vector<uint32_t> owned_;
+  std::vector<Aabb> owned_boxes_;  // this frame's box of each owned object, in owned_'s order
   std::vector<Pair> local_candidates_, candidates_;
 };
 
@@ -272,8 +278,7 @@ int run(const Options& o, const Ranks& ranks) {
   config.options.bounds = o.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
   const Replay replay = load_vcollide(o.mesh, o.trans, o.objects);
   // Poses are checked on every rank alike before any frame, so that no rank fails alone mid-run.
-  const Pipeline checker(replay.geometry, config);
-  for (std::size_t f = 0; f < replay.frame_count(); ++f) checker.check_poses(replay.frame(f), f, o.trans);
+  check_replay_poses(replay, config.narrow, o.trans);
   RankDetector detector(replay, config, ranks, o.axis, o.tolerance);
   Totals totals;
   std::string out;

@@ -1,6 +1,7 @@
 #include "pipeline.hpp"
 
 #include <algorithm>
+#include <iterator>
 
 #include "collide/error.hpp"
 
@@ -24,13 +25,41 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
   narrow_->prepare(geometry);
 }
 
-void Pipeline::check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const {
-  if (narrow_info_->handles_general_affine) return;
+namespace {
+
+void check_frame_poses(const NarrowStrategy& narrow, std::span<const Pose> poses, std::size_t frame,
+                       const std::string& source) {
+  if (narrow.handles_general_affine) return;
   for (std::size_t i = 0; i < poses.size(); ++i)
     if (!poses[i].similarity)
       throw UnsupportedError(source + ": frame " + std::to_string(frame) + " object " + std::to_string(i) +
-                             ": pose has non-uniform scale or shear, which narrow phase '" + config_.narrow +
+                             ": pose has non-uniform scale or shear, which narrow phase '" + narrow.name +
                              "' cannot handle (use --narrow all-triangles)");
+}
+
+}  // namespace
+
+void Pipeline::check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const {
+  check_frame_poses(*narrow_info_, poses, frame, source);
+}
+
+void check_replay_poses(const Replay& replay, const std::string& narrow, const std::string& source) {
+  const NarrowStrategy& strategy = find_narrow(narrow);
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) check_frame_poses(strategy, replay.frame(f), f, source);
+}
+
+Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std::vector<std::vector<Pair>>& got) {
+  Disagreement d;
+  std::vector<Pair> differing;
+  for (std::size_t f = 0; f < truth.size() && f < got.size(); ++f) {
+    differing.clear();
+    std::set_difference(truth[f].begin(), truth[f].end(), got[f].begin(), got[f].end(), std::back_inserter(differing));
+    d.missed += differing.size();
+    differing.clear();
+    std::set_difference(got[f].begin(), got[f].end(), truth[f].begin(), truth[f].end(), std::back_inserter(differing));
+    d.extra += differing.size();
+  }
+  return d;
 }
 
 std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
@@ -61,7 +90,7 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
                  const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
-  for (std::size_t f = 0; f < replay.frame_count(); ++f) pipeline.check_poses(replay.frame(f), f, source);
+  check_replay_poses(replay, config.narrow, source);
   RunResult result;
   result.frames.reserve(replay.frame_count());
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {

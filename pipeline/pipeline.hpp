@@ -52,6 +52,17 @@ struct RunResult {
   NarrowCounters counters;
 };
 
+/// Throws UnsupportedError naming the first pose of the replay that narrow phase `narrow` cannot
+/// handle; builds nothing, so a run can be checked before its strategies are made.
+void check_replay_poses(const Replay& replay, const std::string& narrow, const std::string& source);
+
+/// How a run's pairs differ from the right ones, frame by frame (both sorted).
+struct Disagreement {
+  std::size_t missed = 0;  ///< pairs of `truth` absent from `got`
+  std::size_t extra = 0;   ///< pairs of `got` absent from `truth`
+};
+Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std::vector<std::vector<Pair>>& got);
+
 /// Detects every frame of a recorded run. All poses are checked against the narrow phase first,
 /// so that a run never stops half way. `source` names the poses in error messages.
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source = "poses",

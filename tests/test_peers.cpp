@@ -3,9 +3,7 @@
 // (its Debian package absent) reports skipped.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <filesystem>
-#include <iterator>
 
 #include "collide/error.hpp"
 #include "collide/pose.hpp"
@@ -25,24 +23,6 @@ bool has_narrow(const std::string& name) {
 
 #define SKIP_WITHOUT(peer) \
   if (!has_narrow(peer)) GTEST_SKIP() << "peer " << peer << " not built (its Debian package was absent)"
-
-struct Disagreement {
-  std::size_t missed = 0, extra = 0;
-};
-
-Disagreement against(const RunResult& got, const RunResult& truth) {
-  Disagreement d;
-  for (std::size_t f = 0; f < truth.frames.size(); ++f) {
-    std::vector<Pair> missed, extra;
-    std::set_difference(truth.frames[f].begin(), truth.frames[f].end(), got.frames[f].begin(), got.frames[f].end(),
-                        std::back_inserter(missed));
-    std::set_difference(got.frames[f].begin(), got.frames[f].end(), truth.frames[f].begin(), truth.frames[f].end(),
-                        std::back_inserter(extra));
-    d.missed += missed.size();
-    d.extra += extra.size();
-  }
-  return d;
-}
 
 // A fixed scene: the peers decide near-touching pairs with tolerances of their own, so what these
 // tests claim of them is claimed of one scene (mixed meshes, scales and orientations), not of a
@@ -83,7 +63,7 @@ TEST(Peers, FclEqualsTheOracleOnAMixedScene) {
 TEST(Peers, BulletMissesNoContactOnAMixedScene) {
   SKIP_WITHOUT("bullet");
   const RunResult truth = run_replay(random_replay(), test::reference_config(Precision::Exact));
-  const Disagreement d = against(run_replay(random_replay(), config("bullet", "bullet")), truth);
+  const Disagreement d = disagreement(truth.frames, run_replay(random_replay(), config("bullet", "bullet")).frames);
   EXPECT_EQ(d.missed, 0u);
   std::size_t contacts = 0;
   for (const auto& f : truth.frames) contacts += f.size();
