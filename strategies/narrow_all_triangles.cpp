@@ -14,6 +14,13 @@
 namespace collide {
 namespace {
 
+/// A mesh moved by a pose in double (as the scene defines it), rounded to T.
+template <class T>
+void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<T>>& out) {
+  out.clear();
+  for (const auto& t : mesh) out.push_back(cast<T>(pose.apply(t)));
+}
+
 // `conservative` (double only): every triangle test widened by the pair's error bound
 // (collide/error_bound.hpp), so that no pair the exact oracle sees is missed. `world`: both
 // meshes moved into world coordinates in double, as the oracle does, then rounded to T.
@@ -74,11 +81,6 @@ class AllTriangles final : public NarrowPhase {
       if (contact) out.push_back(pair);
     }
   }
-  static void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<T>>& out) {
-    out.clear();
-    for (const auto& t : mesh) out.push_back(cast<T>(pose.apply(t)));
-  }
-
   TriTest test_;
   bool conservative_, world_;
   std::vector<Triangle<T>> a_world_, b_world_;
@@ -156,11 +158,6 @@ class ExactAllTriangles final : public NarrowPhase {
   NarrowCounters counters() const override { return counters_; }
 
  private:
-  static void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<double>>& out) {
-    out.clear();
-    for (const auto& t : mesh) out.push_back(pose.apply(t));
-  }
-
   bool filtered_;
   const SceneGeometry* geometry_ = nullptr;
   std::vector<double> radius_;

@@ -34,7 +34,9 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
   gpu::tally_work(tally, 0, tests, tests, k < f.count);
 }
 
-/// The world frame: every triangle moved by its object's pose in double, then rounded to T.
+/// The world frame: every triangle moved by its object's pose in double, then rounded to T. a's
+/// triangles are moved again for each of b's (a thread has no room for a's moved mesh): about a
+/// fifth more arithmetic than the object frame, for a study mode.
 template <class T>
 __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* triangles, const uint32_t* mesh_first,
                                         const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
