@@ -191,7 +191,8 @@ TEST(GpuBroad, FullPipelineEqualsTheReference) {
   const RunResult reference = run_replay(replay, test::reference_config());
   for (const BroadStrategy* s : gpu_broad())
     for (const auto& n : narrow_strategies()) {
-      if (!test::runs_here(n)) continue;
+      // Peers hold to the reference only away from their tolerances (tests/test_peers.cpp judges them).
+      if (!test::runs_here(n) || n.peer) continue;
       EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
     }
 }
