@@ -70,7 +70,7 @@ void scene_counters(benchmark::State& state, const Replay& replay, const BenchCa
 
 // Device profile of a GPU phase, summed over the timed frames.
 struct ProfileSums {
-  double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0;
+  double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0, stage = 0, waits = 0, waited = 0;
   bool any = false;
   void add(const std::optional<DeviceProfile>& p) {
     if (!p) return;
@@ -80,6 +80,9 @@ struct ProfileSums {
     operations += double(p->device_operations);
     submissions += double(p->host_submissions);
     passes += double(p->sort_passes);
+    stage += p->host_stage_seconds;
+    waits += double(p->host_waits);
+    waited += p->host_wait_seconds;
   }
 };
 
@@ -94,11 +97,17 @@ void write_profiles(benchmark::State& state, const ProfileSums& broad, const Pro
     state.counters["device_operations"] = Counter(broad.operations, per_frame);
     state.counters["host_submissions"] = Counter(broad.submissions, per_frame);
     state.counters["sort_passes"] = Counter(broad.passes, per_frame);
+    state.counters["stage_ms"] = Counter(1e3 * broad.stage, per_frame);
+    state.counters["host_waits"] = Counter(broad.waits, per_frame);
+    state.counters["wait_ms"] = Counter(1e3 * broad.waited, per_frame);
   }
   if (narrow.any) {
     state.counters["narrow_device_ms"] = Counter(1e3 * narrow.device, per_frame);
     state.counters["narrow_transfer_ms"] = Counter(1e3 * narrow.transfer, per_frame);
     state.counters["narrow_device_operations"] = Counter(narrow.operations, per_frame);
+    state.counters["narrow_stage_ms"] = Counter(1e3 * narrow.stage, per_frame);
+    state.counters["narrow_host_waits"] = Counter(narrow.waits, per_frame);
+    state.counters["narrow_wait_ms"] = Counter(1e3 * narrow.waited, per_frame);
   }
 }
 

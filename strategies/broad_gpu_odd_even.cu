@@ -71,7 +71,7 @@ class GpuOddEven final : public gpu::SortedSweep {
       COLLIDE_CUDA_CHECK_LAUNCH();
       COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_state_.data(), state_.data(), 3 * sizeof(unsigned), cudaMemcpyDeviceToHost, stream_));
       tally_.add(3 * std::size_t(batch_) + 1);
-      stream_.synchronize();
+      tally_.wait(stream_);
       if (host_state_[0]) break;
       batch_ = std::min(batch_ * 2, 1 << 14);  // far from sorted: fewer checks
     }

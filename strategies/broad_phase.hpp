@@ -21,6 +21,9 @@ struct DeviceProfile {
   std::size_t device_operations = 0;  ///< kernels, copies and memsets the device ran this frame
   std::size_t host_submissions = 0;   ///< calls that queued them (a CUDA graph's launch is one)
   std::size_t sort_passes = 0;        ///< passes of an iterative sort (odd-even transposition; 0: sorted afresh)
+  double host_stage_seconds = 0;      ///< the host writing the frame's input into pinned memory (poses, pairs)
+  std::size_t host_waits = 0;         ///< synchronizations: the host waiting for the device
+  double host_wait_seconds = 0;       ///< the time the host spent blocked in them
 };
 
 /// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take

@@ -1,6 +1,7 @@
 #pragma once
 // Launch accounting and CUDA graphs. At the seed's sizes a frame is a dozen tiny kernels, so it
 // costs what their launches cost; a graph replays the same fixed sequence with one submission.
+#include <chrono>
 #include <cstddef>
 #include <utility>
 
@@ -10,11 +11,20 @@ namespace collide::gpu {
 
 /// Device operations queued this frame (kernels, copies, memsets) and the host calls that queued
 /// them. Every launch site tallies itself; CUB's sort is counted once by capturing it (below).
+/// The frame's synchronizations go through `wait`, which counts them and the time the host spent
+/// blocked in them: at the seed's sizes a frame's cost is its round trips, not its kernels.
 struct LaunchTally {
-  std::size_t operations = 0, submissions = 0;
+  std::size_t operations = 0, submissions = 0, waits = 0;
+  double wait_seconds = 0;
   void add(std::size_t n = 1) {
     operations += n;
     submissions += n;
+  }
+  void wait(cudaStream_t stream) {
+    const auto start = std::chrono::steady_clock::now();
+    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    wait_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ++waits;
   }
 };
 

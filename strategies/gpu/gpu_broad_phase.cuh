@@ -2,6 +2,7 @@
 // The GPU side of the broad phase. Each frame: poses up, boxes on the device (DeviceScene), an
 // optional ordering step (a sort), then kernels that push every overlapping pair into a sink; the
 // pairs come back once per frame through pinned memory.
+#include <chrono>
 #include <optional>
 #include <utility>
 
@@ -64,7 +65,9 @@ class GpuBroadPhase : public BroadPhase {
   /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
   std::size_t run_frame(std::span<const Pose> poses) {
     tally_ = {};
+    const auto stage_start = std::chrono::steady_clock::now();
     scene_->poses().stage(poses);
+    stage_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
     upload_.begin(stream_);
     scene_->poses().upload(stream_, tally_);
     upload_.end(stream_);
@@ -90,7 +93,8 @@ class GpuBroadPhase : public BroadPhase {
     return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_);
   }
   void finish_profile(double transfer_seconds) {
-    profile_ = {transfer_seconds, compute_.seconds(), tally_.operations, tally_.submissions, sort_passes()};
+    profile_ = {transfer_seconds, compute_.seconds(), tally_.operations,   tally_.submissions,
+                sort_passes(),    stage_seconds_,     tally_.waits,        tally_.wait_seconds};
     ++frames_;
   }
 
@@ -101,6 +105,7 @@ class GpuBroadPhase : public BroadPhase {
   FrameGraph graph_;
   EventPair upload_, compute_, download_;
   DeviceProfile profile_;
+  double stage_seconds_ = 0;
   std::size_t frames_ = 0;
 };
 

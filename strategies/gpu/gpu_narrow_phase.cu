@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cub/device/device_radix_sort.cuh>
 #include <cuda/std/tuple>
@@ -32,9 +33,11 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
 
 void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
   launches_ = {};
+  const auto stage_start = std::chrono::steady_clock::now();
   poses_->stage(poses);
   staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
   std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
+  stage_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
   upload_.begin(stream_);
   poses_->upload(stream_, launches_);
   uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
@@ -48,6 +51,7 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
 
 void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
   launches_ = {};
+  stage_seconds_ = 0;
   uploaded_ = false;
   run({candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
        bounded() ? mesh_radius_.data() : nullptr},
@@ -62,7 +66,7 @@ void GpuNarrowPhase::read_tally() {
   COLLIDE_CUDA_CHECK(
       cudaMemcpyAsync(host_tally_.data(), tally_.data(), sizeof(NarrowTally), cudaMemcpyDeviceToHost, stream_));
   launches_.add();
-  COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_));
+  launches_.wait(stream_);
 }
 
 namespace {
@@ -125,14 +129,20 @@ void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
     launches_.add();
   }
   download_.end(stream_);
-  COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream_));
+  launches_.wait(stream_);
   out.assign(host_hits_.data(), host_hits_.data() + t.hits);
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;
   counters_.pairs_tested += t.pairs_tested;
   counters_.max_pair_tests = std::max<uint64_t>(counters_.max_pair_tests, t.max_pair_tests);
-  profile_ = {(uploaded_ ? upload_.seconds() : 0.0) + download_.seconds(), compute_.seconds(), launches_.operations,
-              launches_.submissions, 0};
+  profile_ = {(uploaded_ ? upload_.seconds() : 0.0) + download_.seconds(),
+              compute_.seconds(),
+              launches_.operations,
+              launches_.submissions,
+              0,
+              stage_seconds_,
+              launches_.waits,
+              launches_.wait_seconds};
 }
 
 template <class T>
@@ -229,7 +239,7 @@ void BreadthFirstWalk<T>::run(const NarrowFrame& frame, const ObbForestView<T>& 
     COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_next_count_.data(), next_count_.data(), sizeof(unsigned long long),
                                        cudaMemcpyDeviceToHost, stream));
     launches.add();
-    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    launches.wait(stream);
     tasks = host_next_count_[0];
     if (tasks > 0xffffffffull) throw UnsupportedError("breadth-first walk: over 2^32 tasks in one level");
     current = 1 - current;

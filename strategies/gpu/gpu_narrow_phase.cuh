@@ -142,6 +142,7 @@ class GpuNarrowPhase : public NarrowPhase {
   PinnedBuffer<Pair> host_hits_;
   EventPair upload_, compute_, download_;
   bool uploaded_ = false;
+  double stage_seconds_ = 0;
   NarrowCounters counters_;
   DeviceProfile profile_;
 };

@@ -83,7 +83,7 @@ class PairOutput {
   /// the pairs are then in pairs().
   template <class Emit>
   std::size_t settle(Emit&& emit, cudaStream_t stream, LaunchTally& tally) {
-    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    tally.wait(stream);
     unsigned long long count = host_count_[0];
     while (count > capacity_) {
       grow(count + count / 2);
@@ -91,7 +91,7 @@ class PairOutput {
       reset_count(stream, tally);
       emit(sink());
       request_count(stream, tally);
-      COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+      tally.wait(stream);
       count = host_count_[0];
     }
     return count;
@@ -107,7 +107,7 @@ class PairOutput {
       tally.add();
     }
     download.end(stream);
-    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    tally.wait(stream);
     out.assign(host_pairs_.data(), host_pairs_.data() + count);
   }
 
