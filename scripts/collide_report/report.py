@@ -64,6 +64,12 @@ def suite_section(result, report_dir):
                     "Narrow ms is the host's wall time of the narrow phase (and the sort of its output); of it, device "
                     "is the GPU's own work. Throughput is on the narrow phase's wall time. Load imbalance: the most "
                     "tests one pair took over the mean pair's.", "", narrow_table]
+        host_table = tables.host_side_markdown(rows)
+        if host_table:
+            out += ["### The host's side of a GPU frame", "",
+                    "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned memory. "
+                    "Waits: the frame's synchronizations; waited: the time the host sat blocked in them, which holds "
+                    "the device work it waited for. The rest is the host's own work between them.", "", host_table]
         launch_table = tables.launches_markdown(rows) if result.suite == "launches" else ""
         if launch_table:
             out += ["### Launches a frame", "", launch_table]

@@ -117,6 +117,26 @@ def launches_markdown(rows):
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
+def host_side_markdown(rows):
+    """The host's side of GPU frames: writing the input into pinned memory, the synchronizations and
+    the time blocked in them (which holds the device's work the host waited for), and the rest: the
+    host's own work between them (queueing, bookkeeping)."""
+    lines = ["| N | T | strategy pair | ms/frame | broad stage ms | broad waits | broad waited ms | narrow stage ms "
+             "| narrow waits | narrow waited ms | rest of the host ms |",
+             "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
+        c = r.counters
+        if r.reference or ("host_waits" not in c and "narrow_host_waits" not in c):
+            continue
+        spent = sum(c.get(k, 0) for k in ("stage_ms", "wait_ms", "narrow_stage_ms", "narrow_wait_ms"))
+        cell = lambda k, f: f.format(c[k]) if k in c else "—"
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | {cell('stage_ms', '{:.3f}')} | "
+                     f"{cell('host_waits', '{:.1f}')} | {cell('wait_ms', '{:.3f}')} | {cell('narrow_stage_ms', '{:.3f}')} | "
+                     f"{cell('narrow_host_waits', '{:.1f}')} | {cell('narrow_wait_ms', '{:.3f}')} | "
+                     f"{r.ms_per_frame - spent:.3f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
 def narrow_markdown(rows):
     """Narrow phases at work: their time (and the device's part), throughput on their own time, the
     share of candidates that collide, and the seed's load imbalance (slowest pair over mean pair)."""

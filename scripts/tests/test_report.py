@@ -95,6 +95,19 @@ def test_narrow_table_shows_throughput_share_and_imbalance():
     assert tables.narrow_markdown([broad_only]) == ""
 
 
+def test_host_side_table_leaves_the_rest_after_staging_and_waits():
+    counters = {"stage_ms": 0.04, "host_waits": 1, "wait_ms": 0.1, "narrow_stage_ms": 0, "narrow_host_waits": 2,
+                "narrow_wait_ms": 0.06}
+    gpu = results.Row("narrow", "brownian-slow", 4096, 24, "gpu-cell-sweep", "gpu-warp", "double", 300.0, counters)
+    cpu = results.Row("narrow", "brownian-slow", 4096, 24, "linked-list", "obb-tree", "double", 9000.0, {})
+    text = tables.host_side_markdown([gpu, cpu])
+    line = next(l for l in text.splitlines() if "gpu-warp" in l)
+    # 0.300 ms a frame less 0.04 staging and 0.16 waited leaves 0.100 of the host's own work.
+    assert "| 0.300 | 0.040 | 1.0 | 0.100 | 0.000 | 2.0 | 0.060 | 0.100 |" in line
+    assert "obb-tree" not in text  # a CPU pipeline has no host side to tell apart
+    assert tables.host_side_markdown([cpu]) == ""
+
+
 def test_accuracy_tables_count_errors_against_the_oracle():
     def row(scene, narrow, precision, fn, fp, oracle):
         counters = {"false_negatives": fn, "false_positives": fp, "oracle_pairs": oracle}
