@@ -100,36 +100,58 @@ void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
   const std::size_t room = std::max<uint32_t>(frame.count, 1);
   hits_.reserve(room);
   deferred_.reserve(room);
+  host_hits_.reserve(room);
   const PairSink hits{hits_.data(), frame.count, &tally_.data()->hits};
   compute_.begin(stream_);
   COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally_.data(), 0, sizeof(NarrowTally), stream_));
   launches_.add();
   if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
   compute_.end(stream_);
-  read_tally();
+  // Up to this many hits sort faster on the host than CUB's several launches take. Where the
+  // candidates are no more (hits never outnumber them), the tally and every slot the hits could
+  // fill come back in one round trip instead of two: at the seed's sizes a frame costs its round
+  // trips, and the slots are a few tens of kilobytes.
+  constexpr std::size_t kHostSortsAtMost = 16384;
+  bool hits_downloaded = frame.count <= kHostSortsAtMost;
+  if (hits_downloaded) {
+    download_.begin(stream_);
+    COLLIDE_CUDA_CHECK(
+        cudaMemcpyAsync(host_tally_.data(), tally_.data(), sizeof(NarrowTally), cudaMemcpyDeviceToHost, stream_));
+    launches_.add();
+    if (frame.count) {
+      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_hits_.data(), hits_.data(), frame.count * sizeof(Pair),
+                                         cudaMemcpyDeviceToHost, stream_));
+      launches_.add();
+    }
+    download_.end(stream_);
+    launches_.wait(stream_);
+  } else {
+    read_tally();
+  }
   if (host_tally_[0].deferred) {
+    // The deferred pairs add hits after the copy: they come back below, in the general way.
     settle_deferred(frame, deferred_.data(), uint32_t(host_tally_[0].deferred), hits, tally_.data());
     compute_.end(stream_);
     read_tally();
+    hits_downloaded = false;
   }
   const NarrowTally t = host_tally_[0];
-  const Pair* hits_to_copy = hits_.data();
-  // A few thousand hits sort faster on the host than CUB's several launches take.
-  constexpr unsigned long long kSortOnDeviceAbove = 16384;
-  if (t.hits > kSortOnDeviceAbove) {
-    sort_hits(t.hits);
-    compute_.end(stream_);
-    hits_to_copy = sorted_hits_.data();
+  if (!hits_downloaded) {
+    const Pair* hits_to_copy = hits_.data();
+    if (t.hits > kHostSortsAtMost) {
+      sort_hits(t.hits);
+      compute_.end(stream_);
+      hits_to_copy = sorted_hits_.data();
+    }
+    download_.begin(stream_);
+    if (t.hits) {
+      COLLIDE_CUDA_CHECK(
+          cudaMemcpyAsync(host_hits_.data(), hits_to_copy, t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
+      launches_.add();
+    }
+    download_.end(stream_);
+    launches_.wait(stream_);
   }
-  host_hits_.reserve(std::max<unsigned long long>(t.hits, 1));
-  download_.begin(stream_);
-  if (t.hits) {
-    COLLIDE_CUDA_CHECK(
-        cudaMemcpyAsync(host_hits_.data(), hits_to_copy, t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
-    launches_.add();
-  }
-  download_.end(stream_);
-  launches_.wait(stream_);
   out.assign(host_hits_.data(), host_hits_.data() + t.hits);
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;
