@@ -307,7 +307,10 @@ std::string run_bench(const BenchOptions& options) {
   std::filesystem::create_directories(options.out_dir);
   const std::string out = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today() + ".json";
 
-  std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + out, "--benchmark_out_format=json"};
+  // Google Benchmark writes the file as it goes: a run cut short leaves it half written, so it is
+  // written under a name of its own and takes the result's name only once every case has run.
+  const std::string partial = out + ".partial";
+  std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + partial, "--benchmark_out_format=json"};
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   args.insert(args.end(), options.extra.begin(), options.extra.end());
   std::vector<char*> argv;
@@ -369,7 +372,8 @@ std::string run_bench(const BenchOptions& options) {
   }
 #endif
   ProgressReporter progress(registered, out);
-  benchmark::RunSpecifiedBenchmarks(&progress);
+  benchmark::RunSpecifiedBenchmarks(&progress);  // opens and closes the file
+  std::filesystem::rename(partial, out);
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();
   for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());

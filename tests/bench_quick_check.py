@@ -23,6 +23,9 @@ with tempfile.TemporaryDirectory() as work:
     check(bench.returncode == 0, f"collide bench failed: {bench.stderr[-2000:]}")
     files = [f for f in os.listdir(work) if f.startswith("quick-") and f.endswith(".json")]
     check(len(files) == 1, f"expected one quick-<device>-<date>.json, got {files}")
+    # The file is written under .partial and renamed when every case has run: none may be left.
+    partial = [f for f in os.listdir(work) if f.endswith(".partial")]
+    check(not partial, f"a finished run left {partial}")
     doc = json.load(open(os.path.join(work, files[0])))
     for key in CONTEXT_KEYS:
         check(key in doc["context"], f"context lacks {key}")
