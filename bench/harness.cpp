@@ -312,6 +312,9 @@ std::string run_bench(const BenchOptions& options) {
   const std::string partial = out + ".partial";
   std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + partial, "--benchmark_out_format=json"};
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
+  for (const std::string& flag : options.extra)
+    if (flag.rfind("--benchmark_out", 0) == 0)
+      throw UnsupportedError("--benchmark=" + flag + ": the output file is collide bench's own (choose its folder with --out-dir)");
   args.insert(args.end(), options.extra.begin(), options.extra.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
