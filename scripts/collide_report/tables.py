@@ -129,10 +129,10 @@ def host_side_markdown(rows):
         if r.reference or ("host_waits" not in c and "narrow_host_waits" not in c):
             continue
         spent = sum(c.get(k, 0) for k in ("stage_ms", "wait_ms", "narrow_stage_ms", "narrow_wait_ms"))
-        cell = lambda k, f: f.format(c[k]) if k in c else "—"
-        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | {cell('stage_ms', '{:.3f}')} | "
-                     f"{cell('host_waits', '{:.1f}')} | {cell('wait_ms', '{:.3f}')} | {cell('narrow_stage_ms', '{:.3f}')} | "
-                     f"{cell('narrow_host_waits', '{:.1f}')} | {cell('narrow_wait_ms', '{:.3f}')} | "
+        cells = [f"{c[k]:{fmt}}" if k in c else "—" for k, fmt in
+                 (("stage_ms", ".3f"), ("host_waits", ".1f"), ("wait_ms", ".3f"), ("narrow_stage_ms", ".3f"),
+                  ("narrow_host_waits", ".1f"), ("narrow_wait_ms", ".3f"))]
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | {' | '.join(cells)} | "
                      f"{r.ms_per_frame - spent:.3f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
