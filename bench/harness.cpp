@@ -18,6 +18,7 @@
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "collide/timing.hpp"
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
@@ -51,10 +52,6 @@ std::size_t pingpong(std::size_t step, std::size_t frames) {
   if (frames <= 1) return 0;
   const std::size_t period = 2 * (frames - 1), p = step % period;
   return p < frames ? p : period - p;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
 // Counters every benchmark carries: the scene's size, and the block size where a GPU strategy has one.

@@ -22,6 +22,7 @@
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/timing.hpp"
 #include "pipeline/pipeline.hpp"
 #include "slabs.hpp"
 
@@ -110,10 +111,6 @@ struct Totals {
   std::size_t frames = 0, owned_min = SIZE_MAX, owned_max = 0, ghosts = 0, migrations = 0, rebalances = 0;
   double exchange_seconds = 0, detect_seconds = 0;
 };
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 /// One rank's share of every frame.
 class RankDetector {

@@ -4,15 +4,9 @@
 #include <iterator>
 
 #include "collide/error.hpp"
+#include "collide/timing.hpp"
 
 namespace collide {
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
 
 Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
     : config_(config), narrow_info_(&find_narrow(config.narrow)) {

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "collide/cuda_check.hpp"
+#include "collide/timing.hpp"
 
 namespace collide::gpu {
 
@@ -23,7 +24,7 @@ struct LaunchTally {
   void wait(cudaStream_t stream) {
     const auto start = std::chrono::steady_clock::now();
     COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
-    wait_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    wait_seconds += seconds_since(start);
     ++waits;
   }
 };

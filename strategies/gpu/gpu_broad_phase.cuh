@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "collide/error.hpp"
+#include "collide/timing.hpp"
 #include "device_scene.cuh"
 #include "frame_extent.cuh"
 #include "frame_graph.cuh"
@@ -67,7 +68,7 @@ class GpuBroadPhase : public BroadPhase {
     tally_ = {};
     const auto stage_start = std::chrono::steady_clock::now();
     scene_->poses().stage(poses);
-    stage_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
+    stage_seconds_ = seconds_since(stage_start);
     upload_.begin(stream_);
     scene_->poses().upload(stream_, tally_);
     upload_.end(stream_);

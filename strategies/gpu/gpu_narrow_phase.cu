@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "collide/error.hpp"
+#include "collide/timing.hpp"
 #include "gpu_narrow_phase.cuh"
 
 namespace collide::gpu {
@@ -37,7 +38,7 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
   poses_->stage(poses);
   staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
   std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
-  stage_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start).count();
+  stage_seconds_ = seconds_since(stage_start);
   upload_.begin(stream_);
   poses_->upload(stream_, launches_);
   uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
