@@ -200,7 +200,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
 
   double candidates = 0, colliding = 0, broad = 0, narrow = 0;
   ProfileSums broad_profile, narrow_profile;
-  bool on_device = false;
+  bool on_device = false, chained = false;
   std::size_t step = frames;  // continue backwards from the last frame
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
@@ -213,6 +213,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
     broad_profile.add(stats.broad_profile);
     narrow_profile.add(stats.narrow_profile);
     on_device = stats.pairs_stayed_on_device;
+    chained = stats.phases_chained;
   }
   const NarrowCounters after = pipeline.counters();
   using benchmark::Counter;
@@ -238,6 +239,8 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   if (pairs_tested > 0 && box_tests + triangle_tests > 0)
     state.counters["load_imbalance"] = double(after.max_pair_tests) * pairs_tested / (box_tests + triangle_tests);
   state.counters["pairs_on_device"] = on_device ? 1 : 0;
+  // Chained, broad_ms is the broad phase's queueing: its device work is inside narrow_ms.
+  state.counters["phases_chained"] = chained ? 1 : 0;
   if (triangle_tests > 0) {
     state.counters["escalated_share"] = double(after.escalated_tests - before.escalated_tests) / triangle_tests;
     state.counters["refined_share"] = double(after.refined_tests - before.refined_tests) / triangle_tests;

@@ -192,9 +192,19 @@ Suite narrow() {
           0.3, {}, {}, {}};
   const auto gpu = gpu_narrow_names();
   if (gpu.empty()) s.skipped.push_back("narrow: no GPU strategy in this build");
-  for (const char* broad : {"gpu-cell-sweep", "gpu-radix"})
-    for (const std::string& n : gpu) add(s, {brownian(4096, 24, Speed::Slow, 24), pair_of(broad, n)});
-  add(s, {brownian(4096, 24, Speed::Slow, 24), pair_of("linked-list", "obb-tree")});  // the CPU baseline
+  const BrownianOptions seed_largest = brownian(4096, 24, Speed::Slow, 24);
+  for (const char* broad : {"gpu-cell-sweep", "gpu-radix", "gpu-brute"})
+    for (const std::string& n : gpu) add(s, {seed_largest, pair_of(broad, n)});
+  for (const std::string& n : gpu) {
+    // What chaining the phases on the device saves (a host wait a frame), and what float saves.
+    PipelineConfig unchained = pair_of("gpu-cell-sweep", n);
+    unchained.options.chain_phases = false;
+    add(s, {seed_largest, unchained});
+    PipelineConfig in_float = pair_of("gpu-cell-sweep", n);
+    in_float.options.precision = Precision::Float;
+    add(s, {seed_largest, in_float});
+  }
+  add(s, {seed_largest, pair_of("linked-list", "obb-tree")});  // the CPU baseline
   for (const std::string& n : gpu) add(s, {brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20)), pair_of("gpu-cell-sweep", n)});
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
@@ -279,7 +289,8 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
-    name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off");
+    name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
+            (config.options.chain_phases ? "" : "/chain:off");
   return name;
 }
 

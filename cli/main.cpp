@@ -75,7 +75,7 @@ namespace {
 
 struct StrategyFlags {
   PipelineConfig config;
-  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", frame = "object";
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object";
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -112,6 +112,10 @@ struct StrategyFlags {
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    app->add_option("--chain", chain,
+                    "a GPU broad phase feeding a GPU narrow phase (but gpu-bfs): queue the narrow phase's work "
+                    "behind the broad phase's, one host wait a frame instead of two")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     app->add_option("--stack-depth", config.options.stack_depth,
                     "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16x a warp); a full stack falls back "
                     "to the breadth-first walk")
@@ -126,6 +130,7 @@ struct StrategyFlags {
     c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
+    c.options.chain_phases = chain == "on";
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);
     if (precision == "auto" && extent) {

@@ -59,25 +59,45 @@ Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std
 std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
   // Two GPU phases hand the candidates over on the device: only the colliding pairs come back.
   const bool on_device = broad_->keeps_pairs_on_device() && narrow_->takes_device_pairs();
+  // Chained, the narrow phase's work queues behind the broad phase's and the frame waits once.
+  const bool chained = on_device && config_.options.chain_phases && broad_->queues_pairs_on_device() &&
+                       narrow_->takes_pending_pairs();
   auto start = std::chrono::steady_clock::now();
   DeviceCandidates device_candidates;
-  if (on_device) {
+  if (chained)
+    device_candidates = broad_->queue_device_pairs(poses);
+  else if (on_device)
     device_candidates = broad_->find_device_pairs(poses);
-    device_candidates.host_poses = poses;
-  } else
+  else
     broad_->find_pairs(poses, candidates_);
-  const double broad_seconds = seconds_since(start);
+  device_candidates.host_poses = poses;
+  double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();
   std::vector<Pair> colliding;
+  double settle_seconds = 0;  // the broad phase's, inside the narrow phase's stretch
   if (on_device)
     narrow_->collide_device(device_candidates, colliding);
   else
     narrow_->collide(poses, candidates_, colliding);
+  if (chained) {
+    // The broad phase's count is on the host now; where its pairs did not all fit, the narrow
+    // phase saw only those that did, and decides the frame again (the overflow's cost).
+    const auto settle_start = std::chrono::steady_clock::now();
+    bool emitted_again = false;
+    device_candidates = broad_->finish_queued_pairs(emitted_again);
+    device_candidates.host_poses = poses;
+    settle_seconds = seconds_since(settle_start);
+    broad_seconds += settle_seconds;
+    if (emitted_again) {
+      colliding.clear();
+      narrow_->collide_device(device_candidates, colliding);
+    }
+  }
   // GPU narrow phases return their pairs sorted already (on the device): checking is O(N).
   if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   if (stats)
-    *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds, seconds_since(start),
-              broad_->last_profile(), narrow_->last_profile(), on_device};
+    *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,
+              seconds_since(start) - settle_seconds, broad_->last_profile(), narrow_->last_profile(), on_device, chained};
   return colliding;
 }
 

@@ -25,6 +25,10 @@ struct FrameStats {
   std::optional<DeviceProfile> broad_profile;   ///< GPU broad phases: transfers and launches
   std::optional<DeviceProfile> narrow_profile;  ///< GPU narrow phases
   bool pairs_stayed_on_device = false;  ///< a GPU broad phase handed its candidates to a GPU narrow phase
+  /// ...and the narrow phase's work was queued behind the broad phase's: one wait for both. The
+  /// broad phase's time is then its queueing (and its overflow's, if any); its device work is
+  /// inside the narrow phase's wait.
+  bool phases_chained = false;
 };
 
 class Pipeline {

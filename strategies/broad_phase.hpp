@@ -8,6 +8,8 @@
 #include "collide/bounds.hpp"
 #include "collide/scene.hpp"
 
+struct CUevent_st;  // what a cudaEvent_t points to: host code names events without the CUDA headers
+
 namespace collide {
 
 namespace gpu {
@@ -33,6 +35,11 @@ struct DeviceCandidates {
   std::size_t count = 0;
   const gpu::DevicePose* poses = nullptr;  ///< the frame's poses, device memory, one per object
   std::span<const Pose> host_poses;        ///< the same poses on the host (set by the pipeline)
+  /// A queued frame's (queue_device_pairs): its pair count, still on the device, and the event
+  /// after its work; `count` is then the pair buffer's size, which a count beyond it overflowed.
+  /// Null where `count` is the frame's count.
+  const unsigned long long* pending_count = nullptr;
+  CUevent_st* ready = nullptr;
 };
 
 class BroadPhase {
@@ -47,6 +54,17 @@ class BroadPhase {
   virtual bool keeps_pairs_on_device() const { return false; }
   /// As find_pairs, but the pairs stay on the device and are not copied back.
   virtual DeviceCandidates find_device_pairs(std::span<const Pose> poses);
+  /// Whether queue_device_pairs works (GPU strategies).
+  virtual bool queues_pairs_on_device() const { return false; }
+  /// As find_device_pairs, but without waiting for the count: the frame's device work is queued and
+  /// the candidates are pending (DeviceCandidates::pending_count), so that a GPU narrow phase can
+  /// queue its own behind it and the frame costs one wait. Once that wait has returned,
+  /// finish_queued_pairs must be called before the next frame.
+  virtual DeviceCandidates queue_device_pairs(std::span<const Pose> poses);
+  /// After the queued frame's work completed: its candidates, with their count. Where they did not
+  /// fit the buffer it emits them again into a larger one (waiting for that) and sets
+  /// `emitted_again`: what the narrow phase made of the pending candidates is then incomplete.
+  virtual DeviceCandidates finish_queued_pairs(bool& emitted_again);
   /// The last frame's device profile, where the strategy runs on a device.
   virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }
 };

@@ -22,16 +22,65 @@ using gpu::NarrowFrame;
 template <class T>
 __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first,
                                const uint32_t* mesh_count, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {
-  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  uint64_t tests = 0;
-  if (k < f.count) {
+  gpu::ThreadWork work;
+  const uint32_t n = f.candidates();
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
     const Pair p = f.pairs[k];
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+    uint64_t tests = 0;
     if (first_contact(triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
                       cast<T>(gpu::pair_relative_affine(f, p)), test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
       hits.push(p);
+    work.add(0, tests, true);
   }
-  gpu::tally_work(tally, 0, tests, tests, k < f.count);
+  work.tally(tally);
+}
+
+/// A warp a pair, for frames too small to fill the card one thread a pair: each lane takes b's
+/// triangles lane, lane + 32, ..., moves it once and tests it against each of a's; the warp stops
+/// at the first of a's rows where any lane found a contact. The same tests as every_triangle, so
+/// the same answers; a few more of them are made, where lanes finish their row past a contact.
+template <class T>
+__global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first,
+                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                                       gpu::NarrowTally* tally) {
+  const uint32_t lane = threadIdx.x & 31;
+  const uint32_t n = f.candidates();
+  gpu::ThreadWork work;  // the warp's, on lane 0
+  // k is the same on every lane: the loop and the votes are the whole warp's.
+  for (uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) >> 5; k < n; k += (gridDim.x * blockDim.x) >> 5) {
+    const Pair p = f.pairs[k];
+    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+    const Triangle<T>* a = triangles + mesh_first[ma];
+    const Triangle<T>* b = triangles + mesh_first[mb];
+    const uint32_t na = mesh_count[ma], nb = mesh_count[mb];
+    const Affine<T> b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
+    const T slack = T(gpu::pair_triangle_slack<T>(f, p));
+    unsigned long long tests = 0;
+    bool contact = false;
+    for (uint32_t first = 0; first < nb && !contact; first += 32) {
+      const bool mine = first + lane < nb;
+      Triangle<T> moved{};
+      if (mine) moved = b_in_a.apply(b[first + lane]);
+      for (uint32_t i = 0; i < na; ++i) {
+        bool hit = false;
+        if (mine) {
+          ++tests;
+          hit = triangle_contact(a[i], moved, test, slack);
+        }
+        if (__any_sync(0xffffffffu, hit)) {
+          contact = true;
+          break;
+        }
+      }
+    }
+    const unsigned long long warp_tests = gpu::warp_sum(tests);
+    if (lane == 0) {
+      if (contact) hits.push(p);
+      work.add(0, warp_tests, true);
+    }
+  }
+  work.tally(tally);
 }
 
 /// The world frame: every triangle moved by its object's pose in double, then rounded to T. a's
@@ -41,15 +90,16 @@ template <class T>
 __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* triangles, const uint32_t* mesh_first,
                                         const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
                                         gpu::NarrowTally* tally) {
-  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  uint64_t tests = 0;
-  if (k < f.count) {
+  gpu::ThreadWork work;
+  const uint32_t n = f.candidates();
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
     const Pair p = f.pairs[k];
     const Triangle<double>* a = triangles + mesh_first[f.object_mesh[p.i]];
     const Triangle<double>* b = triangles + mesh_first[f.object_mesh[p.j]];
     const uint32_t na = mesh_count[f.object_mesh[p.i]], nb = mesh_count[f.object_mesh[p.j]];
     const Affine<double>& pa = f.poses[p.i].affine;
     const Affine<double>& pb = f.poses[p.j].affine;
+    uint64_t tests = 0;
     bool contact = false;
     for (uint32_t j = 0; j < nb && !contact; ++j) {
       const Triangle<T> bw = cast<T>(pb.apply(b[j]));
@@ -59,14 +109,16 @@ __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* t
       }
     }
     if (contact) hits.push(p);
+    work.add(0, tests, true);
   }
-  gpu::tally_work(tally, 0, tests, tests, k < f.count);
+  work.tally(tally);
 }
 
 template <class T>
 class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  public:
-  using GpuNarrowPhase::GpuNarrowPhase;
+  explicit GpuAllTriangles(const StrategyOptions& options)
+      : GpuNarrowPhase(options), resident_threads_(gpu::resident_threads()) {}
 
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
@@ -87,15 +139,21 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   }
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink) override {
     if (world())
-      launch(frame.count, 0, every_triangle_in_world<T>, frame, model_.data(), mesh_first_.data(), mesh_count_.data(),
+      launch(frame.launch_count, 0, every_triangle_in_world<T>, frame, model_.data(), mesh_first_.data(), mesh_count_.data(),
              options_.triangle_test, hits, tally);
+    else if (std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_)
+      launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
+             mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
     else
-      launch(frame.count, 0, every_triangle<T>, frame, triangles_.data(), mesh_first_.data(), mesh_count_.data(),
+      launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_first_.data(), mesh_count_.data(),
              options_.triangle_test, hits, tally);
   }
 
  private:
   bool world() const { return options_.frame == Frame::World; }
+  // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
+  // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then.
+  const std::size_t resident_threads_;
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
   gpu::DeviceBuffer<uint32_t> mesh_first_, mesh_count_;

@@ -11,6 +11,8 @@ template <class T>
 class GpuBfs final : public gpu::GpuTreeNarrow<T> {
  public:
   using gpu::GpuTreeNarrow<T>::GpuTreeNarrow;
+  /// The host reads each level's count: it must know the candidates' count too.
+  bool takes_pending_pairs() const override { return false; }
 
  protected:
   void detect(const gpu::NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink) override {

@@ -31,19 +31,19 @@ class LocalStack {
 template <class T>
 __global__ void depth_first(NarrowFrame f, ObbForestView<T> forest, TriTest test, int stack_depth, gpu::PairSink hits,
                             gpu::NarrowTally* tally, gpu::DeferSink deferred) {
-  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  WalkCounts counts;
-  bool decided = false;
-  if (k < f.count) {
+  gpu::ThreadWork work;
+  const uint32_t n = f.candidates();
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
     const Pair p = f.pairs[k];
     LocalStack stack(stack_depth);
+    WalkCounts counts;
     const WalkResult r = walk_trees(forest, f.object_mesh[p.i], f.object_mesh[p.j], gpu::pair_tree_frame<T>(f, p), test,
                                     stack, counts);
     if (r == WalkResult::Contact) hits.push(p);
     if (r == WalkResult::StackFull) deferred.push(k);
-    decided = r != WalkResult::StackFull;
+    work.add(counts.box_tests, counts.triangle_tests, r != WalkResult::StackFull);
   }
-  gpu::tally_work(tally, counts.box_tests, counts.triangle_tests, counts.box_tests + counts.triangle_tests, decided);
+  work.tally(tally);
 }
 
 template <class T>
@@ -53,7 +53,7 @@ class GpuDfs final : public gpu::GpuTreeNarrow<T> {
 
  protected:
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
-    this->launch(frame.count, 0, depth_first<T>, frame, this->forest_.view(), this->options_.triangle_test,
+    this->launch(frame.launch_count, 0, depth_first<T>, frame, this->forest_.view(), this->options_.triangle_test,
                  this->options_.stack_depth, hits, tally, deferred);
   }
 };

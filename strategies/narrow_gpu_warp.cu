@@ -20,52 +20,57 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
   extern __shared__ NodePair stacks[];
   const uint32_t lane = threadIdx.x & 31;
   NodePair* stack = stacks + (threadIdx.x >> 5) * stack_entries;
-  const uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
-  if (k >= f.count) return;  // the whole warp: k is the same on every lane
-  const Pair p = f.pairs[k];
-  const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
-  WalkCounts counts;
-  bool contact = false, full = false;
-  if (root_a >= 0 && root_b >= 0) {
-    const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
-    if (lane == 0) stack[0] = {root_a, root_b};
+  const uint32_t n = f.candidates();
+  gpu::ThreadWork work;  // the warp's, on lane 0
+  // k is the same on every lane: the loop and every vote below are the whole warp's.
+  for (uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) >> 5; k < n; k += (gridDim.x * blockDim.x) >> 5) {
+    const Pair p = f.pairs[k];
+    const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
+    WalkCounts counts;
+    bool contact = false, full = false;
+    if (root_a >= 0 && root_b >= 0) {
+      const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
+      if (lane == 0) stack[0] = {root_a, root_b};
+      __syncwarp();
+      uint32_t top = 1;  // the same on every lane
+      while (top > 0) {
+        // Children of `take` pairs need 2 * take slots where the pairs were and above: top + take <= entries.
+        const uint32_t take = min(min(top, 32u), stack_entries - top);
+        if (take == 0) {
+          full = true;
+          break;
+        }
+        NodePair mine{};
+        if (lane < take) mine = stack[top - take + lane];
+        __syncwarp();
+        top -= take;
+        StepResult r = StepResult::Disjoint;
+        NodePair children[2];
+        if (lane < take) r = walk_step(forest, mine, frame, test, counts, children);
+        if (__any_sync(kFullWarp, r == StepResult::Contact)) {
+          contact = true;
+          break;
+        }
+        const unsigned split = __ballot_sync(kFullWarp, r == StepResult::Split);
+        if (r == StepResult::Split) {
+          const uint32_t at = top + 2 * __popc(split & ((1u << lane) - 1));
+          stack[at] = children[0];
+          stack[at + 1] = children[1];
+        }
+        top += 2 * __popc(split);
+        __syncwarp();
+      }
+    }
+    // The next pair's root overwrites the stack: every lane's reads of this one come first.
     __syncwarp();
-    uint32_t top = 1;  // the same on every lane
-    while (top > 0) {
-      // Children of `take` pairs need 2 * take slots where the pairs were and above: top + take <= entries.
-      const uint32_t take = min(min(top, 32u), stack_entries - top);
-      if (take == 0) {
-        full = true;
-        break;
-      }
-      NodePair mine{};
-      if (lane < take) mine = stack[top - take + lane];
-      __syncwarp();
-      top -= take;
-      StepResult r = StepResult::Disjoint;
-      NodePair children[2];
-      if (lane < take) r = walk_step(forest, mine, frame, test, counts, children);
-      if (__any_sync(kFullWarp, r == StepResult::Contact)) {
-        contact = true;
-        break;
-      }
-      const unsigned split = __ballot_sync(kFullWarp, r == StepResult::Split);
-      if (r == StepResult::Split) {
-        const uint32_t at = top + 2 * __popc(split & ((1u << lane) - 1));
-        stack[at] = children[0];
-        stack[at + 1] = children[1];
-      }
-      top += 2 * __popc(split);
-      __syncwarp();
+    const unsigned long long boxes = gpu::warp_sum(counts.box_tests), triangles = gpu::warp_sum(counts.triangle_tests);
+    if (lane == 0) {
+      if (contact) hits.push(p);
+      if (full) deferred.push(k);
+      work.add(boxes, triangles, !full);
     }
   }
-  const unsigned long long boxes = gpu::warp_sum(counts.box_tests), triangles = gpu::warp_sum(counts.triangle_tests);
-  if (lane == 0) {
-    if (contact) hits.push(p);
-    if (full) deferred.push(k);
-  }
-  // The pair's work, on lane 0 alone.
-  gpu::tally_work(tally, lane == 0 ? boxes : 0, lane == 0 ? triangles : 0, boxes + triangles, lane == 0 && !full);
+  work.tally(tally);
 }
 
 template <class T>
@@ -80,7 +85,7 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 
  protected:
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
-    this->launch(std::size_t(frame.count) * 32, shared_bytes(), warp_walk<T>, frame, this->forest_.view(),
+    this->launch(std::size_t(frame.launch_count) * 32, shared_bytes(), warp_walk<T>, frame, this->forest_.view(),
                  this->options_.triangle_test, stack_entries(), hits, tally, deferred);
   }
 

@@ -43,6 +43,9 @@ class NarrowPhase {
   /// Whether collide_device works (GPU strategies): candidates a GPU broad phase left on the device.
   virtual bool takes_device_pairs() const { return false; }
   virtual void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out);
+  /// Whether collide_device also takes pending candidates (a queued broad frame's): it queues its
+  /// work behind their event and reads their count on the device.
+  virtual bool takes_pending_pairs() const { return false; }
   virtual NarrowCounters counters() const = 0;
   /// The last frame's device profile, where the strategy runs on a device.
   virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }

@@ -75,6 +75,14 @@ DeviceCandidates BroadPhase::find_device_pairs(std::span<const Pose>) {
   throw UnsupportedError("this broad phase keeps no pairs on a device");
 }
 
+DeviceCandidates BroadPhase::queue_device_pairs(std::span<const Pose>) {
+  throw UnsupportedError("this broad phase queues no pairs on a device");
+}
+
+DeviceCandidates BroadPhase::finish_queued_pairs(bool&) {
+  throw UnsupportedError("this broad phase queues no pairs on a device");
+}
+
 void NarrowPhase::collide_device(const DeviceCandidates&, std::vector<Pair>&) {
   throw UnsupportedError("this narrow phase takes no pairs from a device");
 }

@@ -23,6 +23,9 @@ struct StrategyOptions {
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
+  /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad
+  /// phase's, which the host does not wait for (one wait a frame instead of two).
+  bool chain_phases = true;
   /// gpu-dfs: node pairs its per-thread stack holds (1 to kMaxStackDepth); gpu-warp's shared stack
   /// holds 16 times as many a warp. A pair that fills its stack is settled by the BFS walk instead.
   int stack_depth = 32;

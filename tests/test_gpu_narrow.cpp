@@ -92,6 +92,50 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
   }
 }
 
+// Chained frames (the narrow phase's work queued behind the broad phase's, the count read on the
+// device): a lattice of overlapping cubes has many more candidates than the first frame's launch
+// is sized for (the kernels loop over the rest) and more hits than come back with the tally; a
+// pair buffer of one overflows, and the frame is decided again. Chained or not, the CPU's pairs.
+TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const int side = test::sanitizing() ? 6 : 12;
+  Replay replay;
+  replay.geometry.meshes = {make_cube(0.6)};
+  for (int frame = 0; frame < 2; ++frame)  // the second frame a little closer: more contacts
+    for (int x = 0; x < side; ++x)
+      for (int y = 0; y < side; ++y)
+        for (int z = 0; z < side; ++z) {
+          if (frame == 0) replay.geometry.object_mesh.push_back(0);
+          const double spacing = frame == 0 ? 1.1 : 0.9;
+          replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0,
+                                                      {spacing * x, spacing * y, spacing * z + 0.01 * (x % 3)}));
+        }
+  const RunResult expected = cpu_answer(replay, Precision::Double);
+  ASSERT_GT(hits(expected), 2048u);
+  for (const std::string& broad : gpu_broad())
+    for (const std::string& narrow : gpu_narrow())
+      for (bool chain : {true, false})
+        for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
+          PipelineConfig c = config(broad, narrow);
+          c.options.chain_phases = chain;
+          c.options.pair_capacity = capacity;
+          const std::string what = broad + " x " + narrow + (chain ? " chained" : " unchained") + ", pair capacity " +
+                                   std::to_string(capacity);
+          const RunResult got = run_replay(replay, c);
+          EXPECT_EQ(got.frames, expected.frames) << what;
+          const bool can_chain = chain && find_narrow(narrow).make(c.options)->takes_pending_pairs();
+          for (const FrameStats& st : got.stats) {
+            EXPECT_EQ(st.phases_chained, can_chain) << what;
+            ASSERT_TRUE(st.narrow_profile.has_value()) << what;
+            // Chained, the broad phase waits for nothing (but an overflow, and gpu-odd-even's
+            // host, which reads between batches of passes whether they swapped).
+            if (can_chain && capacity > 1 && broad != "gpu-odd-even") {
+              EXPECT_EQ(st.broad_profile->host_waits, 0u) << what;
+            }
+          }
+        }
+}
+
 TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();

@@ -72,6 +72,30 @@ class PinnedBuffer {
   std::size_t capacity_ = 0;
 };
 
+/// Page-locked host memory that kernels write directly (mapped into the device's address space):
+/// a kernel that knows how much to copy, where the host does not yet, copies it in one step.
+template <class T>
+class MappedBuffer {
+ public:
+  explicit MappedBuffer(std::size_t n) : size_(n) {
+    COLLIDE_CUDA_CHECK(cudaHostAlloc(&host_, n * sizeof(T), cudaHostAllocMapped));
+    COLLIDE_CUDA_CHECK(cudaHostGetDevicePointer(&device_, host_, 0));
+  }
+  MappedBuffer(const MappedBuffer&) = delete;
+  MappedBuffer& operator=(const MappedBuffer&) = delete;
+  ~MappedBuffer() { cudaFreeHost(host_); }
+  /// For the host, once the kernels that wrote it have finished (the stream was synchronized).
+  const T* host() const { return host_; }
+  /// For kernels.
+  T* device() const { return device_; }
+  std::size_t size() const { return size_; }
+
+ private:
+  T* host_ = nullptr;
+  T* device_ = nullptr;
+  std::size_t size_;
+};
+
 /// An owned stream; each strategy queues its frame on its own.
 class Stream {
  public:
@@ -90,6 +114,16 @@ class Stream {
 inline void require_device(const char* strategy) {
   std::string why;
   if (!cuda_device_available(why)) throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
+}
+
+/// Threads the current device holds at once (every SM full): the size below which a launch leaves
+/// it partly idle.
+inline std::size_t resident_threads() {
+  int device = 0, sms = 0, per_sm = 0;
+  COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
+  COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+  COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&per_sm, cudaDevAttrMaxThreadsPerMultiProcessor, device));
+  return std::size_t(sms) * std::size_t(per_sm);
 }
 
 /// Kernel launches are checked right after they are queued.

@@ -14,7 +14,7 @@ struct DevicePose {
 };
 
 /// Writes poses[i] as out[i]. A million poses are 112 MB a frame: one core takes 20 ms to write
-/// them, so large frames are staged by every core.
+/// them, so frames of thousands of poses and more are staged by every core.
 void stage_poses(std::span<const Pose> poses, DevicePose* out);
 
 }  // namespace collide::gpu

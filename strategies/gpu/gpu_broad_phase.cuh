@@ -39,6 +39,22 @@ class GpuBroadPhase : public BroadPhase {
     finish_profile(upload_.seconds());
     return {output_.pairs(), count, scene_->poses().data()};
   }
+  bool queues_pairs_on_device() const final { return true; }
+  DeviceCandidates queue_device_pairs(std::span<const Pose> poses) final {
+    queue_frame(poses);
+    ready_.record(stream_);
+    DeviceCandidates pending{output_.pairs(), output_.capacity(), scene_->poses().data()};
+    pending.pending_count = output_.device_count();
+    pending.ready = ready_;
+    return pending;
+  }
+  DeviceCandidates finish_queued_pairs(bool& emitted_again) final {
+    const std::size_t overflows = output_.overflows();
+    const std::size_t count = settle(/*completed=*/true);
+    emitted_again = output_.overflows() != overflows;
+    finish_profile(upload_.seconds());
+    return {output_.pairs(), count, scene_->poses().data()};
+  }
   std::optional<DeviceProfile> last_profile() const final { return profile_; }
 
  protected:
@@ -65,6 +81,17 @@ class GpuBroadPhase : public BroadPhase {
  private:
   /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
   std::size_t run_frame(std::span<const Pose> poses) {
+    queue_frame(poses);
+    return settle(/*completed=*/false);
+  }
+  /// The pair count once the frame's work is queued (`completed`: and done, waited for by another
+  /// stream), having emitted again into a larger buffer while the pairs did not fit.
+  std::size_t settle(bool completed) {
+    return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_,
+                          completed);
+  }
+  /// Queues the frame's device work, up to the copy of its pair count to the host.
+  void queue_frame(std::span<const Pose> poses) {
     tally_ = {};
     const auto stage_start = std::chrono::steady_clock::now();
     scene_->poses().stage(poses);
@@ -91,7 +118,6 @@ class GpuBroadPhase : public BroadPhase {
       device_frame();
     }
     compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
-    return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_);
   }
   void finish_profile(double transfer_seconds) {
     profile_ = {transfer_seconds, compute_.seconds(), tally_.operations,   tally_.submissions,
@@ -105,6 +131,7 @@ class GpuBroadPhase : public BroadPhase {
   LaunchTally tally_;  ///< every launch site of the frame adds to it
   FrameGraph graph_;
   EventPair upload_, compute_, download_;
+  Event ready_;  ///< after a queued frame's work
   DeviceProfile profile_;
   double stage_seconds_ = 0;
   std::size_t frames_ = 0;

@@ -12,10 +12,9 @@
 
 namespace collide::gpu {
 
-GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(options) {
+GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(options), published_hits_(kPublishedHits) {
   require_block_size(options);
   tally_.reserve(1);
-  host_tally_.reserve(1);
 }
 
 void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
@@ -54,19 +53,45 @@ void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vec
   launches_ = {};
   stage_seconds_ = 0;
   uploaded_ = false;
-  run({candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
-       bounded() ? mesh_radius_.data() : nullptr},
-      out);
+  NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
+                    bounded() ? mesh_radius_.data() : nullptr};
+  if (candidates.pending_count) {
+    // Behind the broad phase's work on its stream, without the host waiting for it.
+    COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, candidates.ready, 0));
+    launches_.add();
+    frame.pending_count = candidates.pending_count;
+    // Candidates change little from frame to frame; a quarter more than the last frame's covers
+    // most in one pass of the kernels' loops.
+    frame.launch_count = uint32_t(std::min<std::size_t>(candidates.count, std::max<std::size_t>(
+                                                                           last_candidates_ + last_candidates_ / 4, 1024)));
+  }
+  run(frame, out);
 }
 
 void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32_t, PairSink, NarrowTally*) {
   throw std::logic_error("a GPU narrow phase deferred pairs but has no walk to settle them");
 }
 
-void GpuNarrowPhase::read_tally() {
-  COLLIDE_CUDA_CHECK(
-      cudaMemcpyAsync(host_tally_.data(), tally_.data(), sizeof(NarrowTally), cudaMemcpyDeviceToHost, stream_));
+namespace {
+
+__global__ void publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t slots, NarrowTally* host_tally,
+                              Pair* host_hits) {
+  const unsigned long long n = min(tally->hits, (unsigned long long)slots);
+  for (unsigned long long k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
+    host_hits[k] = hits[k];
+  if (blockIdx.x == 0 && threadIdx.x == 0) *host_tally = *tally;
+}
+
+}  // namespace
+
+void GpuNarrowPhase::publish_and_wait() {
+  download_.begin(stream_);
+  // Eight blocks keep enough writes in flight across the bus for the largest published frame.
+  publish_frame<<<8, 256, 0, stream_>>>(tally_.data(), hits_.data(), uint32_t(kPublishedHits),
+                                         published_tally_.device(), published_hits_.device());
+  COLLIDE_CUDA_CHECK_LAUNCH();
   launches_.add();
+  download_.end(stream_);
   launches_.wait(stream_);
 }
 
@@ -97,63 +122,39 @@ void GpuNarrowPhase::sort_hits(std::size_t count) {
   launches_.add(*sort_operations_);
 }
 
-void GpuNarrowPhase::run(const NarrowFrame& frame, std::vector<Pair>& out) {
+void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
+  if (!frame.pending_count) frame.launch_count = frame.count;
   const std::size_t room = std::max<uint32_t>(frame.count, 1);
   hits_.reserve(room);
   deferred_.reserve(room);
-  host_hits_.reserve(room);
   const PairSink hits{hits_.data(), frame.count, &tally_.data()->hits};
   compute_.begin(stream_);
   COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally_.data(), 0, sizeof(NarrowTally), stream_));
   launches_.add();
   if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
   compute_.end(stream_);
-  // Up to this many hits sort faster on the host than CUB's several launches take. Where the
-  // candidates are no more (hits never outnumber them), the tally and every slot the hits could
-  // fill come back in one round trip instead of two: at the seed's sizes a frame costs its round
-  // trips, and the slots are a few tens of kilobytes.
-  constexpr std::size_t kHostSortsAtMost = 16384;
-  bool hits_downloaded = frame.count <= kHostSortsAtMost;
-  if (hits_downloaded) {
-    download_.begin(stream_);
-    COLLIDE_CUDA_CHECK(
-        cudaMemcpyAsync(host_tally_.data(), tally_.data(), sizeof(NarrowTally), cudaMemcpyDeviceToHost, stream_));
-    launches_.add();
-    if (frame.count) {
-      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_hits_.data(), hits_.data(), frame.count * sizeof(Pair),
-                                         cudaMemcpyDeviceToHost, stream_));
-      launches_.add();
-    }
-    download_.end(stream_);
-    launches_.wait(stream_);
-  } else {
-    read_tally();
-  }
-  if (host_tally_[0].deferred) {
-    // The deferred pairs add hits after the copy: they come back below, in the general way.
-    settle_deferred(frame, deferred_.data(), uint32_t(host_tally_[0].deferred), hits, tally_.data());
+  publish_and_wait();
+  if (published_tally_.host()->deferred) {
+    settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally_.data());
     compute_.end(stream_);
-    read_tally();
-    hits_downloaded = false;
+    publish_and_wait();
   }
-  const NarrowTally t = host_tally_[0];
-  if (!hits_downloaded) {
-    const Pair* hits_to_copy = hits_.data();
-    if (t.hits > kHostSortsAtMost) {
-      sort_hits(t.hits);
-      compute_.end(stream_);
-      hits_to_copy = sorted_hits_.data();
-    }
+  const NarrowTally t = *published_tally_.host();
+  const Pair* host_hits = published_hits_.host();
+  if (t.hits > kPublishedHits) {
+    sort_hits(t.hits);
+    compute_.end(stream_);
+    host_hits_.reserve(t.hits);
     download_.begin(stream_);
-    if (t.hits) {
-      COLLIDE_CUDA_CHECK(
-          cudaMemcpyAsync(host_hits_.data(), hits_to_copy, t.hits * sizeof(Pair), cudaMemcpyDeviceToHost, stream_));
-      launches_.add();
-    }
+    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_hits_.data(), sorted_hits_.data(), t.hits * sizeof(Pair),
+                                       cudaMemcpyDeviceToHost, stream_));
+    launches_.add();
     download_.end(stream_);
     launches_.wait(stream_);
+    host_hits = host_hits_.data();
   }
-  out.assign(host_hits_.data(), host_hits_.data() + t.hits);
+  out.assign(host_hits, host_hits + t.hits);
+  last_candidates_ = t.pairs_tested;
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;
   counters_.pairs_tested += t.pairs_tested;
@@ -222,7 +223,7 @@ __global__ void bfs_level(ObbForestView<T> forest, TriTest test, const TreePairF
       }
     }
   }
-  tally_work(tally, counts.box_tests, counts.triangle_tests, 0, false);
+  tally_work(tally, counts.box_tests, counts.triangle_tests, 0, 0);
 }
 
 template <class T>
@@ -231,7 +232,7 @@ __global__ void bfs_finish(NarrowFrame f, const uint32_t* subset, uint32_t count
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   const bool active = k < count;
   if (active && settled[k]) hits.push(f.pairs[subset ? subset[k] : k]);
-  tally_work(tally, 0, 0, active ? work[k] : 0, active);
+  tally_work(tally, 0, 0, active ? work[k] : 0, active ? 1 : 0);
 }
 
 }  // namespace

@@ -19,12 +19,23 @@ namespace collide::gpu {
 /// What a narrow kernel reads of a frame.
 struct NarrowFrame {
   const Pair* pairs;
+  /// The candidates; where pending_count is set, the most there can be (the pair buffer's size).
   uint32_t count;
   const DevicePose* poses;
   const uint32_t* object_mesh;
   /// Each mesh's largest absolute coordinate, in the bounded modes (the tests widened by the pair's
   /// error bound); null otherwise.
   const double* mesh_radius;
+  /// A chained frame's candidate count, on the device, written by the broad phase's kernels ahead
+  /// on the stream (null: `count` is the count).
+  const unsigned long long* pending_count = nullptr;
+  /// How many candidates the launch is sized for: `count`, or where the count is pending a guess
+  /// from the previous frame. Kernels loop over any beyond it: a bad guess costs time, not pairs.
+  uint32_t launch_count = 0;
+
+  __device__ uint32_t candidates() const {
+    return pending_count ? uint32_t(min(*pending_count, (unsigned long long)count)) : count;
+  }
 };
 
 /// The frame's counters on the device: reset before its kernels, read back in one copy after them.
@@ -51,12 +62,12 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v) {
   return v;
 }
 
-/// Adds each lane's work: tests done, and where `decided`, one pair that took `pair_work` tests.
-/// Every lane of a full warp calls it (a lane with nothing adds zeros): one atomic a warp.
+/// Adds each lane's work: tests done, pairs decided, and the most tests one of them took. Every
+/// lane of a full warp calls it (a lane with nothing adds zeros): one atomic a warp.
 __device__ __forceinline__ void tally_work(NarrowTally* tally, unsigned long long boxes, unsigned long long triangles,
-                                           unsigned long long pair_work, bool decided) {
+                                           unsigned long long most_pair_work, unsigned long long pairs_decided) {
   const unsigned long long b = warp_sum(boxes), t = warp_sum(triangles);
-  const unsigned long long pairs = warp_sum(decided ? 1 : 0), most = warp_max(decided ? pair_work : 0);
+  const unsigned long long pairs = warp_sum(pairs_decided), most = warp_max(most_pair_work);
   if ((threadIdx.x & 31) == 0) {
     if (b) atomicAdd(&tally->box_tests, b);
     if (t) atomicAdd(&tally->triangle_tests, t);
@@ -64,6 +75,20 @@ __device__ __forceinline__ void tally_work(NarrowTally* tally, unsigned long lon
     if (most) atomicMax(&tally->max_pair_tests, most);
   }
 }
+
+/// A thread's work over the candidates a grid-stride loop gave it, for tally_work.
+struct ThreadWork {
+  unsigned long long boxes = 0, triangles = 0, most = 0, decided = 0;
+  __device__ void add(unsigned long long pair_boxes, unsigned long long pair_triangles, bool pair_decided) {
+    boxes += pair_boxes;
+    triangles += pair_triangles;
+    if (pair_decided) {
+      most = max(most, pair_boxes + pair_triangles);
+      ++decided;
+    }
+  }
+  __device__ void tally(NarrowTally* t) const { tally_work(t, boxes, triangles, most, decided); }
+};
 
 /// The frame's relative pose in a kernel: the same double arithmetic as the host's.
 __device__ __forceinline__ Affine<double> pair_relative_affine(const NarrowFrame& f, Pair p) {
@@ -97,14 +122,17 @@ class GpuNarrowPhase : public NarrowPhase {
   void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) final;
   bool takes_device_pairs() const final { return true; }
   void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) final;
+  /// Strategies whose kernels loop over the candidates (every one but the host-driven BFS).
+  bool takes_pending_pairs() const override { return true; }
   NarrowCounters counters() const final { return counters_; }
   std::optional<DeviceProfile> last_profile() const final { return profile_; }
 
  protected:
   /// Uploads what the strategy needs of the meshes, once.
   virtual void prepare_meshes(const SceneGeometry& geometry) = 0;
-  /// Queues the kernels deciding every pair of `frame` (count > 0): hits into `hits`, work into
-  /// `tally`, undecided pairs into `deferred`.
+  /// Queues the kernels deciding every pair of `frame` (count > 0; launched for launch_count,
+  /// looping over frame.candidates()): hits into `hits`, work into `tally`, undecided pairs into
+  /// `deferred`.
   virtual void detect(const NarrowFrame& frame, PairSink hits, NarrowTally* tally, DeferSink deferred) = 0;
   /// Queues the decision of `count` deferred pairs (indices into frame.pairs); called only where
   /// detect deferred some, after its kernels finished.
@@ -121,11 +149,18 @@ class GpuNarrowPhase : public NarrowPhase {
   LaunchTally launches_;
 
  private:
+  /// Frames of up to this many hits bring them back with their tally, in one round trip, and the
+  /// host sorts them (faster than CUB's several launches at this size); more are sorted on the
+  /// device and take a second round trip.
+  static constexpr std::size_t kPublishedHits = 16384;
+
   /// The conservative mode, and the device's part of filtered and exact: tests widened by bounds.
   bool bounded() const { return options_.precision != Precision::Float && options_.precision != Precision::Double; }
 
-  void run(const NarrowFrame& frame, std::vector<Pair>& out);
-  void read_tally();
+  void run(NarrowFrame frame, std::vector<Pair>& out);
+  /// Queues the copy of the tally and its first kPublishedHits hits into mapped host memory (one
+  /// kernel: the hits' count is on the device), then waits: one round trip.
+  void publish_and_wait();
   /// Queues the sort of the first `count` hits into sorted_hits_, in (i, j) order.
   void sort_hits(std::size_t count);
 
@@ -138,8 +173,10 @@ class GpuNarrowPhase : public NarrowPhase {
   std::optional<std::size_t> sort_operations_;
   DeviceBuffer<uint32_t> deferred_;
   DeviceBuffer<NarrowTally> tally_;
-  PinnedBuffer<NarrowTally> host_tally_;
-  PinnedBuffer<Pair> host_hits_;
+  MappedBuffer<NarrowTally> published_tally_{1};
+  MappedBuffer<Pair> published_hits_;
+  PinnedBuffer<Pair> host_hits_;  // frames of more hits than published_hits_ holds
+  std::size_t last_candidates_ = 0;  // the size of the previous frame, for a pending frame's launch
   EventPair upload_, compute_, download_;
   bool uploaded_ = false;
   double stage_seconds_ = 0;

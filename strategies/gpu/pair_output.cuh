@@ -78,12 +78,13 @@ class PairOutput {
     tally.add();
   }
 
-  /// Once reset_count, the emitting kernels and request_count are queued: waits for the count and
-  /// emits again into a larger buffer (`emit(sink)`) while the pairs did not fit. Returns the count;
-  /// the pairs are then in pairs().
+  /// Once reset_count, the emitting kernels and request_count are queued: waits for the count
+  /// (unless `completed`: the host already waited for them another way) and emits again into a
+  /// larger buffer (`emit(sink)`) while the pairs did not fit. Returns the count; the pairs are then
+  /// in pairs().
   template <class Emit>
-  std::size_t settle(Emit&& emit, cudaStream_t stream, LaunchTally& tally) {
-    tally.wait(stream);
+  std::size_t settle(Emit&& emit, cudaStream_t stream, LaunchTally& tally, bool completed = false) {
+    if (!completed) tally.wait(stream);
     unsigned long long count = host_count_[0];
     while (count > capacity_) {
       grow(count + count / 2);
@@ -112,6 +113,9 @@ class PairOutput {
   }
 
   const Pair* pairs() const { return pairs_.data(); }
+  unsigned long long capacity() const { return capacity_; }
+  /// The count on the device: what the emitting kernels pushed (past the capacity: an overflow).
+  const unsigned long long* device_count() const { return count_.data(); }
 
   /// Times a frame's pairs did not fit and were emitted again.
   std::size_t overflows() const { return overflows_; }

@@ -8,7 +8,14 @@
 
 namespace collide {
 
-/// A positive `slack` makes it the conservative test (the SAT with that slack, whatever `test`).
+/// One triangle pair, b already in a's frame. A positive `slack` makes it the conservative test
+/// (the SAT with that slack, whatever `test`).
+template <class T>
+COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>& b_moved, TriTest test, T slack) {
+  return slack > T(0) ? triangles_intersect_sat(a, b_moved, slack) : triangles_intersect(test, a, b_moved);
+}
+
+/// Every triangle pair in order until the first contact (triangle_contact's `slack`).
 template <class T>
 COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
                               const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests, T slack = T(0)) {
@@ -16,8 +23,7 @@ COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Tria
     const Triangle<T> moved = b_in_a.apply(b[j]);
     for (uint32_t i = 0; i < a_count; ++i) {
       ++triangle_tests;
-      if (slack > T(0) ? triangles_intersect_sat(a[i], moved, slack) : triangles_intersect(test, a[i], moved))
-        return true;
+      if (triangle_contact(a[i], moved, test, slack)) return true;
     }
   }
   return false;
