@@ -21,6 +21,7 @@ class Row:
     us_per_frame: float
     counters: dict = field(default_factory=dict)
     graphs: bool = True      # GPU strategies: frames replayed as CUDA graphs
+    chained: bool = True     # GPU broad + GPU narrow: the narrow phase queued behind the broad (one wait a frame)
     reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
     frame: str = "object"    # float and double: the frame the narrow phase computed in
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
@@ -39,7 +40,8 @@ class Row:
         if self.reference:
             return f"reference: {self.reference}"
         return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
-                + ("" if self.graphs else " (graphs off)") + (f" ({self.ranks} ranks)" if self.ranks else ""))
+                + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
+                + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
     def device(self):
@@ -90,7 +92,11 @@ def parse_name(name):
 
 def load(path):
     with open(path) as f:
-        doc = json.load(f)
+        return load_doc(json.load(f), path)
+
+
+def load_doc(doc, path=""):
+    """A result file's parsed JSON as rows."""
     rows = []
     for b in doc.get("benchmarks", []):
         if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
@@ -100,7 +106,8 @@ def load(path):
         rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),
                         broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
                         us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
-                        graphs=f.get("graphs", "on") != "off", reference=f.get("reference", ""),
+                        graphs=f.get("graphs", "on") != "off", chained=f.get("chain", "on") != "off",
+                        reference=f.get("reference", ""),
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0))))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 

@@ -27,6 +27,15 @@ def test_names_are_parsed_and_aggregates_dropped(rows):
     assert {r.objects for r in rows} == {1024, 4096} and {r.triangles for r in rows} == {24}
 
 
+def test_unchained_and_float_rows_are_labelled_apart():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-warp/precision:{}/block:256{}"
+    doc = {"benchmarks": [{"name": name.format(p, tail), "real_time": 0.2, "time_unit": "ms"}
+                          for p, tail in (("double", ""), ("double", "/chain:off"), ("float", ""))]}
+    labels = [r.label for r in results.load_doc(doc).rows]
+    assert labels == ["gpu-cell-sweep + gpu-warp", "gpu-cell-sweep + gpu-warp (unchained)",
+                      "gpu-cell-sweep + gpu-warp (float)"]
+
+
 def test_seed_table_has_the_files_numbers(rows):
     text = tables.seed_table_markdown(rows)
     line_1024 = next(l for l in text.splitlines() if "| 1024 |" in l)
