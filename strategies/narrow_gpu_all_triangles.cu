@@ -23,16 +23,14 @@ template <class T>
 __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first,
                                const uint32_t* mesh_count, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {
   gpu::ThreadWork work;
-  const uint32_t n = f.candidates();
-  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
-    const Pair p = f.pairs[k];
+  gpu::for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
     uint64_t tests = 0;
     if (first_contact(triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
                       cast<T>(gpu::pair_relative_affine(f, p)), test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
       hits.push(p);
     work.add(0, tests, true);
-  }
+  });
   work.tally(tally);
 }
 
@@ -45,11 +43,8 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
                                        const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
                                        gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
-  const uint32_t n = f.candidates();
   gpu::ThreadWork work;  // the warp's, on lane 0
-  // k is the same on every lane: the loop and the votes are the whole warp's.
-  for (uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) >> 5; k < n; k += (gridDim.x * blockDim.x) >> 5) {
-    const Pair p = f.pairs[k];
+  gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
     const Triangle<T>* a = triangles + mesh_first[ma];
     const Triangle<T>* b = triangles + mesh_first[mb];
@@ -79,7 +74,7 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
       if (contact) hits.push(p);
       work.add(0, warp_tests, true);
     }
-  }
+  });
   work.tally(tally);
 }
 
@@ -91,9 +86,7 @@ __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* t
                                         const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
                                         gpu::NarrowTally* tally) {
   gpu::ThreadWork work;
-  const uint32_t n = f.candidates();
-  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
-    const Pair p = f.pairs[k];
+  gpu::for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     const Triangle<double>* a = triangles + mesh_first[f.object_mesh[p.i]];
     const Triangle<double>* b = triangles + mesh_first[f.object_mesh[p.j]];
     const uint32_t na = mesh_count[f.object_mesh[p.i]], nb = mesh_count[f.object_mesh[p.j]];
@@ -110,7 +103,7 @@ __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* t
     }
     if (contact) hits.push(p);
     work.add(0, tests, true);
-  }
+  });
   work.tally(tally);
 }
 

@@ -32,9 +32,7 @@ template <class T>
 __global__ void depth_first(NarrowFrame f, ObbForestView<T> forest, TriTest test, int stack_depth, gpu::PairSink hits,
                             gpu::NarrowTally* tally, gpu::DeferSink deferred) {
   gpu::ThreadWork work;
-  const uint32_t n = f.candidates();
-  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x) {
-    const Pair p = f.pairs[k];
+  gpu::for_each_candidate<1>(f, [&](uint32_t k, Pair p) {
     LocalStack stack(stack_depth);
     WalkCounts counts;
     const WalkResult r = walk_trees(forest, f.object_mesh[p.i], f.object_mesh[p.j], gpu::pair_tree_frame<T>(f, p), test,
@@ -42,7 +40,7 @@ __global__ void depth_first(NarrowFrame f, ObbForestView<T> forest, TriTest test
     if (r == WalkResult::Contact) hits.push(p);
     if (r == WalkResult::StackFull) deferred.push(k);
     work.add(counts.box_tests, counts.triangle_tests, r != WalkResult::StackFull);
-  }
+  });
   work.tally(tally);
 }
 

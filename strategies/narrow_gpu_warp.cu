@@ -20,11 +20,8 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
   extern __shared__ NodePair stacks[];
   const uint32_t lane = threadIdx.x & 31;
   NodePair* stack = stacks + (threadIdx.x >> 5) * stack_entries;
-  const uint32_t n = f.candidates();
   gpu::ThreadWork work;  // the warp's, on lane 0
-  // k is the same on every lane: the loop and every vote below are the whole warp's.
-  for (uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) >> 5; k < n; k += (gridDim.x * blockDim.x) >> 5) {
-    const Pair p = f.pairs[k];
+  gpu::for_each_candidate<32>(f, [&](uint32_t k, Pair p) {
     const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
     WalkCounts counts;
     bool contact = false, full = false;
@@ -69,7 +66,7 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
       if (full) deferred.push(k);
       work.add(boxes, triangles, !full);
     }
-  }
+  });
   work.tally(tally);
 }
 

@@ -76,6 +76,14 @@ __device__ __forceinline__ void tally_work(NarrowTally* tally, unsigned long lon
   }
 }
 
+/// Calls visit(k, pair) for each candidate a grid-stride loop gives this thread (kLanes 1) or this
+/// warp (kLanes 32: every lane gets the same k, so the warp may vote inside `visit`).
+template <uint32_t kLanes, class Visit>
+__device__ __forceinline__ void for_each_candidate(const NarrowFrame& f, Visit&& visit) {
+  const uint32_t n = f.candidates(), stride = gridDim.x * blockDim.x / kLanes;
+  for (uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) / kLanes; k < n; k += stride) visit(k, f.pairs[k]);
+}
+
 /// A thread's work over the candidates a grid-stride loop gave it, for tally_work.
 struct ThreadWork {
   unsigned long long boxes = 0, triangles = 0, most = 0, decided = 0;
