@@ -63,7 +63,9 @@ def suite_section(result, report_dir):
             out += ["### Narrow phases", "",
                     "Narrow ms is the host's wall time of the narrow phase (and the sort of its output); of it, device "
                     "is the GPU's own work. Throughput is on the narrow phase's wall time. Load imbalance: the most "
-                    "tests one pair took over the mean pair's.", "", narrow_table]
+                    "tests one pair took over the mean pair's. Chained (the narrow phase queued behind the broad "
+                    "phase, one wait a frame), the narrow time holds the broad phase's device work as well.", "",
+                    narrow_table]
         host_table = tables.host_side_markdown(rows)
         if host_table:
             out += ["### The host's side of a GPU frame", "",

@@ -137,9 +137,16 @@ def host_side_markdown(rows):
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
+def _hand_over(counters):
+    if not counters.get("pairs_on_device"):
+        return "no"
+    return "yes, chained" if counters.get("phases_chained") else "yes"
+
+
 def narrow_markdown(rows):
     """Narrow phases at work: their time (and the device's part), throughput on their own time, the
-    share of candidates that collide, and the seed's load imbalance (slowest pair over mean pair)."""
+    share of candidates that collide, and the seed's load imbalance (slowest pair over mean pair).
+    Chained frames' narrow time holds the broad phase's device work too: their rates are low bounds."""
     lines = ["| N | T | strategy pair | ms/frame | narrow ms | of which device | box tests/s | triangle tests/s "
              "| colliding share | load imbalance | pairs stay on device |",
              "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
@@ -151,7 +158,7 @@ def narrow_markdown(rows):
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | {c.get('narrow_ms', 0):.3f} | "
                      f"{device} | {c.get('box_tests_per_s', 0):.3g} | {c.get('triangle_tests_per_s', 0):.3g} | "
                      f"{c.get('colliding_share', 0):.2f} | {c['load_imbalance']:.1f} | "
-                     f"{'yes' if c.get('pairs_on_device') else 'no'} |")
+                     f"{_hand_over(c)} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
