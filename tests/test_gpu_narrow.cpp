@@ -112,7 +112,10 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
         }
   const RunResult expected = cpu_answer(replay, Precision::Double);
   ASSERT_GT(hits(expected), 2048u);
-  for (const std::string& broad : gpu_broad())
+  // Under the sanitizers, two broad phases: chaining is their base class's, the same for all.
+  std::vector<std::string> broads = gpu_broad();
+  if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
+  for (const std::string& broad : broads)
     for (const std::string& narrow : gpu_narrow())
       for (bool chain : {true, false})
         for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
