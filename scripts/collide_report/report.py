@@ -66,6 +66,12 @@ def suite_section(result, report_dir):
                     "tests one pair took over the mean pair's. Chained (the narrow phase queued behind the broad "
                     "phase, one wait a frame), the narrow time holds the broad phase's device work as well.", "",
                     narrow_table]
+        chain_table = tables.chaining_markdown(rows)
+        if chain_table:
+            out += ["### What chaining the phases saves", "",
+                    "The same strategy pair with the narrow phase queued behind the broad phase on the device (one "
+                    "host wait a frame) and with the host waiting for the broad phase's count first (`--chain off`).",
+                    "", chain_table]
         host_table = tables.host_side_markdown(rows)
         if host_table:
             out += ["### The host's side of a GPU frame", "",

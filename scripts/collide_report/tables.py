@@ -137,6 +137,21 @@ def host_side_markdown(rows):
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
+def chaining_markdown(rows):
+    """What chaining the phases saves: each strategy pair measured chained and unchained in one run."""
+    unchained = {(r.objects, r.triangles, r.broad, r.narrow, r.mode): r for r in rows if not r.chained}
+    lines = ["| N | T | strategy pair | unchained ms/frame | chained ms/frame | saved ms | waits a frame, unchained "
+             "| chained |", "|---:|---:|---|---:|---:|---:|---:|---:|"]
+    waits = lambda r: r.counters.get("host_waits", 0) + r.counters.get("narrow_host_waits", 0)  # noqa: E731
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
+        u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
+        if not u or not r.chained or r.reference or not r.counters.get("phases_chained"):
+            continue
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
+                     f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
 def _hand_over(counters):
     if not counters.get("pairs_on_device"):
         return "no"

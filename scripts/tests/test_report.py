@@ -36,6 +36,17 @@ def test_unchained_and_float_rows_are_labelled_apart():
                       "gpu-cell-sweep + gpu-warp (float)"]
 
 
+def test_chaining_table_pairs_each_chained_row_with_its_unchained_twin():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:{}/precision:double/block:256{}"
+    rows = [(name.format("gpu-warp", ""), 0.20, 1, 1), (name.format("gpu-warp", "/chain:off"), 0.25, 0, 2),
+            (name.format("gpu-dfs", ""), 0.40, 1, 1)]  # no unchained twin: no row
+    doc = {"benchmarks": [{"name": n, "real_time": t, "time_unit": "ms", "phases_chained": c,
+                           "host_waits": w - 1, "narrow_host_waits": 1} for n, t, c, w in rows]}
+    table = tables.chaining_markdown(results.load_doc(doc).rows)
+    lines = [line for line in table.splitlines() if line.startswith("| 4096")]
+    assert lines == ["| 4096 | 24 | gpu-cell-sweep + gpu-warp | 0.250 | 0.200 | 0.050 | 2.0 | 1.0 |"]
+
+
 def test_seed_table_has_the_files_numbers(rows):
     text = tables.seed_table_markdown(rows)
     line_1024 = next(l for l in text.splitlines() if "| 1024 |" in l)
