@@ -136,6 +136,12 @@ add_library(collide_pipeline STATIC
   pipeline/pipeline.cpp
   pipeline/simulation.cpp)
 target_link_libraries(collide_pipeline PUBLIC collide_strategies)
+if(COLLIDE_HAVE_CUDA)
+  # The motion integrated on the device (simulate --motion device).
+  target_sources(collide_pipeline PRIVATE pipeline/device_motion.cu)
+  target_link_libraries(collide_pipeline PRIVATE CUDA::cudart_static)
+endif()
+target_compile_definitions(collide_pipeline PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 
 # generators/: meshes and scenes.
 add_library(collide_generators STATIC

@@ -57,6 +57,23 @@ Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std
 }
 
 std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
+  return detect_frame(poses, nullptr, stats);
+}
+
+bool Pipeline::takes_resident_poses() const {
+  return config_.options.chain_phases && broad_->takes_resident_poses() && broad_->queues_pairs_on_device() &&
+         narrow_->takes_device_pairs() && narrow_->takes_pending_pairs();
+}
+
+std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
+  if (!takes_resident_poses())
+    throw UnsupportedError("poses on the device need a GPU broad phase and a GPU narrow phase that chain (--chain on; "
+                           "every gpu- narrow phase but gpu-bfs, in float or double), not '" +
+                           config_.broad + "' and '" + config_.narrow + "'");
+  return detect_frame({}, &poses, stats);
+}
+
+std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats) {
   // Two GPU phases hand the candidates over on the device: only the colliding pairs come back.
   const bool on_device = broad_->keeps_pairs_on_device() && narrow_->takes_device_pairs();
   // Chained, the narrow phase's work queues behind the broad phase's and the frame waits once.
@@ -64,7 +81,9 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
                        narrow_->takes_pending_pairs();
   auto start = std::chrono::steady_clock::now();
   DeviceCandidates device_candidates;
-  if (chained)
+  if (resident)
+    device_candidates = broad_->queue_resident_pairs(*resident);
+  else if (chained)
     device_candidates = broad_->queue_device_pairs(poses);
   else if (on_device)
     device_candidates = broad_->find_device_pairs(poses);

@@ -29,6 +29,9 @@ struct FrameStats {
   /// broad phase's time is then its queueing (and its overflow's, if any); its device work is
   /// inside the narrow phase's wait.
   bool phases_chained = false;
+  /// Simulations with the motion on the device: the device's time to apply the previous frame's
+  /// response, move the objects and write this frame's poses (0 for the first frame's poses).
+  double motion_device_seconds = 0;
 };
 
 class Pipeline {
@@ -37,12 +40,21 @@ class Pipeline {
   Pipeline(const SceneGeometry& geometry, const PipelineConfig& config);
   /// Detects one frame: the colliding pairs, sorted. Frames must come in order.
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr);
+  /// Whether detect_resident works: a GPU broad phase and a GPU narrow phase, chained.
+  bool takes_resident_poses() const;
+  /// As detect, from poses written on the device (a device motion's); throws UnsupportedError
+  /// where takes_resident_poses() is false.
+  std::vector<Pair> detect_resident(const ResidentPoses& poses, FrameStats* stats = nullptr);
   /// Throws UnsupportedError naming the first pose this narrow phase cannot handle.
   void check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const;
   NarrowCounters counters() const { return narrow_->counters(); }
+  const NarrowStrategy& narrow_strategy() const { return *narrow_info_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
+  /// One frame from host poses, or from resident ones where `resident` is set.
+  std::vector<Pair> detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats);
+
   PipelineConfig config_;
   const NarrowStrategy* narrow_info_;
   std::unique_ptr<BroadPhase> broad_;

@@ -1,12 +1,14 @@
 #include "simulation.hpp"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "collide/bounds.hpp"
 #include "collide/error.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
+#if COLLIDE_HAVE_CUDA
+#include "device_motion.hpp"
+#endif
 
 namespace collide {
 
@@ -20,14 +22,9 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
   };
   std::vector<Impulse> impulses;
   for (const Pair& p : pairs) {
-    const Vec3<double> axis = centroids[p.j] - centroids[p.i];
-    const double length2 = dot(axis, axis);
-    if (length2 == 0) continue;  // coincident centroids: no line to exchange along
-    const Vec3<double> n = (1.0 / std::sqrt(length2)) * axis;
-    const double closing = dot(objects[p.j].velocity - objects[p.i].velocity, n);
-    if (closing >= 0) continue;  // already separating
-    const Vec3<double> delta = closing * n;  // i gains j's component along n, and j gains i's
-    impulses.push_back({p.i, p.j, delta});
+    Vec3<double> delta;
+    if (!elastic_exchange(centroids[p.i], centroids[p.j], objects[p.i].velocity, objects[p.j].velocity, delta)) continue;
+    impulses.push_back({p.i, p.j, delta});  // i gains j's component along the line, and j gains i's
     impulses.push_back({p.j, p.i, -delta});
   }
   std::sort(impulses.begin(), impulses.end(),
@@ -36,36 +33,8 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
 }
 
 void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, std::size_t frame) {
-  const double dt = scene.dt;
-  const double step_sigma = scene.brownian_sigma * std::sqrt(dt);
-  for (std::size_t i = 0; i < objects.size(); ++i) {
-    ObjectState& o = objects[i];
-    o.position = o.position + dt * o.velocity;
-    if (scene.motion == MotionModel::Brownian) {
-      // Six numbers per object per frame: three normals, two uniforms each.
-      const uint64_t counter = 6 * uint64_t(frame);
-      for (int k = 0; k < 3; ++k) o.position[k] += step_sigma * normal(scene.seed, i, counter + 2 * k);
-    }
-    const Eigen::Vector3d w(o.angular_velocity.x, o.angular_velocity.y, o.angular_velocity.z);
-    if (w.norm() > 0) {
-      Eigen::Matrix3d r;
-      for (int k = 0; k < 3; ++k) r.row(k) << o.rotation.row[k].x, o.rotation.row[k].y, o.rotation.row[k].z;
-      r = Eigen::AngleAxisd(w.norm() * dt, w.normalized()).toRotationMatrix() * r;
-      for (int k = 0; k < 3; ++k) o.rotation.row[k] = {r(k, 0), r(k, 1), r(k, 2)};
-    }
-    if (scene.walls) {
-      for (int k = 0; k < 3; ++k) {
-        const double lo = scene.walls->lo[k], hi = scene.walls->hi[k];
-        if (o.position[k] < lo) {
-          o.position[k] = std::min(2 * lo - o.position[k], hi);
-          o.velocity[k] = std::fabs(o.velocity[k]);
-        } else if (o.position[k] > hi) {
-          o.position[k] = std::max(2 * hi - o.position[k], lo);
-          o.velocity[k] = -std::fabs(o.velocity[k]);
-        }
-      }
-    }
-  }
+  const MotionStep step = scene.motion_step();
+  for (std::size_t i = 0; i < objects.size(); ++i) advance_object(step, objects[i], i, frame);
 }
 
 Replay record_motion(const SceneDescription& scene) {
@@ -82,8 +51,54 @@ Replay record_motion(const SceneDescription& scene) {
   return replay;
 }
 
+namespace {
+
+SimulationResult simulate_on_device(const SceneDescription& scene, const PipelineConfig& config,
+                                    const SimulationOptions& options, const std::function<void(std::size_t)>& on_frame) {
+#if COLLIDE_HAVE_CUDA
+  SimulationResult result;
+  result.replay.geometry = scene.geometry();
+  Pipeline pipeline(result.replay.geometry, config);
+  if (!pipeline.takes_resident_poses())
+    throw UnsupportedError("--motion device needs a GPU broad phase and a GPU narrow phase that chain (--chain on; "
+                           "every gpu- narrow phase but gpu-bfs, in float or double), not '" +
+                           config.broad + "' and '" + config.narrow + "'");
+  DeviceMotion motion(scene);
+  std::vector<Pose> poses;
+  if (options.record_poses) result.replay.poses.reserve(scene.frames * scene.objects.size());
+  for (std::size_t f = 0; f < scene.frames; ++f) {
+    FrameStats stats;
+    std::vector<Pair> colliding = pipeline.detect_resident(motion.poses(), &stats);
+    // The detection waited for the poses it read: the motion's events are complete.
+    stats.motion_device_seconds = f > 0 ? motion.last_step_seconds() : 0.0;
+    if (options.record_poses) {
+      motion.download_poses(poses);
+      result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
+    }
+    if (scene.response == ResponseModel::Elastic) motion.respond(colliding);
+    result.run.frames.push_back(std::move(colliding));
+    result.run.stats.push_back(stats);
+    if (f + 1 < scene.frames) motion.advance(f);
+    if (on_frame) on_frame(f);
+  }
+  result.run.counters = pipeline.counters();
+  return result;
+#else
+  (void)scene, (void)config, (void)options, (void)on_frame;
+  throw UnsupportedError("--motion device needs a build with CUDA");
+#endif
+}
+
+}  // namespace
+
 SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,
                           const std::function<void(std::size_t)>& on_frame) {
+  return simulate(scene, config, SimulationOptions{}, on_frame);
+}
+
+SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config, const SimulationOptions& options,
+                          const std::function<void(std::size_t)>& on_frame) {
+  if (options.motion == MotionDevice::Device) return simulate_on_device(scene, config, options, on_frame);
   SimulationResult result;
   result.replay.geometry = scene.geometry();
   const SceneGeometry& geometry = result.replay.geometry;
@@ -94,7 +109,7 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
   std::vector<ObjectState> objects = scene.objects;
   std::vector<Pose> poses(objects.size());
   std::vector<Vec3<double>> centroids(objects.size());
-  result.replay.poses.reserve(scene.frames * objects.size());
+  if (options.record_poses) result.replay.poses.reserve(scene.frames * objects.size());
   for (std::size_t f = 0; f < scene.frames; ++f) {
     for (std::size_t i = 0; i < objects.size(); ++i) poses[i] = pose_of(objects[i]);
     FrameStats stats;
@@ -104,7 +119,7 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
         centroids[i] = poses[i].affine.apply(spheres[geometry.object_mesh[i]].center);
       apply_elastic_response(objects, centroids, colliding);
     }
-    result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
+    if (options.record_poses) result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
     result.run.frames.push_back(std::move(colliding));
     result.run.stats.push_back(stats);
     if (f + 1 < scene.frames) advance(scene, objects, f);

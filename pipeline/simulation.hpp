@@ -27,11 +27,26 @@ void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, s
 Replay record_motion(const SceneDescription& scene);
 
 struct SimulationResult {
-  Replay replay;  ///< the poses of every frame, as a V-Collide run would record them
+  Replay replay;  ///< the poses of every frame, as a V-Collide run would record them (where asked)
   RunResult run;
 };
 
+enum class MotionDevice { Host, Device };
+
+struct SimulationOptions {
+  /// Where the motion and the response are computed. On the device (pipeline/device_motion.hpp)
+  /// no pose crosses the bus; it needs GPU phases that chain. The device's log, cos and sin may
+  /// round differently from the host's in the last bit: its Brownian and spinning trajectories
+  /// are the host's to rounding, not bit for bit.
+  MotionDevice motion = MotionDevice::Host;
+  /// Keep every frame's poses in the result's replay (with the motion on the device: one copy back
+  /// a frame).
+  bool record_poses = true;
+};
+
 SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,
+                          const std::function<void(std::size_t)>& on_frame = {});
+SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config, const SimulationOptions& options,
                           const std::function<void(std::size_t)>& on_frame = {});
 
 }  // namespace collide

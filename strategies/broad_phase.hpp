@@ -42,6 +42,13 @@ struct DeviceCandidates {
   CUevent_st* ready = nullptr;
 };
 
+/// A frame's poses already on the device, where the motion is integrated there
+/// (pipeline/device_motion.hpp): written by device work ahead of the event `written`.
+struct ResidentPoses {
+  const gpu::DevicePose* poses = nullptr;  ///< device memory, one per object; valid for the frame
+  CUevent_st* written = nullptr;
+};
+
 class BroadPhase {
  public:
   virtual ~BroadPhase() = default;
@@ -65,6 +72,12 @@ class BroadPhase {
   /// fit the buffer it emits them again into a larger one (waiting for that) and sets
   /// `emitted_again`: what the narrow phase made of the pending candidates is then incomplete.
   virtual DeviceCandidates finish_queued_pairs(bool& emitted_again);
+  /// Whether queue_resident_pairs works (GPU strategies).
+  virtual bool takes_resident_poses() const { return false; }
+  /// As queue_device_pairs, from poses written on the device: none cross the bus, and the
+  /// candidates' host_poses stay empty. The next frame's poses may be written once the frame's
+  /// wait has returned.
+  virtual DeviceCandidates queue_resident_pairs(const ResidentPoses& poses);
   /// The last frame's device profile, where the strategy runs on a device.
   virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }
 };

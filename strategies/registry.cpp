@@ -83,6 +83,10 @@ DeviceCandidates BroadPhase::finish_queued_pairs(bool&) {
   throw UnsupportedError("this broad phase queues no pairs on a device");
 }
 
+DeviceCandidates BroadPhase::queue_resident_pairs(const ResidentPoses&) {
+  throw UnsupportedError("this broad phase takes no poses from a device");
+}
+
 void NarrowPhase::collide_device(const DeviceCandidates&, std::vector<Pair>&) {
   throw UnsupportedError("this narrow phase takes no pairs from a device");
 }

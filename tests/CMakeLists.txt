@@ -12,6 +12,7 @@ add_executable(collide_tests
   test_simulation.cpp
   test_gpu_broad.cpp
   test_gpu_narrow.cpp
+  test_gpu_motion.cpp
   test_accuracy.cpp
   test_peers.cpp
   test_distributed.cpp

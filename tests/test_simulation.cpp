@@ -2,6 +2,7 @@
 // correctness scenes, and the round trip of a simulated run through V-Collide files.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <filesystem>
 #include <random>
@@ -9,6 +10,7 @@
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/motion.hpp"
 #include "collide/random.hpp"
 #include "generators/scenes.hpp"
 #include "test_support.hpp"
@@ -125,6 +127,29 @@ TEST(Motion, LinearMotionAndSpin) {
   EXPECT_NEAR(replay.frame(2)[0].affine.translation.y, -5.55 + 0.2, 1e-12);
   // After two quarter turns about z the x axis points along -x.
   EXPECT_NEAR(replay.frame(2)[0].affine.linear(0, 0), -1.0, 1e-12);
+}
+
+// The spin step is written out for host and device alike: it must be Eigen's rotation.
+TEST(Motion, SpinIsEigensAngleAxis) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (uint64_t k = 0; k < 200; ++k) {
+    const Vec3<double> w{normal(seed, k, 0), normal(seed, k, 2), normal(seed, k, 4)};
+    const double dt = 2 * uniform(seed, k, 6);
+    const Mat3<double> ours = spin_rotation(w, dt);
+    const Eigen::Vector3d axis(w.x, w.y, w.z);
+    const Eigen::Matrix3d eigen = Eigen::AngleAxisd(axis.norm() * dt, axis.normalized()).toRotationMatrix();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(ours(r, c), eigen(r, c), 4e-16) << "row " << r << " column " << c;
+  }
+}
+
+// Without GPU phases that chain there is nowhere on the device to put the poses: one clear error.
+TEST(Motion, DeviceMotionNeedsGpuPhasesThatChain) {
+  const SceneDescription scene = make_two_spheres(24, 3, ResponseModel::Elastic);
+  SimulationOptions options;
+  options.motion = MotionDevice::Device;
+  EXPECT_THROW(simulate(scene, test::config("linked-list", "obb-tree"), options), UnsupportedError);
 }
 
 TEST(SeedScenes, TwoSpheresMeetOnceInTheMiddleWithResponse) {

@@ -19,6 +19,16 @@ SceneGeometry SceneDescription::geometry() const {
   return g;
 }
 
+MotionStep SceneDescription::motion_step() const {
+  MotionStep step;
+  step.dt = dt;
+  step.brownian_step_sigma = motion == MotionModel::Brownian ? brownian_sigma * std::sqrt(dt) : 0.0;
+  step.seed = seed;
+  step.walls = walls.has_value();
+  if (walls) step.box = *walls;
+  return step;
+}
+
 double json_number(const json& j, const std::string& where) {
   if (!j.is_number()) throw InputError(where + ": expected a number, got " + j.dump());
   const double v = j.get<double>();

@@ -51,14 +51,14 @@ void DevicePoses::upload(cudaStream_t stream, LaunchTally& tally) {
   tally.add();
 }
 
-void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally) {
+void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses) {
   if (objects_ == 0) return;
   const uint32_t blocks = (objects_ + block_size - 1) / block_size;
   if (kind_ == BoundsKind::Cube) {
-    cube_boxes<<<blocks, block_size, 0, stream>>>(poses_.data(), object_mesh_.data(), spheres_.data(), objects_,
+    cube_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), spheres_.data(), objects_,
                                                   boxes_.data());
   } else {
-    tight_boxes<<<blocks, block_size, 0, stream>>>(poses_.data(), object_mesh_.data(), triangles_.data(),
+    tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
                                                    mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data());
   }
   COLLIDE_CUDA_CHECK_LAUNCH();

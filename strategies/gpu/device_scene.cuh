@@ -36,8 +36,9 @@ class DeviceScene {
  public:
   DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
   DevicePoses& poses() { return poses_; }
-  /// Queues the box computation from the uploaded poses.
-  void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally);
+  /// Queues the box computation from the frame's poses on the device: the uploaded ones
+  /// (poses().data()) or those a device motion wrote.
+  void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses);
   const Aabb* boxes() const { return boxes_.data(); }
   uint32_t objects() const { return objects_; }
 

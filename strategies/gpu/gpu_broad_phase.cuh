@@ -37,23 +37,24 @@ class GpuBroadPhase : public BroadPhase {
   DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
     const std::size_t count = run_frame(poses);
     finish_profile(upload_.seconds());
-    return {output_.pairs(), count, scene_->poses().data()};
+    return {output_.pairs(), count, frame_poses_};
   }
   bool queues_pairs_on_device() const final { return true; }
   DeviceCandidates queue_device_pairs(std::span<const Pose> poses) final {
     queue_frame(poses);
-    ready_.record(stream_);
-    DeviceCandidates pending{output_.pairs(), output_.capacity(), scene_->poses().data()};
-    pending.pending_count = output_.device_count();
-    pending.ready = ready_;
-    return pending;
+    return pending_candidates();
+  }
+  bool takes_resident_poses() const final { return true; }
+  DeviceCandidates queue_resident_pairs(const ResidentPoses& poses) final {
+    queue_frame(poses);
+    return pending_candidates();
   }
   DeviceCandidates finish_queued_pairs(bool& emitted_again) final {
     const std::size_t overflows = output_.overflows();
     const std::size_t count = settle(/*completed=*/true);
     emitted_again = output_.overflows() != overflows;
     finish_profile(upload_.seconds());
-    return {output_.pairs(), count, scene_->poses().data()};
+    return {output_.pairs(), count, frame_poses_};
   }
   std::optional<DeviceProfile> last_profile() const final { return profile_; }
 
@@ -90,7 +91,14 @@ class GpuBroadPhase : public BroadPhase {
     return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_,
                           completed);
   }
-  /// Queues the frame's device work, up to the copy of its pair count to the host.
+  DeviceCandidates pending_candidates() {
+    ready_.record(stream_);
+    DeviceCandidates pending{output_.pairs(), output_.capacity(), frame_poses_};
+    pending.pending_count = output_.device_count();
+    pending.ready = ready_;
+    return pending;
+  }
+  /// Queues the frame's device work from host poses: staged, then uploaded.
   void queue_frame(std::span<const Pose> poses) {
     tally_ = {};
     const auto stage_start = std::chrono::steady_clock::now();
@@ -99,9 +107,26 @@ class GpuBroadPhase : public BroadPhase {
     upload_.begin(stream_);
     scene_->poses().upload(stream_, tally_);
     upload_.end(stream_);
+    queue_device_frame(scene_->poses().data());
+  }
+  /// Queues the frame's device work from poses written on the device, after their writing.
+  void queue_frame(const ResidentPoses& poses) {
+    tally_ = {};
+    stage_seconds_ = 0;
+    COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, poses.written, 0));
+    upload_.begin(stream_);  // nothing crosses the bus: the transfer is timed as zero
+    upload_.end(stream_);
+    queue_device_frame(poses.poses);
+  }
+  /// Queues the frame's device work on `poses`, up to the copy of its pair count to the host.
+  void queue_device_frame(const DevicePose* poses) {
+    // A graph captured on other poses (a run that switched between host and device motion) reads
+    // the wrong buffer: it is captured again.
+    if (poses != frame_poses_) graph_.reset();
+    frame_poses_ = poses;
     compute_.begin(stream_);
     const auto device_frame = [&] {
-      scene_->compute_boxes(stream_, options_.block_size, tally_);
+      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_);
       order(scene_->boxes(), scene_->objects());
       output_.reset_count(stream_, tally_);
       emit(scene_->boxes(), scene_->objects(), output_.sink());
@@ -133,6 +158,7 @@ class GpuBroadPhase : public BroadPhase {
   EventPair upload_, compute_, download_;
   Event ready_;  ///< after a queued frame's work
   DeviceProfile profile_;
+  const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
   double stage_seconds_ = 0;
   std::size_t frames_ = 0;
 };

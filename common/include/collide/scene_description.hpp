@@ -8,21 +8,13 @@
 #include <vector>
 
 #include "collide/bounds.hpp"
+#include "collide/motion.hpp"
 #include "collide/scene.hpp"
 
 namespace collide {
 
 enum class MotionModel { Linear, Brownian };
 enum class ResponseModel { None, Elastic };
-
-struct ObjectState {
-  uint32_t mesh = 0;
-  Vec3<double> position{0, 0, 0};
-  Mat3<double> rotation = Mat3<double>::identity();
-  double scale = 1;
-  Vec3<double> velocity{0, 0, 0};          ///< per unit time
-  Vec3<double> angular_velocity{0, 0, 0};  ///< radians per unit time, about the object's origin
-};
 
 struct SceneDescription {
   std::vector<nlohmann::json> mesh_specs;  ///< as given: {"generator": ...} or {"file": ...}
@@ -37,6 +29,8 @@ struct SceneDescription {
   std::optional<Aabb> walls;  ///< object origins reflect off these planes
 
   SceneGeometry geometry() const;
+  /// The scene's time step as the shared motion code takes it.
+  MotionStep motion_step() const;
 };
 
 /// Turns a mesh spec into a mesh; `base_dir` resolves relative file names.

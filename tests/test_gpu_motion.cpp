@@ -1,0 +1,158 @@
+// The motion integrated on the device (simulate --motion device) against the host's: bit for bit
+// where both sides round alike (linear motion, walls, the elastic response), to rounding where
+// the maths libraries may differ (Brownian steps, spin), and in every case the pairs the CPU finds
+// on the device's own poses. Without a GPU every test reports skipped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "collide/error.hpp"
+#include "generators/scenes.hpp"
+#include "strategies/registry.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::config;
+
+#define SKIP_WITHOUT_GPU()                                          \
+  do {                                                              \
+    std::string why;                                                \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;  \
+  } while (0)
+
+SimulationOptions on_device() {
+  SimulationOptions o;
+  o.motion = MotionDevice::Device;
+  return o;
+}
+
+// Crowded, walled, every pair's response applied: a scene where the order of the impulses matters.
+SceneDescription walled_scene(uint64_t seed, ResponseModel response, bool spin) {
+  SceneDescription scene = test::random_scene(seed, 300, 24, 3.0);
+  scene.response = response;
+  Aabb walls{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+  for (const ObjectState& o : scene.objects)
+    for (int k = 0; k < 3; ++k) {
+      walls.lo[k] = std::min(walls.lo[k], o.position[k]);
+      walls.hi[k] = std::max(walls.hi[k], o.position[k]);
+    }
+  scene.walls = walls;
+  for (ObjectState& o : scene.objects) {
+    o.velocity = 4.0 * o.velocity;  // some reach the walls within the run
+    if (!spin) o.angular_velocity = {0, 0, 0};
+  }
+  return scene;
+}
+
+void expect_same_pairs(const RunResult& truth, const RunResult& got) {
+  ASSERT_EQ(truth.frames.size(), got.frames.size());
+  for (std::size_t f = 0; f < truth.frames.size(); ++f) EXPECT_EQ(truth.frames[f], got.frames[f]) << "frame " << f;
+}
+
+// The CPU pipeline's pairs on a run's recorded poses.
+RunResult cpu_pairs_on(const Replay& replay) { return run_replay(replay, config("linked-list", "obb-tree")); }
+
+TEST(GpuMotion, LinearMotionWallsAndResponseEqualTheHostsBitForBit) {
+  SKIP_WITHOUT_GPU();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const SceneDescription scene = walled_scene(seed, ResponseModel::Elastic, /*spin=*/false);
+  for (const std::string narrow : {"gpu-dfs", "gpu-all-triangles"}) {
+    SCOPED_TRACE(narrow);
+    const PipelineConfig gpu = config("gpu-cell-sweep", narrow);
+    const SimulationResult host = simulate(scene, gpu);
+    const SimulationResult device = simulate(scene, gpu, on_device());
+    ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
+    std::size_t differing = 0;
+    for (std::size_t k = 0; k < host.replay.poses.size(); ++k)
+      differing += !(host.replay.poses[k].affine.translation == device.replay.poses[k].affine.translation);
+    EXPECT_EQ(differing, 0u) << "poses that differ between the host's motion and the device's";
+    expect_same_pairs(host.run, device.run);
+    std::size_t pairs = 0;
+    for (const auto& f : device.run.frames) pairs += f.size();
+    EXPECT_GT(pairs, 0u) << "a scene without contact tests no response";
+    for (const FrameStats& s : device.run.stats) EXPECT_TRUE(s.phases_chained);
+  }
+}
+
+TEST(GpuMotion, BrownianSpinningRunFollowsTheHostToRounding) {
+  SKIP_WITHOUT_GPU();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = walled_scene(seed, ResponseModel::None, /*spin=*/true);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 0.05;
+  const PipelineConfig gpu = config("gpu-radix", "gpu-warp");
+  const SimulationResult host = simulate(scene, gpu);
+  const SimulationResult device = simulate(scene, gpu, on_device());
+  ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < host.replay.poses.size(); ++k) {
+    const Affine<double>& a = host.replay.poses[k].affine;
+    const Affine<double>& b = device.replay.poses[k].affine;
+    for (int r = 0; r < 3; ++r) {
+      worst = std::max(worst, std::fabs(a.translation[r] - b.translation[r]));
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::fabs(a.linear(r, c) - b.linear(r, c)));
+    }
+  }
+  // Positions of order 10, 24 frames of steps each within an ulp or two: far below 1e-9.
+  EXPECT_LT(worst, 1e-9);
+  // Whatever the last bits, the device's run finds on its own poses what the CPU finds on them.
+  expect_same_pairs(cpu_pairs_on(device.replay), device.run);
+}
+
+TEST(GpuMotion, EveryChainingPairOfPhasesDecidesTheDevicesPosesAsTheCpuDoes) {
+  SKIP_WITHOUT_GPU();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = walled_scene(seed, ResponseModel::Elastic, /*spin=*/true);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 0.05;
+  scene.frames = test::test_frames(8);
+  RunResult truth;
+  bool have_truth = false;
+  for (const auto& broad : broad_strategies()) {
+    if (broad.device != Device::Gpu) continue;
+    for (const std::string narrow : {"gpu-dfs", "gpu-warp", "gpu-all-triangles"}) {
+      SCOPED_TRACE(broad.name + " + " + narrow);
+      const SimulationResult device = simulate(scene, config(broad.name, narrow), on_device());
+      const RunResult cpu = cpu_pairs_on(device.replay);
+      expect_same_pairs(cpu, device.run);
+      // The device's trajectory does not depend on the strategies that found the pairs.
+      if (!have_truth) {
+        truth = device.run;
+        have_truth = true;
+      } else {
+        expect_same_pairs(truth, device.run);
+      }
+    }
+  }
+}
+
+TEST(GpuMotion, WithoutRecordingNoPoseComesBack) {
+  SKIP_WITHOUT_GPU();
+  SceneDescription scene = walled_scene(7, ResponseModel::None, /*spin=*/true);
+  SimulationOptions options = on_device();
+  options.record_poses = false;
+  const SimulationResult quiet = simulate(scene, config("gpu-cell-sweep", "gpu-dfs"), options);
+  const SimulationResult recorded = simulate(scene, config("gpu-cell-sweep", "gpu-dfs"), on_device());
+  EXPECT_TRUE(quiet.replay.poses.empty());
+  expect_same_pairs(recorded.run, quiet.run);
+  for (std::size_t f = 1; f < quiet.run.stats.size(); ++f) EXPECT_GT(quiet.run.stats[f].motion_device_seconds, 0.0);
+}
+
+TEST(GpuMotion, PhasesThatDoNotChainAreRefused) {
+  SKIP_WITHOUT_GPU();
+  const SceneDescription scene = walled_scene(3, ResponseModel::None, /*spin=*/false);
+  EXPECT_THROW(simulate(scene, config("gpu-cell-sweep", "gpu-bfs"), on_device()), UnsupportedError);
+  EXPECT_THROW(simulate(scene, config("linked-list", "gpu-dfs"), on_device()), UnsupportedError);
+  PipelineConfig unchained = config("gpu-cell-sweep", "gpu-dfs");
+  unchained.options.chain_phases = false;
+  EXPECT_THROW(simulate(scene, unchained, on_device()), UnsupportedError);
+}
+
+}  // namespace
+}  // namespace collide
