@@ -167,14 +167,17 @@ void write_replay_files(const Replay& replay, const std::string& mesh_path, cons
 }
 
 int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
-                     const StrategyFlags& flags) {
+                     const std::string& motion, const StrategyFlags& flags) {
   flags.resolved();
   const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
   const SceneExtent extent = extent_of(scene);
   const PipelineConfig config = flags.resolved(&extent);
+  SimulationOptions options;
+  options.motion = motion == "device" ? MotionDevice::Device : MotionDevice::Host;
+  options.record_poses = !write_trans.empty();  // a million objects' poses are 112 MB a frame
   const auto start = std::chrono::steady_clock::now();
   Progress progress(scene.frames, flags.quiet);
-  const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
+  const SimulationResult sim = simulate(scene, config, options, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();
   write_replay_files(sim.replay, write_mesh, write_trans);
   std::cout << format_pairs(sim.run, flags.output_format(), config, scene.objects.size()) << std::flush;
@@ -279,11 +282,15 @@ int main(int argc, char** argv) {
   run->add_option("--objects", objects, "object count N")->required()->check(kPositive);
   run_flags.add_to(run);
 
-  std::string scene_path, write_mesh, write_trans;
+  std::string scene_path, write_mesh, write_trans, motion = "host";
   CLI::App* sim = app.add_subcommand("simulate", "simulate a JSON scene with motion and response, detecting every frame");
   sim->add_option("--scene", scene_path, "JSON scene file")->required();
   sim->add_option("--write-mesh", write_mesh, "also write the run's meshes as a V-Collide mesh file");
   sim->add_option("--write-trans", write_trans, "also write the run's poses as a V-Collide transform file");
+  sim->add_option("--motion", motion,
+                  "where the motion and the response are computed: on the device, no pose crosses the bus "
+                  "(GPU broad and narrow phases that chain)")
+      ->check(CLI::IsMember({"host", "device"}))->capture_default_str();
   sim_flags.add_to(sim);
 
   GenerateFlags g;
@@ -334,7 +341,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
-    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, sim_flags);
+    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
     if (gen->parsed()) return command_generate(g, gen_flags);
     if (list->parsed()) return command_list();
     if (bench_cmd->parsed()) {

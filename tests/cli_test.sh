@@ -118,6 +118,18 @@ else
   fail "two-spheres: generate, simulate and replay disagree or miss frame 46"
 fi
 
+# The motion on the device needs GPU phases that chain: with CPU ones, one clear error. Where a GPU
+# is (the GPU machine runs this script too), the two spheres meet in frame 46 there as well.
+expect_error "device motion with CPU phases" "--motion device" -- "$collide" simulate --scene "$work/ts/scene.json" -q --motion device
+if "$collide" simulate --scene "$work/ts/scene.json" -q --motion device --broad gpu-cell-sweep --narrow gpu-dfs \
+     >"$work/device-sim" 2>"$work/device-err"; then
+  if [ "$(cat "$work/device-sim")" = "46 0 1" ]; then pass; else fail "device motion: two spheres: $(cat "$work/device-sim")"; fi
+elif grep -q "needs a GPU\|needs a build with CUDA" "$work/device-err"; then
+  echo "SKIP: device motion: $(cat "$work/device-err")"
+else
+  fail "device motion: $(cat "$work/device-err")"
+fi
+
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi
 
