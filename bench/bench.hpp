@@ -18,6 +18,9 @@ struct BenchCase {
   std::string extreme = {};
   /// A Brownian case that also counts its false negatives and positives against the oracle.
   bool count_errors = false;
+  /// The scene simulated with its motion on the device (simulate --motion device) instead of
+  /// replayed: no pose crosses the bus. Each timed frame moves the objects and detects.
+  bool device_motion = false;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
 };

@@ -22,6 +22,7 @@
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
+#include "pipeline/device_motion.hpp"
 #include "strategies/gpu_strategies.hpp"
 #endif
 
@@ -181,49 +182,39 @@ void count_errors(benchmark::State& state, const BenchCase& c, const Replay& rep
     state.counters["oracle_matches_construction"] = (oracle_pairs > 0) == *expected ? 1 : 0;
 }
 
-void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
-  const Replay& replay = cache.get(c);
-  if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
-  const auto setup_start = std::chrono::steady_clock::now();
-  Pipeline pipeline(replay.geometry, c.config);
-  const std::size_t frames = replay.frame_count();
-  double candidates_total = 0, colliding_total = 0;
-  FrameStats stats;
-  std::vector<std::vector<Pair>> answer;
-  for (std::size_t f = 0; f < frames; ++f) {
-    answer.push_back(pipeline.detect(replay.frame(f), &stats));
-    colliding_total += double(answer.back().size());
-    candidates_total += double(stats.candidates);
-  }
-  const double warmup_seconds = seconds_since(setup_start);
-  const NarrowCounters before = pipeline.counters();
-
-  double candidates = 0, colliding = 0, broad = 0, narrow = 0;
+// What a pipeline case adds up over its timed frames.
+struct FrameSums {
+  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0;
   ProfileSums broad_profile, narrow_profile;
   bool on_device = false, chained = false;
-  std::size_t step = frames;  // continue backwards from the last frame
-  for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
-    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames)), &stats).size();
-    state.SetIterationTime(seconds_since(start));
+  void add(const FrameStats& stats, std::size_t pairs) {
     candidates += double(stats.candidates);
     colliding += double(pairs);
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
+    motion += stats.motion_device_seconds;
     broad_profile.add(stats.broad_profile);
     narrow_profile.add(stats.narrow_profile);
     on_device = stats.pairs_stayed_on_device;
     chained = stats.phases_chained;
   }
-  const NarrowCounters after = pipeline.counters();
+};
+
+// The warm-up pass over a scene's frames: the pipeline's own answer, and what it took.
+struct Warmup {
+  double candidates = 0, colliding = 0, seconds = 0;
+  std::vector<std::vector<Pair>> answer;
+};
+
+void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, const NarrowCounters& before,
+                             const NarrowCounters& after, const Warmup& warmup) {
   using benchmark::Counter;
   const auto per_frame = Counter::kAvgIterations;
-  scene_counters(state, replay, c);
-  state.counters["candidate_pairs"] = Counter(candidates, per_frame);
-  state.counters["colliding_pairs"] = Counter(colliding, per_frame);
-  state.counters["broad_ms"] = Counter(1e3 * broad, per_frame);
-  state.counters["narrow_ms"] = Counter(1e3 * narrow, per_frame);
-  write_profiles(state, broad_profile, narrow_profile);  // a phase's transfers are inside its time too
+  state.counters["candidate_pairs"] = Counter(sums.candidates, per_frame);
+  state.counters["colliding_pairs"] = Counter(sums.colliding, per_frame);
+  state.counters["broad_ms"] = Counter(1e3 * sums.broad, per_frame);
+  state.counters["narrow_ms"] = Counter(1e3 * sums.narrow, per_frame);
+  write_profiles(state, sums.broad_profile, sums.narrow_profile);  // a phase's transfers are inside its time too
   const double triangle_tests = double(after.triangle_tests - before.triangle_tests);
   const double box_tests = double(after.box_tests - before.box_tests);
   const double pairs_tested = double(after.pairs_tested - before.pairs_tested);
@@ -231,24 +222,103 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   state.counters["box_tests"] = Counter(box_tests, per_frame);
   // Throughput on the narrow phase's own time; the share of candidates that collide; and the
   // seed's load imbalance: the slowest pair's tests (over the whole run) against the mean pair's.
-  if (narrow > 0) {
-    state.counters["box_tests_per_s"] = box_tests / narrow;
-    state.counters["triangle_tests_per_s"] = triangle_tests / narrow;
+  if (sums.narrow > 0) {
+    state.counters["box_tests_per_s"] = box_tests / sums.narrow;
+    state.counters["triangle_tests_per_s"] = triangle_tests / sums.narrow;
   }
-  if (candidates > 0) state.counters["colliding_share"] = colliding / candidates;
+  if (sums.candidates > 0) state.counters["colliding_share"] = sums.colliding / sums.candidates;
   if (pairs_tested > 0 && box_tests + triangle_tests > 0)
     state.counters["load_imbalance"] = double(after.max_pair_tests) * pairs_tested / (box_tests + triangle_tests);
-  state.counters["pairs_on_device"] = on_device ? 1 : 0;
+  state.counters["pairs_on_device"] = sums.on_device ? 1 : 0;
   // Chained, broad_ms is the broad phase's queueing: its device work is inside narrow_ms.
-  state.counters["phases_chained"] = chained ? 1 : 0;
+  state.counters["phases_chained"] = sums.chained ? 1 : 0;
   if (triangle_tests > 0) {
     state.counters["escalated_share"] = double(after.escalated_tests - before.escalated_tests) / triangle_tests;
     state.counters["refined_share"] = double(after.refined_tests - before.refined_tests) / triangle_tests;
   }
-  state.counters["candidate_pairs_all_frames"] = candidates_total;
-  state.counters["colliding_pairs_all_frames"] = colliding_total;
-  state.counters["warmup_s"] = warmup_seconds;
-  if (!c.extreme.empty() || c.count_errors) count_errors(state, c, replay, answer);
+  state.counters["candidate_pairs_all_frames"] = warmup.candidates;
+  state.counters["colliding_pairs_all_frames"] = warmup.colliding;
+  state.counters["warmup_s"] = warmup.seconds;
+}
+
+// The scene simulated with its motion on the device: each timed frame moves the objects (one
+// kernel, ahead of the broad phase on the device) and detects; the frames go on from the scene's
+// last, the walls keeping the Brownian scene as crowded as it started.
+void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
+#if COLLIDE_HAVE_CUDA
+  const SceneDescription scene = make_brownian(c.scene);
+  const SceneGeometry geometry = scene.geometry();
+  const auto setup_start = std::chrono::steady_clock::now();
+  Pipeline pipeline(geometry, c.config);
+  DeviceMotion motion(scene);
+  FrameStats stats;
+  std::size_t frame = 0;  // the frame about to be detected
+  auto detect_next = [&] {
+    if (frame > 0) motion.advance(frame - 1);
+    std::vector<Pair> pairs = pipeline.detect_resident(motion.poses(), &stats);
+    if (scene.response == ResponseModel::Elastic) motion.respond(pairs);
+    ++frame;
+    return pairs;
+  };
+  Warmup warmup;
+  for (std::size_t f = 0; f < scene.frames; ++f) {
+    warmup.answer.push_back(detect_next());
+    warmup.colliding += double(warmup.answer.back().size());
+    warmup.candidates += double(stats.candidates);
+  }
+  warmup.seconds = seconds_since(setup_start);
+  const NarrowCounters before = pipeline.counters();
+  FrameSums sums;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t pairs = detect_next().size();
+    state.SetIterationTime(seconds_since(start));
+    stats.motion_device_seconds = motion.last_step_seconds();  // complete: the frame waited for its poses
+    sums.add(stats, pairs);
+  }
+  state.counters["frames"] = double(scene.frames);
+  state.counters["objects"] = double(geometry.object_count());
+  double triangles = 0;
+  for (uint32_t m : geometry.object_mesh) triangles += double(geometry.meshes[m].size());
+  state.counters["triangles"] = triangles;
+  state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
+  state.counters["block_size"] = c.config.options.block_size;
+  state.counters["motion_device_ms"] = benchmark::Counter(1e3 * sums.motion, benchmark::Counter::kAvgIterations);
+  state.counters["motion_on_device"] = 1;
+  write_pipeline_counters(state, sums, before, pipeline.counters(), warmup);
+#else
+  (void)c;
+  state.SkipWithError("--motion device needs a build with CUDA");
+#endif
+}
+
+void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
+  if (c.device_motion) return run_device_motion_case(state, c);
+  const Replay& replay = cache.get(c);
+  if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
+  const auto setup_start = std::chrono::steady_clock::now();
+  Pipeline pipeline(replay.geometry, c.config);
+  const std::size_t frames = replay.frame_count();
+  FrameStats stats;
+  Warmup warmup;
+  for (std::size_t f = 0; f < frames; ++f) {
+    warmup.answer.push_back(pipeline.detect(replay.frame(f), &stats));
+    warmup.colliding += double(warmup.answer.back().size());
+    warmup.candidates += double(stats.candidates);
+  }
+  warmup.seconds = seconds_since(setup_start);
+  const NarrowCounters before = pipeline.counters();
+  FrameSums sums;
+  std::size_t step = frames;  // continue backwards from the last frame
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames)), &stats).size();
+    state.SetIterationTime(seconds_since(start));
+    sums.add(stats, pairs);
+  }
+  scene_counters(state, replay, c);
+  write_pipeline_counters(state, sums, before, pipeline.counters(), warmup);
+  if (!c.extreme.empty() || c.count_errors) count_errors(state, c, replay, warmup.answer);
 }
 
 // Progress on stderr while Google Benchmark writes the JSON file: a bar with the ETA on a terminal,

@@ -205,7 +205,16 @@ Suite narrow() {
     add(s, {seed_largest, in_float});
   }
   add(s, {seed_largest, pair_of("linked-list", "obb-tree")});  // the CPU baseline
-  for (const std::string& n : gpu) add(s, {brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20)), pair_of("gpu-cell-sweep", n)});
+  const BrownianOptions million = brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20));
+  for (const std::string& n : gpu) add(s, {million, pair_of("gpu-cell-sweep", n)});
+  // The same scenes with the motion on the device: what the poses' staging and upload cost.
+  for (const BrownianOptions& scene : {seed_largest, million})
+    for (const std::string& n : gpu)
+      if (n != "gpu-bfs") {  // its host reads each level's count: it does not chain
+        BenchCase c{scene, pair_of("gpu-cell-sweep", n)};
+        c.device_motion = true;
+        add(s, c);
+      }
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
     for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});
@@ -290,7 +299,7 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
-            (config.options.chain_phases ? "" : "/chain:off");
+            (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "");
   return name;
 }
 

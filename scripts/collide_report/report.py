@@ -72,6 +72,14 @@ def suite_section(result, report_dir):
                     "The same strategy pair with the narrow phase queued behind the broad phase on the device (one "
                     "host wait a frame) and with the host waiting for the broad phase's count first (`--chain off`).",
                     "", chain_table]
+        motion_table = tables.motion_markdown(rows)
+        if motion_table:
+            out += ["### What moving the objects on the device saves", "",
+                    "The same strategy pair and scene with the poses replayed from the host (each frame staged in "
+                    "pinned memory and uploaded) and with the motion integrated on the device (`simulate --motion "
+                    "device`: one kernel moves the objects and writes the poses where the broad phase reads them). "
+                    "Moving: the device time of that kernel. The device's frames go on past the recorded ones, "
+                    "so the two rows see the same scene at different frames.", "", motion_table]
         host_table = tables.host_side_markdown(rows)
         if host_table:
             out += ["### The host's side of a GPU frame", "",

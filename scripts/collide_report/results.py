@@ -25,6 +25,7 @@ class Row:
     reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
     frame: str = "object"    # float and double: the frame the narrow phase computed in
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
+    motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
 
     @property
     def mode(self):
@@ -41,6 +42,7 @@ class Row:
             return f"reference: {self.reference}"
         return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
+                + (" (motion on the device)" if self.motion == "device" else "")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
@@ -108,7 +110,8 @@ def load_doc(doc, path=""):
                         us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
                         graphs=f.get("graphs", "on") != "off", chained=f.get("chain", "on") != "off",
                         reference=f.get("reference", ""),
-                        frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0))))
+                        frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
+                        motion=f.get("motion", "host")))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

@@ -145,10 +145,28 @@ def chaining_markdown(rows):
     waits = lambda r: r.counters.get("host_waits", 0) + r.counters.get("narrow_host_waits", 0)  # noqa: E731
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
-        if not u or not r.chained or r.reference or not r.counters.get("phases_chained"):
+        if not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host":
             continue
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
                      f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def motion_markdown(rows):
+    """What moving the objects on the device saves: each pair with its poses replayed from the host
+    (staged, uploaded) beside the same pair and scene with the motion on the device, in one run."""
+    replayed = {(r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained): r for r in rows if r.motion == "host"}
+    lines = ["| N | T | strategy pair | poses from the host ms/frame | of which staged + uploaded "
+             "| motion on the device ms/frame | of which moving | saved ms |",
+             "|---:|---:|---|---:|---:|---:|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
+        h = replayed.get((r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained))
+        if r.motion != "device" or not h:
+            continue
+        poses = h.counters.get("stage_ms", 0) + h.counters.get("transfer_ms", 0)
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {h.ms_per_frame:.3f} | {poses:.3f} | "
+                     f"{r.ms_per_frame:.3f} | {r.counters.get('motion_device_ms', 0):.3f} | "
+                     f"{h.ms_per_frame - r.ms_per_frame:.3f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 

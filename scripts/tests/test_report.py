@@ -47,6 +47,21 @@ def test_chaining_table_pairs_each_chained_row_with_its_unchained_twin():
     assert lines == ["| 4096 | 24 | gpu-cell-sweep + gpu-warp | 0.250 | 0.200 | 0.050 | 2.0 | 1.0 |"]
 
 
+def test_motion_table_pairs_device_motion_rows_with_their_replayed_twins():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:{}/precision:double/block:256{}"
+    rows = [(name.format("gpu-warp", ""), 0.20, {"stage_ms": 0.02, "transfer_ms": 0.04}),
+            (name.format("gpu-warp", "/motion:device"), 0.15, {"motion_device_ms": 0.01}),
+            (name.format("gpu-dfs", "/motion:device"), 0.30, {})]  # no replayed twin: no row
+    doc = {"benchmarks": [dict(name=n, real_time=t, time_unit="ms", phases_chained=1, **c) for n, t, c in rows]}
+    loaded = results.load_doc(doc).rows
+    assert loaded[1].label == "gpu-cell-sweep + gpu-warp (motion on the device)"
+    table = tables.motion_markdown(loaded)
+    lines = [line for line in table.splitlines() if line.startswith("| 4096")]
+    assert lines == ["| 4096 | 24 | gpu-cell-sweep + gpu-warp (motion on the device) | 0.200 | 0.060 | 0.150 | 0.010 | 0.050 |"]
+    # A device-motion row is no chained twin of an unchained one.
+    assert tables.chaining_markdown(loaded) == ""
+
+
 def test_seed_table_has_the_files_numbers(rows):
     text = tables.seed_table_markdown(rows)
     line_1024 = next(l for l in text.splitlines() if "| 1024 |" in l)
