@@ -1,4 +1,5 @@
 #include <cub/device/device_radix_sort.cuh>
+#include <string>
 
 #include "collide/motion.hpp"
 #include "device_motion.hpp"
@@ -97,7 +98,8 @@ struct DeviceMotion::State {
 };
 
 DeviceMotion::DeviceMotion(const SceneDescription& scene) {
-  gpu::require_device("--motion device");
+  std::string why;
+  if (!cuda_device_available(why)) throw UnsupportedError("--motion device needs a GPU: " + why);
   state_ = std::make_unique<State>();
   State& s = *state_;
   s.step = scene.motion_step();
