@@ -237,5 +237,19 @@ TEST(Replay, RecordedMotionEqualsTheSimulatedPosesWithoutResponse) {
   EXPECT_THROW(record_motion(bouncing), UnsupportedError);
 }
 
+// A run that keeps no poses (a million objects' are 112 MB a frame) finds the same pairs.
+TEST(Replay, SimulationWithoutRecordingKeepsNoPosesAndTheSamePairs) {
+  const SceneDescription scene = make_sphere_pairs(16, 80, 40, 3, ResponseModel::Elastic);
+  SimulationOptions quiet;
+  quiet.record_poses = false;
+  const SimulationResult recorded = simulate(scene, PipelineConfig{}), unrecorded = simulate(scene, PipelineConfig{}, quiet);
+  EXPECT_TRUE(unrecorded.replay.poses.empty());
+  EXPECT_EQ(recorded.replay.poses.size(), scene.frames * scene.objects.size());
+  EXPECT_EQ(recorded.run.frames, unrecorded.run.frames);
+  std::size_t pairs = 0;
+  for (const auto& f : recorded.run.frames) pairs += f.size();
+  EXPECT_GT(pairs, 0u);
+}
+
 }  // namespace
 }  // namespace collide
