@@ -142,6 +142,11 @@ if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_pipeline PRIVATE CUDA::cudart_static)
 endif()
 target_compile_definitions(collide_pipeline PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+# The host's motion of large scenes on every core (pipeline/simulation.cpp).
+find_package(OpenMP COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(collide_pipeline PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 # generators/: meshes and scenes.
 add_library(collide_generators STATIC

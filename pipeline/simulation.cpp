@@ -1,6 +1,7 @@
 #include "simulation.hpp"
 
 #include <algorithm>
+#include <cstdint>
 
 #include "collide/bounds.hpp"
 #include "collide/error.hpp"
@@ -34,7 +35,11 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
 
 void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, std::size_t frame) {
   const MotionStep step = scene.motion_step();
-  for (std::size_t i = 0; i < objects.size(); ++i) advance_object(step, objects[i], i, frame);
+  const auto n = static_cast<std::int64_t>(objects.size());
+  // Each object's step is a pure function of its state and (seed, object, frame): any split of
+  // the objects over the cores gives the same states.
+#pragma omp parallel for schedule(static) if (n >= 4096)
+  for (std::int64_t i = 0; i < n; ++i) advance_object(step, objects[std::size_t(i)], uint64_t(i), frame);
 }
 
 Replay record_motion(const SceneDescription& scene) {
