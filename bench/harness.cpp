@@ -256,6 +256,8 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
   auto detect_next = [&] {
     if (frame > 0) motion.advance(frame - 1);
     std::vector<Pair> pairs = pipeline.detect_resident(motion.poses(), &stats);
+    // Complete: the frame waited for its poses. Read before a response starts the next step's timing.
+    stats.motion_device_seconds = frame > 0 ? motion.last_step_seconds() : 0.0;
     if (scene.response == ResponseModel::Elastic) motion.respond(pairs);
     ++frame;
     return pairs;
@@ -273,7 +275,6 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     const auto start = std::chrono::steady_clock::now();
     const std::size_t pairs = detect_next().size();
     state.SetIterationTime(seconds_since(start));
-    stats.motion_device_seconds = motion.last_step_seconds();  // complete: the frame waited for its poses
     sums.add(stats, pairs);
   }
   state.counters["frames"] = double(scene.frames);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cub/device/device_radix_sort.cuh>
 #include <string>
 
@@ -93,7 +94,6 @@ struct DeviceMotion::State {
   gpu::DeviceBuffer<unsigned long long> keys, sorted_keys;
   gpu::DeviceBuffer<uint32_t> sides, sorted_sides;
   gpu::DeviceBuffer<unsigned char> sort_temp;
-  std::size_t sort_temp_bytes = 0;
   bool responded = false;
 };
 
@@ -203,9 +203,6 @@ std::vector<ObjectState> DeviceMotion::download_states() const {
   return states;
 }
 
-double DeviceMotion::last_step_seconds() const {
-  state_->stream.synchronize();
-  return state_->step_time.seconds();
-}
+double DeviceMotion::last_step_seconds() const { return state_->step_time.seconds(); }
 
 }  // namespace collide

@@ -34,7 +34,9 @@ class DeviceMotion {
   void download_poses(std::vector<Pose>& out) const;
   /// The objects' states, copied to the host (waits).
   std::vector<ObjectState> download_states() const;
-  /// Device time of the last advance (and respond, where there was one), in seconds (waits).
+  /// Device time of the last advance (and the respond before it, where there was one), in
+  /// seconds. Only once the frame that read its poses has been detected (its wait returned, so the
+  /// step is complete) and before the next respond.
   double last_step_seconds() const;
 
  private:
