@@ -115,13 +115,16 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
   std::vector<Pose> poses(objects.size());
   std::vector<Vec3<double>> centroids(objects.size());
   if (options.record_poses) result.replay.poses.reserve(scene.frames * objects.size());
+  const auto n = static_cast<std::int64_t>(objects.size());
   for (std::size_t f = 0; f < scene.frames; ++f) {
-    for (std::size_t i = 0; i < objects.size(); ++i) poses[i] = pose_of(objects[i]);
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (std::int64_t i = 0; i < n; ++i) poses[std::size_t(i)] = pose_of(objects[std::size_t(i)]);
     FrameStats stats;
     std::vector<Pair> colliding = pipeline.detect(poses, &stats);
     if (scene.response == ResponseModel::Elastic) {
-      for (std::size_t i = 0; i < objects.size(); ++i)
-        centroids[i] = poses[i].affine.apply(spheres[geometry.object_mesh[i]].center);
+#pragma omp parallel for schedule(static) if (n >= 4096)
+      for (std::int64_t i = 0; i < n; ++i)
+        centroids[std::size_t(i)] = poses[std::size_t(i)].affine.apply(spheres[geometry.object_mesh[std::size_t(i)]].center);
       apply_elastic_response(objects, centroids, colliding);
     }
     if (options.record_poses) result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());

@@ -144,6 +144,28 @@ TEST(Motion, SpinIsEigensAngleAxis) {
   }
 }
 
+// From 4,096 objects the host steps the motion on every core: the same states as one core's loop.
+TEST(Motion, EveryCoreStepsAsOneWould) {
+  BrownianOptions o;
+  o.objects = 6000;
+  o.frames = 4;
+  const SceneDescription scene = make_brownian(o);
+  const Replay recorded = record_motion(scene);
+  std::vector<ObjectState> objects = scene.objects;
+  const MotionStep step = scene.motion_step();
+  std::size_t differing = 0;
+  for (std::size_t f = 0; f < scene.frames; ++f) {
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const Pose p = pose_of(objects[i]);
+      const Pose& q = recorded.frame(f)[i];
+      differing += !(p.affine.translation == q.affine.translation) || !(p.affine.linear.row[0] == q.affine.linear.row[0]) ||
+                   !(p.affine.linear.row[1] == q.affine.linear.row[1]) || !(p.affine.linear.row[2] == q.affine.linear.row[2]);
+    }
+    for (std::size_t i = 0; i < objects.size(); ++i) advance_object(step, objects[i], i, f);
+  }
+  EXPECT_EQ(differing, 0u);
+}
+
 // Without GPU phases that chain there is nowhere on the device to put the poses: one clear error.
 TEST(Motion, DeviceMotionNeedsGpuPhasesThatChain) {
   const SceneDescription scene = make_two_spheres(24, 3, ResponseModel::Elastic);
