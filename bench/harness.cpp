@@ -56,14 +56,17 @@ std::size_t pingpong(std::size_t step, std::size_t frames) {
 }
 
 // Counters every benchmark carries: the scene's size, and the block size where a GPU strategy has one.
-void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
+void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std::size_t frames, const BenchCase& c) {
   double triangles = 0;
-  for (uint32_t m : replay.geometry.object_mesh) triangles += double(replay.geometry.meshes[m].size());
-  state.counters["frames"] = double(replay.frame_count());
-  state.counters["objects"] = double(replay.geometry.object_count());
+  for (uint32_t m : geometry.object_mesh) triangles += double(geometry.meshes[m].size());
+  state.counters["frames"] = double(frames);
+  state.counters["objects"] = double(geometry.object_count());
   state.counters["triangles"] = triangles;
-  state.counters["triangles_per_object"] = triangles / double(replay.geometry.object_count());
+  state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
+}
+void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
+  scene_counters(state, replay.geometry, replay.frame_count(), c);
 }
 
 // Device profile of a GPU phase, summed over the timed frames.
@@ -250,6 +253,7 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
   const SceneGeometry geometry = scene.geometry();
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(geometry, c.config);
+  pipeline.require_resident_poses();
   DeviceMotion motion(scene);
   FrameStats stats;
   std::size_t frame = 0;  // the frame about to be detected
@@ -262,10 +266,9 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     ++frame;
     return pairs;
   };
-  Warmup warmup;
+  Warmup warmup;  // its answer is not kept: nothing here checks it against an oracle
   for (std::size_t f = 0; f < scene.frames; ++f) {
-    warmup.answer.push_back(detect_next());
-    warmup.colliding += double(warmup.answer.back().size());
+    warmup.colliding += double(detect_next().size());
     warmup.candidates += double(stats.candidates);
   }
   warmup.seconds = seconds_since(setup_start);
@@ -277,13 +280,7 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     state.SetIterationTime(seconds_since(start));
     sums.add(stats, pairs);
   }
-  state.counters["frames"] = double(scene.frames);
-  state.counters["objects"] = double(geometry.object_count());
-  double triangles = 0;
-  for (uint32_t m : geometry.object_mesh) triangles += double(geometry.meshes[m].size());
-  state.counters["triangles"] = triangles;
-  state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
-  state.counters["block_size"] = c.config.options.block_size;
+  scene_counters(state, geometry, scene.frames, c);
   state.counters["motion_device_ms"] = benchmark::Counter(1e3 * sums.motion, benchmark::Counter::kAvgIterations);
   state.counters["motion_on_device"] = 1;
   write_pipeline_counters(state, sums, before, pipeline.counters(), warmup);

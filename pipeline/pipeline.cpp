@@ -65,11 +65,15 @@ bool Pipeline::takes_resident_poses() const {
          narrow_->takes_device_pairs() && narrow_->takes_pending_pairs();
 }
 
-std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
+void Pipeline::require_resident_poses() const {
   if (!takes_resident_poses())
-    throw UnsupportedError("poses on the device need a GPU broad phase and a GPU narrow phase that chain (--chain on; "
-                           "every gpu- narrow phase but gpu-bfs, in float or double), not '" +
+    throw UnsupportedError("poses on the device (--motion device) need a GPU broad phase and a GPU narrow phase that "
+                           "chain (--chain on; every gpu- narrow phase but gpu-bfs, in float or double), not '" +
                            config_.broad + "' and '" + config_.narrow + "'");
+}
+
+std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
+  require_resident_poses();
   return detect_frame({}, &poses, stats);
 }
 

@@ -42,13 +42,13 @@ class Pipeline {
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr);
   /// Whether detect_resident works: a GPU broad phase and a GPU narrow phase, chained.
   bool takes_resident_poses() const;
-  /// As detect, from poses written on the device (a device motion's); throws UnsupportedError
-  /// where takes_resident_poses() is false.
+  /// Throws UnsupportedError naming the phases where takes_resident_poses() is false.
+  void require_resident_poses() const;
+  /// As detect, from poses written on the device (a device motion's); require_resident_poses first.
   std::vector<Pair> detect_resident(const ResidentPoses& poses, FrameStats* stats = nullptr);
   /// Throws UnsupportedError naming the first pose this narrow phase cannot handle.
   void check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const;
   NarrowCounters counters() const { return narrow_->counters(); }
-  const NarrowStrategy& narrow_strategy() const { return *narrow_info_; }
   const PipelineConfig& config() const { return config_; }
 
  private:

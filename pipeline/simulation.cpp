@@ -64,10 +64,7 @@ SimulationResult simulate_on_device(const SceneDescription& scene, const Pipelin
   SimulationResult result;
   result.replay.geometry = scene.geometry();
   Pipeline pipeline(result.replay.geometry, config);
-  if (!pipeline.takes_resident_poses())
-    throw UnsupportedError("--motion device needs a GPU broad phase and a GPU narrow phase that chain (--chain on; "
-                           "every gpu- narrow phase but gpu-bfs, in float or double), not '" +
-                           config.broad + "' and '" + config.narrow + "'");
+  pipeline.require_resident_poses();  // before the motion takes the device
   DeviceMotion motion(scene);
   std::vector<Pose> poses;
   if (options.record_poses) result.replay.poses.reserve(scene.frames * scene.objects.size());
