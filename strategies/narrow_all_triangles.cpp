@@ -33,10 +33,12 @@ class AllTriangles final : public NarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     meshes_.clear();
+    boxes_.clear();
     for (const Mesh& mesh : geometry.meshes) {
       std::vector<Triangle<T>>& converted = meshes_.emplace_back();
       converted.reserve(mesh.size());
       for (const auto& t : mesh) converted.push_back(cast<T>(t));
+      boxes_.push_back(converted.empty() ? TriangleBox<T>(Triangle<T>{}) : box_of(converted.data(), uint32_t(converted.size())));
     }
     radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
@@ -56,8 +58,8 @@ class AllTriangles final : public NarrowPhase {
                                                            radius_[ma], radius_[mb]))
                                     : T(0);
       uint64_t tests = 0;
-      const bool contact =
-          first_contact(a.data(), uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests, slack);
+      const bool contact = !a.empty() && first_contact_in_box(boxes_[ma], a.data(), uint32_t(a.size()), b.data(),
+                                                              uint32_t(b.size()), b_in_a, test_, tests, slack);
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
     }
@@ -86,6 +88,7 @@ class AllTriangles final : public NarrowPhase {
   std::vector<Triangle<T>> a_world_, b_world_;
   const SceneGeometry* geometry_ = nullptr;
   std::vector<std::vector<Triangle<T>>> meshes_;
+  std::vector<TriangleBox<T>> boxes_;  ///< each mesh's, in T: a row of b's triangles outside it is settled at once
   std::vector<double> radius_;  // largest absolute coordinate of each mesh
   NarrowCounters counters_;
 };
@@ -138,9 +141,9 @@ class ExactAllTriangles final : public NarrowPhase {
         for (std::size_t i = 0; i < a.size() && !contact; ++i) {
           ++tests;
           if (filtered_) {
-            if (!triangles_intersect_sat(a_f[i], b_in_a_f_[j], float(slack_f))) continue;  // proven apart in float
+            if (!triangle_contact(a_f[i], b_in_a_f_[j], TriTest::Sat, float(slack_f))) continue;  // proven apart in float
             ++counters_.refined_tests;
-            if (!triangles_intersect_sat(a[i], b_in_a_[j], slack)) continue;  // proven apart in double
+            if (!triangle_contact(a[i], b_in_a_[j], TriTest::Sat, slack)) continue;  // proven apart in double
           }
           ++counters_.escalated_tests;
           if (!in_world) {

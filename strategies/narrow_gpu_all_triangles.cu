@@ -20,14 +20,16 @@ namespace {
 using gpu::NarrowFrame;
 
 template <class T>
-__global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first,
-                               const uint32_t* mesh_count, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {
+__global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
+                               const uint32_t* mesh_first, const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                               gpu::NarrowTally* tally) {
   gpu::ThreadWork work;
   gpu::for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
     uint64_t tests = 0;
-    if (first_contact(triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
-                      cast<T>(gpu::pair_relative_affine(f, p)), test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
+    if (first_contact_in_box(mesh_box[ma], triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb],
+                             mesh_count[mb], cast<T>(gpu::pair_relative_affine(f, p)), test, tests,
+                             T(gpu::pair_triangle_slack<T>(f, p))))
       hits.push(p);
     work.add(0, tests, true);
   });
@@ -35,13 +37,14 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
 }
 
 /// A warp a pair, for frames too small to fill the card one thread a pair: each lane takes b's
-/// triangles lane, lane + 32, ..., moves it once and tests it against each of a's; the warp stops
-/// at the first of a's rows where any lane found a contact. The same tests as every_triangle, so
-/// the same answers; a few more of them are made, where lanes finish their row past a contact.
+/// triangles lane, lane + 32, ..., moves and boxes it once (a box outside a's mesh settles the
+/// lane's row) and tests it against each of a's; the warp stops at the first of a's rows where any
+/// lane found a contact. The same tests as every_triangle, so the same answers; a few more of them
+/// are made, where lanes finish their row past a contact.
 template <class T>
-__global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first,
-                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
-                                       gpu::NarrowTally* tally) {
+__global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
+                                       const uint32_t* mesh_first, const uint32_t* mesh_count, TriTest test,
+                                       gpu::PairSink hits, gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
   gpu::ThreadWork work;  // the warp's, on lane 0
   gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
@@ -53,15 +56,21 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
     const T slack = T(gpu::pair_triangle_slack<T>(f, p));
     unsigned long long tests = 0;
     bool contact = false;
+    const TriangleBox<T> a_all = mesh_box[ma];
     for (uint32_t first = 0; first < nb && !contact; first += 32) {
-      const bool mine = first + lane < nb;
+      bool mine = first + lane < nb;
       Triangle<T> moved{};
       if (mine) moved = b_in_a.apply(b[first + lane]);
+      const TriangleBox<T> moved_box(moved);
+      if (mine && boxes_apart(a_all, moved_box, slack)) {
+        tests += na;
+        mine = false;
+      }
       for (uint32_t i = 0; i < na; ++i) {
         bool hit = false;
         if (mine) {
           ++tests;
-          hit = triangle_contact(a[i], moved, test, slack);
+          hit = !boxes_apart(TriangleBox<T>(a[i]), moved_box, slack) && full_triangle_contact(a[i], moved, test, slack);
         }
         if (__any_sync(0xffffffffu, hit)) {
           contact = true;
@@ -118,13 +127,18 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     std::vector<Triangle<T>> triangles;
     std::vector<Triangle<double>> model;  // the world frame moves the model triangles in double
     std::vector<uint32_t> first, count;
+    std::vector<TriangleBox<T>> boxes;
     for (const Mesh& mesh : geometry.meshes) {
       first.push_back(uint32_t(triangles.size()));
       count.push_back(uint32_t(mesh.size()));
       for (const auto& t : mesh) triangles.push_back(cast<T>(t));
+      // The host's box of the same T triangles (min and max round nothing): the same rows settled.
+      boxes.push_back(mesh.empty() ? TriangleBox<T>(Triangle<T>{})
+                                   : box_of(triangles.data() + first.back(), uint32_t(mesh.size())));
       if (world()) model.insert(model.end(), mesh.begin(), mesh.end());
     }
     triangles_.upload(triangles.data(), triangles.size(), nullptr);
+    mesh_box_.upload(boxes.data(), boxes.size(), nullptr);
     if (world()) model_.upload(model.data(), model.size(), nullptr);
     mesh_first_.upload(first.data(), first.size(), nullptr);
     mesh_count_.upload(count.data(), count.size(), nullptr);
@@ -136,10 +150,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
              options_.triangle_test, hits, tally);
     else if (std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_)
       launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
-             mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
+             mesh_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
     else
-      launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_first_.data(), mesh_count_.data(),
-             options_.triangle_test, hits, tally);
+      launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(), mesh_first_.data(),
+             mesh_count_.data(), options_.triangle_test, hits, tally);
   }
 
  private:
@@ -149,6 +163,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   const std::size_t resident_threads_;
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
+  gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;  // each mesh's box: a row of b's triangles outside it is settled at once
   gpu::DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
 };
 

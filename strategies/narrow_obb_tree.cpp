@@ -56,7 +56,7 @@ struct ExactLeaves : RapidTests<double> {
       const Triangle<double> moved = w.b_in_a.apply(b[j]);
       for (uint32_t i = 0; i < a_count; ++i) {
         ++triangle_tests;
-        if (filtered && !triangles_intersect_sat(a[i], moved, w.triangle_slack)) continue;  // proven apart
+        if (filtered && !triangle_contact(a[i], moved, TriTest::Sat, w.triangle_slack)) continue;  // proven apart
         ++*escalated;
         if (exact_triangles_intersect(a_pose->apply(a[i]), b_pose->apply(b[j]))) return true;
       }

@@ -2,31 +2,94 @@
 // The one leaf test every narrow phase shares, on host and device: triangles of B, moved into A's
 // model frame, against triangles of A, stopping at the first contact. Only the walk that picks
 // the leaves differs between strategies.
+#include <cmath>
 #include <cstdint>
 
 #include "collide/tri_tri.hpp"
 
 namespace collide {
 
-/// One triangle pair, b already in a's frame. A positive `slack` makes it the conservative test
-/// (the SAT with that slack, whatever `test`).
+/// A triangle's axis-aligned box, or a set of triangles'.
 template <class T>
-COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>& b_moved, TriTest test, T slack) {
+struct TriangleBox {
+  Vec3<T> lo, hi;
+  COLLIDE_HD_INLINE explicit TriangleBox(const Triangle<T>& t) : lo(t.v[0]), hi(t.v[0]) {
+    add(t.v[1]);
+    add(t.v[2]);
+  }
+  COLLIDE_HD_INLINE void add(Vec3<T> p) {
+    lo = {std::fmin(lo.x, p.x), std::fmin(lo.y, p.y), std::fmin(lo.z, p.z)};
+    hi = {std::fmax(hi.x, p.x), std::fmax(hi.y, p.y), std::fmax(hi.z, p.z)};
+  }
+  COLLIDE_HD_INLINE void add(const TriangleBox& b) {
+    add(b.lo);
+    add(b.hi);
+  }
+};
+
+/// Whether two boxes are apart by more than `slack` on some axis. The coordinate axes are
+/// separating directions like the SAT's, and comparing coordinates rounds nothing: a gap found
+/// here is a gap between the triangles as given, so this rejection only ever removes a contact
+/// that the rounding of the full test would have invented. A coordinate axis has unit 1-norm, so
+/// the conservative mode's slack applies as it is. Most triangle pairs of a candidate pair fail
+/// here, at a fraction of the cost of the full test's first axis.
+template <class T>
+COLLIDE_HD_INLINE bool boxes_apart(const TriangleBox<T>& a, const TriangleBox<T>& b, T slack) {
+  return a.hi.x + slack < b.lo.x || b.hi.x + slack < a.lo.x || a.hi.y + slack < b.lo.y || b.hi.y + slack < a.lo.y ||
+         a.hi.z + slack < b.lo.z || b.hi.z + slack < a.lo.z;
+}
+
+/// The full test of one triangle pair, b already in a's frame. A positive `slack` makes it the
+/// conservative test (the SAT with that slack, whatever `test`).
+template <class T>
+COLLIDE_HD_INLINE bool full_triangle_contact(const Triangle<T>& a, const Triangle<T>& b_moved, TriTest test, T slack) {
   return slack > T(0) ? triangles_intersect_sat(a, b_moved, slack) : triangles_intersect(test, a, b_moved);
 }
 
-/// Every triangle pair in order until the first contact (triangle_contact's `slack`).
+/// One triangle pair, b already in a's frame: their boxes, then the full test.
 template <class T>
-COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
-                              const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests, T slack = T(0)) {
+COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>& b_moved, TriTest test, T slack) {
+  return !boxes_apart(TriangleBox<T>(a), TriangleBox<T>(b_moved), slack) && full_triangle_contact(a, b_moved, test, slack);
+}
+
+/// Every triangle pair in order until the first contact (triangle_contact's `slack`), `a_all`
+/// being the box of all of a's triangles. Each of b's triangles is moved and boxed once; one whose
+/// box misses `a_all` settles its row at once. `triangle_tests` counts the triangle pairs settled,
+/// however settled.
+template <class T>
+COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle<T>* a, uint32_t a_count,
+                                     const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a, TriTest test,
+                                     uint64_t& triangle_tests, T slack) {
   for (uint32_t j = 0; j < b_count; ++j) {
     const Triangle<T> moved = b_in_a.apply(b[j]);
+    const TriangleBox<T> moved_box(moved);
+    if (boxes_apart(a_all, moved_box, slack)) {
+      triangle_tests += a_count;
+      continue;
+    }
     for (uint32_t i = 0; i < a_count; ++i) {
       ++triangle_tests;
-      if (triangle_contact(a[i], moved, test, slack)) return true;
+      if (!boxes_apart(TriangleBox<T>(a[i]), moved_box, slack) && full_triangle_contact(a[i], moved, test, slack))
+        return true;
     }
   }
   return false;
+}
+
+/// The box of triangles [0, count), count > 0.
+template <class T>
+COLLIDE_HD_INLINE TriangleBox<T> box_of(const Triangle<T>* t, uint32_t count) {
+  TriangleBox<T> box(t[0]);
+  for (uint32_t i = 1; i < count; ++i) box.add(TriangleBox<T>(t[i]));
+  return box;
+}
+
+/// first_contact_in_box, a's box computed here (a tree's leaves: a few triangles).
+template <class T>
+COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
+                              const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests, T slack = T(0)) {
+  if (a_count == 0) return false;
+  return first_contact_in_box(box_of(a, a_count), a, a_count, b, b_count, b_in_a, test, triangle_tests, slack);
 }
 
 }  // namespace collide
