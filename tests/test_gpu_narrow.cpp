@@ -130,10 +130,11 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
           for (const FrameStats& st : got.stats) {
             EXPECT_EQ(st.phases_chained, can_chain) << what;
             ASSERT_TRUE(st.narrow_profile.has_value()) << what;
-            // Chained, the broad phase waits for nothing (but an overflow, and gpu-odd-even's
-            // host, which reads between batches of passes whether they swapped).
+            // Chained, the broad phase waits for nothing but an overflow: once, to emit again into
+            // a larger buffer (the second frame's 77,868 candidates do not fit 65,536); and
+            // gpu-odd-even's host reads between batches of passes whether they swapped.
             if (can_chain && capacity > 1 && broad != "gpu-odd-even") {
-              EXPECT_EQ(st.broad_profile->host_waits, 0u) << what;
+              EXPECT_EQ(st.broad_profile->host_waits, st.candidates > capacity ? 1u : 0u) << what;
             }
           }
         }
