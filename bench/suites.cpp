@@ -1,5 +1,6 @@
 // The suites. A strategy registered in strategies/registry.cpp joins every suite whose phase and
 // device it fits; combinations that cannot finish in reasonable time are skipped with a reason.
+#include <algorithm>
 #include <functional>
 
 #include "bench.hpp"
@@ -215,6 +216,16 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
       }
+  // gpu-all-triangles' layouts side by side where auto picks each: what listing the overlapping
+  // triangle pairs saves over a thread a pair, and over a warp a pair.
+  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
+    for (const BrownianOptions& scene : {seed_largest, million})
+      for (TriangleLayout layout : {TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed}) {
+        BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+        c.config.options.triangle_layout = layout;
+        c.device_motion = true;
+        add(s, c);
+      }
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
     for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});
@@ -297,6 +308,8 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
+  if (config.options.triangle_layout != TriangleLayout::Auto)
+    name += std::string("/layout:") + to_string(config.options.triangle_layout);
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "");

@@ -75,7 +75,8 @@ namespace {
 
 struct StrategyFlags {
   PipelineConfig config;
-  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object";
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object",
+              triangle_layout = "auto";
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -120,6 +121,13 @@ struct StrategyFlags {
                     "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16x a warp); a full stack falls back "
                     "to the breadth-first walk")
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
+    app->add_option("--triangle-layout", triangle_layout,
+                    "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), or the triangle pairs whose "
+                    "boxes overlap listed, then a full test a thread (listed); auto: warp for small frames, else listed")
+        ->check(CLI::IsMember({"auto", "warp", "thread", "listed"}))->capture_default_str();
+    app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
+                    "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
+        ->capture_default_str();
   }
 
   /// `extent` decides `--precision auto`; without it (no scene read yet) auto stands as double.
@@ -131,6 +139,10 @@ struct StrategyFlags {
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
+    c.options.triangle_layout = triangle_layout == "warp"     ? TriangleLayout::Warp
+                                : triangle_layout == "thread" ? TriangleLayout::Thread
+                                : triangle_layout == "listed" ? TriangleLayout::Listed
+                                                              : TriangleLayout::Auto;
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);
     if (precision == "auto" && extent) {

@@ -24,14 +24,43 @@ __global__ void write_poses(const ObjectState* states, uint32_t n, gpu::DevicePo
   if (i < n) poses[i] = device_pose(states[i]);
 }
 
-__global__ void advance_objects(MotionStep step, ObjectState* states, uint32_t n, uint64_t frame,
-                                gpu::DevicePose* poses) {
-  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i >= n) return;
-  ObjectState o = states[i];
-  advance_object(step, o, i, frame);
-  states[i] = o;
-  poses[i] = device_pose(o);
+/// Copies `count` structs between global and shared memory a word a thread: consecutive threads
+/// touch consecutive words, so that each warp's access is coalesced (a struct a thread, at a stride
+/// of its size, touches a sector a lane, and its partial writes cost the L2 several times over).
+template <class T>
+__device__ void copy_words(const T* from, T* to, uint32_t count) {
+  static_assert(sizeof(T) % sizeof(unsigned long long) == 0 && alignof(T) >= alignof(unsigned long long));
+  const auto* src = reinterpret_cast<const unsigned long long*>(from);
+  auto* dst = reinterpret_cast<unsigned long long*>(to);
+  for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
+}
+
+/// A thread an object, in blocks of kBlock: the block's states come into shared memory and go back
+/// with its poses through it, coalesced.
+__global__ void __launch_bounds__(kBlock)
+    advance_objects(MotionStep step, ObjectState* states, uint32_t n, uint64_t frame, gpu::DevicePose* poses) {
+  static_assert(sizeof(gpu::DevicePose) <= sizeof(ObjectState));
+  // One buffer, the states' and then the poses'.
+  __shared__ unsigned long long staged[kBlock * sizeof(ObjectState) / sizeof(unsigned long long)];
+  auto* staged_states = reinterpret_cast<ObjectState*>(staged);
+  auto* staged_poses = reinterpret_cast<gpu::DevicePose*>(staged);
+  const uint32_t first = blockIdx.x * kBlock, t = threadIdx.x;
+  const uint32_t here = min(kBlock, n - first);
+  copy_words(states + first, staged_states, here);
+  __syncthreads();
+  gpu::DevicePose pose{};
+  if (t < here) {
+    ObjectState o = staged_states[t];
+    advance_object(step, o, first + t, frame);
+    staged_states[t] = o;
+    pose = device_pose(o);
+  }
+  __syncthreads();
+  copy_words(staged_states, states + first, here);
+  __syncthreads();
+  if (t < here) staged_poses[t] = pose;
+  __syncthreads();
+  copy_words(staged_poses, poses + first, here);
 }
 
 /// Impulse entries 2k and 2k + 1 of colliding pair k: keyed (object, partner), so that sorted by

@@ -1,6 +1,10 @@
-// narrow `gpu-all-triangles`: one thread per candidate pair tests every triangle pair (the same
-// first_contact as the CPU's all-triangles) until the first contact: for the seed's small meshes
-// of 8 and 24 triangles, where a tree walk costs more than it saves. Any invertible pose.
+// narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
+// the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
+// triangles, where a tree walk costs more than it saves. Any invertible pose. Three layouts
+// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair; and,
+// for large frames, the triangle pairs whose boxes overlap listed by a thread a pair, then one
+// full test a thread: a thread a pair leaves most of each warp idle, since nearly every step
+// some lane of 32 needs the full test that the others' boxes spared them.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
@@ -9,6 +13,7 @@
 // their answers are the oracle's. `--frame world`
 // (float and double) moves both triangles into world coordinates in double, then rounds them, as
 // the CPU's all-triangles does in that frame.
+#include <algorithm>
 #include <vector>
 
 #include "gpu/gpu_narrow_phase.cuh"
@@ -34,6 +39,95 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
     work.add(0, tests, true);
   });
   work.tally(tally);
+}
+
+/// A triangle pair of a candidate whose boxes overlap, left to the full test (`candidate`
+/// kUnwritten: a slot of the list that no pair filled).
+struct TriangleWork {
+  uint32_t candidate, a, b;
+};
+constexpr uint32_t kUnwritten = 0xffffffffu;
+
+/// What a candidate's listed triangle pairs need: b's triangles move into a's frame by `b_in_a`.
+template <class T>
+struct ListedPair {
+  Affine<T> b_in_a;
+  T slack;
+};
+
+/// Calls visit(i, j) for each triangle pair of a and b whose boxes overlap, in first_contact_in_box's
+/// order (b's triangles moved by b_in_a).
+template <class T, class Visit>
+__device__ __forceinline__ void for_each_overlapping_box(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes,
+                                                         uint32_t na, const Triangle<T>* b, uint32_t nb,
+                                                         const Affine<T>& b_in_a, T slack, Visit&& visit) {
+  for (uint32_t j = 0; j < nb; ++j) {
+    const TriangleBox<T> moved_box(b_in_a.apply(b[j]));
+    if (boxes_apart(a_all, moved_box, slack)) continue;
+    for (uint32_t i = 0; i < na; ++i)
+      if (!boxes_apart(a_boxes[i], moved_box, slack)) visit(i, j);
+  }
+}
+
+/// Listed, first stage: a thread a pair boxes every triangle pair (the boxes first_contact_in_box
+/// tests) and lists those that overlap. A pair whose list does not fit is decided whole here by
+/// first_contact_in_box, so none is dropped; the tally's listed_work tells the host how large a
+/// list the frame wanted. Every triangle pair counts as settled: by its boxes here, or by the
+/// full test (second stage).
+template <class T>
+__global__ void list_overlapping_boxes(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
+                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
+                                       const uint32_t* mesh_count, TriTest test, ListedPair<T>* listed_pairs,
+                                       unsigned* settled, TriangleWork* work, unsigned long long capacity,
+                                       gpu::PairSink hits, gpu::NarrowTally* tally) {
+  gpu::ThreadWork done;
+  gpu::for_each_candidate<1>(f, [&](uint32_t k, Pair p) {
+    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+    const Triangle<T>* b = triangles + mesh_first[mb];
+    const uint32_t na = mesh_count[ma], nb = mesh_count[mb];
+    const Affine<T> b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
+    const T slack = T(gpu::pair_triangle_slack<T>(f, p));
+    const TriangleBox<T>* a_boxes = triangle_box + mesh_first[ma];
+    uint32_t overlapping = 0;
+    for_each_overlapping_box(mesh_box[ma], a_boxes, na, b, nb, b_in_a, slack, [&](uint32_t, uint32_t) { ++overlapping; });
+    done.add(0, uint64_t(na) * nb, true);
+    if (overlapping == 0) return;
+    const unsigned long long first = atomicAdd(&tally->listed_work, (unsigned long long)overlapping);
+    if (first + overlapping > capacity) {
+      // Slots of the list this pair reserved but cannot fill are marked, for the second stage.
+      for (unsigned long long slot = first; slot < capacity; ++slot) work[slot].candidate = kUnwritten;
+      uint64_t tests = 0;
+      if (first_contact_in_box(mesh_box[ma], triangles + mesh_first[ma], na, b, nb, b_in_a, test, tests, slack))
+        hits.push(p);
+      return;
+    }
+    settled[k] = 0;
+    listed_pairs[k] = {b_in_a, slack};
+    unsigned long long slot = first;
+    for_each_overlapping_box(mesh_box[ma], a_boxes, na, b, nb, b_in_a, slack,
+                             [&](uint32_t i, uint32_t j) { work[slot++] = {k, i, j}; });
+  });
+  done.tally(tally);
+}
+
+/// Listed, second stage: a full test a thread, over the list the first stage filled. A pair's
+/// first contact settles it; its other listed triangle pairs are then skipped (`settled` is read
+/// while other threads may set it: a stale 0 costs one test, never an answer).
+template <class T>
+__global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first, TriTest test,
+                            const ListedPair<T>* listed_pairs, unsigned* settled, const TriangleWork* work,
+                            unsigned long long capacity, const gpu::NarrowTally* tally, gpu::PairSink hits) {
+  const unsigned long long n = min(tally->listed_work, capacity);
+  for (unsigned long long w = blockIdx.x * blockDim.x + threadIdx.x; w < n; w += gridDim.x * blockDim.x) {
+    const TriangleWork item = work[w];
+    if (item.candidate == kUnwritten || *(volatile const unsigned*)&settled[item.candidate]) continue;
+    const Pair p = f.pairs[item.candidate];
+    const ListedPair<T> pair = listed_pairs[item.candidate];
+    const Triangle<T>& a = triangles[mesh_first[f.object_mesh[p.i]] + item.a];
+    const Triangle<T> moved = pair.b_in_a.apply(triangles[mesh_first[f.object_mesh[p.j]] + item.b]);
+    if (full_triangle_contact(a, moved, test, pair.slack) && atomicExch(&settled[item.candidate], 1u) == 0u)
+      hits.push(p);
+  }
 }
 
 /// A warp a pair, for frames too small to fill the card one thread a pair: each lane takes b's
@@ -127,11 +221,14 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     std::vector<Triangle<T>> triangles;
     std::vector<Triangle<double>> model;  // the world frame moves the model triangles in double
     std::vector<uint32_t> first, count;
-    std::vector<TriangleBox<T>> boxes;
+    std::vector<TriangleBox<T>> boxes, triangle_boxes;
     for (const Mesh& mesh : geometry.meshes) {
       first.push_back(uint32_t(triangles.size()));
       count.push_back(uint32_t(mesh.size()));
-      for (const auto& t : mesh) triangles.push_back(cast<T>(t));
+      for (const auto& t : mesh) {
+        triangles.push_back(cast<T>(t));
+        triangle_boxes.emplace_back(triangles.back());
+      }
       // The host's box of the same T triangles (min and max round nothing): the same rows settled.
       boxes.push_back(mesh.empty() ? TriangleBox<T>(Triangle<T>{})
                                    : box_of(triangles.data() + first.back(), uint32_t(mesh.size())));
@@ -139,32 +236,66 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     }
     triangles_.upload(triangles.data(), triangles.size(), nullptr);
     mesh_box_.upload(boxes.data(), boxes.size(), nullptr);
+    triangle_box_.upload(triangle_boxes.data(), triangle_boxes.size(), nullptr);
     if (world()) model_.upload(model.data(), model.size(), nullptr);
     mesh_first_.upload(first.data(), first.size(), nullptr);
     mesh_count_.upload(count.data(), count.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // the host vectors go out of scope
   }
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink) override {
-    if (world())
-      launch(frame.launch_count, 0, every_triangle_in_world<T>, frame, model_.data(), mesh_first_.data(), mesh_count_.data(),
-             options_.triangle_test, hits, tally);
-    else if (std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_)
-      launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
-             mesh_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
-    else
-      launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(), mesh_first_.data(),
+    if (world()) {
+      launch(frame.launch_count, 0, every_triangle_in_world<T>, frame, model_.data(), mesh_first_.data(),
              mesh_count_.data(), options_.triangle_test, hits, tally);
+      return;
+    }
+    switch (layout(frame)) {
+      case TriangleLayout::Warp:
+        launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
+               mesh_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
+        return;
+      case TriangleLayout::Thread:
+        launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(), mesh_first_.data(),
+               mesh_count_.data(), options_.triangle_test, hits, tally);
+        return;
+      default: break;
+    }
+    // Listed. The list is sized for the last frame's wants and a quarter more (frames change
+    // little), or the initial capacity.
+    const unsigned long long wanted = last_tally().listed_work;
+    const std::size_t initial =
+        options_.triangle_work_capacity ? options_.triangle_work_capacity : 8 * std::size_t(frame.launch_count);
+    work_capacity_ = std::max({work_capacity_, initial, std::size_t(wanted + wanted / 4)});
+    work_.reserve(work_capacity_);
+    listed_pairs_.reserve(frame.count);
+    settled_.reserve(frame.count);
+    launch(frame.launch_count, 0, list_overlapping_boxes<T>, frame, triangles_.data(), mesh_box_.data(),
+           triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, listed_pairs_.data(),
+           settled_.data(), work_.data(), (unsigned long long)work_capacity_, hits, tally);
+    // The list's length is on the device: as many threads as the card holds loop over it.
+    launch(resident_threads_, 0, test_listed<T>, frame, triangles_.data(), mesh_first_.data(), options_.triangle_test,
+           listed_pairs_.data(), settled_.data(), work_.data(), (unsigned long long)work_capacity_, tally, hits);
   }
 
  private:
   bool world() const { return options_.frame == Frame::World; }
   // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
   // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then.
+  TriangleLayout layout(const NarrowFrame& frame) const {
+    if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
+    return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
+                                                                          : TriangleLayout::Listed;
+  }
   const std::size_t resident_threads_;
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
-  gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;  // each mesh's box: a row of b's triangles outside it is settled at once
+  gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;      // a row of b's triangles outside it is settled at once
+  gpu::DeviceBuffer<TriangleBox<T>> triangle_box_;  // each triangle's, in mesh order
   gpu::DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
+  // Listed: the list, and per candidate its moved frame and whether a contact settled it.
+  std::size_t work_capacity_ = 0;
+  gpu::DeviceBuffer<TriangleWork> work_;
+  gpu::DeviceBuffer<ListedPair<T>> listed_pairs_;
+  gpu::DeviceBuffer<unsigned> settled_;
 };
 
 }  // namespace

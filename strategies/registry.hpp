@@ -15,6 +15,17 @@ namespace collide {
 
 enum class Device { Cpu, Gpu };
 
+/// gpu-all-triangles' layouts. Warp: a warp a pair, lanes over b's triangles (frames too small to
+/// fill the card). Thread: a thread a pair, every triangle pair in turn. Listed: a thread a pair
+/// lists the triangle pairs whose boxes overlap, then one full test a thread, so that no lane
+/// idles while another of its warp runs the full test. Auto: warp below a few times the threads
+/// the card holds, else listed.
+enum class TriangleLayout { Auto, Warp, Thread, Listed };
+
+inline const char* to_string(TriangleLayout l) {
+  return l == TriangleLayout::Warp ? "warp" : l == TriangleLayout::Thread ? "thread" : l == TriangleLayout::Listed ? "listed" : "auto";
+}
+
 struct StrategyOptions {
   Precision precision = Precision::Double;
   TriTest triangle_test = TriTest::Sat;
@@ -31,6 +42,11 @@ struct StrategyOptions {
   int stack_depth = 32;
   static constexpr int kMaxStackDepth = 64;
   Frame frame = Frame::Object;  ///< all-triangles in float or double: the frame it computes in
+  /// gpu-all-triangles: how a frame's triangle pairs spread over threads (TriangleLayout).
+  TriangleLayout triangle_layout = TriangleLayout::Auto;
+  /// gpu-all-triangles, listed: triangle pairs its list holds at first (0: eight a candidate). It
+  /// grows after a frame that wanted more; a pair that does not fit is decided by its own thread.
+  std::size_t triangle_work_capacity = 0;
 };
 
 /// GPU strategies refuse a block size that is no multiple of 32 from 32 to 1024 (UnsupportedError).

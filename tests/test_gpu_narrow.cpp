@@ -269,11 +269,10 @@ TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
   }
 }
 
-TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
-  SKIP_WITHOUT_GPU_NARROW();
+// Interlocked tori that do not touch (their boxes overlap), and two copies of one sphere in the
+// same place (every triangle touches its twin), and an empty mesh whose box is a point.
+Replay never_and_everywhere() {
   Replay replay;
-  // Interlocked tori that do not touch (their boxes overlap), and two copies of one sphere in
-  // the same place (every triangle touches its twin), and an empty mesh whose box is a point.
   replay.geometry.meshes = {make_torus(800, 1.0, 0.25), make_uv_sphere(500, 1.0), Mesh{}};
   replay.geometry.object_mesh = {0, 0, 1, 1, 2};
   const Mat3<double> flip{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
@@ -281,6 +280,12 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0})};
+  return replay;
+}
+
+TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const Replay replay = never_and_everywhere();
   for (Precision p : {Precision::Double, Precision::Float}) {
     const RunResult expected = cpu_answer(replay, p, kReferenceNarrow);
     ASSERT_EQ(expected.frames[0], (std::vector<Pair>{{2, 3}})) << "the tori must not touch, the twins must";
@@ -289,6 +294,34 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
       EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p);
     }
   }
+}
+
+// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair, and the listed
+// triangle pairs whose boxes overlap, the list holding all of them, a few, or almost none (a pair
+// that does not fit is decided by its own thread; the list grows for the next frame).
+TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
+  const Replay twins = never_and_everywhere();
+  for (const Replay* replay : {&crowd, &twins})
+    for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
+      const RunResult expected = run_replay(*replay, config(kReferenceBroad, "all-triangles", p));
+      ASSERT_GT(hits(expected), 0u);
+      for (TriangleLayout layout : {TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed})
+        for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)}) {
+          if (layout != TriangleLayout::Listed && capacity) continue;
+          PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
+          c.options.triangle_layout = layout;
+          c.options.triangle_work_capacity = capacity;
+          const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) + " " +
+                                   std::string(to_string(p)) + (replay == &twins ? " twins" : " crowd");
+          const RunResult got = run_replay(*replay, c);
+          EXPECT_EQ(got.frames, expected.frames) << what;
+          EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
+        }
+    }
 }
 
 TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {

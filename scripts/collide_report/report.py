@@ -80,6 +80,13 @@ def suite_section(result, report_dir):
                     "device`: one kernel moves the objects and writes the poses where the broad phase reads them). "
                     "Moving: the device time of that kernel. The device's frames go on past the recorded ones, "
                     "so the two rows see the same scene at different frames.", "", motion_table]
+        layout_table = tables.layout_markdown(rows)
+        if layout_table:
+            out += ["### gpu-all-triangles' layouts", "",
+                    "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), and "
+                    "listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a "
+                    "thread (`--triangle-layout`). Auto picks a warp a pair below a few times the threads the card "
+                    "holds at once, listed above.", "", layout_table]
         host_table = tables.host_side_markdown(rows)
         if host_table:
             out += ["### The host's side of a GPU frame", "",

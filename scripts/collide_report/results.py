@@ -26,6 +26,7 @@ class Row:
     frame: str = "object"    # float and double: the frame the narrow phase computed in
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
+    layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
 
     @property
     def mode(self):
@@ -43,6 +44,7 @@ class Row:
         return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
                 + (" (motion on the device)" if self.motion == "device" else "")
+                + ("" if self.layout == "auto" else f" (layout {self.layout})")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
@@ -111,7 +113,7 @@ def load_doc(doc, path=""):
                         graphs=f.get("graphs", "on") != "off", chained=f.get("chain", "on") != "off",
                         reference=f.get("reference", ""),
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
-                        motion=f.get("motion", "host")))
+                        motion=f.get("motion", "host"), layout=f.get("layout", "auto")))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

@@ -145,7 +145,8 @@ def chaining_markdown(rows):
     waits = lambda r: r.counters.get("host_waits", 0) + r.counters.get("narrow_host_waits", 0)  # noqa: E731
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
-        if not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host":
+        if (not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host"
+                or r.layout != "auto"):
             continue
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
                      f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
@@ -161,12 +162,28 @@ def motion_markdown(rows):
              "|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         h = replayed.get((r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained))
-        if r.motion != "device" or not h:
+        if r.motion != "device" or not h or r.layout != "auto":
             continue
         poses = h.counters.get("stage_ms", 0) + h.counters.get("transfer_ms", 0)
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {h.ms_per_frame:.3f} | {poses:.3f} | "
                      f"{r.ms_per_frame:.3f} | {r.counters.get('motion_device_ms', 0):.3f} | "
                      f"{h.ms_per_frame - r.ms_per_frame:.3f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def layout_markdown(rows):
+    """gpu-all-triangles' layouts on the same scene in one run: a warp a pair, a thread a pair, and
+    the listed triangle pairs, beside what auto picked."""
+    lines = ["| N | T | strategy pair | layout | ms/frame | narrow device ms |", "|---:|---:|---|---|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
+        if r.narrow != "gpu-all-triangles" or r.reference:
+            continue
+        if r.layout == "auto" and not any(o.layout != "auto" and (o.objects, o.triangles, o.broad, o.mode, o.motion)
+                                          == (r.objects, r.triangles, r.broad, r.mode, r.motion) for o in rows):
+            continue
+        pair = f"{r.broad} + {r.narrow}" + (" (motion on the device)" if r.motion == "device" else "")
+        lines.append(f"| {r.objects} | {r.triangles} | {pair} | {r.layout} | {r.ms_per_frame:.3f} | "
+                     f"{r.counters.get('narrow_device_ms', 0):.3f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 

@@ -140,6 +140,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
     publish_and_wait();
   }
   const NarrowTally t = *published_tally_.host();
+  last_tally_ = t;
   const Pair* host_hits = published_hits_.host();
   if (t.hits > kPublishedHits) {
     sort_hits(t.hits);

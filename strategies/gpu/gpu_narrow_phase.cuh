@@ -43,6 +43,7 @@ struct NarrowTally {
   unsigned long long hits;      ///< colliding pairs pushed into the sink
   unsigned long long deferred;  ///< pairs left to the breadth-first walk
   unsigned long long box_tests, triangle_tests, pairs_tested, max_pair_tests;
+  unsigned long long listed_work;  ///< gpu-all-triangles, listed: the triangle pairs the frame wanted listed
 };
 
 /// Indices of the candidates a bounded walk could not decide; as large as the candidates.
@@ -152,6 +153,9 @@ class GpuNarrowPhase : public NarrowPhase {
     launch_items(threads, unsigned(options_.block_size), shared, stream_, launches_, kernel, std::forward<Args>(args)...);
   }
 
+  /// The last frame's tally, as published (zeros before the first frame).
+  const NarrowTally& last_tally() const { return last_tally_; }
+
   StrategyOptions options_;
   Stream stream_;
   LaunchTally launches_;
@@ -190,6 +194,7 @@ class GpuNarrowPhase : public NarrowPhase {
   double stage_seconds_ = 0;
   NarrowCounters counters_;
   DeviceProfile profile_;
+  NarrowTally last_tally_{};
 };
 
 /// Every mesh's OBB tree on the device, in precision T (structure of arrays), uploaded once.
