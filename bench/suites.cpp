@@ -216,8 +216,9 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
       }
-  // gpu-all-triangles' layouts side by side where auto picks each: what listing the overlapping
-  // triangle pairs saves over a thread a pair, and over a warp a pair.
+  // gpu-all-triangles' layouts side by side at the sizes where auto picks a warp a pair and a
+  // thread a pair: what each costs where the other is picked, and what listing the overlapping
+  // triangle pairs costs or saves.
   if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
     for (const BrownianOptions& scene : {seed_largest, million})
       for (TriangleLayout layout : {TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed}) {

@@ -123,7 +123,7 @@ struct StrategyFlags {
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
     app->add_option("--triangle-layout", triangle_layout,
                     "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), or the triangle pairs whose "
-                    "boxes overlap listed, then a full test a thread (listed); auto: warp for small frames, else listed")
+                    "boxes overlap listed, then a full test a thread (listed); auto: warp for small frames, else thread")
         ->check(CLI::IsMember({"auto", "warp", "thread", "listed"}))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")

@@ -1,10 +1,12 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Three layouts
-// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair; and,
-// for large frames, the triangle pairs whose boxes overlap listed by a thread a pair, then one
-// full test a thread: a thread a pair leaves most of each warp idle, since nearly every step
-// some lane of 32 needs the full test that the others' boxes spared them.
+// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair for the
+// others; and the triangle pairs whose boxes overlap listed by a thread a pair, then one full
+// test a thread. A thread a pair leaves lanes idle (nearly every step some lane of 32 needs the
+// full test that the others' boxes spared them), but listing boxes every triangle pair twice and
+// gives up the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a
+// thread a pair's 3.3 (results/narrow-*-2026-12-15.json), so auto does not pick it.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
@@ -283,7 +285,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   TriangleLayout layout(const NarrowFrame& frame) const {
     if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
-                                                                          : TriangleLayout::Listed;
+                                                                          : TriangleLayout::Thread;
   }
   const std::size_t resident_threads_;
   gpu::DeviceBuffer<Triangle<double>> model_;

@@ -16,10 +16,12 @@ namespace collide {
 enum class Device { Cpu, Gpu };
 
 /// gpu-all-triangles' layouts. Warp: a warp a pair, lanes over b's triangles (frames too small to
-/// fill the card). Thread: a thread a pair, every triangle pair in turn. Listed: a thread a pair
-/// lists the triangle pairs whose boxes overlap, then one full test a thread, so that no lane
-/// idles while another of its warp runs the full test. Auto: warp below a few times the threads
-/// the card holds, else listed.
+/// fill the card). Thread: a thread a pair, every triangle pair in turn up to the first contact.
+/// Listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a
+/// thread, so that no lane idles while another of its warp runs the full test; measured slower
+/// than a thread a pair at 1M objects of 24 triangles (its boxes twice over and no early exit cost
+/// more than the idle lanes), kept as the comparison. Auto: warp below a few times the threads
+/// the card holds, else thread.
 enum class TriangleLayout { Auto, Warp, Thread, Listed };
 
 inline const char* to_string(TriangleLayout l) {

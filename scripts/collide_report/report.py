@@ -86,7 +86,7 @@ def suite_section(result, report_dir):
                     "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), and "
                     "listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a "
                     "thread (`--triangle-layout`). Auto picks a warp a pair below a few times the threads the card "
-                    "holds at once, listed above.", "", layout_table]
+                    "holds at once, a thread a pair above.", "", layout_table]
         host_table = tables.host_side_markdown(rows)
         if host_table:
             out += ["### The host's side of a GPU frame", "",
