@@ -155,3 +155,25 @@ def test_accuracy_tables_count_errors_against_the_oracle():
     errors = tables.accuracy_errors_markdown(rows)
     assert "| gap-2^-30 | apart | ok | extra |" in errors  # columns: double, then float
     assert "touching-face" not in errors  # no mode errs there
+
+
+def _peers_doc(n, ms_gpu, ms_fcl, date, gpu_name="NVIDIA H100"):
+    name = "peers/scene:brownian-slow/N:{}/T:24/broad:{}/narrow:{}/precision:double{}"
+    return {"context": {"suite": "peers", "gpu_name": gpu_name, "date": date},
+            "benchmarks": [{"name": name.format(n, "gpu-cell-sweep", "gpu-all-triangles", "/block:256"),
+                            "real_time": ms_gpu, "time_unit": "ms"},
+                           {"name": name.format(n, "fcl", "fcl-obb", ""), "real_time": ms_fcl, "time_unit": "ms"}]}
+
+
+def test_peers_headline_merges_the_gpu_machines_files_newest_per_size(tmp_path):
+    files = [results.load_doc(_peers_doc(65536, 2.0, 200.0, "2026-12-14"), str(tmp_path / "a.json")),
+             results.load_doc(_peers_doc(65536, 1.0, 300.0, "2026-12-15"), str(tmp_path / "b.json")),
+             results.load_doc(_peers_doc(262144, 4.0, 1000.0, "2026-12-15"), str(tmp_path / "c.json")),
+             results.load_doc(_peers_doc(1048576, 9.0, 9000.0, "2026-12-16", gpu_name="none"), str(tmp_path / "d.json"))]
+    text = report.peers_headline_section(files, str(tmp_path / "report"))
+    lines = [line for line in text.split("\n") if line.startswith("| 65536") or line.startswith("| 262144")
+             or line.startswith("| 1048576")]
+    assert len(lines) == 2  # the CPU-only file's size is not a GPU machine's
+    assert lines[0].endswith("| 300.0x |")  # the newer 65536 file: 300 / 1
+    assert lines[1].endswith("| 250.0x |")
+    assert "b.json" in text and "c.json" in text and "a.json" not in text
