@@ -34,11 +34,14 @@ class AllTriangles final : public NarrowPhase {
     geometry_ = &geometry;
     meshes_.clear();
     boxes_.clear();
+    triangle_boxes_.clear();
     for (const Mesh& mesh : geometry.meshes) {
       std::vector<Triangle<T>>& converted = meshes_.emplace_back();
       converted.reserve(mesh.size());
       for (const auto& t : mesh) converted.push_back(cast<T>(t));
       boxes_.push_back(converted.empty() ? TriangleBox<T>(Triangle<T>{}) : box_of(converted.data(), uint32_t(converted.size())));
+      std::vector<TriangleBox<T>>& boxes = triangle_boxes_.emplace_back();
+      for (const auto& t : converted) boxes.emplace_back(t);
     }
     radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
@@ -58,8 +61,9 @@ class AllTriangles final : public NarrowPhase {
                                                            radius_[ma], radius_[mb]))
                                     : T(0);
       uint64_t tests = 0;
-      const bool contact = !a.empty() && first_contact_in_box(boxes_[ma], a.data(), uint32_t(a.size()), b.data(),
-                                                              uint32_t(b.size()), b_in_a, test_, tests, slack);
+      const bool contact =
+          !a.empty() && first_contact_in_box(boxes_[ma], triangle_boxes_[ma].data(), a.data(), uint32_t(a.size()),
+                                             b.data(), uint32_t(b.size()), b_in_a, test_, tests, slack);
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
     }
@@ -89,6 +93,7 @@ class AllTriangles final : public NarrowPhase {
   const SceneGeometry* geometry_ = nullptr;
   std::vector<std::vector<Triangle<T>>> meshes_;
   std::vector<TriangleBox<T>> boxes_;  ///< each mesh's, in T: a row of b's triangles outside it is settled at once
+  std::vector<std::vector<TriangleBox<T>>> triangle_boxes_;  ///< each triangle's, per mesh
   std::vector<double> radius_;  // largest absolute coordinate of each mesh
   NarrowCounters counters_;
 };

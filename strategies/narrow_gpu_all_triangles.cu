@@ -28,15 +28,15 @@ using gpu::NarrowFrame;
 
 template <class T>
 __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                               const uint32_t* mesh_first, const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
-                               gpu::NarrowTally* tally) {
+                               const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
+                               const uint32_t* mesh_count, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {
   gpu::ThreadWork work;
   gpu::for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
     uint64_t tests = 0;
-    if (first_contact_in_box(mesh_box[ma], triangles + mesh_first[ma], mesh_count[ma], triangles + mesh_first[mb],
-                             mesh_count[mb], cast<T>(gpu::pair_relative_affine(f, p)), test, tests,
-                             T(gpu::pair_triangle_slack<T>(f, p))))
+    if (first_contact_in_box(mesh_box[ma], triangle_box + mesh_first[ma], triangles + mesh_first[ma], mesh_count[ma],
+                             triangles + mesh_first[mb], mesh_count[mb], cast<T>(gpu::pair_relative_affine(f, p)),
+                             test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
       hits.push(p);
     work.add(0, tests, true);
   });
@@ -99,7 +99,7 @@ __global__ void list_overlapping_boxes(NarrowFrame f, const Triangle<T>* triangl
       // Slots of the list this pair reserved but cannot fill are marked, for the second stage.
       for (unsigned long long slot = first; slot < capacity; ++slot) work[slot].candidate = kUnwritten;
       uint64_t tests = 0;
-      if (first_contact_in_box(mesh_box[ma], triangles + mesh_first[ma], na, b, nb, b_in_a, test, tests, slack))
+      if (first_contact_in_box(mesh_box[ma], a_boxes, triangles + mesh_first[ma], na, b, nb, b_in_a, test, tests, slack))
         hits.push(p);
       return;
     }
@@ -139,8 +139,9 @@ __global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const u
 /// are made, where lanes finish their row past a contact.
 template <class T>
 __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                                       const uint32_t* mesh_first, const uint32_t* mesh_count, TriTest test,
-                                       gpu::PairSink hits, gpu::NarrowTally* tally) {
+                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
+                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                                       gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
   gpu::ThreadWork work;  // the warp's, on lane 0
   gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
@@ -153,6 +154,7 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
     unsigned long long tests = 0;
     bool contact = false;
     const TriangleBox<T> a_all = mesh_box[ma];
+    const TriangleBox<T>* a_boxes = triangle_box + mesh_first[ma];
     for (uint32_t first = 0; first < nb && !contact; first += 32) {
       bool mine = first + lane < nb;
       Triangle<T> moved{};
@@ -166,7 +168,7 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
         bool hit = false;
         if (mine) {
           ++tests;
-          hit = !boxes_apart(TriangleBox<T>(a[i]), moved_box, slack) && full_triangle_contact(a[i], moved, test, slack);
+          hit = !boxes_apart(a_boxes[i], moved_box, slack) && full_triangle_contact(a[i], moved, test, slack);
         }
         if (__any_sync(0xffffffffu, hit)) {
           contact = true;
@@ -253,11 +255,12 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     switch (layout(frame)) {
       case TriangleLayout::Warp:
         launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
-               mesh_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
+               mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test,
+               hits, tally);
         return;
       case TriangleLayout::Thread:
-        launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(), mesh_first_.data(),
-               mesh_count_.data(), options_.triangle_test, hits, tally);
+        launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(),
+               triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
         return;
       default: break;
     }

@@ -53,13 +53,14 @@ COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>&
 }
 
 /// Every triangle pair in order until the first contact (triangle_contact's `slack`), `a_all`
-/// being the box of all of a's triangles. Each of b's triangles is moved and boxed once; one whose
-/// box misses `a_all` settles its row at once. `triangle_tests` counts the triangle pairs settled,
-/// however settled.
+/// being the box of all of a's triangles and `a_boxes` each one's (null: computed here, for a
+/// tree's leaves of a few triangles; meshes keep theirs). Each of b's triangles is moved and boxed
+/// once; one whose box misses `a_all` settles its row at once. `triangle_tests` counts the
+/// triangle pairs settled, however settled.
 template <class T>
-COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle<T>* a, uint32_t a_count,
-                                     const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a, TriTest test,
-                                     uint64_t& triangle_tests, T slack) {
+COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
+                                     uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,
+                                     TriTest test, uint64_t& triangle_tests, T slack) {
   for (uint32_t j = 0; j < b_count; ++j) {
     const Triangle<T> moved = b_in_a.apply(b[j]);
     const TriangleBox<T> moved_box(moved);
@@ -69,7 +70,8 @@ COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle
     }
     for (uint32_t i = 0; i < a_count; ++i) {
       ++triangle_tests;
-      if (!boxes_apart(TriangleBox<T>(a[i]), moved_box, slack) && full_triangle_contact(a[i], moved, test, slack))
+      if (!boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack) &&
+          full_triangle_contact(a[i], moved, test, slack))
         return true;
     }
   }
@@ -84,12 +86,13 @@ COLLIDE_HD_INLINE TriangleBox<T> box_of(const Triangle<T>* t, uint32_t count) {
   return box;
 }
 
-/// first_contact_in_box, a's box computed here (a tree's leaves: a few triangles).
+/// first_contact_in_box, every box computed here (a tree's leaves: a few triangles).
 template <class T>
 COLLIDE_HD bool first_contact(const Triangle<T>* a, uint32_t a_count, const Triangle<T>* b, uint32_t b_count,
                               const Affine<T>& b_in_a, TriTest test, uint64_t& triangle_tests, T slack = T(0)) {
   if (a_count == 0) return false;
-  return first_contact_in_box(box_of(a, a_count), a, a_count, b, b_count, b_in_a, test, triangle_tests, slack);
+  return first_contact_in_box(box_of(a, a_count), static_cast<const TriangleBox<T>*>(nullptr), a, a_count, b, b_count,
+                              b_in_a, test, triangle_tests, slack);
 }
 
 }  // namespace collide
