@@ -3,10 +3,10 @@
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Three layouts
 // (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair for the
 // others; and the triangle pairs whose boxes overlap listed by a thread a pair, then one full
-// test a thread. A thread a pair leaves lanes idle (nearly every step some lane of 32 needs the
-// full test that the others' boxes spared them), but listing boxes every triangle pair twice and
-// gives up the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a
-// thread a pair's 3.3 (results/narrow-*-2026-12-15.json), so auto does not pick it.
+// test a thread. A thread a pair leaves lanes idle (at many steps one lane of 32 needs the full
+// test that the others' boxes spared them), but listing boxes every triangle pair twice and gives
+// up the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a thread a
+// pair's 3.3 (results/narrow-4096-1m-*-2026-12-15.json), so auto does not pick it.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
