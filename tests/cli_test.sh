@@ -50,6 +50,7 @@ expect_error "shear for obb-tree" "shear: frame 0 object 0" "all-triangles" -- r
 expect_error "unknown strategy" "unknown broad strategy 'bubble'" -- run "$work/tri.inp" "$work/id" 1 --broad bubble
 expect_error "zero objects" "objects" -- run "$work/tri.inp" "$work/id" 0
 expect_error "bad precision" "precision" -- run "$work/tri.inp" "$work/id" 1 --precision half
+expect_error "bad triangle layout" "triangle-layout" -- run "$work/tri.inp" "$work/id" 1 --triangle-layout diagonal
 expect_error "world frame without its strategy" "obb-tree" "first object's frame only" -- run "$work/tri.inp" "$work/id" 1 --frame world
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
