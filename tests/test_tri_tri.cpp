@@ -1,12 +1,15 @@
 // Triangle-triangle tests on enumerated cases (as CGAL's tests do): every case in both argument
 // orders, all vertex orders, both tests and both precisions; then the two independent tests
-// against each other on random triangles.
+// against each other on random triangles; then the narrow phases' leaf test (their boxes first) on
+// the same cases, gaps against slacks, and kept boxes against computed ones.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "collide/exact.hpp"
+#include "collide/leaf_test.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "test_support.hpp"
@@ -158,6 +161,73 @@ TEST(TriTri, SeparatingAxesAndIntervalsAgreeOnRandomTriangles) {
   // Neither answer may dominate, or the comparison would prove little.
   EXPECT_GT(hits, trials / 10);
   EXPECT_LT(hits, trials * 9 / 10);
+}
+
+// The leaf test every narrow phase runs (boxes, then the full test) keeps every known answer:
+// the boxes of touching triangles touch, and closed boxes that touch are not apart.
+TEST(LeafTest, BoxesKeepEveryKnownAnswer) {
+  for (const Case& c : kCases)
+    for (TriTest test : {TriTest::Sat, TriTest::Moller}) {
+      std::array<int, 3> order{0, 1, 2};
+      do {
+        const Triangle<double> a = permuted<double>(c.a, order), b = permuted<double>(c.b, {0, 1, 2});
+        EXPECT_EQ(triangle_contact(a, b, test, 0.0), c.intersect) << c.name;
+        EXPECT_EQ(triangle_contact(b, a, test, 0.0), c.intersect) << c.name;
+        const Triangle<float> af = cast<float>(a), bf = cast<float>(b);
+        EXPECT_EQ(triangle_contact(af, bf, test, 0.0f), c.intersect) << c.name << " (float)";
+      } while (std::next_permutation(order.begin(), order.end()));
+    }
+}
+
+// Only a gap wider than the slack proves boxes apart, on every axis and either side.
+TEST(LeafTest, BoxesApartOnlyByMoreThanTheSlack) {
+  const T3 unit{{{0, 0, 0}, {1, 0, 0}, {0, 1, 1}}};
+  for (int axis = 0; axis < 3; ++axis)
+    for (double side : {1.0, -1.0})
+      for (double gap : {0.0, std::ldexp(1.0, -40), 0.25}) {  // exact in binary, so the gap is the gap
+        T3 moved = unit;
+        for (auto& v : moved.v) v[axis] += side * (1 + gap);  // the unit box spans [0, 1] on every axis
+        const TriangleBox<double> a(unit), b(moved);
+        EXPECT_EQ(boxes_apart(a, b, 0.0), gap > 0) << axis << " " << side << " " << gap;
+        EXPECT_FALSE(boxes_apart(a, b, gap)) << "a slack as wide as the gap keeps them: " << axis << " " << gap;
+        EXPECT_EQ(boxes_apart(a, b, gap / 2), gap > 0) << axis << " " << side << " " << gap;
+      }
+}
+
+// first_contact_in_box with each triangle's box kept gives first_contact's answer and count, and
+// on random triangles (never within rounding of touching) the answer of the full test alone.
+TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  int contacts = 0;
+  const int trials = 400;
+  for (int k = 0; k < trials; ++k) {
+    std::vector<T3> a(12), b(12);
+    for (std::size_t t = 0; t < a.size(); ++t)
+      for (int v = 0; v < 3; ++v)
+        for (int c = 0; c < 3; ++c) {
+          a[t].v[v][c] = uniform(seed, k, 100 * t + 3 * v + c);
+          b[t].v[v][c] = 0.3 * uniform(seed, k, 5000 + 100 * t + 3 * v + c);
+        }
+    const double angle = 6.283185307179586 * uniform(seed, k, 9999);
+    const Affine<double> b_in_a{{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
+                                {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
+    std::vector<TriangleBox<double>> boxes;
+    for (const T3& t : a) boxes.emplace_back(t);
+    uint64_t computed = 0, kept = 0;
+    const bool with_computed = first_contact(a.data(), 12, b.data(), 12, b_in_a, TriTest::Sat, computed);
+    const bool with_kept = first_contact_in_box(box_of(a.data(), 12), boxes.data(), a.data(), 12, b.data(), 12, b_in_a,
+                                                TriTest::Sat, kept, 0.0);
+    bool full_alone = false;
+    for (const T3& bt : b)
+      for (const T3& at : a) full_alone = full_alone || triangles_intersect_sat(at, b_in_a.apply(bt));
+    ASSERT_EQ(with_kept, with_computed) << "trial " << k;
+    ASSERT_EQ(kept, computed) << "trial " << k;
+    ASSERT_EQ(with_kept, full_alone) << "trial " << k;
+    contacts += with_kept;
+  }
+  EXPECT_GT(contacts, trials / 10);
+  EXPECT_LT(contacts, trials * 9 / 10);
 }
 
 }  // namespace
