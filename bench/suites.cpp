@@ -227,6 +227,13 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
       }
+  // gpu-cell-sweep's thread per object and column beside its thread per object, same scenes and pair.
+  for (const BrownianOptions& scene : {seed_largest, million}) {
+    BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+    c.config.options.sweep_threads = 5;
+    c.device_motion = true;
+    add(s, c);
+  }
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
     for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});
@@ -313,7 +320,8 @@ std::string BenchCase::name(const std::string& suite) const {
     name += std::string("/layout:") + to_string(config.options.triangle_layout);
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
-            (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "");
+            (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +
+            (config.options.sweep_threads == 1 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads));
   return name;
 }
 

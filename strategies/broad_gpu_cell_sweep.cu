@@ -1,9 +1,12 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
 // (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: one reduction of the
 // boxes' extent, one key per object, CUB's radix sort, the column starts, then one thread per
-// sorted object meeting its own column and four neighbouring ones: O(N) box tests where the plain
-// sweep does O(N^5/3).
+// sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
+// thread per object and column): O(N) box tests where the plain sweep does O(N^5/3).
+#include <string>
+
 #include "collide/cell_sweep.hpp"
+#include "collide/error.hpp"
 #include "gpu/gpu_broad_phase.cuh"
 #include "gpu_strategies.hpp"
 
@@ -42,6 +45,20 @@ __global__ void cell_sweep(const uint32_t* keys, const uint32_t* ids, const Aabb
   push.flush();
 }
 
+// A thread per (object, column): the same pairs as cell_sweep, each from the column that owns it.
+__global__ void cell_sweep_by_column(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
+                                     const uint32_t* starts, uint32_t n, const ReducedExtent* extent, int fixed_axis,
+                                     PairSink sink) {
+  const uint32_t t = blockIdx.x * blockDim.x + threadIdx.x;
+  gpu::WarpBatchedPush<> push(sink);
+  if (t < n * uint32_t(kSweepColumns)) {
+    const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
+    const uint32_t k = t / kSweepColumns;
+    cell_sweep_column(sweep_origin(k, ids, boxes, plan), int(t % kSweepColumns), keys, ids, boxes, starts, n, plan, push);
+  }
+  push.flush();
+}
+
 class GpuCellSweep final : public gpu::KeySortPhase {
  public:
   using KeySortPhase::KeySortPhase;
@@ -61,8 +78,12 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), boxes, starts_.data(), n, extent_.data(),
-                    options_.sweep_axis, sink);
+    if (options_.sweep_threads == kSweepColumns)
+      launch_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), ids_.data(), boxes,
+                      starts_.data(), n, extent_.data(), options_.sweep_axis, sink);
+    else
+      launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), boxes, starts_.data(), n, extent_.data(),
+                      options_.sweep_axis, sink);
   }
 
  private:
@@ -72,6 +93,9 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) {
+  if (options.sweep_threads != 1 && options.sweep_threads != kSweepColumns)
+    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1 or " + std::to_string(kSweepColumns) + ", not " +
+                           std::to_string(options.sweep_threads));
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options);
 }

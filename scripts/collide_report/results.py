@@ -27,6 +27,7 @@ class Row:
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
     layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
+    sweep_threads: int = 1   # gpu-cell-sweep: threads an object's sweep takes (1, or 5: a column each)
 
     @property
     def mode(self):
@@ -45,6 +46,7 @@ class Row:
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
                 + (" (motion on the device)" if self.motion == "device" else "")
                 + ("" if self.layout == "auto" else f" (layout {self.layout})")
+                + ("" if self.sweep_threads == 1 else " (a thread a sweep column)")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
@@ -113,7 +115,8 @@ def load_doc(doc, path=""):
                         graphs=f.get("graphs", "on") != "off", chained=f.get("chain", "on") != "off",
                         reference=f.get("reference", ""),
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
-                        motion=f.get("motion", "host"), layout=f.get("layout", "auto")))
+                        motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
+                        sweep_threads=int(f.get("sweep-threads", 1))))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

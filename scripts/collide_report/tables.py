@@ -146,7 +146,7 @@ def chaining_markdown(rows):
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
         if (not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host"
-                or r.layout != "auto"):
+                or r.layout != "auto" or r.sweep_threads != 1):
             continue
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
                      f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
@@ -162,7 +162,7 @@ def motion_markdown(rows):
              "|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         h = replayed.get((r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained))
-        if r.motion != "device" or not h or r.layout != "auto":
+        if r.motion != "device" or not h or r.layout != "auto" or r.sweep_threads != 1:
             continue
         poses = h.counters.get("stage_ms", 0) + h.counters.get("transfer_ms", 0)
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {h.ms_per_frame:.3f} | {poses:.3f} | "
@@ -176,7 +176,7 @@ def layout_markdown(rows):
     the listed triangle pairs, beside what auto picked."""
     lines = ["| N | T | strategy pair | layout | ms/frame | narrow device ms |", "|---:|---:|---|---|---:|---:|"]
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
-        if r.narrow != "gpu-all-triangles" or r.reference:
+        if r.narrow != "gpu-all-triangles" or r.reference or r.sweep_threads != 1:
             continue
         if r.layout == "auto" and not any(o.layout != "auto" and (o.objects, o.triangles, o.broad, o.mode, o.motion)
                                           == (r.objects, r.triangles, r.broad, r.mode, r.motion) for o in rows):

@@ -177,3 +177,14 @@ def test_peers_headline_merges_the_gpu_machines_files_newest_per_size(tmp_path):
     assert lines[0].endswith("| 300.0x |")  # the newer 65536 file: 300 / 1
     assert lines[1].endswith("| 250.0x |")
     assert "b.json" in text and "c.json" in text and "a.json" not in text
+
+
+def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double/block:256{}"
+    doc = {"benchmarks": [{"name": name.format(tail), "real_time": ms, "time_unit": "ms"}
+                          for tail, ms in (("", 0.2), ("/motion:device", 0.17), ("/motion:device/sweep-threads:5", 0.15))]}
+    rows = results.load_doc(doc).rows
+    assert [r.sweep_threads for r in rows] == [1, 1, 5]
+    assert rows[2].label.endswith("(motion on the device) (a thread a sweep column)")
+    motion = tables.motion_markdown(rows)
+    assert "0.170" in motion and "0.150" not in motion

@@ -130,40 +130,70 @@ COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uin
   return lo;
 }
 
-/// Every pair that the box at sorted position `k` owns: with later boxes of its own column, and
-/// with boxes of the four neighbouring columns that come after its own in key order (the other
-/// four own their pairs with it). keys[] are sorted, ids[k] is the box at position k, and
-/// starts[] the column starts (mark_column_starts): a neighbour column's search spans that
-/// column alone.
+/// The columns an object's sweep visits: its own (0), then the four neighbouring columns that come
+/// after its own in key order (the other four own their pairs with it).
+constexpr int kSweepColumns = 5;
+
+/// What the sweep of the box at sorted position `k` needs in each of its columns.
+struct SweepOrigin {
+  uint32_t k, a;  ///< the sorted position and the box
+  Aabb box;
+  int cu, cv;            ///< its column
+  uint32_t first, last;  ///< the quantized span a neighbour's start may lie in
+};
+
+COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, const Aabb* boxes, const CellPlan& p) {
+  SweepOrigin o;
+  o.k = k;
+  o.a = ids[k];
+  o.box = boxes[o.a];
+  o.cu = cells::cell_of(o.box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
+  o.cv = cells::cell_of(o.box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
+  o.last = cells::quantize(p, o.box.hi[p.axis]);
+  // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
+  // of the subtraction, so the bound stays below every such start.
+  const double x = o.box.lo[p.axis];
+  const double from = x - (p.reach * (1 + 1e-6) + 4 * DBL_EPSILON * (x < 0 ? -x : x));
+  o.first = cells::quantize(p, from);
+  return o;
+}
+
+/// The pairs that the box `o` owns in column `c` of kSweepColumns: with later boxes of its own
+/// column (c = 0), or with the boxes of neighbour c. keys[] are sorted, ids[k] is the box at
+/// position k, and starts[] the column starts (mark_column_starts): a neighbour column's search
+/// spans that column alone. Each of the box's pairs lies in exactly one of its columns.
 #if defined(__CUDACC__)
 #pragma nv_exec_check_disable  // Emit is device-only on the device (an atomic push), host-only on the host
 #endif
 template <class Emit>
+COLLIDE_HD_INLINE void cell_sweep_column(const SweepOrigin& o, int c, const uint32_t* keys, const uint32_t* ids,
+                                         const Aabb* boxes, const uint32_t* starts, uint32_t n, const CellPlan& p,
+                                         Emit&& emit) {
+  if (c == 0) {
+    for (uint32_t m = o.k + 1, limit = cells::key(p, o.cu, o.cv, o.last); m < n && keys[m] <= limit; ++m)
+      if (overlaps(o.box, boxes[ids[m]])) emit(canonical_pair(o.a, ids[m]));
+    return;
+  }
+  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
+  const int nu = o.cu + du[c - 1], nv = o.cv + dv[c - 1];
+  if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return;
+  const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
+  const uint32_t begin = starts[column], end = starts[column + 1];
+  const uint32_t limit = cells::key(p, nu, nv, o.last);
+  for (uint32_t m = begin + lower_bound_key(keys + begin, end - begin, cells::key(p, nu, nv, o.first));
+       m < end && keys[m] <= limit; ++m)
+    if (overlaps(o.box, boxes[ids[m]])) emit(canonical_pair(o.a, ids[m]));
+}
+
+/// Every pair that the box at sorted position `k` owns: its columns in turn.
+#if defined(__CUDACC__)
+#pragma nv_exec_check_disable
+#endif
+template <class Emit>
 COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
                                        const uint32_t* starts, uint32_t n, const CellPlan& p, Emit&& emit) {
-  const uint32_t a = ids[k];
-  const Aabb box = boxes[a];
-  const int cu = cells::cell_of(box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
-  const int cv = cells::cell_of(box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
-  const uint32_t last = cells::quantize(p, box.hi[p.axis]);
-  for (uint32_t m = k + 1, limit = cells::key(p, cu, cv, last); m < n && keys[m] <= limit; ++m)
-    if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
-  // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
-  // of the subtraction, so the bound stays below every such start.
-  const double x = box.lo[p.axis];
-  const double from = x - (p.reach * (1 + 1e-6) + 4 * DBL_EPSILON * (x < 0 ? -x : x));
-  const uint32_t first = cells::quantize(p, from);
-  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
-  for (int d = 0; d < 4; ++d) {
-    const int nu = cu + du[d], nv = cv + dv[d];
-    if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) continue;
-    const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
-    const uint32_t begin = starts[column], end = starts[column + 1];
-    const uint32_t limit = cells::key(p, nu, nv, last);
-    for (uint32_t m = begin + lower_bound_key(keys + begin, end - begin, cells::key(p, nu, nv, first));
-         m < end && keys[m] <= limit; ++m)
-      if (overlaps(box, boxes[ids[m]])) emit(canonical_pair(a, ids[m]));
-  }
+  const SweepOrigin o = sweep_origin(k, ids, boxes, p);
+  for (int c = 0; c < kSweepColumns; ++c) cell_sweep_column(o, c, keys, ids, boxes, starts, n, p, emit);
 }
 
 }  // namespace collide
