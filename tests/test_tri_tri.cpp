@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "collide/exact.hpp"
 #include "collide/leaf_test.hpp"
@@ -68,6 +69,14 @@ Triangle<T> permuted(const T3& t, const std::array<int, 3>& order) {
   return cast<T>(T3{{t.v[order[0]], t.v[order[1]], t.v[order[2]]}});
 }
 
+// A triangle of uniform coordinates in [0, scale), from counters first .. first + 8 of the stream.
+T3 random_triangle(uint64_t seed, uint64_t stream, uint64_t first, double scale = 1.0) {
+  T3 t;
+  for (int v = 0; v < 3; ++v)
+    for (int c = 0; c < 3; ++c) t.v[v][c] = scale * uniform(seed, stream, first + 3 * v + c);
+  return t;
+}
+
 template <class T>
 void check_every_order(const Case& c, TriTest test) {
   std::array<int, 3> pa{0, 1, 2};
@@ -116,12 +125,7 @@ TEST(TriTri, ExactOracleAgreesWithSeparatingAxesOnRandomTriangles) {
   int hits = 0;
   const int trials = 20000;
   for (int k = 0; k < trials; ++k) {
-    T3 a, b;
-    for (int v = 0; v < 3; ++v)
-      for (int c = 0; c < 3; ++c) {
-        a.v[v][c] = uniform(seed, k, 3 * v + c);
-        b.v[v][c] = uniform(seed, k, 9 + 3 * v + c);
-      }
+    const T3 a = random_triangle(seed, k, 0), b = random_triangle(seed, k, 9);
     const bool exact = exact_triangles_intersect(a, b);
     ASSERT_EQ(exact, triangles_intersect_sat(a, b)) << "trial " << k;
     hits += exact;
@@ -148,12 +152,7 @@ TEST(TriTri, SeparatingAxesAndIntervalsAgreeOnRandomTriangles) {
   int hits = 0;
   const int trials = 200000;
   for (int k = 0; k < trials; ++k) {
-    T3 a, b;
-    for (int v = 0; v < 3; ++v)
-      for (int c = 0; c < 3; ++c) {
-        a.v[v][c] = uniform(seed, k, 3 * v + c);
-        b.v[v][c] = uniform(seed, k, 9 + 3 * v + c);
-      }
+    const T3 a = random_triangle(seed, k, 0), b = random_triangle(seed, k, 9);
     const bool sat = triangles_intersect_sat(a, b);
     ASSERT_EQ(sat, triangles_intersect_moller(a, b)) << "trial " << k;
     hits += sat;
@@ -202,13 +201,11 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   int contacts = 0;
   const int trials = 400;
   for (int k = 0; k < trials; ++k) {
-    std::vector<T3> a(12), b(12);
-    for (std::size_t t = 0; t < a.size(); ++t)
-      for (int v = 0; v < 3; ++v)
-        for (int c = 0; c < 3; ++c) {
-          a[t].v[v][c] = uniform(seed, k, 100 * t + 3 * v + c);
-          b[t].v[v][c] = 0.3 * uniform(seed, k, 5000 + 100 * t + 3 * v + c);
-        }
+    std::vector<T3> a, b;
+    for (uint64_t t = 0; t < 12; ++t) {
+      a.push_back(random_triangle(seed, k, 100 * t));
+      b.push_back(random_triangle(seed, k, 5000 + 100 * t, 0.3));
+    }
     const double angle = 6.283185307179586 * uniform(seed, k, 9999);
     const Affine<double> b_in_a{{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
                                 {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
