@@ -142,10 +142,8 @@ struct StrategyFlags {
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
-    c.options.triangle_layout = triangle_layout == "warp"     ? TriangleLayout::Warp
-                                : triangle_layout == "thread" ? TriangleLayout::Thread
-                                : triangle_layout == "listed" ? TriangleLayout::Listed
-                                                              : TriangleLayout::Auto;
+    for (TriangleLayout l : {TriangleLayout::Auto, TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed})
+      if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);
     if (precision == "auto" && extent) {

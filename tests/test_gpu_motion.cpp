@@ -78,13 +78,19 @@ TEST(GpuMotion, LinearMotionWallsAndResponseEqualTheHostsBitForBit) {
   }
 }
 
+// walled_scene's spinning objects, each also taking Brownian steps.
+SceneDescription brownian_spinning_scene(uint64_t seed, ResponseModel response) {
+  SceneDescription scene = walled_scene(seed, response, /*spin=*/true);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 0.05;
+  return scene;
+}
+
 TEST(GpuMotion, BrownianSpinningRunFollowsTheHostToRounding) {
   SKIP_WITHOUT_GPU();
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  SceneDescription scene = walled_scene(seed, ResponseModel::None, /*spin=*/true);
-  scene.motion = MotionModel::Brownian;
-  scene.brownian_sigma = 0.05;
+  const SceneDescription scene = brownian_spinning_scene(seed, ResponseModel::None);
   const PipelineConfig gpu = config("gpu-radix", "gpu-warp");
   const SimulationResult host = simulate(scene, gpu);
   const SimulationResult device = simulate(scene, gpu, on_device());
@@ -108,9 +114,7 @@ TEST(GpuMotion, EveryChainingPairOfPhasesDecidesTheDevicesPosesAsTheCpuDoes) {
   SKIP_WITHOUT_GPU();
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  SceneDescription scene = walled_scene(seed, ResponseModel::Elastic, /*spin=*/true);
-  scene.motion = MotionModel::Brownian;
-  scene.brownian_sigma = 0.05;
+  SceneDescription scene = brownian_spinning_scene(seed, ResponseModel::Elastic);
   scene.frames = test::test_frames(8);
   RunResult truth;
   bool have_truth = false;

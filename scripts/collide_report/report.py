@@ -13,6 +13,11 @@ def _figure_links(paths, report_dir):
     return "".join(f"![{os.path.basename(p)}]({os.path.relpath(p, report_dir)})\n" for p in paths if p.endswith(".png"))
 
 
+def _titled(title, intro, table):
+    """A table's section (`intro` may be empty), or nothing where the table is empty."""
+    return [f"### {title}", ""] + ([intro, ""] if intro else []) + [table] if table else []
+
+
 def suite_section(result, report_dir):
     out = [f"## Suite `{result.suite}` — {result.context.get('suite_description', '')}", "",
            f"Source: `{os.path.relpath(result.path, os.path.dirname(report_dir))}`. Every number below: {result.provenance()}.",
@@ -55,47 +60,36 @@ def suite_section(result, report_dir):
                 "Broad ms is the host's wall time of the broad phase; of it, device is the GPU's own work (boxes, "
                 "sort, sweep, pair output) and transfer the poses up and pairs down, both timed with CUDA events.", "",
                 tables.full_table_markdown(rows)]
-        sort_table = tables.sort_reference_markdown(rows)
-        if sort_table:
-            out += ["### GPU broad phase against a bare CUB radix sort", "", sort_table]
-        narrow_table = tables.narrow_markdown(rows) if result.suite in ("narrow", "seed", "scaling") else ""
-        if narrow_table:
-            out += ["### Narrow phases", "",
-                    "Narrow ms is the host's wall time of the narrow phase (and the sort of its output); of it, device "
-                    "is the GPU's own work. Throughput is on the narrow phase's wall time. Load imbalance: the most "
-                    "tests one pair took over the mean pair's. Chained (the narrow phase queued behind the broad "
-                    "phase, one wait a frame), the narrow time holds the broad phase's device work as well.", "",
-                    narrow_table]
-        chain_table = tables.chaining_markdown(rows)
-        if chain_table:
-            out += ["### What chaining the phases saves", "",
-                    "The same strategy pair with the narrow phase queued behind the broad phase on the device (one "
-                    "host wait a frame) and with the host waiting for the broad phase's count first (`--chain off`).",
-                    "", chain_table]
-        motion_table = tables.motion_markdown(rows)
-        if motion_table:
-            out += ["### What moving the objects on the device saves", "",
-                    "The same strategy pair and scene with the poses replayed from the host (each frame staged in "
-                    "pinned memory and uploaded) and with the motion integrated on the device (`simulate --motion "
-                    "device`: one kernel moves the objects and writes the poses where the broad phase reads them). "
-                    "Moving: the device time of that kernel. The device's frames go on past the recorded ones, "
-                    "so the two rows see the same scene at different frames.", "", motion_table]
-        layout_table = tables.layout_markdown(rows)
-        if layout_table:
-            out += ["### gpu-all-triangles' layouts", "",
-                    "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), and "
-                    "listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a "
-                    "thread (`--triangle-layout`). Auto picks a warp a pair below a few times the threads the card "
-                    "holds at once, a thread a pair above.", "", layout_table]
-        host_table = tables.host_side_markdown(rows)
-        if host_table:
-            out += ["### The host's side of a GPU frame", "",
-                    "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned memory. "
-                    "Waits: the frame's synchronizations; waited: the time the host sat blocked in them, which holds "
-                    "the device work it waited for. The rest is the host's own work between them.", "", host_table]
-        launch_table = tables.launches_markdown(rows) if result.suite == "launches" else ""
-        if launch_table:
-            out += ["### Launches a frame", "", launch_table]
+        out += _titled("GPU broad phase against a bare CUB radix sort", "", tables.sort_reference_markdown(rows))
+        out += _titled("Narrow phases",
+                       "Narrow ms is the host's wall time of the narrow phase (and the sort of its output); of it, "
+                       "device is the GPU's own work. Throughput is on the narrow phase's wall time. Load imbalance: "
+                       "the most tests one pair took over the mean pair's. Chained (the narrow phase queued behind "
+                       "the broad phase, one wait a frame), the narrow time holds the broad phase's device work as "
+                       "well.",
+                       tables.narrow_markdown(rows) if result.suite in ("narrow", "seed", "scaling") else "")
+        out += _titled("What chaining the phases saves",
+                       "The same strategy pair with the narrow phase queued behind the broad phase on the device "
+                       "(one host wait a frame) and with the host waiting for the broad phase's count first "
+                       "(`--chain off`).", tables.chaining_markdown(rows))
+        out += _titled("What moving the objects on the device saves",
+                       "The same strategy pair and scene with the poses replayed from the host (each frame staged in "
+                       "pinned memory and uploaded) and with the motion integrated on the device (`simulate "
+                       "--motion device`: one kernel moves the objects and writes the poses where the broad phase "
+                       "reads them). Moving: the device time of that kernel. The device's frames go on past the "
+                       "recorded ones, so the two rows see the same scene at different frames.",
+                       tables.motion_markdown(rows))
+        out += _titled("gpu-all-triangles' layouts",
+                       "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), and "
+                       "listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a "
+                       "thread (`--triangle-layout`). Auto picks a warp a pair below a few times the threads the "
+                       "card holds at once, a thread a pair above.", tables.layout_markdown(rows))
+        out += _titled("The host's side of a GPU frame",
+                       "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned "
+                       "memory. Waits: the frame's synchronizations; waited: the time the host sat blocked in them, "
+                       "which holds the device work it waited for. The rest is the host's own work between them.",
+                       tables.host_side_markdown(rows))
+        out += _titled("Launches a frame", "", tables.launches_markdown(rows) if result.suite == "launches" else "")
         paths = []
         by_t = [r for r in rows if r.triangles == 24]
         if len({r.objects for r in by_t}) > 1:

@@ -175,11 +175,11 @@ def layout_markdown(rows):
     """gpu-all-triangles' layouts on the same scene in one run: a warp a pair, a thread a pair, and
     the listed triangle pairs, beside what auto picked."""
     lines = ["| N | T | strategy pair | layout | ms/frame | narrow device ms |", "|---:|---:|---|---|---:|---:|"]
-    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
-        if r.narrow != "gpu-all-triangles" or r.reference or r.sweep_threads != 1:
-            continue
-        if r.layout == "auto" and not any(o.layout != "auto" and (o.objects, o.triangles, o.broad, o.mode, o.motion)
-                                          == (r.objects, r.triangles, r.broad, r.mode, r.motion) for o in rows):
+    shown = [r for r in rows if r.narrow == "gpu-all-triangles" and not r.reference and r.sweep_threads == 1]
+    key = lambda r: (r.objects, r.triangles, r.broad, r.mode, r.motion)  # noqa: E731
+    compared = {key(r) for r in shown if r.layout != "auto"}  # auto's rows only beside another layout's
+    for r in sorted(shown, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
+        if key(r) not in compared:
             continue
         pair = f"{r.broad} + {r.narrow}" + (" (motion on the device)" if r.motion == "device" else "")
         lines.append(f"| {r.objects} | {r.triangles} | {pair} | {r.layout} | {r.ms_per_frame:.3f} | "
