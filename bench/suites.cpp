@@ -221,7 +221,8 @@ Suite narrow() {
   // triangle pairs costs or saves.
   if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
     for (const BrownianOptions& scene : {seed_largest, million})
-      for (TriangleLayout layout : {TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed}) {
+      for (TriangleLayout layout : kTriangleLayouts) {
+        if (layout == TriangleLayout::Auto) continue;
         BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
         c.config.options.triangle_layout = layout;
         c.device_motion = true;

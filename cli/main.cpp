@@ -125,9 +125,10 @@ struct StrategyFlags {
                     "to the breadth-first walk")
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
     app->add_option("--triangle-layout", triangle_layout,
-                    "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), or the triangle pairs whose "
-                    "boxes overlap listed, then a full test a thread (listed); auto: warp for small frames, else thread")
-        ->check(CLI::IsMember({"auto", "warp", "thread", "listed"}))->capture_default_str();
+                    "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
+                    "runs its lanes' full tests together (batched), or the triangle pairs whose boxes overlap listed, "
+                    "then a full test a thread (listed); auto: warp for small frames, else thread")
+        ->check(CLI::IsMember({"auto", "warp", "thread", "batched", "listed"}))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
         ->capture_default_str();
@@ -142,7 +143,7 @@ struct StrategyFlags {
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
-    for (TriangleLayout l : {TriangleLayout::Auto, TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed})
+    for (TriangleLayout l : kTriangleLayouts)
       if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);

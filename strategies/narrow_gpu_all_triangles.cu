@@ -43,6 +43,86 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
   work.tally(tally);
 }
 
+/// A thread a pair, its full tests gathered across the warp: each lane runs its pair's box tests
+/// (first_contact_in_box's, in its order) until it holds a triangle pair whose boxes overlap or its
+/// pair is done, and only then do the lanes holding one run the full test, together. A thread a
+/// pair that runs each full test as its boxes allow makes the warp run the union of its lanes'
+/// full tests one after another: at 1M objects of 24 triangles nearly every step of the 576 held
+/// one for some lane. A lane whose pair is done takes the next of a grid-stride loop over as many
+/// threads as the card holds, so lanes stay busy until the candidates run out. The same tests
+/// in the same order as every_triangle, so the same answers and counts.
+template <class T>
+__global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
+                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
+                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                                       gpu::NarrowTally* tally) {
+  const uint32_t n = f.candidates(), stride = gridDim.x * blockDim.x;
+  gpu::ThreadWork work;
+  // The lane's pair, and where its walk stands: the moved triangle of row `row - 1` against a's
+  // triangle `i` (i == na: that row is done, the next is moved).
+  Pair p{};
+  const Triangle<T>* a = nullptr;
+  const Triangle<T>* b = nullptr;
+  const TriangleBox<T>* a_boxes = nullptr;
+  TriangleBox<T> a_all(Triangle<T>{});
+  Affine<T> b_in_a{};
+  T slack = 0;
+  uint32_t na = 0, nb = 0, row = 0, i = 0;
+  uint64_t tests = 0;
+  Triangle<T> moved{};
+  TriangleBox<T> moved_box(moved);
+  auto start = [&](uint32_t k) {
+    p = f.pairs[k];
+    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+    a = triangles + mesh_first[ma];
+    b = triangles + mesh_first[mb];
+    a_boxes = triangle_box + mesh_first[ma];
+    a_all = mesh_box[ma];
+    na = mesh_count[ma];
+    nb = mesh_count[mb];
+    b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
+    slack = T(gpu::pair_triangle_slack<T>(f, p));
+    row = 0;
+    i = na;
+    tests = 0;
+  };
+  uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) start(k);
+  while (k < n) {
+    bool done = false, held = false;
+    while (!held) {
+      if (i == na) {
+        if (row == nb) {
+          done = true;
+          break;
+        }
+        moved = b_in_a.apply(b[row++]);
+        moved_box = TriangleBox<T>(moved);
+        if (boxes_apart(a_all, moved_box, slack)) tests += na;
+        else i = 0;
+        continue;
+      }
+      ++tests;
+      if (boxes_apart(a_boxes[i], moved_box, slack)) ++i;
+      else held = true;
+    }
+    if (held) {
+      if (full_triangle_contact(a[i], moved, test, slack)) {
+        hits.push(p);
+        done = true;
+      } else {
+        ++i;
+      }
+    }
+    if (done) {
+      work.add(0, tests, true);
+      k += stride;
+      if (k < n) start(k);
+    }
+  }
+  work.tally(tally);
+}
+
 /// A triangle pair of a candidate whose boxes overlap, left to the full test (`candidate`
 /// kUnwritten: a slot of the list that no pair filled).
 struct TriangleWork {
@@ -258,6 +338,12 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
                mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test,
                hits, tally);
         return;
+      case TriangleLayout::Batched:
+        // No more threads than the card holds at once: each lane then takes several pairs in turn.
+        launch(std::min<std::size_t>(frame.launch_count, batched_threads()), 0, every_triangle_batched<T>, frame,
+               triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
+               options_.triangle_test, hits, tally);
+        return;
       case TriangleLayout::Thread:
         launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(),
                triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
@@ -290,7 +376,19 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
                                                                           : TriangleLayout::Thread;
   }
+  std::size_t batched_threads() {
+    if (!batched_threads_) {
+      int device = 0, sms = 0, blocks = 0;
+      COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
+      COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+      COLLIDE_CUDA_CHECK(
+          cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, every_triangle_batched<T>, options_.block_size, 0));
+      batched_threads_ = std::size_t(std::max(blocks, 1)) * std::size_t(sms) * std::size_t(options_.block_size);
+    }
+    return batched_threads_;
+  }
   const std::size_t resident_threads_;
+  std::size_t batched_threads_ = 0;  // every_triangle_batched's threads resident at once
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
   gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;      // a row of b's triangles outside it is settled at once

@@ -17,15 +17,24 @@ enum class Device { Cpu, Gpu };
 
 /// gpu-all-triangles' layouts. Warp: a warp a pair, lanes over b's triangles (frames too small to
 /// fill the card). Thread: a thread a pair, every triangle pair in turn up to the first contact.
-/// Listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a
-/// thread, so that no lane idles while another of its warp runs the full test; measured slower
-/// than a thread a pair at 1M objects of 24 triangles (its boxes twice over and no early exit cost
-/// more than the idle lanes), kept as the comparison. Auto: warp below a few times the threads
-/// the card holds, else thread.
-enum class TriangleLayout { Auto, Warp, Thread, Listed };
+/// Batched: a thread a pair whose lanes run their box tests until each holds a triangle pair for
+/// the full test, then run those full tests together (a thread a pair runs the union of its
+/// lanes' full tests one after another). Listed: a thread a pair lists the triangle pairs whose
+/// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
+/// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
+/// the comparison. Auto: warp below a few times the threads the card holds, else thread.
+enum class TriangleLayout { Auto, Warp, Thread, Batched, Listed };
+inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto, TriangleLayout::Warp, TriangleLayout::Thread,
+                                                      TriangleLayout::Batched, TriangleLayout::Listed};
 
 inline const char* to_string(TriangleLayout l) {
-  return l == TriangleLayout::Warp ? "warp" : l == TriangleLayout::Thread ? "thread" : l == TriangleLayout::Listed ? "listed" : "auto";
+  switch (l) {
+    case TriangleLayout::Warp: return "warp";
+    case TriangleLayout::Thread: return "thread";
+    case TriangleLayout::Batched: return "batched";
+    case TriangleLayout::Listed: return "listed";
+    default: return "auto";
+  }
 }
 
 struct StrategyOptions {

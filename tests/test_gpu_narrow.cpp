@@ -296,7 +296,7 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
   }
 }
 
-// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair, and the listed
+// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair (batched or not), and the listed
 // triangle pairs whose boxes overlap, the list holding all of them, a few, or almost none (a pair
 // that does not fit is decided by its own thread; the list grows for the next frame).
 TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
@@ -309,9 +309,9 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
     for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
       const RunResult expected = run_replay(*replay, config(kReferenceBroad, "all-triangles", p));
       ASSERT_GT(hits(expected), 0u);
-      for (TriangleLayout layout : {TriangleLayout::Warp, TriangleLayout::Thread, TriangleLayout::Listed})
+      for (TriangleLayout layout : kTriangleLayouts)
         for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)}) {
-          if (layout != TriangleLayout::Listed && capacity) continue;
+          if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity)) continue;
           PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
           c.options.triangle_layout = layout;
           c.options.triangle_work_capacity = capacity;
@@ -320,6 +320,10 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
           const RunResult got = run_replay(*replay, c);
           EXPECT_EQ(got.frames, expected.frames) << what;
           EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
+          // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
+          if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+            EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
+          }
         }
     }
 }

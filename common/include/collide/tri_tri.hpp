@@ -127,6 +127,12 @@ COLLIDE_HD bool plane_interval(const T (&pr)[3], const T (&d)[3], T& lo, T& hi) 
   return true;
 }
 
+// Edge i of a triangle, from vertex i to the next.
+template <class T>
+COLLIDE_HD_INLINE Vec3<T> edge(const Vec3<T> (&p)[3], int i) {
+  return p[(i + 1) % 3] - p[i];
+}
+
 template <class T>
 COLLIDE_HD_INLINE void shift_to_origin(const Triangle<T>& a, const Triangle<T>& b, Vec3<T> (&p)[3], Vec3<T> (&q)[3]) {
   // Relative to a's first vertex, so that products are of small differences (as RAPID does).
@@ -151,18 +157,22 @@ COLLIDE_HD_INLINE void shift_to_origin(const Triangle<T>& a, const Triangle<T>& 
 template <class T>
 COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>& b, T slack = T(0)) {
   using detail::separates;
+  using detail::edge;
   Vec3<T> p[3], q[3];
   detail::shift_to_origin(a, b, p, q);
-  const Vec3<T> e[3] = {p[1] - p[0], p[2] - p[1], p[0] - p[2]};
-  const Vec3<T> f[3] = {q[1] - q[0], q[2] - q[1], q[0] - q[2]};
-  const Vec3<T> n = cross(e[0], e[1]), m = cross(f[0], f[1]);
+  // Edges are recomputed where used rather than held (the same differences, so the same axes):
+  // on a GPU, holding all six in double for the whole test costs 36 registers a thread.
+  const Vec3<T> n = cross(edge(p, 0), edge(p, 1)), m = cross(edge(q, 0), edge(q, 1));
   if (separates(n, p, q, slack) || separates(m, p, q, slack)) return false;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      if (separates(cross(e[i], f[j]), p, q, slack)) return false;
-  if (is_zero(n) || is_zero(m)) return !detail::degenerate_separated(p, q, e, f, n, m, slack);
+      if (separates(cross(edge(p, i), edge(q, j)), p, q, slack)) return false;
+  if (is_zero(n) || is_zero(m)) {
+    const Vec3<T> e[3] = {edge(p, 0), edge(p, 1), edge(p, 2)}, f[3] = {edge(q, 0), edge(q, 1), edge(q, 2)};
+    return !detail::degenerate_separated(p, q, e, f, n, m, slack);
+  }
   for (int i = 0; i < 3; ++i)
-    if (separates(cross(e[i], n), p, q, slack) || separates(cross(f[i], m), p, q, slack)) return false;
+    if (separates(cross(edge(p, i), n), p, q, slack) || separates(cross(edge(q, i), m), p, q, slack)) return false;
   return true;
 }
 
