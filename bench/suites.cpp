@@ -228,13 +228,15 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
       }
-  // gpu-cell-sweep's thread per object and column beside its thread per object, same scenes and pair.
-  for (const BrownianOptions& scene : {seed_largest, million}) {
-    BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-    c.config.options.sweep_threads = 5;
-    c.device_motion = true;
-    add(s, c);
-  }
+  // gpu-cell-sweep's thread per object and column, and warp per object, beside its thread per
+  // object, same scenes and pair.
+  for (const BrownianOptions& scene : {seed_largest, million})
+    for (int threads : {5, 32}) {
+      BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+      c.config.options.sweep_threads = threads;
+      c.device_motion = true;
+      add(s, c);
+    }
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
     for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});

@@ -110,8 +110,9 @@ struct StrategyFlags {
     app->add_option("--sweep-axis", config.options.sweep_axis, "sweep strategies: 0, 1, 2, or -1 for the largest spread")
         ->check(CLI::Range(-1, 2))->capture_default_str();
     app->add_option("--sweep-threads", config.options.sweep_threads,
-                    "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn) or 5 (a column each)")
-        ->check(CLI::IsMember({1, 5}))->capture_default_str();
+                    "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column "
+                    "each) or 32 (a warp, its lanes along each column)")
+        ->check(CLI::IsMember({1, 5, 32}))->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")

@@ -25,10 +25,14 @@ class CellSweep final : public BoxBroadPhase {
     keys_.resize(n);
     ids_.resize(n);
     starts_.resize(kColumnStartsSize);
-    for (uint32_t k = 0; k < n; ++k) std::tie(keys_[k], ids_[k]) = entries_[k];
+    sorted_boxes_.resize(n);
+    for (uint32_t k = 0; k < n; ++k) {
+      std::tie(keys_[k], ids_[k]) = entries_[k];
+      sorted_boxes_[k] = boxes[ids_[k]];
+    }
     for (uint32_t k = 0; k < n; ++k) mark_column_starts(k, keys_.data(), n, plan, starts_.data());
     for (uint32_t k = 0; k < n; ++k)
-      cell_sweep_from(k, keys_.data(), ids_.data(), boxes.data(), starts_.data(), n, plan,
+      cell_sweep_from(k, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n, plan,
                       [&](Pair p) { out.push_back(p); });
   }
 
@@ -36,6 +40,7 @@ class CellSweep final : public BoxBroadPhase {
   int fixed_axis_;
   std::vector<std::pair<uint32_t, uint32_t>> entries_;
   std::vector<uint32_t> keys_, ids_, starts_;
+  std::vector<Aabb> sorted_boxes_;
 };
 
 }  // namespace

@@ -1,8 +1,10 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
 // (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: one reduction of the
-// boxes' extent, one key per object, CUB's radix sort, the column starts, then one thread per
+// boxes' extent (whose last block makes the grid's plan), one key per object, CUB's radix sort,
+// the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
 // thread per object and column): O(N) box tests where the plain sweep does O(N^5/3).
+#include <algorithm>
 #include <string>
 
 #include "collide/cell_sweep.hpp"
@@ -14,47 +16,72 @@ namespace collide {
 namespace {
 
 using gpu::PairSink;
-using gpu::ReducedExtent;
 
-// Every thread works the plan out from the same reduced extent: cheaper than a launch to store it.
-__global__ void cell_keys(const Aabb* boxes, uint32_t n, const ReducedExtent* extent, int fixed_axis, uint32_t* keys,
-                          uint32_t* ids) {
+// The plan is the reduction's (its last block made it), read by every thread.
+__global__ void cell_keys(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= n) return;
-  const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
-  keys[i] = cell_sweep_key(plan, boxes[i]);
+  keys[i] = cell_sweep_key(*plan, boxes[i]);
   ids[i] = i;
 }
 
-// After the sort: where each column starts.
-__global__ void column_starts(const uint32_t* keys, uint32_t n, const ReducedExtent* extent, int fixed_axis,
-                              uint32_t* starts) {
+// After the sort: where each column starts, and the boxes in sorted order, for the sweep to read
+// as it walks them.
+__global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n,
+                              const CellPlan* plan, uint32_t* starts, Aabb* sorted_boxes) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
-  mark_column_starts(k, keys, n, plan_cells(gpu::decode(*extent), n, fixed_axis), starts);
+  mark_column_starts(k, keys, n, *plan, starts);
+  sorted_boxes[k] = boxes[ids[k]];
 }
 
-__global__ void cell_sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, const uint32_t* starts,
-                           uint32_t n, const ReducedExtent* extent, int fixed_axis, PairSink sink) {
+__global__ void cell_sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* sorted_boxes, const uint32_t* starts,
+                           uint32_t n, const CellPlan* plan, PairSink sink) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   gpu::WarpBatchedPush<> push(sink);
-  if (k < n) {
-    const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
-    cell_sweep_from(k, keys, ids, boxes, starts, n, plan, push);
-  }
+  if (k < n) cell_sweep_from(k, keys, ids, sorted_boxes, starts, n, *plan, push);
   push.flush();
 }
 
 // A thread per (object, column): the same pairs as cell_sweep, each from the column that owns it.
-__global__ void cell_sweep_by_column(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
-                                     const uint32_t* starts, uint32_t n, const ReducedExtent* extent, int fixed_axis,
-                                     PairSink sink) {
+__global__ void cell_sweep_by_column(const uint32_t* keys, const uint32_t* ids, const Aabb* sorted_boxes,
+                                     const uint32_t* starts, uint32_t n, const CellPlan* plan, PairSink sink) {
   const uint32_t t = blockIdx.x * blockDim.x + threadIdx.x;
   gpu::WarpBatchedPush<> push(sink);
   if (t < n * uint32_t(kSweepColumns)) {
-    const CellPlan plan = plan_cells(gpu::decode(*extent), n, fixed_axis);
+    const CellPlan& p = *plan;
     const uint32_t k = t / kSweepColumns;
-    cell_sweep_column(sweep_origin(k, ids, boxes, plan), int(t % kSweepColumns), keys, ids, boxes, starts, n, plan, push);
+    cell_sweep_column(sweep_origin(k, ids, sorted_boxes, p), int(t % kSweepColumns), keys, ids, sorted_boxes, starts,
+                      n, p, push);
+  }
+  push.flush();
+}
+
+// A warp per object, for frames too small to fill the card a thread an object, where a thread's
+// walk along a column is a chain of dependent loads: the lanes read 32 consecutive positions of a
+// column span at once (coalesced), and the warp stops at the first block of them that passes the
+// span's highest key. Short spans are read from their start rather than searched. The same spans
+// as cell_sweep_column, so the same pairs.
+__global__ void cell_sweep_by_warp(const uint32_t* keys, const uint32_t* ids, const Aabb* sorted_boxes,
+                                   const uint32_t* starts, uint32_t n, const CellPlan* plan, PairSink sink) {
+  const uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) / 32, lane = threadIdx.x & 31;
+  gpu::WarpBatchedPush<> push(sink);
+  if (k < n) {  // the same for the whole warp
+    const CellPlan& p = *plan;
+    const SweepOrigin o = sweep_origin(k, ids, sorted_boxes, p);
+    for (int c = 0; c < kSweepColumns; ++c) {
+      const ColumnSpan s = column_span(o, c, starts, n, p);
+      if (s.empty) continue;
+      uint32_t from = s.begin;
+      if (s.search && s.end - s.begin > 64) from += lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest);
+      for (; from < s.end; from += 32) {
+        const uint32_t m = from + lane;
+        const uint32_t key = m < s.end ? keys[m] : 0xffffffffu;
+        const bool past = m >= s.end || key > s.highest;
+        if (!past && key >= s.lowest && overlaps(o.box, sorted_boxes[m])) push(canonical_pair(o.a, ids[m]));
+        if (__any_sync(0xffffffffu, past)) break;
+      }
+    }
   }
   push.flush();
 }
@@ -68,33 +95,41 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     require_sweep_axis(options_);
     reserve_keys(objects);
     starts_.reserve(kColumnStartsSize);
+    sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));
+    plan_.reserve(1);
   }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0) return;
-    gpu::reduce_frame_extent(boxes, n, extent_.data(), stream_, tally_);
-    launch_per_item(n, cell_keys, boxes, n, extent_.data(), options_.sweep_axis, keys_.data(), ids_.data());
+    gpu::reduce_frame_extent(boxes, n, extent_.data(), stream_, tally_, plan_.data(), options_.sweep_axis);
+    launch_per_item(n, cell_keys, boxes, n, plan_.data(), keys_.data(), ids_.data());
     radix_sort(n);
-    launch_per_item(n, column_starts, keys_.data(), n, extent_.data(), options_.sweep_axis, starts_.data());
+    launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
+                    sorted_boxes_.data());
   }
-  void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
+  void emit(const Aabb*, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    if (options_.sweep_threads == kSweepColumns)
-      launch_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), ids_.data(), boxes,
-                      starts_.data(), n, extent_.data(), options_.sweep_axis, sink);
+    if (options_.sweep_threads == 32)
+      launch_per_item(n * 32, cell_sweep_by_warp, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n,
+                      plan_.data(), sink);
+    else if (options_.sweep_threads == kSweepColumns)
+      launch_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), ids_.data(),
+                      sorted_boxes_.data(), starts_.data(), n, plan_.data(), sink);
     else
-      launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), boxes, starts_.data(), n, extent_.data(),
-                      options_.sweep_axis, sink);
+      launch_per_item(n, cell_sweep, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n, plan_.data(),
+                      sink);
   }
 
  private:
   gpu::DeviceBuffer<uint32_t> starts_;
+  gpu::DeviceBuffer<Aabb> sorted_boxes_;  // sorted_boxes_[k]: the box of ids_[k], made by order
+  gpu::DeviceBuffer<CellPlan> plan_;      // this frame's, made by the extent's reduction
 };
 
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) {
-  if (options.sweep_threads != 1 && options.sweep_threads != kSweepColumns)
-    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1 or " + std::to_string(kSweepColumns) + ", not " +
+  if (options.sweep_threads != 1 && options.sweep_threads != kSweepColumns && options.sweep_threads != 32)
+    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1, " + std::to_string(kSweepColumns) + " or 32, not " +
                            std::to_string(options.sweep_threads));
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options);

@@ -43,8 +43,9 @@ struct StrategyOptions {
   BoundsKind bounds = BoundsKind::Cube;
   int block_size = 256;  ///< GPU strategies: threads per block of their main kernels (a policy)
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
-  /// gpu-cell-sweep: threads an object's sweep takes, 1 (its five columns in turn) or 5 (a column
-  /// each: five shorter chains of dependent loads, for frames too small to fill the card).
+  /// gpu-cell-sweep: threads an object's sweep takes, 1 (its five columns in turn), 5 (a column
+  /// each: five shorter chains of dependent loads) or 32 (a warp, its lanes reading 32 positions
+  /// of a column at once): the last two for frames too small to fill the card.
   int sweep_threads = 1;
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph

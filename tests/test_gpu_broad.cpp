@@ -98,17 +98,19 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
       expect_brute_force_candidates(replay, *s, tiny, std::string("pair capacity 1, graphs ") + (graphs ? "on" : "off"));
     }
   }
-  // gpu-cell-sweep's thread per object and column: the same pairs, whatever the block and buffer.
-  for (int block : {32, 256})
-    for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
-      StrategyOptions by_column;
-      by_column.sweep_threads = 5;
-      by_column.block_size = block;
-      by_column.pair_capacity = capacity;
-      expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), by_column,
-                                    "a thread a column, block " + std::to_string(block) + ", capacity " +
-                                        std::to_string(capacity));
-    }
+  // gpu-cell-sweep's thread per object and column and warp per object: the same pairs, whatever
+  // the block and buffer.
+  for (int threads : {5, 32})
+    for (int block : {32, 256})
+      for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
+        StrategyOptions sweep;
+        sweep.sweep_threads = threads;
+        sweep.block_size = block;
+        sweep.pair_capacity = capacity;
+        expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
+                                      std::to_string(threads) + " threads an object, block " + std::to_string(block) +
+                                          ", capacity " + std::to_string(capacity));
+      }
 }
 
 TEST(GpuBroad, ProfilesCountWhatRan) {
@@ -235,7 +237,7 @@ TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
     find_broad("gpu-cell-sweep").make(threads);
     ADD_FAILURE() << "gpu-cell-sweep took --sweep-threads 3";
   } catch (const UnsupportedError& e) {
-    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 1 or 5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 1, 5 or 32"), std::string::npos) << e.what();
   }
 }
 

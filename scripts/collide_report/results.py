@@ -27,7 +27,7 @@ class Row:
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
     layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
-    sweep_threads: int = 1   # gpu-cell-sweep: threads an object's sweep takes (1, or 5: a column each)
+    sweep_threads: int = 1   # gpu-cell-sweep: threads an object's sweep takes (1; 5: a column each; 32: a warp)
 
     @property
     def mode(self):
@@ -46,7 +46,8 @@ class Row:
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
                 + (" (motion on the device)" if self.motion == "device" else "")
                 + ("" if self.layout == "auto" else f" (layout {self.layout})")
-                + ("" if self.sweep_threads == 1 else " (a thread a sweep column)")
+                + {1: "", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
+                                                               f" ({self.sweep_threads} threads a sweep)")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property

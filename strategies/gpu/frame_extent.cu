@@ -19,7 +19,7 @@ struct Larger {  // cub::Max went away in CCCL 3; this works with every version
   __device__ unsigned long long operator()(unsigned long long a, unsigned long long b) const { return a > b ? a : b; }
 };
 
-__global__ void reduce_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out) {
+__global__ void reduce_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, CellPlan* plan, int fixed_axis) {
   unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   double sums[6] = {0, 0, 0, 0, 0, 0};
   for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
@@ -51,14 +51,34 @@ __global__ void reduce_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out)
     __syncthreads();
     if (threadIdx.x == 0) atomicAdd(&sum_out[k], s);
   }
+  if (!plan) return;
+  __shared__ bool last;
+  if (threadIdx.x == 0) {
+    __threadfence();  // this block's atomics are seen before its count
+    last = atomicAdd(&out->blocks_done, 1u) == gridDim.x - 1;
+  }
+  __syncthreads();
+  if (!last || threadIdx.x != 0) return;
+  __threadfence();
+  // Read past L1, where the other blocks' atomics are not.
+  ReducedExtent whole;
+  for (int k = 0; k < 3; ++k) {
+    whole.not_lo[k] = __ldcg(&out->not_lo[k]);
+    whole.hi[k] = __ldcg(&out->hi[k]);
+    whole.extent[k] = __ldcg(&out->extent[k]);
+    whole.sum[k] = __ldcg(&out->sum[k]);
+    whole.sum_sq[k] = __ldcg(&out->sum_sq[k]);
+  }
+  *plan = plan_cells(decode(whole), n, fixed_axis);
 }
 
 }  // namespace
 
-void reduce_frame_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, cudaStream_t stream, LaunchTally& tally) {
+void reduce_frame_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, cudaStream_t stream, LaunchTally& tally,
+                         CellPlan* plan, int fixed_axis) {
   COLLIDE_CUDA_CHECK(cudaMemsetAsync(out, 0, sizeof(ReducedExtent), stream));
-  const uint32_t blocks = std::min<uint32_t>((n + kReduceBlock - 1) / kReduceBlock, 1024);
-  reduce_extent<<<blocks, kReduceBlock, 0, stream>>>(boxes, n, out);
+  const uint32_t blocks = std::max<uint32_t>(std::min<uint32_t>((n + kReduceBlock - 1) / kReduceBlock, 1024), 1);
+  reduce_extent<<<blocks, kReduceBlock, 0, stream>>>(boxes, n, out, plan, fixed_axis);
   COLLIDE_CUDA_CHECK_LAUNCH();
   tally.add(2);
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "collide/bounds.hpp"
+#include "collide/cell_sweep.hpp"
 #include "frame_graph.cuh"
 
 namespace collide::gpu {
@@ -14,6 +15,7 @@ namespace collide::gpu {
 struct ReducedExtent {
   unsigned long long not_lo[3], hi[3], extent[3];
   double sum[3], sum_sq[3];
+  unsigned blocks_done;  ///< the blocks that have added theirs: the last one knows the whole
 };
 
 __device__ __forceinline__ double unordered(unsigned long long e) {
@@ -37,7 +39,11 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
   return fixed >= 0 ? fixed : axis_of_largest_spread(r.sum, r.sum_sq, double(n > 0 ? n : 1));
 }
 
-/// Queues the reduction of boxes[0, n) into *out (a reset and one kernel).
-void reduce_frame_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, cudaStream_t stream, LaunchTally& tally);
+/// Queues the reduction of boxes[0, n) into *out (a reset and one kernel). With `plan`, the last
+/// block to finish also writes the cell sweep's plan of the whole extent there (`fixed_axis` as
+/// plan_cells takes it): made once, where every thread of the later kernels working it out again
+/// cost tens of microseconds a kernel at 1M objects (a chain of double divisions a thread).
+void reduce_frame_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, cudaStream_t stream, LaunchTally& tally,
+                         CellPlan* plan = nullptr, int fixed_axis = -1);
 
 }  // namespace collide::gpu

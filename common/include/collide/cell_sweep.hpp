@@ -142,11 +142,13 @@ struct SweepOrigin {
   uint32_t first, last;  ///< the quantized span a neighbour's start may lie in
 };
 
-COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, const Aabb* boxes, const CellPlan& p) {
+/// `sorted_boxes[k]` is the box at sorted position k (ids[k]'s): the sweep reads boxes in the order
+/// it walks them, not scattered by object.
+COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, const Aabb* sorted_boxes, const CellPlan& p) {
   SweepOrigin o;
   o.k = k;
   o.a = ids[k];
-  o.box = boxes[o.a];
+  o.box = sorted_boxes[k];
   o.cu = cells::cell_of(o.box.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]);
   o.cv = cells::cell_of(o.box.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]);
   o.last = cells::quantize(p, o.box.hi[p.axis]);
@@ -158,31 +160,42 @@ COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, cons
   return o;
 }
 
-/// The pairs that the box `o` owns in column `c` of kSweepColumns: with later boxes of its own
-/// column (c = 0), or with the boxes of neighbour c. keys[] are sorted, ids[k] is the box at
-/// position k, and starts[] the column starts (mark_column_starts): a neighbour column's search
-/// spans that column alone. Each of the box's pairs lies in exactly one of its columns.
+/// Where the box `o` meets column `c` of kSweepColumns: its own column's later boxes (c = 0), or
+/// neighbour c's; the boxes at sorted positions [begin, end) whose keys lie in [lowest, highest]
+/// (empty: the neighbour lies outside the grid). Each of the box's pairs lies in exactly one of its
+/// columns. `search`: the span starts below `lowest` and a lower bound finds where it rises to it
+/// (a neighbour's column; the own column's span starts right after the box).
+struct ColumnSpan {
+  bool empty, search;
+  uint32_t begin, end, lowest, highest;
+};
+
+COLLIDE_HD_INLINE ColumnSpan column_span(const SweepOrigin& o, int c, const uint32_t* starts, uint32_t n,
+                                         const CellPlan& p) {
+  if (c == 0) return {false, false, o.k + 1, n, 0, cells::key(p, o.cu, o.cv, o.last)};
+  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
+  const int nu = o.cu + du[c - 1], nv = o.cv + dv[c - 1];
+  if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return {true, false, 0, 0, 0, 0};
+  const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
+  return {false, true, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first),
+          cells::key(p, nu, nv, o.last)};
+}
+
+/// The pairs that the box `o` owns in column `c` (column_span). keys[] are sorted, ids[k] is the
+/// object at position k and sorted_boxes[k] its box, and starts[] the column starts
+/// (mark_column_starts).
 #if defined(__CUDACC__)
 #pragma nv_exec_check_disable  // Emit is device-only on the device (an atomic push), host-only on the host
 #endif
 template <class Emit>
 COLLIDE_HD_INLINE void cell_sweep_column(const SweepOrigin& o, int c, const uint32_t* keys, const uint32_t* ids,
-                                         const Aabb* boxes, const uint32_t* starts, uint32_t n, const CellPlan& p,
-                                         Emit&& emit) {
-  if (c == 0) {
-    for (uint32_t m = o.k + 1, limit = cells::key(p, o.cu, o.cv, o.last); m < n && keys[m] <= limit; ++m)
-      if (overlaps(o.box, boxes[ids[m]])) emit(canonical_pair(o.a, ids[m]));
-    return;
-  }
-  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
-  const int nu = o.cu + du[c - 1], nv = o.cv + dv[c - 1];
-  if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return;
-  const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
-  const uint32_t begin = starts[column], end = starts[column + 1];
-  const uint32_t limit = cells::key(p, nu, nv, o.last);
-  for (uint32_t m = begin + lower_bound_key(keys + begin, end - begin, cells::key(p, nu, nv, o.first));
-       m < end && keys[m] <= limit; ++m)
-    if (overlaps(o.box, boxes[ids[m]])) emit(canonical_pair(o.a, ids[m]));
+                                         const Aabb* sorted_boxes, const uint32_t* starts, uint32_t n,
+                                         const CellPlan& p, Emit&& emit) {
+  const ColumnSpan s = column_span(o, c, starts, n, p);
+  if (s.empty) return;
+  uint32_t m = s.begin + (s.search ? lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest) : 0);
+  for (; m < s.end && keys[m] <= s.highest; ++m)
+    if (overlaps(o.box, sorted_boxes[m])) emit(canonical_pair(o.a, ids[m]));
 }
 
 /// Every pair that the box at sorted position `k` owns: its columns in turn.
@@ -190,10 +203,10 @@ COLLIDE_HD_INLINE void cell_sweep_column(const SweepOrigin& o, int c, const uint
 #pragma nv_exec_check_disable
 #endif
 template <class Emit>
-COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* boxes,
+COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const uint32_t* ids, const Aabb* sorted_boxes,
                                        const uint32_t* starts, uint32_t n, const CellPlan& p, Emit&& emit) {
-  const SweepOrigin o = sweep_origin(k, ids, boxes, p);
-  for (int c = 0; c < kSweepColumns; ++c) cell_sweep_column(o, c, keys, ids, boxes, starts, n, p, emit);
+  const SweepOrigin o = sweep_origin(k, ids, sorted_boxes, p);
+  for (int c = 0; c < kSweepColumns; ++c) cell_sweep_column(o, c, keys, ids, sorted_boxes, starts, n, p, emit);
 }
 
 }  // namespace collide
