@@ -214,9 +214,11 @@ __global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const u
 
 /// A warp a pair, for frames too small to fill the card one thread a pair: each lane takes b's
 /// triangles lane, lane + 32, ..., moves and boxes it once (a box outside a's mesh settles the
-/// lane's row) and tests it against each of a's; the warp stops at the first of a's rows where any
-/// lane found a contact. The same tests as every_triangle, so the same answers; a few more of them
-/// are made, where lanes finish their row past a contact.
+/// lane's row) and walks a's triangles; as in every_triangle_batched, each lane runs its box tests
+/// until it holds a triangle pair for the full test, and the lanes holding one run it together;
+/// the warp stops after the first of these rounds where any lane found a contact. The same tests
+/// as every_triangle, so the same answers; a few more of them are made, where lanes go past a
+/// contact.
 template <class T>
 __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
                                        const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
@@ -244,16 +246,23 @@ __global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangl
         tests += na;
         mine = false;
       }
-      for (uint32_t i = 0; i < na; ++i) {
-        bool hit = false;
-        if (mine) {
+      for (uint32_t i = 0;;) {
+        bool held = false;
+        while (mine && !held) {
+          if (i == na) {
+            mine = false;
+            break;
+          }
           ++tests;
-          hit = !boxes_apart(a_boxes[i], moved_box, slack) && full_triangle_contact(a[i], moved, test, slack);
+          if (boxes_apart(a_boxes[i], moved_box, slack)) ++i;
+          else held = true;
         }
+        const bool hit = held && full_triangle_contact(a[i++], moved, test, slack);
         if (__any_sync(0xffffffffu, hit)) {
           contact = true;
           break;
         }
+        if (!__any_sync(0xffffffffu, mine)) break;
       }
     }
     const unsigned long long warp_tests = gpu::warp_sum(tests);
