@@ -87,7 +87,6 @@ if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE
     strategies/gpu/device_scene.cu
     strategies/gpu/device_pose.cpp
-    strategies/gpu/frame_extent.cu
     strategies/gpu/key_sort.cu
     strategies/gpu/sorted_sweep.cu
     strategies/gpu/reference_sort.cu

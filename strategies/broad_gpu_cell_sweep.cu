@@ -1,6 +1,6 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
 // (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: one reduction of the
-// boxes' extent (whose last block makes the grid's plan), one key per object, CUB's radix sort,
+// boxes' extent with the boxes (its last block makes the grid's plan), one key per object, CUB's radix sort,
 // the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
 // thread per object and column): O(N) box tests where the plain sweep does O(N^5/3).
@@ -98,9 +98,9 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));
     plan_.reserve(1);
   }
+  gpu::ExtentTarget extent_target() override { return {extent_.data(), plan_.data(), options_.sweep_axis}; }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0) return;
-    gpu::reduce_frame_extent(boxes, n, extent_.data(), stream_, tally_, plan_.data(), options_.sweep_axis);
     launch_per_item(n, cell_keys, boxes, n, plan_.data(), keys_.data(), ids_.data());
     radix_sort(n);
     launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),

@@ -7,6 +7,7 @@
 #include "collide/bounds.hpp"
 #include "device_memory.cuh"
 #include "device_pose.hpp"
+#include "frame_extent.cuh"
 #include "frame_graph.cuh"
 
 namespace collide::gpu {
@@ -37,8 +38,9 @@ class DeviceScene {
   DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
   DevicePoses& poses() { return poses_; }
   /// Queues the box computation from the frame's poses on the device: the uploaded ones
-  /// (poses().data()) or those a device motion wrote.
-  void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses);
+  /// (poses().data()) or those a device motion wrote; and the boxes' extent into `extent`.
+  void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses,
+                     ExtentTarget extent = {});
   const Aabb* boxes() const { return boxes_.data(); }
   uint32_t objects() const { return objects_; }
 

@@ -1,12 +1,13 @@
 #pragma once
 // The frame's extent (collide/bounds.hpp FrameExtent) reduced on the device: smallest minima,
 // largest maxima and box sizes exactly, through doubles mapped to integers of the same order and
-// integer atomics, and the centre sums that pick the sweep axis. Sweeps read it from device memory.
+// integer atomics, and the centre sums that pick the sweep axis. It is folded in by the kernel
+// that computes the boxes (DeviceScene), so that no pass reads them again; sweeps read it, or the
+// cell sweep's plan that the last block to fold makes of it, from device memory.
 #include <cstdint>
 
 #include "collide/bounds.hpp"
 #include "collide/cell_sweep.hpp"
-#include "frame_graph.cuh"
 
 namespace collide::gpu {
 
@@ -15,11 +16,27 @@ namespace collide::gpu {
 struct ReducedExtent {
   unsigned long long not_lo[3], hi[3], extent[3];
   double sum[3], sum_sq[3];
-  unsigned blocks_done;  ///< the blocks that have added theirs: the last one knows the whole
+  unsigned blocks_done;  ///< the blocks that have folded theirs in: the last one knows the whole
+};
+
+/// Where a frame's extent goes: `extent` (null: the frame needs none), and with `plan`, the cell
+/// sweep's plan of the whole extent (`fixed_axis` as plan_cells takes it), made once by the last
+/// block; every thread of the later kernels working it out again cost tens of microseconds a
+/// kernel at 1M objects (a chain of double divisions a thread).
+struct ExtentTarget {
+  ReducedExtent* extent = nullptr;
+  CellPlan* plan = nullptr;
+  int fixed_axis = -1;
 };
 
 __device__ __forceinline__ double unordered(unsigned long long e) {
   return __longlong_as_double(static_cast<long long>((e >> 63) ? (e & 0x7fffffffffffffffull) : ~e));
+}
+
+// Doubles as unsigned integers of the same order, so that atomicMax reduces them exactly.
+__device__ __forceinline__ unsigned long long ordered(double d) {
+  const auto u = static_cast<unsigned long long>(__double_as_longlong(d));
+  return (u >> 63) ? ~u : (u | 0x8000000000000000ull);
 }
 
 __device__ inline FrameExtent decode(const ReducedExtent& r) {
@@ -39,11 +56,67 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
   return fixed >= 0 ? fixed : axis_of_largest_spread(r.sum, r.sum_sq, double(n > 0 ? n : 1));
 }
 
-/// Queues the reduction of boxes[0, n) into *out (a reset and one kernel). With `plan`, the last
-/// block to finish also writes the cell sweep's plan of the whole extent there (`fixed_axis` as
-/// plan_cells takes it): made once, where every thread of the later kernels working it out again
-/// cost tens of microseconds a kernel at 1M objects (a chain of double divisions a thread).
-void reduce_frame_extent(const Aabb* boxes, uint32_t n, ReducedExtent* out, cudaStream_t stream, LaunchTally& tally,
-                         CellPlan* plan = nullptr, int fixed_axis = -1);
+/// One thread's share of the extent: the boxes it computed.
+struct ExtentShare {
+  unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // not_lo, hi, extent
+  double sums[6] = {0, 0, 0, 0, 0, 0};                         // sum, sum_sq
+  __device__ void add(const Aabb& b) {
+    for (int k = 0; k < 3; ++k) {
+      maxima[k] = max(maxima[k], ~ordered(b.lo[k]));
+      maxima[3 + k] = max(maxima[3 + k], ordered(b.hi[k]));
+      maxima[6 + k] = max(maxima[6 + k], ordered(b.hi[k] - b.lo[k]));
+      const double centre = 0.5 * (b.lo[k] + b.hi[k]);
+      sums[k] += centre;
+      sums[3 + k] += centre * centre;
+    }
+  }
+};
+
+/// Folds every thread's share into target.extent (zeroed before the kernel): across each warp by
+/// shuffles, across the block in shared memory, then one atomic a value a block. Every thread of
+/// every block calls it once (blocks of whole warps); with target.plan, the last block writes the
+/// plan of the n boxes.
+__device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n) {
+  __shared__ unsigned long long block_maxima[9];
+  __shared__ double block_sums[6];
+  __shared__ bool last;
+  if (threadIdx.x < 9) block_maxima[threadIdx.x] = 0;
+  if (threadIdx.x < 6) block_sums[threadIdx.x] = 0;
+  __syncthreads();
+  for (int d = 16; d > 0; d /= 2) {
+    for (int k = 0; k < 9; ++k) share.maxima[k] = max(share.maxima[k], __shfl_down_sync(0xffffffffu, share.maxima[k], d));
+    for (int k = 0; k < 6; ++k) share.sums[k] += __shfl_down_sync(0xffffffffu, share.sums[k], d);
+  }
+  if ((threadIdx.x & 31) == 0) {
+    for (int k = 0; k < 9; ++k) atomicMax(&block_maxima[k], share.maxima[k]);
+    for (int k = 0; k < 6; ++k) atomicAdd(&block_sums[k], share.sums[k]);
+  }
+  __syncthreads();
+  ReducedExtent* out = target.extent;
+  if (threadIdx.x == 0) {
+    unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent: nine in a row
+    double* sum_out = &out->sum[0];                 // sum, sum_sq: six in a row
+    for (int k = 0; k < 9; ++k) atomicMax(&max_out[k], block_maxima[k]);
+    for (int k = 0; k < 6; ++k) atomicAdd(&sum_out[k], block_sums[k]);
+    if (target.plan) {
+      __threadfence();  // this block's atomics are seen before its count
+      last = atomicAdd(&out->blocks_done, 1u) == gridDim.x - 1;
+    }
+  }
+  if (!target.plan) return;
+  __syncthreads();
+  if (!last || threadIdx.x != 0) return;
+  __threadfence();
+  // Read past L1, where the other blocks' atomics are not.
+  ReducedExtent whole;
+  for (int k = 0; k < 3; ++k) {
+    whole.not_lo[k] = __ldcg(&out->not_lo[k]);
+    whole.hi[k] = __ldcg(&out->hi[k]);
+    whole.extent[k] = __ldcg(&out->extent[k]);
+    whole.sum[k] = __ldcg(&out->sum[k]);
+    whole.sum_sq[k] = __ldcg(&out->sum_sq[k]);
+  }
+  *target.plan = plan_cells(decode(whole), n, target.fixed_axis);
+}
 
 }  // namespace collide::gpu

@@ -60,6 +60,9 @@ class GpuBroadPhase : public BroadPhase {
 
  protected:
   virtual void restart(uint32_t objects) = 0;
+  /// Where the box kernel reduces the frame's extent, for strategies that need it (none: no
+  /// reduction).
+  virtual ExtentTarget extent_target() { return {}; }
   /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
   virtual void order(const Aabb* boxes, uint32_t n) = 0;
   /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
@@ -126,7 +129,7 @@ class GpuBroadPhase : public BroadPhase {
     frame_poses_ = poses;
     compute_.begin(stream_);
     const auto device_frame = [&] {
-      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_);
+      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_, extent_target());
       order(scene_->boxes(), scene_->objects());
       output_.reset_count(stream_, tally_);
       emit(scene_->boxes(), scene_->objects(), output_.sink());
@@ -176,7 +179,7 @@ class KeySortPhase : public GpuBroadPhase {
   void radix_sort(uint32_t n);
 
   DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
-  DeviceBuffer<ReducedExtent> extent_;  ///< this frame's, where a strategy reduces it (the sweep axis, a grid)
+  DeviceBuffer<ReducedExtent> extent_;  ///< this frame's, where a strategy needs it (the sweep axis, a grid)
   DeviceBuffer<unsigned char> sort_temp_;
   std::size_t sort_temp_bytes_ = 0;
   std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
@@ -191,6 +194,7 @@ class SortedSweep : public KeySortPhase {
 
  protected:
   void restart(uint32_t objects) override;
+  ExtentTarget extent_target() override { return {options_.sweep_axis < 0 ? extent_.data() : nullptr}; }
   void order(const Aabb* boxes, uint32_t n) final;
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) final;
   /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along the sweep axis.

@@ -48,7 +48,6 @@ void SortedSweep::restart(uint32_t objects) {
 
 void SortedSweep::order(const Aabb* boxes, uint32_t n) {
   if (n == 0) return;
-  if (options_.sweep_axis < 0) reduce_frame_extent(boxes, n, extent_.data(), stream_, tally_);
   sort(boxes, n);
 }
 
