@@ -58,67 +58,34 @@ __global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangl
                                        gpu::NarrowTally* tally) {
   const uint32_t n = f.candidates(), stride = gridDim.x * blockDim.x;
   gpu::ThreadWork work;
-  // The lane's pair, and where its walk stands: the moved triangle of row `row - 1` against a's
-  // triangle `i` (i == na: that row is done, the next is moved).
-  Pair p{};
-  const Triangle<T>* a = nullptr;
-  const Triangle<T>* b = nullptr;
-  const TriangleBox<T>* a_boxes = nullptr;
-  TriangleBox<T> a_all(Triangle<T>{});
-  Affine<T> b_in_a{};
-  T slack = 0;
-  uint32_t na = 0, nb = 0, row = 0, i = 0;
-  uint64_t tests = 0;
-  Triangle<T> moved{};
-  TriangleBox<T> moved_box(moved);
-  auto start = [&](uint32_t k) {
-    p = f.pairs[k];
+  auto walk_of = [&](Pair p) {
     const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-    a = triangles + mesh_first[ma];
-    b = triangles + mesh_first[mb];
-    a_boxes = triangle_box + mesh_first[ma];
-    a_all = mesh_box[ma];
-    na = mesh_count[ma];
-    nb = mesh_count[mb];
-    b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
-    slack = T(gpu::pair_triangle_slack<T>(f, p));
-    row = 0;
-    i = na;
-    tests = 0;
+    return BoxedTriangleWalk<T>(mesh_box[ma], triangle_box + mesh_first[ma], triangles + mesh_first[ma],
+                                mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
+                                cast<T>(gpu::pair_relative_affine(f, p)), T(gpu::pair_triangle_slack<T>(f, p)));
   };
   uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k < n) start(k);
-  while (k < n) {
-    bool done = false, held = false;
-    while (!held) {
-      if (i == na) {
-        if (row == nb) {
-          done = true;
-          break;
-        }
-        moved = b_in_a.apply(b[row++]);
-        moved_box = TriangleBox<T>(moved);
-        if (boxes_apart(a_all, moved_box, slack)) tests += na;
-        else i = 0;
-        continue;
-      }
-      ++tests;
-      if (boxes_apart(a_boxes[i], moved_box, slack)) ++i;
-      else held = true;
+  if (k >= n) {
+    work.tally(tally);
+    return;
+  }
+  Pair p = f.pairs[k];
+  BoxedTriangleWalk<T> walk = walk_of(p);
+  for (;;) {
+    // Every lane walks its boxes to its next full test (or its pair's end); then those holding
+    // one run it together.
+    const bool held = walk.next_overlap();
+    const bool contact = held && walk.full_test(test);
+    if (held && !contact) {
+      walk.pass();
+      continue;
     }
-    if (held) {
-      if (full_triangle_contact(a[i], moved, test, slack)) {
-        hits.push(p);
-        done = true;
-      } else {
-        ++i;
-      }
-    }
-    if (done) {
-      work.add(0, tests, true);
-      k += stride;
-      if (k < n) start(k);
-    }
+    if (contact) hits.push(p);
+    work.add(0, walk.tests, true);
+    k += stride;
+    if (k >= n) break;
+    p = f.pairs[k];
+    walk = walk_of(p);
   }
   work.tally(tally);
 }

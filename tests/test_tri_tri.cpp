@@ -193,8 +193,10 @@ TEST(LeafTest, BoxesApartOnlyByMoreThanTheSlack) {
       }
 }
 
-// first_contact_in_box with each triangle's box kept gives first_contact's answer and count, and
-// on random triangles (never within rounding of touching) the answer of the full test alone.
+// first_contact_in_box with each triangle's box kept gives first_contact's answer and count, the
+// count of the row-by-row loop it stands for, and on random triangles (never within rounding of
+// touching) the answer of the full test alone; BoxedTriangleWalk (the batched GPU layout's) gives
+// the same answers and counts.
 TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
@@ -218,6 +220,35 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
     bool full_alone = false;
     for (const T3& bt : b)
       for (const T3& at : a) full_alone = full_alone || triangles_intersect_sat(at, b_in_a.apply(bt));
+    // The walk's count, spelled out: row by row, a row whose box misses a's settled whole, else
+    // pair by pair up to the first contact.
+    uint64_t spelled = 0;
+    bool spelled_contact = false;
+    for (std::size_t j = 0; j < b.size() && !spelled_contact; ++j) {
+      const T3 moved = b_in_a.apply(b[j]);
+      if (boxes_apart(box_of(a.data(), 12), TriangleBox<double>(moved), 0.0)) {
+        spelled += a.size();
+        continue;
+      }
+      for (std::size_t i = 0; i < a.size() && !spelled_contact; ++i) {
+        ++spelled;
+        spelled_contact = triangle_contact(a[i], moved, TriTest::Sat, 0.0);
+      }
+    }
+    ASSERT_EQ(with_kept, spelled_contact) << "trial " << k;
+    ASSERT_EQ(kept, spelled) << "trial " << k;
+    // The walk the GPU's batched layout takes, its full tests made where it stops: the same.
+    const TriangleBox<double>* kept_boxes = boxes.data();
+    for (const TriangleBox<double>* a_boxes : {kept_boxes, static_cast<const TriangleBox<double>*>(nullptr)}) {
+      BoxedTriangleWalk<double> walk(box_of(a.data(), 12), a_boxes, a.data(), 12, b.data(), 12, b_in_a, 0.0);
+      bool walked_contact = false;
+      while (!walked_contact && walk.next_overlap()) {
+        walked_contact = walk.full_test(TriTest::Sat);
+        if (!walked_contact) walk.pass();
+      }
+      ASSERT_EQ(walked_contact, with_kept) << "trial " << k;
+      ASSERT_EQ(walk.tests, kept) << "trial " << k;
+    }
     ASSERT_EQ(with_kept, with_computed) << "trial " << k;
     ASSERT_EQ(kept, computed) << "trial " << k;
     ASSERT_EQ(with_kept, full_alone) << "trial " << k;

@@ -52,11 +52,60 @@ COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>&
   return !boxes_apart(TriangleBox<T>(a), TriangleBox<T>(b_moved), slack) && full_triangle_contact(a, b_moved, test, slack);
 }
 
+/// The box tests of first_contact_in_box, as a walk that stops at each triangle pair whose boxes
+/// overlap: a's triangle `i` against `moved` (b's triangle `row - 1` in a's frame) is left to the
+/// full test, so that a GPU warp can gather its lanes' full tests (every lane walks to its next
+/// one, then those holding one test together). Each of b's triangles is moved and boxed once; one
+/// whose box misses `a_all` settles its row at once. `tests` counts the triangle pairs settled,
+/// however settled.
+template <class T>
+struct BoxedTriangleWalk {
+  TriangleBox<T> a_all;
+  const TriangleBox<T>* a_boxes;  ///< null: each of a's boxes computed where needed
+  const Triangle<T>* a;
+  const Triangle<T>* b;
+  Affine<T> b_in_a;
+  T slack;
+  uint32_t a_count, b_count, row = 0, i;
+  uint64_t tests = 0;
+  Triangle<T> moved{};
+  TriangleBox<T> moved_box{moved};
+
+  COLLIDE_HD_INLINE BoxedTriangleWalk(const TriangleBox<T>& a_all_, const TriangleBox<T>* a_boxes_,
+                                      const Triangle<T>* a_, uint32_t a_count_, const Triangle<T>* b_,
+                                      uint32_t b_count_, const Affine<T>& b_in_a_, T slack_)
+      : a_all(a_all_), a_boxes(a_boxes_), a(a_), b(b_), b_in_a(b_in_a_), slack(slack_), a_count(a_count_),
+        b_count(b_count_), i(a_count_) {}
+
+  /// Box tests up to the next triangle pair whose boxes overlap (true: a[i] against `moved`), or
+  /// to the end of the walk (false).
+  COLLIDE_HD_INLINE bool next_overlap() {
+    for (;;) {
+      if (i == a_count) {  // the row is done: the next one
+        if (row == b_count) return false;
+        moved = b_in_a.apply(b[row++]);
+        moved_box = TriangleBox<T>(moved);
+        if (boxes_apart(a_all, moved_box, slack)) tests += a_count;
+        else i = 0;
+        continue;
+      }
+      ++tests;
+      if (!boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack)) return true;
+      ++i;
+    }
+  }
+  /// The full test of the pair next_overlap stopped at (`test` and the walk's slack).
+  COLLIDE_HD_INLINE bool full_test(TriTest test) const { return full_triangle_contact(a[i], moved, test, slack); }
+  /// Past the pair next_overlap stopped at, its full test having found no contact.
+  COLLIDE_HD_INLINE void pass() { ++i; }
+};
+
 /// Every triangle pair in order until the first contact (triangle_contact's `slack`), `a_all`
 /// being the box of all of a's triangles and `a_boxes` each one's (null: computed here, for a
-/// tree's leaves of a few triangles; meshes keep theirs). Each of b's triangles is moved and boxed
-/// once; one whose box misses `a_all` settles its row at once. `triangle_tests` counts the
-/// triangle pairs settled, however settled.
+/// tree's leaves of a few triangles; meshes keep theirs): BoxedTriangleWalk with each full test
+/// made where the walk stops, written as the plain loops: the walk's form was no faster on the
+/// CPU (all-triangles at 4096 x 24: 1.62 to 1.70 ms a frame against 1.37 to 1.64, on the noisy
+/// development machine). `triangle_tests` counts the triangle pairs settled, however settled.
 template <class T>
 COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
                                      uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,
