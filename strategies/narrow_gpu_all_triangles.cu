@@ -1,11 +1,12 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
-// triangles, where a tree walk costs more than it saves. Any invertible pose. Three layouts
+// triangles, where a tree walk costs more than it saves. Any invertible pose. Four layouts
 // (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair for the
-// others; and the triangle pairs whose boxes overlap listed by a thread a pair, then one full
-// test a thread. A thread a pair leaves lanes idle (at many steps one lane of 32 needs the full
-// test that the others' boxes spared them), but listing boxes every triangle pair twice and gives
-// up the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a thread a
+// others; a thread a pair whose lanes gather their full tests (batched, not yet run on a GPU);
+// and the triangle pairs whose boxes overlap listed by a thread a pair, then one full test a
+// thread. A thread a pair leaves lanes idle (at many steps one lane of 32 needs the full test
+// that the others' boxes spared them), but listing boxes every triangle pair twice and gives up
+// the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a thread a
 // pair's 3.3 (results/narrow-4096-1m-*-2026-12-15.json), so auto does not pick it.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
@@ -43,14 +44,15 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
   work.tally(tally);
 }
 
-/// A thread a pair, its full tests gathered across the warp: each lane runs its pair's box tests
-/// (first_contact_in_box's, in its order) until it holds a triangle pair whose boxes overlap or its
-/// pair is done, and only then do the lanes holding one run the full test, together. A thread a
-/// pair that runs each full test as its boxes allow makes the warp run the union of its lanes'
-/// full tests one after another: at 1M objects of 24 triangles nearly every step of the 576 held
-/// one for some lane. A lane whose pair is done takes the next of a grid-stride loop over as many
-/// threads as the card holds, so lanes stay busy until the candidates run out. The same tests
-/// in the same order as every_triangle, so the same answers and counts.
+/// A thread a pair, its full tests gathered across the warp: each lane walks its pair's boxes
+/// (BoxedTriangleWalk: first_contact_in_box's box tests, in its order) until it holds a triangle
+/// pair whose boxes overlap or its pair is done, and only then do the lanes holding one run the
+/// full test, together. A thread a pair that runs each full test as its boxes allow makes the warp
+/// run the union of its lanes' full tests one after another: where a few of each lane's 576 steps
+/// (24 x 24) need one, most steps need one for some lane of 32. A lane whose pair is done takes
+/// the next of a grid-stride loop over as many threads as the card holds, so lanes stay busy
+/// until the candidates run out. The same tests in the same order as every_triangle, so the same
+/// answers and counts (the CPU tests hold the walk to first_contact_in_box).
 template <class T>
 __global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
                                        const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
