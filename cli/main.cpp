@@ -112,7 +112,8 @@ struct StrategyFlags {
     app->add_option("--sweep-threads", config.options.sweep_threads,
                     "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column "
                     "each) or 32 (a warp, its lanes along each column)")
-        ->check(CLI::IsMember({1, 5, 32}))->capture_default_str();
+        ->check(CLI::IsMember(std::vector<int>(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices))))
+        ->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
@@ -129,7 +130,7 @@ struct StrategyFlags {
                     "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
                     "runs its lanes' full tests together (batched), or the triangle pairs whose boxes overlap listed, "
                     "then a full test a thread (listed); auto: warp for small frames, else thread")
-        ->check(CLI::IsMember({"auto", "warp", "thread", "batched", "listed"}))->capture_default_str();
+        ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
         ->capture_default_str();

@@ -73,7 +73,7 @@ __global__ void cell_sweep_by_warp(const uint32_t* keys, const uint32_t* ids, co
       const ColumnSpan s = column_span(o, c, starts, n, p);
       if (s.empty) continue;
       uint32_t from = s.begin;
-      if (s.search && s.end - s.begin > 64) from += lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest);
+      if (c > 0 && s.end - s.begin > 64) from += lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest);
       for (; from < s.end; from += 32) {
         const uint32_t m = from + lane;
         const uint32_t key = m < s.end ? keys[m] : 0xffffffffu;
@@ -108,7 +108,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
   void emit(const Aabb*, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    if (options_.sweep_threads == 32)
+    if (options_.sweep_threads == 32)  // a warp an object
       launch_per_item(n * 32, cell_sweep_by_warp, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n,
                       plan_.data(), sink);
     else if (options_.sweep_threads == kSweepColumns)
@@ -128,9 +128,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) {
-  if (options.sweep_threads != 1 && options.sweep_threads != kSweepColumns && options.sweep_threads != 32)
-    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1, " + std::to_string(kSweepColumns) + " or 32, not " +
-                           std::to_string(options.sweep_threads));
+  static_assert(kSweepThreadChoices[1] == kSweepColumns, "a thread a column");
+  if (std::find(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices), options.sweep_threads) ==
+      std::end(kSweepThreadChoices))
+    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1, 5 or 32, not " + std::to_string(options.sweep_threads));
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options);
 }

@@ -276,7 +276,9 @@ template <class T>
 class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  public:
   explicit GpuAllTriangles(const StrategyOptions& options)
-      : GpuNarrowPhase(options), resident_threads_(gpu::resident_threads()) {}
+      : GpuNarrowPhase(options),
+        resident_threads_(gpu::resident_threads()),
+        batched_threads_(gpu::resident_threads_of(every_triangle_batched<T>, options.block_size)) {}
 
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
@@ -318,7 +320,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
         return;
       case TriangleLayout::Batched:
         // No more threads than the card holds at once: each lane then takes several pairs in turn.
-        launch(std::min<std::size_t>(frame.launch_count, batched_threads()), 0, every_triangle_batched<T>, frame,
+        launch(std::min<std::size_t>(frame.launch_count, batched_threads_), 0, every_triangle_batched<T>, frame,
                triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
                options_.triangle_test, hits, tally);
         return;
@@ -354,19 +356,8 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
                                                                           : TriangleLayout::Thread;
   }
-  std::size_t batched_threads() {
-    if (!batched_threads_) {
-      int device = 0, sms = 0, blocks = 0;
-      COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
-      COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
-      COLLIDE_CUDA_CHECK(
-          cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, every_triangle_batched<T>, options_.block_size, 0));
-      batched_threads_ = std::size_t(std::max(blocks, 1)) * std::size_t(sms) * std::size_t(options_.block_size);
-    }
-    return batched_threads_;
-  }
   const std::size_t resident_threads_;
-  std::size_t batched_threads_ = 0;  // every_triangle_batched's threads resident at once
+  const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
   gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;      // a row of b's triangles outside it is settled at once

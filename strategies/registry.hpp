@@ -36,6 +36,14 @@ inline const char* to_string(TriangleLayout l) {
     default: return "auto";
   }
 }
+inline std::vector<std::string> triangle_layout_names() {
+  std::vector<std::string> names;
+  for (TriangleLayout l : kTriangleLayouts) names.emplace_back(to_string(l));
+  return names;
+}
+
+/// gpu-cell-sweep's choices of threads an object's sweep takes (StrategyOptions::sweep_threads).
+inline constexpr int kSweepThreadChoices[] = {1, 5, 32};
 
 struct StrategyOptions {
   Precision precision = Precision::Double;

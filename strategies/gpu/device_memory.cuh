@@ -1,6 +1,7 @@
 #pragma once
 // Grow-only device and pinned host buffers. Unlike thrust's vectors they never initialize or copy
 // on growth: each frame overwrites them, and a resize must not cost a kernel launch.
+#include <algorithm>
 #include <cstddef>
 #include <utility>
 
@@ -124,6 +125,17 @@ inline std::size_t resident_threads() {
   COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
   COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&per_sm, cudaDevAttrMaxThreadsPerMultiProcessor, device));
   return std::size_t(sms) * std::size_t(per_sm);
+}
+
+/// Threads of `kernel`, in blocks of `block`, that the current device holds at once (its occupancy):
+/// a grid-stride loop over as many keeps every thread busy without waiting for a free SM.
+template <class Kernel>
+std::size_t resident_threads_of(Kernel kernel, int block) {
+  int device = 0, sms = 0, blocks = 0;
+  COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
+  COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+  COLLIDE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernel, block, 0));
+  return std::size_t(std::max(blocks, 1)) * std::size_t(sms) * std::size_t(block);
 }
 
 /// Kernel launches are checked right after they are queued.

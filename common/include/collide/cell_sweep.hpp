@@ -163,21 +163,21 @@ COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, cons
 /// Where the box `o` meets column `c` of kSweepColumns: its own column's later boxes (c = 0), or
 /// neighbour c's; the boxes at sorted positions [begin, end) whose keys lie in [lowest, highest]
 /// (empty: the neighbour lies outside the grid). Each of the box's pairs lies in exactly one of its
-/// columns. `search`: the span starts below `lowest` and a lower bound finds where it rises to it
-/// (a neighbour's column; the own column's span starts right after the box).
+/// columns. A neighbour's span starts below `lowest` (a lower bound finds where it rises to it);
+/// the own column's starts right after the box.
 struct ColumnSpan {
-  bool empty, search;
+  bool empty;
   uint32_t begin, end, lowest, highest;
 };
 
 COLLIDE_HD_INLINE ColumnSpan column_span(const SweepOrigin& o, int c, const uint32_t* starts, uint32_t n,
                                          const CellPlan& p) {
-  if (c == 0) return {false, false, o.k + 1, n, 0, cells::key(p, o.cu, o.cv, o.last)};
+  if (c == 0) return {false, o.k + 1, n, 0, cells::key(p, o.cu, o.cv, o.last)};
   const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
   const int nu = o.cu + du[c - 1], nv = o.cv + dv[c - 1];
-  if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return {true, false, 0, 0, 0, 0};
+  if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return {true, 0, 0, 0, 0};
   const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
-  return {false, true, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first),
+  return {false, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first),
           cells::key(p, nu, nv, o.last)};
 }
 
@@ -193,7 +193,7 @@ COLLIDE_HD_INLINE void cell_sweep_column(const SweepOrigin& o, int c, const uint
                                          const CellPlan& p, Emit&& emit) {
   const ColumnSpan s = column_span(o, c, starts, n, p);
   if (s.empty) return;
-  uint32_t m = s.begin + (s.search ? lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest) : 0);
+  uint32_t m = s.begin + (c > 0 ? lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest) : 0);
   for (; m < s.end && keys[m] <= s.highest; ++m)
     if (overlaps(o.box, sorted_boxes[m])) emit(canonical_pair(o.a, ids[m]));
 }
