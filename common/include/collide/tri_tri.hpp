@@ -38,11 +38,13 @@ template <class T>
 COLLIDE_HD bool degenerate_separated(const Vec3<T> (&p)[3], const Vec3<T> (&q)[3], const Vec3<T> (&e)[3],
                                      const Vec3<T> (&f)[3], Vec3<T> n, Vec3<T> m, T slack) {
   if (!is_zero(m)) {  // p is a segment or a point, q a proper triangle
+    COLLIDE_UNROLL
     for (int i = 0; i < 3; ++i)
       if (separates(cross(f[i], m), p, q, slack) || separates(cross(e[i], m), p, q, slack)) return true;
     return false;
   }
   if (!is_zero(n)) {  // q is a segment or a point, p a proper triangle
+    COLLIDE_UNROLL
     for (int i = 0; i < 3; ++i)
       if (separates(cross(e[i], n), p, q, slack) || separates(cross(f[i], n), p, q, slack)) return true;
     return false;
@@ -102,10 +104,19 @@ COLLIDE_HD bool coplanar_intersect(Vec3<T> normal, const Vec3<T> (&p)[3], const 
     a[k][0] = p[k][i0]; a[k][1] = p[k][i1];
     b[k][0] = q[k][i0]; b[k][1] = q[k][i1];
   }
+  COLLIDE_UNROLL
   for (int i = 0; i < 3; ++i)
+    COLLIDE_UNROLL
     for (int j = 0; j < 3; ++j)
       if (segments_intersect_2d(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3])) return true;
   return point_in_triangle_2d(a[0], b) || point_in_triangle_2d(b[0], a);
+}
+
+// v[k] by selects: indexed by a value known only at run time, the array would live in local
+// memory on the device.
+template <class T>
+COLLIDE_HD_INLINE T pick(const T (&v)[3], int k) {
+  return k == 0 ? v[0] : (k == 1 ? v[1] : v[2]);
 }
 
 // Where the triangle with signed plane distances d crosses the line, as an interval of the
@@ -120,8 +131,9 @@ COLLIDE_HD bool plane_interval(const T (&pr)[3], const T (&d)[3], T& lo, T& hi) 
   else if (d[2] != T(0)) alone = 2;
   else return false;
   const int u = (alone + 1) % 3, w = (alone + 2) % 3;
-  const T a = pr[alone] + (pr[u] - pr[alone]) * d[alone] / (d[alone] - d[u]);
-  const T b = pr[alone] + (pr[w] - pr[alone]) * d[alone] / (d[alone] - d[w]);
+  const T p_alone = pick(pr, alone), d_alone = pick(d, alone);
+  const T a = p_alone + (pick(pr, u) - p_alone) * d_alone / (d_alone - pick(d, u));
+  const T b = p_alone + (pick(pr, w) - p_alone) * d_alone / (d_alone - pick(d, w));
   lo = std::fmin(a, b);
   hi = std::fmax(a, b);
   return true;
@@ -164,13 +176,16 @@ COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>&
   // on a GPU, holding all six in double for the whole test costs 36 registers a thread.
   const Vec3<T> n = cross(edge(p, 0), edge(p, 1)), m = cross(edge(q, 0), edge(q, 1));
   if (separates(n, p, q, slack) || separates(m, p, q, slack)) return false;
+  COLLIDE_UNROLL
   for (int i = 0; i < 3; ++i)
+    COLLIDE_UNROLL
     for (int j = 0; j < 3; ++j)
       if (separates(cross(edge(p, i), edge(q, j)), p, q, slack)) return false;
   if (is_zero(n) || is_zero(m)) {
     const Vec3<T> e[3] = {edge(p, 0), edge(p, 1), edge(p, 2)}, f[3] = {edge(q, 0), edge(q, 1), edge(q, 2)};
     return !detail::degenerate_separated(p, q, e, f, n, m, slack);
   }
+  COLLIDE_UNROLL
   for (int i = 0; i < 3; ++i)
     if (separates(cross(edge(p, i), n), p, q, slack) || separates(cross(edge(q, i), m), p, q, slack)) return false;
   return true;
