@@ -228,6 +228,13 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
       }
+  // What float saves at 1M objects, where the narrow phase is most of the frame.
+  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end()) {
+    BenchCase c{million, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+    c.config.options.precision = Precision::Float;
+    c.device_motion = true;
+    add(s, c);
+  }
   // gpu-cell-sweep's thread per object and column, and warp per object, beside its thread per
   // object, same scenes and pair.
   for (const BrownianOptions& scene : {seed_largest, million})
