@@ -138,5 +138,24 @@ TEST(PoseStaging, EveryCoreWritesWhatOneWould) {
   }
 }
 
+// The hint names what a user can change; no device is needed to check it.
+TEST(CudaCheck, ALaunchOutOfResourcesSaysToUseSmallerBlocks) {
+  const auto message_of = [](cudaError_t status) {
+    try {
+      COLLIDE_CUDA_CHECK(status);
+    } catch (const CudaError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error thrown");
+  };
+  const std::string too_many = message_of(cudaErrorLaunchOutOfResources);
+  EXPECT_NE(too_many.find("cudaErrorLaunchOutOfResources"), std::string::npos) << too_many;
+  EXPECT_NE(too_many.find("use a smaller --block-size"), std::string::npos) << too_many;
+  const std::string out_of_memory = message_of(cudaErrorMemoryAllocation);
+  EXPECT_NE(out_of_memory.find("cudaErrorMemoryAllocation"), std::string::npos) << out_of_memory;
+  EXPECT_EQ(out_of_memory.find("--block-size"), std::string::npos) << out_of_memory;
+  EXPECT_EQ(message_of(cudaSuccess), "no error thrown");
+}
+
 }  // namespace
 }  // namespace collide

@@ -13,9 +13,14 @@ struct CudaError : std::runtime_error {
 };
 
 inline void cuda_check(cudaError_t status, const char* call, const char* file, int line) {
-  if (status != cudaSuccess)
-    throw CudaError(std::string(file) + ":" + std::to_string(line) + ": " + call + ": " + cudaGetErrorName(status) + ": " +
-                    cudaGetErrorString(status));
+  if (status == cudaSuccess) return;
+  std::string what = std::string(file) + ":" + std::to_string(line) + ": " + call + ": " + cudaGetErrorName(status) +
+                     ": " + cudaGetErrorString(status);
+  // What the user can change: the heaviest kernels (the narrow phases' in double) use ~200
+  // registers a thread, which 1024 threads a block exceed.
+  if (status == cudaErrorLaunchOutOfResources)
+    what += " (a kernel's registers times the threads of a block exceed an SM's: use a smaller --block-size)";
+  throw CudaError(what);
 }
 
 /// Whether a usable device is present; tests skip (never pass) without one.
