@@ -1,5 +1,6 @@
 // The geometry headers compiled for the device give the host's answers bit for bit: the same
-// source, and one contraction policy (no FMA) on both sides.
+// source, and one contraction policy (no FMA) on both sides. Also the host side of the CUDA
+// helpers, which needs no GPU: the staging of poses and the message of a failed CUDA call.
 #include <gtest/gtest.h>
 
 #include <vector>
