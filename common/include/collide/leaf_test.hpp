@@ -103,9 +103,10 @@ struct BoxedTriangleWalk {
 /// Every triangle pair in order until the first contact (triangle_contact's `slack`), `a_all`
 /// being the box of all of a's triangles and `a_boxes` each one's (null: computed here, for a
 /// tree's leaves of a few triangles; meshes keep theirs): BoxedTriangleWalk with each full test
-/// made where the walk stops, written as the plain loops: the walk's form was no faster on the
-/// CPU (all-triangles at 4096 x 24: 1.62 to 1.70 ms a frame against 1.37 to 1.64, on the noisy
-/// development machine). `triangle_tests` counts the triangle pairs settled, however settled.
+/// made where the walk stops, written as loops over b's rows and a's triangles: the walk's form
+/// was no faster on the CPU (all-triangles at 4096 x 24: 1.62 to 1.70 ms a frame against 1.37 to
+/// 1.64, on the noisy development machine). `triangle_tests` counts the triangle pairs settled,
+/// however settled.
 template <class T>
 COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
                                      uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,
@@ -117,11 +118,19 @@ COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle
       triangle_tests += a_count;
       continue;
     }
+    // Box tests up to the row's next overlap, then its full test. The same tests in the same order
+    // as one loop over i; but where a GPU thread walks a pair, its warp's lanes meet their
+    // overlaps at different i, and in this form the lanes holding one run the full tests together
+    // (the inner loop's end is where they reconverge), instead of the warp running, one after
+    // another, a full test at every i where any lane's boxes overlap.
     for (uint32_t i = 0; i < a_count; ++i) {
+      while (i < a_count && boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack)) {
+        ++triangle_tests;
+        ++i;
+      }
+      if (i == a_count) break;
       ++triangle_tests;
-      if (!boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack) &&
-          full_triangle_contact(a[i], moved, test, slack))
-        return true;
+      if (full_triangle_contact(a[i], moved, test, slack)) return true;
     }
   }
   return false;
