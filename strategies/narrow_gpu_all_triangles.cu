@@ -2,12 +2,12 @@
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Four layouts
 // (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair for the
-// others; a thread a pair whose lanes gather their full tests (batched, not yet run on a GPU);
-// and the triangle pairs whose boxes overlap listed by a thread a pair, then one full test a
-// thread. A thread a pair leaves lanes idle (at many steps one lane of 32 needs the full test
-// that the others' boxes spared them), but listing boxes every triangle pair twice and gives up
-// the early exit: at 1M objects of 24 triangles on an H100 it took 5.1 ms against a thread a
-// pair's 3.3 (results/narrow-4096-1m-*-2026-12-15.json), so auto does not pick it.
+// others; a thread a pair whose lanes gather their full tests across rows (batched, not yet run
+// on a GPU); and the triangle pairs whose boxes overlap listed by a thread a pair, then one full
+// test a thread. A thread a pair leaves lanes idle (a full test that one lane of 32 needs holds
+// the others), but listing boxes every triangle pair twice and gives up the early exit: at 1M
+// objects of 24 triangles on an H100 it took 5.1 ms against a thread a pair's 3.3
+// (results/narrow-4096-1m-*-2026-12-15.json), so auto does not pick it.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
@@ -47,11 +47,11 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
 /// A thread a pair, its full tests gathered across the warp: each lane walks its pair's boxes
 /// (BoxedTriangleWalk: first_contact_in_box's box tests, in its order) until it holds a triangle
 /// pair whose boxes overlap or its pair is done, and only then do the lanes holding one run the
-/// full test, together. A thread a pair that runs each full test as its boxes allow makes the warp
-/// run the union of its lanes' full tests one after another: where a few of each lane's 576 steps
-/// (24 x 24) need one, most steps need one for some lane of 32. A lane whose pair is done takes
-/// the next of a grid-stride loop over as many threads as the card holds, so lanes stay busy
-/// until the candidates run out. The same tests in the same order as every_triangle, so the same
+/// full test, together. every_triangle gathers its lanes' full tests only within a row, its lanes
+/// walking b's rows in step (first_contact_in_box); here each lane walks on across rows, so a
+/// round gathers full tests from different rows, at the price of lanes moving b's triangles at
+/// different times. A lane whose pair is done takes the next of a grid-stride loop over as many
+/// threads as the card holds, so lanes stay busy until the candidates run out. The same tests in the same order as every_triangle, so the same
 /// answers and counts (the CPU tests hold the walk to first_contact_in_box).
 template <class T>
 __global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
