@@ -51,8 +51,9 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
 /// walking b's rows in step (first_contact_in_box); here each lane walks on across rows, so a
 /// round gathers full tests from different rows, at the price of lanes moving b's triangles at
 /// different times. A lane whose pair is done takes the next of a grid-stride loop over as many
-/// threads as the card holds, so lanes stay busy until the candidates run out. The same tests in the same order as every_triangle, so the same
-/// answers and counts (the CPU tests hold the walk to first_contact_in_box).
+/// threads as the card holds, so lanes stay busy until the candidates run out. The same tests in
+/// the same order as every_triangle, so the same answers and counts (the CPU tests hold the walk
+/// to first_contact_in_box).
 template <class T>
 __global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
                                        const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
