@@ -235,10 +235,10 @@ Suite narrow() {
     c.device_motion = true;
     add(s, c);
   }
-  // gpu-cell-sweep's thread per object and column, and warp per object, beside its thread per
-  // object, same scenes and pair.
+  // gpu-cell-sweep's thread per object, thread per object and column, and warp per object, beside
+  // auto's choice, same scenes and pair.
   for (const BrownianOptions& scene : {seed_largest, million})
-    for (int threads : {5, 32}) {
+    for (int threads : {1, 5, 32}) {
       BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
       c.config.options.sweep_threads = threads;
       c.device_motion = true;
@@ -331,7 +331,7 @@ std::string BenchCase::name(const std::string& suite) const {
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +
-            (config.options.sweep_threads == 1 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads));
+            (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads));
   return name;
 }
 

@@ -3,7 +3,8 @@
 // boxes' extent with the boxes (its last block makes the grid's plan), one key per object, CUB's radix sort,
 // the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
-// thread per object and column): O(N) box tests where the plain sweep does O(N^5/3).
+// thread per object and column, auto's choice where the objects alone do not fill the card): O(N)
+// box tests where the plain sweep does O(N^5/3).
 #include <algorithm>
 #include <string>
 
@@ -108,10 +109,11 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
   void emit(const Aabb*, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    if (options_.sweep_threads == 32)  // a warp an object
+    const int threads = sweep_threads(n);
+    if (threads == 32)  // a warp an object
       launch_per_item(n * 32, cell_sweep_by_warp, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n,
                       plan_.data(), sink);
-    else if (options_.sweep_threads == kSweepColumns)
+    else if (threads == kSweepColumns)
       launch_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), ids_.data(),
                       sorted_boxes_.data(), starts_.data(), n, plan_.data(), sink);
     else
@@ -120,6 +122,15 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
 
  private:
+  // A thread an object where the objects fill the card, else a thread a column. On an H100 (H100
+  // rows of results/narrow-*-2026-12-15.json, f8178be): at 4096 objects a thread a column took the
+  // broad phase's device time from 58 to 48 us (a warp an object the same), at 1M 670 against 559.
+  int sweep_threads(uint32_t n) const {
+    if (options_.sweep_threads) return options_.sweep_threads;
+    return n >= resident_threads_ ? 1 : kSweepColumns;
+  }
+
+  const std::size_t resident_threads_ = gpu::resident_threads();
   gpu::DeviceBuffer<uint32_t> starts_;
   gpu::DeviceBuffer<Aabb> sorted_boxes_;  // sorted_boxes_[k]: the box of ids_[k], made by order
   gpu::DeviceBuffer<CellPlan> plan_;      // this frame's, made by the extent's reduction
@@ -128,10 +139,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) {
-  static_assert(kSweepThreadChoices[1] == kSweepColumns, "a thread a column");
+  static_assert(kSweepThreadChoices[2] == kSweepColumns, "a thread a column");
   if (std::find(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices), options.sweep_threads) ==
       std::end(kSweepThreadChoices))
-    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 1, 5 or 32, not " + std::to_string(options.sweep_threads));
+    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 0 (auto), 1, 5 or 32, not " + std::to_string(options.sweep_threads));
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options);
 }

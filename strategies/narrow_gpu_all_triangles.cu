@@ -1,13 +1,14 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Four layouts
-// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair for the
-// others; a thread a pair whose lanes gather their full tests across rows (batched, not yet run
-// on a GPU); and the triangle pairs whose boxes overlap listed by a thread a pair, then one full
-// test a thread. A thread a pair leaves lanes idle (a full test that one lane of 32 needs holds
-// the others), but listing boxes every triangle pair twice and gives up the early exit: at 1M
-// objects of 24 triangles on an H100 it took 5.1 ms against a thread a pair's 3.3
-// (results/narrow-4096-1m-*-2026-12-15.json), so auto does not pick it.
+// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair whose
+// lanes gather their full tests across rows (batched) for the others; a plain thread a pair; and
+// the triangle pairs whose boxes overlap listed by a thread a pair, then one full test a thread.
+// A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
+// others), which batching cuts; listing boxes every triangle pair twice and gives up the early
+// exit. At 1M objects of 24 triangles on an H100 (f8178be, results/narrow-layouts-*): batched
+// 1.87 ms of narrow device time, thread 2.55, listed 4.95, warp 5.84; at 4096, warp 0.040 ms,
+// batched 0.180, thread 0.207.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
@@ -355,7 +356,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   TriangleLayout layout(const NarrowFrame& frame) const {
     if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
-                                                                          : TriangleLayout::Thread;
+                                                                          : TriangleLayout::Batched;
   }
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once

@@ -22,7 +22,7 @@ enum class Device { Cpu, Gpu };
 /// lanes' full tests one after another). Listed: a thread a pair lists the triangle pairs whose
 /// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
 /// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
-/// the comparison. Auto: warp below a few times the threads the card holds, else thread.
+/// the comparison. Auto: warp below a few times the threads the card holds, else batched.
 enum class TriangleLayout { Auto, Warp, Thread, Batched, Listed };
 inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto, TriangleLayout::Warp, TriangleLayout::Thread,
                                                       TriangleLayout::Batched, TriangleLayout::Listed};
@@ -42,8 +42,9 @@ inline std::vector<std::string> triangle_layout_names() {
   return names;
 }
 
-/// gpu-cell-sweep's choices of threads an object's sweep takes (StrategyOptions::sweep_threads).
-inline constexpr int kSweepThreadChoices[] = {1, 5, 32};
+/// gpu-cell-sweep's choices of threads an object's sweep takes (StrategyOptions::sweep_threads);
+/// 0 is auto.
+inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 
 struct StrategyOptions {
   Precision precision = Precision::Double;
@@ -53,8 +54,9 @@ struct StrategyOptions {
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
   /// gpu-cell-sweep: threads an object's sweep takes, 1 (its five columns in turn), 5 (a column
   /// each: five shorter chains of dependent loads) or 32 (a warp, its lanes reading 32 positions
-  /// of a column at once): the last two for frames too small to fill the card.
-  int sweep_threads = 1;
+  /// of a column at once): the last two for frames too small to fill the card. 0 (auto): 1 where
+  /// the objects alone fill the card with threads, else 5.
+  int sweep_threads = 0;
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
   /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad

@@ -100,7 +100,7 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
   }
   // gpu-cell-sweep's thread per object and column and warp per object: the same pairs, whatever
   // the block and buffer.
-  for (int threads : {5, 32})
+  for (int threads : {1, 5, 32})
     for (int block : {32, 256})
       for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
         StrategyOptions sweep;
@@ -237,7 +237,7 @@ TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
     find_broad("gpu-cell-sweep").make(threads);
     ADD_FAILURE() << "gpu-cell-sweep took --sweep-threads 3";
   } catch (const UnsupportedError& e) {
-    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 1, 5 or 32"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 0 (auto), 1, 5 or 32"), std::string::npos) << e.what();
   }
 }
 

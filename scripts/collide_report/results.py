@@ -27,7 +27,9 @@ class Row:
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
     layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
-    sweep_threads: int = 1   # gpu-cell-sweep: threads an object's sweep takes (1; 5: a column each; 32: a warp)
+    # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since the commit after
+    # f8178be and 1 before it; 1: a thread; 5: a column each; 32: a warp)
+    sweep_threads: int = 0
 
     @property
     def mode(self):
@@ -46,7 +48,7 @@ class Row:
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
                 + (" (motion on the device)" if self.motion == "device" else "")
                 + ("" if self.layout == "auto" else f" (layout {self.layout})")
-                + {1: "", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
+                + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
                                                                f" ({self.sweep_threads} threads a sweep)")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
@@ -117,7 +119,7 @@ def load_doc(doc, path=""):
                         reference=f.get("reference", ""),
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
                         motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
-                        sweep_threads=int(f.get("sweep-threads", 1))))
+                        sweep_threads=int(f.get("sweep-threads", 0))))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

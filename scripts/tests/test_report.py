@@ -184,7 +184,7 @@ def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     doc = {"benchmarks": [{"name": name.format(tail), "real_time": ms, "time_unit": "ms"}
                           for tail, ms in (("", 0.2), ("/motion:device", 0.17), ("/motion:device/sweep-threads:5", 0.15))]}
     rows = results.load_doc(doc).rows
-    assert [r.sweep_threads for r in rows] == [1, 1, 5]
+    assert [r.sweep_threads for r in rows] == [0, 0, 5]
     assert rows[2].label.endswith("(motion on the device) (a thread a sweep column)")
     motion = tables.motion_markdown(rows)
     assert "0.170" in motion and "0.150" not in motion
