@@ -122,9 +122,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
 
  private:
-  // A thread an object where the objects fill the card, else a thread a column. On an H100 (H100
-  // rows of results/narrow-*-2026-12-15.json, f8178be): at 4096 objects a thread a column took the
-  // broad phase's device time from 58 to 48 us (a warp an object the same), at 1M 670 against 559.
+  // A thread an object where the objects fill the card, else a thread a column. On an H100
+  // (f8178be, results/narrow-layouts-nvidia-h100-80gb-hbm3-2026-12-15.json): at 4096 objects a
+  // thread a column took the broad phase's device time from 58 to 48 us (a warp an object the
+  // same), at 1M 670 against a thread an object's 559.
   int sweep_threads(uint32_t n) const {
     if (options_.sweep_threads) return options_.sweep_threads;
     return n >= resident_threads_ ? 1 : kSweepColumns;

@@ -27,8 +27,8 @@ class Row:
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
     layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
-    # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since the commit after
-    # f8178be and 1 before it; 1: a thread; 5: a column each; 32: a warp)
+    # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since 8c153b5 and 1
+    # before it; 1: a thread; 5: a column each; 32: a warp)
     sweep_threads: int = 0
 
     @property
