@@ -80,10 +80,12 @@ def suite_section(result, report_dir):
                        "recorded ones, so the two rows see the same scene at different frames.",
                        tables.motion_markdown(rows))
         out += _titled("gpu-all-triangles' layouts",
-                       "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), and "
+                       "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), "
+                       "batched (a thread a pair whose lanes run their full tests together, across rows), and "
                        "listed: a thread a pair lists the triangle pairs whose boxes overlap, then one full test a "
                        "thread (`--triangle-layout`). Auto picks a warp a pair below a few times the threads the "
-                       "card holds at once, a thread a pair above.", tables.layout_markdown(rows))
+                       "card holds at once, batched above (since 8c153b5; a thread a pair before).",
+                       tables.layout_markdown(rows))
         out += _titled("The host's side of a GPU frame",
                        "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned "
                        "memory. Waits: the frame's synchronizations; waited: the time the host sat blocked in them, "

@@ -172,8 +172,8 @@ def motion_markdown(rows):
 
 
 def layout_markdown(rows):
-    """gpu-all-triangles' layouts on the same scene in one run: a warp a pair, a thread a pair, and
-    the listed triangle pairs, beside what auto picked."""
+    """gpu-all-triangles' layouts on the same scene in one run: a warp a pair, a thread a pair,
+    batched and the listed triangle pairs, beside what auto picked."""
     lines = ["| N | T | strategy pair | layout | ms/frame | narrow device ms |", "|---:|---:|---|---|---:|---:|"]
     shown = [r for r in rows if r.narrow == "gpu-all-triangles" and not r.reference and r.sweep_threads == 0]
     key = lambda r: (r.objects, r.triangles, r.broad, r.mode, r.motion)  # noqa: E731
