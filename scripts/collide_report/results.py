@@ -26,7 +26,7 @@ class Row:
     frame: str = "object"    # float and double: the frame the narrow phase computed in
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
     motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
-    layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, listed)
+    layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, batched, listed)
     # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since 8c153b5 and 1
     # before it; 1: a thread; 5: a column each; 32: a warp)
     sweep_threads: int = 0
