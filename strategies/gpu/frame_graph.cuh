@@ -122,7 +122,8 @@ class Event {
   cudaEvent_t event_ = nullptr;
 };
 
-/// Times a stretch of a stream with a pair of events.
+/// Times a stretch of a stream with a pair of events; a stretch skipped this frame (nothing queued
+/// in it, nothing recorded) reads zero.
 class EventPair {
  public:
   EventPair() {
@@ -135,10 +136,16 @@ class EventPair {
     cudaEventDestroy(begin_);
     cudaEventDestroy(end_);
   }
-  void begin(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(begin_, stream)); }
+  void begin(cudaStream_t stream) {
+    COLLIDE_CUDA_CHECK(cudaEventRecord(begin_, stream));
+    recorded_ = true;
+  }
   void end(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(end_, stream)); }
+  /// Until the next begin, seconds() reads zero.
+  void skip() { recorded_ = false; }
   /// Seconds between the two; both must have completed (the stream was synchronized).
   double seconds() const {
+    if (!recorded_) return 0;
     float ms = 0;
     COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, begin_, end_));
     return 1e-3 * double(ms);
@@ -146,6 +153,7 @@ class EventPair {
 
  private:
   cudaEvent_t begin_ = nullptr, end_ = nullptr;
+  bool recorded_ = false;
 };
 
 }  // namespace collide::gpu

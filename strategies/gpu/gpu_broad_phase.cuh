@@ -31,12 +31,12 @@ class GpuBroadPhase : public BroadPhase {
   void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
     const std::size_t count = run_frame(poses);
     output_.download(count, stream_, tally_, download_, out);
-    finish_profile(upload_seconds() + download_.seconds());
+    finish_profile(upload_.seconds() + download_.seconds());
   }
   bool keeps_pairs_on_device() const final { return true; }
   DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
     const std::size_t count = run_frame(poses);
-    finish_profile(upload_seconds());
+    finish_profile(upload_.seconds());
     return {output_.pairs(), count, frame_poses_};
   }
   bool queues_pairs_on_device() const final { return true; }
@@ -53,7 +53,7 @@ class GpuBroadPhase : public BroadPhase {
     const std::size_t overflows = output_.overflows();
     const std::size_t count = settle(/*completed=*/true);
     emitted_again = output_.overflows() != overflows;
-    finish_profile(upload_seconds());
+    finish_profile(upload_.seconds());
     return {output_.pairs(), count, frame_poses_};
   }
   std::optional<DeviceProfile> last_profile() const final { return profile_; }
@@ -110,7 +110,6 @@ class GpuBroadPhase : public BroadPhase {
     upload_.begin(stream_);
     scene_->poses().upload(stream_, tally_);
     upload_.end(stream_);
-    uploaded_ = true;
     queue_device_frame(scene_->poses().data());
   }
   /// Queues the frame's device work from poses written on the device, after their writing.
@@ -118,7 +117,7 @@ class GpuBroadPhase : public BroadPhase {
     tally_ = {};
     stage_seconds_ = 0;
     COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, poses.written, 0));
-    uploaded_ = false;  // nothing crosses the bus: no events to record, the transfer is zero
+    upload_.skip();  // nothing crosses the bus: no events to record, the transfer is zero
     queue_device_frame(poses.poses);
   }
   /// Queues the frame's device work on `poses`, up to the copy of its pair count to the host.
@@ -147,7 +146,6 @@ class GpuBroadPhase : public BroadPhase {
     }
     compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
   }
-  double upload_seconds() const { return uploaded_ ? upload_.seconds() : 0.0; }
   void finish_profile(double transfer_seconds) {
     profile_ = {transfer_seconds, compute_.seconds(), tally_.operations,   tally_.submissions,
                 sort_passes(),    stage_seconds_,     tally_.waits,        tally_.wait_seconds};
@@ -164,7 +162,6 @@ class GpuBroadPhase : public BroadPhase {
   DeviceProfile profile_;
   const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
   double stage_seconds_ = 0;
-  bool uploaded_ = false;  ///< whether the frame queued last uploaded its poses (and timed it)
   std::size_t frames_ = 0;
 };
 

@@ -43,7 +43,6 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
   uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
   if (!candidates.empty()) launches_.add();
   upload_.end(stream_);
-  uploaded_ = true;
   run({uploaded_pairs_.data(), uint32_t(candidates.size()), poses_->data(), object_mesh_.data(),
        bounded() ? mesh_radius_.data() : nullptr},
       out);
@@ -52,7 +51,7 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
 void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
   launches_ = {};
   stage_seconds_ = 0;
-  uploaded_ = false;
+  upload_.skip();
   NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
                     bounded() ? mesh_radius_.data() : nullptr};
   if (candidates.pending_count) {
@@ -160,7 +159,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   counters_.triangle_tests += t.triangle_tests;
   counters_.pairs_tested += t.pairs_tested;
   counters_.max_pair_tests = std::max<uint64_t>(counters_.max_pair_tests, t.max_pair_tests);
-  profile_ = {(uploaded_ ? upload_.seconds() : 0.0) + download_.seconds(),
+  profile_ = {upload_.seconds() + download_.seconds(),
               compute_.seconds(),
               launches_.operations,
               launches_.submissions,

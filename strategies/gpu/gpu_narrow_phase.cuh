@@ -190,7 +190,6 @@ class GpuNarrowPhase : public NarrowPhase {
   PinnedBuffer<Pair> host_hits_;  // frames of more hits than published_hits_ holds
   std::size_t last_candidates_ = 0;  // the size of the previous frame, for a pending frame's launch
   EventPair upload_, compute_, download_;
-  bool uploaded_ = false;
   double stage_seconds_ = 0;
   NarrowCounters counters_;
   DeviceProfile profile_;
