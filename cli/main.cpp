@@ -111,8 +111,8 @@ struct StrategyFlags {
         ->check(CLI::Range(-1, 2))->capture_default_str();
     app->add_option("--sweep-threads", config.options.sweep_threads,
                     "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column "
-                    "each), 32 (a warp, its lanes along each column) or 0 (auto: 1 where the objects fill the "
-                    "card, else 5)")
+                    "each), 32 (a warp, its lanes along each column) or 0 (auto: by the frame's size against the "
+                    "card's resident threads)")
         ->check(CLI::IsMember(std::vector<int>(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices))))
         ->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")

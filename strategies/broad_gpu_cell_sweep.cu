@@ -3,7 +3,7 @@
 // boxes' extent with the boxes (its last block makes the grid's plan), one key per object, CUB's radix sort,
 // the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
-// thread per object and column, auto's choice where the objects alone do not fill the card): O(N)
+// thread per object and column; or `32`, a warp per object; auto picks by the frame's size): O(N)
 // box tests where the plain sweep does O(N^5/3).
 #include <algorithm>
 #include <string>
@@ -122,13 +122,17 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
 
  private:
-  // A thread an object where the objects fill the card, else a thread a column. On an H100
-  // (f8178be, results/narrow-layouts-nvidia-h100-80gb-hbm3-2026-12-15.json): at 4096 objects a
-  // thread a column took the broad phase's device time from 58 to 48 us (a warp an object the
-  // same), at 1M 670 against a thread an object's 559.
+  // The more threads an object's sweep takes, the shorter its chains of dependent loads, as long
+  // as all of them fit the card at once. On an H100 (87a84e2, broad alone, the scaling suite's
+  // rows in results/scaling-sweep-threads-nvidia-h100-80gb-hbm3-2026-12-15.json), broad device
+  // us for 1, 5 and 32 threads: 1K objects 57, 49, 42; 4K 60, 48, 51; 16K 99, 91, 100; 64K 105,
+  // 108, 143; 256K 176, 194, 343; 1M 565, 667, 1,319. So a warp an object up to 1/128 of the
+  // card's resident threads (2,112 objects on an H100), a thread a column up to 1/8 (33,792),
+  // a thread an object above.
   int sweep_threads(uint32_t n) const {
     if (options_.sweep_threads) return options_.sweep_threads;
-    return n >= resident_threads_ ? 1 : kSweepColumns;
+    if (std::size_t(n) * 128 <= resident_threads_) return 32;
+    return std::size_t(n) * 8 <= resident_threads_ ? kSweepColumns : 1;
   }
 
   const std::size_t resident_threads_ = gpu::resident_threads();

@@ -94,6 +94,126 @@ __global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangl
   work.tally(tally);
 }
 
+/// The n-th (from 0) set bit of `mask`, which has more than n.
+__device__ __forceinline__ uint32_t nth_set_bit(uint64_t mask, uint32_t n) {
+  for (uint32_t k = 0; k < n; ++k) mask &= mask - 1;
+  return uint32_t(__ffsll((long long)mask) - 1);
+}
+
+/// A warp pools the work of its 32 pairs. Each lane first moves and boxes its own pair's rows
+/// (b's triangles) against a's box, in step with the other lanes: a few rows of 24 survive, most
+/// of a frame's arithmetic done with every lane busy. The surviving rows of all 32 pairs are then
+/// shared out a row a lane, whoever's pair it is (the pair's frame comes by shuffles), and each
+/// lane tests its row against a's triangles, the lanes holding a full test running it together;
+/// a pair's contact settles it for the warp, which skips its remaining rows. Where a thread a
+/// pair keeps lanes idle while others walk a long pair, here the rows spread evenly. Rows go 64
+/// at a time (one bit each). The same triangle pairs decide each pair, so the same answers; the
+/// count, past a contact, is the pairs tested in the pooled order (rows started with it in one
+/// round are finished).
+template <class T>
+__global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
+                                      const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
+                                      const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+                                      gpu::NarrowTally* tally) {
+  constexpr unsigned kAll = 0xffffffffu;
+  // Each pair's tests, added by whichever lane tested its rows; a block has at most 32 warps.
+  __shared__ unsigned pair_tests[32][32];
+  const uint32_t lane = threadIdx.x & 31, warp = threadIdx.x / 32;
+  const uint32_t n = f.candidates(), warps = gridDim.x * blockDim.x / 32;
+  gpu::ThreadWork work;
+  for (uint32_t base = (blockIdx.x * blockDim.x + threadIdx.x) / 32 * 32; base < n; base += warps * 32) {
+    const uint32_t k = base + lane;
+    const bool mine = k < n;
+    Pair p{};
+    uint32_t a_first = 0, na = 0, b_first = 0, nb = 0;
+    Affine<T> b_in_a{};
+    T slack = 0;
+    if (mine) {
+      p = f.pairs[k];
+      const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+      a_first = mesh_first[ma];
+      na = mesh_count[ma];
+      b_first = mesh_first[mb];
+      nb = mesh_count[mb];
+      b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
+      slack = T(gpu::pair_triangle_slack<T>(f, p));
+    }
+    const TriangleBox<T> a_all = mine ? mesh_box[f.object_mesh[p.i]] : TriangleBox<T>(Triangle<T>{});
+    pair_tests[warp][lane] = 0;
+    unsigned long long own_tests = 0;
+    unsigned settled = 0;  // the warp's pairs with a contact, a bit a lane
+    const uint32_t rows_most = __reduce_max_sync(kAll, nb);
+    for (uint32_t chunk = 0; chunk < rows_most; chunk += 64) {
+      uint64_t rows = 0;
+      if (mine && !(settled >> lane & 1u)) {
+        const uint32_t end = min(nb, chunk + 64);
+        for (uint32_t j = chunk; j < end; ++j) {
+          if (boxes_apart(a_all, TriangleBox<T>(b_in_a.apply(triangles[b_first + j])), slack)) own_tests += na;
+          else rows |= uint64_t(1) << (j - chunk);
+        }
+      }
+      // The surviving rows in lane order: lane l's are numbered from before[l].
+      const uint32_t count = __popcll(rows);
+      uint32_t through = count;  // inclusive prefix sum over the lanes
+      for (uint32_t d = 1; d < 32; d <<= 1) {
+        const uint32_t other = __shfl_up_sync(kAll, through, d);
+        if (lane >= d) through += other;
+      }
+      const uint32_t total = __shfl_sync(kAll, through, 31), before = through - count;
+      __syncwarp();  // pair_tests reset above, before any lane adds to it
+      for (uint32_t round = 0; round < total; round += 32) {
+        const uint32_t item = round + lane;
+        // The lane whose row this is: the first whose inclusive sum passes the item.
+        uint32_t owner = 0;
+        for (uint32_t step = 16; step; step >>= 1)
+          if (__shfl_sync(kAll, through, owner + step - 1) <= item) owner += step;
+        const uint32_t rank = item - __shfl_sync(kAll, before, owner);
+        const uint64_t owner_rows = __shfl_sync(kAll, rows, owner);
+        const uint32_t o_a_first = __shfl_sync(kAll, a_first, owner), o_na = __shfl_sync(kAll, na, owner);
+        const uint32_t o_b_first = __shfl_sync(kAll, b_first, owner);
+        Affine<T> o_b_in_a;
+        COLLIDE_UNROLL
+        for (int r = 0; r < 3; ++r) {
+          o_b_in_a.linear.row[r] = {__shfl_sync(kAll, b_in_a.linear.row[r].x, owner),
+                                    __shfl_sync(kAll, b_in_a.linear.row[r].y, owner),
+                                    __shfl_sync(kAll, b_in_a.linear.row[r].z, owner)};
+        }
+        o_b_in_a.translation = {__shfl_sync(kAll, b_in_a.translation.x, owner),
+                                __shfl_sync(kAll, b_in_a.translation.y, owner),
+                                __shfl_sync(kAll, b_in_a.translation.z, owner)};
+        const T o_slack = __shfl_sync(kAll, slack, owner);
+        const bool working = item < total && !(settled >> owner & 1u);
+        bool hit = false;
+        if (working) {
+          const Triangle<T> moved = o_b_in_a.apply(triangles[o_b_first + chunk + nth_set_bit(owner_rows, rank)]);
+          const TriangleBox<T> moved_box(moved);
+          const Triangle<T>* a = triangles + o_a_first;
+          const TriangleBox<T>* a_boxes = triangle_box + o_a_first;
+          uint32_t i = 0;
+          for (;;) {
+            while (i < o_na && boxes_apart(a_boxes[i], moved_box, o_slack)) ++i;
+            if (i == o_na) break;
+            if (full_triangle_contact(a[i], moved, test, o_slack)) {
+              hit = true;
+              break;
+            }
+            ++i;
+          }
+          atomicAdd(&pair_tests[warp][owner], hit ? i + 1 : o_na);
+        }
+        settled |= __reduce_or_sync(kAll, hit ? 1u << owner : 0u);
+      }
+    }
+    __syncwarp();  // every lane's additions to pair_tests made
+    if (mine) {
+      if (settled >> lane & 1u) hits.push(p);
+      work.add(0, own_tests + pair_tests[warp][lane], true);
+    }
+    __syncwarp();  // pair_tests read before the next batch resets it
+  }
+  work.tally(tally);
+}
+
 /// A triangle pair of a candidate whose boxes overlap, left to the full test (`candidate`
 /// kUnwritten: a slot of the list that no pair filled).
 struct TriangleWork {
@@ -280,7 +400,8 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   explicit GpuAllTriangles(const StrategyOptions& options)
       : GpuNarrowPhase(options),
         resident_threads_(gpu::resident_threads()),
-        batched_threads_(gpu::resident_threads_of(every_triangle_batched<T>, options.block_size)) {}
+        batched_threads_(gpu::resident_threads_of(every_triangle_batched<T>, options.block_size)),
+        pooled_threads_(gpu::resident_threads_of(every_triangle_pooled<T>, options.block_size)) {}
 
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
@@ -326,6 +447,12 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
                triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
                options_.triangle_test, hits, tally);
         return;
+      case TriangleLayout::Pooled:
+        // A warp a batch of 32 pairs, as many warps as the card holds, each taking batches in turn.
+        launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, every_triangle_pooled<T>, frame,
+               triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
+               options_.triangle_test, hits, tally);
+        return;
       case TriangleLayout::Thread:
         launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(),
                triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
@@ -360,6 +487,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   }
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
+  const std::size_t pooled_threads_;   // every_triangle_pooled's
   gpu::DeviceBuffer<Triangle<double>> model_;
   gpu::DeviceBuffer<Triangle<T>> triangles_;
   gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;      // a row of b's triangles outside it is settled at once

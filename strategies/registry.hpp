@@ -23,15 +23,17 @@ enum class Device { Cpu, Gpu };
 /// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
 /// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
 /// the comparison. Auto: warp below a few times the threads the card holds, else batched.
-enum class TriangleLayout { Auto, Warp, Thread, Batched, Listed };
-inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto, TriangleLayout::Warp, TriangleLayout::Thread,
-                                                      TriangleLayout::Batched, TriangleLayout::Listed};
+enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed };
+inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto,    TriangleLayout::Warp,
+                                                      TriangleLayout::Thread,  TriangleLayout::Batched,
+                                                      TriangleLayout::Pooled,  TriangleLayout::Listed};
 
 inline const char* to_string(TriangleLayout l) {
   switch (l) {
     case TriangleLayout::Warp: return "warp";
     case TriangleLayout::Thread: return "thread";
     case TriangleLayout::Batched: return "batched";
+    case TriangleLayout::Pooled: return "pooled";
     case TriangleLayout::Listed: return "listed";
     default: return "auto";
   }
@@ -54,8 +56,8 @@ struct StrategyOptions {
   int sweep_axis = -1;   ///< sweep strategies: 0, 1, 2, or -1 for the axis of largest spread
   /// gpu-cell-sweep: threads an object's sweep takes, 1 (its five columns in turn), 5 (a column
   /// each: five shorter chains of dependent loads) or 32 (a warp, its lanes reading 32 positions
-  /// of a column at once): the last two for frames too small to fill the card. 0 (auto): 1 where
-  /// the objects alone fill the card with threads, else 5.
+  /// of a column at once): the last two for frames too small to fill the card. 0 (auto): 32 up to
+  /// 1/128 of the card's resident threads in objects, 5 up to 1/8, else 1.
   int sweep_threads = 0;
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
