@@ -46,7 +46,8 @@ struct BenchOptions {
   std::vector<std::string> extra;   ///< further --benchmark_* flags
 };
 
-/// Runs a suite; returns the path of the JSON written. Throws on failure.
+/// Runs a suite; returns the path of the JSON written (empty where the flags only listed the
+/// cases: nothing is written). Throws on failure.
 std::string run_bench(const BenchOptions& options);
 
 /// Machine and build facts recorded with every result.

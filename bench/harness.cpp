@@ -360,6 +360,14 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   std::chrono::steady_clock::time_point start_;
 };
 
+/// Whether the Google Benchmark flags ask only for the list of cases.
+bool lists_only(const std::vector<std::string>& flags) {
+  for (const std::string& flag : flags)
+    if (flag == "--benchmark_list_tests" || flag == "--benchmark_list_tests=true" || flag == "--benchmark_list_tests=1")
+      return true;
+  return false;
+}
+
 std::string today() {
   const std::time_t now = std::time(nullptr);
   char buffer[16];
@@ -444,6 +452,14 @@ std::string run_bench(const BenchOptions& options) {
 #endif
   ProgressReporter progress(registered, out);
   benchmark::RunSpecifiedBenchmarks(&progress);  // opens and closes the file
+  // A listing (--benchmark=--benchmark_list_tests) ran nothing: its empty file must not stand in
+  // for, or replace, the day's results.
+  if (lists_only(options.extra)) {
+    std::filesystem::remove(partial);
+    benchmark::ClearRegisteredBenchmarks();
+    benchmark::Shutdown();
+    return "";
+  }
   std::filesystem::rename(partial, out);
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();

@@ -367,7 +367,7 @@ int main(int argc, char** argv) {
         return list_suites ? 0 : 2;
       }
       const std::string out = bench::run_bench(bench_options);
-      std::fprintf(stderr, "wrote %s\n", out.c_str());
+      if (!out.empty()) std::fprintf(stderr, "wrote %s\n", out.c_str());
       return 0;
     }
     if (demo->parsed()) return run_demo(demo_frames);

@@ -55,6 +55,10 @@ expect_error "world frame without its strategy" "obb-tree" "first object's frame
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
 expect_error "bench output flag" "--benchmark_out" "--out-dir" -- "$collide" bench --suite quick --benchmark=--benchmark_out=x.json
+# Listing a suite's cases runs nothing and writes no result file.
+mkdir -p "$work/listed"
+if "$collide" bench --suite quick --out-dir "$work/listed" --benchmark=--benchmark_list_tests=true 2>/dev/null | grep -q '^quick/' &&
+  [ -z "$(ls -A "$work/listed")" ]; then pass; else fail "bench listing: no cases, or a file in $work/listed: $(ls "$work/listed")"; fi
 
 # A sheared pose is fine for all-triangles.
 if run "$work/tri.inp" "$work/shear" 1 --narrow all-triangles -q >/dev/null 2>&1; then pass; else fail "all-triangles rejected a shear"; fi
