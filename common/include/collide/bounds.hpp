@@ -9,9 +9,12 @@
 
 namespace collide {
 
-struct Aabb {
+// 16-byte aligned, so that a GPU kernel moves a box in three 16-byte loads instead of six: the
+// sweep's gather into sorted order and its walk are bound by how many loads are in flight.
+struct alignas(16) Aabb {
   Vec3<double> lo, hi;
 };
+static_assert(sizeof(Aabb) == 48, "six doubles, no padding");
 
 /// Closed boxes: boxes that only touch overlap.
 COLLIDE_HD_INLINE bool overlaps(const Aabb& a, const Aabb& b) {
