@@ -55,40 +55,45 @@ std::size_t hits(const RunResult& run) {
   return n;
 }
 
-// GPU narrow phases sort large sets of hits on the device (above 16384), so that the host's sort
-// is a check: a lattice of 16^3 overlapping cubes (each meets its 26 neighbours) has about 45,000.
+// GPU narrow phases return their hits sorted where the device sorts them: above 16,384 (CUB's
+// sort) and up to 4,096 (the publishing kernel's block); in between the host's sort does. Lattices
+// of overlapping cubes (each meets its 26 neighbours): 6^3 have about 1,800 hits, 16^3 about
+// 45,000.
 TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
   SKIP_WITHOUT_GPU_NARROW();
-  const int side = test::sanitizing() ? 6 : 16;
-  Replay replay;
-  replay.geometry.meshes = {make_cube(0.6)};
-  for (int x = 0; x < side; ++x)
-    for (int y = 0; y < side; ++y)
-      for (int z = 0; z < side; ++z) {
-        replay.geometry.object_mesh.push_back(0);
-        replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
-      }
-  std::vector<Pair> candidates;
-  auto broad = find_broad(kReferenceBroad).make({});
-  broad->prepare(replay.geometry);
-  broad->find_pairs(replay.frame(0), candidates);
-  std::reverse(candidates.begin(), candidates.end());  // no help from the input's order
-  std::vector<Pair> expected;
-  auto reference = find_narrow("obb-tree").make({});
-  reference->prepare(replay.geometry);
-  reference->collide(replay.frame(0), candidates, expected);
-  std::sort(expected.begin(), expected.end());
-  ASSERT_GT(expected.size(), test::sanitizing() ? 1000u : 16384u);
-  for (const std::string& name : gpu_narrow()) {
-    auto narrow = find_narrow(name).make({});
-    narrow->prepare(replay.geometry);
-    std::vector<Pair> got;
-    narrow->collide(replay.frame(0), candidates, got);
-    if (got.size() > 16384) {
-      EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name;
+  for (const int side : {6, 16}) {
+    if (side > 6 && test::sanitizing()) continue;
+    Replay replay;
+    replay.geometry.meshes = {make_cube(0.6)};
+    for (int x = 0; x < side; ++x)
+      for (int y = 0; y < side; ++y)
+        for (int z = 0; z < side; ++z) {
+          replay.geometry.object_mesh.push_back(0);
+          replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
+        }
+    std::vector<Pair> candidates;
+    auto broad = find_broad(kReferenceBroad).make({});
+    broad->prepare(replay.geometry);
+    broad->find_pairs(replay.frame(0), candidates);
+    std::reverse(candidates.begin(), candidates.end());  // no help from the input's order
+    std::vector<Pair> expected;
+    auto reference = find_narrow("obb-tree").make({});
+    reference->prepare(replay.geometry);
+    reference->collide(replay.frame(0), candidates, expected);
+    std::sort(expected.begin(), expected.end());
+    ASSERT_GT(expected.size(), side > 6 ? 16384u : 1000u);
+    if (side == 6) {
+      ASSERT_LE(expected.size(), 4096u);
     }
-    std::sort(got.begin(), got.end());
-    EXPECT_EQ(got, expected) << name;
+    for (const std::string& name : gpu_narrow()) {
+      auto narrow = find_narrow(name).make({});
+      narrow->prepare(replay.geometry);
+      std::vector<Pair> got;
+      narrow->collide(replay.frame(0), candidates, got);
+      EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side;
+      std::sort(got.begin(), got.end());
+      EXPECT_EQ(got, expected) << name << " side " << side;
+    }
   }
 }
 

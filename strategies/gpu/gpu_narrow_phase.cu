@@ -1,6 +1,8 @@
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_radix_sort.cuh>
 #include <cuda/std/tuple>
 #include <stdexcept>
@@ -25,6 +27,7 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
   }
   poses_.emplace(uint32_t(geometry.object_count()));
+  object_bits_ = std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
   prepare_meshes(geometry);
   // Set-up is not part of any frame.
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
@@ -73,11 +76,37 @@ void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32
 
 namespace {
 
-__global__ void publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t slots, NarrowTally* host_tally,
-                              Pair* host_hits) {
+// A frame of few hits has them sorted by one block as it publishes them: no launch more, and the
+// host's sort (about 15 us for the 544 hits of a 4096-object frame) leaves the frame's path. Keys
+// pack (i, j) into 2 x object_bits bits, so the sort's passes cover only those.
+constexpr int kPublishThreads = 256, kSortedPerThread = 16;
+constexpr uint32_t kSortedInBlock = kPublishThreads * kSortedPerThread;
+
+__global__ void __launch_bounds__(kPublishThreads)
+    publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t slots, uint32_t object_bits,
+                  NarrowTally* host_tally, Pair* host_hits) {
   const unsigned long long n = min(tally->hits, (unsigned long long)slots);
-  for (unsigned long long k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
-    host_hits[k] = hits[k];
+  if (n <= kSortedInBlock) {
+    if (blockIdx.x == 0) {
+      using Sort = cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>;
+      __shared__ typename Sort::TempStorage sort_storage;
+      unsigned long long keys[kSortedPerThread];
+      for (int k = 0; k < kSortedPerThread; ++k) {
+        const uint32_t slot = threadIdx.x * kSortedPerThread + k;
+        // Canonical pairs have i < j, so no key is all ones: the empty slots sort last.
+        keys[k] = slot < n ? (static_cast<unsigned long long>(hits[slot].i) << object_bits) | hits[slot].j : ~0ull;
+      }
+      Sort(sort_storage).SortBlockedToStriped(keys, 0, int(2 * object_bits));
+      const unsigned long long low = (1ull << object_bits) - 1;
+      for (int k = 0; k < kSortedPerThread; ++k) {
+        const uint32_t slot = k * kPublishThreads + threadIdx.x;
+        if (slot < n) host_hits[slot] = {uint32_t(keys[k] >> object_bits), uint32_t(keys[k] & low)};
+      }
+    }
+  } else {
+    for (unsigned long long k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
+      host_hits[k] = hits[k];
+  }
   if (blockIdx.x == 0 && threadIdx.x == 0) *host_tally = *tally;
 }
 
@@ -86,8 +115,8 @@ __global__ void publish_frame(const NarrowTally* tally, const Pair* hits, uint32
 void GpuNarrowPhase::publish_and_wait() {
   download_.begin(stream_);
   // Eight blocks keep enough writes in flight across the bus for the largest published frame.
-  publish_frame<<<8, 256, 0, stream_>>>(tally_.data(), hits_.data(), uint32_t(kPublishedHits),
-                                         published_tally_.device(), published_hits_.device());
+  publish_frame<<<8, kPublishThreads, 0, stream_>>>(tally_.data(), hits_.data(), uint32_t(kPublishedHits), object_bits_,
+                                                     published_tally_.device(), published_hits_.device());
   COLLIDE_CUDA_CHECK_LAUNCH();
   launches_.add();
   download_.end(stream_);

@@ -161,9 +161,9 @@ class GpuNarrowPhase : public NarrowPhase {
   LaunchTally launches_;
 
  private:
-  /// Frames of up to this many hits bring them back with their tally, in one round trip, and the
-  /// host sorts them (faster than CUB's several launches at this size); more are sorted on the
-  /// device and take a second round trip.
+  /// Frames of up to this many hits bring them back with their tally, in one round trip, sorted
+  /// by the publishing kernel up to 4,096 of them and by the host above (faster than CUB's several
+  /// launches at this size); more are sorted on the device and take a second round trip.
   static constexpr std::size_t kPublishedHits = 16384;
 
   /// The conservative mode, and the device's part of filtered and exact: tests widened by bounds.
@@ -189,6 +189,7 @@ class GpuNarrowPhase : public NarrowPhase {
   MappedBuffer<Pair> published_hits_;
   PinnedBuffer<Pair> host_hits_;  // frames of more hits than published_hits_ holds
   std::size_t last_candidates_ = 0;  // the size of the previous frame, for a pending frame's launch
+  uint32_t object_bits_ = 1;         // bits of an object's index: a published hit's sort key has twice as many
   EventPair upload_, compute_, download_;
   double stage_seconds_ = 0;
   NarrowCounters counters_;
