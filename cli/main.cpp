@@ -129,8 +129,9 @@ struct StrategyFlags {
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
     app->add_option("--triangle-layout", triangle_layout,
                     "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
-                    "runs its lanes' full tests together (batched), or the triangle pairs whose boxes overlap listed, "
-                    "then a full test a thread (listed); auto: warp for small frames, else thread")
+                    "runs its lanes' full tests together (batched), a warp sharing out its 32 pairs' rows (pooled), "
+                    "or the triangle pairs whose boxes overlap listed, then a full test a thread (listed); auto: "
+                    "warp for small frames, else batched")
         ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")

@@ -19,7 +19,10 @@ enum class Device { Cpu, Gpu };
 /// fill the card). Thread: a thread a pair, every triangle pair in turn up to the first contact.
 /// Batched: a thread a pair whose lanes run their box tests until each holds a triangle pair for
 /// the full test, then run those full tests together (a thread a pair runs the union of its
-/// lanes' full tests one after another). Listed: a thread a pair lists the triangle pairs whose
+/// lanes' full tests one after another). Pooled: a warp takes 32 pairs, each lane boxes its own
+/// pair's rows in step with the others, then the warp shares out the surviving rows of all 32 a
+/// row a lane (a thread a pair leaves lanes idle behind the warp's longest pair, which pooling
+/// spreads). Listed: a thread a pair lists the triangle pairs whose
 /// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
 /// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
 /// the comparison. Auto: warp below a few times the threads the card holds, else batched.
