@@ -71,7 +71,8 @@ void scene_counters(benchmark::State& state, const Replay& replay, const BenchCa
 
 // Device profile of a GPU phase, summed over the timed frames.
 struct ProfileSums {
-  double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0, stage = 0, waits = 0, waited = 0;
+  double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0, stage = 0, waits = 0, waited = 0,
+         tail = 0;
   bool any = false;
   void add(const std::optional<DeviceProfile>& p) {
     if (!p) return;
@@ -84,6 +85,7 @@ struct ProfileSums {
     stage += p->host_stage_seconds;
     waits += double(p->host_waits);
     waited += p->host_wait_seconds;
+    tail += p->host_tail_seconds;
   }
 };
 
@@ -109,6 +111,7 @@ void write_profiles(benchmark::State& state, const ProfileSums& broad, const Pro
     state.counters["narrow_stage_ms"] = Counter(1e3 * narrow.stage, per_frame);
     state.counters["narrow_host_waits"] = Counter(narrow.waits, per_frame);
     state.counters["narrow_wait_ms"] = Counter(1e3 * narrow.waited, per_frame);
+    state.counters["narrow_tail_ms"] = Counter(1e3 * narrow.tail, per_frame);
   }
 }
 
@@ -187,7 +190,7 @@ void count_errors(benchmark::State& state, const BenchCase& c, const Replay& rep
 
 // What a pipeline case adds up over its timed frames.
 struct FrameSums {
-  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0;
+  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0, result = 0;
   ProfileSums broad_profile, narrow_profile;
   bool on_device = false, chained = false;
   void add(const FrameStats& stats, std::size_t pairs) {
@@ -196,6 +199,7 @@ struct FrameSums {
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
     motion += stats.motion_device_seconds;
+    result += stats.result_seconds;
     broad_profile.add(stats.broad_profile);
     narrow_profile.add(stats.narrow_profile);
     on_device = stats.pairs_stayed_on_device;
@@ -217,6 +221,8 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
   state.counters["colliding_pairs"] = Counter(sums.colliding, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * sums.broad, per_frame);
   state.counters["narrow_ms"] = Counter(1e3 * sums.narrow, per_frame);
+  // Inside narrow_ms: the pipeline's check of the pairs' order (and sort, where needed).
+  state.counters["result_ms"] = Counter(1e3 * sums.result, per_frame);
   write_profiles(state, sums.broad_profile, sums.narrow_profile);  // a phase's transfers are inside its time too
   const double triangle_tests = double(after.triangle_tests - before.triangle_tests);
   const double box_tests = double(after.box_tests - before.box_tests);

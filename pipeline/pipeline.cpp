@@ -117,10 +117,14 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
     }
   }
   // GPU narrow phases return their pairs sorted already (on the device): checking is O(N).
+  const auto result_start = std::chrono::steady_clock::now();
   if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
-  if (stats)
+  const double result_seconds = seconds_since(result_start);
+  if (stats) {
     *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,
               seconds_since(start) - settle_seconds, broad_->last_profile(), narrow_->last_profile(), on_device, chained};
+    stats->result_seconds = result_seconds;
+  }
   return colliding;
 }
 

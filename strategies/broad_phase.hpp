@@ -26,6 +26,9 @@ struct DeviceProfile {
   double host_stage_seconds = 0;      ///< the host writing the frame's input into pinned memory (poses, pairs)
   std::size_t host_waits = 0;         ///< synchronizations: the host waiting for the device
   double host_wait_seconds = 0;       ///< the time the host spent blocked in them
+  /// The host's work after its last wait, on the frame's path (a GPU narrow phase copying the hits
+  /// into the result).
+  double host_tail_seconds = 0;
 };
 
 /// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take
