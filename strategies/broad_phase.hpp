@@ -26,8 +26,8 @@ struct DeviceProfile {
   double host_stage_seconds = 0;      ///< the host writing the frame's input into pinned memory (poses, pairs)
   std::size_t host_waits = 0;         ///< synchronizations: the host waiting for the device
   double host_wait_seconds = 0;       ///< the time the host spent blocked in them
-  /// The host's work after its last wait, on the frame's path (a GPU narrow phase copying the hits
-  /// into the result).
+  /// The host's work after the frame's first wait, its later waits left out: on the frame's path
+  /// (a GPU narrow phase queueing the sort of many hits, copying them into the result).
   double host_tail_seconds = 0;
 };
 

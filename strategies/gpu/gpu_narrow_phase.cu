@@ -162,12 +162,14 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
   compute_.end(stream_);
   publish_and_wait();
-  auto tail_start = std::chrono::steady_clock::now();  // from the frame's last wait on
+  // From here the device has finished the frame's detection: what the host does is on the frame's
+  // path, apart from the time it sits in later waits.
+  const auto tail_start = std::chrono::steady_clock::now();
+  const double waited_before_tail = launches_.wait_seconds;
   if (published_tally_.host()->deferred) {
     settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally_.data());
     compute_.end(stream_);
     publish_and_wait();
-    tail_start = std::chrono::steady_clock::now();
   }
   const NarrowTally t = *published_tally_.host();
   last_tally_ = t;
@@ -182,7 +184,6 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
     launches_.add();
     download_.end(stream_);
     launches_.wait(stream_);
-    tail_start = std::chrono::steady_clock::now();
     host_hits = host_hits_.data();
   }
   out.assign(host_hits, host_hits + t.hits);
@@ -199,7 +200,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
               stage_seconds_,
               launches_.waits,
               launches_.wait_seconds,
-              seconds_since(tail_start)};
+              seconds_since(tail_start) - (launches_.wait_seconds - waited_before_tail)};
 }
 
 template <class T>
