@@ -179,9 +179,8 @@ Suite scaling() {
   for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
     for (const std::string& narrow : gpu_narrow_names())
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of("gpu-cell-sweep", narrow)});
-  // gpu-cell-sweep's three sweeps, the broad phase alone, beside auto's row above: where a thread
-  // an object starts to fill the card and a thread a column stops paying (auto's switch is at the
-  // threads the card holds; measured at 4096 and 1M only, in the narrow suite).
+  // gpu-cell-sweep's three sweeps, the broad phase alone, beside auto's row above: where each
+  // stops paying, which places auto's switches (GpuCellSweep::sweep_threads).
   for (std::size_t n = 1024; n <= (1u << 20); n *= 4)
     for (int threads : {1, 5, 32}) {
       PipelineConfig sweep = pair_of("gpu-cell-sweep", "");

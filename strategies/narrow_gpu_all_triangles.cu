@@ -128,9 +128,11 @@ __global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangle
     uint32_t a_first = 0, na = 0, b_first = 0, nb = 0;
     Affine<T> b_in_a{};
     T slack = 0;
+    TriangleBox<T> a_all(Triangle<T>{});
     if (mine) {
       p = f.pairs[k];
       const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+      a_all = mesh_box[ma];
       a_first = mesh_first[ma];
       na = mesh_count[ma];
       b_first = mesh_first[mb];
@@ -138,7 +140,6 @@ __global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangle
       b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
       slack = T(gpu::pair_triangle_slack<T>(f, p));
     }
-    const TriangleBox<T> a_all = mine ? mesh_box[f.object_mesh[p.i]] : TriangleBox<T>(Triangle<T>{});
     pair_tests[warp][lane] = 0;
     unsigned long long own_tests = 0;
     unsigned settled = 0;  // the warp's pairs with a contact, a bit a lane
@@ -186,19 +187,9 @@ __global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangle
         bool hit = false;
         if (working) {
           const Triangle<T> moved = o_b_in_a.apply(triangles[o_b_first + chunk + nth_set_bit(owner_rows, rank)]);
-          const TriangleBox<T> moved_box(moved);
-          const Triangle<T>* a = triangles + o_a_first;
-          const TriangleBox<T>* a_boxes = triangle_box + o_a_first;
-          uint32_t i = 0;
-          for (;;) {
-            while (i < o_na && boxes_apart(a_boxes[i], moved_box, o_slack)) ++i;
-            if (i == o_na) break;
-            if (full_triangle_contact(a[i], moved, test, o_slack)) {
-              hit = true;
-              break;
-            }
-            ++i;
-          }
+          const uint32_t i = first_contact_in_row(triangle_box + o_a_first, triangles + o_a_first, o_na, moved,
+                                                  TriangleBox<T>(moved), test, o_slack);
+          hit = i < o_na;
           atomicAdd(&pair_tests[warp][owner], hit ? i + 1 : o_na);
         }
         settled |= __reduce_or_sync(kAll, hit ? 1u << owner : 0u);

@@ -99,8 +99,8 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
     }
   }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object (the
-  // default, auto, picks one of the first two by the frame's size): the same pairs, whatever the
-  // block and buffer.
+  // default, auto, picks one of them by the frame's size): the same pairs, whatever the block and
+  // buffer.
   for (int threads : {1, 5, 32})
     for (int block : {32, 256})
       for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {

@@ -100,6 +100,25 @@ struct BoxedTriangleWalk {
   COLLIDE_HD_INLINE void pass() { ++i; }
 };
 
+/// One row: a's triangles against `moved` (one of b's, in a's frame, boxed as `moved_box`) up to
+/// the first contact; its index, or a_count where there is none. `a_boxes` null: each of a's boxes
+/// computed here. Box tests up to the row's next overlap, then its full test: the same tests in
+/// the same order as one loop over i; but where a GPU thread walks a row, its warp's lanes meet
+/// their overlaps at different i, and in this form the lanes holding one run the full tests
+/// together (the inner loop's end is where they reconverge), instead of the warp running, one
+/// after another, a full test at every i where any lane's boxes overlap.
+template <class T>
+COLLIDE_HD_INLINE uint32_t first_contact_in_row(const TriangleBox<T>* a_boxes, const Triangle<T>* a, uint32_t a_count,
+                                                const Triangle<T>& moved, const TriangleBox<T>& moved_box, TriTest test,
+                                                T slack) {
+  for (uint32_t i = 0; i < a_count; ++i) {
+    while (i < a_count && boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack)) ++i;
+    if (i == a_count) break;
+    if (full_triangle_contact(a[i], moved, test, slack)) return i;
+  }
+  return a_count;
+}
+
 /// Every triangle pair in order until the first contact (triangle_contact's `slack`), `a_all`
 /// being the box of all of a's triangles and `a_boxes` each one's (null: computed here, for a
 /// tree's leaves of a few triangles; meshes keep theirs): BoxedTriangleWalk with each full test
@@ -118,20 +137,12 @@ COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle
       triangle_tests += a_count;
       continue;
     }
-    // Box tests up to the row's next overlap, then its full test. The same tests in the same order
-    // as one loop over i; but where a GPU thread walks a pair, its warp's lanes meet their
-    // overlaps at different i, and in this form the lanes holding one run the full tests together
-    // (the inner loop's end is where they reconverge), instead of the warp running, one after
-    // another, a full test at every i where any lane's boxes overlap.
-    for (uint32_t i = 0; i < a_count; ++i) {
-      while (i < a_count && boxes_apart(a_boxes ? a_boxes[i] : TriangleBox<T>(a[i]), moved_box, slack)) {
-        ++triangle_tests;
-        ++i;
-      }
-      if (i == a_count) break;
-      ++triangle_tests;
-      if (full_triangle_contact(a[i], moved, test, slack)) return true;
+    const uint32_t i = first_contact_in_row(a_boxes, a, a_count, moved, moved_box, test, slack);
+    if (i < a_count) {
+      triangle_tests += i + 1;
+      return true;
     }
+    triangle_tests += a_count;
   }
   return false;
 }
