@@ -28,17 +28,47 @@ namespace {
 
 using gpu::NarrowFrame;
 
+/// The meshes on the device, as every layout reads them: triangles and their boxes in mesh order,
+/// each mesh's box, first triangle and triangle count.
 template <class T>
-__global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                               const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
-                               const uint32_t* mesh_count, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {
+struct DeviceMeshes {
+  const Triangle<T>* triangles;
+  const TriangleBox<T>* mesh_box;
+  const TriangleBox<T>* triangle_box;
+  const uint32_t* first;
+  const uint32_t* count;
+};
+
+/// What every layout starts a candidate with: where its meshes' triangles are (indices, which a
+/// warp shuffles more cheaply than pointers) and b's triangles' frame in a's, with the pair's slack.
+template <class T>
+struct CandidateMeshes {
+  uint32_t a_mesh, a_first, a_count, b_first, b_count;
+  Affine<T> b_in_a;
+  T slack;
+};
+
+template <class T>
+__device__ __forceinline__ CandidateMeshes<T> candidate_meshes(const NarrowFrame& f, const DeviceMeshes<T>& m, Pair p) {
+  const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+  return {ma,
+          m.first[ma],
+          m.count[ma],
+          m.first[mb],
+          m.count[mb],
+          cast<T>(gpu::pair_relative_affine(f, p)),
+          T(gpu::pair_triangle_slack<T>(f, p))};
+}
+
+template <class T>
+__global__ void every_triangle(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
+                               gpu::NarrowTally* tally) {
   gpu::ThreadWork work;
   gpu::for_each_candidate<1>(f, [&](uint32_t, Pair p) {
-    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
     uint64_t tests = 0;
-    if (first_contact_in_box(mesh_box[ma], triangle_box + mesh_first[ma], triangles + mesh_first[ma], mesh_count[ma],
-                             triangles + mesh_first[mb], mesh_count[mb], cast<T>(gpu::pair_relative_affine(f, p)),
-                             test, tests, T(gpu::pair_triangle_slack<T>(f, p))))
+    if (first_contact_in_box(m.mesh_box[c.a_mesh], m.triangle_box + c.a_first, m.triangles + c.a_first, c.a_count,
+                             m.triangles + c.b_first, c.b_count, c.b_in_a, test, tests, c.slack))
       hits.push(p);
     work.add(0, tests, true);
   });
@@ -56,17 +86,14 @@ __global__ void every_triangle(NarrowFrame f, const Triangle<T>* triangles, cons
 /// the same order as every_triangle, so the same answers and counts (the CPU tests hold the walk
 /// to first_contact_in_box).
 template <class T>
-__global__ void every_triangle_batched(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
-                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+__global__ void every_triangle_batched(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
                                        gpu::NarrowTally* tally) {
   const uint32_t n = f.candidates(), stride = gridDim.x * blockDim.x;
   gpu::ThreadWork work;
   auto walk_of = [&](Pair p) {
-    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-    return BoxedTriangleWalk<T>(mesh_box[ma], triangle_box + mesh_first[ma], triangles + mesh_first[ma],
-                                mesh_count[ma], triangles + mesh_first[mb], mesh_count[mb],
-                                cast<T>(gpu::pair_relative_affine(f, p)), T(gpu::pair_triangle_slack<T>(f, p)));
+    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+    return BoxedTriangleWalk<T>(m.mesh_box[c.a_mesh], m.triangle_box + c.a_first, m.triangles + c.a_first, c.a_count,
+                                m.triangles + c.b_first, c.b_count, c.b_in_a, c.slack);
   };
   uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) {
@@ -111,9 +138,7 @@ __device__ __forceinline__ uint32_t nth_set_bit(uint64_t mask, uint32_t n) {
 /// count, past a contact, is the pairs tested in the pooled order (rows started with it in one
 /// round are finished).
 template <class T>
-__global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                                      const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
-                                      const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+__global__ void every_triangle_pooled(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
                                       gpu::NarrowTally* tally) {
   constexpr unsigned kAll = 0xffffffffu;
   // Each pair's tests, added by whichever lane tested its rows; a block has at most 32 warps.
@@ -125,31 +150,24 @@ __global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangle
     const uint32_t k = base + lane;
     const bool mine = k < n;
     Pair p{};
-    uint32_t a_first = 0, na = 0, b_first = 0, nb = 0;
-    Affine<T> b_in_a{};
-    T slack = 0;
+    CandidateMeshes<T> c{};  // no rows where the lane has no pair
     TriangleBox<T> a_all(Triangle<T>{});
     if (mine) {
       p = f.pairs[k];
-      const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-      a_all = mesh_box[ma];
-      a_first = mesh_first[ma];
-      na = mesh_count[ma];
-      b_first = mesh_first[mb];
-      nb = mesh_count[mb];
-      b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
-      slack = T(gpu::pair_triangle_slack<T>(f, p));
+      c = candidate_meshes(f, m, p);
+      a_all = m.mesh_box[c.a_mesh];
     }
     pair_tests[warp][lane] = 0;
     unsigned long long own_tests = 0;
     unsigned settled = 0;  // the warp's pairs with a contact, a bit a lane
-    const uint32_t rows_most = __reduce_max_sync(kAll, nb);
+    const uint32_t rows_most = __reduce_max_sync(kAll, c.b_count);
     for (uint32_t chunk = 0; chunk < rows_most; chunk += 64) {
       uint64_t rows = 0;
       if (mine && !(settled >> lane & 1u)) {
-        const uint32_t end = min(nb, chunk + 64);
+        const uint32_t end = min(c.b_count, chunk + 64);
         for (uint32_t j = chunk; j < end; ++j) {
-          if (boxes_apart(a_all, TriangleBox<T>(b_in_a.apply(triangles[b_first + j])), slack)) own_tests += na;
+          if (boxes_apart(a_all, TriangleBox<T>(c.b_in_a.apply(m.triangles[c.b_first + j])), c.slack))
+            own_tests += c.a_count;
           else rows |= uint64_t(1) << (j - chunk);
         }
       }
@@ -170,24 +188,24 @@ __global__ void every_triangle_pooled(NarrowFrame f, const Triangle<T>* triangle
           if (__shfl_sync(kAll, through, owner + step - 1) <= item) owner += step;
         const uint32_t rank = item - __shfl_sync(kAll, before, owner);
         const uint64_t owner_rows = __shfl_sync(kAll, rows, owner);
-        const uint32_t o_a_first = __shfl_sync(kAll, a_first, owner), o_na = __shfl_sync(kAll, na, owner);
-        const uint32_t o_b_first = __shfl_sync(kAll, b_first, owner);
+        const uint32_t o_a_first = __shfl_sync(kAll, c.a_first, owner), o_na = __shfl_sync(kAll, c.a_count, owner);
+        const uint32_t o_b_first = __shfl_sync(kAll, c.b_first, owner);
         Affine<T> o_b_in_a;
         COLLIDE_UNROLL
         for (int r = 0; r < 3; ++r) {
-          o_b_in_a.linear.row[r] = {__shfl_sync(kAll, b_in_a.linear.row[r].x, owner),
-                                    __shfl_sync(kAll, b_in_a.linear.row[r].y, owner),
-                                    __shfl_sync(kAll, b_in_a.linear.row[r].z, owner)};
+          o_b_in_a.linear.row[r] = {__shfl_sync(kAll, c.b_in_a.linear.row[r].x, owner),
+                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].y, owner),
+                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].z, owner)};
         }
-        o_b_in_a.translation = {__shfl_sync(kAll, b_in_a.translation.x, owner),
-                                __shfl_sync(kAll, b_in_a.translation.y, owner),
-                                __shfl_sync(kAll, b_in_a.translation.z, owner)};
-        const T o_slack = __shfl_sync(kAll, slack, owner);
+        o_b_in_a.translation = {__shfl_sync(kAll, c.b_in_a.translation.x, owner),
+                                __shfl_sync(kAll, c.b_in_a.translation.y, owner),
+                                __shfl_sync(kAll, c.b_in_a.translation.z, owner)};
+        const T o_slack = __shfl_sync(kAll, c.slack, owner);
         const bool working = item < total && !(settled >> owner & 1u);
         bool hit = false;
         if (working) {
-          const Triangle<T> moved = o_b_in_a.apply(triangles[o_b_first + chunk + nth_set_bit(owner_rows, rank)]);
-          const uint32_t i = first_contact_in_row(triangle_box + o_a_first, triangles + o_a_first, o_na, moved,
+          const Triangle<T> moved = o_b_in_a.apply(m.triangles[o_b_first + chunk + nth_set_bit(owner_rows, rank)]);
+          const uint32_t i = first_contact_in_row(m.triangle_box + o_a_first, m.triangles + o_a_first, o_na, moved,
                                                   TriangleBox<T>(moved), test, o_slack);
           hit = i < o_na;
           atomicAdd(&pair_tests[warp][owner], hit ? i + 1 : o_na);
@@ -239,36 +257,34 @@ __device__ __forceinline__ void for_each_overlapping_box(const TriangleBox<T>& a
 /// list the frame wanted. Every triangle pair counts as settled: by its boxes here, or by the
 /// full test (second stage).
 template <class T>
-__global__ void list_overlapping_boxes(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
-                                       const uint32_t* mesh_count, TriTest test, ListedPair<T>* listed_pairs,
+__global__ void list_overlapping_boxes(NarrowFrame f, DeviceMeshes<T> m, TriTest test, ListedPair<T>* listed_pairs,
                                        unsigned* settled, TriangleWork* work, unsigned long long capacity,
                                        gpu::PairSink hits, gpu::NarrowTally* tally) {
   gpu::ThreadWork done;
   gpu::for_each_candidate<1>(f, [&](uint32_t k, Pair p) {
-    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-    const Triangle<T>* b = triangles + mesh_first[mb];
-    const uint32_t na = mesh_count[ma], nb = mesh_count[mb];
-    const Affine<T> b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
-    const T slack = T(gpu::pair_triangle_slack<T>(f, p));
-    const TriangleBox<T>* a_boxes = triangle_box + mesh_first[ma];
+    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+    const TriangleBox<T>& a_all = m.mesh_box[c.a_mesh];
+    const TriangleBox<T>* a_boxes = m.triangle_box + c.a_first;
+    const Triangle<T>* b = m.triangles + c.b_first;
     uint32_t overlapping = 0;
-    for_each_overlapping_box(mesh_box[ma], a_boxes, na, b, nb, b_in_a, slack, [&](uint32_t, uint32_t) { ++overlapping; });
-    done.add(0, uint64_t(na) * nb, true);
+    for_each_overlapping_box(a_all, a_boxes, c.a_count, b, c.b_count, c.b_in_a, c.slack,
+                             [&](uint32_t, uint32_t) { ++overlapping; });
+    done.add(0, uint64_t(c.a_count) * c.b_count, true);
     if (overlapping == 0) return;
     const unsigned long long first = atomicAdd(&tally->listed_work, (unsigned long long)overlapping);
     if (first + overlapping > capacity) {
       // Slots of the list this pair reserved but cannot fill are marked, for the second stage.
       for (unsigned long long slot = first; slot < capacity; ++slot) work[slot].candidate = kUnwritten;
       uint64_t tests = 0;
-      if (first_contact_in_box(mesh_box[ma], a_boxes, triangles + mesh_first[ma], na, b, nb, b_in_a, test, tests, slack))
+      if (first_contact_in_box(a_all, a_boxes, m.triangles + c.a_first, c.a_count, b, c.b_count, c.b_in_a, test, tests,
+                               c.slack))
         hits.push(p);
       return;
     }
     settled[k] = 0;
-    listed_pairs[k] = {b_in_a, slack};
+    listed_pairs[k] = {c.b_in_a, c.slack};
     unsigned long long slot = first;
-    for_each_overlapping_box(mesh_box[ma], a_boxes, na, b, nb, b_in_a, slack,
+    for_each_overlapping_box(a_all, a_boxes, c.a_count, b, c.b_count, c.b_in_a, c.slack,
                              [&](uint32_t i, uint32_t j) { work[slot++] = {k, i, j}; });
   });
   done.tally(tally);
@@ -278,7 +294,7 @@ __global__ void list_overlapping_boxes(NarrowFrame f, const Triangle<T>* triangl
 /// first contact settles it; its other listed triangle pairs are then skipped (`settled` is read
 /// while other threads may set it: a stale 0 costs one test, never an answer).
 template <class T>
-__global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const uint32_t* mesh_first, TriTest test,
+__global__ void test_listed(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
                             const ListedPair<T>* listed_pairs, unsigned* settled, const TriangleWork* work,
                             unsigned long long capacity, const gpu::NarrowTally* tally, gpu::PairSink hits) {
   const unsigned long long n = min(tally->listed_work, capacity);
@@ -287,8 +303,8 @@ __global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const u
     if (item.candidate == kUnwritten || *(volatile const unsigned*)&settled[item.candidate]) continue;
     const Pair p = f.pairs[item.candidate];
     const ListedPair<T> pair = listed_pairs[item.candidate];
-    const Triangle<T>& a = triangles[mesh_first[f.object_mesh[p.i]] + item.a];
-    const Triangle<T> moved = pair.b_in_a.apply(triangles[mesh_first[f.object_mesh[p.j]] + item.b]);
+    const Triangle<T>& a = m.triangles[m.first[f.object_mesh[p.i]] + item.a];
+    const Triangle<T> moved = pair.b_in_a.apply(m.triangles[m.first[f.object_mesh[p.j]] + item.b]);
     if (full_triangle_contact(a, moved, test, pair.slack) && atomicExch(&settled[item.candidate], 1u) == 0u)
       hits.push(p);
   }
@@ -302,23 +318,21 @@ __global__ void test_listed(NarrowFrame f, const Triangle<T>* triangles, const u
 /// as every_triangle, so the same answers; a few more of them are made, where lanes go past a
 /// contact.
 template <class T>
-__global__ void every_triangle_by_warp(NarrowFrame f, const Triangle<T>* triangles, const TriangleBox<T>* mesh_box,
-                                       const TriangleBox<T>* triangle_box, const uint32_t* mesh_first,
-                                       const uint32_t* mesh_count, TriTest test, gpu::PairSink hits,
+__global__ void every_triangle_by_warp(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
                                        gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
   gpu::ThreadWork work;  // the warp's, on lane 0
   gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
-    const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-    const Triangle<T>* a = triangles + mesh_first[ma];
-    const Triangle<T>* b = triangles + mesh_first[mb];
-    const uint32_t na = mesh_count[ma], nb = mesh_count[mb];
-    const Affine<T> b_in_a = cast<T>(gpu::pair_relative_affine(f, p));
-    const T slack = T(gpu::pair_triangle_slack<T>(f, p));
+    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+    const Triangle<T>* a = m.triangles + c.a_first;
+    const Triangle<T>* b = m.triangles + c.b_first;
+    const uint32_t na = c.a_count, nb = c.b_count;
+    const Affine<T>& b_in_a = c.b_in_a;
+    const T slack = c.slack;
     unsigned long long tests = 0;
     bool contact = false;
-    const TriangleBox<T> a_all = mesh_box[ma];
-    const TriangleBox<T>* a_boxes = triangle_box + mesh_first[ma];
+    const TriangleBox<T> a_all = m.mesh_box[c.a_mesh];
+    const TriangleBox<T>* a_boxes = m.triangle_box + c.a_first;
     for (uint32_t first = 0; first < nb && !contact; first += 32) {
       bool mine = first + lane < nb;
       Triangle<T> moved{};
@@ -428,25 +442,21 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     }
     switch (layout(frame)) {
       case TriangleLayout::Warp:
-        launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, triangles_.data(),
-               mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test,
-               hits, tally);
+        launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, meshes(),
+               options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Batched:
         // No more threads than the card holds at once: each lane then takes several pairs in turn.
         launch(std::min<std::size_t>(frame.launch_count, batched_threads_), 0, every_triangle_batched<T>, frame,
-               triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
-               options_.triangle_test, hits, tally);
+               meshes(), options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Pooled:
         // A warp a batch of 32 pairs, as many warps as the card holds, each taking batches in turn.
         launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, every_triangle_pooled<T>, frame,
-               triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data(),
-               options_.triangle_test, hits, tally);
+               meshes(), options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Thread:
-        launch(frame.launch_count, 0, every_triangle<T>, frame, triangles_.data(), mesh_box_.data(),
-               triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, hits, tally);
+        launch(frame.launch_count, 0, every_triangle<T>, frame, meshes(), options_.triangle_test, hits, tally);
         return;
       default: break;
     }
@@ -459,16 +469,18 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     work_.reserve(work_capacity_);
     listed_pairs_.reserve(frame.count);
     settled_.reserve(frame.count);
-    launch(frame.launch_count, 0, list_overlapping_boxes<T>, frame, triangles_.data(), mesh_box_.data(),
-           triangle_box_.data(), mesh_first_.data(), mesh_count_.data(), options_.triangle_test, listed_pairs_.data(),
-           settled_.data(), work_.data(), (unsigned long long)work_capacity_, hits, tally);
+    launch(frame.launch_count, 0, list_overlapping_boxes<T>, frame, meshes(), options_.triangle_test,
+           listed_pairs_.data(), settled_.data(), work_.data(), (unsigned long long)work_capacity_, hits, tally);
     // The list's length is on the device: as many threads as the card holds loop over it.
-    launch(resident_threads_, 0, test_listed<T>, frame, triangles_.data(), mesh_first_.data(), options_.triangle_test,
-           listed_pairs_.data(), settled_.data(), work_.data(), (unsigned long long)work_capacity_, tally, hits);
+    launch(resident_threads_, 0, test_listed<T>, frame, meshes(), options_.triangle_test, listed_pairs_.data(),
+           settled_.data(), work_.data(), (unsigned long long)work_capacity_, tally, hits);
   }
 
  private:
   bool world() const { return options_.frame == Frame::World; }
+  DeviceMeshes<T> meshes() const {
+    return {triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data()};
+  }
   // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
   // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then.
   TriangleLayout layout(const NarrowFrame& frame) const {
