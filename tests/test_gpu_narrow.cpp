@@ -55,14 +55,16 @@ std::size_t hits(const RunResult& run) {
   return n;
 }
 
-// GPU narrow phases return their hits sorted where the device sorts them: above 16,384 (CUB's
-// sort) and up to 4,096 (the publishing kernel's block); in between the host's sort does. Lattices
-// of overlapping cubes (each meets its 26 neighbours): 6^3 have about 1,800 hits, 16^3 about
-// 45,000.
+// GPU narrow phases return their hits sorted: up to 4,096 by the publishing kernel's block, above
+// by CUB, after the frame's wait where the previous frame had few hits, before it (in room guessed
+// from the previous frame) where it had many. Lattices of overlapping cubes (each meets its 26
+// neighbours): 6^3 have 1,940 hits, 8^3 5,068, 16^3 46,620. Frames in turn of all the candidates,
+// all again (sorted ahead), half (ahead, room to spare) and all (at 16^3 more hits than the guess:
+// sorted again after the wait); each the reference's pairs, sorted.
 TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
   SKIP_WITHOUT_GPU_NARROW();
-  for (const int side : {6, 16}) {
-    if (side > 6 && test::sanitizing()) continue;
+  for (const int side : {6, 8, 16}) {
+    if (side > 8 && test::sanitizing()) continue;
     Replay replay;
     replay.geometry.meshes = {make_cube(0.6)};
     for (int x = 0; x < side; ++x)
@@ -71,28 +73,42 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
           replay.geometry.object_mesh.push_back(0);
           replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
         }
-    std::vector<Pair> candidates;
+    std::vector<Pair> all;
     auto broad = find_broad(kReferenceBroad).make({});
     broad->prepare(replay.geometry);
-    broad->find_pairs(replay.frame(0), candidates);
-    std::reverse(candidates.begin(), candidates.end());  // no help from the input's order
-    std::vector<Pair> expected;
+    broad->find_pairs(replay.frame(0), all);
+    std::reverse(all.begin(), all.end());  // no help from the input's order
+    const std::vector<Pair> half(all.begin(), all.begin() + all.size() / 2);
     auto reference = find_narrow("obb-tree").make({});
     reference->prepare(replay.geometry);
-    reference->collide(replay.frame(0), candidates, expected);
-    std::sort(expected.begin(), expected.end());
-    ASSERT_GT(expected.size(), side > 6 ? 16384u : 1000u);
+    const auto reference_hits = [&](const std::vector<Pair>& candidates) {
+      std::vector<Pair> hits;
+      reference->collide(replay.frame(0), candidates, hits);
+      std::sort(hits.begin(), hits.end());
+      return hits;
+    };
+    const std::vector<Pair> all_hits = reference_hits(all), half_hits = reference_hits(half);
+    // The paths each side's frames take, as above.
     if (side == 6) {
-      ASSERT_LE(expected.size(), 4096u);
+      ASSERT_GT(all_hits.size(), 1000u);
+      ASSERT_LE(all_hits.size(), 4096u);
+    } else if (side == 8) {
+      ASSERT_GT(all_hits.size(), 4096u);
+      ASSERT_LE(half_hits.size(), 4096u);  // the last frame sorted after its wait
+    } else {
+      ASSERT_GT(half_hits.size(), 4096u);
+      ASSERT_LT(half_hits.size() + half_hits.size() / 4, all_hits.size());  // the last frame's guess short
     }
     for (const std::string& name : gpu_narrow()) {
       auto narrow = find_narrow(name).make({});
       narrow->prepare(replay.geometry);
-      std::vector<Pair> got;
-      narrow->collide(replay.frame(0), candidates, got);
-      EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side;
-      std::sort(got.begin(), got.end());
-      EXPECT_EQ(got, expected) << name << " side " << side;
+      const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all};
+      for (std::size_t frame = 0; frame < frames.size(); ++frame) {
+        std::vector<Pair> got;
+        narrow->collide(replay.frame(0), *frames[frame], got);
+        EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side << " frame " << frame;
+        EXPECT_EQ(got, frames[frame] == &half ? half_hits : all_hits) << name << " side " << side << " frame " << frame;
+      }
     }
   }
 }

@@ -78,13 +78,21 @@ class PinnedBuffer {
 template <class T>
 class MappedBuffer {
  public:
-  explicit MappedBuffer(std::size_t n) : size_(n) {
-    COLLIDE_CUDA_CHECK(cudaHostAlloc(&host_, n * sizeof(T), cudaHostAllocMapped));
-    COLLIDE_CUDA_CHECK(cudaHostGetDevicePointer(&device_, host_, 0));
-  }
+  MappedBuffer() = default;
+  explicit MappedBuffer(std::size_t n) { reserve(n); }
   MappedBuffer(const MappedBuffer&) = delete;
   MappedBuffer& operator=(const MappedBuffer&) = delete;
   ~MappedBuffer() { cudaFreeHost(host_); }
+  /// Makes room for n elements (no kernel may be writing it); the contents are not kept when it grows.
+  void reserve(std::size_t n) {
+    if (n <= size_) return;
+    cudaFreeHost(host_);
+    host_ = device_ = nullptr;
+    size_ = 0;
+    COLLIDE_CUDA_CHECK(cudaHostAlloc(&host_, n * sizeof(T), cudaHostAllocMapped));
+    COLLIDE_CUDA_CHECK(cudaHostGetDevicePointer(&device_, host_, 0));
+    size_ = n;
+  }
   /// For the host, once the kernels that wrote it have finished (the stream was synchronized).
   const T* host() const { return host_; }
   /// For kernels.
@@ -94,7 +102,7 @@ class MappedBuffer {
  private:
   T* host_ = nullptr;
   T* device_ = nullptr;
-  std::size_t size_;
+  std::size_t size_ = 0;
 };
 
 /// An owned stream; each strategy queues its frame on its own.

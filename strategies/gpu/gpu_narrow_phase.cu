@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_radix_sort.cuh>
-#include <cuda/std/tuple>
 #include <stdexcept>
 #include <vector>
 
@@ -32,6 +31,9 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   // Set-up is not part of any frame.
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   counters_ = {};
+  // Guesses from another scene's frames would only cost time: none.
+  last_tally_ = {};
+  last_candidates_ = 0;
 }
 
 void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
@@ -78,44 +80,64 @@ namespace {
 
 // A frame of few hits has them sorted by one block as it publishes them: no launch more, and the
 // host's sort (about 15 us for the 544 hits of a 4096-object frame) leaves the frame's path. Keys
-// pack (i, j) into 2 x object_bits bits, so the sort's passes cover only those.
+// pack (i, j) into 2 x object_bits bits, so the sort's passes cover only those. Canonical pairs
+// have i < j, so no key has those bits all ones: keys of all ones (empty slots) sort last.
 constexpr int kPublishThreads = 256, kSortedPerThread = 16;
 constexpr uint32_t kSortedInBlock = kPublishThreads * kSortedPerThread;
+constexpr unsigned long long kEmptySlot = ~0ull;
+
+__device__ __forceinline__ unsigned long long hit_key(Pair p, uint32_t object_bits) {
+  return (static_cast<unsigned long long>(p.i) << object_bits) | p.j;
+}
+__device__ __forceinline__ Pair hit_of_key(unsigned long long key, uint32_t object_bits) {
+  return {uint32_t(key >> object_bits), uint32_t(key & ((1ull << object_bits) - 1))};
+}
 
 __global__ void __launch_bounds__(kPublishThreads)
-    publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t slots, uint32_t object_bits,
-                  NarrowTally* host_tally, Pair* host_hits) {
-  const unsigned long long n = min(tally->hits, (unsigned long long)slots);
+    publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t object_bits, NarrowTally* host_tally,
+                  Pair* host_hits) {
+  const unsigned long long n = tally->hits;
   if (n <= kSortedInBlock) {
-    if (blockIdx.x == 0) {
-      using Sort = cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>;
-      __shared__ typename Sort::TempStorage sort_storage;
-      unsigned long long keys[kSortedPerThread];
-      for (int k = 0; k < kSortedPerThread; ++k) {
-        const uint32_t slot = threadIdx.x * kSortedPerThread + k;
-        // Canonical pairs have i < j, so no key is all ones: the empty slots sort last.
-        keys[k] = slot < n ? (static_cast<unsigned long long>(hits[slot].i) << object_bits) | hits[slot].j : ~0ull;
-      }
-      Sort(sort_storage).SortBlockedToStriped(keys, 0, int(2 * object_bits));
-      const unsigned long long low = (1ull << object_bits) - 1;
-      for (int k = 0; k < kSortedPerThread; ++k) {
-        const uint32_t slot = k * kPublishThreads + threadIdx.x;
-        if (slot < n) host_hits[slot] = {uint32_t(keys[k] >> object_bits), uint32_t(keys[k] & low)};
-      }
+    using Sort = cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>;
+    __shared__ typename Sort::TempStorage sort_storage;
+    unsigned long long keys[kSortedPerThread];
+    for (int k = 0; k < kSortedPerThread; ++k) {
+      const uint32_t slot = threadIdx.x * kSortedPerThread + k;
+      keys[k] = slot < n ? hit_key(hits[slot], object_bits) : kEmptySlot;
     }
-  } else {
-    for (unsigned long long k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
-      host_hits[k] = hits[k];
+    Sort(sort_storage).SortBlockedToStriped(keys, 0, int(2 * object_bits));
+    for (int k = 0; k < kSortedPerThread; ++k) {
+      const uint32_t slot = k * kPublishThreads + threadIdx.x;
+      if (slot < n) host_hits[slot] = hit_of_key(keys[k], object_bits);
+    }
   }
+  if (threadIdx.x == 0) *host_tally = *tally;
+}
+
+// The frame's first `slots` hits as sort keys; slots past its count (the host guessed more) empty.
+__global__ void pack_hit_keys(const NarrowTally* tally, const Pair* hits, uint32_t slots, uint32_t object_bits,
+                              unsigned long long* keys) {
+  const unsigned long long n = tally->hits;
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < slots; k += gridDim.x * blockDim.x)
+    keys[k] = k < n ? hit_key(hits[k], object_bits) : kEmptySlot;
+}
+
+// The tally, and the sorted hits where they all had a slot (the host sorts again where not).
+__global__ void publish_sorted(const NarrowTally* tally, const unsigned long long* sorted_keys, uint32_t slots,
+                               uint32_t object_bits, NarrowTally* host_tally, Pair* host_hits) {
+  const unsigned long long n = tally->hits;
+  if (n <= slots)
+    for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
+      host_hits[k] = hit_of_key(sorted_keys[k], object_bits);
   if (blockIdx.x == 0 && threadIdx.x == 0) *host_tally = *tally;
 }
 
 }  // namespace
 
 void GpuNarrowPhase::publish_and_wait() {
+  static_assert(kSortedInBlock == kPublishedHits, "the publishing block sorts every hit it publishes");
   download_.begin(stream_);
-  // Eight blocks keep enough writes in flight across the bus for the largest published frame.
-  publish_frame<<<8, kPublishThreads, 0, stream_>>>(tally_.data(), hits_.data(), uint32_t(kPublishedHits), object_bits_,
+  publish_frame<<<1, kPublishThreads, 0, stream_>>>(tally_.data(), hits_.data(), object_bits_,
                                                      published_tally_.device(), published_hits_.device());
   COLLIDE_CUDA_CHECK_LAUNCH();
   launches_.add();
@@ -123,31 +145,43 @@ void GpuNarrowPhase::publish_and_wait() {
   launches_.wait(stream_);
 }
 
-namespace {
-
-// Pairs sort as (i, j): CUB radix-sorts the two members, most significant first.
-struct PairDigits {
-  __host__ __device__ cuda::std::tuple<uint32_t&, uint32_t&> operator()(Pair& p) const { return {p.i, p.j}; }
-};
-
-}  // namespace
-
 // Hits leave the kernels in the order their atomics gave them; sorting many of them here costs
 // tens of microseconds where the host's sort of a million-object frame's hits costs milliseconds.
-void GpuNarrowPhase::sort_hits(std::size_t count) {
-  sorted_hits_.reserve(count);
+// Queued before the frame's wait, with `slots` guessed, the sort and the hits' copy cost no second
+// round trip.
+void GpuNarrowPhase::publish_sorted_and_wait(std::size_t slots) {
+  hit_keys_.reserve(slots);
+  sorted_hit_keys_.reserve(slots);
+  sorted_hits_.reserve(slots);
+  const int end_bit = int(2 * object_bits_);
+  launch(slots, 0, pack_hit_keys, tally_.data(), hits_.data(), uint32_t(slots), object_bits_, hit_keys_.data());
   std::size_t bytes = 0;
-  COLLIDE_CUDA_CHECK(
-      cub::DeviceRadixSort::SortKeys(nullptr, bytes, hits_.data(), sorted_hits_.data(), count, PairDigits{}, stream_));
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(nullptr, bytes, hit_keys_.data(), sorted_hit_keys_.data(), slots, 0,
+                                                    end_bit, stream_));
   sort_temp_.reserve(std::max<std::size_t>(bytes, 1));
   const auto queue_sort = [&] {
-    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(sort_temp_.data(), bytes, hits_.data(), sorted_hits_.data(), count,
-                                                      PairDigits{}, stream_));
+    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(sort_temp_.data(), bytes, hit_keys_.data(),
+                                                      sorted_hit_keys_.data(), slots, 0, end_bit, stream_));
   };
-  // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
-  if (!sort_operations_) sort_operations_ = count_operations(stream_, queue_sort);
+  // CUB decides how many kernels a sort takes (by its bits, and for small sorts by the size: one
+  // tile or several); capturing one (without running it) counts them, once a power of two of size.
+  const int size_class = int(std::bit_width(slots));
+  auto counted = sort_operations_.find(size_class);
+  if (counted == sort_operations_.end())
+    counted = sort_operations_.emplace(size_class, count_operations(stream_, queue_sort)).first;
   queue_sort();
-  launches_.add(*sort_operations_);
+  launches_.add(counted->second);
+  compute_.end(stream_);
+  download_.begin(stream_);
+  launch(slots, 0, publish_sorted, tally_.data(), sorted_hit_keys_.data(), uint32_t(slots), object_bits_,
+         published_tally_.device(), sorted_hits_.device());
+  download_.end(stream_);
+  launches_.wait(stream_);
+}
+
+std::size_t GpuNarrowPhase::sort_ahead_slots(std::size_t room) const {
+  const std::size_t last = last_tally_.hits;
+  return last > kPublishedHits ? std::min(room, last + last / 4) : 0;
 }
 
 void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
@@ -161,7 +195,10 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   launches_.add();
   if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
   compute_.end(stream_);
-  publish_and_wait();
+  // A frame of many hits (the last one had) sorts them before its wait.
+  std::size_t sorted_slots = sort_ahead_slots(room);
+  if (sorted_slots) publish_sorted_and_wait(sorted_slots);
+  else publish_and_wait();
   // From here the device has finished the frame's detection: what the host does is on the frame's
   // path, apart from the time it sits in later waits.
   const auto tail_start = std::chrono::steady_clock::now();
@@ -170,21 +207,16 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
     settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally_.data());
     compute_.end(stream_);
     publish_and_wait();
+    sorted_slots = 0;  // hits were added after that sort
   }
   const NarrowTally t = *published_tally_.host();
   last_tally_ = t;
   const Pair* host_hits = published_hits_.host();
-  if (t.hits > kPublishedHits) {
-    sort_hits(t.hits);
-    compute_.end(stream_);
-    host_hits_.reserve(t.hits);
-    download_.begin(stream_);
-    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_hits_.data(), sorted_hits_.data(), t.hits * sizeof(Pair),
-                                       cudaMemcpyDeviceToHost, stream_));
-    launches_.add();
-    download_.end(stream_);
-    launches_.wait(stream_);
-    host_hits = host_hits_.data();
+  if (sorted_slots && t.hits <= sorted_slots) {
+    host_hits = sorted_hits_.host();
+  } else if (sorted_slots || t.hits > kPublishedHits) {  // more than the sort ahead had room for, or not published
+    publish_sorted_and_wait(t.hits);
+    host_hits = sorted_hits_.host();
   }
   out.assign(host_hits, host_hits + t.hits);
   last_candidates_ = t.pairs_tested;

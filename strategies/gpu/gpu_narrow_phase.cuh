@@ -4,6 +4,7 @@
 // Kernels push colliding pairs into a sink as large as the candidates, so it cannot overflow. A
 // strategy with a bounded stack defers the pairs that fill it, and the breadth-first walk, whose
 // buffers grow, settles them: no pair is ever decided wrongly for lack of room.
+#include <map>
 #include <memory>
 #include <optional>
 #include <type_traits>
@@ -162,32 +163,37 @@ class GpuNarrowPhase : public NarrowPhase {
 
  private:
   /// Frames of up to this many hits bring them back with their tally, in one round trip, sorted
-  /// by the publishing kernel up to 4,096 of them and by the host above (faster than CUB's several
-  /// launches at this size); more are sorted on the device and take a second round trip.
-  static constexpr std::size_t kPublishedHits = 16384;
+  /// by the publishing kernel's block; more are sorted by CUB on the device.
+  static constexpr std::size_t kPublishedHits = 4096;
 
   /// The conservative mode, and the device's part of filtered and exact: tests widened by bounds.
   bool bounded() const { return options_.precision != Precision::Float && options_.precision != Precision::Double; }
 
   void run(NarrowFrame frame, std::vector<Pair>& out);
-  /// Queues the copy of the tally and its first kPublishedHits hits into mapped host memory (one
-  /// kernel: the hits' count is on the device), then waits: one round trip.
+  /// Queues the copy of the tally and, up to kPublishedHits of them, the sorted hits into mapped
+  /// host memory (one kernel: the hits' count is on the device), then waits: one round trip.
   void publish_and_wait();
-  /// Queues the sort of the first `count` hits into sorted_hits_, in (i, j) order.
-  void sort_hits(std::size_t count);
+  /// Queues the sort of the first `slots` of hits_ (those past the frame's count sort last) and
+  /// the copy of the tally and, where they all fit `slots`, the sorted hits into sorted_hits_,
+  /// then waits: one round trip however many hits, the host's guess of `slots` permitting.
+  void publish_sorted_and_wait(std::size_t slots);
+  /// The previous frame's hits and a quarter more, where it had too many for the publishing
+  /// block (frames change little); 0 otherwise.
+  std::size_t sort_ahead_slots(std::size_t room) const;
 
   std::optional<DevicePoses> poses_;  // where candidates come from the host
   DeviceBuffer<uint32_t> object_mesh_;
   DeviceBuffer<double> mesh_radius_;  // bounded modes only
   PinnedBuffer<Pair> staged_pairs_;
-  DeviceBuffer<Pair> uploaded_pairs_, hits_, sorted_hits_;
+  DeviceBuffer<Pair> uploaded_pairs_, hits_;
+  DeviceBuffer<unsigned long long> hit_keys_, sorted_hit_keys_;  // (i, j) packed into 2 x object_bits_ bits
   DeviceBuffer<unsigned char> sort_temp_;
-  std::optional<std::size_t> sort_operations_;
+  std::map<int, std::size_t> sort_operations_;  // CUB's operations for a sort, by the bit width of its size
   DeviceBuffer<uint32_t> deferred_;
   DeviceBuffer<NarrowTally> tally_;
   MappedBuffer<NarrowTally> published_tally_{1};
   MappedBuffer<Pair> published_hits_;
-  PinnedBuffer<Pair> host_hits_;  // frames of more hits than published_hits_ holds
+  MappedBuffer<Pair> sorted_hits_;  // frames of more hits than published_hits_ holds
   std::size_t last_candidates_ = 0;  // the size of the previous frame, for a pending frame's launch
   uint32_t object_bits_ = 1;         // bits of an object's index: a published hit's sort key has twice as many
   EventPair upload_, compute_, download_;
