@@ -235,6 +235,11 @@ Suite narrow() {
         c.config.options.triangle_layout = layout;
         c.device_motion = true;
         add(s, c);
+        // Capped at 128 registers: twice the resident warps against the spills.
+        if (layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled) {
+          c.config.options.register_cap = kRegisterCapChoices[1];
+          add(s, c);
+        }
       }
   // What float saves at 1M objects, where the narrow phase is most of the frame.
   if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end()) {
@@ -336,6 +341,7 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (config.options.triangle_layout != TriangleLayout::Auto)
     name += std::string("/layout:") + to_string(config.options.triangle_layout);
+  if (config.options.register_cap) name += "/registers:" + std::to_string(config.options.register_cap);
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +

@@ -133,6 +133,11 @@ struct StrategyFlags {
                     "or the triangle pairs whose boxes overlap listed, then a full test a thread (listed); auto: "
                     "warp for small frames, else batched")
         ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
+    app->add_option("--register-cap", config.options.register_cap,
+                    "gpu-all-triangles, warp, batched and pooled layouts: registers a thread may use, 0 (the "
+                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest)")
+        ->check(CLI::IsMember(std::vector<int>(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices))))
+        ->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
         ->capture_default_str();

@@ -18,6 +18,7 @@
 // (float and double) moves both triangles into world coordinates in double, then rounds them, as
 // the CPU's all-triangles does in that frame.
 #include <algorithm>
+#include <string>
 #include <vector>
 
 #include "gpu/gpu_narrow_phase.cuh"
@@ -27,6 +28,24 @@ namespace collide {
 namespace {
 
 using gpu::NarrowFrame;
+
+// StrategyOptions::register_cap's cap, the one compiled besides none.
+constexpr int kCappedRegisters = 128;
+static_assert(kRegisterCapChoices[1] == kCappedRegisters, "the one cap compiled");
+
+// A layout's kernel as the compiler allocates it, and capped (`name_capped`): two entry points on
+// one body, since __maxnreg__(255) is not the same as no attribute (ptxas then allocates
+// differently: float's warp layout took 136 registers instead of 124).
+#define COLLIDE_LAYOUT_KERNELS(name)                                                                                  \
+  template <class T>                                                                                                  \
+  __global__ void name(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) { \
+    name##_body<T>(f, m, test, hits, tally);                                                                          \
+  }                                                                                                                   \
+  template <class T>                                                                                                  \
+  __global__ void __maxnreg__(kCappedRegisters)                                                                       \
+      name##_capped(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {    \
+    name##_body<T>(f, m, test, hits, tally);                                                                          \
+  }
 
 /// The meshes on the device, as every layout reads them: triangles and their boxes in mesh order,
 /// each mesh's box, first triangle and triangle count.
@@ -86,8 +105,8 @@ __global__ void every_triangle(NarrowFrame f, DeviceMeshes<T> m, TriTest test, g
 /// the same order as every_triangle, so the same answers and counts (the CPU tests hold the walk
 /// to first_contact_in_box).
 template <class T>
-__global__ void every_triangle_batched(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
-                                       gpu::NarrowTally* tally) {
+__device__ __forceinline__ void every_triangle_batched_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
+                                                            gpu::PairSink hits, gpu::NarrowTally* tally) {
   const uint32_t n = f.candidates(), stride = gridDim.x * blockDim.x;
   gpu::ThreadWork work;
   auto walk_of = [&](Pair p) {
@@ -120,6 +139,7 @@ __global__ void every_triangle_batched(NarrowFrame f, DeviceMeshes<T> m, TriTest
   }
   work.tally(tally);
 }
+COLLIDE_LAYOUT_KERNELS(every_triangle_batched)
 
 /// The n-th (from 0) set bit of `mask`, which has more than n.
 __device__ __forceinline__ uint32_t nth_set_bit(uint64_t mask, uint32_t n) {
@@ -138,8 +158,8 @@ __device__ __forceinline__ uint32_t nth_set_bit(uint64_t mask, uint32_t n) {
 /// count, past a contact, is the pairs tested in the pooled order (rows started with it in one
 /// round are finished).
 template <class T>
-__global__ void every_triangle_pooled(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
-                                      gpu::NarrowTally* tally) {
+__device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
+                                                           gpu::PairSink hits, gpu::NarrowTally* tally) {
   constexpr unsigned kAll = 0xffffffffu;
   // Each pair's tests, added by whichever lane tested its rows; a block has at most 32 warps.
   __shared__ unsigned pair_tests[32][32];
@@ -222,6 +242,7 @@ __global__ void every_triangle_pooled(NarrowFrame f, DeviceMeshes<T> m, TriTest 
   }
   work.tally(tally);
 }
+COLLIDE_LAYOUT_KERNELS(every_triangle_pooled)
 
 /// A triangle pair of a candidate whose boxes overlap, left to the full test (`candidate`
 /// kUnwritten: a slot of the list that no pair filled).
@@ -318,8 +339,8 @@ __global__ void test_listed(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
 /// as every_triangle, so the same answers; a few more of them are made, where lanes go past a
 /// contact.
 template <class T>
-__global__ void every_triangle_by_warp(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,
-                                       gpu::NarrowTally* tally) {
+__device__ __forceinline__ void every_triangle_by_warp_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
+                                                            gpu::PairSink hits, gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
   gpu::ThreadWork work;  // the warp's, on lane 0
   gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
@@ -369,6 +390,7 @@ __global__ void every_triangle_by_warp(NarrowFrame f, DeviceMeshes<T> m, TriTest
   });
   work.tally(tally);
 }
+COLLIDE_LAYOUT_KERNELS(every_triangle_by_warp)
 
 /// The world frame: every triangle moved by its object's pose in double, then rounded to T. a's
 /// triangles are moved again for each of b's (a thread has no room for a's moved mesh): about a
@@ -401,12 +423,17 @@ __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* t
 
 template <class T>
 class GpuAllTriangles final : public gpu::GpuNarrowPhase {
+  using Kernel = void (*)(NarrowFrame, DeviceMeshes<T>, TriTest, gpu::PairSink, gpu::NarrowTally*);
+
  public:
   explicit GpuAllTriangles(const StrategyOptions& options)
       : GpuNarrowPhase(options),
+        by_warp_(options.register_cap ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
+        batched_(options.register_cap ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
+        pooled_(options.register_cap ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
         resident_threads_(gpu::resident_threads()),
-        batched_threads_(gpu::resident_threads_of(every_triangle_batched<T>, options.block_size)),
-        pooled_threads_(gpu::resident_threads_of(every_triangle_pooled<T>, options.block_size)) {}
+        batched_threads_(gpu::resident_threads_of(batched_, options.block_size)),
+        pooled_threads_(gpu::resident_threads_of(pooled_, options.block_size)) {}
 
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
@@ -442,18 +469,18 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     }
     switch (layout(frame)) {
       case TriangleLayout::Warp:
-        launch(std::size_t(frame.launch_count) * 32, 0, every_triangle_by_warp<T>, frame, meshes(),
-               options_.triangle_test, hits, tally);
+        launch(std::size_t(frame.launch_count) * 32, 0, by_warp_, frame, meshes(), options_.triangle_test, hits,
+               tally);
         return;
       case TriangleLayout::Batched:
         // No more threads than the card holds at once: each lane then takes several pairs in turn.
-        launch(std::min<std::size_t>(frame.launch_count, batched_threads_), 0, every_triangle_batched<T>, frame,
-               meshes(), options_.triangle_test, hits, tally);
+        launch(std::min<std::size_t>(frame.launch_count, batched_threads_), 0, batched_, frame, meshes(),
+               options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Pooled:
         // A warp a batch of 32 pairs, as many warps as the card holds, each taking batches in turn.
-        launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, every_triangle_pooled<T>, frame,
-               meshes(), options_.triangle_test, hits, tally);
+        launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, pooled_, frame, meshes(),
+               options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Thread:
         launch(frame.launch_count, 0, every_triangle<T>, frame, meshes(), options_.triangle_test, hits, tally);
@@ -488,6 +515,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
                                                                           : TriangleLayout::Batched;
   }
+  const Kernel by_warp_, batched_, pooled_;  // with the options' register cap
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
   const std::size_t pooled_threads_;   // every_triangle_pooled's
@@ -506,6 +534,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options) {
+  if (std::find(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices), options.register_cap) ==
+      std::end(kRegisterCapChoices))
+    throw UnsupportedError("gpu-all-triangles: --register-cap is 0 (the compiler's choice) or 128, not " +
+                           std::to_string(options.register_cap));
   gpu::require_device("gpu-all-triangles");
   if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("the world frame is for float and double, not " + std::string(to_string(options.precision)));

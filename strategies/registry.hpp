@@ -51,6 +51,10 @@ inline std::vector<std::string> triangle_layout_names() {
 /// 0 is auto.
 inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 
+/// gpu-all-triangles' choices of registers a thread of its warp, batched and pooled kernels may
+/// use (StrategyOptions::register_cap); 0 is the compiler's choice.
+inline constexpr int kRegisterCapChoices[] = {0, 128};
+
 struct StrategyOptions {
   Precision precision = Precision::Double;
   TriTest triangle_test = TriTest::Sat;
@@ -74,6 +78,10 @@ struct StrategyOptions {
   Frame frame = Frame::Object;  ///< all-triangles in float or double: the frame it computes in
   /// gpu-all-triangles: how a frame's triangle pairs spread over threads (TriangleLayout).
   TriangleLayout triangle_layout = TriangleLayout::Auto;
+  /// gpu-all-triangles, warp, batched and pooled layouts: registers a thread may use. 0: the
+  /// compiler's choice (about 200 in double: 8 warps an SM); 128: 16 warps an SM, spilling the rest
+  /// to local memory (double only: float needs fewer).
+  int register_cap = 0;
   /// gpu-all-triangles, listed: triangle pairs its list holds at first (0: eight a candidate). It
   /// grows after a frame that wanted more; a pair that does not fit is decided by its own thread.
   std::size_t triangle_work_capacity = 0;

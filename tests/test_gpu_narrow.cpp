@@ -317,9 +317,10 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
   }
 }
 
-// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair (batched or not), and the listed
-// triangle pairs whose boxes overlap, the list holding all of them, a few, or almost none (a pair
-// that does not fit is decided by its own thread; the list grows for the next frame).
+// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair (batched or not), pooled,
+// and the listed triangle pairs whose boxes overlap, the list holding all of them, a few, or almost
+// none (a pair that does not fit is decided by its own thread; the list grows for the next frame);
+// the warp, batched and pooled kernels also capped at 128 registers.
 TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();
@@ -331,22 +332,31 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
       const RunResult expected = run_replay(*replay, config(kReferenceBroad, "all-triangles", p));
       ASSERT_GT(hits(expected), 0u);
       for (TriangleLayout layout : kTriangleLayouts)
-        for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)}) {
-          if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity)) continue;
-          PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
-          c.options.triangle_layout = layout;
-          c.options.triangle_work_capacity = capacity;
-          const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) + " " +
-                                   std::string(to_string(p)) + (replay == &twins ? " twins" : " crowd");
-          const RunResult got = run_replay(*replay, c);
-          EXPECT_EQ(got.frames, expected.frames) << what;
-          EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
-          // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
-          if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
-            EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
+        for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
+          for (int cap : kRegisterCapChoices) {
+            const bool cappable =
+                layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled;
+            if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) || (cap && !cappable))
+              continue;
+            PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
+            c.options.triangle_layout = layout;
+            c.options.triangle_work_capacity = capacity;
+            c.options.register_cap = cap;
+            const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) +
+                                     " registers " + std::to_string(cap) + " " + std::string(to_string(p)) +
+                                     (replay == &twins ? " twins" : " crowd");
+            const RunResult got = run_replay(*replay, c);
+            EXPECT_EQ(got.frames, expected.frames) << what;
+            EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
+            // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
+            if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+              EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
+            }
           }
-        }
     }
+  StrategyOptions uncompiled;
+  uncompiled.register_cap = 64;
+  EXPECT_THROW(find_narrow("gpu-all-triangles").make(uncompiled), UnsupportedError);
 }
 
 TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {

@@ -30,6 +30,7 @@ class Row:
     # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since 8c153b5 and 1
     # before it; 1: a thread; 5: a column each; 32: a warp)
     sweep_threads: int = 0
+    registers: int = 0       # gpu-all-triangles: its kernels' register cap (0: the compiler's choice)
 
     @property
     def mode(self):
@@ -48,6 +49,7 @@ class Row:
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
                 + (" (motion on the device)" if self.motion == "device" else "")
                 + ("" if self.layout == "auto" else f" (layout {self.layout})")
+                + (f" (at most {self.registers} registers)" if self.registers else "")
                 + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
                                                                f" ({self.sweep_threads} threads a sweep)")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
@@ -119,7 +121,7 @@ def load_doc(doc, path=""):
                         reference=f.get("reference", ""),
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
                         motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
-                        sweep_threads=int(f.get("sweep-threads", 0))))
+                        sweep_threads=int(f.get("sweep-threads", 0)), registers=int(f.get("registers", 0))))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

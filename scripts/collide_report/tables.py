@@ -182,7 +182,8 @@ def layout_markdown(rows):
         if key(r) not in compared:
             continue
         pair = f"{r.broad} + {r.narrow}" + (" (motion on the device)" if r.motion == "device" else "")
-        lines.append(f"| {r.objects} | {r.triangles} | {pair} | {r.layout} | {r.ms_per_frame:.3f} | "
+        layout = r.layout + (f", at most {r.registers} registers" if r.registers else "")
+        lines.append(f"| {r.objects} | {r.triangles} | {pair} | {layout} | {r.ms_per_frame:.3f} | "
                      f"{r.counters.get('narrow_device_ms', 0):.3f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 

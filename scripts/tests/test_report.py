@@ -188,3 +188,15 @@ def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     assert rows[2].label.endswith("(motion on the device) (a thread a sweep column)")
     motion = tables.motion_markdown(rows)
     assert "0.170" in motion and "0.150" not in motion
+
+
+def test_a_register_cap_is_parsed_labelled_and_shown_in_the_layout_table():
+    name = ("narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double"
+            "/layout:warp{}/block:256/motion:device")
+    doc = {"benchmarks": [{"name": name.format(tail), "real_time": ms, "time_unit": "ms"}
+                          for tail, ms in (("", 0.15), ("/registers:128", 0.12))]}
+    rows = results.load_doc(doc).rows
+    assert [r.registers for r in rows] == [0, 128]
+    assert rows[1].label.endswith("(layout warp) (at most 128 registers)")
+    layouts = tables.layout_markdown(rows)
+    assert "| warp, at most 128 registers | 0.120 |" in layouts and "| warp | 0.150 |" in layouts
