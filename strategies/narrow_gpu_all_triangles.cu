@@ -1,9 +1,11 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
-// triangles, where a tree walk costs more than it saves. Any invertible pose. Four layouts
+// triangles, where a tree walk costs more than it saves. Any invertible pose. Five layouts
 // (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair whose
-// lanes gather their full tests across rows (batched) for the others; a plain thread a pair; and
-// the triangle pairs whose boxes overlap listed by a thread a pair, then one full test a thread.
+// lanes gather their full tests across rows (batched) for the others; a plain thread a pair; a
+// warp sharing out the rows of its 32 pairs (pooled); and the triangle pairs whose boxes overlap
+// listed by a thread a pair, then one full test a thread. The warp, batched and pooled kernels
+// also come capped at 128 registers (`--register-cap`).
 // A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
 // others), which batching cuts; listing boxes every triangle pair twice and gives up the early
 // exit. At 1M objects of 24 triangles on an H100 (f8178be, results/narrow-layouts-*): batched
