@@ -1,6 +1,7 @@
 #include "pipeline.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <iterator>
 
 #include "collide/error.hpp"
@@ -116,9 +117,11 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
       narrow_->collide_device(device_candidates, colliding);
     }
   }
-  // GPU narrow phases return their pairs sorted already (on the device): checking is O(N).
+  // GPU narrow phases return their pairs sorted already (on the device), which their tests hold
+  // them to; the others' are checked (O(N)) and sorted where they are not.
   const auto result_start = std::chrono::steady_clock::now();
-  if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
+  if (narrow_->sorts_its_pairs()) assert(std::is_sorted(colliding.begin(), colliding.end()));
+  else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   const double result_seconds = seconds_since(result_start);
   if (stats) {
     *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,

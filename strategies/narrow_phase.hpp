@@ -46,6 +46,9 @@ class NarrowPhase {
   /// Whether collide_device also takes pending candidates (a queued broad frame's): it queues its
   /// work behind their event and reads their count on the device.
   virtual bool takes_pending_pairs() const { return false; }
+  /// Whether collide and collide_device leave `out` sorted, so that the pipeline need not check
+  /// (146,000 pairs take it 0.1 to 0.2 ms on the development machine's CPU).
+  virtual bool sorts_its_pairs() const { return false; }
   virtual NarrowCounters counters() const = 0;
   /// The last frame's device profile, where the strategy runs on a device.
   virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }

@@ -101,6 +101,7 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
     }
     for (const std::string& name : gpu_narrow()) {
       auto narrow = find_narrow(name).make({});
+      EXPECT_TRUE(narrow->sorts_its_pairs()) << name << ": the pipeline checks no GPU narrow phase's order";
       narrow->prepare(replay.geometry);
       const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all};
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {

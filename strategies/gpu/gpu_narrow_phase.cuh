@@ -134,6 +134,8 @@ class GpuNarrowPhase : public NarrowPhase {
   void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) final;
   /// Strategies whose kernels loop over the candidates (every one but the host-driven BFS).
   bool takes_pending_pairs() const override { return true; }
+  /// Every frame's hits come back sorted by the device (run()).
+  bool sorts_its_pairs() const final { return true; }
   NarrowCounters counters() const final { return counters_; }
   std::optional<DeviceProfile> last_profile() const final { return profile_; }
 
