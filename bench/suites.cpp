@@ -236,7 +236,7 @@ Suite narrow() {
         c.device_motion = true;
         add(s, c);
         // Capped at 128 registers: twice the resident warps against the spills.
-        if (layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled) {
+        if (takes_register_cap(layout)) {
           c.config.options.register_cap = kRegisterCapChoices[1];
           add(s, c);
         }

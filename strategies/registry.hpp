@@ -54,6 +54,10 @@ inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 /// gpu-all-triangles' choices of registers a thread of its warp, batched and pooled kernels may
 /// use (StrategyOptions::register_cap); 0 is the compiler's choice.
 inline constexpr int kRegisterCapChoices[] = {0, 128};
+/// The layouts whose kernels are compiled capped as well; the others ignore the cap.
+constexpr bool takes_register_cap(TriangleLayout layout) {
+  return layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled;
+}
 
 struct StrategyOptions {
   Precision precision = Precision::Double;

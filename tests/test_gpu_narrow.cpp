@@ -335,9 +335,8 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
       for (TriangleLayout layout : kTriangleLayouts)
         for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
           for (int cap : kRegisterCapChoices) {
-            const bool cappable =
-                layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled;
-            if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) || (cap && !cappable))
+            if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) ||
+                (cap && !takes_register_cap(layout)))
               continue;
             PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
             c.options.triangle_layout = layout;
