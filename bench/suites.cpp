@@ -180,7 +180,8 @@ Suite scaling() {
     for (const std::string& narrow : gpu_narrow_names())
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of("gpu-cell-sweep", narrow)});
   // gpu-cell-sweep's three sweeps, the broad phase alone, beside auto's row above: where each
-  // stops paying, which places auto's switches (GpuCellSweep::sweep_threads).
+  // stops paying, which places auto's switches (GpuCellSweep::sweep_threads). Up to 4,096 objects
+  // auto's row is one block (--one-block), these the several kernels it replaces.
   for (std::size_t n = 1024; n <= (1u << 20); n *= 4)
     for (int threads : {1, 5, 32}) {
       PipelineConfig sweep = pair_of("gpu-cell-sweep", "");
@@ -249,7 +250,8 @@ Suite narrow() {
     add(s, c);
   }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object, beside
-  // auto's choice, same scenes and pair.
+  // auto's choice, same scenes and pair; at the seed's size auto takes one block, so these and a
+  // row of auto without it are the several-kernel frame beside it.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (int threads : {1, 5, 32}) {
       BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
@@ -257,6 +259,12 @@ Suite narrow() {
       c.device_motion = true;
       add(s, c);
     }
+  {
+    BenchCase c{seed_largest, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+    c.config.options.one_block = OneBlock::Off;
+    c.device_motion = true;
+    add(s, c);
+  }
   for (std::size_t t : {8u, 24u, 96u, 384u, 1536u, 6144u, 12288u}) {
     add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", "obb-tree")});
     for (const std::string& n : gpu) add(s, {brownian(1024, t, Speed::Slow, 12), pair_of("gpu-cell-sweep", n)});
@@ -345,7 +353,8 @@ std::string BenchCase::name(const std::string& suite) const {
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +
-            (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads));
+            (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads)) +
+            (config.options.one_block == OneBlock::Auto ? "" : std::string("/one-block:") + to_string(config.options.one_block));
   return name;
 }
 

@@ -4,8 +4,10 @@
 // the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
 // thread per object and column; or `32`, a warp per object; auto picks by the frame's size): O(N)
-// box tests where the plain sweep does O(N^5/3).
+// box tests where the plain sweep does O(N^5/3). A frame of up to 4,096 objects runs its keys, sort,
+// column starts and sweep in one block instead (`--one-block`).
 #include <algorithm>
+#include <cub/block/block_radix_sort.cuh>
 #include <string>
 
 #include "collide/cell_sweep.hpp"
@@ -87,6 +89,76 @@ __global__ void cell_sweep_by_warp(const uint32_t* keys, const uint32_t* ids, co
   push.flush();
 }
 
+// One block for a frame of few objects. At the seed's sizes a frame's broad phase is a chain of
+// short kernels, each paying its launch and its ramp (87a84e2, H100: 46 us of broad device time at
+// 4096 objects in 8 operations, 57 at 1024): here the keys, their sort, the column starts and the
+// sweep are one launch, and the sweep's walks (chains of dependent loads) read keys, objects and
+// boxes from shared memory.
+constexpr unsigned kOneBlockItems = kOneBlockObjects / kOneBlockThreads;  // keys a thread sorts
+// Every plan of up to kOneBlockObjects boxes has at most this many columns (cells::column_bits).
+constexpr uint32_t kOneBlockStarts = (1u << cells::column_bits(kOneBlockObjects)) + 1;
+using OneBlockSort = cub::BlockRadixSort<uint32_t, kOneBlockThreads, kOneBlockItems, uint32_t>;
+
+/// The dynamic shared memory of one_block_cell_sweep: keys and objects in sorted order, the column
+/// starts, then the sort's scratch, which the sorted boxes take over once the sort is done (the
+/// boxes are the larger: the kernel asserts it where the device's scratch size is known).
+struct OneBlockLayout {
+  static constexpr std::size_t keys = 0;
+  static constexpr std::size_t ids = keys + sizeof(uint32_t) * kOneBlockObjects;
+  static constexpr std::size_t starts = ids + sizeof(uint32_t) * kOneBlockObjects;
+  static constexpr std::size_t shared = (starts + sizeof(uint32_t) * kOneBlockStarts + 15) / 16 * 16;
+  static constexpr std::size_t bytes = shared + sizeof(Aabb) * kOneBlockObjects;
+};
+
+__global__ void __launch_bounds__(kOneBlockThreads)
+    one_block_cell_sweep(const Aabb* boxes, uint32_t n, const CellPlan* plan_in, PairSink sink) {
+  static_assert(sizeof(OneBlockSort::TempStorage) <= sizeof(Aabb) * kOneBlockObjects);
+  extern __shared__ __align__(16) unsigned char shared[];
+  auto* keys = reinterpret_cast<uint32_t*>(shared + OneBlockLayout::keys);
+  auto* ids = reinterpret_cast<uint32_t*>(shared + OneBlockLayout::ids);
+  auto* starts = reinterpret_cast<uint32_t*>(shared + OneBlockLayout::starts);
+  auto& sort_storage = *reinterpret_cast<OneBlockSort::TempStorage*>(shared + OneBlockLayout::shared);
+  auto* sorted_boxes = reinterpret_cast<Aabb*>(shared + OneBlockLayout::shared);
+  __shared__ CellPlan plan;
+  if (threadIdx.x == 0) plan = *plan_in;
+  __syncthreads();
+  // Slots past n sort last: their keys are the largest, and the sort is stable.
+  uint32_t key[kOneBlockItems], id[kOneBlockItems];
+  for (unsigned k = 0; k < kOneBlockItems; ++k) {
+    id[k] = threadIdx.x * kOneBlockItems + k;
+    key[k] = id[k] < n ? cell_sweep_key(plan, boxes[id[k]]) : 0xffffffffu;
+  }
+  OneBlockSort(sort_storage).Sort(key, id);
+  for (unsigned k = 0; k < kOneBlockItems; ++k) {
+    keys[threadIdx.x * kOneBlockItems + k] = key[k];
+    ids[threadIdx.x * kOneBlockItems + k] = id[k];
+  }
+  __syncthreads();  // the sort's scratch free for the boxes; every key and object in place
+  for (uint32_t k = threadIdx.x; k < n; k += kOneBlockThreads) {
+    mark_column_starts(k, keys, n, plan, starts);
+    sorted_boxes[k] = boxes[ids[k]];
+  }
+  __syncthreads();
+  // A thread per (object, column), as cell_sweep_by_column: the same pairs.
+  gpu::WarpBatchedPush<> push(sink);
+  for (uint32_t t = threadIdx.x; t < n * uint32_t(kSweepColumns); t += kOneBlockThreads) {
+    const uint32_t k = t / kSweepColumns;
+    cell_sweep_column(sweep_origin(k, ids, sorted_boxes, plan), int(t % kSweepColumns), keys, ids, sorted_boxes, starts,
+                      n, plan, push);
+  }
+  push.flush();
+}
+
+/// The shared memory one_block_cell_sweep takes (about 225 KB), and what the current card gives a
+/// block (an H100: 227 KB).
+constexpr std::size_t kOneBlockSharedBytes = OneBlockLayout::bytes + sizeof(CellPlan);
+std::size_t block_shared_bytes() {
+  int device = 0, most = 0;
+  COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
+  COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&most, cudaDevAttrMaxSharedMemoryPerBlockOptin, device));
+  return std::size_t(most);
+}
+
 class GpuCellSweep final : public gpu::KeySortPhase {
  public:
   using KeySortPhase::KeySortPhase;
@@ -94,6 +166,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
  protected:
   void restart(uint32_t objects) override {
     require_sweep_axis(options_);
+    one_block_ = uses_one_block(objects);
+    if (one_block_)
+      COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(one_block_cell_sweep, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                                              int(OneBlockLayout::bytes)));  // above the default 48 KB
     reserve_keys(objects);
     starts_.reserve(kColumnStartsSize);
     sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));
@@ -101,14 +177,19 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
   gpu::ExtentTarget extent_target() override { return {extent_.data(), plan_.data(), options_.sweep_axis}; }
   void order(const Aabb* boxes, uint32_t n) override {
-    if (n == 0) return;
+    if (n == 0 || one_block_) return;  // one block orders as it emits
     launch_per_item(n, cell_keys, boxes, n, plan_.data(), keys_.data(), ids_.data());
     radix_sort(n);
     launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
                     sorted_boxes_.data());
   }
-  void emit(const Aabb*, uint32_t n, PairSink sink) override {
+  void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
+    if (one_block_) {
+      gpu::launch_items(kOneBlockThreads, kOneBlockThreads, OneBlockLayout::bytes, stream_, tally_, one_block_cell_sweep,
+                        boxes, n, plan_.data(), sink);
+      return;
+    }
     const int threads = sweep_threads(n);
     if (threads == 32)  // a warp an object
       launch_per_item(n * 32, cell_sweep_by_warp, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n,
@@ -135,7 +216,24 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     return std::size_t(n) * 8 <= resident_threads_ ? kSweepColumns : 1;
   }
 
+  // Auto takes one block where the frame fits it and the sweep's threads are auto; on refuses a
+  // frame that does not fit, or a card that lacks the shared memory.
+  bool uses_one_block(uint32_t objects) const {
+    if (options_.one_block == OneBlock::Off) return false;
+    const std::size_t card = block_shared_bytes();
+    if (options_.one_block == OneBlock::Auto)
+      return objects <= kOneBlockObjects && card >= kOneBlockSharedBytes && options_.sweep_threads == 0;
+    if (objects > kOneBlockObjects)
+      throw UnsupportedError("gpu-cell-sweep: --one-block on takes frames of up to " +
+                             std::to_string(kOneBlockObjects) + " objects, not " + std::to_string(objects));
+    if (card < kOneBlockSharedBytes)
+      throw UnsupportedError("gpu-cell-sweep: --one-block on needs " + std::to_string(kOneBlockSharedBytes) +
+                             " bytes of shared memory a block; this card gives " + std::to_string(card));
+    return true;
+  }
+
   const std::size_t resident_threads_ = gpu::resident_threads();
+  bool one_block_ = false;  // this scene's frames run in one block
   gpu::DeviceBuffer<uint32_t> starts_;
   gpu::DeviceBuffer<Aabb> sorted_boxes_;  // sorted_boxes_[k]: the box of ids_[k], made by order
   gpu::DeviceBuffer<CellPlan> plan_;      // this frame's, made by the extent's reduction
@@ -148,6 +246,9 @@ std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) 
   if (std::find(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices), options.sweep_threads) ==
       std::end(kSweepThreadChoices))
     throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 0 (auto), 1, 5 or 32, not " + std::to_string(options.sweep_threads));
+  if (options.one_block == OneBlock::On && options.sweep_threads != 0)
+    throw UnsupportedError("gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
+                           "is for frames of several blocks (leave it 0 or --one-block off)");
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options);
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Strategies by name. A new strategy adds one entry here and appears in the command line, the
 // tests that compare every strategy with the reference, and the demo table.
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -51,6 +52,23 @@ inline std::vector<std::string> triangle_layout_names() {
 /// 0 is auto.
 inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 
+/// gpu-cell-sweep: whether a frame's keys, sort, column starts and sweep run in one block of
+/// kOneBlockThreads, its keys, objects and sorted boxes in shared memory (frames of up to
+/// kOneBlockObjects). Four launches of a frame become one, and the sweep's chains of dependent
+/// loads read shared memory instead of the L2. Auto: on up to kOneBlockObjects objects where
+/// --sweep-threads is auto, and where the card gives a block the shared memory.
+enum class OneBlock { Auto, On, Off };
+inline constexpr OneBlock kOneBlockChoices[] = {OneBlock::Auto, OneBlock::On, OneBlock::Off};
+inline constexpr unsigned kOneBlockThreads = 1024;
+inline constexpr uint32_t kOneBlockObjects = 4 * kOneBlockThreads;
+inline const char* to_string(OneBlock b) {
+  switch (b) {
+    case OneBlock::On: return "on";
+    case OneBlock::Off: return "off";
+    default: return "auto";
+  }
+}
+
 /// gpu-all-triangles' choices of registers a thread of its warp, batched and pooled kernels may
 /// use (StrategyOptions::register_cap); 0 is the compiler's choice.
 inline constexpr int kRegisterCapChoices[] = {0, 128};
@@ -70,6 +88,7 @@ struct StrategyOptions {
   /// of a column at once): the last two for frames too small to fill the card. 0 (auto): 32 up to
   /// 1/128 of the card's resident threads in objects, 5 up to 1/8, else 1.
   int sweep_threads = 0;
+  OneBlock one_block = OneBlock::Auto;  ///< gpu-cell-sweep: a frame of few objects in one block (OneBlock)
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
   /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad

@@ -52,6 +52,7 @@ expect_error "zero objects" "objects" -- run "$work/tri.inp" "$work/id" 0
 expect_error "bad precision" "precision" -- run "$work/tri.inp" "$work/id" 1 --precision half
 expect_error "bad triangle layout" "triangle-layout" -- run "$work/tri.inp" "$work/id" 1 --triangle-layout diagonal
 expect_error "bad register cap" "register-cap" -- run "$work/tri.inp" "$work/id" 1 --register-cap 64
+expect_error "bad one-block choice" "one-block" -- run "$work/tri.inp" "$work/id" 1 --one-block sometimes
 expect_error "world frame without its strategy" "obb-tree" "first object's frame only" -- run "$work/tri.inp" "$work/id" 1 --frame world
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"

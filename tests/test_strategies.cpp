@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 
+#include "collide/cell_sweep.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/random.hpp"
 #include "collide/pose.hpp"
 #include "collide/tri_tri.hpp"
 #include "strategies/registry.hpp"
@@ -87,6 +90,32 @@ TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
     expect_same_candidates(replay, BoundsKind::Cube);
     expect_same_candidates(replay, BoundsKind::Cube, 2);
   }
+}
+
+// gpu-cell-sweep's one block sizes its column-start table by cells::column_bits: no plan may have
+// more columns, whatever the spread and box sizes (none, one box, boxes wider than the spread).
+TEST(CellPlan, ColumnsStayWithinTheirBits) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  uint64_t draw = 0;
+  const auto uniform = [&] { return double(random_bits(seed, draw++, 0) >> 11) * 0x1p-53; };
+  for (uint32_t n : {1u, 2u, 31u, 32u, 33u, 1000u, 4095u, 4096u, 4097u, 1u << 20, 1u << 24})
+    for (int trial = 0; trial < 200; ++trial) {
+      FrameExtent e{};
+      for (int k = 0; k < 3; ++k) {
+        e.lo[k] = (uniform() - 0.5) * 1e3;
+        const double span = trial % 7 == 0 ? 0.0 : std::pow(10.0, 6 * uniform() - 2);
+        e.hi[k] = e.lo[k] + span;
+        e.extent[k] = trial % 5 == 0 ? 0.0 : span * std::pow(10.0, 4 * uniform() - 4) * (trial % 11 == 0 ? 100 : 1);
+        e.sum[k] = n * (e.lo[k] + e.hi[k]) / 2;
+        e.sum_sq[k] = n * e.lo[k] * e.lo[k];
+      }
+      for (int axis : {-1, 0, 1, 2}) {
+        const CellPlan p = plan_cells(e, n, axis);
+        ASSERT_LE(cells::column_count(p), 1u << cells::column_bits(n)) << n << " boxes, trial " << trial;
+        ASSERT_LE(uint64_t(p.cells[0]) * uint64_t(p.cells[1]), cells::column_count(p));
+      }
+    }
 }
 
 TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {

@@ -66,6 +66,19 @@ COLLIDE_HD_INLINE uint32_t column_count(const CellPlan& p) { return 1u << (32 - 
 
 }  // namespace cells
 
+namespace cells {
+
+/// The bits of a plan's column index for n boxes: about 32 boxes a column, at most 2^16 columns
+/// (the sweep axis keeps 16 bits or more). A plan has at most 2^column_bits(n) columns, whatever
+/// the extent (plan_cells: each axis across gets at most 2^(its share of the bits) cells).
+COLLIDE_HD_INLINE constexpr uint32_t column_bits(uint64_t n) {
+  uint32_t bits = 0;
+  while (bits < 16 && (uint64_t(32) << bits) < n) ++bits;
+  return bits;
+}
+
+}  // namespace cells
+
 /// Room for column_starts: the most columns a plan has (2^16), and one past the last.
 inline constexpr uint32_t kColumnStartsSize = (1u << 16) + 1;
 
@@ -88,9 +101,7 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
   p.u = (p.axis + 1) % 3;
   p.v = (p.axis + 2) % 3;
   for (int k = 0; k < 3; ++k) p.origin[k] = e.lo[k];
-  // About 32 objects a column, at most 2^16 columns (the sweep axis keeps 16 bits or more).
-  uint32_t bits = 0;
-  while (bits < 16 && (uint64_t(32) << bits) < n) ++bits;
+  const uint32_t bits = cells::column_bits(n);
   const uint32_t axis_bits[2] = {(bits + 1) / 2, bits / 2};
   const int across[2] = {p.u, p.v};
   for (int w = 0; w < 2; ++w) {
