@@ -55,12 +55,13 @@ std::size_t hits(const RunResult& run) {
   return n;
 }
 
-// GPU narrow phases return their hits sorted: up to 4,096 by the publishing kernel's block, above
-// by CUB, after the frame's wait where the previous frame had few hits, before it (in room guessed
-// from the previous frame) where it had many. Lattices of overlapping cubes (each meets its 26
-// neighbours): 6^3 have 1,940 hits, 8^3 5,068, 16^3 46,620. Frames in turn of all the candidates,
-// all again (sorted ahead), half (ahead, room to spare) and all (at 16^3 more hits than the guess:
-// sorted again after the wait); each the reference's pairs, sorted.
+// GPU narrow phases return their hits sorted: up to 4,096 by the publishing kernel's block (up to
+// 1,024 in a quarter of its slots), above by CUB, after the frame's wait where the previous frame
+// had few hits, before it (in room guessed from the previous frame) where it had many. Lattices of
+// overlapping cubes (each meets its 26 neighbours): 6^3 have 1,940 hits, 8^3 5,068, 16^3 46,620.
+// Frames in turn of all the candidates, all again (sorted ahead), half (ahead, room to spare), all
+// (at 16^3 more hits than the guess: sorted again after the wait) and a quarter (at 6^3 the
+// block's smaller sort); each the reference's pairs, sorted.
 TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
   SKIP_WITHOUT_GPU_NARROW();
   for (const int side : {6, 8, 16}) {
@@ -79,6 +80,7 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
     broad->find_pairs(replay.frame(0), all);
     std::reverse(all.begin(), all.end());  // no help from the input's order
     const std::vector<Pair> half(all.begin(), all.begin() + all.size() / 2);
+    const std::vector<Pair> quarter(all.begin(), all.begin() + all.size() / 4);
     auto reference = find_narrow("obb-tree").make({});
     reference->prepare(replay.geometry);
     const auto reference_hits = [&](const std::vector<Pair>& candidates) {
@@ -87,11 +89,13 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
       std::sort(hits.begin(), hits.end());
       return hits;
     };
-    const std::vector<Pair> all_hits = reference_hits(all), half_hits = reference_hits(half);
+    const std::vector<Pair> all_hits = reference_hits(all), half_hits = reference_hits(half),
+                            quarter_hits = reference_hits(quarter);
     // The paths each side's frames take, as above.
     if (side == 6) {
-      ASSERT_GT(all_hits.size(), 1000u);
+      ASSERT_GT(half_hits.size(), 1024u);  // the publishing block's sort of all its slots
       ASSERT_LE(all_hits.size(), 4096u);
+      ASSERT_LE(quarter_hits.size(), 1024u);  // and of a quarter of them
     } else if (side == 8) {
       ASSERT_GT(all_hits.size(), 4096u);
       ASSERT_LE(half_hits.size(), 4096u);  // the last frame sorted after its wait
@@ -103,12 +107,14 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
       auto narrow = find_narrow(name).make({});
       EXPECT_TRUE(narrow->sorts_its_pairs()) << name << ": the pipeline checks no GPU narrow phase's order";
       narrow->prepare(replay.geometry);
-      const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all};
+      const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all, &quarter};
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
         std::vector<Pair> got;
         narrow->collide(replay.frame(0), *frames[frame], got);
         EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side << " frame " << frame;
-        EXPECT_EQ(got, frames[frame] == &half ? half_hits : all_hits) << name << " side " << side << " frame " << frame;
+        const std::vector<Pair>& expected =
+            frames[frame] == &half ? half_hits : frames[frame] == &quarter ? quarter_hits : all_hits;
+        EXPECT_EQ(got, expected) << name << " side " << side << " frame " << frame;
       }
     }
   }

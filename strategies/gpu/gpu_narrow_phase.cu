@@ -93,24 +93,39 @@ __device__ __forceinline__ Pair hit_of_key(unsigned long long key, uint32_t obje
   return {uint32_t(key >> object_bits), uint32_t(key & ((1ull << object_bits) - 1))};
 }
 
+// A frame's n hits sorted by the block, kItems a thread, into host_hits.
+template <int kItems, class Storage>
+__device__ __forceinline__ void sort_in_block(const Pair* hits, uint32_t n, uint32_t object_bits, Pair* host_hits,
+                                              Storage& storage) {
+  unsigned long long keys[kItems];
+  for (int k = 0; k < kItems; ++k) {
+    const uint32_t slot = threadIdx.x * kItems + k;
+    keys[k] = slot < n ? hit_key(hits[slot], object_bits) : kEmptySlot;
+  }
+  cub::BlockRadixSort<unsigned long long, kPublishThreads, kItems>(storage).SortBlockedToStriped(keys, 0,
+                                                                                                int(2 * object_bits));
+  for (int k = 0; k < kItems; ++k) {
+    const uint32_t slot = k * kPublishThreads + threadIdx.x;
+    if (slot < n) host_hits[slot] = hit_of_key(keys[k], object_bits);
+  }
+}
+
+// The sort's work goes with its slots, not the hits: a frame of up to a quarter of
+// kSortedInBlock hits (the seed's 4096 objects have about 540) sorts a quarter of the slots.
+constexpr int kFewSortedPerThread = kSortedPerThread / 4;
+
 __global__ void __launch_bounds__(kPublishThreads)
     publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t object_bits, NarrowTally* host_tally,
                   Pair* host_hits) {
+  __shared__ union {
+    cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>::TempStorage many;
+    cub::BlockRadixSort<unsigned long long, kPublishThreads, kFewSortedPerThread>::TempStorage few;
+  } sort_storage;
   const unsigned long long n = tally->hits;
-  if (n <= kSortedInBlock) {
-    using Sort = cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>;
-    __shared__ typename Sort::TempStorage sort_storage;
-    unsigned long long keys[kSortedPerThread];
-    for (int k = 0; k < kSortedPerThread; ++k) {
-      const uint32_t slot = threadIdx.x * kSortedPerThread + k;
-      keys[k] = slot < n ? hit_key(hits[slot], object_bits) : kEmptySlot;
-    }
-    Sort(sort_storage).SortBlockedToStriped(keys, 0, int(2 * object_bits));
-    for (int k = 0; k < kSortedPerThread; ++k) {
-      const uint32_t slot = k * kPublishThreads + threadIdx.x;
-      if (slot < n) host_hits[slot] = hit_of_key(keys[k], object_bits);
-    }
-  }
+  if (n <= kPublishThreads * kFewSortedPerThread)
+    sort_in_block<kFewSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.few);
+  else if (n <= kSortedInBlock)
+    sort_in_block<kSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.many);
   if (threadIdx.x == 0) *host_tally = *tally;
 }
 
