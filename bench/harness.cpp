@@ -190,7 +190,7 @@ void count_errors(benchmark::State& state, const BenchCase& c, const Replay& rep
 
 // What a pipeline case adds up over its timed frames.
 struct FrameSums {
-  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0, result = 0;
+  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0, result = 0, span = 0;
   ProfileSums broad_profile, narrow_profile;
   bool on_device = false, chained = false;
   void add(const FrameStats& stats, std::size_t pairs) {
@@ -199,6 +199,7 @@ struct FrameSums {
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
     motion += stats.motion_device_seconds;
+    span += stats.frame_device_seconds;
     result += stats.result_seconds;
     broad_profile.add(stats.broad_profile);
     narrow_profile.add(stats.narrow_profile);
@@ -268,6 +269,8 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     std::vector<Pair> pairs = pipeline.detect_resident(motion.poses(), &stats);
     // Complete: the frame waited for its poses. Read before a response starts the next step's timing.
     stats.motion_device_seconds = frame > 0 ? motion.last_step_seconds() : 0.0;
+    if (frame > 0 && stats.narrow_profile && stats.narrow_profile->finished)
+      stats.frame_device_seconds = motion.seconds_from_step_to(stats.narrow_profile->finished);
     if (scene.response == ResponseModel::Elastic) motion.respond(pairs);
     ++frame;
     return pairs;
@@ -288,6 +291,10 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
   }
   scene_counters(state, geometry, scene.frames, c);
   state.counters["motion_device_ms"] = benchmark::Counter(1e3 * sums.motion, benchmark::Counter::kAvgIterations);
+  // The frame's span on the device: where it falls short of the frame, the device sat idle (the
+  // host's launches before it, its wake-up and work after it); where it passes the phases' device
+  // times, the device's gaps between phases.
+  state.counters["frame_device_ms"] = benchmark::Counter(1e3 * sums.span, benchmark::Counter::kAvgIterations);
   state.counters["motion_on_device"] = 1;
   write_pipeline_counters(state, sums, before, pipeline.counters(), warmup);
 #else

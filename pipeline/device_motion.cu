@@ -234,4 +234,10 @@ std::vector<ObjectState> DeviceMotion::download_states() const {
 
 double DeviceMotion::last_step_seconds() const { return state_->step_time.seconds(); }
 
+double DeviceMotion::seconds_from_step_to(CUevent_st* end) const {
+  float ms = 0;
+  COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, state_->step_time.begin_event(), end));
+  return 1e-3 * double(ms);
+}
+
 }  // namespace collide

@@ -38,6 +38,9 @@ class DeviceMotion {
   /// seconds. Only once the frame that read its poses has been detected (its wait returned, so the
   /// step is complete) and before the next respond.
   double last_step_seconds() const;
+  /// Device seconds from the start of the last step (as last_step_seconds) to `end`, a timing
+  /// event recorded after it (a frame's last device work: DeviceProfile::finished), complete.
+  double seconds_from_step_to(CUevent_st* end) const;
 
  private:
   struct State;

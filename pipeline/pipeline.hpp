@@ -32,6 +32,9 @@ struct FrameStats {
   /// Simulations with the motion on the device: the device's time to apply the previous frame's
   /// response, move the objects and write this frame's poses (0 for the first frame's poses).
   double motion_device_seconds = 0;
+  /// ...and the device's span of the frame, from that step's start to the narrow phase's last work:
+  /// the phases' device times and the device's gaps between them (0 where not measured).
+  double frame_device_seconds = 0;
   /// The pipeline's work on the colliding pairs after the narrow phase returned them (checking
   /// their order, sorting them where they are not).
   double result_seconds = 0;

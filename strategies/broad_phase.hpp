@@ -29,6 +29,10 @@ struct DeviceProfile {
   /// The host's work after the frame's first wait, its later waits left out: on the frame's path
   /// (a GPU narrow phase queueing the sort of many hits, copying them into the result).
   double host_tail_seconds = 0;
+  /// A timing event after the frame's last device work (GPU narrow phases: the hits' publishing),
+  /// where the caller may measure the frame's span on the device from an event of its own; valid
+  /// until the phase's next frame.
+  CUevent_st* finished = nullptr;
 };
 
 /// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take

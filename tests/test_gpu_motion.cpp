@@ -145,7 +145,14 @@ TEST(GpuMotion, WithoutRecordingNoPoseComesBack) {
   const SimulationResult recorded = simulate(scene, config("gpu-cell-sweep", "gpu-dfs"), on_device());
   EXPECT_TRUE(quiet.replay.poses.empty());
   expect_same_pairs(recorded.run, quiet.run);
-  for (std::size_t f = 1; f < quiet.run.stats.size(); ++f) EXPECT_GT(quiet.run.stats[f].motion_device_seconds, 0.0);
+  // The frame's span on the device holds the step and the narrow phase's device work.
+  for (std::size_t f = 1; f < quiet.run.stats.size(); ++f) {
+    const FrameStats& stats = quiet.run.stats[f];
+    EXPECT_GT(stats.motion_device_seconds, 0.0) << "frame " << f;
+    ASSERT_TRUE(stats.narrow_profile) << "frame " << f;
+    EXPECT_GE(stats.frame_device_seconds, stats.motion_device_seconds) << "frame " << f;
+    EXPECT_GE(stats.frame_device_seconds, stats.narrow_profile->device_seconds) << "frame " << f;
+  }
 }
 
 TEST(GpuMotion, PhasesThatDoNotChainAreRefused) {

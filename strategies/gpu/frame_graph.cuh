@@ -143,6 +143,8 @@ class EventPair {
   void end(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(end_, stream)); }
   /// Until the next begin, seconds() reads zero.
   void skip() { recorded_ = false; }
+  cudaEvent_t begin_event() const { return begin_; }
+  cudaEvent_t end_event() const { return end_; }
   /// Seconds between the two; both must have completed (the stream was synchronized).
   double seconds() const {
     if (!recorded_) return 0;

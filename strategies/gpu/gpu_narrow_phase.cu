@@ -247,7 +247,8 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
               stage_seconds_,
               launches_.waits,
               launches_.wait_seconds,
-              seconds_since(tail_start) - (launches_.wait_seconds - waited_before_tail)};
+              seconds_since(tail_start) - (launches_.wait_seconds - waited_before_tail),
+              download_.end_event()};  // the publishing kernel's, after every path above
 }
 
 template <class T>
