@@ -171,8 +171,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
       COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(one_block_cell_sweep, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                               int(OneBlockLayout::bytes)));  // above the default 48 KB
     reserve_keys(objects);
-    starts_.reserve(kColumnStartsSize);
-    sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));
+    if (!one_block_) {  // one block keeps its own in shared memory
+      starts_.reserve(kColumnStartsSize);
+      sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));
+    }
     plan_.reserve(1);
   }
   gpu::ExtentTarget extent_target() override { return {extent_.data(), plan_.data(), options_.sweep_axis}; }

@@ -91,6 +91,13 @@ def suite_section(result, report_dir):
                        "memory. Waits: the frame's synchronizations; waited: the time the host sat blocked in them, "
                        "which holds the device work it waited for. The rest is the host's own work between them.",
                        tables.host_side_markdown(rows))
+        out += _titled("The device's side of a frame",
+                       "With the motion on the device: the phases' device times (each from its first to its last "
+                       "operation on its stream), the device's span of the frame from the motion's step to the "
+                       "publishing of the hits, what the span holds beyond the phases (the device's gaps between "
+                       "them: events, the streams' waits, launches) and what the frame holds beyond the span (the "
+                       "device idle while the host launches the frame and takes its hits).",
+                       tables.device_span_markdown(rows))
         out += _titled("Launches a frame", "", tables.launches_markdown(rows) if result.suite == "launches" else "")
         paths = []
         by_t = [r for r in rows if r.triangles == 24]

@@ -137,6 +137,25 @@ def host_side_markdown(rows):
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
+def device_span_markdown(rows):
+    """Where a frame with the motion on the device goes: the phases' device times, the device's span of
+    the frame (from the motion's step to the hits' publishing), the gaps between the phases on the
+    device (the span less the phases), and the device idle (the frame less the span: the host's
+    launches before it, its wake-up and work after it)."""
+    lines = ["| N | T | strategy pair | ms/frame | moving ms | broad device ms | narrow device ms | device span ms "
+             "| gaps between phases ms | device idle ms |", "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
+        c = r.counters
+        span = c.get("frame_device_ms", 0)
+        if r.reference or r.motion != "device" or span <= 0:
+            continue
+        phases = [c.get(k, 0) for k in ("motion_device_ms", "device_ms", "narrow_device_ms")]
+        lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | "
+                     + " | ".join(f"{p:.3f}" for p in phases)
+                     + f" | {span:.3f} | {span - sum(phases):.3f} | {r.ms_per_frame - span:.3f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
 def chaining_markdown(rows):
     """What chaining the phases saves: each strategy pair measured chained and unchained in one run."""
     unchained = {(r.objects, r.triangles, r.broad, r.narrow, r.mode): r for r in rows if not r.chained}

@@ -201,6 +201,16 @@ def test_one_block_off_is_labelled_and_kept_out_of_the_motion_table():
     assert "0.120" in motion and "0.150" not in motion
 
 
+def test_the_device_span_splits_a_frame_into_phases_gaps_and_idle():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double/block:256{}"
+    counters = {"motion_device_ms": 0.02, "device_ms": 0.03, "narrow_device_ms": 0.04, "frame_device_ms": 0.1}
+    doc = {"benchmarks": [dict({"name": name.format("/motion:device"), "real_time": 0.12, "time_unit": "ms"}, **counters),
+                          {"name": name.format(""), "real_time": 0.2, "time_unit": "ms"}]}
+    table = tables.device_span_markdown(results.load_doc(doc).rows)
+    assert len(table.strip().split("\n")) == 3  # the host-motion row has no span
+    assert table.strip().split("\n")[2].endswith("| 0.100 | 0.010 | 0.020 |")
+
+
 def test_a_register_cap_is_parsed_labelled_and_shown_in_the_layout_table():
     name = ("narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double"
             "/layout:warp{}/block:256/motion:device")
