@@ -180,8 +180,7 @@ Suite scaling() {
     for (const std::string& narrow : gpu_narrow_names())
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), pair_of("gpu-cell-sweep", narrow)});
   // gpu-cell-sweep's three sweeps, the broad phase alone, beside auto's row above: where each
-  // stops paying, which places auto's switches (GpuCellSweep::sweep_threads). Up to 4,096 objects
-  // auto's row is one block (--one-block), these the several kernels it replaces.
+  // stops paying, which places auto's switches (GpuCellSweep::sweep_threads).
   for (std::size_t n = 1024; n <= (1u << 20); n *= 4)
     for (int threads : {1, 5, 32}) {
       PipelineConfig sweep = pair_of("gpu-cell-sweep", "");
@@ -250,8 +249,8 @@ Suite narrow() {
     add(s, c);
   }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object, beside
-  // auto's choice, same scenes and pair; at the seed's size auto takes one block, so these and a
-  // row of auto without it are the several-kernel frame beside it.
+  // auto's choice, same scenes and pair; and at the seed's size the frame in one block (--one-block),
+  // the comparison.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (int threads : {1, 5, 32}) {
       BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
@@ -261,7 +260,7 @@ Suite narrow() {
     }
   {
     BenchCase c{seed_largest, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-    c.config.options.one_block = OneBlock::Off;
+    c.config.options.one_block = true;
     c.device_motion = true;
     add(s, c);
   }
@@ -354,7 +353,7 @@ std::string BenchCase::name(const std::string& suite) const {
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +
             (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads)) +
-            (config.options.one_block == OneBlock::Auto ? "" : std::string("/one-block:") + to_string(config.options.one_block));
+            (config.options.one_block ? "/one-block:on" : "");
   return name;
 }
 

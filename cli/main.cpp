@@ -76,7 +76,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object",
-              triangle_layout = "auto", one_block = "auto";
+              triangle_layout = "auto", one_block = "off";
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -117,9 +117,9 @@ struct StrategyFlags {
         ->capture_default_str();
     app->add_option("--one-block", one_block,
                     "gpu-cell-sweep: a frame's keys, sort, column starts and sweep in one block, its keys and boxes "
-                    "in shared memory (frames of up to " + std::to_string(kOneBlockObjects) + " objects); auto: on "
-                    "where the frame fits and --sweep-threads is auto")
-        ->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
+                    "in shared memory (frames of up to " + std::to_string(kOneBlockObjects) + " objects; measured "
+                    "slower than the several kernels, kept as the comparison)")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
@@ -159,8 +159,7 @@ struct StrategyFlags {
     c.options.chain_phases = chain == "on";
     for (TriangleLayout l : kTriangleLayouts)
       if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
-    for (OneBlock b : kOneBlockChoices)
-      if (one_block == to_string(b)) c.options.one_block = b;
+    c.options.one_block = one_block == "on";
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);
     if (precision == "auto" && extent) {

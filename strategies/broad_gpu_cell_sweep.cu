@@ -4,8 +4,8 @@
 // the column starts with the boxes gathered into sorted order, then one thread per
 // sorted object meeting its own column and four neighbouring ones (or, `--sweep-threads 5`, one
 // thread per object and column; or `32`, a warp per object; auto picks by the frame's size): O(N)
-// box tests where the plain sweep does O(N^5/3). A frame of up to 4,096 objects runs its keys, sort,
-// column starts and sweep in one block instead (`--one-block`).
+// box tests where the plain sweep does O(N^5/3). `--one-block on` runs a frame of up to 4,096
+// objects in one block instead (measured slower: the comparison).
 #include <algorithm>
 #include <cub/block/block_radix_sort.cuh>
 #include <string>
@@ -93,7 +93,9 @@ __global__ void cell_sweep_by_warp(const uint32_t* keys, const uint32_t* ids, co
 // short kernels, each paying its launch and its ramp (87a84e2, H100: 46 us of broad device time at
 // 4096 objects in 8 operations, 57 at 1024): here the keys, their sort, the column starts and the
 // sweep are one launch, and the sweep's walks (chains of dependent loads) read keys, objects and
-// boxes from shared memory.
+// boxes from shared memory. Measured (1fe04f0, H100, Nsight Compute as run): 91 us for this kernel
+// at 4096 objects, against 45 us for the whole several-kernel broad phase; the sweep's double
+// arithmetic for 20,480 (object, column) walks on one SM is what the launches saved cannot pay for.
 constexpr unsigned kOneBlockItems = kOneBlockObjects / kOneBlockThreads;  // keys a thread sorts
 // Every plan of up to kOneBlockObjects boxes has at most this many columns (cells::column_bits).
 constexpr uint32_t kOneBlockStarts = (1u << cells::column_bits(kOneBlockObjects)) + 1;
@@ -218,13 +220,10 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     return std::size_t(n) * 8 <= resident_threads_ ? kSweepColumns : 1;
   }
 
-  // Auto takes one block where the frame fits it and the sweep's threads are auto; on refuses a
-  // frame that does not fit, or a card that lacks the shared memory.
+  // One block refuses a frame that does not fit it, or a card that lacks the shared memory.
   bool uses_one_block(uint32_t objects) const {
-    if (options_.one_block == OneBlock::Off) return false;
+    if (!options_.one_block) return false;
     const std::size_t card = block_shared_bytes();
-    if (options_.one_block == OneBlock::Auto)
-      return objects <= kOneBlockObjects && card >= kOneBlockSharedBytes && options_.sweep_threads == 0;
     if (objects > kOneBlockObjects)
       throw UnsupportedError("gpu-cell-sweep: --one-block on takes frames of up to " +
                              std::to_string(kOneBlockObjects) + " objects, not " + std::to_string(objects));
@@ -248,7 +247,7 @@ std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) 
   if (std::find(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices), options.sweep_threads) ==
       std::end(kSweepThreadChoices))
     throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 0 (auto), 1, 5 or 32, not " + std::to_string(options.sweep_threads));
-  if (options.one_block == OneBlock::On && options.sweep_threads != 0)
+  if (options.one_block && options.sweep_threads != 0)
     throw UnsupportedError("gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
                            "is for frames of several blocks (leave it 0 or --one-block off)");
   gpu::require_device("gpu-cell-sweep");

@@ -52,22 +52,13 @@ inline std::vector<std::string> triangle_layout_names() {
 /// 0 is auto.
 inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 
-/// gpu-cell-sweep: whether a frame's keys, sort, column starts and sweep run in one block of
+/// gpu-cell-sweep, --one-block on: a frame's keys, sort, column starts and sweep in one block of
 /// kOneBlockThreads, its keys, objects and sorted boxes in shared memory (frames of up to
-/// kOneBlockObjects). Four launches of a frame become one, and the sweep's chains of dependent
-/// loads read shared memory instead of the L2. Auto: on up to kOneBlockObjects objects where
-/// --sweep-threads is auto, and where the card gives a block the shared memory.
-enum class OneBlock { Auto, On, Off };
-inline constexpr OneBlock kOneBlockChoices[] = {OneBlock::Auto, OneBlock::On, OneBlock::Off};
+/// kOneBlockObjects): one launch for four. Measured slower than the several kernels on an H100
+/// (1fe04f0, broad device time at 4096 objects 110 us against 45: the sweep's arithmetic on one SM
+/// outweighs the launches it saves), so off by default and kept as the comparison.
 inline constexpr unsigned kOneBlockThreads = 1024;
 inline constexpr uint32_t kOneBlockObjects = 4 * kOneBlockThreads;
-inline const char* to_string(OneBlock b) {
-  switch (b) {
-    case OneBlock::On: return "on";
-    case OneBlock::Off: return "off";
-    default: return "auto";
-  }
-}
 
 /// gpu-all-triangles' choices of registers a thread of its warp, batched and pooled kernels may
 /// use (StrategyOptions::register_cap); 0 is the compiler's choice.
@@ -88,7 +79,7 @@ struct StrategyOptions {
   /// of a column at once): the last two for frames too small to fill the card. 0 (auto): 32 up to
   /// 1/128 of the card's resident threads in objects, 5 up to 1/8, else 1.
   int sweep_threads = 0;
-  OneBlock one_block = OneBlock::Auto;  ///< gpu-cell-sweep: a frame of few objects in one block (OneBlock)
+  bool one_block = false;  ///< gpu-cell-sweep: a frame of few objects in one block (kOneBlockObjects)
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
   bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
   /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad

@@ -112,19 +112,17 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
                                       std::to_string(threads) + " threads an object, block " + std::to_string(block) +
                                           ", capacity " + std::to_string(capacity));
       }
-  // One block (auto's choice at this size, so the tests above ran it too) asked for, and refused
-  // (the several kernels), with a pair buffer that must grow.
-  for (OneBlock one_block : {OneBlock::On, OneBlock::Off})
-    for (bool graphs : {true, false})
-      for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
-        StrategyOptions options;
-        options.one_block = one_block;
-        options.graphs = graphs;
-        options.pair_capacity = capacity;
-        expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
-                                      std::string("one block ") + to_string(one_block) + ", graphs " +
-                                          (graphs ? "on" : "off") + ", capacity " + std::to_string(capacity));
-      }
+  // One block, with a pair buffer that must grow.
+  for (bool graphs : {true, false})
+    for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
+      StrategyOptions options;
+      options.one_block = true;
+      options.graphs = graphs;
+      options.pair_capacity = capacity;
+      expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
+                                    std::string("one block, graphs ") + (graphs ? "on" : "off") + ", capacity " +
+                                        std::to_string(capacity));
+    }
 }
 
 // One block at its limit: every slot of its sort holds an object, and the column starts table is
@@ -136,7 +134,7 @@ TEST(GpuBroad, OneBlockTakesItsLargestFrame) {
   for (std::size_t objects : {std::size_t(kOneBlockObjects) - 1, std::size_t(kOneBlockObjects)}) {
     const Replay replay = record(test::random_scene(seed, objects, 3, 2.0));
     StrategyOptions options;
-    options.one_block = OneBlock::On;
+    options.one_block = true;
     expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
                                   "one block, " + std::to_string(objects) + " objects");
   }
@@ -270,11 +268,11 @@ TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
   }
   // One block sweeps its own way, and holds at most kOneBlockObjects.
   StrategyOptions both;
-  both.one_block = OneBlock::On;
+  both.one_block = true;
   both.sweep_threads = 5;
   EXPECT_THROW(find_broad("gpu-cell-sweep").make(both), UnsupportedError);
   StrategyOptions one_block;
-  one_block.one_block = OneBlock::On;
+  one_block.one_block = true;
   auto sweep = find_broad("gpu-cell-sweep").make(one_block);
   const Replay too_many = record(test::random_scene(test::test_seed(), kOneBlockObjects + 1, 1));
   try {

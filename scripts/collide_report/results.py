@@ -31,7 +31,7 @@ class Row:
     # before it; 1: a thread; 5: a column each; 32: a warp)
     sweep_threads: int = 0
     registers: int = 0       # gpu-all-triangles: its kernels' register cap (0: the compiler's choice)
-    one_block: str = "auto"  # gpu-cell-sweep: a small frame in one block (on, off, or auto: on up to 4096 objects)
+    one_block: bool = False  # gpu-cell-sweep: a frame of up to 4096 objects in one block (--one-block on)
 
     @property
     def mode(self):
@@ -53,7 +53,7 @@ class Row:
                 + (f" (at most {self.registers} registers)" if self.registers else "")
                 + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
                                                                f" ({self.sweep_threads} threads a sweep)")
-                + {"auto": "", "on": " (one block)", "off": " (not one block)"}[self.one_block]
+                + (" (one block)" if self.one_block else "")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
@@ -124,7 +124,7 @@ def load_doc(doc, path=""):
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
                         motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
                         sweep_threads=int(f.get("sweep-threads", 0)), registers=int(f.get("registers", 0)),
-                        one_block=f.get("one-block", "auto")))
+                        one_block=f.get("one-block", "off") == "on"))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

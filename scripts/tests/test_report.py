@@ -190,13 +190,13 @@ def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     assert "0.170" in motion and "0.150" not in motion
 
 
-def test_one_block_off_is_labelled_and_kept_out_of_the_motion_table():
+def test_one_block_is_labelled_and_kept_out_of_the_motion_table():
     name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double/block:256{}"
     doc = {"benchmarks": [{"name": name.format(tail), "real_time": ms, "time_unit": "ms"}
-                          for tail, ms in (("", 0.2), ("/motion:device", 0.12), ("/motion:device/one-block:off", 0.15))]}
+                          for tail, ms in (("", 0.2), ("/motion:device", 0.12), ("/motion:device/one-block:on", 0.15))]}
     rows = results.load_doc(doc).rows
-    assert [r.one_block for r in rows] == ["auto", "auto", "off"]
-    assert rows[2].label.endswith("(motion on the device) (not one block)")
+    assert [r.one_block for r in rows] == [False, False, True]
+    assert rows[2].label.endswith("(motion on the device) (one block)")
     motion = tables.motion_markdown(rows)
     assert "0.120" in motion and "0.150" not in motion
 
