@@ -1,11 +1,12 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
-// triangles, where a tree walk costs more than it saves. Any invertible pose. Five layouts
+// triangles, where a tree walk costs more than it saves. Any invertible pose. Six layouts
 // (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair whose
 // lanes gather their full tests across rows (batched) for the others; a plain thread a pair; a
-// warp sharing out the rows of its 32 pairs (pooled); and the triangle pairs whose boxes overlap
-// listed by a thread a pair, then one full test a thread. The warp, batched and pooled kernels
-// also come capped at 128 registers (`--register-cap`).
+// warp sharing out the rows of its 32 pairs (pooled); the triangle pairs whose boxes overlap
+// listed by a thread a pair, then one full test a thread; and a warp a pair sharing out its full
+// tests (spread). The warp, batched, pooled and spread kernels also come capped at 128 registers
+// (`--register-cap`).
 // A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
 // others), which batching cuts; listing boxes every triangle pair twice and gives up the early
 // exit. At 1M objects of 24 triangles on an H100 (f8178be, results/narrow-layouts-*): batched
@@ -394,6 +395,81 @@ __device__ __forceinline__ void every_triangle_by_warp_body(NarrowFrame f, Devic
 }
 COLLIDE_LAYOUT_KERNELS(every_triangle_by_warp)
 
+/// A warp a pair, its full tests shared out: each lane moves and boxes a row of b's triangles (b's
+/// triangle lane, lane + 32, ...) and boxes it against 64 of a's triangles at a time, marking those
+/// whose boxes overlap; the warp then numbers the marked triangle pairs of all its lanes and gives
+/// each lane one to test in turn (the row's moved triangle coming by shuffles), so a round of full
+/// tests is 32 of the pair's, however they fall on rows. The warp layout's lanes each run their own
+/// row's full tests, the row with the most setting the pair's time (Nsight Compute at 4096 x 24:
+/// every_triangle_by_warp 38 us, a wave's warps each walking ~15 us). The same triangle pairs
+/// decide each pair, so the same answers; past a contact a warp has boxed the rest of its chunk.
+template <class T>
+__device__ __forceinline__ void every_triangle_spread_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
+                                                           gpu::PairSink hits, gpu::NarrowTally* tally) {
+  constexpr unsigned kAll = 0xffffffffu;
+  const uint32_t lane = threadIdx.x & 31;
+  gpu::ThreadWork work;  // the warp's, on lane 0
+  gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
+    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+    const Triangle<T>* a = m.triangles + c.a_first;
+    const Triangle<T>* b = m.triangles + c.b_first;
+    const TriangleBox<T> a_all = m.mesh_box[c.a_mesh];
+    const TriangleBox<T>* a_boxes = m.triangle_box + c.a_first;
+    unsigned long long tests = 0;
+    bool contact = false;  // the same on every lane
+    for (uint32_t first = 0; first < c.b_count && !contact; first += 32) {
+      bool live = first + lane < c.b_count;
+      Triangle<T> moved{};
+      if (live) moved = c.b_in_a.apply(b[first + lane]);
+      const TriangleBox<T> moved_box(moved);
+      if (live && boxes_apart(a_all, moved_box, c.slack)) {
+        tests += c.a_count;
+        live = false;
+      }
+      for (uint32_t chunk = 0; chunk < c.a_count && !contact; chunk += 64) {
+        uint64_t overlapping = 0;
+        if (live) {
+          const uint32_t end = min(c.a_count, chunk + 64);
+          for (uint32_t i = chunk; i < end; ++i)
+            if (!boxes_apart(a_boxes[i], moved_box, c.slack)) overlapping |= uint64_t(1) << (i - chunk);
+          tests += end - chunk;
+        }
+        // The marked pairs in lane order: lane l's are numbered from its exclusive prefix sum.
+        const uint32_t count = __popcll(overlapping);
+        uint32_t through = count;
+        for (uint32_t d = 1; d < 32; d <<= 1) {
+          const uint32_t other = __shfl_up_sync(kAll, through, d);
+          if (lane >= d) through += other;
+        }
+        const uint32_t total = __shfl_sync(kAll, through, 31), before = through - count;
+        for (uint32_t round = 0; round < total && !contact; round += 32) {
+          const uint32_t item = round + lane;
+          uint32_t owner = 0;  // the first lane whose inclusive sum passes the item
+          for (uint32_t step = 16; step; step >>= 1)
+            if (__shfl_sync(kAll, through, owner + step - 1) <= item) owner += step;
+          const uint32_t rank = item - __shfl_sync(kAll, before, owner);
+          const uint64_t owner_overlapping = __shfl_sync(kAll, overlapping, owner);
+          Triangle<T> theirs;
+          COLLIDE_UNROLL
+          for (int v = 0; v < 3; ++v)
+            theirs.v[v] = {__shfl_sync(kAll, moved.v[v].x, owner), __shfl_sync(kAll, moved.v[v].y, owner),
+                           __shfl_sync(kAll, moved.v[v].z, owner)};
+          const bool hit = item < total && full_triangle_contact(a[chunk + nth_set_bit(owner_overlapping, rank)],
+                                                                 theirs, test, c.slack);
+          contact = __any_sync(kAll, hit);
+        }
+      }
+    }
+    const unsigned long long warp_tests = gpu::warp_sum(tests);
+    if (lane == 0) {
+      if (contact) hits.push(p);
+      work.add(0, warp_tests, true);
+    }
+  });
+  work.tally(tally);
+}
+COLLIDE_LAYOUT_KERNELS(every_triangle_spread)
+
 /// The world frame: every triangle moved by its object's pose in double, then rounded to T. a's
 /// triangles are moved again for each of b's (a thread has no room for a's moved mesh): about a
 /// fifth more arithmetic than the object frame, for a study mode.
@@ -433,6 +509,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
         by_warp_(options.register_cap ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
         batched_(options.register_cap ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
         pooled_(options.register_cap ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
+        spread_(options.register_cap ? every_triangle_spread_capped<T> : every_triangle_spread<T>),
         resident_threads_(gpu::resident_threads()),
         batched_threads_(gpu::resident_threads_of(batched_, options.block_size)),
         pooled_threads_(gpu::resident_threads_of(pooled_, options.block_size)) {}
@@ -472,6 +549,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     switch (layout(frame)) {
       case TriangleLayout::Warp:
         launch(std::size_t(frame.launch_count) * 32, 0, by_warp_, frame, meshes(), options_.triangle_test, hits,
+               tally);
+        return;
+      case TriangleLayout::Spread:
+        launch(std::size_t(frame.launch_count) * 32, 0, spread_, frame, meshes(), options_.triangle_test, hits,
                tally);
         return;
       case TriangleLayout::Batched:
@@ -517,7 +598,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
                                                                           : TriangleLayout::Batched;
   }
-  const Kernel by_warp_, batched_, pooled_;  // with the options' register cap
+  const Kernel by_warp_, batched_, pooled_, spread_;  // with the options' register cap
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
   const std::size_t pooled_threads_;   // every_triangle_pooled's

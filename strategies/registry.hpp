@@ -26,11 +26,15 @@ enum class Device { Cpu, Gpu };
 /// spreads). Listed: a thread a pair lists the triangle pairs whose
 /// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
 /// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
-/// the comparison. Auto: warp below a few times the threads the card holds, else batched.
-enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed };
-inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto,    TriangleLayout::Warp,
-                                                      TriangleLayout::Thread,  TriangleLayout::Batched,
-                                                      TriangleLayout::Pooled,  TriangleLayout::Listed};
+/// the comparison. Spread: a warp a pair, each lane boxing a row of b's triangles against a's,
+/// then the triangle pairs whose boxes overlap shared out a full test a lane (where the warp
+/// layout's lanes each run their own row's full tests, the longest row setting the time). Auto:
+/// warp below a few times the threads the card holds, else batched.
+enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed, Spread };
+inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto,   TriangleLayout::Warp,
+                                                      TriangleLayout::Thread, TriangleLayout::Batched,
+                                                      TriangleLayout::Pooled, TriangleLayout::Listed,
+                                                      TriangleLayout::Spread};
 
 inline const char* to_string(TriangleLayout l) {
   switch (l) {
@@ -39,6 +43,7 @@ inline const char* to_string(TriangleLayout l) {
     case TriangleLayout::Batched: return "batched";
     case TriangleLayout::Pooled: return "pooled";
     case TriangleLayout::Listed: return "listed";
+    case TriangleLayout::Spread: return "spread";
     default: return "auto";
   }
 }
@@ -60,12 +65,13 @@ inline constexpr int kSweepThreadChoices[] = {0, 1, 5, 32};
 inline constexpr unsigned kOneBlockThreads = 1024;
 inline constexpr uint32_t kOneBlockObjects = 4 * kOneBlockThreads;
 
-/// gpu-all-triangles' choices of registers a thread of its warp, batched and pooled kernels may
-/// use (StrategyOptions::register_cap); 0 is the compiler's choice.
+/// gpu-all-triangles' choices of registers a thread of its warp, batched, pooled and spread kernels
+/// may use (StrategyOptions::register_cap); 0 is the compiler's choice.
 inline constexpr int kRegisterCapChoices[] = {0, 128};
 /// The layouts whose kernels are compiled capped as well; the others ignore the cap.
 constexpr bool takes_register_cap(TriangleLayout layout) {
-  return layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled;
+  return layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled ||
+         layout == TriangleLayout::Spread;
 }
 
 struct StrategyOptions {
@@ -92,7 +98,7 @@ struct StrategyOptions {
   Frame frame = Frame::Object;  ///< all-triangles in float or double: the frame it computes in
   /// gpu-all-triangles: how a frame's triangle pairs spread over threads (TriangleLayout).
   TriangleLayout triangle_layout = TriangleLayout::Auto;
-  /// gpu-all-triangles, warp, batched and pooled layouts: registers a thread may use. 0: the
+  /// gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use. 0: the
   /// compiler's choice (about 200 in double: 8 warps an SM); 128: 16 warps an SM, spilling the rest
   /// to local memory (double only: float needs fewer).
   int register_cap = 0;

@@ -324,10 +324,11 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
   }
 }
 
-// gpu-all-triangles' layouts decide alike: a warp a pair, a thread a pair (batched or not), pooled,
-// and the listed triangle pairs whose boxes overlap, the list holding all of them, a few, or almost
-// none (a pair that does not fit is decided by its own thread; the list grows for the next frame);
-// the warp, batched and pooled kernels also capped at 128 registers.
+// gpu-all-triangles' layouts decide alike: a warp a pair (its full tests shared out or not), a
+// thread a pair (batched or not), pooled, and the listed triangle pairs whose boxes overlap, the
+// list holding all of them, a few, or almost none (a pair that does not fit is decided by its own
+// thread; the list grows for the next frame); the warp, batched, pooled and spread kernels also
+// capped at 128 registers. Meshes of 0 to 800 triangles: rows and a's triangles past one chunk.
 TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();
