@@ -150,6 +150,43 @@ __device__ __forceinline__ uint32_t nth_set_bit(uint64_t mask, uint32_t n) {
   return uint32_t(__ffsll((long long)mask) - 1);
 }
 
+/// The set bits of every lane's mask, numbered across the warp in lane order (lane l's from the
+/// count of the lanes before it), so that the warp can share them out an item a lane. Every lane
+/// of a full warp makes it and asks it.
+class WarpBits {
+ public:
+  __device__ explicit WarpBits(uint64_t mask) : mask_(mask) {
+    const uint32_t lane = threadIdx.x & 31, count = __popcll(mask);
+    through_ = count;  // inclusive prefix sum over the lanes
+    for (uint32_t d = 1; d < 32; d <<= 1) {
+      const uint32_t other = __shfl_up_sync(kAll, through_, d);
+      if (lane >= d) through_ += other;
+    }
+    total_ = __shfl_sync(kAll, through_, 31);
+    before_ = through_ - count;
+  }
+  __device__ uint32_t total() const { return total_; }
+
+  /// Where item (below total(), or any value on a lane with nothing to take) lies: its lane, the
+  /// first whose inclusive sum passes it, and its rank among that lane's bits.
+  struct Item {
+    uint32_t lane, rank;
+    uint64_t mask;  ///< the lane's
+    __device__ uint32_t bit() const { return nth_set_bit(mask, rank); }
+  };
+  __device__ Item find(uint32_t item) const {
+    uint32_t owner = 0;
+    for (uint32_t step = 16; step; step >>= 1)
+      if (__shfl_sync(kAll, through_, owner + step - 1) <= item) owner += step;
+    return {owner, item - __shfl_sync(kAll, before_, owner), __shfl_sync(kAll, mask_, owner)};
+  }
+
+ private:
+  static constexpr unsigned kAll = 0xffffffffu;
+  uint64_t mask_;
+  uint32_t through_, before_, total_;
+};
+
 /// A warp pools the work of its 32 pairs. Each lane first moves and boxes its own pair's rows
 /// (b's triangles) against a's box, in step with the other lanes: a few rows of 24 survive, most
 /// of a frame's arithmetic done with every lane busy. The surviving rows of all 32 pairs are then
@@ -194,23 +231,14 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
           else rows |= uint64_t(1) << (j - chunk);
         }
       }
-      // The surviving rows in lane order: lane l's are numbered from before[l].
-      const uint32_t count = __popcll(rows);
-      uint32_t through = count;  // inclusive prefix sum over the lanes
-      for (uint32_t d = 1; d < 32; d <<= 1) {
-        const uint32_t other = __shfl_up_sync(kAll, through, d);
-        if (lane >= d) through += other;
-      }
-      const uint32_t total = __shfl_sync(kAll, through, 31), before = through - count;
+      // The surviving rows in lane order.
+      const WarpBits surviving(rows);
+      const uint32_t total = surviving.total();
       __syncwarp();  // pair_tests reset above, before any lane adds to it
       for (uint32_t round = 0; round < total; round += 32) {
         const uint32_t item = round + lane;
-        // The lane whose row this is: the first whose inclusive sum passes the item.
-        uint32_t owner = 0;
-        for (uint32_t step = 16; step; step >>= 1)
-          if (__shfl_sync(kAll, through, owner + step - 1) <= item) owner += step;
-        const uint32_t rank = item - __shfl_sync(kAll, before, owner);
-        const uint64_t owner_rows = __shfl_sync(kAll, rows, owner);
+        const WarpBits::Item row = surviving.find(item);  // the lane whose row this is
+        const uint32_t owner = row.lane;
         const uint32_t o_a_first = __shfl_sync(kAll, c.a_first, owner), o_na = __shfl_sync(kAll, c.a_count, owner);
         const uint32_t o_b_first = __shfl_sync(kAll, c.b_first, owner);
         Affine<T> o_b_in_a;
@@ -227,7 +255,7 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
         const bool working = item < total && !(settled >> owner & 1u);
         bool hit = false;
         if (working) {
-          const Triangle<T> moved = o_b_in_a.apply(m.triangles[o_b_first + chunk + nth_set_bit(owner_rows, rank)]);
+          const Triangle<T> moved = o_b_in_a.apply(m.triangles[o_b_first + chunk + row.bit()]);
           const uint32_t i = first_contact_in_row(m.triangle_box + o_a_first, m.triangles + o_a_first, o_na, moved,
                                                   TriangleBox<T>(moved), test, o_slack);
           hit = i < o_na;
@@ -434,28 +462,18 @@ __device__ __forceinline__ void every_triangle_spread_body(NarrowFrame f, Device
             if (!boxes_apart(a_boxes[i], moved_box, c.slack)) overlapping |= uint64_t(1) << (i - chunk);
           tests += end - chunk;
         }
-        // The marked pairs in lane order: lane l's are numbered from its exclusive prefix sum.
-        const uint32_t count = __popcll(overlapping);
-        uint32_t through = count;
-        for (uint32_t d = 1; d < 32; d <<= 1) {
-          const uint32_t other = __shfl_up_sync(kAll, through, d);
-          if (lane >= d) through += other;
-        }
-        const uint32_t total = __shfl_sync(kAll, through, 31), before = through - count;
+        // The marked pairs in lane order.
+        const WarpBits marked(overlapping);
+        const uint32_t total = marked.total();
         for (uint32_t round = 0; round < total && !contact; round += 32) {
           const uint32_t item = round + lane;
-          uint32_t owner = 0;  // the first lane whose inclusive sum passes the item
-          for (uint32_t step = 16; step; step >>= 1)
-            if (__shfl_sync(kAll, through, owner + step - 1) <= item) owner += step;
-          const uint32_t rank = item - __shfl_sync(kAll, before, owner);
-          const uint64_t owner_overlapping = __shfl_sync(kAll, overlapping, owner);
+          const WarpBits::Item pair = marked.find(item);  // the lane whose row it is, and a's triangle
           Triangle<T> theirs;
           COLLIDE_UNROLL
           for (int v = 0; v < 3; ++v)
-            theirs.v[v] = {__shfl_sync(kAll, moved.v[v].x, owner), __shfl_sync(kAll, moved.v[v].y, owner),
-                           __shfl_sync(kAll, moved.v[v].z, owner)};
-          const bool hit = item < total && full_triangle_contact(a[chunk + nth_set_bit(owner_overlapping, rank)],
-                                                                 theirs, test, c.slack);
+            theirs.v[v] = {__shfl_sync(kAll, moved.v[v].x, pair.lane), __shfl_sync(kAll, moved.v[v].y, pair.lane),
+                           __shfl_sync(kAll, moved.v[v].z, pair.lane)};
+          const bool hit = item < total && full_triangle_contact(a[chunk + pair.bit()], theirs, test, c.slack);
           contact = __any_sync(kAll, hit);
         }
       }
