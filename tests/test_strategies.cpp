@@ -98,15 +98,15 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
   uint64_t draw = 0;
-  const auto uniform = [&] { return double(random_bits(seed, draw++, 0) >> 11) * 0x1p-53; };
+  const auto draw_uniform = [&] { return uniform(seed, draw++, 0); };
   for (uint32_t n : {1u, 2u, 31u, 32u, 33u, 1000u, 4095u, 4096u, 4097u, 1u << 20, 1u << 24})
     for (int trial = 0; trial < 200; ++trial) {
       FrameExtent e{};
       for (int k = 0; k < 3; ++k) {
-        e.lo[k] = (uniform() - 0.5) * 1e3;
-        const double span = trial % 7 == 0 ? 0.0 : std::pow(10.0, 6 * uniform() - 2);
+        e.lo[k] = (draw_uniform() - 0.5) * 1e3;
+        const double span = trial % 7 == 0 ? 0.0 : std::pow(10.0, 6 * draw_uniform() - 2);
         e.hi[k] = e.lo[k] + span;
-        e.extent[k] = trial % 5 == 0 ? 0.0 : span * std::pow(10.0, 4 * uniform() - 4) * (trial % 11 == 0 ? 100 : 1);
+        e.extent[k] = trial % 5 == 0 ? 0.0 : span * std::pow(10.0, 4 * draw_uniform() - 4) * (trial % 11 == 0 ? 100 : 1);
         e.sum[k] = n * (e.lo[k] + e.hi[k]) / 2;
         e.sum_sq[k] = n * e.lo[k] * e.lo[k];
       }
