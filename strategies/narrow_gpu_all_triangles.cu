@@ -362,6 +362,24 @@ __global__ void test_listed(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
   }
 }
 
+/// A warp a candidate: `decide(c, tests)` (every lane of the warp, each adding its own tests)
+/// says whether the pair touches; lane 0 pushes it and tallies the warp's tests.
+template <class T, class Decide>
+__device__ __forceinline__ void decide_by_warp(const NarrowFrame& f, const DeviceMeshes<T>& m, gpu::PairSink hits,
+                                               gpu::NarrowTally* tally, Decide&& decide) {
+  gpu::ThreadWork work;  // the warp's, on lane 0
+  gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
+    unsigned long long tests = 0;
+    const bool contact = decide(candidate_meshes(f, m, p), tests);
+    const unsigned long long warp_tests = gpu::warp_sum(tests);
+    if ((threadIdx.x & 31) == 0) {
+      if (contact) hits.push(p);
+      work.add(0, warp_tests, true);
+    }
+  });
+  work.tally(tally);
+}
+
 /// A warp a pair, for frames too small to fill the card one thread a pair: each lane takes b's
 /// triangles lane, lane + 32, ..., moves and boxes it once (a box outside a's mesh settles the
 /// lane's row) and walks a's triangles; as in every_triangle_batched, each lane runs its box tests
@@ -373,15 +391,12 @@ template <class T>
 __device__ __forceinline__ void every_triangle_by_warp_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
                                                             gpu::PairSink hits, gpu::NarrowTally* tally) {
   const uint32_t lane = threadIdx.x & 31;
-  gpu::ThreadWork work;  // the warp's, on lane 0
-  gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
-    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+  decide_by_warp(f, m, hits, tally, [&](const CandidateMeshes<T>& c, unsigned long long& tests) {
     const Triangle<T>* a = m.triangles + c.a_first;
     const Triangle<T>* b = m.triangles + c.b_first;
     const uint32_t na = c.a_count, nb = c.b_count;
     const Affine<T>& b_in_a = c.b_in_a;
     const T slack = c.slack;
-    unsigned long long tests = 0;
     bool contact = false;
     const TriangleBox<T> a_all = m.mesh_box[c.a_mesh];
     const TriangleBox<T>* a_boxes = m.triangle_box + c.a_first;
@@ -413,13 +428,8 @@ __device__ __forceinline__ void every_triangle_by_warp_body(NarrowFrame f, Devic
         if (!__any_sync(0xffffffffu, mine)) break;
       }
     }
-    const unsigned long long warp_tests = gpu::warp_sum(tests);
-    if (lane == 0) {
-      if (contact) hits.push(p);
-      work.add(0, warp_tests, true);
-    }
+    return contact;
   });
-  work.tally(tally);
 }
 COLLIDE_LAYOUT_KERNELS(every_triangle_by_warp)
 
@@ -436,14 +446,11 @@ __device__ __forceinline__ void every_triangle_spread_body(NarrowFrame f, Device
                                                            gpu::PairSink hits, gpu::NarrowTally* tally) {
   constexpr unsigned kAll = 0xffffffffu;
   const uint32_t lane = threadIdx.x & 31;
-  gpu::ThreadWork work;  // the warp's, on lane 0
-  gpu::for_each_candidate<32>(f, [&](uint32_t, Pair p) {
-    const CandidateMeshes<T> c = candidate_meshes(f, m, p);
+  decide_by_warp(f, m, hits, tally, [&](const CandidateMeshes<T>& c, unsigned long long& tests) {
     const Triangle<T>* a = m.triangles + c.a_first;
     const Triangle<T>* b = m.triangles + c.b_first;
     const TriangleBox<T> a_all = m.mesh_box[c.a_mesh];
     const TriangleBox<T>* a_boxes = m.triangle_box + c.a_first;
-    unsigned long long tests = 0;
     bool contact = false;  // the same on every lane
     for (uint32_t first = 0; first < c.b_count && !contact; first += 32) {
       bool live = first + lane < c.b_count;
@@ -478,13 +485,8 @@ __device__ __forceinline__ void every_triangle_spread_body(NarrowFrame f, Device
         }
       }
     }
-    const unsigned long long warp_tests = gpu::warp_sum(tests);
-    if (lane == 0) {
-      if (contact) hits.push(p);
-      work.add(0, warp_tests, true);
-    }
+    return contact;
   });
-  work.tally(tally);
 }
 COLLIDE_LAYOUT_KERNELS(every_triangle_spread)
 
