@@ -34,7 +34,8 @@ __global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const A
                               const CellPlan* plan, uint32_t* starts, Aabb* sorted_boxes) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
-  mark_column_starts(k, keys, n, *plan, starts);
+  const CellPlan p = *plan;  // in registers: the stores to starts might alias it
+  mark_column_starts(k, keys, n, p, starts);
   sorted_boxes[k] = boxes[ids[k]];
 }
 

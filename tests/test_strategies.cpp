@@ -93,7 +93,8 @@ TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
 }
 
 // gpu-cell-sweep's one block sizes its column-start table by cells::column_bits: no plan may have
-// more columns, whatever the spread and box sizes (none, one box, boxes wider than the spread).
+// more columns, whatever the spread and box sizes (none, one box, boxes wider than the spread);
+// nor more columns than boxes, since position k finds column k's start (mark_column_starts).
 TEST(CellPlan, ColumnsStayWithinTheirBits) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
@@ -114,6 +115,38 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
         const CellPlan p = plan_cells(e, n, axis);
         ASSERT_LE(cells::column_count(p), 1u << cells::column_bits(n)) << n << " boxes, trial " << trial;
         ASSERT_LE(uint64_t(p.cells[0]) * uint64_t(p.cells[1]), cells::column_count(p));
+        ASSERT_LE(cells::column_count(p), n) << n << " boxes, trial " << trial;
+      }
+    }
+}
+
+// Every column's start is the first sorted position in it or a later column, whatever runs of
+// empty columns lie before, between and after the used ones (one column, all in one, sparse).
+TEST(CellPlan, ColumnStartsAreEachColumnsFirstPosition) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  uint64_t draw = 0;
+  for (uint32_t n : {1u, 2u, 33u, 4096u, 100000u})
+    for (int used : {1, 3, 1000}) {
+      FrameExtent e{};
+      for (int k = 0; k < 3; ++k) e.hi[k] = 1000;
+      const CellPlan p = plan_cells(e, n, 0);
+      const uint32_t columns = cells::column_count(p);
+      // `used` columns spaced evenly over the plan's, so that empty runs lie between them and after.
+      const uint32_t spread = std::min<uint32_t>(used, columns), step = columns / spread;
+      std::vector<uint32_t> keys(n);
+      for (auto& key : keys) {
+        const auto column = uint32_t((1 - uniform(seed, draw++, 0)) * spread) * step;  // [0, 1)
+        const auto within = uint32_t((1 - uniform(seed, draw++, 0)) * double(uint64_t(1) << p.x_bits));
+        key = uint32_t((uint64_t(column) << p.x_bits) | within);
+      }
+      std::sort(keys.begin(), keys.end());
+      std::vector<uint32_t> starts(columns + 1, ~0u);
+      for (uint32_t k = 0; k < n; ++k) mark_column_starts(k, keys.data(), n, p, starts.data());
+      uint32_t first = 0;
+      for (uint32_t c = 0; c <= columns; ++c) {
+        while (first < n && cells::column_of_key(p, keys[first]) < c) ++first;
+        ASSERT_EQ(starts[c], first) << "column " << c << " of " << columns << ", " << n << " keys in " << used << " columns";
       }
     }
 }

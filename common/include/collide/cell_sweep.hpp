@@ -79,19 +79,38 @@ COLLIDE_HD_INLINE constexpr uint32_t column_bits(uint64_t n) {
 
 }  // namespace cells
 
+/// First position of keys[0, n) not below `k`.
+COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uint32_t k) {
+  uint32_t lo = 0, hi = n;
+  while (lo < hi) {
+    const uint32_t mid = lo + (hi - lo) / 2;
+    if (keys[mid] < k) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
 /// Room for column_starts: the most columns a plan has (2^16), and one past the last.
 inline constexpr uint32_t kColumnStartsSize = (1u << 16) + 1;
 
-/// The part of the column-start table that sorted position k fills: starts[c] is the first
-/// position whose column is c or later, for c from 0 to column_count (which gets n). Position k
-/// fills the columns after the previous position's, up to its own; the last position also fills
-/// the rest. Every entry is written by exactly one position, so all positions may run at once.
+/// starts[c]: the first sorted position whose column is c or later (column_count gets n), found
+/// by a binary search of the keys, so that no thread fills a run of empty columns on its own.
+/// (Each position filling the empty columns before its own left the last one to fill the run after
+/// the last used column alone: 4,736 stores at 1M objects of the narrow suite's Brownian scene.)
+COLLIDE_HD_INLINE uint32_t column_start(uint32_t c, const uint32_t* keys, uint32_t n, const CellPlan& p) {
+  if (c >= cells::column_count(p)) return n;
+  return lower_bound_key(keys, n, uint32_t(uint64_t(c) << p.x_bits));  // below 2^32: c < column_count
+}
+
+/// The part of the column-start table that sorted position k fills: column k's start, and
+/// position 0 also the entry past the last column. Every entry is written by exactly one
+/// position, so all positions may run at once: a plan of n boxes has at most n columns
+/// (cells::column_bits: at most n/16 columns, or one).
 COLLIDE_HD_INLINE void mark_column_starts(uint32_t k, const uint32_t* keys, uint32_t n, const CellPlan& p,
                                           uint32_t* starts) {
-  const uint32_t column = cells::column_of_key(p, keys[k]);
-  for (uint32_t c = k == 0 ? 0 : cells::column_of_key(p, keys[k - 1]) + 1; c <= column; ++c) starts[c] = k;
-  if (k + 1 == n)
-    for (uint32_t c = column + 1; c <= cells::column_count(p); ++c) starts[c] = n;
+  const uint32_t columns = cells::column_count(p);
+  if (k < columns) starts[k] = column_start(k, keys, n, p);
+  if (k == 0) starts[columns] = n;
 }
 
 /// The plan for n boxes of this extent; `fixed_axis` -1 picks the axis of largest spread.
@@ -128,17 +147,6 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
 COLLIDE_HD_INLINE uint32_t cell_sweep_key(const CellPlan& p, const Aabb& b) {
   return cells::key(p, cells::cell_of(b.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]),
                     cells::cell_of(b.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]), cells::quantize(p, b.lo[p.axis]));
-}
-
-/// First position of keys[0, n) not below `k`.
-COLLIDE_HD_INLINE uint32_t lower_bound_key(const uint32_t* keys, uint32_t n, uint32_t k) {
-  uint32_t lo = 0, hi = n;
-  while (lo < hi) {
-    const uint32_t mid = lo + (hi - lo) / 2;
-    if (keys[mid] < k) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
 }
 
 /// The columns an object's sweep visits: its own (0), then the four neighbouring columns that come
