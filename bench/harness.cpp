@@ -268,9 +268,7 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     if (frame > 0) motion.advance(frame - 1);
     std::vector<Pair> pairs = pipeline.detect_resident(motion.poses(), &stats);
     // Complete: the frame waited for its poses. Read before a response starts the next step's timing.
-    stats.motion_device_seconds = frame > 0 ? motion.last_step_seconds() : 0.0;
-    if (frame > 0 && stats.narrow_profile && stats.narrow_profile->finished)
-      stats.frame_device_seconds = motion.seconds_from_step_to(stats.narrow_profile->finished);
+    motion.time_frame(stats);
     if (scene.response == ResponseModel::Elastic) motion.respond(pairs);
     ++frame;
     return pairs;

@@ -124,6 +124,7 @@ struct DeviceMotion::State {
   gpu::DeviceBuffer<uint32_t> sides, sorted_sides;
   gpu::DeviceBuffer<unsigned char> sort_temp;
   bool responded = false;
+  bool stepped = false;  ///< advanced at least once: the current poses are a step's
 };
 
 DeviceMotion::DeviceMotion(const SceneDescription& scene) {
@@ -197,6 +198,7 @@ void DeviceMotion::advance(std::size_t frame) {
   State& s = *state_;
   if (!s.responded) s.step_time.begin(s.stream);
   s.responded = false;
+  s.stepped = true;
   if (s.objects) {
     advance_objects<<<blocks_for(s.objects), kBlock, 0, s.stream>>>(s.step, s.states.data(), s.objects, frame,
                                                                     s.poses.data());
@@ -232,12 +234,14 @@ std::vector<ObjectState> DeviceMotion::download_states() const {
   return states;
 }
 
-double DeviceMotion::last_step_seconds() const { return state_->step_time.seconds(); }
-
-double DeviceMotion::seconds_from_step_to(CUevent_st* end) const {
+void DeviceMotion::time_frame(FrameStats& stats) const {
+  const State& s = *state_;
+  stats.motion_device_seconds = s.stepped ? s.step_time.seconds() : 0.0;
+  stats.frame_device_seconds = 0;
+  if (!s.stepped || !stats.narrow_profile || !stats.narrow_profile->finished) return;
   float ms = 0;
-  COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, state_->step_time.begin_event(), end));
-  return 1e-3 * double(ms);
+  COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, s.step_time.begin_event(), stats.narrow_profile->finished));
+  stats.frame_device_seconds = 1e-3 * double(ms);
 }
 
 }  // namespace collide

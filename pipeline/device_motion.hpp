@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "collide/scene_description.hpp"
+#include "pipeline/pipeline.hpp"
 #include "strategies/broad_phase.hpp"
 
 namespace collide {
@@ -34,13 +35,11 @@ class DeviceMotion {
   void download_poses(std::vector<Pose>& out) const;
   /// The objects' states, copied to the host (waits).
   std::vector<ObjectState> download_states() const;
-  /// Device time of the last advance (and the respond before it, where there was one), in
-  /// seconds. Only once the frame that read its poses has been detected (its wait returned, so the
-  /// step is complete) and before the next respond.
-  double last_step_seconds() const;
-  /// Device seconds from the start of the last step (as last_step_seconds) to `end`, a timing
-  /// event recorded after it (a frame's last device work: DeviceProfile::finished), complete.
-  double seconds_from_step_to(CUevent_st* end) const;
+  /// The frame's device times into `stats`: the step that wrote its poses (the last advance, and
+  /// the respond before it; none for frame 0, whose poses the constructor wrote) and the span from
+  /// that step's start to the frame's last device work (the narrow phase's `finished` event).
+  /// Only once the frame's detection has finished (its wait returned) and before the next respond.
+  void time_frame(FrameStats& stats) const;
 
  private:
   struct State;

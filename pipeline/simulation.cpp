@@ -72,9 +72,7 @@ SimulationResult simulate_on_device(const SceneDescription& scene, const Pipelin
     FrameStats stats;
     std::vector<Pair> colliding = pipeline.detect_resident(motion.poses(), &stats);
     // The detection waited for the poses it read: the motion's events are complete.
-    stats.motion_device_seconds = f > 0 ? motion.last_step_seconds() : 0.0;
-    if (f > 0 && stats.narrow_profile && stats.narrow_profile->finished)
-      stats.frame_device_seconds = motion.seconds_from_step_to(stats.narrow_profile->finished);
+    motion.time_frame(stats);
     if (options.record_poses) {
       motion.download_poses(poses);
       result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
