@@ -155,7 +155,7 @@ DeviceMotion::DeviceMotion(const SceneDescription& scene) {
 
 DeviceMotion::~DeviceMotion() = default;
 
-ResidentPoses DeviceMotion::poses() const { return {state_->poses.data(), state_->written}; }
+ResidentPoses DeviceMotion::poses() const { return {state_->poses.data(), state_->written, state_->stream}; }
 
 void DeviceMotion::respond(std::span<const Pair> colliding) {
   State& s = *state_;

@@ -8,7 +8,9 @@
 #include "collide/bounds.hpp"
 #include "collide/scene.hpp"
 
-struct CUevent_st;  // what a cudaEvent_t points to: host code names events without the CUDA headers
+// What cudaEvent_t and cudaStream_t point to: host code names events and streams without the CUDA headers.
+struct CUevent_st;
+struct CUstream_st;
 
 namespace collide {
 
@@ -47,6 +49,9 @@ struct DeviceCandidates {
   /// Null where `count` is the frame's count.
   const unsigned long long* pending_count = nullptr;
   CUevent_st* ready = nullptr;
+  /// The stream the queued frame's work went to: a narrow phase queues its own behind it there,
+  /// with no wait across streams (within a frame, each phase waits for the one before anyway).
+  CUstream_st* stream = nullptr;
 };
 
 /// A frame's poses already on the device, where the motion is integrated there
@@ -54,6 +59,9 @@ struct DeviceCandidates {
 struct ResidentPoses {
   const gpu::DevicePose* poses = nullptr;  ///< device memory, one per object; valid for the frame
   CUevent_st* written = nullptr;
+  /// The stream that wrote them, where a broad phase queues its frame behind that work (null: it
+  /// waits for `written` on a stream of its own).
+  CUstream_st* stream = nullptr;
 };
 
 class BroadPhase {

@@ -23,6 +23,7 @@ class GpuBroadPhase : public BroadPhase {
     require_block_size(options);
   }
   void prepare(const SceneGeometry& geometry) final {
+    stream_ = own_stream_;
     scene_.emplace(geometry, options_.bounds);
     graph_.reset();
     frames_ = 0;
@@ -80,7 +81,10 @@ class GpuBroadPhase : public BroadPhase {
   }
 
   StrategyOptions options_;
-  Stream stream_;
+  Stream own_stream_;
+  /// Where the frame's work goes: the phase's own stream, or, for poses written on the device,
+  /// the stream that wrote them (queue_frame).
+  cudaStream_t stream_ = own_stream_;
 
  private:
   /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
@@ -99,10 +103,12 @@ class GpuBroadPhase : public BroadPhase {
     DeviceCandidates pending{output_.pairs(), output_.capacity(), frame_poses_};
     pending.pending_count = output_.device_count();
     pending.ready = ready_;
+    pending.stream = stream_;
     return pending;
   }
   /// Queues the frame's device work from host poses: staged, then uploaded.
   void queue_frame(std::span<const Pose> poses) {
+    stream_ = own_stream_;
     tally_ = {};
     const auto stage_start = std::chrono::steady_clock::now();
     scene_->poses().stage(poses);
@@ -112,11 +118,15 @@ class GpuBroadPhase : public BroadPhase {
     upload_.end(stream_);
     queue_device_frame(scene_->poses().data());
   }
-  /// Queues the frame's device work from poses written on the device, after their writing.
+  /// Queues the frame's device work from poses written on the device, after their writing: on
+  /// the stream that wrote them where there is one (the phases of a frame run one after another
+  /// anyway, and one stream orders them without a wait across streams), else on the phase's own
+  /// behind their event.
   void queue_frame(const ResidentPoses& poses) {
     tally_ = {};
     stage_seconds_ = 0;
-    COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, poses.written, 0));
+    stream_ = poses.stream ? poses.stream : cudaStream_t(own_stream_);
+    if (!poses.stream) COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, poses.written, 0));
     upload_.skip();  // nothing crosses the bus: no events to record, the transfer is zero
     queue_device_frame(poses.poses);
   }

@@ -19,6 +19,7 @@ GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(option
 }
 
 void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
+  stream_ = own_stream_;
   object_mesh_.upload(geometry.object_mesh.data(), geometry.object_count(), nullptr);
   if (bounded()) {
     const std::vector<double> radius = mesh_radii(geometry.meshes);
@@ -37,6 +38,7 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
 }
 
 void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
+  stream_ = own_stream_;
   launches_ = {};
   const auto stage_start = std::chrono::steady_clock::now();
   poses_->stage(poses);
@@ -54,15 +56,21 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
 }
 
 void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
+  stream_ = own_stream_;
   launches_ = {};
   stage_seconds_ = 0;
   upload_.skip();
   NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
                     bounded() ? mesh_radius_.data() : nullptr};
   if (candidates.pending_count) {
-    // Behind the broad phase's work on its stream, without the host waiting for it.
-    COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, candidates.ready, 0));
-    launches_.add();
+    // Behind the broad phase's work, without the host waiting for it: on its stream, or on this
+    // phase's own after its event.
+    if (candidates.stream) {
+      stream_ = candidates.stream;
+    } else {
+      COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, candidates.ready, 0));
+      launches_.add();
+    }
     frame.pending_count = candidates.pending_count;
     // Candidates change little from frame to frame; a quarter more than the last frame's covers
     // most in one pass of the kernels' loops.

@@ -160,7 +160,10 @@ class GpuNarrowPhase : public NarrowPhase {
   const NarrowTally& last_tally() const { return last_tally_; }
 
   StrategyOptions options_;
-  Stream stream_;
+  Stream own_stream_;
+  /// Where the frame's work goes: the phase's own stream, or the broad phase's where it queued
+  /// the candidates there (collide_device).
+  cudaStream_t stream_ = own_stream_;
   LaunchTally launches_;
 
  private:
