@@ -173,7 +173,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     if (one_block_)
       COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(one_block_cell_sweep, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                               int(OneBlockLayout::bytes)));  // above the default 48 KB
-    reserve_keys(objects);
+    reserve_keys(objects, int(cells::key_bits(objects)));
     if (!one_block_) {  // one block keeps its own in shared memory
       starts_.reserve(kColumnStartsSize);
       sorted_boxes_.reserve(std::max<uint32_t>(objects, 1));

@@ -94,7 +94,8 @@ TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
 
 // gpu-cell-sweep's one block sizes its column-start table by cells::column_bits: no plan may have
 // more columns, whatever the spread and box sizes (none, one box, boxes wider than the spread);
-// nor more columns than boxes, since position k finds column k's start (mark_column_starts).
+// nor more columns than boxes, since position k finds column k's start (mark_column_starts);
+// nor keys beyond the bits that the sort covers.
 TEST(CellPlan, ColumnsStayWithinTheirBits) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
@@ -116,6 +117,13 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
         ASSERT_LE(cells::column_count(p), 1u << cells::column_bits(n)) << n << " boxes, trial " << trial;
         ASSERT_LE(uint64_t(p.cells[0]) * uint64_t(p.cells[1]), cells::column_count(p));
         ASSERT_LE(cells::column_count(p), n) << n << " boxes, trial " << trial;
+        // Every key lies below 2^key_bits, which is all the GPU's sort covers; the sweep axis
+        // keeps 16 levels a box or more.
+        ASSERT_EQ(p.column_bits + p.x_bits, cells::key_bits(n));
+        ASSERT_GE(uint64_t(1) << p.x_bits << p.column_bits, std::min<uint64_t>(16 * uint64_t(n), uint64_t(1) << 32));
+        Aabb corner;
+        corner.lo = corner.hi = {e.hi[0] + 1, e.hi[1] + 1, e.hi[2] + 1};  // past the extent: the largest key
+        ASSERT_LT(uint64_t(cell_sweep_key(p, corner)), uint64_t(1) << cells::key_bits(n)) << n << " boxes, trial " << trial;
       }
     }
 }

@@ -181,9 +181,10 @@ class KeySortPhase : public GpuBroadPhase {
   using GpuBroadPhase::GpuBroadPhase;
 
  protected:
-  /// Sizes the key buffers, the extent and the sort's scratch for n objects, so that no frame
-  /// allocates (a captured frame must not).
-  void reserve_keys(uint32_t n);
+  /// Sizes the key buffers, the extent and the sort's scratch for n objects whose keys lie below
+  /// 2^key_bits (the sort's passes cover only those), so that no frame allocates (a captured
+  /// frame must not).
+  void reserve_keys(uint32_t n, int key_bits = 32);
   /// Sorts keys_ and ids_ (n of them) by key.
   void radix_sort(uint32_t n);
 
@@ -192,6 +193,7 @@ class KeySortPhase : public GpuBroadPhase {
   DeviceBuffer<unsigned char> sort_temp_;
   std::size_t sort_temp_bytes_ = 0;
   std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
+  int key_bits_ = 32;
 };
 
 /// Sorting strategies share the rest: the sweep axis, the keys, and the sweep over sorted keys.

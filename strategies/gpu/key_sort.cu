@@ -5,14 +5,15 @@
 
 namespace collide::gpu {
 
-void KeySortPhase::reserve_keys(uint32_t n) {
+void KeySortPhase::reserve_keys(uint32_t n, int key_bits) {
+  key_bits_ = key_bits;
   keys_.reserve(n);
   ids_.reserve(n);
   keys_alt_.reserve(n);
   ids_alt_.reserve(n);
   extent_.reserve(1);
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_temp_bytes_, keys_.data(), keys_alt_.data(),
-                                                     ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
+                                                     ids_.data(), ids_alt_.data(), n, 0, key_bits_, stream_));
   sort_temp_.reserve(std::max<std::size_t>(sort_temp_bytes_, 1));
   radix_operations_.reset();
 }
@@ -20,7 +21,8 @@ void KeySortPhase::reserve_keys(uint32_t n) {
 void KeySortPhase::radix_sort(uint32_t n) {
   const auto queue_sort = [&] {
     COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), sort_temp_bytes_, keys_.data(),
-                                                       keys_alt_.data(), ids_.data(), ids_alt_.data(), n, 0, 32, stream_));
+                                                       keys_alt_.data(), ids_.data(), ids_alt_.data(), n, 0, key_bits_,
+                                                       stream_));
   };
   // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
   if (!radix_operations_) radix_operations_ = count_operations(stream_, queue_sort);

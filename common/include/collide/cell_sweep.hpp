@@ -4,7 +4,7 @@
 // objects cost billions of box tests. Cutting space across the sweep axis into columns at least
 // as wide as the largest box keeps that to a handful: each object is sorted once, by the key
 // (its home column, its minimum along the sweep axis), and meets only its own column and four
-// neighbouring ones. One sort of N 32-bit keys, as in the plain sweep, and O(N) box tests.
+// neighbouring ones. One sort of N keys of at most 32 bits, as in the plain sweep, and O(N) box tests.
 //
 // Host and device run this same code: the CPU strategy `cell-sweep` and the GPU strategy
 // `gpu-cell-sweep` differ only in how they reduce, sort and loop.
@@ -24,15 +24,16 @@ struct CellPlan {
   double inverse_cell[2];        ///< 1 / column width along u and v
   int cells[2];                  ///< columns along u and v
   uint32_t v_bits, x_bits;       ///< key layout: [u cell | v cell | quantized minimum]
+  uint32_t column_bits;          ///< of the column part (u and v cells); keys lie below 2^(column_bits + x_bits)
   double x_scale;                ///< quantization of the sweep axis
   double reach;                  ///< largest extent along the sweep axis: how far before a box a neighbour may start
 };
 
 namespace cells {
 
-COLLIDE_HD_INLINE uint32_t bits_for(uint32_t count) {
+COLLIDE_HD_INLINE constexpr uint32_t bits_for(uint64_t count) {
   uint32_t bits = 0;
-  while ((1u << bits) < count) ++bits;
+  while ((uint64_t(1) << bits) < count) ++bits;
   return bits;
 }
 
@@ -60,21 +61,31 @@ COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quant
 
 /// The column part of a key: (u cell, v cell), below 2^16.
 COLLIDE_HD_INLINE uint32_t column_of_key(const CellPlan& p, uint32_t key) {
-  return uint32_t(uint64_t(key) >> p.x_bits);  // x_bits is 32 where there is one column
+  return uint32_t(uint64_t(key) >> p.x_bits);  // x_bits may be 32, where there is one column
 }
-COLLIDE_HD_INLINE uint32_t column_count(const CellPlan& p) { return 1u << (32 - p.x_bits); }
+COLLIDE_HD_INLINE uint32_t column_count(const CellPlan& p) { return 1u << p.column_bits; }
 
 }  // namespace cells
 
 namespace cells {
 
 /// The bits of a plan's column index for n boxes: about 32 boxes a column, at most 2^16 columns
-/// (the sweep axis keeps 16 bits or more). A plan has at most 2^column_bits(n) columns, whatever
+/// (so below n/16 columns, or one, and at most key_bits(n) - 4 bits). A plan has at most 2^column_bits(n) columns, whatever
 /// the extent (plan_cells: each axis across gets at most 2^(its share of the bits) cells).
 COLLIDE_HD_INLINE constexpr uint32_t column_bits(uint64_t n) {
   uint32_t bits = 0;
   while (bits < 16 && (uint64_t(32) << bits) < n) ++bits;
   return bits;
+}
+
+/// The bits of every key of a plan for n boxes, which the sort then covers (a radix sort's
+/// passes go with its bits: CUB's single-tile sort of up to 4,864 keys takes 6 bits a pass, its
+/// onesweep 8). The sweep axis gets what the columns leave, 2^(key_bits - column bits) levels a
+/// column, so that n boxes in any number of columns have about 16 levels a box along it (ties
+/// only lengthen the sweep's walks: a key never exceeds the minimum it stands for).
+COLLIDE_HD_INLINE constexpr uint32_t key_bits(uint64_t n) {
+  const uint32_t bits = bits_for(n) + 4;
+  return bits < 32 ? bits : 32;
 }
 
 }  // namespace cells
@@ -137,7 +148,8 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
     p.inverse_cell[w] = 1 / width;
   }
   p.v_bits = cells::bits_for(uint32_t(p.cells[1]));
-  p.x_bits = 32 - cells::bits_for(uint32_t(p.cells[0])) - p.v_bits;
+  p.column_bits = cells::bits_for(uint32_t(p.cells[0])) + p.v_bits;  // at most column_bits(n)
+  p.x_bits = cells::key_bits(n) - p.column_bits;                       // 4 or more
   const double span_x = e.hi[p.axis] - e.lo[p.axis];
   p.x_scale = span_x > 0 ? double((uint64_t(1) << p.x_bits) - 1) / span_x : 0;
   p.reach = e.extent[p.axis];
