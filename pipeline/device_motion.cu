@@ -111,7 +111,6 @@ struct DeviceMotion::State {
   gpu::Stream stream;
   gpu::DeviceBuffer<ObjectState> states;
   gpu::DeviceBuffer<gpu::DevicePose> poses;
-  gpu::Event written;
   gpu::EventPair step_time;
   // The response's: the mesh centres the centroids come from, and per-frame scratch that grows.
   gpu::DeviceBuffer<uint32_t> object_mesh;
@@ -150,12 +149,11 @@ DeviceMotion::DeviceMotion(const SceneDescription& scene) {
     COLLIDE_CUDA_CHECK_LAUNCH();
   }
   s.step_time.end(s.stream);
-  s.written.record(s.stream);
 }
 
 DeviceMotion::~DeviceMotion() = default;
 
-ResidentPoses DeviceMotion::poses() const { return {state_->poses.data(), state_->written, state_->stream}; }
+ResidentPoses DeviceMotion::poses() const { return {state_->poses.data(), state_->stream}; }
 
 void DeviceMotion::respond(std::span<const Pair> colliding) {
   State& s = *state_;
@@ -205,7 +203,6 @@ void DeviceMotion::advance(std::size_t frame) {
     COLLIDE_CUDA_CHECK_LAUNCH();
   }
   s.step_time.end(s.stream);
-  s.written.record(s.stream);
 }
 
 void DeviceMotion::download_poses(std::vector<Pose>& out) const {

@@ -23,8 +23,8 @@ class DeviceMotion {
   DeviceMotion(const DeviceMotion&) = delete;
   DeviceMotion& operator=(const DeviceMotion&) = delete;
 
-  /// The current frame's poses on the device, the event after their writing and the stream that
-  /// wrote them (the frame's detection queues behind the step there).
+  /// The current frame's poses on the device and the stream that wrote them (the frame's
+  /// detection queues behind the step there).
   ResidentPoses poses() const;
   /// Applies the elastic response to the current frame's colliding pairs (canonical, each once):
   /// the same impulses as apply_elastic_response, summed per object in the same order.

@@ -44,23 +44,20 @@ struct DeviceCandidates {
   std::size_t count = 0;
   const gpu::DevicePose* poses = nullptr;  ///< the frame's poses, device memory, one per object
   std::span<const Pose> host_poses;        ///< the same poses on the host (set by the pipeline)
-  /// A queued frame's (queue_device_pairs): its pair count, still on the device, and the event
-  /// after its work; `count` is then the pair buffer's size, which a count beyond it overflowed.
-  /// Null where `count` is the frame's count.
+  /// A queued frame's (queue_device_pairs): its pair count, still on the device, and the stream
+  /// its work went to, where a narrow phase queues its own behind it (within a frame each phase
+  /// waits for the one before anyway: one stream orders them without a wait across streams);
+  /// `count` is then the pair buffer's size, which a count beyond it overflowed. Null where
+  /// `count` is the frame's count.
   const unsigned long long* pending_count = nullptr;
-  CUevent_st* ready = nullptr;
-  /// The stream the queued frame's work went to: a narrow phase queues its own behind it there,
-  /// with no wait across streams (within a frame, each phase waits for the one before anyway).
   CUstream_st* stream = nullptr;
 };
 
 /// A frame's poses already on the device, where the motion is integrated there
-/// (pipeline/device_motion.hpp): written by device work ahead of the event `written`.
+/// (pipeline/device_motion.hpp): written by device work queued on `stream`, where a broad phase
+/// queues its frame behind that work.
 struct ResidentPoses {
   const gpu::DevicePose* poses = nullptr;  ///< device memory, one per object; valid for the frame
-  CUevent_st* written = nullptr;
-  /// The stream that wrote them, where a broad phase queues its frame behind that work (null: it
-  /// waits for `written` on a stream of its own).
   CUstream_st* stream = nullptr;
 };
 

@@ -108,20 +108,6 @@ class FrameGraph {
   std::size_t version_ = 0, nodes_ = 0;
 };
 
-/// An event that orders one stream's work after another's, without timing.
-class Event {
- public:
-  Event() { COLLIDE_CUDA_CHECK(cudaEventCreateWithFlags(&event_, cudaEventDisableTiming)); }
-  Event(const Event&) = delete;
-  Event& operator=(const Event&) = delete;
-  ~Event() { cudaEventDestroy(event_); }
-  void record(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(event_, stream)); }
-  operator cudaEvent_t() const { return event_; }
-
- private:
-  cudaEvent_t event_ = nullptr;
-};
-
 /// Times a stretch of a stream with a pair of events; a stretch skipped this frame (nothing queued
 /// in it, nothing recorded) reads zero.
 class EventPair {

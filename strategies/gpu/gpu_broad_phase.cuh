@@ -99,10 +99,8 @@ class GpuBroadPhase : public BroadPhase {
                           completed);
   }
   DeviceCandidates pending_candidates() {
-    ready_.record(stream_);
     DeviceCandidates pending{output_.pairs(), output_.capacity(), frame_poses_};
     pending.pending_count = output_.device_count();
-    pending.ready = ready_;
     pending.stream = stream_;
     return pending;
   }
@@ -119,14 +117,12 @@ class GpuBroadPhase : public BroadPhase {
     queue_device_frame(scene_->poses().data());
   }
   /// Queues the frame's device work from poses written on the device, after their writing: on
-  /// the stream that wrote them where there is one (the phases of a frame run one after another
-  /// anyway, and one stream orders them without a wait across streams), else on the phase's own
-  /// behind their event.
+  /// the stream that wrote them (the phases of a frame run one after another anyway, and one
+  /// stream orders them without a wait across streams).
   void queue_frame(const ResidentPoses& poses) {
     tally_ = {};
     stage_seconds_ = 0;
-    stream_ = poses.stream ? poses.stream : cudaStream_t(own_stream_);
-    if (!poses.stream) COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, poses.written, 0));
+    stream_ = poses.stream;
     upload_.skip();  // nothing crosses the bus: no events to record, the transfer is zero
     queue_device_frame(poses.poses);
   }
@@ -168,7 +164,6 @@ class GpuBroadPhase : public BroadPhase {
   LaunchTally tally_;  ///< every launch site of the frame adds to it
   FrameGraph graph_;
   EventPair upload_, compute_, download_;
-  Event ready_;  ///< after a queued frame's work
   DeviceProfile profile_;
   const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
   double stage_seconds_ = 0;

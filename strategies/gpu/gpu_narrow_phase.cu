@@ -63,14 +63,7 @@ void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vec
   NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
                     bounded() ? mesh_radius_.data() : nullptr};
   if (candidates.pending_count) {
-    // Behind the broad phase's work, without the host waiting for it: on its stream, or on this
-    // phase's own after its event.
-    if (candidates.stream) {
-      stream_ = candidates.stream;
-    } else {
-      COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream_, candidates.ready, 0));
-      launches_.add();
-    }
+    stream_ = candidates.stream;  // behind the broad phase's work, without the host waiting for it
     frame.pending_count = candidates.pending_count;
     // Candidates change little from frame to frame; a quarter more than the last frame's covers
     // most in one pass of the kernels' loops.
