@@ -248,6 +248,17 @@ Suite narrow() {
     c.device_motion = true;
     add(s, c);
   }
+  // Moller's interval test beside the default SAT (the CPU's tests of the same candidates: on the
+  // development machine Moller's took about a third less time at 64K objects of 24 triangles).
+  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
+    for (const BrownianOptions& scene : {seed_largest, million})
+      for (Precision p : {Precision::Double, Precision::Float}) {
+        BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+        c.config.options.triangle_test = TriTest::Moller;
+        c.config.options.precision = p;
+        c.device_motion = true;
+        add(s, c);
+      }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object, beside
   // auto's choice, same scenes and pair; and at the seed's size the frame in one block (--one-block),
   // the comparison.
@@ -346,6 +357,7 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
+  if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
   if (config.options.triangle_layout != TriangleLayout::Auto)
     name += std::string("/layout:") + to_string(config.options.triangle_layout);
   if (config.options.register_cap) name += "/registers:" + std::to_string(config.options.register_cap);

@@ -366,6 +366,39 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   EXPECT_THROW(find_narrow("gpu-all-triangles").make(uncompiled), UnsupportedError);
 }
 
+// Moller's interval test (`--tri-test moller`) in every GPU narrow phase and every layout of
+// gpu-all-triangles: the CPU all-triangles' pairs with the same test, in double and float.
+TEST(GpuNarrow, MollersTestGivesTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
+  const Replay twins = never_and_everywhere();
+  for (const Replay* replay : {&crowd, &twins})
+    for (Precision p : {Precision::Double, Precision::Float}) {
+      PipelineConfig reference = config(kReferenceBroad, "all-triangles", p);
+      reference.options.triangle_test = TriTest::Moller;
+      const RunResult expected = run_replay(*replay, reference);
+      ASSERT_GT(hits(expected), 0u);
+      const std::string what = std::string(to_string(p)) + (replay == &twins ? " twins" : " crowd");
+      for (const std::string& narrow : gpu_narrow()) {
+        PipelineConfig c = config("gpu-cell-sweep", narrow, p);
+        c.options.triangle_test = TriTest::Moller;
+        EXPECT_EQ(run_replay(*replay, c).frames, expected.frames) << narrow << " " << what;
+      }
+      for (TriangleLayout layout : kTriangleLayouts) {
+        PipelineConfig c = config("gpu-cell-sweep", "gpu-all-triangles", p);
+        c.options.triangle_test = TriTest::Moller;
+        c.options.triangle_layout = layout;
+        const RunResult got = run_replay(*replay, c);
+        EXPECT_EQ(got.frames, expected.frames) << to_string(layout) << " " << what;
+        if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+          EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << to_string(layout) << " " << what;
+        }
+      }
+    }
+}
+
 TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
   SKIP_WITHOUT_GPU_NARROW();
   for (double x : {3.4, 3.6}) {

@@ -32,6 +32,7 @@ class Row:
     sweep_threads: int = 0
     registers: int = 0       # gpu-all-triangles: its kernels' register cap (0: the compiler's choice)
     one_block: bool = False  # gpu-cell-sweep: a frame of up to 4096 objects in one block (--one-block on)
+    tri_test: str = "sat"    # the full triangle test (--tri-test): the separating axes or Moller's intervals
 
     @property
     def mode(self):
@@ -54,6 +55,7 @@ class Row:
                 + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
                                                                f" ({self.sweep_threads} threads a sweep)")
                 + (" (one block)" if self.one_block else "")
+                + (" (Moller's test)" if self.tri_test == "moller" else "")
                 + (f" ({self.ranks} ranks)" if self.ranks else ""))
 
     @property
@@ -124,7 +126,7 @@ def load_doc(doc, path=""):
                         frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
                         motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
                         sweep_threads=int(f.get("sweep-threads", 0)), registers=int(f.get("registers", 0)),
-                        one_block=f.get("one-block", "off") == "on"))
+                        one_block=f.get("one-block", "off") == "on", tri_test=f.get("tri-test", "sat")))
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 

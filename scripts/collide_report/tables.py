@@ -165,7 +165,7 @@ def chaining_markdown(rows):
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
         if (not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host"
-                or r.layout != "auto" or r.sweep_threads != 0 or r.one_block):
+                or r.layout != "auto" or r.sweep_threads != 0 or r.one_block or r.tri_test != "sat"):
             continue
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
                      f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
@@ -181,7 +181,8 @@ def motion_markdown(rows):
              "|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         h = replayed.get((r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained))
-        if r.motion != "device" or not h or r.layout != "auto" or r.sweep_threads != 0 or r.one_block:
+        if (r.motion != "device" or not h or r.layout != "auto" or r.sweep_threads != 0 or r.one_block
+                or r.tri_test != "sat"):
             continue
         poses = h.counters.get("stage_ms", 0) + h.counters.get("transfer_ms", 0)
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {h.ms_per_frame:.3f} | {poses:.3f} | "
@@ -195,13 +196,13 @@ def layout_markdown(rows):
     batched and the listed triangle pairs, beside what auto picked."""
     lines = ["| N | T | strategy pair | layout | ms/frame | narrow device ms |", "|---:|---:|---|---|---:|---:|"]
     shown = [r for r in rows if r.narrow == "gpu-all-triangles" and not r.reference and r.sweep_threads == 0]
-    key = lambda r: (r.objects, r.triangles, r.broad, r.mode, r.motion, r.one_block)  # noqa: E731
+    key = lambda r: (r.objects, r.triangles, r.broad, r.mode, r.motion, r.one_block, r.tri_test)  # noqa: E731
     compared = {key(r) for r in shown if r.layout != "auto"}  # auto's rows only beside another layout's
     for r in sorted(shown, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
         if key(r) not in compared:
             continue
         pair = (f"{r.broad} + {r.narrow}" + (" (motion on the device)" if r.motion == "device" else "")
-                + (" (one block)" if r.one_block else ""))
+                + (" (one block)" if r.one_block else "") + (" (Moller's test)" if r.tri_test == "moller" else ""))
         layout = r.layout + (f", at most {r.registers} registers" if r.registers else "")
         lines.append(f"| {r.objects} | {r.triangles} | {pair} | {layout} | {r.ms_per_frame:.3f} | "
                      f"{r.counters.get('narrow_device_ms', 0):.3f} |")
