@@ -24,17 +24,6 @@ __global__ void write_poses(const ObjectState* states, uint32_t n, gpu::DevicePo
   if (i < n) poses[i] = device_pose(states[i]);
 }
 
-/// Copies `count` structs between global and shared memory a word a thread: consecutive threads
-/// touch consecutive words, so that each warp's access is coalesced (a struct a thread, at a stride
-/// of its size, touches a sector a lane, and its partial writes cost the L2 several times over).
-template <class T>
-__device__ void copy_words(const T* from, T* to, uint32_t count) {
-  static_assert(sizeof(T) % sizeof(unsigned long long) == 0 && alignof(T) >= alignof(unsigned long long));
-  const auto* src = reinterpret_cast<const unsigned long long*>(from);
-  auto* dst = reinterpret_cast<unsigned long long*>(to);
-  for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
-}
-
 /// A thread an object, in blocks of kBlock: the block's states come into shared memory and go back
 /// with its poses through it, coalesced.
 __global__ void __launch_bounds__(kBlock)
@@ -46,7 +35,7 @@ __global__ void __launch_bounds__(kBlock)
   auto* staged_poses = reinterpret_cast<gpu::DevicePose*>(staged);
   const uint32_t first = blockIdx.x * kBlock, t = threadIdx.x;
   const uint32_t here = min(kBlock, n - first);
-  copy_words(states + first, staged_states, here);
+  gpu::copy_words(states + first, staged_states, here);
   __syncthreads();
   gpu::DevicePose pose{};
   if (t < here) {
@@ -56,11 +45,11 @@ __global__ void __launch_bounds__(kBlock)
     pose = device_pose(o);
   }
   __syncthreads();
-  copy_words(staged_states, states + first, here);
+  gpu::copy_words(staged_states, states + first, here);
   __syncthreads();
   if (t < here) staged_poses[t] = pose;
   __syncthreads();
-  copy_words(staged_poses, poses + first, here);
+  gpu::copy_words(staged_poses, poses + first, here);
 }
 
 /// Impulse entries 2k and 2k + 1 of colliding pair k: keyed (object, partner), so that sorted by

@@ -1,14 +1,27 @@
 #pragma once
 // Grow-only device and pinned host buffers. Unlike thrust's vectors they never initialize or copy
-// on growth: each frame overwrites them, and a resize must not cost a kernel launch.
+// on growth: each frame overwrites them, and a resize must not cost a kernel launch. And the
+// coalesced copy of a block's structs through shared memory.
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <utility>
 
 #include "collide/cuda_check.hpp"
 #include "collide/error.hpp"
 
 namespace collide::gpu {
+
+/// Copies `count` structs between global and shared memory a word a thread: consecutive threads
+/// touch consecutive words, so that each warp's access is coalesced (a struct a thread, at a stride
+/// of its size, touches a sector a lane, and its partial writes cost the L2 several times over).
+template <class T>
+__device__ void copy_words(const T* from, T* to, uint32_t count) {
+  static_assert(sizeof(T) % sizeof(unsigned long long) == 0 && alignof(T) >= alignof(unsigned long long));
+  const auto* src = reinterpret_cast<const unsigned long long*>(from);
+  auto* dst = reinterpret_cast<unsigned long long*>(to);
+  for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
+}
 
 template <class T>
 class DeviceBuffer {

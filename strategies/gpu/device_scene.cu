@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <vector>
 
 #include "device_scene.cuh"
@@ -5,16 +6,32 @@
 namespace collide::gpu {
 namespace {
 
+// Shared memory a thread of cube_boxes: its pose, then its box.
+constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aabb));
+
 // With an extent target, each block folds its boxes into the frame's extent as it writes them.
+// The block's poses come into shared memory and its boxes leave through it, a word a thread: read
+// and written a struct a thread (112-byte poses, 48-byte boxes), each warp's access touched a
+// sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M objects with DRAM at 47%).
 __global__ void cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n,
                            Aabb* boxes, ExtentTarget extent) {
-  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
+  auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
+  auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
+  const uint32_t first = blockIdx.x * blockDim.x, t = threadIdx.x;
+  const uint32_t here = min(blockDim.x, n - first);  // every block starts below n
+  copy_words(poses + first, staged_poses, here);
+  __syncthreads();
   ExtentShare share;
-  if (i < n) {
-    const Aabb box = cube_box(poses[i].affine, poses[i].stretch, spheres[object_mesh[i]]);
-    boxes[i] = box;
+  Aabb box{};
+  if (t < here) {
+    box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
     if (extent.extent) share.add(box);
   }
+  __syncthreads();  // every pose read before the boxes overwrite them
+  if (t < here) staged_boxes[t] = box;
+  __syncthreads();
+  copy_words(staged_boxes, boxes + first, here);
   if (extent.extent) fold_extent(share, extent, n);
 }
 
@@ -51,6 +68,10 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   mesh_first_.upload(first.data(), first.size(), nullptr);
   mesh_count_.upload(count.data(), count.size(), nullptr);
   if (kind == BoundsKind::Tight) triangles_.upload(triangles.data(), triangles.size(), nullptr);
+  // Room for the largest block a policy may ask for (1024 threads: 112 KB, above the 48 KB a
+  // launch gets without asking).
+  COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                                          int(1024 * kCubeStagedBytes)));
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   boxes_.reserve(objects_);
 }
@@ -72,8 +93,8 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
   }
   const uint32_t blocks = (objects_ + block_size - 1) / block_size;
   if (kind_ == BoundsKind::Cube) {
-    cube_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), spheres_.data(), objects_,
-                                                  boxes_.data(), extent);
+    cube_boxes<<<blocks, block_size, block_size * kCubeStagedBytes, stream>>>(
+        poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent);
   } else {
     tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
                                                    mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data(),
