@@ -329,6 +329,8 @@ TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
 // list holding all of them, a few, or almost none (a pair that does not fit is decided by its own
 // thread; the list grows for the next frame); the warp, batched, pooled and spread kernels also
 // capped at 128 registers. Meshes of 0 to 800 triangles: rows and a's triangles past one chunk.
+// With Moller's interval test (`--tri-test moller`, double and float; conservative is the SAT's)
+// every layout, uncapped with the whole list, and every other GPU narrow phase too.
 TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();
@@ -336,67 +338,47 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
   const Replay twins = never_and_everywhere();
   for (const Replay* replay : {&crowd, &twins})
-    for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
-      const RunResult expected = run_replay(*replay, config(kReferenceBroad, "all-triangles", p));
-      ASSERT_GT(hits(expected), 0u);
-      for (TriangleLayout layout : kTriangleLayouts)
-        for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
-          for (int cap : kRegisterCapChoices) {
-            if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) ||
-                (cap && !takes_register_cap(layout)))
-              continue;
-            PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
-            c.options.triangle_layout = layout;
-            c.options.triangle_work_capacity = capacity;
-            c.options.register_cap = cap;
-            const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) +
-                                     " registers " + std::to_string(cap) + " " + std::string(to_string(p)) +
-                                     (replay == &twins ? " twins" : " crowd");
-            const RunResult got = run_replay(*replay, c);
-            EXPECT_EQ(got.frames, expected.frames) << what;
-            EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
-            // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
-            if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
-              EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
-            }
+    for (TriTest tri_test : {TriTest::Sat, TriTest::Moller})
+      for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
+        const bool moller = tri_test == TriTest::Moller;
+        if (moller && p == Precision::Conservative) continue;
+        PipelineConfig reference = config(kReferenceBroad, "all-triangles", p);
+        reference.options.triangle_test = tri_test;
+        const RunResult expected = run_replay(*replay, reference);
+        ASSERT_GT(hits(expected), 0u);
+        const std::string scene = std::string(moller ? " moller " : " sat ") + std::string(to_string(p)) +
+                                  (replay == &twins ? " twins" : " crowd");
+        if (moller)
+          for (const std::string& narrow : gpu_narrow()) {
+            PipelineConfig c = config("gpu-brute", narrow, p);
+            c.options.triangle_test = tri_test;
+            EXPECT_EQ(run_replay(*replay, c).frames, expected.frames) << narrow << scene;
           }
-    }
+        for (TriangleLayout layout : kTriangleLayouts)
+          for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
+            for (int cap : kRegisterCapChoices) {
+              if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) ||
+                  (cap && !takes_register_cap(layout)) || (moller && (capacity || cap)))
+                continue;
+              PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
+              c.options.triangle_test = tri_test;
+              c.options.triangle_layout = layout;
+              c.options.triangle_work_capacity = capacity;
+              c.options.register_cap = cap;
+              const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) +
+                                       " registers " + std::to_string(cap) + scene;
+              const RunResult got = run_replay(*replay, c);
+              EXPECT_EQ(got.frames, expected.frames) << what;
+              EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
+              // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
+              if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+                EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
+              }
+            }
+      }
   StrategyOptions uncompiled;
   uncompiled.register_cap = 64;
   EXPECT_THROW(find_narrow("gpu-all-triangles").make(uncompiled), UnsupportedError);
-}
-
-// Moller's interval test (`--tri-test moller`) in every GPU narrow phase and every layout of
-// gpu-all-triangles: the CPU all-triangles' pairs with the same test, in double and float.
-TEST(GpuNarrow, MollersTestGivesTheCpusPairs) {
-  SKIP_WITHOUT_GPU_NARROW();
-  const uint64_t seed = test::test_seed();
-  COLLIDE_SEED_TRACE(seed);
-  const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
-  const Replay twins = never_and_everywhere();
-  for (const Replay* replay : {&crowd, &twins})
-    for (Precision p : {Precision::Double, Precision::Float}) {
-      PipelineConfig reference = config(kReferenceBroad, "all-triangles", p);
-      reference.options.triangle_test = TriTest::Moller;
-      const RunResult expected = run_replay(*replay, reference);
-      ASSERT_GT(hits(expected), 0u);
-      const std::string what = std::string(to_string(p)) + (replay == &twins ? " twins" : " crowd");
-      for (const std::string& narrow : gpu_narrow()) {
-        PipelineConfig c = config("gpu-cell-sweep", narrow, p);
-        c.options.triangle_test = TriTest::Moller;
-        EXPECT_EQ(run_replay(*replay, c).frames, expected.frames) << narrow << " " << what;
-      }
-      for (TriangleLayout layout : kTriangleLayouts) {
-        PipelineConfig c = config("gpu-cell-sweep", "gpu-all-triangles", p);
-        c.options.triangle_test = TriTest::Moller;
-        c.options.triangle_layout = layout;
-        const RunResult got = run_replay(*replay, c);
-        EXPECT_EQ(got.frames, expected.frames) << to_string(layout) << " " << what;
-        if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
-          EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << to_string(layout) << " " << what;
-        }
-      }
-    }
 }
 
 TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
