@@ -248,8 +248,8 @@ Suite narrow() {
     c.device_motion = true;
     add(s, c);
   }
-  // Moller's interval test beside the default SAT (the CPU's tests of the same candidates: on the
-  // development machine Moller's took about a third less time at 64K objects of 24 triangles).
+  // Moller's interval test beside the default SAT (on the development machine's CPU, all-triangles
+  // at 16K objects of 24 triangles: 7.6 to 7.9 ms a frame against 8.9 to 9.2).
   if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
     for (const BrownianOptions& scene : {seed_largest, million})
       for (Precision p : {Precision::Double, Precision::Float}) {
