@@ -201,6 +201,7 @@ Suite narrow() {
           0.3, {}, {}, {}};
   const auto gpu = gpu_narrow_names();
   if (gpu.empty()) s.skipped.push_back("narrow: no GPU strategy in this build");
+  const bool all_triangles = std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end();
   const BrownianOptions seed_largest = brownian(4096, 24, Speed::Slow, 24);
   for (const char* broad : {"gpu-cell-sweep", "gpu-radix", "gpu-brute"})
     for (const std::string& n : gpu) add(s, {seed_largest, pair_of(broad, n)});
@@ -227,7 +228,7 @@ Suite narrow() {
   // gpu-all-triangles' layouts side by side at the sizes where auto picks a warp a pair and a
   // thread a pair: what each costs where the other is picked, and what listing the overlapping
   // triangle pairs costs or saves.
-  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
+  if (all_triangles)
     for (const BrownianOptions& scene : {seed_largest, million})
       for (TriangleLayout layout : kTriangleLayouts) {
         if (layout == TriangleLayout::Auto) continue;
@@ -242,7 +243,7 @@ Suite narrow() {
         }
       }
   // What float saves at 1M objects, where the narrow phase is most of the frame.
-  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end()) {
+  if (all_triangles) {
     BenchCase c{million, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
     c.config.options.precision = Precision::Float;
     c.device_motion = true;
@@ -250,7 +251,7 @@ Suite narrow() {
   }
   // Moller's interval test beside the default SAT (on the development machine's CPU, all-triangles
   // at 16K objects of 24 triangles: 7.6 to 7.9 ms a frame against 8.9 to 9.2).
-  if (std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end())
+  if (all_triangles)
     for (const BrownianOptions& scene : {seed_largest, million})
       for (Precision p : {Precision::Double, Precision::Float}) {
         BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};

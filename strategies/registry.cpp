@@ -92,8 +92,8 @@ void NarrowPhase::collide_device(const DeviceCandidates&, std::vector<Pair>&) {
 }
 
 void require_block_size(const StrategyOptions& options) {
-  if (options.block_size < 32 || options.block_size > 1024 || options.block_size % 32)
-    throw UnsupportedError("block size must be a multiple of 32 from 32 to 1024, not " +
+  if (options.block_size < 32 || options.block_size > kMaxBlockSize || options.block_size % 32)
+    throw UnsupportedError("block size must be a multiple of 32 from 32 to " + std::to_string(kMaxBlockSize) + ", not " +
                            std::to_string(options.block_size));
 }
 

@@ -107,7 +107,11 @@ struct StrategyOptions {
   std::size_t triangle_work_capacity = 0;
 };
 
-/// GPU strategies refuse a block size that is no multiple of 32 from 32 to 1024 (UnsupportedError).
+/// The largest block a GPU strategy's policy may ask for (kernels sizing shared memory by it).
+inline constexpr int kMaxBlockSize = 1024;
+
+/// GPU strategies refuse a block size that is no multiple of 32 from 32 to kMaxBlockSize
+/// (UnsupportedError).
 void require_block_size(const StrategyOptions& options);
 
 /// Bounded-stack strategies refuse a stack depth outside 1 to kMaxStackDepth (UnsupportedError).

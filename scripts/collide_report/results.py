@@ -35,6 +35,12 @@ class Row:
     tri_test: str = "sat"    # the full triangle test (--tri-test): the separating axes or Moller's intervals
 
     @property
+    def default_policies(self):
+        """Auto's layout and sweep threads, several kernels, the SAT: the row a comparison of
+        something else (chaining, the motion) takes."""
+        return self.layout == "auto" and self.sweep_threads == 0 and not self.one_block and self.tri_test == "sat"
+
+    @property
     def mode(self):
         """The precision, and the frame where it is not the default one."""
         return self.precision if self.frame == "object" else f"{self.precision}, world frame"

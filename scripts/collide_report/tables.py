@@ -165,7 +165,7 @@ def chaining_markdown(rows):
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         u = unchained.get((r.objects, r.triangles, r.broad, r.narrow, r.mode))
         if (not u or not r.chained or r.reference or not r.counters.get("phases_chained") or r.motion != "host"
-                or r.layout != "auto" or r.sweep_threads != 0 or r.one_block or r.tri_test != "sat"):
+                or not r.default_policies):
             continue
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {u.ms_per_frame:.3f} | {r.ms_per_frame:.3f} | "
                      f"{u.ms_per_frame - r.ms_per_frame:.3f} | {waits(u):.1f} | {waits(r):.1f} |")
@@ -181,8 +181,7 @@ def motion_markdown(rows):
              "|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         h = replayed.get((r.objects, r.triangles, r.broad, r.narrow, r.mode, r.chained))
-        if (r.motion != "device" or not h or r.layout != "auto" or r.sweep_threads != 0 or r.one_block
-                or r.tri_test != "sat"):
+        if r.motion != "device" or not h or not r.default_policies:
             continue
         poses = h.counters.get("stage_ms", 0) + h.counters.get("transfer_ms", 0)
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {h.ms_per_frame:.3f} | {poses:.3f} | "

@@ -2,6 +2,7 @@
 #include <vector>
 
 #include "device_scene.cuh"
+#include "strategies/registry.hpp"
 
 namespace collide::gpu {
 namespace {
@@ -71,7 +72,7 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   // Room for the largest block a policy may ask for (1024 threads: 112 KB, above the 48 KB a
   // launch gets without asking).
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                                          int(1024 * kCubeStagedBytes)));
+                                          int(kMaxBlockSize * kCubeStagedBytes)));
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   boxes_.reserve(objects_);
 }
