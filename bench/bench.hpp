@@ -23,6 +23,8 @@ struct BenchCase {
   bool device_motion = false;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
+  /// The name as Google Benchmark reports it in the result file: name() and its suffixes.
+  std::string reported_name(const std::string& suite) const;
 };
 
 struct Suite {
@@ -41,10 +43,14 @@ Suite make_suite(const std::string& name);
 struct BenchOptions {
   std::string suite;
   std::string out_dir = "results";
-  std::string filter;               ///< a Google Benchmark filter regex
+  std::string filter;               ///< a regex on case names (select_cases)
   std::optional<double> min_time;   ///< overrides the suite's
   std::vector<std::string> extra;   ///< further --benchmark_* flags
 };
+
+/// The suite's cases whose name() or reported_name() matches the regular expression `filter`
+/// (empty: all). Throws UnsupportedError where it is not one or matches none.
+std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter);
 
 /// Runs a suite; returns the path of the JSON written (empty where the flags only listed the
 /// cases: nothing is written). Throws on failure.

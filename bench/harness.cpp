@@ -386,7 +386,29 @@ std::string today() {
   return buffer;
 }
 
+std::regex filter_regex(const std::string& filter) {
+  try {
+    return std::regex(filter.empty() ? ".*" : filter);
+  } catch (const std::regex_error& e) {
+    throw UnsupportedError("--filter '" + filter + "' is not a valid regular expression: " + e.what());
+  }
+}
+
 }  // namespace
+
+// Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear
+// error; on the name either way, so that a name copied from a result file selects its case.
+std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter) {
+  const std::regex pattern = filter_regex(filter);
+  std::vector<BenchCase> cases;
+  for (const BenchCase& c : suite.cases)
+    if (std::regex_search(c.name(suite.name), pattern) || std::regex_search(c.reported_name(suite.name), pattern))
+      cases.push_back(c);
+  if (cases.empty())
+    throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + filter +
+                           "' (a case's name, with or without the /iterations:N/manual_time that results add)");
+  return cases;
+}
 
 std::string run_bench(const BenchOptions& options) {
   const Suite suite = make_suite(options.suite);
@@ -428,17 +450,8 @@ std::string run_bench(const BenchOptions& options) {
     return out;
   }
 
-  // Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear error.
-  std::regex filter;
-  try {
-    filter = std::regex(options.filter.empty() ? ".*" : options.filter);
-  } catch (const std::regex_error& e) {
-    throw UnsupportedError("--filter '" + options.filter + "' is not a valid regular expression: " + e.what());
-  }
-  std::vector<BenchCase> cases;
-  for (const BenchCase& c : suite.cases)
-    if (std::regex_search(c.name(suite.name), filter)) cases.push_back(c);
-  if (cases.empty()) throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter + "'");
+  const std::vector<BenchCase> cases = select_cases(suite, options.filter);
+  const std::regex filter = filter_regex(options.filter);
 
   auto cache = std::make_shared<SceneCache>();
   std::size_t registered = cases.size();
@@ -451,7 +464,7 @@ std::string run_bench(const BenchOptions& options) {
 #if COLLIDE_HAVE_CUDA
   for (uint32_t n : suite.sort_references) {
     const std::string name = suite.name + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
-    if (!std::regex_search(name, filter)) continue;
+    if (!std::regex_search(name, filter) && !std::regex_search(name + "/manual_time", filter)) continue;
     benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& state) {
       CubSortReference sort(n);
       sort.run();  // warm-up

@@ -370,6 +370,11 @@ std::string BenchCase::name(const std::string& suite) const {
   return name;
 }
 
+std::string BenchCase::reported_name(const std::string& suite) const {
+  // The harness registers each case with UseManualTime, and Iterations where it fixes them.
+  return name(suite) + (iterations > 0 ? "/iterations:" + std::to_string(iterations) : "") + "/manual_time";
+}
+
 const std::vector<std::string>& suite_names() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> v;

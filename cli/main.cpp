@@ -347,7 +347,7 @@ int main(int argc, char** argv) {
   for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
   bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
   bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
-  bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex");
+  bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex (as results name them, or without their /manual_time)");
   bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");
   bench_cmd->add_flag("--list", list_suites, "list the suites");
   bench_cmd->add_option("--benchmark", bench_options.extra, "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");

@@ -2,6 +2,7 @@
 // combination left out says why.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "bench/bench.hpp"
@@ -58,6 +59,27 @@ TEST(Suites, ScalingReachesMillionsOfObjectsAndTenThousandTriangles) {
   for (const std::string& s : scaling.skipped) note(s);
   EXPECT_GE(max_objects, 4u << 20);
   EXPECT_GE(max_triangles, 10000u);
+}
+
+// A name copied from a result file (Google Benchmark's, with its suffixes) picks the same case
+// as the harness's own name; a filter that matches nothing, or is no regex, is one clear error.
+TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
+  Suite suite = make_suite("quick");
+  ASSERT_FALSE(suite.cases.empty());
+  suite.cases.resize(std::min<std::size_t>(suite.cases.size(), 2));
+  suite.cases.front().iterations = 3;
+  for (const BenchCase& c : suite.cases) {
+    const std::string name = c.name(suite.name), reported = c.reported_name(suite.name);
+    EXPECT_EQ(reported, name + (c.iterations ? "/iterations:" + std::to_string(c.iterations) : "") + "/manual_time");
+    for (const std::string& filter : {"^" + name + "$", "^" + reported + "$"}) {
+      const std::vector<BenchCase> picked = select_cases(suite, filter);
+      ASSERT_EQ(picked.size(), 1u) << filter;
+      EXPECT_EQ(picked.front().name(suite.name), name);
+    }
+  }
+  EXPECT_EQ(select_cases(suite, "").size(), suite.cases.size());
+  EXPECT_THROW(select_cases(suite, "^quick/nothing-of-this$"), UnsupportedError);
+  EXPECT_THROW(select_cases(suite, "(unclosed"), UnsupportedError);
 }
 
 TEST(Suites, UnknownSuiteFailsClearly) {
