@@ -49,7 +49,7 @@ struct BenchOptions {
 };
 
 /// The suite's cases whose name() or reported_name() matches the regular expression `filter`
-/// (empty: all). Throws UnsupportedError where it is not one or matches none.
+/// (empty: all). Throws UnsupportedError where it is not one.
 std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter);
 
 /// Runs a suite; returns the path of the JSON written (empty where the flags only listed the

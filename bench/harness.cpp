@@ -396,17 +396,13 @@ std::regex filter_regex(const std::string& filter) {
 
 }  // namespace
 
-// Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear
-// error; on the name either way, so that a name copied from a result file selects its case.
+// On the name either way, so that a name copied from a result file selects its case.
 std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter) {
   const std::regex pattern = filter_regex(filter);
   std::vector<BenchCase> cases;
   for (const BenchCase& c : suite.cases)
     if (std::regex_search(c.name(suite.name), pattern) || std::regex_search(c.reported_name(suite.name), pattern))
       cases.push_back(c);
-  if (cases.empty())
-    throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + filter +
-                           "' (a case's name, with or without the /iterations:N/manual_time that results add)");
   return cases;
 }
 
@@ -450,6 +446,7 @@ std::string run_bench(const BenchOptions& options) {
     return out;
   }
 
+  // Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear error.
   const std::vector<BenchCase> cases = select_cases(suite, options.filter);
   const std::regex filter = filter_regex(options.filter);
 
@@ -474,6 +471,9 @@ std::string run_bench(const BenchOptions& options) {
     ++registered;
   }
 #endif
+  if (registered == 0)
+    throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter +
+                           "' (a case's name, with or without the /iterations:N/manual_time that results add)");
   ProgressReporter progress(registered, out);
   benchmark::RunSpecifiedBenchmarks(&progress);  // opens and closes the file
   // A listing (--benchmark=--benchmark_list_tests) ran nothing: its empty file must not stand in

@@ -62,7 +62,7 @@ TEST(Suites, ScalingReachesMillionsOfObjectsAndTenThousandTriangles) {
 }
 
 // A name copied from a result file (Google Benchmark's, with its suffixes) picks the same case
-// as the harness's own name; a filter that matches nothing, or is no regex, is one clear error.
+// as the harness's own name; a filter that is no regex is one clear error.
 TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
   Suite suite = make_suite("quick");
   ASSERT_FALSE(suite.cases.empty());
@@ -78,7 +78,7 @@ TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
     }
   }
   EXPECT_EQ(select_cases(suite, "").size(), suite.cases.size());
-  EXPECT_THROW(select_cases(suite, "^quick/nothing-of-this$"), UnsupportedError);
+  EXPECT_TRUE(select_cases(suite, "^quick/nothing-of-this$").empty());
   EXPECT_THROW(select_cases(suite, "(unclosed"), UnsupportedError);
 }
 
