@@ -394,16 +394,22 @@ std::regex filter_regex(const std::string& filter) {
   }
 }
 
-}  // namespace
+// On the name either way, so that a name copied from a result file selects its benchmark.
+bool selects(const std::regex& filter, const std::string& name, const std::string& reported_name) {
+  return std::regex_search(name, filter) || std::regex_search(reported_name, filter);
+}
 
-// On the name either way, so that a name copied from a result file selects its case.
-std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter) {
-  const std::regex pattern = filter_regex(filter);
+std::vector<BenchCase> cases_selected(const Suite& suite, const std::regex& filter) {
   std::vector<BenchCase> cases;
   for (const BenchCase& c : suite.cases)
-    if (std::regex_search(c.name(suite.name), pattern) || std::regex_search(c.reported_name(suite.name), pattern))
-      cases.push_back(c);
+    if (selects(filter, c.name(suite.name), c.reported_name(suite.name))) cases.push_back(c);
   return cases;
+}
+
+}  // namespace
+
+std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filter) {
+  return cases_selected(suite, filter_regex(filter));
 }
 
 std::string run_bench(const BenchOptions& options) {
@@ -447,8 +453,8 @@ std::string run_bench(const BenchOptions& options) {
   }
 
   // Filtered here rather than by Google Benchmark, so that a filter matching nothing is one clear error.
-  const std::vector<BenchCase> cases = select_cases(suite, options.filter);
   const std::regex filter = filter_regex(options.filter);
+  const std::vector<BenchCase> cases = cases_selected(suite, filter);
 
   auto cache = std::make_shared<SceneCache>();
   std::size_t registered = cases.size();
@@ -461,7 +467,7 @@ std::string run_bench(const BenchOptions& options) {
 #if COLLIDE_HAVE_CUDA
   for (uint32_t n : suite.sort_references) {
     const std::string name = suite.name + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
-    if (!std::regex_search(name, filter) && !std::regex_search(name + "/manual_time", filter)) continue;
+    if (!selects(filter, name, name + "/manual_time")) continue;  // manual time, as the cases
     benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& state) {
       CubSortReference sort(n);
       sort.run();  // warm-up

@@ -2,7 +2,6 @@
 // combination left out says why.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <set>
 
 #include "bench/bench.hpp"
@@ -65,12 +64,13 @@ TEST(Suites, ScalingReachesMillionsOfObjectsAndTenThousandTriangles) {
 // as the harness's own name; a filter that is no regex is one clear error.
 TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
   Suite suite = make_suite("quick");
-  ASSERT_FALSE(suite.cases.empty());
-  suite.cases.resize(std::min<std::size_t>(suite.cases.size(), 2));
-  suite.cases.front().iterations = 3;
+  ASSERT_GE(suite.cases.size(), 2u);
+  suite.cases.resize(2);  // one with its iterations fixed, one left to Google Benchmark
+  suite.cases[0].iterations = 3;
+  suite.cases[1].iterations = 0;
   for (const BenchCase& c : suite.cases) {
     const std::string name = c.name(suite.name), reported = c.reported_name(suite.name);
-    EXPECT_EQ(reported, name + (c.iterations ? "/iterations:" + std::to_string(c.iterations) : "") + "/manual_time");
+    EXPECT_EQ(reported, name + (c.iterations == 3 ? "/iterations:3/manual_time" : "/manual_time"));
     for (const std::string& filter : {"^" + name + "$", "^" + reported + "$"}) {
       const std::vector<BenchCase> picked = select_cases(suite, filter);
       ASSERT_EQ(picked.size(), 1u) << filter;
