@@ -337,7 +337,8 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   ProgressReporter(std::size_t total, std::string out) : total_(total), out_(std::move(out)), terminal_(isatty(2)) {}
 
   bool ReportContext(const Context&) override {
-    std::fprintf(stderr, "%zu benchmarks; results go to %s\n", total_, out_.c_str());
+    std::fprintf(stderr, "%zu benchmarks; results go to %s (those done so far to its .incomplete.json while it runs)\n",
+                 total_, out_.c_str());
     start_ = std::chrono::steady_clock::now();
     return true;
   }
@@ -369,6 +370,51 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   std::string out_;
   bool terminal_;
   std::chrono::steady_clock::time_point start_;
+};
+
+// The result file's writer (Google Benchmark's own JSON), which also leaves beside it, after each
+// benchmark, a complete file of the benchmarks so far marked incomplete: a run killed by a time
+// limit (the GPU machine's calls have one) keeps what it measured, and says that it is not the
+// whole suite. The harness removes it once the run ends.
+class CheckpointingJsonReporter : public benchmark::JSONReporter {
+ public:
+  CheckpointingJsonReporter(std::string written, std::string checkpoint, std::size_t total)
+      : written_(std::move(written)), checkpoint_(std::move(checkpoint)), total_(total) {}
+
+  void ReportRuns(const std::vector<Run>& runs) override {
+    JSONReporter::ReportRuns(runs);
+    if (std::none_of(runs.begin(), runs.end(), [](const Run& r) { return r.run_type == Run::RT_Iteration; })) return;
+    ++done_;
+    GetOutputStream().flush();
+    write_checkpoint();
+  }
+
+ private:
+  void write_checkpoint() const {
+    std::ifstream in(written_);
+    const std::string so_far{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    // Each report is whole: only the benchmark list and the top object are open.
+    nlohmann::json doc = nlohmann::json::parse(so_far + "]}", nullptr, /*allow_exceptions=*/false);
+    if (doc.is_discarded() || !doc.contains("context")) {
+      std::fprintf(stderr, "collide bench: warning: no checkpoint after benchmark %zu (%s does not close as JSON)\n",
+                   done_, written_.c_str());
+      return;
+    }
+    doc["context"]["incomplete"] = "the run stopped after " + std::to_string(done_) + " of its " +
+                                   std::to_string(total_) + " benchmarks";
+    const std::string temporary = checkpoint_ + ".tmp";
+    std::ofstream file(temporary);
+    file << doc.dump(2) << "\n";
+    file.close();
+    if (!file) {
+      std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s\n", temporary.c_str());
+      return;
+    }
+    std::filesystem::rename(temporary, checkpoint_);  // never a half-written checkpoint
+  }
+
+  std::string written_, checkpoint_;
+  std::size_t total_, done_ = 0;
 };
 
 /// Whether the Google Benchmark flags ask only for the list of cases.
@@ -421,6 +467,7 @@ std::string run_bench(const BenchOptions& options) {
   // Google Benchmark writes the file as it goes: a run cut short leaves it half written, so it is
   // written under a name of its own and takes the result's name only once every case has run.
   const std::string partial = out + ".partial";
+  const std::string checkpoint = out.substr(0, out.size() - 5) + ".incomplete.json";
   std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + partial, "--benchmark_out_format=json"};
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   for (const std::string& flag : options.extra)
@@ -480,17 +527,21 @@ std::string run_bench(const BenchOptions& options) {
   if (registered == 0)
     throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter +
                            "' (a case's name, with or without the /iterations:N/manual_time that results add)");
+  std::filesystem::remove(checkpoint);  // an earlier run's, which this one replaces
   ProgressReporter progress(registered, out);
-  benchmark::RunSpecifiedBenchmarks(&progress);  // opens and closes the file
+  CheckpointingJsonReporter writer(partial, checkpoint, registered);
+  benchmark::RunSpecifiedBenchmarks(&progress, &writer);  // opens and closes the file
   // A listing (--benchmark=--benchmark_list_tests) ran nothing: its empty file must not stand in
   // for, or replace, the day's results.
   if (lists_only(options.extra)) {
     std::filesystem::remove(partial);
+    std::filesystem::remove(checkpoint);
     benchmark::ClearRegisteredBenchmarks();
     benchmark::Shutdown();
     return "";
   }
   std::filesystem::rename(partial, out);
+  std::filesystem::remove(checkpoint);  // the whole file now stands in its place
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();
   for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());

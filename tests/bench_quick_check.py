@@ -1,10 +1,13 @@
 """ctest: runs the quick suite once and checks the JSON it writes: the schema, the counters on every
-benchmark, and pair counts equal to the pipeline's own answer from `collide run` on the same scene."""
+benchmark, and pair counts equal to the pipeline's own answer from `collide run` on the same scene;
+then that a run killed part-way leaves what it finished, marked incomplete."""
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 COLLIDE = os.environ["COLLIDE"]
 CONTEXT_KEYS = ["suite", "gpu_name", "gpu_sms", "gpu_driver", "cuda_runtime", "cpu_model", "build_type", "commit", "skipped"]
@@ -24,7 +27,7 @@ with tempfile.TemporaryDirectory() as work:
     files = [f for f in os.listdir(work) if f.startswith("quick-") and f.endswith(".json")]
     check(len(files) == 1, f"expected one quick-<device>-<date>.json, got {files}")
     # The file is written under .partial and renamed when every case has run: none may be left.
-    partial = [f for f in os.listdir(work) if f.endswith(".partial")]
+    partial = [f for f in os.listdir(work) if f.endswith(".partial") or f.endswith(".incomplete.json")]
     check(not partial, f"a finished run left {partial}")
     doc = json.load(open(os.path.join(work, files[0])))
     for key in CONTEXT_KEYS:
@@ -56,6 +59,31 @@ with tempfile.TemporaryDirectory() as work:
         check(b["broad_ms"] > 0 and b["narrow_ms"] >= 0, f"{name}: phase times missing")
         candidates.add(b["candidate_pairs_all_frames"])
     check(len(candidates) == 1, f"strategies disagree on candidate pairs: {candidates}")
+
+# A run killed part-way (as a time limit does) leaves the benchmarks it finished as complete JSON
+# marked incomplete, and no file under the result's own name.
+with tempfile.TemporaryDirectory() as work:
+    # Each benchmark takes at least 2 s: time enough to see the first checkpoint before the second.
+    bench = subprocess.Popen([COLLIDE, "bench", "--suite", "quick", "--out-dir", work, "--min-time", "2"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    checkpoints = []
+    while not checkpoints and time.monotonic() < deadline and bench.poll() is None:
+        time.sleep(0.05)
+        checkpoints = [f for f in os.listdir(work) if f.endswith(".incomplete.json")]
+    bench.send_signal(signal.SIGTERM)
+    bench.wait()
+    check(len(checkpoints) == 1, f"no checkpoint appeared while the suite ran: {os.listdir(work)}")
+    whole = [f for f in os.listdir(work) if f.endswith(".json") and not f.endswith(".incomplete.json")]
+    check(not whole, f"a killed run left {whole}, which reads as the whole suite")
+    if checkpoints:
+        doc = json.load(open(os.path.join(work, checkpoints[0])))
+        done = [b for b in doc["benchmarks"] if b.get("run_type") == "iteration"]
+        check(len(done) >= 1 and all("colliding_pairs_all_frames" in b for b in done),
+              f"the checkpoint holds no whole benchmark: {doc['benchmarks']}")
+        check(doc["context"].get("suite") == "quick", "the checkpoint's context lacks the suite")
+        check(f"after {len(done)} of its " in doc["context"].get("incomplete", ""),
+              f"the checkpoint does not say how far the run got: {doc['context'].get('incomplete')!r}")
 
 for f in failures:
     print("FAIL:", f)

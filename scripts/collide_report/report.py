@@ -24,6 +24,9 @@ def suite_section(result, report_dir):
            ""]
     if result.context.get("filter"):
         out += [f"A partial run: only the benchmarks matching `{result.context['filter']}`.", ""]
+    if result.context.get("incomplete"):
+        out += [f"**An incomplete run**: {result.context['incomplete']} (killed or failed); "
+                "the rows below are those it finished.", ""]
     rows = result.rows
     figures = os.path.join(report_dir, "figures")
     stem = os.path.basename(result.path)[:-5]

@@ -136,12 +136,18 @@ def load_doc(doc, path=""):
     return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
 
 
+INCOMPLETE = ".incomplete"  # a killed run's checkpoint: suite-device-date.incomplete.json
+
+
 def latest_per_suite(folder):
-    """The newest file of each suite and device in a results folder (names: suite-device-date.json)."""
+    """The newest file of each suite and device in a results folder (names: suite-device-date.json);
+    of one date, a whole run's file before a killed run's checkpoint."""
     newest = {}
     for path in sorted(glob.glob(os.path.join(folder, "*.json"))):
         stem = os.path.basename(path)[:-5]
+        whole = not stem.endswith(INCOMPLETE)
+        stem = stem if whole else stem[:-len(INCOMPLETE)]
         suite_device, date = stem.rsplit("-", 3)[0], "-".join(stem.rsplit("-", 3)[1:])
-        if suite_device not in newest or date >= newest[suite_device][0]:
-            newest[suite_device] = (date, path)
+        if suite_device not in newest or (date, whole) >= newest[suite_device][0]:
+            newest[suite_device] = ((date, whole), path)
     return [load(path) for _, (_, path) in sorted(newest.items())]

@@ -2,6 +2,7 @@
 are written, the report says where every number comes from."""
 import csv
 import io
+import json
 import os
 import shutil
 import sys
@@ -116,6 +117,22 @@ def test_latest_file_of_each_suite_wins(tmp_path):
         shutil.copy(FIXTURE, tmp_path / f"seed-cpu-{date}.json")
     files = results.latest_per_suite(str(tmp_path))
     assert [os.path.basename(f.path) for f in files] == ["seed-cpu-2026-12-01.json"]
+
+
+def test_a_killed_runs_checkpoint_yields_to_the_whole_run_of_its_date_and_says_it_is_incomplete(tmp_path):
+    with open(FIXTURE) as f:
+        doc = json.load(f)
+    doc["context"]["incomplete"] = "the run stopped after 1 of its 9 benchmarks"
+    for name in ("seed-cpu-2026-12-01.incomplete.json", "seed-gpu-2026-12-02.incomplete.json"):
+        with open(tmp_path / name, "w") as f:
+            json.dump(doc, f)
+    shutil.copy(FIXTURE, tmp_path / "seed-cpu-2026-12-01.json")
+    shutil.copy(FIXTURE, tmp_path / "seed-gpu-2026-12-01.json")
+    files = results.latest_per_suite(str(tmp_path))
+    assert [os.path.basename(f.path) for f in files] == ["seed-cpu-2026-12-01.json", "seed-gpu-2026-12-02.incomplete.json"]
+    assert "**An incomplete run**: the run stopped after 1 of its 9 benchmarks" in report.suite_section(
+        files[1], str(tmp_path / "report"))
+    assert "An incomplete run" not in report.suite_section(files[0], str(tmp_path / "report"))
 
 
 def test_narrow_table_shows_throughput_share_and_imbalance():
