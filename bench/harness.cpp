@@ -410,7 +410,10 @@ class CheckpointingJsonReporter : public benchmark::JSONReporter {
       std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s\n", temporary.c_str());
       return;
     }
-    std::filesystem::rename(temporary, checkpoint_);  // never a half-written checkpoint
+    std::error_code error;  // a checkpoint is a convenience: its failure must not stop the run
+    std::filesystem::rename(temporary, checkpoint_, error);  // never a half-written checkpoint
+    if (error) std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s: %s\n", checkpoint_.c_str(),
+                            error.message().c_str());
   }
 
   std::string written_, checkpoint_;
