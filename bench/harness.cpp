@@ -465,12 +465,13 @@ std::string run_bench(const BenchOptions& options) {
   const Suite suite = make_suite(options.suite);
   const Context context = machine_context();
   std::filesystem::create_directories(options.out_dir);
-  const std::string out = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today() + ".json";
+  const std::string stem = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today();
+  const std::string out = stem + ".json";
 
   // Google Benchmark writes the file as it goes: a run cut short leaves it half written, so it is
   // written under a name of its own and takes the result's name only once every case has run.
   const std::string partial = out + ".partial";
-  const std::string checkpoint = out.substr(0, out.size() - 5) + ".incomplete.json";
+  const std::string checkpoint = stem + ".incomplete.json";
   std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + partial, "--benchmark_out_format=json"};
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   for (const std::string& flag : options.extra)
@@ -530,7 +531,6 @@ std::string run_bench(const BenchOptions& options) {
   if (registered == 0)
     throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter +
                            "' (a case's name, with or without the /iterations:N/manual_time that results add)");
-  std::filesystem::remove(checkpoint);  // an earlier run's, which this one replaces
   ProgressReporter progress(registered, out);
   CheckpointingJsonReporter writer(partial, checkpoint, registered);
   benchmark::RunSpecifiedBenchmarks(&progress, &writer);  // opens and closes the file
@@ -538,13 +538,12 @@ std::string run_bench(const BenchOptions& options) {
   // for, or replace, the day's results.
   if (lists_only(options.extra)) {
     std::filesystem::remove(partial);
-    std::filesystem::remove(checkpoint);
     benchmark::ClearRegisteredBenchmarks();
     benchmark::Shutdown();
     return "";
   }
   std::filesystem::rename(partial, out);
-  std::filesystem::remove(checkpoint);  // the whole file now stands in its place
+  std::filesystem::remove(checkpoint);  // the whole file now stands in place of any run's checkpoint
   benchmark::ClearRegisteredBenchmarks();
   benchmark::Shutdown();
   for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
