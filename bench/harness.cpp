@@ -406,14 +406,18 @@ class CheckpointingJsonReporter : public benchmark::JSONReporter {
     std::ofstream file(temporary);
     file << doc.dump(2) << "\n";
     file.close();
+    std::error_code error;  // a checkpoint is a convenience: its failure must not stop the run
     if (!file) {
       std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s\n", temporary.c_str());
+      std::filesystem::remove(temporary, error);  // no stray temporary beside the results
       return;
     }
-    std::error_code error;  // a checkpoint is a convenience: its failure must not stop the run
     std::filesystem::rename(temporary, checkpoint_, error);  // never a half-written checkpoint
-    if (error) std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s: %s\n", checkpoint_.c_str(),
-                            error.message().c_str());
+    if (error) {
+      std::fprintf(stderr, "collide bench: warning: cannot write the checkpoint %s: %s\n", checkpoint_.c_str(),
+                   error.message().c_str());
+      std::filesystem::remove(temporary, error);
+    }
   }
 
   std::string written_, checkpoint_;
