@@ -112,7 +112,7 @@ assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc
     if cmp -s "$work/pairs" "$work/other"; then pass; else fail "$broad x all-triangles differs on the sample"; fi
   done
 else
-  echo "SKIP: V-Collide sample not found at $data"
+  echo "SKIP: V-Collide sample not found at $data (set COLLIDE_SHARED_DATA to the folder that holds vcollide-nbody/)"
 fi
 
 # generate, then replay what it wrote: the replay finds the same pairs the simulation did.

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <filesystem>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
@@ -243,7 +242,7 @@ TEST(GpuBroad, FullPipelineEqualsTheReference) {
 TEST(GpuBroad, VCollideSampleEqualsTheReference) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const std::string dir = test::vcollide_sample_dir();
-  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir);
   const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
   const RunResult reference = run_replay(replay, test::reference_config());
   // The whole pipeline with V-Collide's cubes, the candidates alone with tight boxes: each GPU

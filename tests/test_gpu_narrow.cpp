@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <filesystem>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
@@ -444,7 +443,7 @@ TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheBoundedModes) {
 TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
   SKIP_WITHOUT_GPU_NARROW();
   const std::string dir = test::vcollide_sample_dir();
-  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir);
   const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
   const RunResult reference = run_replay(replay, test::reference_config());
   ASSERT_GT(hits(reference), 0u);

@@ -3,8 +3,6 @@
 // (its Debian package absent) reports skipped.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
 #include "collide/error.hpp"
 #include "collide/pose.hpp"
 #include "collide/io.hpp"
@@ -72,7 +70,7 @@ TEST(Peers, BulletMissesNoContactOnAMixedScene) {
 
 TEST(Peers, VCollideSampleEqualsTheReference) {
   const std::string dir = test::vcollide_sample_dir();
-  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir);
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   const RunResult reference = run_replay(replay, test::reference_config(Precision::Exact));
   std::size_t peers = 0;

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <set>
 
 #include "collide/cell_sweep.hpp"
@@ -305,7 +304,7 @@ TEST(Pipeline, NestedObjectsDoNotCollide) {
 
 TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
   const std::string dir = test::vcollide_sample_dir();
-  if (!std::filesystem::exists(dir + "/trans")) GTEST_SKIP() << "V-Collide sample not found at " << dir;
+  SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir);
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   ASSERT_EQ(replay.frame_count(), 100u);
   const RunResult reference = run_replay(replay, reference_config());

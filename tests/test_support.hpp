@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
@@ -79,6 +80,12 @@ inline std::string vcollide_sample_dir() {
   const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
   return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
 }
+
+/// A clone away from ../shared has no sample: the skip says which variable points at one.
+#define SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir)                                                        \
+  if (!std::filesystem::exists((dir) + "/trans"))                                                \
+  GTEST_SKIP() << "V-Collide sample not found at " << (dir)                                      \
+               << " (set COLLIDE_SHARED_DATA to the folder that holds vcollide-nbody/)"
 
 /// The sample's 100 frames, or under the sanitizer frames 50 to 59 (four of them with contacts).
 inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {
