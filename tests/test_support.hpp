@@ -81,11 +81,13 @@ inline std::string vcollide_sample_dir() {
   return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
 }
 
-/// A clone away from ../shared has no sample: the skip says which variable points at one.
+/// A clone away from ../shared has no sample: the skip says which variable points at one. The
+/// empty branch keeps a caller's `else` from binding to this `if`, as gtest's own macros do.
 #define SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir)                                                        \
-  if (!std::filesystem::exists((dir) + "/trans"))                                                \
-  GTEST_SKIP() << "V-Collide sample not found at " << (dir)                                      \
-               << " (set COLLIDE_SHARED_DATA to the folder that holds vcollide-nbody/)"
+  if (std::filesystem::exists((dir) + "/trans")) {                                               \
+  } else                                                                                         \
+    GTEST_SKIP() << "V-Collide sample not found at " << (dir)                                    \
+                 << " (set COLLIDE_SHARED_DATA to the folder that holds vcollide-nbody/)"
 
 /// The sample's 100 frames, or under the sanitizer frames 50 to 59 (four of them with contacts).
 inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {
