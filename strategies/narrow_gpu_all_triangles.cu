@@ -612,10 +612,11 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return {triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data()};
   }
   // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
-  // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then.
+  // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then, its full tests
+  // shared out (spread; on an H200 at 889d6f3, 4096 x 24: narrow 30 us a frame, warp 43).
   TriangleLayout layout(const NarrowFrame& frame) const {
     if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
-    return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Warp
+    return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Spread
                                                                           : TriangleLayout::Batched;
   }
   const Kernel by_warp_, batched_, pooled_, spread_;  // with the options' register cap

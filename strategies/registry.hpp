@@ -29,7 +29,7 @@ enum class Device { Cpu, Gpu };
 /// the comparison. Spread: a warp a pair, each lane boxing a row of b's triangles against a's,
 /// then the triangle pairs whose boxes overlap shared out a full test a lane (where the warp
 /// layout's lanes each run their own row's full tests, the longest row setting the time). Auto:
-/// warp below a few times the threads the card holds, else batched.
+/// spread below a few times the threads the card holds, else batched.
 enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed, Spread };
 inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto,   TriangleLayout::Warp,
                                                       TriangleLayout::Thread, TriangleLayout::Batched,
