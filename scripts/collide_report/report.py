@@ -89,8 +89,8 @@ def suite_section(result, report_dir):
                        "sharing out its full tests a lane, since 4361c50), and listed: a thread a pair lists the "
                        "triangle pairs whose boxes overlap, then one full test a thread (`--triangle-layout`); "
                        "\"at most 128 registers\": the kernel capped (`--register-cap 128`, since 3b69dc9). Auto "
-                       "picks a warp a pair below a few times the threads the card holds at once, batched above "
-                       "(since 8c153b5; a thread a pair before).",
+                       "picks spread below a few times the threads the card holds at once (since 88950a7; a warp "
+                       "a pair from 8c153b5, a thread a pair before), batched above.",
                        tables.layout_markdown(rows))
         out += _titled("The host's side of a GPU frame",
                        "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned "

@@ -13,7 +13,10 @@ constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aab
 // With an extent target, each block folds its boxes into the frame's extent as it writes them.
 // The block's poses come into shared memory and its boxes leave through it, a word a thread: read
 // and written a struct a thread (112-byte poses, 48-byte boxes), each warp's access touched a
-// sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M objects with DRAM at 47%).
+// sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M objects with DRAM at 47%). Staged, it
+// still takes 113 us (H200, 889d6f3: DRAM at 33%, half the warps resident); the extent's atomics
+// spread over 64 cache lines instead of one changed nothing either (a79ae5a, reverted: the 1M
+// broad phase 0.341 ms a frame against 0.343).
 __global__ void cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n,
                            Aabb* boxes, ExtentTarget extent) {
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
