@@ -15,12 +15,25 @@ namespace collide::gpu {
 /// Copies `count` structs between global and shared memory a word a thread: consecutive threads
 /// touch consecutive words, so that each warp's access is coalesced (a struct a thread, at a stride
 /// of its size, touches a sector a lane, and its partial writes cost the L2 several times over).
+/// Each thread loads up to kWordsInFlight words before it stores any: a loop of one load and one
+/// store (its PTX at 3c47f8a, not unrolled) waits out the memory's latency once a word, 14 times
+/// a thread for a block's poses.
 template <class T>
 __device__ void copy_words(const T* from, T* to, uint32_t count) {
   static_assert(sizeof(T) % sizeof(unsigned long long) == 0 && alignof(T) >= alignof(unsigned long long));
+  constexpr uint32_t kWordsInFlight = 16;
   const auto* src = reinterpret_cast<const unsigned long long*>(from);
   auto* dst = reinterpret_cast<unsigned long long*>(to);
-  for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
+  const uint32_t words = count * uint32_t(sizeof(T) / sizeof(unsigned long long));
+  for (uint32_t first = threadIdx.x; first < words; first += kWordsInFlight * blockDim.x) {
+    unsigned long long held[kWordsInFlight];
+#pragma unroll
+    for (uint32_t k = 0; k < kWordsInFlight; ++k)
+      if (first + k * blockDim.x < words) held[k] = src[first + k * blockDim.x];
+#pragma unroll
+    for (uint32_t k = 0; k < kWordsInFlight; ++k)
+      if (first + k * blockDim.x < words) dst[first + k * blockDim.x] = held[k];
+  }
 }
 
 template <class T>
