@@ -30,13 +30,12 @@ __global__ void __launch_bounds__(kBlock)
     advance_objects(MotionStep step, ObjectState* states, uint32_t n, uint64_t frame, gpu::DevicePose* poses) {
   static_assert(sizeof(gpu::DevicePose) <= sizeof(ObjectState));
   // One buffer, the states' and then the poses'.
-  __shared__ unsigned long long staged[kBlock * sizeof(ObjectState) / sizeof(unsigned long long)];
+  __shared__ __align__(16) unsigned long long staged[kBlock * sizeof(ObjectState) / sizeof(unsigned long long)];
   auto* staged_states = reinterpret_cast<ObjectState*>(staged);
   auto* staged_poses = reinterpret_cast<gpu::DevicePose*>(staged);
   const uint32_t first = blockIdx.x * kBlock, t = threadIdx.x;
   const uint32_t here = min(kBlock, n - first);
-  gpu::copy_words(states + first, staged_states, here);
-  __syncthreads();
+  gpu::load_to_shared(states + first, staged_states, here);
   gpu::DevicePose pose{};
   if (t < here) {
     ObjectState o = staged_states[t];

@@ -3,6 +3,9 @@
 // helpers, which needs no GPU: the staging of poses and the message of a failed CUDA call.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
+#include <string>
 #include <vector>
 
 #include "collide/cuda_check.hpp"
@@ -11,6 +14,8 @@
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "strategies/gpu/device_pose.hpp"
+#include "strategies/gpu/device_scene.cuh"
+#include "strategies/registry.hpp"
 #include "test_support.hpp"
 
 namespace collide {
@@ -116,6 +121,86 @@ TEST(DeviceGeometry, BoxTestGivesTheHostsAnswers) {
   }
   EXPECT_GT(disjoint, n / 10);
   EXPECT_LT(disjoint, n * 9 / 10);
+}
+
+// The device's order-preserving integer of a double (frame_extent.cuh), read back on the host.
+double from_ordered(unsigned long long e) {
+  return std::bit_cast<double>((e >> 63) ? (e & 0x7fffffffffffffffull) : ~e);
+}
+
+// The frame's extent as the box kernels fold it (each warp by shuffles, the warps by the block's
+// first warp, then an atomic a value a block) against the host's fold of the same boxes, and the
+// plan that the last block makes of it: block sizes from one warp to the largest (every one must
+// launch: a kernel past 64 registers cannot take blocks of 1,024), frames that end in a part-full
+// block, boxes on both sides of the origin and far from it, cube and tight boxes.
+TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
+  SKIP_WITHOUT_DEVICE();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneGeometry geometry;
+  geometry.meshes.resize(2);
+  for (std::size_t m = 0; m < geometry.meshes.size(); ++m)
+    for (std::size_t t = 0; t < 3 + 5 * m; ++t) {
+      Triangle<double> tri;
+      for (int v = 0; v < 3; ++v)
+        for (int c = 0; c < 3; ++c) tri.v[v][c] = uniform(seed, 100 * m + t, 3 * v + c) - 0.5;
+      geometry.meshes[m].push_back(tri);
+    }
+  for (uint32_t n : {1u, 31u, 1000u, 5000u}) {
+    geometry.object_mesh.assign(n, 0);
+    std::vector<Pose> poses(n);
+    for (uint32_t i = 0; i < n; ++i) {
+      geometry.object_mesh[i] = i % 3 == 0 ? 1 : 0;
+      const double reach = i % 97 == 0 ? 1e6 : 1e3;
+      poses[i] = make_similarity_pose(Mat3<double>::identity(), 0.5 + uniform(seed, i, 10),
+                                      {reach * (2 * uniform(seed, i, 11) - 1), reach * (2 * uniform(seed, i, 12) - 1),
+                                       100 * uniform(seed, i, 13)});
+    }
+    for (BoundsKind kind : {BoundsKind::Cube, BoundsKind::Tight}) {
+      gpu::DeviceScene scene(geometry, kind);
+      scene.poses().stage(poses);
+      gpu::LaunchTally tally;
+      scene.poses().upload(nullptr, tally);
+      gpu::DeviceBuffer<gpu::ReducedExtent> extent(1);
+      gpu::DeviceBuffer<CellPlan> plan(1);
+      for (int block : {32, 96, 256, kMaxBlockSize}) {
+        SCOPED_TRACE("n " + std::to_string(n) + ", block " + std::to_string(block) +
+                     (kind == BoundsKind::Cube ? ", cube boxes" : ", tight boxes"));
+        scene.compute_boxes(nullptr, block, tally, scene.poses().data(), {extent.data(), plan.data(), -1});
+        COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+        std::vector<Aabb> boxes(n);
+        gpu::ReducedExtent folded;
+        CellPlan device_plan;
+        COLLIDE_CUDA_CHECK(cudaMemcpy(boxes.data(), scene.boxes(), n * sizeof(Aabb), cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&folded, extent.data(), sizeof folded, cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&device_plan, plan.data(), sizeof device_plan, cudaMemcpyDeviceToHost));
+        const FrameExtent host = frame_extent(boxes.data(), n);
+        EXPECT_EQ(folded.blocks_done, (n + block - 1) / block);
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_EQ(from_ordered(~folded.not_lo[k]), host.lo[k]) << "axis " << k;
+          EXPECT_EQ(from_ordered(folded.hi[k]), host.hi[k]) << "axis " << k;
+          EXPECT_EQ(from_ordered(folded.extent[k]), host.extent[k]) << "axis " << k;
+          // The sums in another order: equal up to their rounding (n u of the sum of magnitudes).
+          double magnitude = 0, magnitude_sq = 0;
+          for (const Aabb& b : boxes) {
+            const double centre = 0.5 * (b.lo[k] + b.hi[k]);
+            magnitude += std::fabs(centre);
+            magnitude_sq += centre * centre;
+          }
+          EXPECT_NEAR(folded.sum[k], host.sum[k], 1e-12 * magnitude) << "axis " << k;
+          EXPECT_NEAR(folded.sum_sq[k], host.sum_sq[k], 1e-12 * magnitude_sq) << "axis " << k;
+        }
+        const CellPlan expected = plan_cells(host, n, -1);
+        EXPECT_EQ(device_plan.axis, expected.axis);
+        for (int w = 0; w < 2; ++w) {
+          EXPECT_EQ(device_plan.cells[w], expected.cells[w]);
+          EXPECT_EQ(device_plan.inverse_cell[w], expected.inverse_cell[w]);
+        }
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(device_plan.origin[k], expected.origin[k]);
+        EXPECT_EQ(device_plan.reach, expected.reach);
+      }
+    }
+  }
 }
 
 // The staging of a frame's poses (host only, no GPU needed): every pose as the device reads it,

@@ -1,11 +1,15 @@
 #pragma once
 // Grow-only device and pinned host buffers. Unlike thrust's vectors they never initialize or copy
 // on growth: each frame overwrites them, and a resize must not cost a kernel launch. And the
-// coalesced copy of a block's structs through shared memory.
+// coalesced copies of a block's structs into and out of shared memory.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
+
+#include <cooperative_groups.h>
+#include <cooperative_groups/memcpy_async.h>
+#include <cuda/barrier>  // cuda::aligned_size_t
 
 #include "collide/cuda_check.hpp"
 #include "collide/error.hpp"
@@ -15,24 +19,33 @@ namespace collide::gpu {
 /// Copies `count` structs between global and shared memory a word a thread: consecutive threads
 /// touch consecutive words, so that each warp's access is coalesced (a struct a thread, at a stride
 /// of its size, touches a sector a lane, and its partial writes cost the L2 several times over).
-/// Each thread loads up to kWordsInFlight words before it stores any: a loop of one load and one
-/// store (its PTX at 3c47f8a, not unrolled) waits out the memory's latency once a word, 14 times
-/// a thread for a block's poses.
+/// For the way out of shared memory: stores do not wait for one another.
 template <class T>
 __device__ void copy_words(const T* from, T* to, uint32_t count) {
   static_assert(sizeof(T) % sizeof(unsigned long long) == 0 && alignof(T) >= alignof(unsigned long long));
-  constexpr uint32_t kWordsInFlight = 16;
   const auto* src = reinterpret_cast<const unsigned long long*>(from);
   auto* dst = reinterpret_cast<unsigned long long*>(to);
-  const uint32_t words = count * uint32_t(sizeof(T) / sizeof(unsigned long long));
-  for (uint32_t first = threadIdx.x; first < words; first += kWordsInFlight * blockDim.x) {
-    unsigned long long held[kWordsInFlight];
-#pragma unroll
-    for (uint32_t k = 0; k < kWordsInFlight; ++k)
-      if (first + k * blockDim.x < words) held[k] = src[first + k * blockDim.x];
-#pragma unroll
-    for (uint32_t k = 0; k < kWordsInFlight; ++k)
-      if (first + k * blockDim.x < words) dst[first + k * blockDim.x] = held[k];
+  for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
+}
+
+/// Brings `count` structs from global into shared memory (`to`, 16-byte aligned), the whole block,
+/// and waits for them (a barrier of the block). Asynchronous copies (cp.async) go straight to
+/// shared memory, all in flight at once: copy_words' loop of a load and a store waits out the
+/// memory's latency once a word (14 times a thread for a block's poses: 3c47f8a's PTX), and
+/// holding the words in registers instead took cube_boxes from 62 registers to 95, past what a
+/// block of 1,024 threads may use (b64f76d). A source off 16 bytes takes copy_words.
+template <class T>
+__device__ void load_to_shared(const T* from, T* to, uint32_t count) {
+  static_assert(sizeof(T) % 16 == 0, "whole 16-byte copies");
+  namespace cg = cooperative_groups;
+  const cg::thread_block block = cg::this_thread_block();
+  if (reinterpret_cast<uintptr_t>(from) % 16 == 0) {
+    cg::memcpy_async(block, static_cast<void*>(to), static_cast<const void*>(from),
+                     cuda::aligned_size_t<16>(std::size_t(count) * sizeof(T)));
+    cg::wait(block);
+  } else {
+    copy_words(from, to, count);
+    block.sync();
   }
 }
 

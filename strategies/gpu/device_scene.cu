@@ -11,21 +11,23 @@ namespace {
 constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aabb));
 
 // With an extent target, each block folds its boxes into the frame's extent as it writes them.
-// The block's poses come into shared memory and its boxes leave through it, a word a thread: read
-// and written a struct a thread (112-byte poses, 48-byte boxes), each warp's access touched a
-// sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M objects with DRAM at 47%). Staged, it
-// still takes 113 us (H200, 889d6f3: DRAM at 33%, half the warps resident); the extent's atomics
-// spread over 64 cache lines instead of one changed nothing either (a79ae5a, reverted: the 1M
-// broad phase 0.341 ms a frame against 0.343).
-__global__ void cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n,
-                           Aabb* boxes, ExtentTarget extent) {
+// The block's poses come into shared memory by asynchronous copies (load_to_shared) and its boxes
+// leave through it a word a thread: read and written a struct a thread (112-byte poses, 48-byte
+// boxes), each warp's access touched a sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M
+// objects with DRAM at 47%). Staged a word at a time, it still took 113 us (H200, 889d6f3: DRAM
+// at 33%, half the warps resident); the extent's atomics spread over 64 cache lines instead of
+// one changed nothing either (a79ae5a, reverted: the 1M broad phase 0.341 ms a frame against 0.343).
+// Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
+// launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads).
+__global__ void __launch_bounds__(kMaxBlockSize)
+    cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n, Aabb* boxes,
+               ExtentTarget extent) {
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
   auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
   const uint32_t first = blockIdx.x * blockDim.x, t = threadIdx.x;
   const uint32_t here = min(blockDim.x, n - first);  // every block starts below n
-  copy_words(poses + first, staged_poses, here);
-  __syncthreads();
+  load_to_shared(poses + first, staged_poses, here);
   ExtentShare share;
   Aabb box{};
   if (t < here) {
@@ -39,9 +41,9 @@ __global__ void cube_boxes(const DevicePose* poses, const uint32_t* object_mesh,
   if (extent.extent) fold_extent(share, extent, n);
 }
 
-__global__ void tight_boxes(const DevicePose* poses, const uint32_t* object_mesh, const Triangle<double>* triangles,
-                            const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes,
-                            ExtentTarget extent) {
+__global__ void __launch_bounds__(kMaxBlockSize)
+    tight_boxes(const DevicePose* poses, const uint32_t* object_mesh, const Triangle<double>* triangles,
+                const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes, ExtentTarget extent) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   ExtentShare share;
   if (i < n) {
@@ -76,6 +78,10 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   // launch gets without asking).
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                           int(kMaxBlockSize * kCubeStagedBytes)));
+  // A block of 256 takes 32 KB (28 of staging, 4 of the extent's fold): the most shared memory an
+  // SM has, so that registers, not the carve-out, bound the blocks resident.
+  COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributePreferredSharedMemoryCarveout,
+                                          int(cudaSharedmemCarveoutMaxShared)));
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   boxes_.reserve(objects_);
 }

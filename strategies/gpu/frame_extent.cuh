@@ -70,44 +70,49 @@ struct ExtentShare {
       sums[3 + k] += centre * centre;
     }
   }
+  /// The whole warp's share, in lane 0 (every lane of a full warp calls it).
+  __device__ void fold_warp() {
+    for (int d = 16; d > 0; d /= 2) {
+      for (int k = 0; k < 9; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
+      for (int k = 0; k < 6; ++k) sums[k] += __shfl_down_sync(0xffffffffu, sums[k], d);
+    }
+  }
 };
 
 /// Folds every thread's share into target.extent (zeroed before the kernel): across each warp by
-/// shuffles, across the block in shared memory, then one atomic a value a block. Every thread of
-/// every block calls it once (blocks of whole warps); with target.plan, the last block writes the
-/// plan of the n boxes.
+/// shuffles, the warps' shares across the block by the first warp's shuffles, then one atomic a
+/// value a block. Every thread of every block calls it once (blocks of whole warps, at most 32);
+/// with target.plan, the last block writes the plan of the n boxes. The block's fold takes no
+/// shared-memory atomics (lane 0 of each warp took its turn at 15 of them, 64-bit maxima and
+/// double sums), and the block's own sums come in a fixed order.
 __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n) {
-  __shared__ unsigned long long block_maxima[9];
-  __shared__ double block_sums[6];
-  __shared__ bool last;
-  if (threadIdx.x < 9) block_maxima[threadIdx.x] = 0;
-  if (threadIdx.x < 6) block_sums[threadIdx.x] = 0;
-  __syncthreads();
-  for (int d = 16; d > 0; d /= 2) {
-    for (int k = 0; k < 9; ++k) share.maxima[k] = max(share.maxima[k], __shfl_down_sync(0xffffffffu, share.maxima[k], d));
-    for (int k = 0; k < 6; ++k) share.sums[k] += __shfl_down_sync(0xffffffffu, share.sums[k], d);
-  }
-  if ((threadIdx.x & 31) == 0) {
-    for (int k = 0; k < 9; ++k) atomicMax(&block_maxima[k], share.maxima[k]);
-    for (int k = 0; k < 6; ++k) atomicAdd(&block_sums[k], share.sums[k]);
+  __shared__ unsigned long long warp_maxima[32][9];
+  __shared__ double warp_sums[32][6];
+  const uint32_t warp = threadIdx.x / 32, lane = threadIdx.x & 31;
+  share.fold_warp();
+  if (lane == 0) {
+    for (int k = 0; k < 9; ++k) warp_maxima[warp][k] = share.maxima[k];
+    for (int k = 0; k < 6; ++k) warp_sums[warp][k] = share.sums[k];
   }
   __syncthreads();
+  if (warp != 0) return;
+  ExtentShare block_share;
+  if (lane < blockDim.x / 32) {
+    for (int k = 0; k < 9; ++k) block_share.maxima[k] = warp_maxima[lane][k];
+    for (int k = 0; k < 6; ++k) block_share.sums[k] = warp_sums[lane][k];
+  }
+  block_share.fold_warp();
+  if (lane != 0) return;
   ReducedExtent* out = target.extent;
-  if (threadIdx.x == 0) {
-    unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent: nine in a row
-    double* sum_out = &out->sum[0];                 // sum, sum_sq: six in a row
-    for (int k = 0; k < 9; ++k) atomicMax(&max_out[k], block_maxima[k]);
-    for (int k = 0; k < 6; ++k) atomicAdd(&sum_out[k], block_sums[k]);
-    if (target.plan) {
-      __threadfence();  // this block's atomics are seen before its count
-      last = atomicAdd(&out->blocks_done, 1u) == gridDim.x - 1;
-    }
-  }
+  unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent: nine in a row
+  double* sum_out = &out->sum[0];                 // sum, sum_sq: six in a row
+  for (int k = 0; k < 9; ++k) atomicMax(&max_out[k], block_share.maxima[k]);
+  for (int k = 0; k < 6; ++k) atomicAdd(&sum_out[k], block_share.sums[k]);
   if (!target.plan) return;
-  __syncthreads();
-  if (!last || threadIdx.x != 0) return;
+  __threadfence();  // this block's atomics are seen before its count
+  if (atomicAdd(&out->blocks_done, 1u) != gridDim.x - 1) return;
   __threadfence();
-  // Read past L1, where the other blocks' atomics are not.
+  // The last block: read past L1, where the other blocks' atomics are not.
   ReducedExtent whole;
   for (int k = 0; k < 3; ++k) {
     whole.not_lo[k] = __ldcg(&out->not_lo[k]);
