@@ -17,6 +17,8 @@ constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aab
 // objects with DRAM at 47%). Staged a word at a time, it still took 113 us (H200, 889d6f3: DRAM
 // at 33%, half the warps resident); the extent's atomics spread over 64 cache lines instead of
 // one changed nothing either (a79ae5a, reverted: the 1M broad phase 0.341 ms a frame against 0.343).
+// Copied asynchronously, with the block's fold of the extent by one warp (788f319), it takes 86 us
+// (H200, Nsight Compute as run), and the 1M broad phase 0.318 to 0.323 ms against 0.345 to 0.348.
 // Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
 // launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads).
 __global__ void __launch_bounds__(kMaxBlockSize)
