@@ -187,23 +187,26 @@ class WarpBits {
   uint32_t through_, before_, total_;
 };
 
-/// A warp pools the work of its 32 pairs. Each lane first moves and boxes its own pair's rows
-/// (b's triangles) against a's box, in step with the other lanes: a few rows of 24 survive, most
-/// of a frame's arithmetic done with every lane busy. The surviving rows of all 32 pairs are then
-/// shared out a row a lane, whoever's pair it is (the pair's frame comes by shuffles), and each
-/// lane tests its row against a's triangles, the lanes holding a full test running it together;
-/// a pair's contact settles it for the warp, which skips its remaining rows. Where a thread a
-/// pair keeps lanes idle while others walk a long pair, here the rows spread evenly. Rows go 64
-/// at a time (one bit each). The same triangle pairs decide each pair, so the same answers; the
-/// count, past a contact, is the pairs tested in the pooled order (rows started with it in one
-/// round are finished).
+/// A warp pools the work of its 32 pairs, so that its lanes run each kind of work together. On
+/// brownian-slow at 64K x 24 (the CPU's walk, counted), a pair's walk moves 17.5 of b's triangles
+/// (rows), of which 15.5 miss a's box, and makes 44 box tests and 6 full tests of a's triangles:
+/// a thread a pair (batched) runs the moves, box tests and full tests of its lanes at different
+/// times, each with the few lanes that need it (Nsight Compute, 1M: 3.7 threads of 32 active).
+/// Here each lane first moves and boxes every row of its own pair against a's box, in step with
+/// the other lanes. The surviving rows of all 32 pairs are then dealt 32 at a time, a row a lane,
+/// whoever's pair it is (the pair's frame comes by shuffles): every pair's first surviving row,
+/// then every pair's second and so on, so that a contact in an early row settles its pair before
+/// its later rows are dealt. Each lane boxes its row against 64 of a's triangles at a time, and
+/// the triangle pairs whose boxes overlap, over the whole warp, are dealt in turn, a full test a
+/// lane: every round of full tests but the last has 32. A pair's contact settles it for the warp.
+/// The same triangle pairs decide each pair, so the same answers; the count is a's triangles for
+/// each of b's missing a's box and for each row dealt (a contact ends a pair's count at the rows
+/// dealt with it, where the CPU's stops at the triangle).
 template <class T>
 __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
                                                            gpu::PairSink hits, gpu::NarrowTally* tally) {
   constexpr unsigned kAll = 0xffffffffu;
-  // Each pair's tests, added by whichever lane tested its rows; a block has at most 32 warps.
-  __shared__ unsigned pair_tests[32][32];
-  const uint32_t lane = threadIdx.x & 31, warp = threadIdx.x / 32;
+  const uint32_t lane = threadIdx.x & 31;
   const uint32_t n = f.candidates(), warps = gridDim.x * blockDim.x / 32;
   gpu::ThreadWork work;
   for (uint32_t base = (blockIdx.x * blockDim.x + threadIdx.x) / 32 * 32; base < n; base += warps * 32) {
@@ -217,59 +220,104 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
       c = candidate_meshes(f, m, p);
       a_all = m.mesh_box[c.a_mesh];
     }
-    pair_tests[warp][lane] = 0;
-    unsigned long long own_tests = 0;
-    unsigned settled = 0;  // the warp's pairs with a contact, a bit a lane
+    unsigned long long tests = 0;
+    unsigned settled = 0;  // the warp's pairs with a contact, a bit a lane (the same on every lane)
+    const unsigned paired = __ballot_sync(kAll, mine);
     const uint32_t rows_most = __reduce_max_sync(kAll, c.b_count);
-    for (uint32_t chunk = 0; chunk < rows_most; chunk += 64) {
+    for (uint32_t chunk = 0; chunk < rows_most && (paired & ~settled); chunk += 64) {
+      // This lane's pair's rows of the chunk that meet a's box, a bit each.
       uint64_t rows = 0;
       if (mine && !(settled >> lane & 1u)) {
         const uint32_t end = min(c.b_count, chunk + 64);
         for (uint32_t j = chunk; j < end; ++j) {
           if (boxes_apart(a_all, TriangleBox<T>(c.b_in_a.apply(m.triangles[c.b_first + j])), c.slack))
-            own_tests += c.a_count;
+            tests += c.a_count;
           else rows |= uint64_t(1) << (j - chunk);
         }
       }
-      // The surviving rows in lane order.
-      const WarpBits surviving(rows);
-      const uint32_t total = surviving.total();
-      __syncwarp();  // pair_tests reset above, before any lane adds to it
-      for (uint32_t round = 0; round < total; round += 32) {
-        const uint32_t item = round + lane;
-        const WarpBits::Item row = surviving.find(item);  // the lane whose row this is
-        const uint32_t owner = row.lane;
-        const uint32_t o_a_first = __shfl_sync(kAll, c.a_first, owner), o_na = __shfl_sync(kAll, c.a_count, owner);
-        const uint32_t o_b_first = __shfl_sync(kAll, c.b_first, owner);
+      for (;;) {
+        if (settled >> lane & 1u) rows = 0;
+        // Deal: level d is the d-th remaining row of each pair that has more than d; this lane
+        // takes slot `lane` of the levels in order, so 32 rows, fewer only when the rows run out.
+        const uint32_t left = __popcll(rows);
+        uint32_t dealt = 0, levels = 0;  // slots filled; levels dealt whole
+        unsigned partial = 0;            // the lanes whose row at level `levels` was dealt, if cut short
+        uint32_t owner = 32, level = 0;  // whose row this lane takes, and which of its remaining ones
+        for (;;) {
+          const unsigned at = __ballot_sync(kAll, left > levels);
+          if (!at) break;
+          const uint32_t count = __popc(at);
+          if (lane >= dealt && lane < dealt + count) {
+            owner = nth_set_bit(at, lane - dealt);
+            level = levels;
+          }
+          if (dealt + count > 32) {
+            partial = at & ((1u << nth_set_bit(at, 32 - dealt)) - 1u);
+            dealt = 32;
+            break;
+          }
+          dealt += count;
+          ++levels;
+          if (dealt == 32) break;
+        }
+        if (dealt == 0) break;
+        // The dealt rows leave their pairs (the lowest first), each settling a's triangles.
+        const uint32_t taken = min(left, levels) + (partial >> lane & 1u);
+        tests += uint64_t(taken) * c.a_count;
+        const uint64_t owner_rows = __shfl_sync(kAll, rows, owner & 31);
+        for (uint32_t r = 0; r < taken; ++r) rows &= rows - 1;
+        // The owner's frame, and this lane's row moved into it.
+        const uint32_t from = owner & 31;
+        const uint32_t o_a_first = __shfl_sync(kAll, c.a_first, from), o_na = __shfl_sync(kAll, c.a_count, from);
+        const uint32_t o_b_first = __shfl_sync(kAll, c.b_first, from);
+        const T o_slack = __shfl_sync(kAll, c.slack, from);
         Affine<T> o_b_in_a;
         COLLIDE_UNROLL
-        for (int r = 0; r < 3; ++r) {
-          o_b_in_a.linear.row[r] = {__shfl_sync(kAll, c.b_in_a.linear.row[r].x, owner),
-                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].y, owner),
-                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].z, owner)};
+        for (int r = 0; r < 3; ++r)
+          o_b_in_a.linear.row[r] = {__shfl_sync(kAll, c.b_in_a.linear.row[r].x, from),
+                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].y, from),
+                                    __shfl_sync(kAll, c.b_in_a.linear.row[r].z, from)};
+        o_b_in_a.translation = {__shfl_sync(kAll, c.b_in_a.translation.x, from),
+                                __shfl_sync(kAll, c.b_in_a.translation.y, from),
+                                __shfl_sync(kAll, c.b_in_a.translation.z, from)};
+        const bool has_row = owner < 32;
+        Triangle<T> moved{};
+        if (has_row) moved = o_b_in_a.apply(m.triangles[o_b_first + chunk + nth_set_bit(owner_rows, level)]);
+        const TriangleBox<T> moved_box(moved);
+        // a's triangles 64 at a time: the boxes, then the overlapping pairs' full tests dealt out.
+        const uint32_t a_most = __reduce_max_sync(kAll, has_row ? o_na : 0u);
+        for (uint32_t a_chunk = 0; a_chunk < a_most; a_chunk += 64) {
+          uint64_t overlapping = 0;
+          if (has_row && !(settled >> owner & 1u)) {
+            const uint32_t end = min(o_na, a_chunk + 64);
+            for (uint32_t i = a_chunk; i < end; ++i)
+              if (!boxes_apart(m.triangle_box[o_a_first + i], moved_box, o_slack))
+                overlapping |= uint64_t(1) << (i - a_chunk);
+          }
+          const WarpBits marked(overlapping);
+          const uint32_t total = marked.total();
+          for (uint32_t round = 0; round < total; round += 32) {
+            const uint32_t item = round + lane;
+            const WarpBits::Item pair = marked.find(item);  // the lane holding the row, and a's triangle
+            Triangle<T> theirs;
+            COLLIDE_UNROLL
+            for (int v = 0; v < 3; ++v)
+              theirs.v[v] = {__shfl_sync(kAll, moved.v[v].x, pair.lane), __shfl_sync(kAll, moved.v[v].y, pair.lane),
+                             __shfl_sync(kAll, moved.v[v].z, pair.lane)};
+            const uint32_t t_owner = __shfl_sync(kAll, owner, pair.lane);
+            const uint32_t t_a_first = __shfl_sync(kAll, o_a_first, pair.lane);
+            const T t_slack = __shfl_sync(kAll, o_slack, pair.lane);
+            const bool hit = item < total && !(settled >> t_owner & 1u) &&
+                             full_triangle_contact(m.triangles[t_a_first + a_chunk + pair.bit()], theirs, test, t_slack);
+            settled |= __reduce_or_sync(kAll, hit ? 1u << t_owner : 0u);
+          }
         }
-        o_b_in_a.translation = {__shfl_sync(kAll, c.b_in_a.translation.x, owner),
-                                __shfl_sync(kAll, c.b_in_a.translation.y, owner),
-                                __shfl_sync(kAll, c.b_in_a.translation.z, owner)};
-        const T o_slack = __shfl_sync(kAll, c.slack, owner);
-        const bool working = item < total && !(settled >> owner & 1u);
-        bool hit = false;
-        if (working) {
-          const Triangle<T> moved = o_b_in_a.apply(m.triangles[o_b_first + chunk + row.bit()]);
-          const uint32_t i = first_contact_in_row(m.triangle_box + o_a_first, m.triangles + o_a_first, o_na, moved,
-                                                  TriangleBox<T>(moved), test, o_slack);
-          hit = i < o_na;
-          atomicAdd(&pair_tests[warp][owner], hit ? i + 1 : o_na);
-        }
-        settled |= __reduce_or_sync(kAll, hit ? 1u << owner : 0u);
       }
     }
-    __syncwarp();  // every lane's additions to pair_tests made
     if (mine) {
       if (settled >> lane & 1u) hits.push(p);
-      work.add(0, own_tests + pair_tests[warp][lane], true);
+      work.add(0, tests, true);
     }
-    __syncwarp();  // pair_tests read before the next batch resets it
   }
   work.tally(tally);
 }

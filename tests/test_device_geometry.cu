@@ -3,6 +3,7 @@
 // helpers, which needs no GPU: the staging of poses and the message of a failed CUDA call.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <string>
@@ -130,7 +131,8 @@ double from_ordered(unsigned long long e) {
 
 // The frame's extent as the box kernels fold it (each warp by shuffles, the warps by the block's
 // first warp, then an atomic a value a block) against the host's fold of the same boxes, and the
-// plan that the last block makes of it: block sizes from one warp to the largest (every one must
+// plan that the last block makes of it, which then leaves the extent zeroed for the next frame;
+// and the pair count the kernels zero: block sizes from one warp to the largest (every one must
 // launch: a kernel past 64 registers cannot take blocks of 1,024), frames that end in a part-full
 // block, boxes on both sides of the origin and far from it, cube and tight boxes.
 TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
@@ -161,21 +163,26 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
       scene.poses().stage(poses);
       gpu::LaunchTally tally;
       scene.poses().upload(nullptr, tally);
-      gpu::DeviceBuffer<gpu::ReducedExtent> extent(1);
+      gpu::DeviceBuffer<gpu::ReducedExtent> extent(1), planned(1);
       gpu::DeviceBuffer<CellPlan> plan(1);
+      gpu::DeviceBuffer<unsigned long long> count(1);
+      // An extent with a plan is zeroed once, before the first frame; each frame leaves it zeroed.
+      COLLIDE_CUDA_CHECK(cudaMemset(planned.data(), 0, sizeof(gpu::ReducedExtent)));
       for (int block : {32, 96, 256, kMaxBlockSize}) {
         SCOPED_TRACE("n " + std::to_string(n) + ", block " + std::to_string(block) +
                      (kind == BoundsKind::Cube ? ", cube boxes" : ", tight boxes"));
-        scene.compute_boxes(nullptr, block, tally, scene.poses().data(), {extent.data(), plan.data(), -1});
+        // The extent alone (no plan): kept for the kernels after, and the pair count zeroed.
+        COLLIDE_CUDA_CHECK(cudaMemset(count.data(), 0xff, sizeof(unsigned long long)));
+        scene.compute_boxes(nullptr, block, tally, scene.poses().data(), {extent.data(), nullptr, -1}, count.data());
         COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
         std::vector<Aabb> boxes(n);
         gpu::ReducedExtent folded;
-        CellPlan device_plan;
+        unsigned long long pairs_counted = 1;
         COLLIDE_CUDA_CHECK(cudaMemcpy(boxes.data(), scene.boxes(), n * sizeof(Aabb), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(&folded, extent.data(), sizeof folded, cudaMemcpyDeviceToHost));
-        COLLIDE_CUDA_CHECK(cudaMemcpy(&device_plan, plan.data(), sizeof device_plan, cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&pairs_counted, count.data(), sizeof pairs_counted, cudaMemcpyDeviceToHost));
+        EXPECT_EQ(pairs_counted, 0u);
         const FrameExtent host = frame_extent(boxes.data(), n);
-        EXPECT_EQ(folded.blocks_done, (n + block - 1) / block);
         for (int k = 0; k < 3; ++k) {
           EXPECT_EQ(from_ordered(~folded.not_lo[k]), host.lo[k]) << "axis " << k;
           EXPECT_EQ(from_ordered(folded.hi[k]), host.hi[k]) << "axis " << k;
@@ -190,14 +197,27 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
           EXPECT_NEAR(folded.sum[k], host.sum[k], 1e-12 * magnitude) << "axis " << k;
           EXPECT_NEAR(folded.sum_sq[k], host.sum_sq[k], 1e-12 * magnitude_sq) << "axis " << k;
         }
+        // With the plan, two frames in a row: the same plan each time, the extent left zeroed.
         const CellPlan expected = plan_cells(host, n, -1);
-        EXPECT_EQ(device_plan.axis, expected.axis);
-        for (int w = 0; w < 2; ++w) {
-          EXPECT_EQ(device_plan.cells[w], expected.cells[w]);
-          EXPECT_EQ(device_plan.inverse_cell[w], expected.inverse_cell[w]);
+        for (int frame = 0; frame < 2; ++frame) {
+          SCOPED_TRACE("planned frame " + std::to_string(frame));
+          scene.compute_boxes(nullptr, block, tally, scene.poses().data(), {planned.data(), plan.data(), -1});
+          COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+          CellPlan device_plan;
+          gpu::ReducedExtent left;
+          COLLIDE_CUDA_CHECK(cudaMemcpy(&device_plan, plan.data(), sizeof device_plan, cudaMemcpyDeviceToHost));
+          COLLIDE_CUDA_CHECK(cudaMemcpy(&left, planned.data(), sizeof left, cudaMemcpyDeviceToHost));
+          EXPECT_EQ(device_plan.axis, expected.axis);
+          for (int w = 0; w < 2; ++w) {
+            EXPECT_EQ(device_plan.cells[w], expected.cells[w]);
+            EXPECT_EQ(device_plan.inverse_cell[w], expected.inverse_cell[w]);
+          }
+          for (int k = 0; k < 3; ++k) EXPECT_EQ(device_plan.origin[k], expected.origin[k]);
+          EXPECT_EQ(device_plan.reach, expected.reach);
+          const auto* bytes = reinterpret_cast<const unsigned char*>(&left);
+          EXPECT_TRUE(std::all_of(bytes, bytes + sizeof left, [](unsigned char b) { return b == 0; }))
+              << "the extent is not left zeroed for the next frame";
         }
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(device_plan.origin[k], expected.origin[k]);
-        EXPECT_EQ(device_plan.reach, expected.reach);
       }
     }
   }

@@ -20,10 +20,12 @@ constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aab
 // Copied asynchronously, with the block's fold of the extent by one warp (788f319), it takes 86 us
 // (H200, Nsight Compute as run), and the 1M broad phase 0.318 to 0.323 ms against 0.345 to 0.348.
 // Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
-// launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads).
+// launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads). Both zero `zeroed_count`
+// (where not null: the frame's pair count) from their first thread, in place of a memset node.
 __global__ void __launch_bounds__(kMaxBlockSize)
     cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n, Aabb* boxes,
-               ExtentTarget extent) {
+               ExtentTarget extent, unsigned long long* zeroed_count) {
+  if (zeroed_count && blockIdx.x == 0 && threadIdx.x == 0) *zeroed_count = 0;
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
   auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
@@ -45,8 +47,10 @@ __global__ void __launch_bounds__(kMaxBlockSize)
 
 __global__ void __launch_bounds__(kMaxBlockSize)
     tight_boxes(const DevicePose* poses, const uint32_t* object_mesh, const Triangle<double>* triangles,
-                const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes, ExtentTarget extent) {
+                const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes, ExtentTarget extent,
+                unsigned long long* zeroed_count) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (zeroed_count && i == 0) *zeroed_count = 0;
   ExtentShare share;
   if (i < n) {
     const uint32_t m = object_mesh[i];
@@ -97,20 +101,26 @@ void DevicePoses::upload(cudaStream_t stream, LaunchTally& tally) {
 }
 
 void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses,
-                                ExtentTarget extent) {
-  if (objects_ == 0) return;
-  if (extent.extent) {
+                                ExtentTarget extent, unsigned long long* zeroed_count) {
+  if (objects_ == 0) {
+    if (zeroed_count) {  // no kernel to zero it
+      COLLIDE_CUDA_CHECK(cudaMemsetAsync(zeroed_count, 0, sizeof *zeroed_count, stream));
+      tally.add();
+    }
+    return;
+  }
+  if (extent.extent && !extent.plan) {  // with a plan, the last block left it zeroed
     COLLIDE_CUDA_CHECK(cudaMemsetAsync(extent.extent, 0, sizeof(ReducedExtent), stream));
     tally.add();
   }
   const uint32_t blocks = (objects_ + block_size - 1) / block_size;
   if (kind_ == BoundsKind::Cube) {
     cube_boxes<<<blocks, block_size, block_size * kCubeStagedBytes, stream>>>(
-        poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent);
+        poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent, zeroed_count);
   } else {
     tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
                                                    mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data(),
-                                                   extent);
+                                                   extent, zeroed_count);
   }
   COLLIDE_CUDA_CHECK_LAUNCH();
   tally.add();

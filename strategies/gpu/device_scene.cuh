@@ -38,9 +38,11 @@ class DeviceScene {
   DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
   DevicePoses& poses() { return poses_; }
   /// Queues the box computation from the frame's poses on the device: the uploaded ones
-  /// (poses().data()) or those a device motion wrote; and the boxes' extent into `extent`.
+  /// (poses().data()) or those a device motion wrote; the boxes' extent into `extent` (an extent
+  /// with a plan zeroed before the first frame: each frame's leaves it zeroed); and zeroes
+  /// `zeroed_count` (where not null) before any later work of the stream.
   void compute_boxes(cudaStream_t stream, int block_size, LaunchTally& tally, const DevicePose* poses,
-                     ExtentTarget extent = {});
+                     ExtentTarget extent = {}, unsigned long long* zeroed_count = nullptr);
   const Aabb* boxes() const { return boxes_.data(); }
   uint32_t objects() const { return objects_; }
 

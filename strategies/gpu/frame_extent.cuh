@@ -22,7 +22,10 @@ struct ReducedExtent {
 /// Where a frame's extent goes: `extent` (null: the frame needs none), and with `plan`, the cell
 /// sweep's plan of the whole extent (`fixed_axis` as plan_cells takes it), made once by the last
 /// block; every thread of the later kernels working it out again cost tens of microseconds a
-/// kernel at 1M objects (a chain of double divisions a thread).
+/// kernel at 1M objects (a chain of double divisions a thread). With a plan, the extent is read
+/// by nothing but the plan's making, so the last block zeroes it for the next frame once the
+/// plan is written: the frame then takes no memset node (the caller zeroes it once, before the
+/// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
 struct ExtentTarget {
   ReducedExtent* extent = nullptr;
   CellPlan* plan = nullptr;
@@ -82,9 +85,10 @@ struct ExtentShare {
 /// Folds every thread's share into target.extent (zeroed before the kernel): across each warp by
 /// shuffles, the warps' shares across the block by the first warp's shuffles, then one atomic a
 /// value a block. Every thread of every block calls it once (blocks of whole warps, at most 32);
-/// with target.plan, the last block writes the plan of the n boxes. The block's fold takes no
-/// shared-memory atomics (lane 0 of each warp took its turn at 15 of them, 64-bit maxima and
-/// double sums), and the block's own sums come in a fixed order.
+/// with target.plan, the last block writes the plan of the n boxes, then zeroes the extent (no
+/// other block touches it by then: each counted itself done after its last atomic). The block's
+/// fold takes no shared-memory atomics (lane 0 of each warp took its turn at 15 of them, 64-bit
+/// maxima and double sums), and the block's own sums come in a fixed order.
 __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n) {
   __shared__ unsigned long long warp_maxima[32][9];
   __shared__ double warp_sums[32][6];
@@ -122,6 +126,7 @@ __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target
     whole.sum_sq[k] = __ldcg(&out->sum_sq[k]);
   }
   *target.plan = plan_cells(decode(whole), n, target.fixed_axis);
+  *out = ReducedExtent{};
 }
 
 }  // namespace collide::gpu

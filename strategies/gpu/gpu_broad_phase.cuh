@@ -134,9 +134,9 @@ class GpuBroadPhase : public BroadPhase {
     frame_poses_ = poses;
     compute_.begin(stream_);
     const auto device_frame = [&] {
-      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_, extent_target());
+      // The boxes' kernel zeroes the pair count: one node fewer than a memset of its own.
+      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_, extent_target(), output_.sink().count);
       order(scene_->boxes(), scene_->objects());
-      output_.reset_count(stream_, tally_);
       emit(scene_->boxes(), scene_->objects(), output_.sink());
       output_.request_count(stream_, tally_);
     };

@@ -12,6 +12,9 @@ void KeySortPhase::reserve_keys(uint32_t n, int key_bits) {
   keys_alt_.reserve(n);
   ids_alt_.reserve(n);
   extent_.reserve(1);
+  // Zeroed once: an extent with a plan (the cell sweep's) leaves it zeroed for the next frame.
+  COLLIDE_CUDA_CHECK(cudaMemset(extent_.data(), 0, sizeof(ReducedExtent)));
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before any frame, on whatever stream it runs
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_temp_bytes_, keys_.data(), keys_alt_.data(),
                                                      ids_.data(), ids_alt_.data(), n, 0, key_bits_, stream_));
   sort_temp_.reserve(std::max<std::size_t>(sort_temp_bytes_, 1));

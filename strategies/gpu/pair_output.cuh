@@ -65,7 +65,8 @@ class PairOutput {
   /// Changes whenever the buffer moves, so that a graph captured with the old sink is not replayed.
   std::size_t version() const { return version_; }
 
-  /// Queues the reset of the count before the emitting kernels.
+  /// Queues the reset of the count before the emitting kernels, for an emit again after an
+  /// overflow (a frame's own reset is made by its boxes' kernel: DeviceScene::compute_boxes).
   void reset_count(cudaStream_t stream, LaunchTally& tally) {
     COLLIDE_CUDA_CHECK(cudaMemsetAsync(count_.data(), 0, sizeof(unsigned long long), stream));
     tally.add();
