@@ -661,11 +661,12 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   }
   // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
   // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then, its full tests
-  // shared out (spread; on an H200 at 889d6f3, 4096 x 24: narrow 30 us a frame, warp 43).
+  // shared out (spread; on an H200 at 889d6f3, 4096 x 24: narrow 30 us a frame, warp 43). Above,
+  // a warp pools 32 pairs' work (pooled).
   TriangleLayout layout(const NarrowFrame& frame) const {
     if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Spread
-                                                                          : TriangleLayout::Batched;
+                                                                          : TriangleLayout::Pooled;
   }
   const Kernel by_warp_, batched_, pooled_, spread_;  // with the options' register cap
   const std::size_t resident_threads_;
