@@ -1,17 +1,17 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the seed's small meshes of 8 and 24
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Six layouts
-// (TriangleLayout): a warp a pair for frames too small to fill the card; a thread a pair whose
-// lanes gather their full tests across rows (batched) for the others; a plain thread a pair; a
-// warp sharing out the rows of its 32 pairs (pooled); the triangle pairs whose boxes overlap
-// listed by a thread a pair, then one full test a thread; and a warp a pair sharing out its full
-// tests (spread). The warp, batched, pooled and spread kernels also come capped at 128 registers
-// (`--register-cap`).
+// (TriangleLayout): a warp a pair sharing out its full tests (spread), auto's for frames too small
+// to fill the card; a warp dealing out the rows and full tests of its 32 pairs (pooled), auto's
+// for the others; a warp a pair (warp); a thread a pair whose lanes gather their full tests
+// across rows (batched); a plain thread a pair; and the triangle pairs whose boxes overlap listed
+// by a thread a pair, then one full test a thread. The warp, batched, pooled and spread kernels
+// also come capped at 128 registers (`--register-cap`).
 // A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
-// others), which batching cuts; listing boxes every triangle pair twice and gives up the early
-// exit. At 1M objects of 24 triangles on an H100 (f8178be, results/narrow-layouts-*): batched
-// 1.87 ms of narrow device time, thread 2.55, listed 4.95, warp 5.84; at 4096, warp 0.040 ms,
-// batched 0.180, thread 0.207.
+// others), which batching cuts, and pooling more; listing boxes every triangle pair twice and
+// gives up the early exit. At 1M objects of 24 triangles on an H200 (b1b317a, results/
+// narrow-pooled-dealt-*), narrow device time a frame in double: pooled 1.84 ms, batched 2.29,
+// spread 4.75; at 4096, spread 0.030 ms, pooled 0.089, batched 0.185.
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the

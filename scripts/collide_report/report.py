@@ -85,12 +85,14 @@ def suite_section(result, report_dir):
         out += _titled("gpu-all-triangles' layouts",
                        "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), "
                        "batched (a thread a pair whose lanes run their full tests together, across rows), pooled (a "
-                       "warp sharing out the surviving rows of its 32 pairs, since 532dfe1), spread (a warp a pair "
+                       "warp sharing out the surviving rows of its 32 pairs, since 532dfe1; since a9bfc1e the rows "
+                       "dealt level by level, every pair's first row before any pair's second, and the full tests "
+                       "32 a round), spread (a warp a pair "
                        "sharing out its full tests a lane, since 4361c50), and listed: a thread a pair lists the "
                        "triangle pairs whose boxes overlap, then one full test a thread (`--triangle-layout`); "
                        "\"at most 128 registers\": the kernel capped (`--register-cap 128`, since 3b69dc9). Auto "
                        "picks spread below a few times the threads the card holds at once (since 88950a7; a warp "
-                       "a pair from 8c153b5, a thread a pair before), batched above.",
+                       "a pair from 8c153b5, a thread a pair before), pooled above (since b1b317a; batched before).",
                        tables.layout_markdown(rows))
         out += _titled("The host's side of a GPU frame",
                        "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned "
