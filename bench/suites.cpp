@@ -226,8 +226,8 @@ Suite narrow() {
         add(s, c);
       }
   // gpu-all-triangles' layouts side by side at the sizes where auto picks spread (a warp a pair)
-  // and batched (a thread a pair): what each costs where the other is picked, and what listing the
-  // overlapping triangle pairs costs or saves.
+  // and pooled (a warp dealing out 32 pairs' work): what each costs where the other is picked, and
+  // what listing the overlapping triangle pairs costs or saves.
   if (all_triangles)
     for (const BrownianOptions& scene : {seed_largest, million})
       for (TriangleLayout layout : kTriangleLayouts) {

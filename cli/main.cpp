@@ -134,9 +134,10 @@ struct StrategyFlags {
         ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
     app->add_option("--triangle-layout", triangle_layout,
                     "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
-                    "runs its lanes' full tests together (batched), a warp sharing out its 32 pairs' rows (pooled), "
-                    "the triangle pairs whose boxes overlap listed, then a full test a thread (listed), or a warp a "
-                    "pair sharing out its full tests a lane (spread); auto: spread for small frames, else batched")
+                    "runs its lanes' full tests together (batched), a warp dealing out its 32 pairs' rows and "
+                    "full tests (pooled), the triangle pairs whose boxes overlap listed, then a full test a "
+                    "thread (listed), or a warp a pair sharing out its full tests a lane (spread); auto: spread "
+                    "for small frames, else pooled")
         ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
     app->add_option("--register-cap", config.options.register_cap,
                     "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "

@@ -21,15 +21,16 @@ enum class Device { Cpu, Gpu };
 /// Batched: a thread a pair whose lanes run their box tests until each holds a triangle pair for
 /// the full test, then run those full tests together (a thread a pair runs the union of its
 /// lanes' full tests one after another). Pooled: a warp takes 32 pairs, each lane boxes its own
-/// pair's rows in step with the others, then the warp shares out the surviving rows of all 32 a
-/// row a lane (a thread a pair leaves lanes idle behind the warp's longest pair, which pooling
-/// spreads). Listed: a thread a pair lists the triangle pairs whose
+/// pair's rows in step with the others, then the warp deals out the surviving rows of all 32 a
+/// row a lane, every pair's first row before any pair's second, and the triangle pairs whose
+/// boxes overlap a full test a lane (a thread a pair leaves lanes idle behind the warp's longest
+/// pair and runs each kind of work with the few lanes that need it). Listed: a thread a pair lists the triangle pairs whose
 /// boxes overlap, then one full test a thread; measured slower than a thread a pair at 1M objects
 /// of 24 triangles (its boxes twice over and no early exit cost more than the idle lanes), kept as
 /// the comparison. Spread: a warp a pair, each lane boxing a row of b's triangles against a's,
 /// then the triangle pairs whose boxes overlap shared out a full test a lane (where the warp
 /// layout's lanes each run their own row's full tests, the longest row setting the time). Auto:
-/// spread below a few times the threads the card holds, else batched.
+/// spread below a few times the threads the card holds, else pooled.
 enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed, Spread };
 inline constexpr TriangleLayout kTriangleLayouts[] = {TriangleLayout::Auto,   TriangleLayout::Warp,
                                                       TriangleLayout::Thread, TriangleLayout::Batched,
