@@ -264,10 +264,10 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
         // The dealt rows leave their pairs (the lowest first), each settling a's triangles.
         const uint32_t taken = min(left, levels) + (partial >> lane & 1u);
         tests += uint64_t(taken) * c.a_count;
-        const uint64_t owner_rows = __shfl_sync(kAll, rows, owner & 31);
+        const uint32_t from = owner & 31;  // any lane where this one takes no row
+        const uint64_t owner_rows = __shfl_sync(kAll, rows, from);
         for (uint32_t r = 0; r < taken; ++r) rows &= rows - 1;
         // The owner's frame, and this lane's row moved into it.
-        const uint32_t from = owner & 31;
         const uint32_t o_a_first = __shfl_sync(kAll, c.a_first, from), o_na = __shfl_sync(kAll, c.a_count, from);
         const uint32_t o_b_first = __shfl_sync(kAll, c.b_first, from);
         const T o_slack = __shfl_sync(kAll, c.slack, from);

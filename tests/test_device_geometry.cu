@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -124,11 +123,6 @@ TEST(DeviceGeometry, BoxTestGivesTheHostsAnswers) {
   EXPECT_LT(disjoint, n * 9 / 10);
 }
 
-// The device's order-preserving integer of a double (frame_extent.cuh), read back on the host.
-double from_ordered(unsigned long long e) {
-  return std::bit_cast<double>((e >> 63) ? (e & 0x7fffffffffffffffull) : ~e);
-}
-
 // The frame's extent as the box kernels fold it (each warp by shuffles, the warps by the block's
 // first warp, then an atomic a value a block) against the host's fold of the same boxes, and the
 // plan that the last block makes of it, which then leaves the extent zeroed for the next frame;
@@ -184,9 +178,9 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
         EXPECT_EQ(pairs_counted, 0u);
         const FrameExtent host = frame_extent(boxes.data(), n);
         for (int k = 0; k < 3; ++k) {
-          EXPECT_EQ(from_ordered(~folded.not_lo[k]), host.lo[k]) << "axis " << k;
-          EXPECT_EQ(from_ordered(folded.hi[k]), host.hi[k]) << "axis " << k;
-          EXPECT_EQ(from_ordered(folded.extent[k]), host.extent[k]) << "axis " << k;
+          EXPECT_EQ(gpu::unordered(~folded.not_lo[k]), host.lo[k]) << "axis " << k;
+          EXPECT_EQ(gpu::unordered(folded.hi[k]), host.hi[k]) << "axis " << k;
+          EXPECT_EQ(gpu::unordered(folded.extent[k]), host.extent[k]) << "axis " << k;
           // The sums in another order: equal up to their rounding (n u of the sum of magnitudes).
           double magnitude = 0, magnitude_sq = 0;
           for (const Aabb& b : boxes) {

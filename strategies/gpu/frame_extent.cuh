@@ -4,6 +4,7 @@
 // integer atomics, and the centre sums that pick the sweep axis. It is folded in by the kernel
 // that computes the boxes (DeviceScene), so that no pass reads them again; sweeps read it, or the
 // cell sweep's plan that the last block to fold makes of it, from device memory.
+#include <bit>
 #include <cstdint>
 
 #include "collide/bounds.hpp"
@@ -32,8 +33,15 @@ struct ExtentTarget {
   int fixed_axis = -1;
 };
 
-__device__ __forceinline__ double unordered(unsigned long long e) {
-  return __longlong_as_double(static_cast<long long>((e >> 63) ? (e & 0x7fffffffffffffffull) : ~e));
+/// The double of an ordered integer (ordered's inverse); on the host too, where a test reads a
+/// folded extent back.
+__host__ __device__ __forceinline__ double unordered(unsigned long long e) {
+  const unsigned long long bits = (e >> 63) ? (e & 0x7fffffffffffffffull) : ~e;
+#ifdef __CUDA_ARCH__
+  return __longlong_as_double(static_cast<long long>(bits));
+#else
+  return std::bit_cast<double>(bits);
+#endif
 }
 
 // Doubles as unsigned integers of the same order, so that atomicMax reduces them exactly.
