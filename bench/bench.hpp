@@ -19,8 +19,12 @@ struct BenchCase {
   /// A Brownian case that also counts its false negatives and positives against the oracle.
   bool count_errors = false;
   /// The scene simulated with its motion on the device (simulate --motion device) instead of
-  /// replayed: no pose crosses the bus. Each timed frame moves the objects and detects.
+  /// replayed: no pose crosses the bus. Each frame moves the objects and detects.
   bool device_motion = false;
+  /// With device_motion: whether a frame's time takes in the step. Without (`motion:resident`),
+  /// the clock starts once the step has written the poses: the frame from poses resident on the
+  /// device to the pairs on the host (boxes, broad phase, narrow phase, the pairs' return).
+  bool time_motion = true;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
   /// The name as Google Benchmark reports it in the result file: name() and its suffixes.

@@ -264,27 +264,40 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
   DeviceMotion motion(scene);
   FrameStats stats;
   std::size_t frame = 0;  // the frame about to be detected
+  // A frame: the step, the detection and the response (or, motion:resident, the detection alone:
+  // the step has finished when its clock starts). Its time leaves out the reading of its stats
+  // (the phases' and the motion's timing events), between the detection and the response.
   auto detect_next = [&] {
+    auto start = std::chrono::steady_clock::now();
     if (frame > 0) motion.advance(frame - 1);
-    std::vector<Pair> pairs = pipeline.detect_resident(motion.poses(), &stats);
+    if (!c.time_motion) {
+      motion.wait();
+      start = std::chrono::steady_clock::now();
+    }
+    std::vector<Pair> pairs = pipeline.detect_resident(motion.poses());
+    double seconds = seconds_since(start);
+    stats = pipeline.last_frame_stats();
     // Complete: the frame waited for its poses. Read before a response starts the next step's timing.
-    motion.time_frame(stats);
-    if (scene.response == ResponseModel::Elastic) motion.respond(pairs);
+    motion.time_frame(stats, c.time_motion);
+    if (scene.response == ResponseModel::Elastic) {
+      const auto respond_start = std::chrono::steady_clock::now();
+      motion.respond(pairs);
+      if (c.time_motion) seconds += seconds_since(respond_start);
+    }
     ++frame;
-    return pairs;
+    return std::pair{pairs.size(), seconds};
   };
   Warmup warmup;  // its answer is not kept: nothing here checks it against an oracle
   for (std::size_t f = 0; f < scene.frames; ++f) {
-    warmup.colliding += double(detect_next().size());
+    warmup.colliding += double(detect_next().first);
     warmup.candidates += double(stats.candidates);
   }
   warmup.seconds = seconds_since(setup_start);
   const NarrowCounters before = pipeline.counters();
   FrameSums sums;
   for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
-    const std::size_t pairs = detect_next().size();
-    state.SetIterationTime(seconds_since(start));
+    const auto [pairs, seconds] = detect_next();
+    state.SetIterationTime(seconds);
     sums.add(stats, pairs);
   }
   scene_counters(state, geometry, scene.frames, c);
@@ -321,8 +334,10 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   std::size_t step = frames;  // continue backwards from the last frame
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames)), &stats).size();
+    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames))).size();
     state.SetIterationTime(seconds_since(start));
+    // Outside the frame's time: the phases' profiles read their timing events.
+    stats = pipeline.last_frame_stats();
     sums.add(stats, pairs);
   }
   scene_counters(state, replay, c);

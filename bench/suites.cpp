@@ -249,6 +249,17 @@ Suite narrow() {
     c.device_motion = true;
     add(s, c);
   }
+  // The frame the targets name, with the step out of its time (motion:resident): the boxes, broad
+  // and narrow phases and the pairs' return, from poses already on the device.
+  if (all_triangles)
+    for (const BrownianOptions& scene : {seed_largest, million})
+      for (Precision p : {Precision::Double, Precision::Float}) {
+        BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+        c.config.options.precision = p;
+        c.device_motion = true;
+        c.time_motion = false;
+        add(s, c);
+      }
   // Moller's interval test beside the default SAT (on the development machine's CPU, all-triangles
   // at 16K objects of 24 triangles: 7.6 to 7.9 ms a frame against 8.9 to 9.2).
   if (all_triangles)
@@ -364,7 +375,8 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.register_cap) name += "/registers:" + std::to_string(config.options.register_cap);
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
-            (config.options.chain_phases ? "" : "/chain:off") + (device_motion ? "/motion:device" : "") +
+            (config.options.chain_phases ? "" : "/chain:off") +
+            (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "") +
             (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads)) +
             (config.options.one_block ? "/one-block:on" : "");
   return name;

@@ -219,13 +219,20 @@ std::vector<ObjectState> DeviceMotion::download_states() const {
   return states;
 }
 
-void DeviceMotion::time_frame(FrameStats& stats) const {
+void DeviceMotion::wait() const { state_->stream.synchronize(); }
+
+void DeviceMotion::time_frame(FrameStats& stats, bool step_in_span) const {
   const State& s = *state_;
   stats.motion_device_seconds = s.stepped ? s.step_time.seconds() : 0.0;
   stats.frame_device_seconds = 0;
   if (!s.stepped || !stats.narrow_profile || !stats.narrow_profile->finished) return;
+  cudaEvent_t from = s.step_time.begin_event();
+  if (!step_in_span) {
+    if (!stats.broad_profile || !stats.broad_profile->started) return;
+    from = stats.broad_profile->started;
+  }
   float ms = 0;
-  COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, s.step_time.begin_event(), stats.narrow_profile->finished));
+  COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, from, stats.narrow_profile->finished));
   stats.frame_device_seconds = 1e-3 * double(ms);
 }
 

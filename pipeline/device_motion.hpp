@@ -36,11 +36,15 @@ class DeviceMotion {
   void download_poses(std::vector<Pose>& out) const;
   /// The objects' states, copied to the host (waits).
   std::vector<ObjectState> download_states() const;
+  /// Waits for the step queued last (advance), so that a frame timed after it starts with its
+  /// poses already written.
+  void wait() const;
   /// The frame's device times into `stats`: the step that wrote its poses (the last advance, and
   /// the respond before it; none for frame 0, whose poses the constructor wrote) and the span from
-  /// that step's start to the frame's last device work (the narrow phase's `finished` event).
-  /// Only once the frame's detection has finished (its wait returned) and before the next respond.
-  void time_frame(FrameStats& stats) const;
+  /// that step's start (`step_in_span`; else from the broad phase's `started` event, the step
+  /// left out) to the frame's last device work (the narrow phase's `finished` event). Only once
+  /// the frame's detection has finished (its wait returned) and before the next respond.
+  void time_frame(FrameStats& stats, bool step_in_span = true) const;
 
  private:
   struct State;

@@ -123,12 +123,18 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   if (narrow_->sorts_its_pairs()) assert(std::is_sorted(colliding.begin(), colliding.end()));
   else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   const double result_seconds = seconds_since(result_start);
-  if (stats) {
-    *stats = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,
-              seconds_since(start) - settle_seconds, broad_->last_profile(), narrow_->last_profile(), on_device, chained};
-    stats->result_seconds = result_seconds;
-  }
+  last_stats_ = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,
+                 seconds_since(start) - settle_seconds, std::nullopt, std::nullopt, on_device, chained};
+  last_stats_.result_seconds = result_seconds;
+  if (stats) *stats = last_frame_stats();
   return colliding;
+}
+
+FrameStats Pipeline::last_frame_stats() const {
+  FrameStats stats = last_stats_;
+  stats.broad_profile = broad_->last_profile();
+  stats.narrow_profile = narrow_->last_profile();
+  return stats;
 }
 
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,

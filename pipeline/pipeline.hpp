@@ -54,6 +54,9 @@ class Pipeline {
   std::vector<Pair> detect_resident(const ResidentPoses& poses, FrameStats* stats = nullptr);
   /// Throws UnsupportedError naming the first pose this narrow phase cannot handle.
   void check_poses(std::span<const Pose> poses, std::size_t frame, const std::string& source) const;
+  /// The last frame's stats, as detect's `stats` has them. A GPU phase's profile reads its timing
+  /// events here: a frame timed without `stats` leaves those queries out of its time.
+  FrameStats last_frame_stats() const;
   NarrowCounters counters() const { return narrow_->counters(); }
   const PipelineConfig& config() const { return config_; }
 
@@ -66,6 +69,7 @@ class Pipeline {
   std::unique_ptr<BroadPhase> broad_;
   std::unique_ptr<NarrowPhase> narrow_;
   std::vector<Pair> candidates_;
+  FrameStats last_stats_;  ///< without the phases' profiles (last_frame_stats() adds them)
 };
 
 struct RunResult {

@@ -35,6 +35,9 @@ struct DeviceProfile {
   /// where the caller may measure the frame's span on the device from an event of its own; valid
   /// until the phase's next frame.
   CUevent_st* finished = nullptr;
+  /// A timing event before the frame's first device work (GPU broad phases: the boxes), the
+  /// other end of such a span; valid until the phase's next frame.
+  CUevent_st* started = nullptr;
 };
 
 /// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take

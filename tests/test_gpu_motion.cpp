@@ -9,6 +9,7 @@
 
 #include "collide/error.hpp"
 #include "generators/scenes.hpp"
+#include "pipeline/device_motion.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -152,6 +153,36 @@ TEST(GpuMotion, WithoutRecordingNoPoseComesBack) {
     ASSERT_TRUE(stats.narrow_profile) << "frame " << f;
     EXPECT_GE(stats.frame_device_seconds, stats.motion_device_seconds) << "frame " << f;
     EXPECT_GE(stats.frame_device_seconds, stats.narrow_profile->device_seconds) << "frame " << f;
+  }
+}
+
+// The frame without its step (the bench's motion:resident): its span on the device starts at the
+// broad phase's first work, inside the span that starts at the step; the profile read later, or
+// twice, reads the same events.
+TEST(GpuMotion, TheSpanWithoutTheStepLiesInsideTheFrames) {
+  SKIP_WITHOUT_GPU();
+  const SceneDescription scene = walled_scene(5, ResponseModel::None, /*spin=*/true);
+  Pipeline pipeline(scene.geometry(), config("gpu-cell-sweep", "gpu-dfs"));
+  DeviceMotion motion(scene);
+  for (std::size_t frame = 0; frame < 6; ++frame) {
+    if (frame > 0) {
+      motion.advance(frame - 1);
+      motion.wait();
+    }
+    FrameStats with_stats;
+    pipeline.detect_resident(motion.poses(), &with_stats);
+    FrameStats whole = pipeline.last_frame_stats(), detection = pipeline.last_frame_stats();
+    ASSERT_TRUE(whole.broad_profile && whole.narrow_profile) << "frame " << frame;
+    EXPECT_EQ(whole.narrow_profile->device_seconds, with_stats.narrow_profile->device_seconds) << "frame " << frame;
+    EXPECT_EQ(whole.broad_profile->device_seconds, with_stats.broad_profile->device_seconds) << "frame " << frame;
+    EXPECT_NE(whole.broad_profile->started, nullptr) << "frame " << frame;
+    if (frame == 0) continue;  // frame 0's poses came with the constructor: no step to span from
+    motion.time_frame(whole);
+    motion.time_frame(detection, /*step_in_span=*/false);
+    EXPECT_GT(detection.frame_device_seconds, 0.0) << "frame " << frame;
+    EXPECT_GE(detection.frame_device_seconds, detection.narrow_profile->device_seconds) << "frame " << frame;
+    EXPECT_LE(detection.frame_device_seconds, whole.frame_device_seconds) << "frame " << frame;
+    EXPECT_EQ(detection.motion_device_seconds, whole.motion_device_seconds) << "frame " << frame;
   }
 }
 

@@ -15,7 +15,9 @@ namespace collide::gpu {
 
 GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(options), published_hits_(kPublishedHits) {
   require_block_size(options);
-  tally_.reserve(1);
+  tally_.reserve(2);
+  COLLIDE_CUDA_CHECK(cudaMemset(tally_.data(), 0, 2 * sizeof(NarrowTally)));
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
 }
 
 void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
@@ -73,6 +75,13 @@ void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vec
   run(frame, out);
 }
 
+std::optional<DeviceProfile> GpuNarrowPhase::last_profile() const {
+  DeviceProfile p = profile_;
+  p.transfer_seconds = upload_.seconds() + download_.seconds();
+  p.device_seconds = compute_.seconds();
+  return p;
+}
+
 void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32_t, PairSink, NarrowTally*) {
   throw std::logic_error("a GPU narrow phase deferred pairs but has no walk to settle them");
 }
@@ -117,7 +126,7 @@ constexpr int kFewSortedPerThread = kSortedPerThread / 4;
 
 __global__ void __launch_bounds__(kPublishThreads)
     publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t object_bits, NarrowTally* host_tally,
-                  Pair* host_hits) {
+                  Pair* host_hits, NarrowTally* next_tally) {
   __shared__ union {
     cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>::TempStorage many;
     cub::BlockRadixSort<unsigned long long, kPublishThreads, kFewSortedPerThread>::TempStorage few;
@@ -127,7 +136,10 @@ __global__ void __launch_bounds__(kPublishThreads)
     sort_in_block<kFewSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.few);
   else if (n <= kSortedInBlock)
     sort_in_block<kSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.many);
-  if (threadIdx.x == 0) *host_tally = *tally;
+  if (threadIdx.x == 0) {
+    *host_tally = *tally;
+    *next_tally = NarrowTally{};
+  }
 }
 
 // The frame's first `slots` hits as sort keys; slots past its count (the host guessed more) empty.
@@ -140,12 +152,16 @@ __global__ void pack_hit_keys(const NarrowTally* tally, const Pair* hits, uint32
 
 // The tally, and the sorted hits where they all had a slot (the host sorts again where not).
 __global__ void publish_sorted(const NarrowTally* tally, const unsigned long long* sorted_keys, uint32_t slots,
-                               uint32_t object_bits, NarrowTally* host_tally, Pair* host_hits) {
+                               uint32_t object_bits, NarrowTally* host_tally, Pair* host_hits,
+                               NarrowTally* next_tally) {
   const unsigned long long n = tally->hits;
   if (n <= slots)
     for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
       host_hits[k] = hit_of_key(sorted_keys[k], object_bits);
-  if (blockIdx.x == 0 && threadIdx.x == 0) *host_tally = *tally;
+  if (blockIdx.x == 0 && threadIdx.x == 0) {
+    *host_tally = *tally;
+    *next_tally = NarrowTally{};
+  }
 }
 
 }  // namespace
@@ -153,10 +169,11 @@ __global__ void publish_sorted(const NarrowTally* tally, const unsigned long lon
 void GpuNarrowPhase::publish_and_wait() {
   static_assert(kSortedInBlock == kPublishedHits, "the publishing block sorts every hit it publishes");
   download_.begin(stream_);
-  publish_frame<<<1, kPublishThreads, 0, stream_>>>(tally_.data(), hits_.data(), object_bits_,
-                                                     published_tally_.device(), published_hits_.device());
+  publish_frame<<<1, kPublishThreads, 0, stream_>>>(frame_tally(), hits_.data(), object_bits_,
+                                                     published_tally_.device(), published_hits_.device(), next_tally());
   COLLIDE_CUDA_CHECK_LAUNCH();
   launches_.add();
+  tally_zeroed_[tally_side_ ^ 1u] = true;
   download_.end(stream_);
   launches_.wait(stream_);
 }
@@ -170,7 +187,7 @@ void GpuNarrowPhase::publish_sorted_and_wait(std::size_t slots) {
   sorted_hit_keys_.reserve(slots);
   sorted_hits_.reserve(slots);
   const int end_bit = int(2 * object_bits_);
-  launch(slots, 0, pack_hit_keys, tally_.data(), hits_.data(), uint32_t(slots), object_bits_, hit_keys_.data());
+  launch(slots, 0, pack_hit_keys, frame_tally(), hits_.data(), uint32_t(slots), object_bits_, hit_keys_.data());
   std::size_t bytes = 0;
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(nullptr, bytes, hit_keys_.data(), sorted_hit_keys_.data(), slots, 0,
                                                     end_bit, stream_));
@@ -189,8 +206,9 @@ void GpuNarrowPhase::publish_sorted_and_wait(std::size_t slots) {
   launches_.add(counted->second);
   compute_.end(stream_);
   download_.begin(stream_);
-  launch(slots, 0, publish_sorted, tally_.data(), sorted_hit_keys_.data(), uint32_t(slots), object_bits_,
-         published_tally_.device(), sorted_hits_.device());
+  launch(slots, 0, publish_sorted, frame_tally(), sorted_hit_keys_.data(), uint32_t(slots), object_bits_,
+         published_tally_.device(), sorted_hits_.device(), next_tally());
+  tally_zeroed_[tally_side_ ^ 1u] = true;
   download_.end(stream_);
   launches_.wait(stream_);
 }
@@ -205,11 +223,16 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   const std::size_t room = std::max<uint32_t>(frame.count, 1);
   hits_.reserve(room);
   deferred_.reserve(room);
-  const PairSink hits{hits_.data(), frame.count, &tally_.data()->hits};
+  NarrowTally* const tally = frame_tally();
+  const PairSink hits{hits_.data(), frame.count, &tally->hits};
   compute_.begin(stream_);
-  COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally_.data(), 0, sizeof(NarrowTally), stream_));
-  launches_.add();
-  if (frame.count) detect(frame, hits, tally_.data(), {deferred_.data(), &tally_.data()->deferred});
+  // The last frame's publishing zeroed this tally; a frame cut short by an error did not.
+  if (!tally_zeroed_[tally_side_]) {
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally, 0, sizeof(NarrowTally), stream_));
+    launches_.add();
+  }
+  tally_zeroed_[tally_side_] = false;
+  if (frame.count) detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
   compute_.end(stream_);
   // A frame of many hits (the last one had) sorts them before its wait.
   std::size_t sorted_slots = sort_ahead_slots(room);
@@ -220,7 +243,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   const auto tail_start = std::chrono::steady_clock::now();
   const double waited_before_tail = launches_.wait_seconds;
   if (published_tally_.host()->deferred) {
-    settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally_.data());
+    settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally);
     compute_.end(stream_);
     publish_and_wait();
     sorted_slots = 0;  // hits were added after that sort
@@ -235,13 +258,15 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
     host_hits = sorted_hits_.host();
   }
   out.assign(host_hits, host_hits + t.hits);
+  tally_side_ ^= 1u;
   last_candidates_ = t.pairs_tested;
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;
   counters_.pairs_tested += t.pairs_tested;
   counters_.max_pair_tests = std::max<uint64_t>(counters_.max_pair_tests, t.max_pair_tests);
-  profile_ = {upload_.seconds() + download_.seconds(),
-              compute_.seconds(),
+  // The event times are read when the profile is asked for (last_profile()).
+  profile_ = {0,
+              0,
               launches_.operations,
               launches_.submissions,
               0,

@@ -137,7 +137,9 @@ class GpuNarrowPhase : public NarrowPhase {
   /// Every frame's hits come back sorted by the device (run()).
   bool sorts_its_pairs() const final { return true; }
   NarrowCounters counters() const final { return counters_; }
-  std::optional<DeviceProfile> last_profile() const final { return profile_; }
+  /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
+  /// (a frame timed without its profile) does not wait on the queries.
+  std::optional<DeviceProfile> last_profile() const final;
 
  protected:
   /// Uploads what the strategy needs of the meshes, once.
@@ -195,7 +197,14 @@ class GpuNarrowPhase : public NarrowPhase {
   DeviceBuffer<unsigned char> sort_temp_;
   std::map<int, std::size_t> sort_operations_;  // CUB's operations for a sort, by the bit width of its size
   DeviceBuffer<uint32_t> deferred_;
+  /// Two tallies, a frame's and the next's: the publishing kernels zero the next one, which saves
+  /// a memset node a frame. `tally_zeroed_`: what the host has queued (a publishing, or the zeroing
+  /// at construction) leaves that tally zero.
   DeviceBuffer<NarrowTally> tally_;
+  uint32_t tally_side_ = 0;
+  bool tally_zeroed_[2] = {true, true};
+  NarrowTally* frame_tally() { return tally_.data() + tally_side_; }
+  NarrowTally* next_tally() { return tally_.data() + (tally_side_ ^ 1u); }
   MappedBuffer<NarrowTally> published_tally_{1};
   MappedBuffer<Pair> published_hits_;
   MappedBuffer<Pair> sorted_hits_;  // frames of more hits than published_hits_ holds
