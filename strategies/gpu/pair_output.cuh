@@ -53,11 +53,17 @@ class WarpBatchedPush {
   int held_ = 0;
 };
 
+/// The count into mapped host memory: a kernel node writes it over the bus, where a copy of 8
+/// bytes would take a copy engine (a template: defined in a header that several files include).
+template <class Count>
+__global__ void publish_count(const Count* count, Count* host_count) {
+  *host_count = *count;
+}
+
 class PairOutput {
  public:
-  explicit PairOutput(unsigned long long capacity) {
+  explicit PairOutput(unsigned long long capacity) : host_count_(1) {
     count_.reserve(1);
-    host_count_.reserve(1);
     grow(capacity ? capacity : 1);
   }
 
@@ -74,8 +80,8 @@ class PairOutput {
   /// Queues the copy of the count to the host after them. The one read back per frame is
   /// inherent: the host must know how many pairs to copy.
   void request_count(cudaStream_t stream, LaunchTally& tally) {
-    COLLIDE_CUDA_CHECK(
-        cudaMemcpyAsync(host_count_.data(), count_.data(), sizeof(unsigned long long), cudaMemcpyDeviceToHost, stream));
+    publish_count<<<1, 1, 0, stream>>>(count_.data(), host_count_.device());
+    COLLIDE_CUDA_CHECK_LAUNCH();
     tally.add();
   }
 
@@ -86,7 +92,7 @@ class PairOutput {
   template <class Emit>
   std::size_t settle(Emit&& emit, cudaStream_t stream, LaunchTally& tally, bool completed = false) {
     if (!completed) tally.wait(stream);
-    unsigned long long count = host_count_[0];
+    unsigned long long count = host_count_.host()[0];
     while (count > capacity_) {
       grow(count + count / 2);
       ++overflows_;
@@ -94,7 +100,7 @@ class PairOutput {
       emit(sink());
       request_count(stream, tally);
       tally.wait(stream);
-      count = host_count_[0];
+      count = host_count_.host()[0];
     }
     return count;
   }
@@ -132,7 +138,7 @@ class PairOutput {
   unsigned long long capacity_ = 0;
   std::size_t version_ = 0;
   DeviceBuffer<unsigned long long> count_;
-  PinnedBuffer<unsigned long long> host_count_;
+  MappedBuffer<unsigned long long> host_count_;
   PinnedBuffer<Pair> host_pairs_;
   std::size_t overflows_ = 0;
 };
