@@ -104,7 +104,10 @@ def suite_section(result, report_dir):
                        "operation on its stream), the device's span of the frame from the motion's step to the "
                        "publishing of the hits, what the span holds beyond the phases (the device's gaps between "
                        "them: events, the streams' waits, launches) and what the frame holds beyond the span (the "
-                       "device idle while the host launches the frame and takes its hits).",
+                       "device idle while the host launches the frame and takes its hits). Rows with the poses "
+                       "resident on the device time the frame once the step has finished (the boxes, the broad and "
+                       "narrow phases and the pairs' return: the frame the targets name); their span starts at the "
+                       "boxes.",
                        tables.device_span_markdown(rows))
         out += _titled("Launches a frame", "", tables.launches_markdown(rows) if result.suite == "launches" else "")
         paths = []

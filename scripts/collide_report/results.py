@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 # The CPU pipeline of V-Collide, against which every speedup is computed.
 BASELINE = ("linked-list", "obb-tree")
 UNIT_TO_US = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
+# A row label's note on where its poses came from (none: replayed from the host).
+MOTION_LABELS = {"device": " (motion on the device)", "resident": " (poses resident on the device, the step untimed)"}
 
 
 @dataclass
@@ -25,7 +27,9 @@ class Row:
     reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
     frame: str = "object"    # float and double: the frame the narrow phase computed in
     ranks: int = 0           # collide_mpi: the MPI ranks of the run
-    motion: str = "host"     # where the poses come from: replayed from the host, or moved on the device
+    # where the poses come from: replayed from the host, moved on the device (the step in the frame's
+    # time), or resident there (moved on the device before the frame's clock starts)
+    motion: str = "host"
     layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, batched, listed)
     # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since 8c153b5 and 1
     # before it; 1: a thread; 5: a column each; 32: a warp)
@@ -55,7 +59,7 @@ class Row:
             return f"reference: {self.reference}"
         return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
                 + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
-                + (" (motion on the device)" if self.motion == "device" else "")
+                + MOTION_LABELS.get(self.motion, "")
                 + ("" if self.layout == "auto" else f" (layout {self.layout})")
                 + (f" (at most {self.registers} registers)" if self.registers else "")
                 + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,

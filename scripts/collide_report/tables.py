@@ -4,7 +4,7 @@ import csv
 import io
 from collections import defaultdict
 
-from .results import BASELINE
+from .results import BASELINE, MOTION_LABELS
 
 
 def by_size(rows):
@@ -147,12 +147,15 @@ def device_span_markdown(rows):
     for r in sorted(rows, key=lambda r: (r.objects, r.triangles, r.us_per_frame)):
         c = r.counters
         span = c.get("frame_device_ms", 0)
-        if r.reference or r.motion != "device" or span <= 0:
+        if r.reference or r.motion not in ("device", "resident") or span <= 0:
             continue
-        phases = [c.get(k, 0) for k in ("motion_device_ms", "device_ms", "narrow_device_ms")]
+        # Resident: the step ran before the frame's clock started, and its span starts at the boxes.
+        moving = c.get("motion_device_ms", 0) if r.motion == "device" else 0
+        phases = [c.get(k, 0) for k in ("device_ms", "narrow_device_ms")]
         lines.append(f"| {r.objects} | {r.triangles} | {r.label} | {r.ms_per_frame:.3f} | "
+                     + (f"{moving:.3f}" if r.motion == "device" else "untimed") + " | "
                      + " | ".join(f"{p:.3f}" for p in phases)
-                     + f" | {span:.3f} | {span - sum(phases):.3f} | {r.ms_per_frame - span:.3f} |")
+                     + f" | {span:.3f} | {span - moving - sum(phases):.3f} | {r.ms_per_frame - span:.3f} |")
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
@@ -200,7 +203,7 @@ def layout_markdown(rows):
     for r in sorted(shown, key=lambda r: (r.objects, r.triangles, r.motion, r.us_per_frame)):
         if key(r) not in compared:
             continue
-        pair = (f"{r.broad} + {r.narrow}" + (" (motion on the device)" if r.motion == "device" else "")
+        pair = (f"{r.broad} + {r.narrow}" + MOTION_LABELS.get(r.motion, "")
                 + (" (one block)" if r.one_block else "") + (" (Moller's test)" if r.tri_test == "moller" else ""))
         layout = r.layout + (f", at most {r.registers} registers" if r.registers else "")
         lines.append(f"| {r.objects} | {r.triangles} | {pair} | {layout} | {r.ms_per_frame:.3f} | "

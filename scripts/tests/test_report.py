@@ -238,3 +238,20 @@ def test_a_register_cap_is_parsed_labelled_and_shown_in_the_layout_table():
     assert rows[1].label.endswith("(layout warp) (at most 128 registers)")
     layouts = tables.layout_markdown(rows)
     assert "| warp, at most 128 registers | 0.120 |" in layouts and "| warp | 0.150 |" in layouts
+
+
+def test_resident_rows_are_labelled_and_their_span_leaves_the_step_out():
+    name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double/block:256{}"
+    counters = {"motion_device_ms": 0.014, "device_ms": 0.035, "narrow_device_ms": 0.030}
+    doc = {"benchmarks": [dict(name=name.format(tail), real_time=ms, time_unit="ms", frame_device_ms=span, **counters)
+                          for tail, ms, span in (("/motion:device", 0.102, 0.093), ("/motion:resident", 0.090, 0.070))]}
+    rows = results.load_doc(doc).rows
+    assert [r.motion for r in rows] == ["device", "resident"]
+    assert rows[1].label == "gpu-cell-sweep + gpu-all-triangles (poses resident on the device, the step untimed)"
+    lines = [line for line in tables.device_span_markdown(rows).splitlines() if line.startswith("| 4096")]
+    # Fastest first. The resident row's span holds the phases alone; the step's row's gaps are its
+    # span less moving and both phases.
+    assert lines[0].endswith("| untimed | 0.035 | 0.030 | 0.070 | 0.005 | 0.020 |")
+    assert lines[1].endswith("| 0.014 | 0.035 | 0.030 | 0.093 | 0.014 | 0.009 |")
+    # A resident row is no device-motion row beside a replayed twin.
+    assert tables.motion_markdown(rows) == ""
