@@ -32,12 +32,12 @@ class GpuBroadPhase : public BroadPhase {
   void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
     const std::size_t count = run_frame(poses);
     output_.download(count, stream_, tally_, download_, out);
-    finish_profile(/*downloaded=*/true);
+    finish_profile();
   }
   bool keeps_pairs_on_device() const final { return true; }
   DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
     const std::size_t count = run_frame(poses);
-    finish_profile(/*downloaded=*/false);
+    finish_profile();
     return {output_.pairs(), count, frame_poses_};
   }
   bool queues_pairs_on_device() const final { return true; }
@@ -54,14 +54,14 @@ class GpuBroadPhase : public BroadPhase {
     const std::size_t overflows = output_.overflows();
     const std::size_t count = settle(/*completed=*/true);
     emitted_again = output_.overflows() != overflows;
-    finish_profile(/*downloaded=*/false);
+    finish_profile();
     return {output_.pairs(), count, frame_poses_};
   }
   /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
   /// (a frame timed without its profile) does not wait on the queries.
   std::optional<DeviceProfile> last_profile() const final {
     DeviceProfile p = profile_;
-    p.transfer_seconds = upload_.seconds() + (downloaded_ ? download_.seconds() : 0.0);
+    p.transfer_seconds = upload_.seconds() + download_.seconds();
     p.device_seconds = compute_.seconds();
     p.started = compute_.begin_event();
     return p;
@@ -140,6 +140,7 @@ class GpuBroadPhase : public BroadPhase {
     // the wrong buffer: it is captured again.
     if (poses != frame_poses_) graph_.reset();
     frame_poses_ = poses;
+    download_.skip();  // recorded again where the frame's pairs come to the host (find_pairs)
     compute_.begin(stream_);
     const auto device_frame = [&] {
       // The boxes' kernel zeroes the pair count: one node fewer than a memset of its own.
@@ -160,12 +161,10 @@ class GpuBroadPhase : public BroadPhase {
     }
     compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
   }
-  /// The frame's counts; its event times wait for last_profile(). `downloaded`: the pairs came to
-  /// the host, their copy a transfer.
-  void finish_profile(bool downloaded) {
+  /// The frame's counts; its event times wait for last_profile().
+  void finish_profile() {
     profile_ = {0, 0, tally_.operations, tally_.submissions, sort_passes(), stage_seconds_, tally_.waits,
                 tally_.wait_seconds};
-    downloaded_ = downloaded;
     ++frames_;
   }
 
@@ -178,7 +177,6 @@ class GpuBroadPhase : public BroadPhase {
   DeviceProfile profile_;
   const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
   double stage_seconds_ = 0;
-  bool downloaded_ = false;  ///< the last frame's pairs came to the host
   std::size_t frames_ = 0;
 };
 
