@@ -130,8 +130,10 @@ target_compile_definitions(collide_strategies PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:$
 target_include_directories(collide_strategies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(collide_strategies PUBLIC collide_common PRIVATE absl::flat_hash_map absl::flat_hash_set)
 
-# pipeline/: the frame loop (replay and simulation with response).
+# pipeline/: the frame loop (replay and simulation with response), and the census of its narrow
+# phase's work.
 add_library(collide_pipeline STATIC
+  pipeline/census.cpp
   pipeline/pipeline.cpp
   pipeline/simulation.cpp)
 target_link_libraries(collide_pipeline PUBLIC collide_strategies)

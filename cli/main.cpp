@@ -1,4 +1,4 @@
-// collide: the command-line program. Subcommands: run, simulate, generate, list, demo, bench.
+// collide: the command-line program. Subcommands: run, simulate, generate, census, list, demo, bench.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -15,6 +15,7 @@
 #include "generators/meshes.hpp"
 #include "generators/scenes.hpp"
 #include "output.hpp"
+#include "pipeline/census.hpp"
 #include "pipeline/simulation.hpp"
 
 namespace collide::cli {
@@ -275,6 +276,64 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
   return 0;
 }
 
+struct CensusFlags {
+  std::string scene_path, broad = "cell-sweep", precision = "double", tri_test = "sat", bounds = "cube";
+  std::size_t frames = 0;  // 0: every frame of the scene
+};
+
+// The scene's frames as the census walks them: its recorded motion, or, where a response makes the
+// motion depend on detection, a CPU simulation's poses (its broad phase, all-triangles in double).
+Replay census_frames(SceneDescription scene, const CensusFlags& c, const PipelineConfig& config) {
+  if (c.frames) scene.frames = std::min(scene.frames, c.frames);
+  if (scene.response == ResponseModel::None) return record_motion(scene);
+  PipelineConfig simulated = config;
+  simulated.narrow = kReferenceNarrow;
+  simulated.options.precision = Precision::Double;
+  return simulate(scene, simulated).replay;
+}
+
+int command_census(const CensusFlags& c) {
+  PipelineConfig config;
+  config.broad = c.broad;
+  config.options.bounds = c.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+  const Precision precision = *parse_precision(c.precision);
+  const TriTest test = c.tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+  const SceneDescription scene = read_scene_json(c.scene_path, mesh_from_spec);
+  const Replay replay = census_frames(scene, c, config);
+  std::unique_ptr<BroadPhase> broad = find_broad(c.broad).make(config.options);
+  broad->prepare(replay.geometry);
+  WalkCensus census;
+  std::vector<Pair> candidates;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    broad->find_pairs(replay.frame(f), candidates);
+    add_frame_census(replay.geometry, replay.frame(f), candidates, precision, test, census);
+  }
+  const double n = double(std::max<std::size_t>(census.candidates, 1));
+  const LeafCensus& s = census.sums;
+  const nlohmann::json per_candidate{{"rows", double(s.rows) / n},
+                                     {"rows_kept", double(s.rows_kept) / n},
+                                     {"box_overlaps", double(s.box_overlaps) / n},
+                                     {"contacts", double(s.contacts) / n},
+                                     {"walk_rows", double(s.walk_rows) / n},
+                                     {"walk_rows_kept", double(s.walk_rows_kept) / n},
+                                     {"walk_box_tests", double(s.walk_box_tests) / n},
+                                     {"walk_full_tests", double(s.walk_full_tests) / n}};
+  const nlohmann::json doc{{"scene", c.scene_path},
+                           {"objects", replay.geometry.object_count()},
+                           {"frames", census.frames},
+                           {"broad", c.broad},
+                           {"bounds", c.bounds},
+                           {"precision", c.precision},
+                           {"tri_test", c.tri_test},
+                           {"candidates", census.candidates},
+                           {"colliding", census.colliding},
+                           {"per_candidate", per_candidate},
+                           {"mean_walk_tests", census.mean_walk_tests()},
+                           {"max_walk_tests", census.max_walk_tests}};
+  std::cout << doc.dump(2) << "\n";
+  return 0;
+}
+
 int command_list() {
   auto device = [](Device d) { return d == Device::Cpu ? "cpu" : "gpu"; };
   std::printf("%-18s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
@@ -341,6 +400,20 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "elastic"}));
   gen_flags.add_to(gen);
 
+  CensusFlags census_flags;
+  CLI::App* census = app.add_subcommand(
+      "census", "count a JSON scene's narrow-phase work as all-triangles walks it (rows kept, box overlaps, "
+                "full tests up to the first contact), per candidate; JSON on stdout");
+  census->add_option("--scene", census_flags.scene_path, "JSON scene file")->required();
+  census->add_option("--frames", census_flags.frames, "only the scene's first frames")->check(kPositive);
+  census->add_option("--broad", census_flags.broad, "broad-phase strategy giving the candidates")->capture_default_str();
+  census->add_option("--bounds", census_flags.bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
+      ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+  census->add_option("--precision", census_flags.precision, "the walk's arithmetic")
+      ->check(CLI::IsMember({"float", "double"}))->capture_default_str();
+  census->add_option("--tri-test", census_flags.tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
+      ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+
   bench::BenchOptions bench_options;
   bool list_suites = false;
   CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
@@ -373,6 +446,7 @@ int main(int argc, char** argv) {
     if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
     if (gen->parsed()) return command_generate(g, gen_flags);
+    if (census->parsed()) return command_census(census_flags);
     if (list->parsed()) return command_list();
     if (bench_cmd->parsed()) {
       if (list_suites || bench_options.suite.empty()) {

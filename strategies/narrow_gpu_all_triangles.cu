@@ -188,7 +188,7 @@ class WarpBits {
 };
 
 /// A warp pools the work of its 32 pairs, so that its lanes run each kind of work together. On
-/// brownian-slow at 64K x 24 (the CPU's walk, counted), a pair's walk moves 17.5 of b's triangles
+/// brownian-slow at 64K x 24 (`collide census`), a pair's walk moves 17.5 of b's triangles
 /// (rows), of which 15.5 miss a's box, and makes 44 box tests and 6 full tests of a's triangles:
 /// a thread a pair (batched) runs the moves, box tests and full tests of its lanes at different
 /// times, each with the few lanes that need it (Nsight Compute, 1M: 3.7 threads of 32 active).

@@ -125,6 +125,17 @@ else
   fail "two-spheres: generate, simulate and replay disagree or miss frame 46"
 fi
 
+# The census walks the same frames (a CPU simulation's, the scene having a response): of the
+# candidates, the one pair in contact in frame 46.
+if "$collide" census --scene "$work/ts/scene.json" >"$work/census" 2>"$work/census-err" &&
+   grep -q '"colliding": 1,' "$work/census" && grep -q '"frames": 100,' "$work/census"; then
+  pass
+else
+  fail "census of the two spheres: $(cat "$work/census" "$work/census-err")"
+fi
+expect_error "census of a bad scene" "bad.json" "objects[0].mesh" -- "$collide" census --scene "$work/bad.json"
+expect_error "census in exact arithmetic" "precision" -- "$collide" census --scene "$work/ts/scene.json" --precision exact
+
 # The motion on the device needs GPU phases that chain: with CPU ones, one clear error. Where a GPU
 # is (the GPU machine runs this script too), the two spheres meet in frame 46 there as well.
 expect_error "device motion with CPU phases" "--motion device" -- "$collide" simulate --scene "$work/ts/scene.json" -q --motion device

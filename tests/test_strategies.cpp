@@ -12,6 +12,7 @@
 #include "collide/random.hpp"
 #include "collide/pose.hpp"
 #include "collide/tri_tri.hpp"
+#include "pipeline/census.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -319,6 +320,44 @@ TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
     }
   // The exact oracle agrees with the double reference on the real input.
   EXPECT_EQ(run_replay(replay, config(kReferenceBroad, kReferenceNarrow, Precision::Exact)).frames, reference.frames);
+}
+
+// The census walks every candidate as all-triangles does: the candidates it finds in contact are
+// the pairs all-triangles reports, in float and in double, and its counts add up per candidate.
+TEST(Census, CollidingCandidatesAreAllTrianglesPairs) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 8));
+  for (Precision precision : {Precision::Float, Precision::Double}) {
+    const RunResult run = run_replay(replay, config("cell-sweep", "all-triangles", precision));
+    auto broad = find_broad("cell-sweep").make(StrategyOptions{});
+    broad->prepare(replay.geometry);
+    WalkCensus census;
+    std::vector<Pair> candidates;
+    std::size_t pairs = 0, expected_candidates = 0, rows = 0;
+    for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+      broad->find_pairs(replay.frame(f), candidates);
+      add_frame_census(replay.geometry, replay.frame(f), candidates, precision, TriTest::Sat, census);
+      for (const Pair& p : candidates) rows += replay.geometry.mesh_of(p.j).size();
+      pairs += run.frames[f].size();
+      expected_candidates += run.stats[f].candidates;
+    }
+    EXPECT_EQ(census.frames, replay.frame_count());
+    EXPECT_EQ(census.candidates, expected_candidates);
+    EXPECT_EQ(census.colliding, pairs) << to_string(precision);
+    ASSERT_GT(pairs, 0u);
+    ASSERT_LT(pairs, census.candidates) << "some candidates must miss, or the census proves little";
+    EXPECT_EQ(census.sums.rows, rows);
+    EXPECT_LE(census.sums.rows_kept, census.sums.rows);
+    EXPECT_LE(census.sums.walk_rows, census.sums.rows);
+    EXPECT_GE(census.sums.contacts, census.colliding);
+    EXPECT_GE(double(census.max_walk_tests), census.mean_walk_tests());
+    // all-triangles counts the walk's settled triangle pairs, each missed row a whole row of a's.
+    EXPECT_LE(census.sums.walk_box_tests, run.counters.triangle_tests);
+  }
+  WalkCensus unused;
+  EXPECT_THROW(add_frame_census(replay.geometry, replay.frame(0), {}, Precision::Exact, TriTest::Sat, unused),
+               UnsupportedError);
 }
 
 TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {

@@ -258,5 +258,64 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   EXPECT_LT(contacts, trials * 9 / 10);
 }
 
+
+// census_of_leaves (collide census) counts the walk of first_contact_in_box as that walk goes, and
+// every row and box overlap besides: its counts against the walk's own count and the loops spelled
+// out, on random triangles (about half the trials in contact).
+TEST(LeafTest, CensusCountsWhatTheWalkMeets) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  int contacts = 0, cut_short = 0;
+  for (int k = 0; k < 400; ++k) {
+    std::vector<T3> a, b;
+    for (uint64_t t = 0; t < 12; ++t) {
+      a.push_back(random_triangle(seed, k, 100 * t));
+      b.push_back(random_triangle(seed, k, 5000 + 100 * t, 0.3));
+    }
+    const double angle = 6.283185307179586 * uniform(seed, k, 9999);
+    const Affine<double> b_in_a{{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
+                                {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
+    std::vector<TriangleBox<double>> boxes;
+    for (const T3& t : a) boxes.emplace_back(t);
+    const TriangleBox<double> a_all = box_of(a.data(), 12);
+    uint64_t walk_tests = 0;
+    const bool walk_contact =
+        first_contact_in_box(a_all, boxes.data(), a.data(), 12, b.data(), 12, b_in_a, TriTest::Sat, walk_tests, 0.0);
+    const LeafCensus c = census_of_leaves(a_all, boxes.data(), a.data(), 12, b.data(), 12, b_in_a, TriTest::Sat, 0.0);
+    // Every row and pair, spelled out.
+    uint64_t rows_kept = 0, overlaps = 0, touching = 0;
+    for (const T3& bt : b) {
+      const T3 moved = b_in_a.apply(bt);
+      if (boxes_apart(a_all, TriangleBox<double>(moved), 0.0)) continue;
+      ++rows_kept;
+      for (const T3& at : a) {
+        if (boxes_apart(TriangleBox<double>(at), TriangleBox<double>(moved), 0.0)) continue;
+        ++overlaps;
+        touching += triangles_intersect_sat(at, moved);
+      }
+    }
+    ASSERT_EQ(c.contact, walk_contact) << "trial " << k;
+    ASSERT_EQ(c.rows, 12u);
+    ASSERT_EQ(c.rows_kept, rows_kept) << "trial " << k;
+    ASSERT_EQ(c.box_overlaps, overlaps) << "trial " << k;
+    ASSERT_EQ(c.contacts, touching) << "trial " << k;
+    ASSERT_EQ(c.contact, touching > 0) << "trial " << k;
+    // The walk's count settles a missed row whole and tests a kept row's boxes one by one.
+    ASSERT_EQ(walk_tests, (c.walk_rows - c.walk_rows_kept) * 12 + c.walk_box_tests) << "trial " << k;
+    ASSERT_LE(c.walk_full_tests, c.walk_box_tests) << "trial " << k;
+    ASSERT_LE(c.walk_full_tests, c.box_overlaps) << "trial " << k;
+    ASSERT_LE(c.walk_rows_kept, c.rows_kept) << "trial " << k;
+    if (!c.contact) {  // without a contact the walk goes everywhere
+      ASSERT_EQ(c.walk_rows, c.rows) << "trial " << k;
+      ASSERT_EQ(c.walk_rows_kept, c.rows_kept) << "trial " << k;
+      ASSERT_EQ(c.walk_box_tests, c.rows_kept * 12) << "trial " << k;
+      ASSERT_EQ(c.walk_full_tests, c.box_overlaps) << "trial " << k;
+    }
+    contacts += c.contact;
+    cut_short += c.walk_full_tests < c.box_overlaps;
+  }
+  EXPECT_GT(contacts, 40);
+  EXPECT_GT(cut_short, 20) << "the walk's early exit was met too rarely to be tested";
+}
 }  // namespace
 }  // namespace collide

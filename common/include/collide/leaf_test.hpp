@@ -147,6 +147,64 @@ COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const Triangle
   return false;
 }
 
+/// What first_contact_in_box meets on one candidate, counted (`collide census`): every row and
+/// every overlapping pair of triangle boxes, and the part of them its walk reaches before its
+/// first contact. Figures for choosing a GPU layout (how many of a pair's rows survive a's box,
+/// how many full tests a pair makes), which the GPU kernels cannot count without changing what
+/// they time.
+struct LeafCensus {
+  uint64_t rows = 0;            ///< b's triangles
+  uint64_t rows_kept = 0;       ///< of them, those whose box meets a's mesh box
+  uint64_t box_overlaps = 0;    ///< triangle pairs whose boxes overlap, over every kept row
+  uint64_t contacts = 0;        ///< of them, those in contact by the full test
+  uint64_t walk_rows = 0;       ///< rows the walk moves into a's frame, up to its first contact
+  uint64_t walk_rows_kept = 0;  ///< of them, those whose box meets a's mesh box
+  uint64_t walk_box_tests = 0;  ///< tests of a's triangle boxes in the kept rows it walks
+  uint64_t walk_full_tests = 0;
+  bool contact = false;
+
+  void add(const LeafCensus& o) {
+    rows += o.rows;
+    rows_kept += o.rows_kept;
+    box_overlaps += o.box_overlaps;
+    contacts += o.contacts;
+    walk_rows += o.walk_rows;
+    walk_rows_kept += o.walk_rows_kept;
+    walk_box_tests += o.walk_box_tests;
+    walk_full_tests += o.walk_full_tests;
+  }
+};
+
+/// first_contact_in_box's arguments, every row and triangle pair visited: the walk's counts are
+/// those of the same tests in the same order, up to where it would stop.
+template <class T>
+LeafCensus census_of_leaves(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
+                            uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,
+                            TriTest test, T slack) {
+  LeafCensus c;
+  c.rows = b_count;
+  for (uint32_t j = 0; j < b_count; ++j) {
+    const bool walking = !c.contact;
+    const Triangle<T> moved = b_in_a.apply(b[j]);
+    const TriangleBox<T> moved_box(moved);
+    c.walk_rows += walking;
+    if (boxes_apart(a_all, moved_box, slack)) continue;
+    ++c.rows_kept;
+    c.walk_rows_kept += walking;
+    for (uint32_t i = 0; i < a_count; ++i) {
+      const bool walks_here = !c.contact;
+      c.walk_box_tests += walks_here;
+      if (boxes_apart(a_boxes[i], moved_box, slack)) continue;
+      ++c.box_overlaps;
+      c.walk_full_tests += walks_here;
+      if (!full_triangle_contact(a[i], moved, test, slack)) continue;
+      ++c.contacts;
+      c.contact = true;
+    }
+  }
+  return c;
+}
+
 /// The box of triangles [0, count), count > 0.
 template <class T>
 COLLIDE_HD_INLINE TriangleBox<T> box_of(const Triangle<T>* t, uint32_t count) {
