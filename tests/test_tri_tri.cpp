@@ -193,6 +193,24 @@ TEST(LeafTest, BoxesApartOnlyByMoreThanTheSlack) {
       }
 }
 
+/// Twelve triangles of a and twelve smaller ones of b, b turned about z and moved by up to 1:
+/// about half of such pairs of meshes touch somewhere.
+struct RandomLeaves {
+  std::vector<T3> a, b;
+  Affine<double> b_in_a;
+  std::vector<TriangleBox<double>> boxes;  ///< a's
+  RandomLeaves(uint64_t seed, uint64_t k) {
+    for (uint64_t t = 0; t < 12; ++t) {
+      a.push_back(random_triangle(seed, k, 100 * t));
+      b.push_back(random_triangle(seed, k, 5000 + 100 * t, 0.3));
+    }
+    const double angle = 6.283185307179586 * uniform(seed, k, 9999);
+    b_in_a = {{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
+              {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
+    for (const T3& t : a) boxes.emplace_back(t);
+  }
+};
+
 // first_contact_in_box with each triangle's box kept gives first_contact's answer and count, the
 // count of the row-by-row loop it stands for, and on random triangles (never within rounding of
 // touching) the answer of the full test alone; BoxedTriangleWalk (the batched GPU layout's) gives
@@ -203,16 +221,11 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   int contacts = 0;
   const int trials = 400;
   for (int k = 0; k < trials; ++k) {
-    std::vector<T3> a, b;
-    for (uint64_t t = 0; t < 12; ++t) {
-      a.push_back(random_triangle(seed, k, 100 * t));
-      b.push_back(random_triangle(seed, k, 5000 + 100 * t, 0.3));
-    }
-    const double angle = 6.283185307179586 * uniform(seed, k, 9999);
-    const Affine<double> b_in_a{{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
-                                {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
-    std::vector<TriangleBox<double>> boxes;
-    for (const T3& t : a) boxes.emplace_back(t);
+    const RandomLeaves leaves(seed, k);
+    const std::vector<T3>& a = leaves.a;
+    const std::vector<T3>& b = leaves.b;
+    const Affine<double>& b_in_a = leaves.b_in_a;
+    const std::vector<TriangleBox<double>>& boxes = leaves.boxes;
     uint64_t computed = 0, kept = 0;
     const bool with_computed = first_contact(a.data(), 12, b.data(), 12, b_in_a, TriTest::Sat, computed);
     const bool with_kept = first_contact_in_box(box_of(a.data(), 12), boxes.data(), a.data(), 12, b.data(), 12, b_in_a,
@@ -267,16 +280,11 @@ TEST(LeafTest, CensusCountsWhatTheWalkMeets) {
   COLLIDE_SEED_TRACE(seed);
   int contacts = 0, cut_short = 0;
   for (int k = 0; k < 400; ++k) {
-    std::vector<T3> a, b;
-    for (uint64_t t = 0; t < 12; ++t) {
-      a.push_back(random_triangle(seed, k, 100 * t));
-      b.push_back(random_triangle(seed, k, 5000 + 100 * t, 0.3));
-    }
-    const double angle = 6.283185307179586 * uniform(seed, k, 9999);
-    const Affine<double> b_in_a{{{{std::cos(angle), -std::sin(angle), 0}, {std::sin(angle), std::cos(angle), 0}, {0, 0, 1}}},
-                                {uniform(seed, k, 9998), uniform(seed, k, 9997), 0.2}};
-    std::vector<TriangleBox<double>> boxes;
-    for (const T3& t : a) boxes.emplace_back(t);
+    const RandomLeaves leaves(seed, k);
+    const std::vector<T3>& a = leaves.a;
+    const std::vector<T3>& b = leaves.b;
+    const Affine<double>& b_in_a = leaves.b_in_a;
+    const std::vector<TriangleBox<double>>& boxes = leaves.boxes;
     const TriangleBox<double> a_all = box_of(a.data(), 12);
     uint64_t walk_tests = 0;
     const bool walk_contact =
