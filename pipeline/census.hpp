@@ -1,5 +1,5 @@
 #pragma once
-// The census of a scene's narrow-phase work: each frame's candidates (a CPU broad phase's) walked
+// The census of a scene's narrow-phase work: each frame's candidates (any broad phase's) walked
 // as the all-triangles strategies walk them (collide/leaf_test.hpp), every count kept. The GPU
 // layouts of gpu-all-triangles are chosen on such figures (rows a pair keeps past the first mesh's
 // box, full tests up to its first contact), which the kernels cannot count without changing what

@@ -175,8 +175,8 @@ struct LeafCensus {
   }
 };
 
-/// first_contact_in_box's arguments, every row and triangle pair visited: the walk's counts are
-/// those of the same tests in the same order, up to where it would stop.
+/// first_contact_in_box's arguments (`a_boxes` not null), every row and triangle pair visited:
+/// the walk's counts are those of the same tests in the same order, up to where it would stop.
 template <class T>
 LeafCensus census_of_leaves(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
                             uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,
