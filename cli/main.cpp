@@ -302,12 +302,13 @@ int command_census(const CensusFlags& c) {
   const Replay replay = census_frames(scene, c, config);
   std::unique_ptr<BroadPhase> broad = find_broad(c.broad).make(config.options);
   broad->prepare(replay.geometry);
-  WalkCensus census;
+  CensusWalk walk(replay.geometry, precision, test);
   std::vector<Pair> candidates;
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
     broad->find_pairs(replay.frame(f), candidates);
-    add_frame_census(replay.geometry, replay.frame(f), candidates, precision, test, census);
+    walk.add_frame(replay.frame(f), candidates);
   }
+  const WalkCensus& census = walk.census();
   const double n = double(std::max<std::size_t>(census.candidates, 1));
   const LeafCensus& s = census.sums;
   const nlohmann::json per_candidate{{"rows", double(s.rows) / n},

@@ -6,9 +6,9 @@
 // they time.
 #include <cstdint>
 #include <span>
-#include <vector>
+#include <variant>
 
-#include "collide/leaf_test.hpp"
+#include "collide/leaf_meshes.hpp"
 #include "collide/precision.hpp"
 #include "collide/scene.hpp"
 
@@ -26,9 +26,21 @@ struct WalkCensus {
   }
 };
 
-/// Adds one frame's candidates of `geometry` at `poses` to `census`, walked in T (float or double;
-/// a's model frame, no slack: gpu-all-triangles' float and double).
-void add_frame_census(const SceneGeometry& geometry, std::span<const Pose> poses, std::span<const Pair> candidates,
-                      Precision precision, TriTest test, WalkCensus& census);
+/// The census of one scene's frames, walked in float or double (a's model frame, no slack:
+/// gpu-all-triangles' float and double), its meshes rounded once.
+class CensusWalk {
+ public:
+  /// Throws UnsupportedError for a precision other than float and double.
+  CensusWalk(const SceneGeometry& geometry, Precision precision, TriTest test);
+  /// Adds one frame's candidates at `poses`.
+  void add_frame(std::span<const Pose> poses, std::span<const Pair> candidates);
+  const WalkCensus& census() const { return census_; }
+
+ private:
+  const SceneGeometry& geometry_;
+  TriTest test_;
+  std::variant<LeafMeshes<float>, LeafMeshes<double>> meshes_;
+  WalkCensus census_;
+};
 
 }  // namespace collide

@@ -8,6 +8,7 @@
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
 #include "collide/pose.hpp"
+#include "collide/leaf_meshes.hpp"
 #include "collide/leaf_test.hpp"
 #include "cpu_strategies.hpp"
 
@@ -32,17 +33,7 @@ class AllTriangles final : public NarrowPhase {
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
-    meshes_.clear();
-    boxes_.clear();
-    triangle_boxes_.clear();
-    for (const Mesh& mesh : geometry.meshes) {
-      std::vector<Triangle<T>>& converted = meshes_.emplace_back();
-      converted.reserve(mesh.size());
-      for (const auto& t : mesh) converted.push_back(cast<T>(t));
-      boxes_.push_back(converted.empty() ? TriangleBox<T>(Triangle<T>{}) : box_of(converted.data(), uint32_t(converted.size())));
-      std::vector<TriangleBox<T>>& boxes = triangle_boxes_.emplace_back();
-      for (const auto& t : converted) boxes.emplace_back(t);
-    }
+    meshes_ = LeafMeshes<T>(geometry.meshes);
     radius_ = mesh_radii(geometry.meshes);
     counters_ = {};
   }
@@ -55,15 +46,16 @@ class AllTriangles final : public NarrowPhase {
       const Pose& pb = poses[pair.j];
       const Affine<T> b_in_a = cast<T>(relative_affine(pa, pb));
       const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
-      const auto& a = meshes_[ma];
-      const auto& b = meshes_[mb];
+      const auto& a = meshes_.triangles[ma];
+      const auto& b = meshes_.triangles[mb];
       const T slack = conservative_ ? T(conservative_slack(pa.affine, pa.similarity ? pa.scale : 0.0, pb.affine,
                                                            radius_[ma], radius_[mb]))
                                     : T(0);
       uint64_t tests = 0;
       const bool contact =
-          !a.empty() && first_contact_in_box(boxes_[ma], triangle_boxes_[ma].data(), a.data(), uint32_t(a.size()),
-                                             b.data(), uint32_t(b.size()), b_in_a, test_, tests, slack);
+          !a.empty() && first_contact_in_box(meshes_.boxes[ma], meshes_.triangle_boxes[ma].data(), a.data(),
+                                             uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests,
+                                             slack);
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
     }
@@ -91,9 +83,7 @@ class AllTriangles final : public NarrowPhase {
   bool conservative_, world_;
   std::vector<Triangle<T>> a_world_, b_world_;
   const SceneGeometry* geometry_ = nullptr;
-  std::vector<std::vector<Triangle<T>>> meshes_;
-  std::vector<TriangleBox<T>> boxes_;  ///< each mesh's, in T: a row of b's triangles outside it is settled at once
-  std::vector<std::vector<TriangleBox<T>>> triangle_boxes_;  ///< each triangle's, per mesh
+  LeafMeshes<T> meshes_;
   std::vector<double> radius_;  // largest absolute coordinate of each mesh
   NarrowCounters counters_;
 };

@@ -332,16 +332,17 @@ TEST(Census, CollidingCandidatesAreAllTrianglesPairs) {
     const RunResult run = run_replay(replay, config("cell-sweep", "all-triangles", precision));
     auto broad = find_broad("cell-sweep").make(StrategyOptions{});
     broad->prepare(replay.geometry);
-    WalkCensus census;
+    CensusWalk walk(replay.geometry, precision, TriTest::Sat);
     std::vector<Pair> candidates;
     std::size_t pairs = 0, expected_candidates = 0, rows = 0;
     for (std::size_t f = 0; f < replay.frame_count(); ++f) {
       broad->find_pairs(replay.frame(f), candidates);
-      add_frame_census(replay.geometry, replay.frame(f), candidates, precision, TriTest::Sat, census);
+      walk.add_frame(replay.frame(f), candidates);
       for (const Pair& p : candidates) rows += replay.geometry.mesh_of(p.j).size();
       pairs += run.frames[f].size();
       expected_candidates += run.stats[f].candidates;
     }
+    const WalkCensus& census = walk.census();
     EXPECT_EQ(census.frames, replay.frame_count());
     EXPECT_EQ(census.candidates, expected_candidates);
     EXPECT_EQ(census.colliding, pairs) << to_string(precision);
@@ -355,9 +356,7 @@ TEST(Census, CollidingCandidatesAreAllTrianglesPairs) {
     // all-triangles counts the walk's settled triangle pairs, each missed row a whole row of a's.
     EXPECT_LE(census.sums.walk_box_tests, run.counters.triangle_tests);
   }
-  WalkCensus unused;
-  EXPECT_THROW(add_frame_census(replay.geometry, replay.frame(0), {}, Precision::Exact, TriTest::Sat, unused),
-               UnsupportedError);
+  EXPECT_THROW(CensusWalk(replay.geometry, Precision::Exact, TriTest::Sat), UnsupportedError);
 }
 
 TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {

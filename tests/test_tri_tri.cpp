@@ -221,11 +221,7 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   int contacts = 0;
   const int trials = 400;
   for (int k = 0; k < trials; ++k) {
-    const RandomLeaves leaves(seed, k);
-    const std::vector<T3>& a = leaves.a;
-    const std::vector<T3>& b = leaves.b;
-    const Affine<double>& b_in_a = leaves.b_in_a;
-    const std::vector<TriangleBox<double>>& boxes = leaves.boxes;
+    const auto& [a, b, b_in_a, boxes] = RandomLeaves(seed, k);
     uint64_t computed = 0, kept = 0;
     const bool with_computed = first_contact(a.data(), 12, b.data(), 12, b_in_a, TriTest::Sat, computed);
     const bool with_kept = first_contact_in_box(box_of(a.data(), 12), boxes.data(), a.data(), 12, b.data(), 12, b_in_a,
@@ -271,7 +267,6 @@ TEST(LeafTest, KeptBoxesGiveTheSameAnswersAndCounts) {
   EXPECT_LT(contacts, trials * 9 / 10);
 }
 
-
 // census_of_leaves (collide census) counts the walk of first_contact_in_box as that walk goes, and
 // every row and box overlap besides: its counts against the walk's own count and the loops spelled
 // out, on random triangles (about half the trials in contact).
@@ -280,11 +275,7 @@ TEST(LeafTest, CensusCountsWhatTheWalkMeets) {
   COLLIDE_SEED_TRACE(seed);
   int contacts = 0, cut_short = 0;
   for (int k = 0; k < 400; ++k) {
-    const RandomLeaves leaves(seed, k);
-    const std::vector<T3>& a = leaves.a;
-    const std::vector<T3>& b = leaves.b;
-    const Affine<double>& b_in_a = leaves.b_in_a;
-    const std::vector<TriangleBox<double>>& boxes = leaves.boxes;
+    const auto& [a, b, b_in_a, boxes] = RandomLeaves(seed, k);
     const TriangleBox<double> a_all = box_of(a.data(), 12);
     uint64_t walk_tests = 0;
     const bool walk_contact =
@@ -325,5 +316,6 @@ TEST(LeafTest, CensusCountsWhatTheWalkMeets) {
   EXPECT_GT(contacts, 40);
   EXPECT_GT(cut_short, 20) << "the walk's early exit was met too rarely to be tested";
 }
+
 }  // namespace
 }  // namespace collide
