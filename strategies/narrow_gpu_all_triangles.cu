@@ -38,22 +38,17 @@ static_assert(kRegisterCapChoices[1] == kCappedRegisters, "the one cap compiled"
 
 // A layout's kernel as the compiler allocates it, and capped (`name_capped`): two entry points on
 // one body, since __maxnreg__(255) is not the same as no attribute (ptxas then allocates
-// differently: float's warp layout took 136 registers instead of 124). `params` and `args` are
-// the body's parameters and the names passing them on.
-#define COLLIDE_LAYOUT_KERNELS_OF(name, params, args)                                                                  \
-  template <class T>                                                                                                   \
-  __global__ void name params {                                                                                        \
-    name##_body<T> args;                                                                                               \
-  }                                                                                                                    \
-  template <class T>                                                                                                   \
-  __global__ void __maxnreg__(kCappedRegisters) name##_capped params {                                                 \
-    name##_body<T> args;                                                                                               \
+// differently: float's warp layout took 136 registers instead of 124).
+#define COLLIDE_LAYOUT_KERNELS(name)                                                                                  \
+  template <class T>                                                                                                  \
+  __global__ void name(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) { \
+    name##_body<T>(f, m, test, hits, tally);                                                                          \
+  }                                                                                                                   \
+  template <class T>                                                                                                  \
+  __global__ void __maxnreg__(kCappedRegisters)                                                                       \
+      name##_capped(NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits, gpu::NarrowTally* tally) {    \
+    name##_body<T>(f, m, test, hits, tally);                                                                          \
   }
-#define COLLIDE_LAYOUT_KERNELS(name)                                                                                   \
-  COLLIDE_LAYOUT_KERNELS_OF(name,                                                                                      \
-                            (NarrowFrame f, DeviceMeshes<T> m, TriTest test, gpu::PairSink hits,                       \
-                             gpu::NarrowTally* tally),                                                                 \
-                            (f, m, test, hits, tally))
 
 /// The meshes on the device, as every layout reads them: triangles and their boxes in mesh order,
 /// each mesh's box, first triangle and triangle count.
@@ -85,25 +80,6 @@ __device__ __forceinline__ CandidateMeshes<T> candidate_meshes(const NarrowFrame
           m.count[mb],
           cast<T>(gpu::pair_relative_affine(f, p)),
           T(gpu::pair_triangle_slack<T>(f, p))};
-}
-
-/// The first `count` candidates' CandidateMeshes, written ahead of the pooled layout's kernel
-/// (stage_candidates). That kernel holds 8 warps an SM (227 registers): each batch's scattered
-/// pose loads, on its critical path, stalled them all (1M x 24 in double on an H100: 1.15 ms in
-/// Nsight Compute's replay, its loads warmed by the replay, against 1.76 ms in the frame). Staged
-/// by a thread a candidate at full occupancy, the loads overlap, and the pooled warps read their
-/// lanes' candidates side by side.
-template <class T>
-struct StagedCandidates {
-  CandidateMeshes<T>* items;
-  uint32_t count;  ///< candidates past it (the frame passed the launch's guess) are not staged
-};
-
-template <class T>
-__global__ void stage_candidates(NarrowFrame f, DeviceMeshes<T> m, StagedCandidates<T> staged) {
-  const uint32_t n = min(f.candidates(), staged.count), stride = gridDim.x * blockDim.x;
-  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += stride)
-    staged.items[k] = candidate_meshes(f, m, f.pairs[k]);
 }
 
 template <class T>
@@ -227,8 +203,7 @@ class WarpBits {
 /// each of b's missing a's box and for each row dealt (a contact ends a pair's count at the rows
 /// dealt with it, where the CPU's stops at the triangle).
 template <class T>
-__device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, DeviceMeshes<T> m,
-                                                           StagedCandidates<T> staged, TriTest test,
+__device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
                                                            gpu::PairSink hits, gpu::NarrowTally* tally) {
   constexpr unsigned kAll = 0xffffffffu;
   const uint32_t lane = threadIdx.x & 31;
@@ -242,7 +217,7 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
     TriangleBox<T> a_all(Triangle<T>{});
     if (mine) {
       p = f.pairs[k];
-      c = k < staged.count ? staged.items[k] : candidate_meshes(f, m, p);
+      c = candidate_meshes(f, m, p);
       a_all = m.mesh_box[c.a_mesh];
     }
     unsigned long long tests = 0;
@@ -346,10 +321,7 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
   }
   work.tally(tally);
 }
-COLLIDE_LAYOUT_KERNELS_OF(every_triangle_pooled,
-                          (NarrowFrame f, DeviceMeshes<T> m, StagedCandidates<T> staged, TriTest test,
-                           gpu::PairSink hits, gpu::NarrowTally* tally),
-                          (f, m, staged, test, hits, tally))
+COLLIDE_LAYOUT_KERNELS(every_triangle_pooled)
 
 /// A triangle pair of a candidate whose boxes overlap, left to the full test (`candidate`
 /// kUnwritten: a slot of the list that no pair filled).
@@ -598,16 +570,14 @@ __global__ void every_triangle_in_world(NarrowFrame f, const Triangle<double>* t
 template <class T>
 class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   using Kernel = void (*)(NarrowFrame, DeviceMeshes<T>, TriTest, gpu::PairSink, gpu::NarrowTally*);
-  using PooledKernel = void (*)(NarrowFrame, DeviceMeshes<T>, StagedCandidates<T>, TriTest, gpu::PairSink,
-                                gpu::NarrowTally*);
 
  public:
   explicit GpuAllTriangles(const StrategyOptions& options)
       : GpuNarrowPhase(options),
         by_warp_(options.register_cap ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
         batched_(options.register_cap ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
-        spread_(options.register_cap ? every_triangle_spread_capped<T> : every_triangle_spread<T>),
         pooled_(options.register_cap ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
+        spread_(options.register_cap ? every_triangle_spread_capped<T> : every_triangle_spread<T>),
         resident_threads_(gpu::resident_threads()),
         batched_threads_(gpu::resident_threads_of(batched_, options.block_size)),
         pooled_threads_(gpu::resident_threads_of(pooled_, options.block_size)) {}
@@ -658,17 +628,11 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
         launch(std::min<std::size_t>(frame.launch_count, batched_threads_), 0, batched_, frame, meshes(),
                options_.triangle_test, hits, tally);
         return;
-      case TriangleLayout::Pooled: {
-        // The candidates the launch is sized for are staged (their count guessed where it is
-        // pending: frames change little); a warp a batch of 32 pairs, as many warps as the card
-        // holds, each taking batches in turn.
-        staged_.reserve(frame.launch_count);
-        const StagedCandidates<T> staged{staged_.data(), frame.launch_count};
-        launch(frame.launch_count, 0, stage_candidates<T>, frame, meshes(), staged);
-        launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, pooled_, frame, meshes(), staged,
+      case TriangleLayout::Pooled:
+        // A warp a batch of 32 pairs, as many warps as the card holds, each taking batches in turn.
+        launch(std::min<std::size_t>(frame.launch_count, pooled_threads_), 0, pooled_, frame, meshes(),
                options_.triangle_test, hits, tally);
         return;
-      }
       case TriangleLayout::Thread:
         launch(frame.launch_count, 0, every_triangle<T>, frame, meshes(), options_.triangle_test, hits, tally);
         return;
@@ -704,8 +668,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Spread
                                                                           : TriangleLayout::Pooled;
   }
-  const Kernel by_warp_, batched_, spread_;  // with the options' register cap
-  const PooledKernel pooled_;
+  const Kernel by_warp_, batched_, pooled_, spread_;  // with the options' register cap
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
   const std::size_t pooled_threads_;   // every_triangle_pooled's
@@ -714,7 +677,6 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   gpu::DeviceBuffer<TriangleBox<T>> mesh_box_;      // a row of b's triangles outside it is settled at once
   gpu::DeviceBuffer<TriangleBox<T>> triangle_box_;  // each triangle's, in mesh order
   gpu::DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
-  gpu::DeviceBuffer<CandidateMeshes<T>> staged_;  // pooled: the candidates' meshes and frames
   // Listed: the list, and per candidate its moved frame and whether a contact settled it.
   std::size_t work_capacity_ = 0;
   gpu::DeviceBuffer<TriangleWork> work_;
