@@ -235,20 +235,26 @@ Suite narrow() {
         BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
         c.config.options.triangle_layout = layout;
         c.device_motion = true;
-        add(s, c);
-        // Capped at 128 registers: twice the resident warps against the spills.
-        if (takes_register_cap(layout)) {
-          c.config.options.register_cap = kRegisterCapChoices[1];
+        if (!takes_register_cap(layout)) {
+          add(s, c);
+          continue;
+        }
+        // Uncapped and capped at 128 registers: twice the resident warps against the spills.
+        for (int cap : kRegisterCapChoices) {
+          c.config.options.register_cap = cap;
           add(s, c);
         }
       }
-  // What float saves at 1M objects, where the narrow phase is most of the frame.
-  if (all_triangles) {
-    BenchCase c{million, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-    c.config.options.precision = Precision::Float;
-    c.device_motion = true;
-    add(s, c);
-  }
+  // What float saves at 1M objects, where the narrow phase is most of the frame; and there what
+  // the pooled layout's cap does in float, whose kernel needs fewer registers.
+  if (all_triangles)
+    for (int cap : {kRegisterCapAuto, 0}) {
+      BenchCase c{million, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+      c.config.options.precision = Precision::Float;
+      c.config.options.register_cap = cap;
+      c.device_motion = true;
+      add(s, c);
+    }
   // The frame the targets name, with the step out of its time (motion:resident): the boxes, broad
   // and narrow phases and the pairs' return, from poses already on the device.
   if (all_triangles)
@@ -372,7 +378,8 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
   if (config.options.triangle_layout != TriangleLayout::Auto)
     name += std::string("/layout:") + to_string(config.options.triangle_layout);
-  if (config.options.register_cap) name += "/registers:" + std::to_string(config.options.register_cap);
+  if (config.options.register_cap != kRegisterCapAuto)
+    name += "/registers:" + std::to_string(config.options.register_cap);
   if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") +

@@ -77,7 +77,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object",
-              triangle_layout = "auto", one_block = "off";
+              triangle_layout = "auto", one_block = "off", register_cap = "auto";
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -140,11 +140,13 @@ struct StrategyFlags {
                     "thread (listed), or a warp a pair sharing out its full tests a lane (spread); auto: spread "
                     "for small frames, else pooled")
         ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
-    app->add_option("--register-cap", config.options.register_cap,
+    std::vector<std::string> caps{"auto"};
+    for (int cap : kRegisterCapChoices) caps.push_back(std::to_string(cap));
+    app->add_option("--register-cap", register_cap,
                     "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
-                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest)")
-        ->check(CLI::IsMember(std::vector<int>(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices))))
-        ->capture_default_str();
+                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest); auto: 128 "
+                    "for pooled, 0 for the others")
+        ->check(CLI::IsMember(caps))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
         ->capture_default_str();
@@ -162,6 +164,7 @@ struct StrategyFlags {
     for (TriangleLayout l : kTriangleLayouts)
       if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
     c.options.one_block = one_block == "on";
+    c.options.register_cap = register_cap == "auto" ? kRegisterCapAuto : std::stoi(register_cap);
     find_broad(c.broad);  // unknown names fail before any file is read
     const NarrowStrategy& narrow = find_narrow(c.narrow);
     if (precision == "auto" && extent) {

@@ -6,7 +6,7 @@
 // for the others; a warp a pair (warp); a thread a pair whose lanes gather their full tests
 // across rows (batched); a plain thread a pair; and the triangle pairs whose boxes overlap listed
 // by a thread a pair, then one full test a thread. The warp, batched, pooled and spread kernels
-// also come capped at 128 registers (`--register-cap`).
+// also come capped at 128 registers (`--register-cap`), pooled's by default (auto_register_cap).
 // A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
 // others), which batching cuts, and pooling more; listing boxes every triangle pair twice and
 // gives up the early exit. At 1M objects of 24 triangles on an H200 (b1b317a, results/
@@ -574,10 +574,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  public:
   explicit GpuAllTriangles(const StrategyOptions& options)
       : GpuNarrowPhase(options),
-        by_warp_(options.register_cap ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
-        batched_(options.register_cap ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
-        pooled_(options.register_cap ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
-        spread_(options.register_cap ? every_triangle_spread_capped<T> : every_triangle_spread<T>),
+        by_warp_(capped(TriangleLayout::Warp) ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
+        batched_(capped(TriangleLayout::Batched) ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
+        pooled_(capped(TriangleLayout::Pooled) ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
+        spread_(capped(TriangleLayout::Spread) ? every_triangle_spread_capped<T> : every_triangle_spread<T>),
         resident_threads_(gpu::resident_threads()),
         batched_threads_(gpu::resident_threads_of(batched_, options.block_size)),
         pooled_threads_(gpu::resident_threads_of(pooled_, options.block_size)) {}
@@ -656,6 +656,9 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
  private:
   bool world() const { return options_.frame == Frame::World; }
+  bool capped(TriangleLayout layout) const {
+    return (options_.register_cap == kRegisterCapAuto ? auto_register_cap(layout) : options_.register_cap) != 0;
+  }
   DeviceMeshes<T> meshes() const {
     return {triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data()};
   }
@@ -687,9 +690,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 }  // namespace
 
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options) {
-  if (std::find(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices), options.register_cap) ==
-      std::end(kRegisterCapChoices))
-    throw UnsupportedError("gpu-all-triangles: --register-cap is 0 (the compiler's choice) or 128, not " +
+  if (options.register_cap != kRegisterCapAuto &&
+      std::find(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices), options.register_cap) ==
+          std::end(kRegisterCapChoices))
+    throw UnsupportedError("gpu-all-triangles: --register-cap is auto, 0 (the compiler's choice) or 128, not " +
                            std::to_string(options.register_cap));
   gpu::require_device("gpu-all-triangles");
   if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)

@@ -69,10 +69,20 @@ inline constexpr uint32_t kOneBlockObjects = 4 * kOneBlockThreads;
 /// gpu-all-triangles' choices of registers a thread of its warp, batched, pooled and spread kernels
 /// may use (StrategyOptions::register_cap); 0 is the compiler's choice.
 inline constexpr int kRegisterCapChoices[] = {0, 128};
+/// StrategyOptions::register_cap's default: the layout's own choice (auto_register_cap).
+inline constexpr int kRegisterCapAuto = -1;
 /// The layouts whose kernels are compiled capped as well; the others ignore the cap.
 constexpr bool takes_register_cap(TriangleLayout layout) {
   return layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled ||
          layout == TriangleLayout::Spread;
+}
+/// The cap a layout takes by default: 128 for pooled, whose kernel runs a card's worth of warps
+/// through the frame's batches, so that twice the warps hide each other's latency (on an H100 at
+/// 1M x 24 in double, narrow device time a frame 1.42 ms capped against 1.60, e00b929, the same
+/// run); the compiler's choice for the others, unmeasured capped where auto picks them (spread
+/// at 4096 objects).
+constexpr int auto_register_cap(TriangleLayout layout) {
+  return layout == TriangleLayout::Pooled ? kRegisterCapChoices[1] : 0;
 }
 
 struct StrategyOptions {
@@ -101,8 +111,8 @@ struct StrategyOptions {
   TriangleLayout triangle_layout = TriangleLayout::Auto;
   /// gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use. 0: the
   /// compiler's choice (about 200 in double: 8 warps an SM); 128: 16 warps an SM, spilling the rest
-  /// to local memory (double only: float needs fewer).
-  int register_cap = 0;
+  /// to local memory (double only: float needs fewer); kRegisterCapAuto: auto_register_cap.
+  int register_cap = kRegisterCapAuto;
   /// gpu-all-triangles, listed: triangle pairs its list holds at first (0: eight a candidate). It
   /// grows after a frame that wanted more; a pair that does not fit is decided by its own thread.
   std::size_t triangle_work_capacity = 0;

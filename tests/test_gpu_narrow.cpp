@@ -121,8 +121,10 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
 
 // Chained frames (the narrow phase's work queued behind the broad phase's, the count read on the
 // device): a lattice of overlapping cubes has many more candidates than the first frame's launch
-// is sized for (the kernels loop over the rest) and more hits than come back with the tally; a
-// pair buffer of one overflows, and the frame is decided again. Chained or not, the CPU's pairs.
+// is sized for (the kernels loop over the rest: gpu-all-triangles in auto's layout, spread at this
+// size, and in the pooled one too, whose warps take batches of 32) and more hits than come back
+// with the tally; a pair buffer of one overflows, and the frame is decided again. Chained or not,
+// the CPU's pairs.
 TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
   SKIP_WITHOUT_GPU_NARROW();
   const int side = test::sanitizing() ? 6 : 12;
@@ -144,27 +146,31 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
   if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
   for (const std::string& broad : broads)
     for (const std::string& narrow : gpu_narrow())
-      for (bool chain : {true, false})
-        for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
-          PipelineConfig c = config(broad, narrow);
-          c.options.chain_phases = chain;
-          c.options.pair_capacity = capacity;
-          const std::string what = broad + " x " + narrow + (chain ? " chained" : " unchained") + ", pair capacity " +
-                                   std::to_string(capacity);
-          const RunResult got = run_replay(replay, c);
-          EXPECT_EQ(got.frames, expected.frames) << what;
-          const bool can_chain = chain && find_narrow(narrow).make(c.options)->takes_pending_pairs();
-          for (const FrameStats& st : got.stats) {
-            EXPECT_EQ(st.phases_chained, can_chain) << what;
-            ASSERT_TRUE(st.narrow_profile.has_value()) << what;
-            // Chained, the broad phase waits for nothing but an overflow: once, to emit again into
-            // a larger buffer (the second frame's 77,868 candidates do not fit 65,536); and
-            // gpu-odd-even's host reads between batches of passes whether they swapped.
-            if (can_chain && capacity > 1 && broad != "gpu-odd-even") {
-              EXPECT_EQ(st.broad_profile->host_waits, st.candidates > capacity ? 1u : 0u) << what;
+      for (TriangleLayout layout : {TriangleLayout::Auto, TriangleLayout::Pooled})
+        for (bool chain : {true, false})
+          for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
+            if (layout != TriangleLayout::Auto && narrow != "gpu-all-triangles") continue;
+            PipelineConfig c = config(broad, narrow);
+            c.options.triangle_layout = layout;
+            c.options.chain_phases = chain;
+            c.options.pair_capacity = capacity;
+            const std::string what = broad + " x " + narrow + " " + std::string(to_string(layout)) +
+                                     (chain ? " chained" : " unchained") + ", pair capacity " +
+                                     std::to_string(capacity);
+            const RunResult got = run_replay(replay, c);
+            EXPECT_EQ(got.frames, expected.frames) << what;
+            const bool can_chain = chain && find_narrow(narrow).make(c.options)->takes_pending_pairs();
+            for (const FrameStats& st : got.stats) {
+              EXPECT_EQ(st.phases_chained, can_chain) << what;
+              ASSERT_TRUE(st.narrow_profile.has_value()) << what;
+              // Chained, the broad phase waits for nothing but an overflow: once, to emit again
+              // into a larger buffer (the second frame's 77,868 candidates do not fit 65,536); and
+              // gpu-odd-even's host reads between batches of passes whether they swapped.
+              if (can_chain && capacity > 1 && broad != "gpu-odd-even") {
+                EXPECT_EQ(st.broad_profile->host_waits, st.candidates > capacity ? 1u : 0u) << what;
+              }
             }
           }
-        }
 }
 
 TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {
