@@ -104,7 +104,9 @@ void add(Suite& suite, BenchCase c) {
     suite.skipped.push_back(c.name(suite.name) + ": " + *why);
     return;
   }
-  if (c.scene.objects >= (1u << 18)) c.iterations = 2;  // a few frames are seconds already
+  // A few frames on the CPU are seconds already; with the motion on the device a frame is a few
+  // milliseconds, and two of them varied by a tenth between runs (1M objects, H100): twenty.
+  if (c.scene.objects >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
   suite.cases.push_back(std::move(c));
 }
 
