@@ -104,8 +104,9 @@ void add(Suite& suite, BenchCase c) {
     suite.skipped.push_back(c.name(suite.name) + ": " + *why);
     return;
   }
-  // A few frames on the CPU are seconds already; with the motion on the device a frame is a few
-  // milliseconds, and two of them varied by a tenth between runs (1M objects, H100): twenty.
+  // A few frames on the CPU are seconds already. With the motion on the device a frame is a few
+  // milliseconds, and the first ones after the warm-up run slower (1M x 24 on an H100: the narrow
+  // phase 1.58 to 1.90 ms over two frames, 1.33 to 1.41 over twenty): twenty.
   if (c.scene.objects >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
   suite.cases.push_back(std::move(c));
 }

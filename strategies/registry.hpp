@@ -78,9 +78,10 @@ constexpr bool takes_register_cap(TriangleLayout layout) {
 }
 /// The cap a layout takes by default: 128 for pooled, whose kernel runs a card's worth of warps
 /// through the frame's batches, so that twice the warps hide each other's latency (on an H100 at
-/// 1M x 24 in double, narrow device time a frame 1.42 ms capped against 1.60, e00b929, the same
-/// run); the compiler's choice for the others, unmeasured capped where auto picks them (spread
-/// at 4096 objects).
+/// dfd281a, 1M x 24 in double over 20 frames: narrow device time a frame 1.13 ms capped against
+/// 1.33; in float, whose kernel fits in 128 registers, no change); the compiler's choice for the
+/// others (spread, auto's pick for small frames, capped took 23 us against 26 at 4096 x 24 in
+/// one run: not enough to change it).
 constexpr int auto_register_cap(TriangleLayout layout) {
   return layout == TriangleLayout::Pooled ? kRegisterCapChoices[1] : 0;
 }
