@@ -144,8 +144,8 @@ struct StrategyFlags {
     for (int cap : kRegisterCapChoices) caps.push_back(std::to_string(cap));
     app->add_option("--register-cap", register_cap,
                     "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
-                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest); auto: 128 "
-                    "for pooled, 0 for the others")
+                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest); auto: 0 for "
+                    "batched, 128 for the others")
         ->check(CLI::IsMember(caps))->capture_default_str();
     app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
                     "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")

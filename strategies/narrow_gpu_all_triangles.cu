@@ -6,7 +6,7 @@
 // for the others; a warp a pair (warp); a thread a pair whose lanes gather their full tests
 // across rows (batched); a plain thread a pair; and the triangle pairs whose boxes overlap listed
 // by a thread a pair, then one full test a thread. The warp, batched, pooled and spread kernels
-// also come capped at 128 registers (`--register-cap`), pooled's by default (auto_register_cap).
+// also come capped at 128 registers (`--register-cap`), all but batched by default (auto_register_cap).
 // A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
 // others), which batching cuts, and pooling more; listing boxes every triangle pair twice and
 // gives up the early exit. At 1M objects of 24 triangles on an H200 (b1b317a, results/

@@ -76,14 +76,15 @@ constexpr bool takes_register_cap(TriangleLayout layout) {
   return layout == TriangleLayout::Warp || layout == TriangleLayout::Batched || layout == TriangleLayout::Pooled ||
          layout == TriangleLayout::Spread;
 }
-/// The cap a layout takes by default: 128 for pooled, whose kernel runs a card's worth of warps
-/// through the frame's batches, so that twice the warps hide each other's latency (on an H100 at
-/// dfd281a, 1M x 24 in double over 20 frames: narrow device time a frame 1.13 ms capped against
-/// 1.33; in float, whose kernel fits in 128 registers, no change); the compiler's choice for the
-/// others (spread, auto's pick for small frames, capped took 23 us against 26 at 4096 x 24 in
-/// one run: not enough to change it).
+/// The cap a layout takes by default: 128 for the warp, pooled and spread layouts, whose warps
+/// then hide each other's latency twice as many to an SM, and whose frames of a warp a candidate
+/// fit the card in half the waves (on an H100 at dfd281a, double, 1M x 24 over 20 frames, narrow
+/// device time a frame capped against not: pooled 1.13 ms against 1.33, spread 2.93 against
+/// 4.23, warp 3.68 against 5.75; at 4096 x 24 spread 23 us against 26, warp 37 against 40; in
+/// float, whose kernels fit in 128 registers, no change); the compiler's choice for batched, whose
+/// spills cost more than its warps gain (1.99 ms against 1.79 at 1M).
 constexpr int auto_register_cap(TriangleLayout layout) {
-  return layout == TriangleLayout::Pooled ? kRegisterCapChoices[1] : 0;
+  return layout == TriangleLayout::Batched ? 0 : kRegisterCapChoices[1];
 }
 
 struct StrategyOptions {
