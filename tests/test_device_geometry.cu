@@ -13,6 +13,7 @@
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
+#include "generators/meshes.hpp"
 #include "strategies/gpu/device_pose.hpp"
 #include "strategies/gpu/device_scene.cuh"
 #include "strategies/registry.hpp"
@@ -215,6 +216,86 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
       }
     }
   }
+}
+
+// Keying in the box kernels (ExtentTarget::key_plan): the first frame has no plan to key by, so it
+// sweeps by its own plan with rekey set and leaves that plan for the next; the next keys every box
+// by it and sweeps by it with its own reach; boxes grown past its columns are keyed again, by
+// their own plan. Cube and tight boxes, blocks from one warp to the largest.
+TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
+  SKIP_WITHOUT_DEVICE();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneGeometry geometry;
+  geometry.meshes = {make_cube(0.5)};
+  const uint32_t n = 5000;
+  geometry.object_mesh.assign(n, 0);
+  // Frames 0 and 1: the same boxes; frame 2: boxes 200 times the size, far wider than a column.
+  const auto poses_of = [&](double scale) {
+    std::vector<Pose> poses(n);
+    for (uint32_t i = 0; i < n; ++i)
+      poses[i] = make_similarity_pose(Mat3<double>::identity(), scale * (0.5 + uniform(seed, i, 0)),
+                                      {300 * uniform(seed, i, 1), 200 * uniform(seed, i, 2), 100 * uniform(seed, i, 3) - 50});
+    return poses;
+  };
+  const std::vector<Pose> frames[3] = {poses_of(1), poses_of(1), poses_of(200)};
+  for (BoundsKind kind : {BoundsKind::Cube, BoundsKind::Tight})
+    for (int block : {32, 256, kMaxBlockSize}) {
+      SCOPED_TRACE(std::string(kind == BoundsKind::Cube ? "cube" : "tight") + " boxes, block " + std::to_string(block));
+      gpu::DeviceScene scene(geometry, kind);
+      gpu::DeviceBuffer<gpu::ReducedExtent> extent(1);
+      gpu::DeviceBuffer<CellPlan> plan(1), key_plan(1);
+      gpu::DeviceBuffer<uint32_t> keys(n), ids(n);
+      COLLIDE_CUDA_CHECK(cudaMemset(extent.data(), 0, sizeof(gpu::ReducedExtent)));
+      COLLIDE_CUDA_CHECK(cudaMemset(key_plan.data(), 0, sizeof(CellPlan)));
+      CellPlan last_plan{};
+      for (int frame = 0; frame < 3; ++frame) {
+        SCOPED_TRACE("frame " + std::to_string(frame));
+        COLLIDE_CUDA_CHECK(cudaMemset(keys.data(), 0xff, n * sizeof(uint32_t)));
+        COLLIDE_CUDA_CHECK(cudaMemset(ids.data(), 0xff, n * sizeof(uint32_t)));
+        gpu::LaunchTally tally;
+        scene.poses().stage(frames[frame]);
+        scene.poses().upload(nullptr, tally);
+        scene.compute_boxes(nullptr, block, tally, scene.poses().data(),
+                            {extent.data(), plan.data(), -1, key_plan.data(), keys.data(), ids.data()});
+        COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+        std::vector<Aabb> boxes(n);
+        std::vector<uint32_t> got_keys(n), got_ids(n);
+        CellPlan swept, next;
+        COLLIDE_CUDA_CHECK(cudaMemcpy(boxes.data(), scene.boxes(), n * sizeof(Aabb), cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(got_keys.data(), keys.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(got_ids.data(), ids.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&swept, plan.data(), sizeof swept, cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&next, key_plan.data(), sizeof next, cudaMemcpyDeviceToHost));
+        const FrameExtent host = frame_extent(boxes.data(), n);
+        const CellPlan own = plan_cells(host, n, -1);
+        // This frame's plan is the next frame's key plan.
+        EXPECT_EQ(next.axis, own.axis);
+        EXPECT_EQ(next.x_scale, own.x_scale);
+        for (int w = 0; w < 2; ++w) EXPECT_EQ(next.width[w], own.width[w]);
+        const bool kept = frame == 1;  // frame 0 has no plan before it; frame 2's boxes outgrow frame 1's
+        if (frame == 2) ASSERT_FALSE(plan_fits(last_plan, host)) << "the grown boxes must not fit the columns";
+        if (frame == 1) ASSERT_TRUE(plan_fits(last_plan, host));
+        const CellPlan& keyed_by = kept ? last_plan : own;
+        EXPECT_EQ(swept.rekey, kept ? 0u : 1u);
+        EXPECT_EQ(swept.axis, keyed_by.axis);
+        EXPECT_EQ(swept.x_bits, keyed_by.x_bits);
+        EXPECT_EQ(swept.x_scale, keyed_by.x_scale);
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(swept.origin[k], keyed_by.origin[k]);
+        for (int w = 0; w < 2; ++w) EXPECT_EQ(swept.cells[w], keyed_by.cells[w]);
+        EXPECT_EQ(swept.reach, host.extent[swept.axis]) << "this frame's reach";
+        // Keys where there was a plan to key by (frame 0's are left to rekey_cells), by that plan.
+        for (uint32_t i = 0; i < n; ++i) {
+          if (frame == 0) {
+            ASSERT_EQ(got_keys[i], 0xffffffffu) << "object " << i;
+            continue;
+          }
+          ASSERT_EQ(got_ids[i], i);
+          ASSERT_EQ(got_keys[i], cell_sweep_key(last_plan, boxes[i])) << "object " << i;
+        }
+        last_plan = own;
+      }
+    }
 }
 
 // The staging of a frame's poses (host only, no GPU needed): every pose as the device reads it,

@@ -200,8 +200,16 @@ TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  for (const auto& [name, replay] : test::awkward_layouts(seed))
+  for (const auto& [name, replay] : test::awkward_layouts(seed)) {
     for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+    // Auto picks one of gpu-cell-sweep's sweeps by the frame's size: the other two as well.
+    for (int threads : {1, 5, 32}) {
+      StrategyOptions sweep;
+      sweep.sweep_threads = threads;
+      expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
+                                    name + ", " + std::to_string(threads) + " threads an object");
+    }
+  }
 }
 
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {

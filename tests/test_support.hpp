@@ -8,9 +8,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
+#include "collide/bounds.hpp"
 #include "collide/random.hpp"
 #include "collide/pose.hpp"
 #include "generators/meshes.hpp"
@@ -103,7 +105,10 @@ inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {
 
 /// Layouts that strain a broad phase's assumptions, each two frames of cubes: flat, on a line, all
 /// at one point, far from the origin, one huge box among small ones, and enough objects for a fine
-/// grid. Named for failure messages.
+/// grid; boxes that grow or shrink or leave the first frame's extent in the second (a grid kept
+/// from one frame to the next: gpu-cell-sweep's); and a lattice far from the origin whose cube
+/// boxes touch to the last bits of a double (sweeps that compare rounded bounds). Named for
+/// failure messages.
 inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed) {
   std::vector<std::pair<std::string, Replay>> out;
   const auto layout = [&](const std::string& name, std::size_t n, auto&& place) {
@@ -131,6 +136,26 @@ inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed
   });
   layout("fine grid", 4000, [&](std::size_t i, std::size_t f, double&) {
     return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  // A grid of 2,500 cubes has columns little wider than a box (16 x 8 across 40): doubled boxes
+  // outgrow them, halved ones fit them with room to spare.
+  for (const auto& [name, first, second] : {std::tuple{"growing boxes", 1.0, 2.0}, std::tuple{"shrinking boxes", 2.0, 1.0}})
+    layout(name, 2500, [&, first, second](std::size_t i, std::size_t f, double& scale) {
+      scale = f == 0 ? first : second;
+      return Vec3<double>{40 * u(i, 0, 0), 40 * u(i, 0, 1), 40 * u(i, 0, 2)};  // in place
+    });
+  layout("leaving the extent", 1500, [&](std::size_t i, std::size_t f, double&) {
+    const double shift = f == 0 ? 0 : (i % 2 ? 100 : -60);  // past both ends of the first frame's
+    return Vec3<double>{40 * u(i, 0, 0) + shift, 40 * u(i, 0, 1) + shift, 40 * u(i, 0, 2) - shift};
+  });
+  // Lattice neighbours 2 r apart (r: the cube boxes' half side, give or take 1e-13 of it), 1e7
+  // from the origin, where a double's step is 2e-9: whether they touch is the rounding's call. In
+  // the second frame a sixth of them move 1e-9 (half a step).
+  const double r = bounding_sphere(make_cube(0.5)).radius;
+  layout("nearly touching far away", 1000, [&, r](std::size_t i, std::size_t f, double&) {
+    const double jitter[3] = {0, 1e-13, -1e-13};
+    const double step = 2 * r * (1 + jitter[i % 3]) + (f == 1 && i % 6 == 0 ? 1e-9 : 0);
+    return Vec3<double>{1e7 + step * double(i % 10), -1e7 + step * double(i / 10 % 10), 1e7 + step * double(i / 100)};
   });
   return out;
 }

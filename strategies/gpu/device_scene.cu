@@ -21,16 +21,19 @@ constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aab
 // (H200, Nsight Compute as run), and the 1M broad phase 0.318 to 0.323 ms against 0.345 to 0.348.
 // Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
 // launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads). Both zero `zeroed_count`
-// (where not null: the frame's pair count) from their first thread, in place of a memset node.
+// (where not null: the frame's pair count) from their first thread, in place of a memset node,
+// and both key the boxes where the target asks (write_key), from the block's copy of the plan.
 __global__ void __launch_bounds__(kMaxBlockSize)
     cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n, Aabb* boxes,
                ExtentTarget extent, unsigned long long* zeroed_count) {
   if (zeroed_count && blockIdx.x == 0 && threadIdx.x == 0) *zeroed_count = 0;
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
+  __shared__ CellPlan key_plan;
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
   auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
   const uint32_t first = blockIdx.x * blockDim.x, t = threadIdx.x;
   const uint32_t here = min(blockDim.x, n - first);  // every block starts below n
+  if (extent.key_plan && t == 0) key_plan = *extent.key_plan;  // read after the barrier below
   load_to_shared(poses + first, staged_poses, here);
   ExtentShare share;
   Aabb box{};
@@ -39,7 +42,10 @@ __global__ void __launch_bounds__(kMaxBlockSize)
     if (extent.extent) share.add(box);
   }
   __syncthreads();  // every pose read before the boxes overwrite them
-  if (t < here) staged_boxes[t] = box;
+  if (t < here) {
+    staged_boxes[t] = box;
+    if (extent.key_plan) write_key(extent, key_plan, first + t, box);
+  }
   __syncthreads();
   copy_words(staged_boxes, boxes + first, here);
   if (extent.extent) fold_extent(share, extent, n);
@@ -51,12 +57,18 @@ __global__ void __launch_bounds__(kMaxBlockSize)
                 unsigned long long* zeroed_count) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (zeroed_count && i == 0) *zeroed_count = 0;
+  __shared__ CellPlan key_plan;
+  if (extent.key_plan) {
+    if (threadIdx.x == 0) key_plan = *extent.key_plan;
+    __syncthreads();
+  }
   ExtentShare share;
   if (i < n) {
     const uint32_t m = object_mesh[i];
     const Aabb box = tight_box(poses[i].affine, triangles + mesh_first[m], mesh_count[m]);
     boxes[i] = box;
     if (extent.extent) share.add(box);
+    if (extent.key_plan) write_key(extent, key_plan, i, box);
   }
   if (extent.extent) fold_extent(share, extent, n);
 }

@@ -27,11 +27,33 @@ struct ReducedExtent {
 /// by nothing but the plan's making, so the last block zeroes it for the next frame once the
 /// plan is written: the frame then takes no memset node (the caller zeroes it once, before the
 /// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
+///
+/// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key and index
+/// (`keys`, `ids`: the sort's input), keyed by the plan the previous frame made, which key_plan
+/// holds (zeroed before the first frame: no plan yet, no keys). The last block then leaves in
+/// `plan` the plan those keys were made with, with this frame's reach, where this frame's boxes
+/// fit it (plan_fits), and otherwise this frame's own plan with `rekey` set, for a kernel to make
+/// the keys again; and this frame's plan in key_plan, for the next frame. The keys then take no
+/// pass of their own over the boxes in frames whose boxes fit the last frame's grid: all of them
+/// in a scene whose boxes keep their size.
 struct ExtentTarget {
   ReducedExtent* extent = nullptr;
   CellPlan* plan = nullptr;
   int fixed_axis = -1;
+  CellPlan* key_plan = nullptr;
+  uint32_t* keys = nullptr;
+  uint32_t* ids = nullptr;
 };
+
+/// The box kernels' share of keying (ExtentTarget::key_plan): object i's key by `previous` (the
+/// block's copy of the key plan), and its index, unless there is no previous plan (x_bits 0: the
+/// frame is keyed again after the boxes).
+__device__ __forceinline__ void write_key(const ExtentTarget& target, const CellPlan& previous, uint32_t i,
+                                          const Aabb& box) {
+  if (previous.x_bits == 0) return;
+  target.keys[i] = cell_sweep_key(previous, box);
+  target.ids[i] = i;
+}
 
 /// The double of an ordered integer (ordered's inverse); on the host too, where a test reads a
 /// folded extent back.
@@ -133,7 +155,21 @@ __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target
     whole.sum[k] = __ldcg(&out->sum[k]);
     whole.sum_sq[k] = __ldcg(&out->sum_sq[k]);
   }
-  *target.plan = plan_cells(decode(whole), n, target.fixed_axis);
+  const FrameExtent e = decode(whole);
+  const CellPlan made = plan_cells(e, n, target.fixed_axis);
+  CellPlan swept = made;
+  swept.rekey = 1;
+  if (target.key_plan) {
+    // Every block read the previous plan before counting itself done: it may be replaced.
+    const CellPlan previous = *target.key_plan;
+    if (previous.x_bits != 0 && plan_fits(previous, e)) {
+      swept = previous;
+      swept.reach = e.extent[previous.axis];
+      swept.rekey = 0;
+    }
+    *target.key_plan = made;
+  }
+  *target.plan = swept;
   *out = ReducedExtent{};
 }
 

@@ -21,13 +21,18 @@ namespace collide {
 struct CellPlan {
   int axis, u, v;                ///< sweep axis and the two across it
   double origin[3];              ///< the frame's smallest minima
-  double inverse_cell[2];        ///< 1 / column width along u and v
+  double width[2];               ///< column width along u and v
+  double inverse_cell[2];        ///< 1 / width
   int cells[2];                  ///< columns along u and v
   uint32_t v_bits, x_bits;       ///< key layout: [u cell | v cell | quantized minimum]
   uint32_t column_bits;          ///< of the column part (u and v cells); keys lie below 2^(column_bits + x_bits)
   double x_scale;                ///< quantization of the sweep axis
   double reach;                  ///< largest extent along the sweep axis: how far before a box a neighbour may start
+  uint32_t rekey;                ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
 };
+
+/// How much wider than the largest box a column is: a margin far above the rounding of cell_of.
+inline constexpr double kColumnMargin = 1e-6;
 
 namespace cells {
 
@@ -45,14 +50,18 @@ COLLIDE_HD_INLINE int cell_of(double x, double origin, double inverse, int cells
   return t >= double(cells - 1) ? cells - 1 : int(t);
 }
 
-/// Minimum along the sweep axis, rounded down to x_bits: monotone, so sorted keys keep the order
-/// of the minima up to ties, and a key never exceeds the minimum it stands for.
-COLLIDE_HD_INLINE uint32_t quantize(const CellPlan& p, double x) {
-  const double t = (x - p.origin[p.axis]) * p.x_scale;
+/// A coordinate along the sweep axis, given as its offset from the plan's origin, rounded down to
+/// x_bits: monotone in the offset (sweeps that hold offsets rounded outward bound keys by it).
+COLLIDE_HD_INLINE uint32_t quantize_offset(const CellPlan& p, double offset) {
+  const double t = offset * p.x_scale;
   const double top = double((uint64_t(1) << p.x_bits) - 1);
   if (!(t > 0)) return 0;
   return t >= top ? uint32_t(top) : uint32_t(t);
 }
+
+/// Minimum along the sweep axis, rounded down to x_bits: monotone, so sorted keys keep the order
+/// of the minima up to ties, and a key never exceeds the minimum it stands for.
+COLLIDE_HD_INLINE uint32_t quantize(const CellPlan& p, double x) { return quantize_offset(p, x - p.origin[p.axis]); }
 
 COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quantized) {
   const uint64_t column = (uint64_t(cu) << p.v_bits) | uint64_t(cv);
@@ -139,12 +148,12 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
     const double span = e.hi[a] - e.lo[a];
     const int target = 1 << axis_bits[w];
     double width = span / double(target);
-    // A column wider than the largest box by a margin far above the rounding of cell_of.
-    const double at_least = e.extent[a] * (1 + 1e-6);
+    const double at_least = e.extent[a] * (1 + kColumnMargin);
     if (width < at_least) width = at_least;
     if (!(width > 0)) width = 1;
     const double fit = span / width;
     p.cells[w] = fit >= double(target - 1) ? target : int(fit) + 1;
+    p.width[w] = width;
     p.inverse_cell[w] = 1 / width;
   }
   p.v_bits = cells::bits_for(uint32_t(p.cells[1]));
@@ -154,6 +163,18 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
   p.x_scale = span_x > 0 ? double((uint64_t(1) << p.x_bits) - 1) / span_x : 0;
   p.reach = e.extent[p.axis];
   return p;
+}
+
+/// Whether the keys of a plan made for an earlier frame still sweep boxes of extent `e` exactly:
+/// its columns are as much wider than every box as plan_cells makes them (or one across an axis).
+/// Boxes past the plan's grid clamp into its edge columns and lowest or highest levels, which
+/// keeps the keys monotone: only the walks lengthen. The sweep takes this frame's reach
+/// (plan_cells's for `e`).
+COLLIDE_HD_INLINE bool plan_fits(const CellPlan& p, const FrameExtent& e) {
+  const int across[2] = {p.u, p.v};
+  for (int w = 0; w < 2; ++w)
+    if (p.cells[w] > 1 && !(e.extent[across[w]] * (1 + kColumnMargin) <= p.width[w])) return false;
+  return true;
 }
 
 COLLIDE_HD_INLINE uint32_t cell_sweep_key(const CellPlan& p, const Aabb& b) {
@@ -201,7 +222,9 @@ struct ColumnSpan {
   uint32_t begin, end, lowest, highest;
 };
 
-COLLIDE_HD_INLINE ColumnSpan column_span(const SweepOrigin& o, int c, const uint32_t* starts, uint32_t n,
+/// `Origin`: SweepOrigin, or what else holds its k, cu, cv, first and last.
+template <class Origin>
+COLLIDE_HD_INLINE ColumnSpan column_span(const Origin& o, int c, const uint32_t* starts, uint32_t n,
                                          const CellPlan& p) {
   if (c == 0) return {false, o.k + 1, n, 0, cells::key(p, o.cu, o.cv, o.last)};
   const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
