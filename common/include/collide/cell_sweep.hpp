@@ -227,8 +227,9 @@ template <class Origin>
 COLLIDE_HD_INLINE ColumnSpan column_span(const Origin& o, int c, const uint32_t* starts, uint32_t n,
                                          const CellPlan& p) {
   if (c == 0) return {false, o.k + 1, n, 0, cells::key(p, o.cu, o.cv, o.last)};
-  const int du[4] = {0, 1, 1, 1}, dv[4] = {1, -1, 0, 1};
-  const int nu = o.cu + du[c - 1], nv = o.cv + dv[c - 1];
+  // Neighbours (du, dv): (0, 1), (1, -1), (1, 0), (1, 1) for c = 1 to 4; worked out rather than
+  // looked up, since a table indexed by c goes to a GPU thread's stack.
+  const int nu = o.cu + (c > 1 ? 1 : 0), nv = o.cv + (c == 1 ? 1 : c - 3);
   if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return {true, 0, 0, 0, 0};
   const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
   return {false, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first),
