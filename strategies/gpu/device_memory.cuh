@@ -28,14 +28,6 @@ __device__ void copy_words(const T* from, T* to, uint32_t count) {
   for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
 }
 
-/// The largest of the warp's values, in every lane (every lane of a full warp calls it): two
-/// 32-bit reductions, where shuffles take five rounds of two shuffles and a 64-bit compare.
-__device__ __forceinline__ unsigned long long warp_max(unsigned long long v) {
-  const unsigned high = __reduce_max_sync(0xffffffffu, unsigned(v >> 32));
-  const unsigned low = __reduce_max_sync(0xffffffffu, unsigned(v >> 32) == high ? unsigned(v) : 0u);
-  return (static_cast<unsigned long long>(high) << 32) | low;
-}
-
 /// Brings `count` structs from global into shared memory (`to`, 16-byte aligned), the whole block,
 /// and waits for them (a barrier of the block). Asynchronous copies (cp.async) go straight to
 /// shared memory, all in flight at once: copy_words' loop of a load and a store waits out the

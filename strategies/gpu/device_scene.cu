@@ -35,8 +35,12 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   const uint32_t here = min(blockDim.x, n - first);  // every block starts below n
   if (extent.key_plan && t == 0) key_plan = *extent.key_plan;  // read after the barrier below
   load_to_shared(poses + first, staged_poses, here);
+  ExtentShare share;
   Aabb box{};
-  if (t < here) box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
+  if (t < here) {
+    box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
+    if (extent.extent) share.add(box);
+  }
   __syncthreads();  // every pose read before the boxes overwrite them
   if (t < here) {
     staged_boxes[t] = box;
@@ -44,7 +48,7 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   }
   __syncthreads();
   copy_words(staged_boxes, boxes + first, here);
-  if (extent.extent) fold_staged_extent(staged_boxes, here, extent, n);
+  if (extent.extent) fold_extent(share, extent, n);
 }
 
 __global__ void __launch_bounds__(kMaxBlockSize)
@@ -53,23 +57,20 @@ __global__ void __launch_bounds__(kMaxBlockSize)
                 unsigned long long* zeroed_count) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (zeroed_count && i == 0) *zeroed_count = 0;
-  extern __shared__ __align__(16) unsigned long long staged[];  // a box a thread, with an extent target
-  auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
   __shared__ CellPlan key_plan;
   if (extent.key_plan) {
     if (threadIdx.x == 0) key_plan = *extent.key_plan;
     __syncthreads();
   }
+  ExtentShare share;
   if (i < n) {
     const uint32_t m = object_mesh[i];
     const Aabb box = tight_box(poses[i].affine, triangles + mesh_first[m], mesh_count[m]);
     boxes[i] = box;
-    if (extent.extent) staged_boxes[threadIdx.x] = box;
+    if (extent.extent) share.add(box);
     if (extent.key_plan) write_key(extent, key_plan, i, box);
   }
-  if (!extent.extent) return;
-  __syncthreads();
-  fold_staged_extent(staged_boxes, min(blockDim.x, n - blockIdx.x * blockDim.x), extent, n);
+  if (extent.extent) fold_extent(share, extent, n);
 }
 
 }  // namespace
@@ -95,14 +96,10 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   // launch gets without asking).
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                           int(kMaxBlockSize * kCubeStagedBytes)));
-  // A block of 256 takes 28 KB of staging: the most shared memory an SM has, so that registers,
-  // not the carve-out, bound the blocks resident.
+  // A block of 256 takes 32 KB (28 of staging, 4 of the extent's fold): the most shared memory an
+  // SM has, so that registers, not the carve-out, bound the blocks resident.
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributePreferredSharedMemoryCarveout,
                                           int(cudaSharedmemCarveoutMaxShared)));
-  // tight_boxes stages a box a thread for the extent's fold: 48 KB for 1,024 threads, which with
-  // its plan is past the default.
-  COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(tight_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                                          int(kMaxBlockSize * sizeof(Aabb))));
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   boxes_.reserve(objects_);
 }
@@ -133,7 +130,7 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
     cube_boxes<<<blocks, block_size, block_size * kCubeStagedBytes, stream>>>(
         poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent, zeroed_count);
   } else {
-    tight_boxes<<<blocks, block_size, extent.extent ? block_size * sizeof(Aabb) : 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
+    tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
                                                    mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data(),
                                                    extent, zeroed_count);
   }

@@ -9,7 +9,6 @@
 
 #include "collide/bounds.hpp"
 #include "collide/cell_sweep.hpp"
-#include "device_memory.cuh"
 
 namespace collide::gpu {
 
@@ -90,50 +89,61 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
   return fixed >= 0 ? fixed : axis_of_largest_spread(r.sum, r.sum_sq, double(n > 0 ? n : 1));
 }
 
-/// The fifteen values a box adds to the extent: nine maxima (the minima's complements, the
-/// maxima, the sizes, as ordered integers) and six sums (centres, their squares).
-__device__ __forceinline__ unsigned long long extent_maximum(const Aabb& b, uint32_t q) {
-  if (q < 3) return ~ordered(b.lo[q]);
-  if (q < 6) return ordered(b.hi[q - 3]);
-  return ordered(b.hi[q - 6] - b.lo[q - 6]);
-}
-__device__ __forceinline__ double extent_sum(const Aabb& b, uint32_t q) {
-  const double centre = 0.5 * (b.lo[q % 3] + b.hi[q % 3]);
-  return q < 3 ? centre : centre * centre;
-}
+/// One thread's share of the extent: the boxes it computed.
+struct ExtentShare {
+  unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // not_lo, hi, extent
+  double sums[6] = {0, 0, 0, 0, 0, 0};                         // sum, sum_sq
+  __device__ void add(const Aabb& b) {
+    for (int k = 0; k < 3; ++k) {
+      maxima[k] = max(maxima[k], ~ordered(b.lo[k]));
+      maxima[3 + k] = max(maxima[3 + k], ordered(b.hi[k]));
+      maxima[6 + k] = max(maxima[6 + k], ordered(b.hi[k] - b.lo[k]));
+      const double centre = 0.5 * (b.lo[k] + b.hi[k]);
+      sums[k] += centre;
+      sums[3 + k] += centre * centre;
+    }
+  }
+  /// The whole warp's share, in lane 0 (every lane of a full warp calls it).
+  __device__ void fold_warp() {
+    for (int d = 16; d > 0; d /= 2) {
+      for (int k = 0; k < 9; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
+      for (int k = 0; k < 6; ++k) sums[k] += __shfl_down_sync(0xffffffffu, sums[k], d);
+    }
+  }
+};
 
-/// Folds the block's boxes, staged[0, count) in shared memory (written before a barrier), into
-/// target.extent (zeroed before the kernel): each warp takes some of the fifteen values, each lane
-/// a share of the boxes, then one reduction across the warp and one atomic a value a block. Every
-/// thread of every block calls it once (blocks of whole warps); with target.plan, the last block
-/// writes the plan of the n boxes, then zeroes the extent (no other block touches it by then:
-/// each counted itself done after its atomics). Folded a thread a box, in registers, the shares
-/// took 30 registers a thread and each warp 150 shuffles (cube_boxes at 64 registers, half the
-/// warps of an SM). The block's sums come in a fixed order.
-__device__ inline void fold_staged_extent(const Aabb* staged, uint32_t count, const ExtentTarget& target, uint32_t n) {
+/// Folds every thread's share into target.extent (zeroed before the kernel): across each warp by
+/// shuffles, the warps' shares across the block by the first warp's shuffles, then one atomic a
+/// value a block. Every thread of every block calls it once (blocks of whole warps, at most 32);
+/// with target.plan, the last block writes the plan of the n boxes, then zeroes the extent (no
+/// other block touches it by then: each counted itself done after its last atomic). The block's
+/// fold takes no shared-memory atomics (lane 0 of each warp took its turn at 15 of them, 64-bit
+/// maxima and double sums), and the block's own sums come in a fixed order.
+__device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n) {
+  __shared__ unsigned long long warp_maxima[32][9];
+  __shared__ double warp_sums[32][6];
   const uint32_t warp = threadIdx.x / 32, lane = threadIdx.x & 31;
+  share.fold_warp();
+  if (lane == 0) {
+    for (int k = 0; k < 9; ++k) warp_maxima[warp][k] = share.maxima[k];
+    for (int k = 0; k < 6; ++k) warp_sums[warp][k] = share.sums[k];
+  }
+  __syncthreads();
+  if (warp != 0) return;
+  ExtentShare block_share;
+  if (lane < blockDim.x / 32) {
+    for (int k = 0; k < 9; ++k) block_share.maxima[k] = warp_maxima[lane][k];
+    for (int k = 0; k < 6; ++k) block_share.sums[k] = warp_sums[lane][k];
+  }
+  block_share.fold_warp();
+  if (lane != 0) return;
   ReducedExtent* out = target.extent;
   unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent: nine in a row
   double* sum_out = &out->sum[0];                 // sum, sum_sq: six in a row
-  bool wrote = false;
-  for (uint32_t q = warp; q < 15; q += blockDim.x / 32) {
-    if (q < 9) {
-      unsigned long long m = 0;
-      for (uint32_t b = lane; b < count; b += 32) m = max(m, extent_maximum(staged[b], q));
-      m = warp_max(m);
-      if (lane == 0) atomicMax(&max_out[q], m);
-    } else {
-      double sum = 0;
-      for (uint32_t b = lane; b < count; b += 32) sum += extent_sum(staged[b], q - 9);
-      for (int d = 16; d > 0; d /= 2) sum += __shfl_down_sync(0xffffffffu, sum, d);
-      if (lane == 0) atomicAdd(&sum_out[q - 9], sum);
-    }
-    wrote = true;
-  }
+  for (int k = 0; k < 9; ++k) atomicMax(&max_out[k], block_share.maxima[k]);
+  for (int k = 0; k < 6; ++k) atomicAdd(&sum_out[k], block_share.sums[k]);
   if (!target.plan) return;
-  if (wrote && lane == 0) __threadfence();  // this warp's atomics are seen before the block's count
-  __syncthreads();
-  if (threadIdx.x != 0) return;
+  __threadfence();  // this block's atomics are seen before its count
   if (atomicAdd(&out->blocks_done, 1u) != gridDim.x - 1) return;
   __threadfence();
   // The last block: read past L1, where the other blocks' atomics are not.

@@ -59,6 +59,11 @@ __device__ __forceinline__ unsigned long long warp_sum(unsigned long long v) {
   return v;
 }
 
+__device__ __forceinline__ unsigned long long warp_max(unsigned long long v) {
+  for (int offset = 16; offset > 0; offset >>= 1) v = max(v, __shfl_down_sync(0xffffffffu, v, offset));
+  return v;
+}
+
 /// Adds each lane's work: tests done, pairs decided, and the most tests one of them took. Every
 /// lane of a full warp calls it (a lane with nothing adds zeros): one atomic a warp.
 __device__ __forceinline__ void tally_work(NarrowTally* tally, unsigned long long boxes, unsigned long long triangles,
