@@ -9,6 +9,7 @@
 
 #include "collide/bounds.hpp"
 #include "collide/cell_sweep.hpp"
+#include "sweep_record.cuh"
 
 namespace collide::gpu {
 
@@ -29,7 +30,8 @@ struct ReducedExtent {
 /// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
 ///
 /// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key and index
-/// (`keys`, `ids`: the sort's input), keyed by the plan the previous frame made, which key_plan
+/// (`keys`, `ids`: the sort's input) and its record (`records`, in object order: the sweep
+/// gathers them into sorted order), keyed by the plan the previous frame made, which key_plan
 /// holds (zeroed before the first frame: no plan yet, no keys). The last block then leaves in
 /// `plan` the plan those keys were made with, with this frame's reach, where this frame's boxes
 /// fit it (plan_fits), and otherwise this frame's own plan with `rekey` set, for a kernel to make
@@ -43,16 +45,19 @@ struct ExtentTarget {
   CellPlan* key_plan = nullptr;
   uint32_t* keys = nullptr;
   uint32_t* ids = nullptr;
+  SweepRecord* records = nullptr;
 };
 
 /// The box kernels' share of keying (ExtentTarget::key_plan): object i's key by `previous` (the
-/// block's copy of the key plan), and its index, unless there is no previous plan (x_bits 0: the
-/// frame is keyed again after the boxes).
+/// block's copy of the key plan), its index and its record, unless there is no previous plan
+/// (x_bits 0: the frame is keyed again after the boxes).
 __device__ __forceinline__ void write_key(const ExtentTarget& target, const CellPlan& previous, uint32_t i,
                                           const Aabb& box) {
   if (previous.x_bits == 0) return;
-  target.keys[i] = cell_sweep_key(previous, box);
+  const uint32_t key = cell_sweep_key(previous, box);
+  target.keys[i] = key;
   target.ids[i] = i;
+  store_record(target.records + i, sweep_record(box, i, key, previous));
 }
 
 /// The double of an ordered integer (ordered's inverse); on the host too, where a test reads a
