@@ -94,6 +94,13 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
   return fixed >= 0 ? fixed : axis_of_largest_spread(r.sum, r.sum_sq, double(n > 0 ? n : 1));
 }
 
+/// The largest of the warp's values, in every lane (every lane of a full warp calls it).
+__device__ __forceinline__ unsigned long long warp_max_ordered(unsigned long long v) {
+  const unsigned high = __reduce_max_sync(0xffffffffu, unsigned(v >> 32));
+  const unsigned low = __reduce_max_sync(0xffffffffu, unsigned(v >> 32) == high ? unsigned(v) : 0u);
+  return (static_cast<unsigned long long>(high) << 32) | low;
+}
+
 /// One thread's share of the extent: the boxes it computed.
 struct ExtentShare {
   unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // not_lo, hi, extent
@@ -108,12 +115,13 @@ struct ExtentShare {
       sums[3 + k] += centre * centre;
     }
   }
-  /// The whole warp's share, in lane 0 (every lane of a full warp calls it).
+  /// The whole warp's share, in lane 0 (every lane of a full warp calls it). The maxima by two
+  /// 32-bit reductions each, where five rounds of two shuffles and a 64-bit compare took 135
+  /// shuffles a warp of the 150 a fold of shuffles alone takes.
   __device__ void fold_warp() {
-    for (int d = 16; d > 0; d /= 2) {
-      for (int k = 0; k < 9; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
+    for (int k = 0; k < 9; ++k) maxima[k] = warp_max_ordered(maxima[k]);
+    for (int d = 16; d > 0; d /= 2)
       for (int k = 0; k < 6; ++k) sums[k] += __shfl_down_sync(0xffffffffu, sums[k], d);
-    }
   }
 };
 
