@@ -1,9 +1,9 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
 // (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: the boxes, with the
-// reduction of their extent (its last block makes the grid's plan) and each box's key and 32-byte
-// record (float bounds, object, key) by the plan of the frame before, where the boxes still fit it
-// (else a kernel keys them again); CUB's radix sort; the column starts, with the records gathered
-// into sorted order; then one thread per sorted object meeting its own column and four
+// reduction of their extent (its last block makes the grid's plan) and each box's key by the plan
+// of the frame before, where the boxes still fit it (else a kernel keys them again); CUB's radix
+// sort; the column starts, with each box gathered into sorted order as a 32-byte record (float
+// bounds, object, key); then one thread per sorted object meeting its own column and four
 // neighbouring ones (or, `--sweep-threads 5`, one thread per object and column; or `32`, a warp
 // per object; auto picks by the frame's size): O(N) box tests where the plain sweep does O(N^5/3).
 // `--one-block on` runs a frame of up to 4,096 objects in one block instead (measured slower: the
@@ -16,33 +16,64 @@
 #include "collide/cell_sweep.hpp"
 #include "collide/error.hpp"
 #include "gpu/gpu_broad_phase.cuh"
-#include "gpu/sweep_record.cuh"
 #include "gpu_strategies.hpp"
 
 namespace collide {
 namespace {
 
 using gpu::PairSink;
-using gpu::SweepRecord;
-using gpu::load_record;
-using gpu::store_record;
-using gpu::sweep_record;
 
-// The keys and records again, where the box kernel did not make them with this frame's plan: the
-// first frame, and frames whose boxes outgrew the grid of the frame before (plan_fits). In every
-// other frame each thread reads the plan's flag and stops: a pass over the boxes saved (26 us at
-// 1M objects on an H100, dfd281a).
-__global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids,
-                            SweepRecord* records) {
+// The keys again, where the box kernel did not make them with this frame's plan: the first frame,
+// and frames whose boxes outgrew the grid of the frame before (plan_fits). In every other frame
+// each thread reads the plan's flag and stops: a pass over the boxes saved (26 us at 1M objects on
+// an H100, dfd281a).
+__global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
   if (!plan->rekey) return;
   const CellPlan& p = *plan;  // read where used: a copy indexed by its axes would go to the stack
   for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
-    const Aabb box = boxes[i];
-    const uint32_t key = cell_sweep_key(p, box);
-    keys[i] = key;
+    keys[i] = cell_sweep_key(p, boxes[i]);
     ids[i] = i;
-    store_record(records + i, sweep_record(box, i, key, p));
   }
+}
+
+/// A box as the sweeps walk it, one 32-byte sector: its bounds as offsets from the plan's origin,
+/// rounded outward to float, its object and its key. A walk took three loads a box before (key,
+/// 48-byte double box, object) and the gather 64 bytes of scattered reads a box. Rounded outward,
+/// float bounds that miss prove the double boxes apart; those that overlap by more than a float
+/// step prove them touching (surely_overlap); only the rest read the double boxes.
+struct alignas(16) SweepRecord {
+  float lo[3], hi[3];
+  uint32_t id, key;
+};
+static_assert(sizeof(SweepRecord) == 32);
+
+__device__ __forceinline__ SweepRecord sweep_record(const Aabb& b, uint32_t id, uint32_t key, const CellPlan& p) {
+  SweepRecord r;
+  for (int k = 0; k < 3; ++k) {
+    // The offsets rounded to nearest in double are monotone in the bounds; rounding down the
+    // minima and up the maxima keeps every overlap of the doubles.
+    r.lo[k] = __double2float_rd(b.lo[k] - p.origin[k]);
+    r.hi[k] = __double2float_ru(b.hi[k] - p.origin[k]);
+  }
+  r.id = id;
+  r.key = key;
+  return r;
+}
+
+__device__ __forceinline__ void store_record(SweepRecord* to, const SweepRecord& r) {
+  const auto* words = reinterpret_cast<const uint4*>(&r);
+  auto* out = reinterpret_cast<uint4*>(to);
+  out[0] = words[0];
+  out[1] = words[1];
+}
+
+__device__ __forceinline__ SweepRecord load_record(const SweepRecord* from) {
+  SweepRecord r;
+  const auto* in = reinterpret_cast<const uint4*>(from);
+  auto* words = reinterpret_cast<uint4*>(&r);
+  words[0] = __ldg(in);
+  words[1] = __ldg(in + 1);
+  return r;
 }
 
 /// The next float up (finite x; +0 and -0 both give the smallest subnormal).
@@ -113,16 +144,16 @@ __device__ __forceinline__ void sweep_record_column(const RecordOrigin& o, int c
   }
 }
 
-// After the sort: where each column starts, and the records in sorted order, for the sweep to
-// read as it walks them. Gathered from the box kernel's records (32 bytes, one sector, written
-// last before the sort), where the double boxes took 64 bytes of scattered reads a box.
-__global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const SweepRecord* object_records, uint32_t n,
+// After the sort: where each column starts, and the boxes in sorted order as records, for the
+// sweep to read as it walks them.
+__global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n,
                               const CellPlan* plan, uint32_t* starts, SweepRecord* records) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
   const CellPlan p = *plan;  // in registers: the stores to starts might alias it
   mark_column_starts(k, keys, n, p, starts);
-  store_record(records + k, load_record(object_records + ids[k]));
+  const uint32_t id = ids[k];
+  store_record(records + k, sweep_record(boxes[id], id, keys[k], p));
 }
 
 __global__ void cell_sweep(const uint32_t* keys, const SweepRecord* records, const Aabb* boxes, const uint32_t* starts,
@@ -274,22 +305,20 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     if (!one_block_) {  // one block keeps its own in shared memory
       starts_.reserve(kColumnStartsSize);
       records_.reserve(std::max<uint32_t>(objects, 1));
-      object_records_.reserve(std::max<uint32_t>(objects, 1));
     }
   }
   gpu::ExtentTarget extent_target() override {
     if (one_block_) return {extent_.data(), plan_.data(), options_.sweep_axis};  // it keys the boxes itself
-    return {extent_.data(), plan_.data(), options_.sweep_axis, key_plan_.data(), keys_.data(), ids_.data(),
-            object_records_.data()};
+    return {extent_.data(), plan_.data(), options_.sweep_axis, key_plan_.data(), keys_.data(), ids_.data()};
   }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0 || one_block_) return;  // one block orders as it emits
     // Enough threads to fill the card once: in most frames they only read the plan's flag.
     launch_items(std::min<std::size_t>(n, resident_threads_), unsigned(options_.block_size), 0, stream_, tally_,
-                 rekey_cells, boxes, n, plan_.data(), keys_.data(), ids_.data(), object_records_.data());
+                 rekey_cells, boxes, n, plan_.data(), keys_.data(), ids_.data());
     radix_sort(n);
-    launch_per_item(n, column_starts, keys_.data(), ids_.data(), object_records_.data(), n, plan_.data(),
-                    starts_.data(), records_.data());
+    launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
+                    records_.data());
   }
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
@@ -339,8 +368,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   const std::size_t resident_threads_ = gpu::resident_threads();
   bool one_block_ = false;  // this scene's frames run in one block
   gpu::DeviceBuffer<uint32_t> starts_;
-  gpu::DeviceBuffer<SweepRecord> object_records_;  // object_records_[i]: object i's, made with its key
-  gpu::DeviceBuffer<SweepRecord> records_;         // records_[k]: the record of ids_[k], gathered by order
+  gpu::DeviceBuffer<SweepRecord> records_;  // records_[k]: the box of ids_[k], made by order
   gpu::DeviceBuffer<CellPlan> plan_;        // the plan of this frame's keys, made by the extent's reduction
   gpu::DeviceBuffer<CellPlan> key_plan_;    // the plan of the next frame's keys (ExtentTarget::key_plan)
 };

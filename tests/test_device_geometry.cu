@@ -220,7 +220,7 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
 
 // Keying in the box kernels (ExtentTarget::key_plan): the first frame has no plan to key by, so it
 // sweeps by its own plan with rekey set and leaves that plan for the next; the next keys every box
-// by it (with each box's record) and sweeps by it with its own reach; boxes grown past its columns are keyed again, by
+// by it and sweeps by it with its own reach; boxes grown past its columns are keyed again, by
 // their own plan. Cube and tight boxes, blocks from one warp to the largest.
 TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
   SKIP_WITHOUT_DEVICE();
@@ -246,7 +246,6 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
       gpu::DeviceBuffer<gpu::ReducedExtent> extent(1);
       gpu::DeviceBuffer<CellPlan> plan(1), key_plan(1);
       gpu::DeviceBuffer<uint32_t> keys(n), ids(n);
-      gpu::DeviceBuffer<gpu::SweepRecord> records(n);
       COLLIDE_CUDA_CHECK(cudaMemset(extent.data(), 0, sizeof(gpu::ReducedExtent)));
       COLLIDE_CUDA_CHECK(cudaMemset(key_plan.data(), 0, sizeof(CellPlan)));
       CellPlan last_plan{};
@@ -254,22 +253,18 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
         SCOPED_TRACE("frame " + std::to_string(frame));
         COLLIDE_CUDA_CHECK(cudaMemset(keys.data(), 0xff, n * sizeof(uint32_t)));
         COLLIDE_CUDA_CHECK(cudaMemset(ids.data(), 0xff, n * sizeof(uint32_t)));
-        COLLIDE_CUDA_CHECK(cudaMemset(records.data(), 0xff, n * sizeof(gpu::SweepRecord)));
         gpu::LaunchTally tally;
         scene.poses().stage(frames[frame]);
         scene.poses().upload(nullptr, tally);
         scene.compute_boxes(nullptr, block, tally, scene.poses().data(),
-                            {extent.data(), plan.data(), -1, key_plan.data(), keys.data(), ids.data(), records.data()});
+                            {extent.data(), plan.data(), -1, key_plan.data(), keys.data(), ids.data()});
         COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
         std::vector<Aabb> boxes(n);
         std::vector<uint32_t> got_keys(n), got_ids(n);
-        std::vector<gpu::SweepRecord> got_records(n);
         CellPlan swept, next;
         COLLIDE_CUDA_CHECK(cudaMemcpy(boxes.data(), scene.boxes(), n * sizeof(Aabb), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(got_keys.data(), keys.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(got_ids.data(), ids.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
-        COLLIDE_CUDA_CHECK(
-            cudaMemcpy(got_records.data(), records.data(), n * sizeof(gpu::SweepRecord), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(&swept, plan.data(), sizeof swept, cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(&next, key_plan.data(), sizeof next, cudaMemcpyDeviceToHost));
         const FrameExtent host = frame_extent(boxes.data(), n);
@@ -297,18 +292,6 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
           }
           ASSERT_EQ(got_ids[i], i);
           ASSERT_EQ(got_keys[i], cell_sweep_key(last_plan, boxes[i])) << "object " << i;
-          // The record: the same key and object, its float bounds around the box's offsets from
-          // the plan's origin, at most a float step out.
-          const gpu::SweepRecord& r = got_records[i];
-          ASSERT_EQ(r.id, i);
-          ASSERT_EQ(r.key, got_keys[i]);
-          for (int k = 0; k < 3; ++k) {
-            const double lo = boxes[i].lo[k] - last_plan.origin[k], hi = boxes[i].hi[k] - last_plan.origin[k];
-            ASSERT_LE(double(r.lo[k]), lo) << "object " << i << " axis " << k;
-            ASSERT_GT(double(std::nextafter(r.lo[k], INFINITY)), lo) << "object " << i << " axis " << k;
-            ASSERT_GE(double(r.hi[k]), hi) << "object " << i << " axis " << k;
-            ASSERT_LT(double(std::nextafter(r.hi[k], -INFINITY)), hi) << "object " << i << " axis " << k;
-          }
         }
         last_plan = own;
       }

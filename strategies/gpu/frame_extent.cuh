@@ -9,7 +9,6 @@
 
 #include "collide/bounds.hpp"
 #include "collide/cell_sweep.hpp"
-#include "sweep_record.cuh"
 
 namespace collide::gpu {
 
@@ -30,8 +29,7 @@ struct ReducedExtent {
 /// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
 ///
 /// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key and index
-/// (`keys`, `ids`: the sort's input) and its record (`records`, in object order: the sweep
-/// gathers them into sorted order), keyed by the plan the previous frame made, which key_plan
+/// (`keys`, `ids`: the sort's input), keyed by the plan the previous frame made, which key_plan
 /// holds (zeroed before the first frame: no plan yet, no keys). The last block then leaves in
 /// `plan` the plan those keys were made with, with this frame's reach, where this frame's boxes
 /// fit it (plan_fits), and otherwise this frame's own plan with `rekey` set, for a kernel to make
@@ -45,19 +43,16 @@ struct ExtentTarget {
   CellPlan* key_plan = nullptr;
   uint32_t* keys = nullptr;
   uint32_t* ids = nullptr;
-  SweepRecord* records = nullptr;
 };
 
 /// The box kernels' share of keying (ExtentTarget::key_plan): object i's key by `previous` (the
-/// block's copy of the key plan), its index and its record, unless there is no previous plan
-/// (x_bits 0: the frame is keyed again after the boxes).
+/// block's copy of the key plan), and its index, unless there is no previous plan (x_bits 0: the
+/// frame is keyed again after the boxes).
 __device__ __forceinline__ void write_key(const ExtentTarget& target, const CellPlan& previous, uint32_t i,
                                           const Aabb& box) {
   if (previous.x_bits == 0) return;
-  const uint32_t key = cell_sweep_key(previous, box);
-  target.keys[i] = key;
+  target.keys[i] = cell_sweep_key(previous, box);
   target.ids[i] = i;
-  store_record(target.records + i, sweep_record(box, i, key, previous));
 }
 
 /// The double of an ordered integer (ordered's inverse); on the host too, where a test reads a
@@ -94,13 +89,6 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
   return fixed >= 0 ? fixed : axis_of_largest_spread(r.sum, r.sum_sq, double(n > 0 ? n : 1));
 }
 
-/// The largest of the warp's values, in every lane (every lane of a full warp calls it).
-__device__ __forceinline__ unsigned long long warp_max_ordered(unsigned long long v) {
-  const unsigned high = __reduce_max_sync(0xffffffffu, unsigned(v >> 32));
-  const unsigned low = __reduce_max_sync(0xffffffffu, unsigned(v >> 32) == high ? unsigned(v) : 0u);
-  return (static_cast<unsigned long long>(high) << 32) | low;
-}
-
 /// One thread's share of the extent: the boxes it computed.
 struct ExtentShare {
   unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // not_lo, hi, extent
@@ -115,13 +103,12 @@ struct ExtentShare {
       sums[3 + k] += centre * centre;
     }
   }
-  /// The whole warp's share, in lane 0 (every lane of a full warp calls it). The maxima by two
-  /// 32-bit reductions each, where five rounds of two shuffles and a 64-bit compare took 135
-  /// shuffles a warp of the 150 a fold of shuffles alone takes.
+  /// The whole warp's share, in lane 0 (every lane of a full warp calls it).
   __device__ void fold_warp() {
-    for (int k = 0; k < 9; ++k) maxima[k] = warp_max_ordered(maxima[k]);
-    for (int d = 16; d > 0; d /= 2)
+    for (int d = 16; d > 0; d /= 2) {
+      for (int k = 0; k < 9; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
       for (int k = 0; k < 6; ++k) sums[k] += __shfl_down_sync(0xffffffffu, sums[k], d);
+    }
   }
 };
 
