@@ -28,25 +28,32 @@ __device__ void copy_words(const T* from, T* to, uint32_t count) {
   for (uint32_t w = threadIdx.x; w < count * (sizeof(T) / sizeof(unsigned long long)); w += blockDim.x) dst[w] = src[w];
 }
 
-/// Brings `count` structs from global into shared memory (`to`, 16-byte aligned), the whole block,
-/// and waits for them (a barrier of the block). Asynchronous copies (cp.async) go straight to
-/// shared memory, all in flight at once: copy_words' loop of a load and a store waits out the
-/// memory's latency once a word (14 times a thread for a block's poses: 3c47f8a's PTX), and
-/// holding the words in registers instead took cube_boxes from 62 registers to 95, past what a
-/// block of 1,024 threads may use (b64f76d). A source off 16 bytes takes copy_words.
+/// Starts bringing `count` structs from global into shared memory (`to`, 16-byte aligned), the
+/// whole block; finish_load_to_shared waits for them (a barrier of the block), so that a block
+/// may work between the two. Asynchronous copies (cp.async) go straight to shared memory, all in
+/// flight at once: copy_words' loop of a load and a store waits out the memory's latency once a
+/// word (14 times a thread for a block's poses: 3c47f8a's PTX), and holding the words in
+/// registers instead took cube_boxes from 62 registers to 95, past what a block of 1,024 threads
+/// may use (b64f76d). A source off 16 bytes takes copy_words (done before the wait).
 template <class T>
-__device__ void load_to_shared(const T* from, T* to, uint32_t count) {
+__device__ void start_load_to_shared(const T* from, T* to, uint32_t count) {
   static_assert(sizeof(T) % 16 == 0, "whole 16-byte copies");
   namespace cg = cooperative_groups;
-  const cg::thread_block block = cg::this_thread_block();
-  if (reinterpret_cast<uintptr_t>(from) % 16 == 0) {
-    cg::memcpy_async(block, static_cast<void*>(to), static_cast<const void*>(from),
+  if (reinterpret_cast<uintptr_t>(from) % 16 == 0)
+    cg::memcpy_async(cg::this_thread_block(), static_cast<void*>(to), static_cast<const void*>(from),
                      cuda::aligned_size_t<16>(std::size_t(count) * sizeof(T)));
-    cg::wait(block);
-  } else {
+  else
     copy_words(from, to, count);
-    block.sync();
-  }
+}
+
+/// Waits for every load the block started, and for the whole block.
+__device__ inline void finish_load_to_shared() { cooperative_groups::wait(cooperative_groups::this_thread_block()); }
+
+/// Both at once.
+template <class T>
+__device__ void load_to_shared(const T* from, T* to, uint32_t count) {
+  start_load_to_shared(from, to, count);
+  finish_load_to_shared();
 }
 
 template <class T>

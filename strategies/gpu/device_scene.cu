@@ -7,11 +7,11 @@
 namespace collide::gpu {
 namespace {
 
-// Shared memory a thread of cube_boxes: its pose, then its box.
-constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aabb));
+// Shared memory a thread of cube_boxes: a pose, and a box.
+constexpr std::size_t kCubeStagedBytes = sizeof(DevicePose) + sizeof(Aabb);
 
 // With an extent target, each block folds its boxes into the frame's extent as it writes them.
-// The block's poses come into shared memory by asynchronous copies (load_to_shared) and its boxes
+// The block's poses come into shared memory by asynchronous copies (start_load_to_shared) and its boxes
 // leave through it a word a thread: read and written a struct a thread (112-byte poses, 48-byte
 // boxes), each warp's access touched a sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M
 // objects with DRAM at 47%). Staged a word at a time, it still took 113 us (H200, 889d6f3: DRAM
@@ -19,6 +19,10 @@ constexpr std::size_t kCubeStagedBytes = std::max(sizeof(DevicePose), sizeof(Aab
 // one changed nothing either (a79ae5a, reverted: the 1M broad phase 0.341 ms a frame against 0.343).
 // Copied asynchronously, with the block's fold of the extent by one warp (788f319), it takes 86 us
 // (H200, Nsight Compute as run), and the 1M broad phase 0.318 to 0.323 ms against 0.345 to 0.348.
+// Then a third of its warps' stall samples sat at the barrier after each block's one load, and a
+// tenth in the last-block check that ends each block's fold (6bdac25, H200, 88 us). So each block
+// now takes a tile of blockDim objects after another, the next tile's poses coming in while it
+// stages and writes the boxes of the one before, and folds its extent once, at the end.
 // Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
 // launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads). Both zero `zeroed_count`
 // (where not null: the frame's pair count) from their first thread, in place of a memset node,
@@ -30,24 +34,30 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
   __shared__ CellPlan key_plan;
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
-  auto* staged_boxes = reinterpret_cast<Aabb*>(staged);
-  const uint32_t first = blockIdx.x * blockDim.x, t = threadIdx.x;
-  const uint32_t here = min(blockDim.x, n - first);  // every block starts below n
-  if (extent.key_plan && t == 0) key_plan = *extent.key_plan;  // read after the barrier below
-  load_to_shared(poses + first, staged_poses, here);
+  auto* staged_boxes = reinterpret_cast<Aabb*>(staged_poses + blockDim.x);
+  const uint32_t t = threadIdx.x, stride = gridDim.x * blockDim.x;  // every block starts below n
+  if (extent.key_plan && t == 0) key_plan = *extent.key_plan;  // read after the first wait's barrier
   ExtentShare share;
-  Aabb box{};
-  if (t < here) {
-    box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
-    if (extent.extent) share.add(box);
+  uint32_t first = blockIdx.x * blockDim.x;
+  start_load_to_shared(poses + first, staged_poses, min(blockDim.x, n - first));
+  for (; first < n; first += stride) {
+    const uint32_t here = min(blockDim.x, n - first);
+    // This tile's poses in; and the tile before's boxes copied out (its copy came before this barrier).
+    finish_load_to_shared();
+    Aabb box{};
+    if (t < here) {
+      box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
+      if (extent.extent) share.add(box);
+    }
+    __syncthreads();  // every pose read: the next tile's may come in
+    if (first + stride < n) start_load_to_shared(poses + first + stride, staged_poses, min(blockDim.x, n - first - stride));
+    if (t < here) {
+      staged_boxes[t] = box;
+      if (extent.key_plan) write_key(extent, key_plan, first + t, box);
+    }
+    __syncthreads();
+    copy_words(staged_boxes, boxes + first, here);
   }
-  __syncthreads();  // every pose read before the boxes overwrite them
-  if (t < here) {
-    staged_boxes[t] = box;
-    if (extent.key_plan) write_key(extent, key_plan, first + t, box);
-  }
-  __syncthreads();
-  copy_words(staged_boxes, boxes + first, here);
   if (extent.extent) fold_extent(share, extent, n);
 }
 
@@ -92,11 +102,11 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   mesh_first_.upload(first.data(), first.size(), nullptr);
   mesh_count_.upload(count.data(), count.size(), nullptr);
   if (kind == BoundsKind::Tight) triangles_.upload(triangles.data(), triangles.size(), nullptr);
-  // Room for the largest block a policy may ask for (1024 threads: 112 KB, above the 48 KB a
+  // Room for the largest block a policy may ask for (1024 threads: 160 KB, above the 48 KB a
   // launch gets without asking).
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                           int(kMaxBlockSize * kCubeStagedBytes)));
-  // A block of 256 takes 32 KB (28 of staging, 4 of the extent's fold): the most shared memory an
+  // A block of 256 takes 44 KB (40 of staging, 4 of the extent's fold): the most shared memory an
   // SM has, so that registers, not the carve-out, bound the blocks resident.
   COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(cube_boxes, cudaFuncAttributePreferredSharedMemoryCarveout,
                                           int(cudaSharedmemCarveoutMaxShared)));
@@ -127,7 +137,18 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
   }
   const uint32_t blocks = (objects_ + block_size - 1) / block_size;
   if (kind_ == BoundsKind::Cube) {
-    cube_boxes<<<blocks, block_size, block_size * kCubeStagedBytes, stream>>>(
+    // As many blocks as the card holds at once, each looping over tiles (its fold of the extent
+    // then comes once a block, not once a tile).
+    if (cube_block_size_ != block_size) {
+      int per_sm = 0, device = 0, sms = 0;
+      COLLIDE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, cube_boxes, block_size,
+                                                                       block_size * kCubeStagedBytes));
+      COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
+      COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+      cube_resident_blocks_ = uint32_t(std::max(1, per_sm * sms));
+      cube_block_size_ = block_size;
+    }
+    cube_boxes<<<std::min(blocks, cube_resident_blocks_), block_size, block_size * kCubeStagedBytes, stream>>>(
         poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent, zeroed_count);
   } else {
     tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),

@@ -55,6 +55,8 @@ class DeviceScene {
   DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
   DevicePoses poses_;
   DeviceBuffer<Aabb> boxes_;
+  int cube_block_size_ = 0;           // the block size cube_resident_blocks_ was worked out for
+  uint32_t cube_resident_blocks_ = 0;  // cube_boxes' blocks that the card holds at once
 };
 
 }  // namespace collide::gpu
