@@ -120,12 +120,30 @@ def load(path):
         return load_doc(json.load(f), path)
 
 
+def measured_runs(benchmarks):
+    """Each case's measurement once: its own entry, or for a case repeated
+    (--benchmark_repetitions) its repetitions' median, Google Benchmark's aggregate, named as the
+    case and counting its repetitions; the other aggregates are dropped."""
+    medians = {b.get("run_name"): b for b in benchmarks
+               if b.get("run_type") == "aggregate" and b.get("aggregate_name") == "median"}
+    out, seen = [], set()
+    for b in benchmarks:
+        if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
+            continue
+        run = b.get("run_name", b["name"])
+        if b.get("repetitions", 1) > 1 and run in medians:
+            if run in seen:
+                continue
+            seen.add(run)
+            b = dict(medians[run], name=b["name"], run_type="iteration", repetitions=b["repetitions"])
+        out.append(b)
+    return out
+
+
 def load_doc(doc, path=""):
     """A result file's parsed JSON as rows."""
     rows = []
-    for b in doc.get("benchmarks", []):
-        if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
-            continue
+    for b in measured_runs(doc.get("benchmarks", [])):
         f = parse_name(b["name"])
         counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
         rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),

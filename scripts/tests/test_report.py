@@ -28,6 +28,22 @@ def test_names_are_parsed_and_aggregates_dropped(rows):
     assert {r.objects for r in rows} == {1024, 4096} and {r.triangles for r in rows} == {24}
 
 
+def test_a_repeated_case_is_one_row_of_its_repetitions_median():
+    name = "scaling/scene:brownian-slow/N:1048576/T:24/broad:gpu-cell-sweep/narrow:none/precision:double/block:256"
+    run = name + "/iterations:2/manual_time"
+    reps = [{"name": run, "run_name": run, "run_type": "iteration", "repetitions": 3, "repetition_index": i,
+             "real_time": t, "time_unit": "us", "device_ms": d} for i, (t, d) in enumerate([(5.0, 0.27), (7.0, 0.30), (6.0, 0.26)])]
+    aggregates = [{"name": run + "_" + a, "run_name": run, "run_type": "aggregate", "aggregate_name": a,
+                   "repetitions": 3, "real_time": t, "time_unit": "us", "device_ms": d}
+                  for a, t, d in (("mean", 6.0, 0.2767), ("median", 6.0, 0.27), ("stddev", 1.0, 0.02))]
+    other = {"name": "scaling/reference:cub-radix-sort-pairs/N:4096/manual_time", "real_time": 17.0, "time_unit": "us"}
+    rows = results.load_doc({"benchmarks": reps + aggregates + [other]}).rows
+    assert len(rows) == 2
+    assert rows[0].objects == 1048576 and rows[0].us_per_frame == pytest.approx(6.0)
+    assert rows[0].counters["device_ms"] == pytest.approx(0.27) and rows[0].counters["repetitions"] == 3
+    assert rows[1].reference == "cub-radix-sort-pairs" and rows[1].us_per_frame == pytest.approx(17.0)
+
+
 def test_unchained_and_float_rows_are_labelled_apart():
     name = "narrow/scene:brownian-slow/N:4096/T:24/broad:gpu-cell-sweep/narrow:gpu-warp/precision:{}/block:256{}"
     doc = {"benchmarks": [{"name": name.format(p, tail), "real_time": 0.2, "time_unit": "ms"}
