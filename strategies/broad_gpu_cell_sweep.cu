@@ -10,8 +10,6 @@
 // comparison).
 #include <algorithm>
 #include <cfloat>
-#include <numeric>
-#include <vector>
 #include <cub/block/block_radix_sort.cuh>
 #include <string>
 
@@ -29,11 +27,13 @@ using gpu::PairSink;
 // and frames whose boxes outgrew the grid of the frame before (plan_fits). In every other frame
 // each thread reads the plan's flag and stops: a pass over the boxes saved (26 us at 1M objects on
 // an H100, dfd281a).
-__global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys) {
+__global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
   if (!plan->rekey) return;
   const CellPlan& p = *plan;  // read where used: a copy indexed by its axes would go to the stack
-  for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x)
+  for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
     keys[i] = cell_sweep_key(p, boxes[i]);
+    ids[i] = i;
+  }
 }
 
 /// A box as the sweeps walk it, one 32-byte sector: its bounds as offsets from the plan's origin,
@@ -298,28 +298,25 @@ class GpuCellSweep final : public gpu::KeySortPhase {
                                               int(OneBlockLayout::bytes)));  // above the default 48 KB
     plan_.reserve(1);
     key_plan_.reserve(1);
-    // No plan before the first frame: the box kernel leaves the keys to rekey_cells. (reserve_keys
-    // waits for this and the upload below.)
+    // No plan before the first frame: the box kernel leaves the keys to rekey_cells (and
+    // reserve_keys waits for this).
     COLLIDE_CUDA_CHECK(cudaMemset(key_plan_.data(), 0, sizeof(CellPlan)));
+    reserve_keys(objects, int(cells::key_bits(objects)));
     if (!one_block_) {  // one block keeps its own in shared memory
       starts_.reserve(kColumnStartsSize);
       records_.reserve(std::max<uint32_t>(objects, 1));
-      std::vector<uint32_t> in_order(objects);
-      std::iota(in_order.begin(), in_order.end(), 0u);
-      object_ids_.upload(in_order.data(), in_order.size(), nullptr);
     }
-    reserve_keys(objects, int(cells::key_bits(objects)));
   }
   gpu::ExtentTarget extent_target() override {
     if (one_block_) return {extent_.data(), plan_.data(), options_.sweep_axis};  // it keys the boxes itself
-    return {extent_.data(), plan_.data(), options_.sweep_axis, key_plan_.data(), keys_.data()};
+    return {extent_.data(), plan_.data(), options_.sweep_axis, key_plan_.data(), keys_.data(), ids_.data()};
   }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0 || one_block_) return;  // one block orders as it emits
-    // A quarter of the card's threads: in most frames they only read the plan's flag.
-    launch_items(std::min<std::size_t>(n, resident_threads_ / 4), unsigned(options_.block_size), 0, stream_, tally_,
-                 rekey_cells, boxes, n, plan_.data(), keys_.data());
-    radix_sort(n, object_ids_.data());  // the objects in order, written once: no frame writes them
+    // Enough threads to fill the card once: in most frames they only read the plan's flag.
+    launch_items(std::min<std::size_t>(n, resident_threads_), unsigned(options_.block_size), 0, stream_, tally_,
+                 rekey_cells, boxes, n, plan_.data(), keys_.data(), ids_.data());
+    radix_sort(n);
     launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
                     records_.data());
   }
@@ -371,7 +368,6 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   const std::size_t resident_threads_ = gpu::resident_threads();
   bool one_block_ = false;  // this scene's frames run in one block
   gpu::DeviceBuffer<uint32_t> starts_;
-  gpu::DeviceBuffer<uint32_t> object_ids_;  // 0 to n - 1: the sort's objects in (ids_ its output)
   gpu::DeviceBuffer<SweepRecord> records_;  // records_[k]: the box of ids_[k], made by order
   gpu::DeviceBuffer<CellPlan> plan_;        // the plan of this frame's keys, made by the extent's reduction
   gpu::DeviceBuffer<CellPlan> key_plan_;    // the plan of the next frame's keys (ExtentTarget::key_plan)

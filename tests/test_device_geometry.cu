@@ -245,24 +245,26 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
       gpu::DeviceScene scene(geometry, kind);
       gpu::DeviceBuffer<gpu::ReducedExtent> extent(1);
       gpu::DeviceBuffer<CellPlan> plan(1), key_plan(1);
-      gpu::DeviceBuffer<uint32_t> keys(n);
+      gpu::DeviceBuffer<uint32_t> keys(n), ids(n);
       COLLIDE_CUDA_CHECK(cudaMemset(extent.data(), 0, sizeof(gpu::ReducedExtent)));
       COLLIDE_CUDA_CHECK(cudaMemset(key_plan.data(), 0, sizeof(CellPlan)));
       CellPlan last_plan{};
       for (int frame = 0; frame < 3; ++frame) {
         SCOPED_TRACE("frame " + std::to_string(frame));
         COLLIDE_CUDA_CHECK(cudaMemset(keys.data(), 0xff, n * sizeof(uint32_t)));
+        COLLIDE_CUDA_CHECK(cudaMemset(ids.data(), 0xff, n * sizeof(uint32_t)));
         gpu::LaunchTally tally;
         scene.poses().stage(frames[frame]);
         scene.poses().upload(nullptr, tally);
         scene.compute_boxes(nullptr, block, tally, scene.poses().data(),
-                            {extent.data(), plan.data(), -1, key_plan.data(), keys.data()});
+                            {extent.data(), plan.data(), -1, key_plan.data(), keys.data(), ids.data()});
         COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
         std::vector<Aabb> boxes(n);
-        std::vector<uint32_t> got_keys(n);
+        std::vector<uint32_t> got_keys(n), got_ids(n);
         CellPlan swept, next;
         COLLIDE_CUDA_CHECK(cudaMemcpy(boxes.data(), scene.boxes(), n * sizeof(Aabb), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(got_keys.data(), keys.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
+        COLLIDE_CUDA_CHECK(cudaMemcpy(got_ids.data(), ids.data(), n * sizeof(uint32_t), cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(&swept, plan.data(), sizeof swept, cudaMemcpyDeviceToHost));
         COLLIDE_CUDA_CHECK(cudaMemcpy(&next, key_plan.data(), sizeof next, cudaMemcpyDeviceToHost));
         const FrameExtent host = frame_extent(boxes.data(), n);
@@ -288,6 +290,7 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
             ASSERT_EQ(got_keys[i], 0xffffffffu) << "object " << i;
             continue;
           }
+          ASSERT_EQ(got_ids[i], i);
           ASSERT_EQ(got_keys[i], cell_sweep_key(last_plan, boxes[i])) << "object " << i;
         }
         last_plan = own;

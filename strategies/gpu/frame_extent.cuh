@@ -28,8 +28,8 @@ struct ReducedExtent {
 /// plan is written: the frame then takes no memset node (the caller zeroes it once, before the
 /// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
 ///
-/// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key (`keys`,
-/// in object order: the sort's input), keyed by the plan the previous frame made, which key_plan
+/// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key and index
+/// (`keys`, `ids`: the sort's input), keyed by the plan the previous frame made, which key_plan
 /// holds (zeroed before the first frame: no plan yet, no keys). The last block then leaves in
 /// `plan` the plan those keys were made with, with this frame's reach, where this frame's boxes
 /// fit it (plan_fits), and otherwise this frame's own plan with `rekey` set, for a kernel to make
@@ -42,14 +42,17 @@ struct ExtentTarget {
   int fixed_axis = -1;
   CellPlan* key_plan = nullptr;
   uint32_t* keys = nullptr;
+  uint32_t* ids = nullptr;
 };
 
 /// The box kernels' share of keying (ExtentTarget::key_plan): object i's key by `previous` (the
-/// block's copy of the key plan), unless there is no previous plan (x_bits 0: the frame is keyed
-/// again after the boxes).
+/// block's copy of the key plan), and its index, unless there is no previous plan (x_bits 0: the
+/// frame is keyed again after the boxes).
 __device__ __forceinline__ void write_key(const ExtentTarget& target, const CellPlan& previous, uint32_t i,
                                           const Aabb& box) {
-  if (previous.x_bits != 0) target.keys[i] = cell_sweep_key(previous, box);
+  if (previous.x_bits == 0) return;
+  target.keys[i] = cell_sweep_key(previous, box);
+  target.ids[i] = i;
 }
 
 /// The double of an ordered integer (ordered's inverse); on the host too, where a test reads a

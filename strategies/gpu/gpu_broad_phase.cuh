@@ -190,10 +190,8 @@ class KeySortPhase : public GpuBroadPhase {
   /// 2^key_bits (the sort's passes cover only those), so that no frame allocates (a captured
   /// frame must not).
   void reserve_keys(uint32_t n, int key_bits = 32);
-  /// Sorts keys_ and ids_ (n of them) by key; with `ids_in`, keys_ and the objects in ids_in
-  /// (left as they are: a table of 0 to n - 1 kept from frame to frame needs no writing), into
-  /// keys_ and ids_.
-  void radix_sort(uint32_t n, const uint32_t* ids_in = nullptr);
+  /// Sorts keys_ and ids_ (n of them) by key.
+  void radix_sort(uint32_t n);
 
   DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
   DeviceBuffer<ReducedExtent> extent_;  ///< this frame's, where a strategy needs it (the sweep axis, a grid)

@@ -21,11 +21,11 @@ void KeySortPhase::reserve_keys(uint32_t n, int key_bits) {
   radix_operations_.reset();
 }
 
-void KeySortPhase::radix_sort(uint32_t n, const uint32_t* ids_in) {
+void KeySortPhase::radix_sort(uint32_t n) {
   const auto queue_sort = [&] {
     COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(sort_temp_.data(), sort_temp_bytes_, keys_.data(),
-                                                       keys_alt_.data(), ids_in ? ids_in : ids_.data(),
-                                                       ids_alt_.data(), n, 0, key_bits_, stream_));
+                                                       keys_alt_.data(), ids_.data(), ids_alt_.data(), n, 0, key_bits_,
+                                                       stream_));
   };
   // CUB decides how many kernels a sort takes; capturing one (without running it) counts them.
   if (!radix_operations_) radix_operations_ = count_operations(stream_, queue_sort);
