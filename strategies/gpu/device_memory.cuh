@@ -181,14 +181,15 @@ inline std::size_t resident_threads() {
   return std::size_t(sms) * std::size_t(per_sm);
 }
 
-/// Threads of `kernel`, in blocks of `block`, that the current device holds at once (its occupancy):
-/// a grid-stride loop over as many keeps every thread busy without waiting for a free SM.
+/// Threads of `kernel`, in blocks of `block` with `shared` bytes of dynamic shared memory each,
+/// that the current device holds at once (its occupancy): a grid-stride loop over as many keeps
+/// every thread busy without waiting for a free SM.
 template <class Kernel>
-std::size_t resident_threads_of(Kernel kernel, int block) {
+std::size_t resident_threads_of(Kernel kernel, int block, std::size_t shared = 0) {
   int device = 0, sms = 0, blocks = 0;
   COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
   COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
-  COLLIDE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernel, block, 0));
+  COLLIDE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernel, block, shared));
   return std::size_t(std::max(blocks, 1)) * std::size_t(sms) * std::size_t(block);
 }
 

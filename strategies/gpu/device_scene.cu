@@ -140,12 +140,8 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
     // As many blocks as the card holds at once, each looping over tiles (its fold of the extent
     // then comes once a block, not once a tile).
     if (cube_block_size_ != block_size) {
-      int per_sm = 0, device = 0, sms = 0;
-      COLLIDE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, cube_boxes, block_size,
-                                                                       block_size * kCubeStagedBytes));
-      COLLIDE_CUDA_CHECK(cudaGetDevice(&device));
-      COLLIDE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
-      cube_resident_blocks_ = uint32_t(std::max(1, per_sm * sms));
+      cube_resident_blocks_ =
+          uint32_t(resident_threads_of(cube_boxes, block_size, block_size * kCubeStagedBytes) / block_size);
       cube_block_size_ = block_size;
     }
     cube_boxes<<<std::min(blocks, cube_resident_blocks_), block_size, block_size * kCubeStagedBytes, stream>>>(
