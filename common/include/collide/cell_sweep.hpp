@@ -31,8 +31,13 @@ struct CellPlan {
   uint32_t rekey;                ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
 };
 
-/// How much wider than the largest box a column is: a margin far above the rounding of cell_of.
-inline constexpr double kColumnMargin = 1e-6;
+namespace cells {
+
+/// The narrowest column for boxes as wide as `extent`: wider by a margin far above the rounding of
+/// cell_of, so that boxes that overlap have home columns at most one apart.
+COLLIDE_HD_INLINE double least_width(double extent) { return extent * (1 + 1e-6); }
+
+}  // namespace cells
 
 namespace cells {
 
@@ -148,7 +153,7 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
     const double span = e.hi[a] - e.lo[a];
     const int target = 1 << axis_bits[w];
     double width = span / double(target);
-    const double at_least = e.extent[a] * (1 + kColumnMargin);
+    const double at_least = cells::least_width(e.extent[a]);
     if (width < at_least) width = at_least;
     if (!(width > 0)) width = 1;
     const double fit = span / width;
@@ -173,7 +178,7 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
 COLLIDE_HD_INLINE bool plan_fits(const CellPlan& p, const FrameExtent& e) {
   const int across[2] = {p.u, p.v};
   for (int w = 0; w < 2; ++w)
-    if (p.cells[w] > 1 && !(e.extent[across[w]] * (1 + kColumnMargin) <= p.width[w])) return false;
+    if (p.cells[w] > 1 && !(cells::least_width(e.extent[across[w]]) <= p.width[w])) return false;
   return true;
 }
 
