@@ -7,7 +7,9 @@
 // neighbouring ones (or, `--sweep-threads 5`, one thread per object and column; or `32`, a warp
 // per object; auto picks by the frame's size): O(N) box tests where the plain sweep does O(N^5/3).
 // `--one-block on` runs a frame of up to 4,096 objects in one block instead (measured slower: the
-// comparison).
+// comparison). Every kernel after the box kernel but CUB's is launched as a programmatic dependent
+// of the one before (gpu::launch_dependent), placed while that one's last blocks run: on an H200
+// 3.2 us less a frame at 4096 objects (33.4 to 30.2) and 2.2 at 1M (241.5 to 239.3).
 #include <algorithm>
 #include <cfloat>
 #include <cub/block/block_radix_sort.cuh>
@@ -28,6 +30,7 @@ using gpu::PairSink;
 // each thread reads the plan's flag and stops: a pass over the boxes saved (26 us at 1M objects on
 // an H100, dfd281a).
 __global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
+  gpu::wait_for_previous_kernel();  // the box kernel's (launch_dependent)
   if (!plan->rekey) return;
   const CellPlan& p = *plan;  // read where used: a copy indexed by its axes would go to the stack
   for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
@@ -148,6 +151,8 @@ __device__ __forceinline__ void sweep_record_column(const RecordOrigin& o, int c
 // sweep to read as it walks them.
 __global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const Aabb* boxes, uint32_t n,
                               const CellPlan* plan, uint32_t* starts, SweepRecord* records) {
+  gpu::wait_for_previous_kernel();  // the sort's (launch_dependent)
+  gpu::let_next_kernel_start();     // the sweep's blocks take the SMs this kernel's leave
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= n) return;
   const CellPlan p = *plan;  // in registers: the stores to starts might alias it
@@ -158,6 +163,8 @@ __global__ void column_starts(const uint32_t* keys, const uint32_t* ids, const A
 
 __global__ void cell_sweep(const uint32_t* keys, const SweepRecord* records, const Aabb* boxes, const uint32_t* starts,
                            uint32_t n, const CellPlan* plan, PairSink sink) {
+  gpu::wait_for_previous_kernel();  // column_starts' (launch_dependent)
+  gpu::let_next_kernel_start();     // publish_count's one thread
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   gpu::WarpBatchedPush<> push(sink);
   if (k < n) {
@@ -171,6 +178,8 @@ __global__ void cell_sweep(const uint32_t* keys, const SweepRecord* records, con
 // A thread per (object, column): the same pairs as cell_sweep, each from the column that owns it.
 __global__ void cell_sweep_by_column(const uint32_t* keys, const SweepRecord* records, const Aabb* boxes,
                                      const uint32_t* starts, uint32_t n, const CellPlan* plan, PairSink sink) {
+  gpu::wait_for_previous_kernel();  // column_starts' (launch_dependent)
+  gpu::let_next_kernel_start();     // publish_count's one thread
   const uint32_t t = blockIdx.x * blockDim.x + threadIdx.x;
   gpu::WarpBatchedPush<> push(sink);
   if (t < n * uint32_t(kSweepColumns)) {
@@ -188,6 +197,8 @@ __global__ void cell_sweep_by_column(const uint32_t* keys, const SweepRecord* re
 // as sweep_record_column, so the same pairs.
 __global__ void cell_sweep_by_warp(const uint32_t* keys, const SweepRecord* records, const Aabb* boxes,
                                    const uint32_t* starts, uint32_t n, const CellPlan* plan, PairSink sink) {
+  gpu::wait_for_previous_kernel();  // column_starts' (launch_dependent)
+  gpu::let_next_kernel_start();     // publish_count's one thread
   const uint32_t k = (blockIdx.x * blockDim.x + threadIdx.x) / 32, lane = threadIdx.x & 31;
   gpu::WarpBatchedPush<> push(sink);
   if (k < n) {  // the same for the whole warp
@@ -314,11 +325,11 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0 || one_block_) return;  // one block orders as it emits
     // Enough threads to fill the card once: in most frames they only read the plan's flag.
-    launch_items(std::min<std::size_t>(n, resident_threads_), unsigned(options_.block_size), 0, stream_, tally_,
-                 rekey_cells, boxes, n, plan_.data(), keys_.data(), ids_.data());
+    const auto rekey_threads = uint32_t(std::min<std::size_t>(n, resident_threads_));
+    launch_dependent_per_item(rekey_threads, rekey_cells, boxes, n, plan_.data(), keys_.data(), ids_.data());
     radix_sort(n);
-    launch_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
-                    records_.data());
+    launch_dependent_per_item(n, column_starts, keys_.data(), ids_.data(), boxes, n, plan_.data(), starts_.data(),
+                              records_.data());
   }
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
@@ -329,13 +340,14 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     }
     const int threads = sweep_threads(n);
     if (threads == 32)  // a warp an object
-      launch_per_item(n * 32, cell_sweep_by_warp, keys_.data(), records_.data(), boxes, starts_.data(), n, plan_.data(),
-                      sink);
+      launch_dependent_per_item(n * 32, cell_sweep_by_warp, keys_.data(), records_.data(), boxes, starts_.data(), n,
+                                plan_.data(), sink);
     else if (threads == kSweepColumns)
-      launch_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), records_.data(), boxes,
-                      starts_.data(), n, plan_.data(), sink);
+      launch_dependent_per_item(n * uint32_t(kSweepColumns), cell_sweep_by_column, keys_.data(), records_.data(), boxes,
+                                starts_.data(), n, plan_.data(), sink);
     else
-      launch_per_item(n, cell_sweep, keys_.data(), records_.data(), boxes, starts_.data(), n, plan_.data(), sink);
+      launch_dependent_per_item(n, cell_sweep, keys_.data(), records_.data(), boxes, starts_.data(), n, plan_.data(),
+                                sink);
   }
 
  private:

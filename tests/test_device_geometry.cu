@@ -298,6 +298,54 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
     }
 }
 
+// A kernel that lets its dependent start at once, then writes slowly: values[i] = i + 1.
+__global__ void write_late(uint32_t* values, uint32_t n) {
+  gpu::let_next_kernel_start();
+  for (int k = 0; k < 4; ++k) __nanosleep(50000);  // about 0.2 ms
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) values[i] = i + 1;
+}
+
+// Counts the values that write_late has not written (yet).
+__global__ void count_unwritten(const uint32_t* values, uint32_t n, bool wait, unsigned* unwritten) {
+  if (wait) gpu::wait_for_previous_kernel();
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n && values[i] != i + 1) atomicAdd(unwritten, 1u);
+}
+
+// launch_dependent starts a kernel before the one it follows has finished, on a stream and in a
+// captured graph; wait_for_previous_kernel then sees every write of that one.
+TEST(DeviceGeometry, DependentLaunchesSeeThePreviousKernelsWrites) {
+  SKIP_WITHOUT_DEVICE();
+  constexpr uint32_t n = 64 * 256;  // resident at once: every block calls let_next_kernel_start soon
+  gpu::DeviceBuffer<uint32_t> values(n);
+  gpu::DeviceBuffer<unsigned> unwritten(1);
+  gpu::Stream stream;
+  gpu::LaunchTally tally;
+  const auto unwritten_after = [&](bool wait, bool graph) {
+    COLLIDE_CUDA_CHECK(cudaMemset(values.data(), 0, n * sizeof(uint32_t)));
+    COLLIDE_CUDA_CHECK(cudaMemset(unwritten.data(), 0, sizeof(unsigned)));
+    COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+    const auto queue = [&] {
+      gpu::launch_items(n, 256, 0, stream, tally, write_late, values.data(), n);
+      gpu::launch_dependent(n, 256, 0, stream, tally, count_unwritten, values.data(), n, wait, unwritten.data());
+    };
+    gpu::FrameGraph frame;  // destroyed after the synchronization below
+    if (graph) frame.launch(stream, 1, queue);
+    else queue();
+    COLLIDE_CUDA_CHECK(cudaStreamSynchronize(stream));
+    unsigned host = 0;
+    COLLIDE_CUDA_CHECK(cudaMemcpy(&host, unwritten.data(), sizeof host, cudaMemcpyDeviceToHost));
+    return host;
+  };
+  for (bool graph : {false, true}) {
+    EXPECT_EQ(unwritten_after(true, graph), 0u) << (graph ? "graph" : "stream");
+    // Without the wait the dependent reads before the writes: it did start early. (A sanitizer
+    // may serialize the launches.)
+    if (!test::sanitizing()) EXPECT_GT(unwritten_after(false, graph), 0u) << (graph ? "graph" : "stream");
+  }
+}
+
 // The staging of a frame's poses (host only, no GPU needed): every pose as the device reads it,
 // on every core for large frames, the same as one pose at a time.
 TEST(PoseStaging, EveryCoreWritesWhatOneWould) {

@@ -30,6 +30,7 @@ constexpr std::size_t kCubeStagedBytes = sizeof(DevicePose) + sizeof(Aabb);
 __global__ void __launch_bounds__(kMaxBlockSize)
     cube_boxes(const DevicePose* poses, const uint32_t* object_mesh, const MeshSphere* spheres, uint32_t n, Aabb* boxes,
                ExtentTarget extent, unsigned long long* zeroed_count) {
+  let_next_kernel_start();  // a kernel launched as its dependent may take the SMs its blocks leave
   if (zeroed_count && blockIdx.x == 0 && threadIdx.x == 0) *zeroed_count = 0;
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
   __shared__ CellPlan key_plan;
@@ -65,6 +66,7 @@ __global__ void __launch_bounds__(kMaxBlockSize)
     tight_boxes(const DevicePose* poses, const uint32_t* object_mesh, const Triangle<double>* triangles,
                 const uint32_t* mesh_first, const uint32_t* mesh_count, uint32_t n, Aabb* boxes, ExtentTarget extent,
                 unsigned long long* zeroed_count) {
+  let_next_kernel_start();
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (zeroed_count && i == 0) *zeroed_count = 0;
   __shared__ CellPlan key_plan;

@@ -1,6 +1,7 @@
 #pragma once
-// Launch accounting and CUDA graphs. At the seed's sizes a frame is a dozen tiny kernels, so it
-// costs what their launches cost; a graph replays the same fixed sequence with one submission.
+// Launch accounting, CUDA graphs and dependent launches. At the seed's sizes a frame is a dozen
+// tiny kernels, so it costs what their launches cost; a graph replays the same fixed sequence with
+// one submission, and a dependent launch places a kernel's blocks before the one before it ends.
 #include <chrono>
 #include <cstddef>
 #include <utility>
@@ -40,6 +41,44 @@ void launch_items(std::size_t items, unsigned block, std::size_t shared, cudaStr
   COLLIDE_CUDA_CHECK(cudaGetLastError());
   tally.add();
 }
+
+/// Launches `kernel` like launch_items, as a programmatic dependent of the kernel queued before it
+/// on `stream` (programmatic dependent launch, sm_90): its blocks may be placed on the SMs while
+/// that kernel's last blocks still run, once every block of that kernel has started or called
+/// let_next_kernel_start, so that a kernel boundary costs the flush of the one before rather than
+/// the drain of its last wave and the launch of the next one. The kernel must call
+/// wait_for_previous_kernel from every thread before it reads what earlier kernels wrote or writes
+/// what they read. In a graph the dependency is captured as a programmatic edge; after anything but
+/// a kernel it is an ordinary one.
+template <class... Params, class... Args>
+void launch_dependent(std::size_t items, unsigned block, std::size_t shared, cudaStream_t stream, LaunchTally& tally,
+                      void (*kernel)(Params...), Args&&... args) {
+  cudaLaunchAttribute attribute{};
+  attribute.id = cudaLaunchAttributeProgrammaticStreamSerialization;
+  attribute.val.programmaticStreamSerializationAllowed = 1;
+  cudaLaunchConfig_t config{};
+  config.gridDim = dim3(unsigned(items ? (items + block - 1) / block : 1));
+  config.blockDim = dim3(block);
+  config.dynamicSmemBytes = shared;
+  config.stream = stream;
+  config.attrs = &attribute;
+  config.numAttrs = 1;
+  COLLIDE_CUDA_CHECK(cudaLaunchKernelEx(&config, kernel, std::forward<Args>(args)...));
+  tally.add();
+}
+
+#ifdef __CUDACC__
+/// In a kernel launched by launch_dependent: waits until the kernels before it on the stream have
+/// finished and their writes are visible (otherwise it returns at once). Every thread calls it
+/// before touching what they wrote or read; a thread that returned before it would let the kernel
+/// finish ahead of the one it depends on.
+__device__ __forceinline__ void wait_for_previous_kernel() { asm volatile("griddepcontrol.wait;" ::: "memory"); }
+
+/// Lets the kernel queued after this one by launch_dependent place its blocks once every block of
+/// this one has called it (or finished). It orders nothing: that kernel still waits for this one's
+/// end (wait_for_previous_kernel) before it reads anything.
+__device__ __forceinline__ void let_next_kernel_start() { asm volatile("griddepcontrol.launch_dependents;"); }
+#endif
 
 /// Captures what `queue` puts on `stream` into a new graph, without running it. The capture is
 /// ended even when `queue` throws, so the stream stays usable.

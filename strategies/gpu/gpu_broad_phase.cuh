@@ -87,6 +87,11 @@ class GpuBroadPhase : public BroadPhase {
   void launch_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
     launch_items(items, unsigned(options_.block_size), 0, stream_, tally_, kernel, std::forward<Args>(args)...);
   }
+  /// launch_per_item as a programmatic dependent of the kernel before it (gpu::launch_dependent).
+  template <class... Params, class... Args>
+  void launch_dependent_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
+    launch_dependent(items, unsigned(options_.block_size), 0, stream_, tally_, kernel, std::forward<Args>(args)...);
+  }
 
   StrategyOptions options_;
   Stream own_stream_;

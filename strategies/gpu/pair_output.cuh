@@ -57,6 +57,7 @@ class WarpBatchedPush {
 /// bytes would take a copy engine (a template: defined in a header that several files include).
 template <class Count>
 __global__ void publish_count(const Count* count, Count* host_count) {
+  wait_for_previous_kernel();  // launched as a dependent of the last emitting kernel
   *host_count = *count;
 }
 
@@ -80,9 +81,7 @@ class PairOutput {
   /// Queues the copy of the count to the host after them. The one read back per frame is
   /// inherent: the host must know how many pairs to copy.
   void request_count(cudaStream_t stream, LaunchTally& tally) {
-    publish_count<<<1, 1, 0, stream>>>(count_.data(), host_count_.device());
-    COLLIDE_CUDA_CHECK_LAUNCH();
-    tally.add();
+    launch_dependent(1, 1, 0, stream, tally, publish_count<unsigned long long>, count_.data(), host_count_.device());
   }
 
   /// Once reset_count, the emitting kernels and request_count are queued: waits for the count
