@@ -44,8 +44,8 @@ void launch_items(std::size_t items, unsigned block, std::size_t shared, cudaStr
 
 /// Launches `kernel` like launch_items, as a programmatic dependent of the kernel queued before it
 /// on `stream` (programmatic dependent launch, sm_90): its blocks may be placed on the SMs while
-/// that kernel's last blocks still run, once every block of that kernel has started or called
-/// let_next_kernel_start, so that a kernel boundary costs the flush of the one before rather than
+/// that kernel's last blocks still run, once every block of that kernel has called
+/// let_next_kernel_start or finished, so that a kernel boundary costs the flush of the one before rather than
 /// the drain of its last wave and the launch of the next one. The kernel must call
 /// wait_for_previous_kernel from every thread before it reads what earlier kernels wrote or writes
 /// what they read. In a graph the dependency is captured as a programmatic edge; after anything but
