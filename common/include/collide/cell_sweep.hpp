@@ -37,10 +37,6 @@ namespace cells {
 /// cell_of, so that boxes that overlap have home columns at most one apart.
 COLLIDE_HD_INLINE double least_width(double extent) { return extent * (1 + 1e-6); }
 
-}  // namespace cells
-
-namespace cells {
-
 COLLIDE_HD_INLINE constexpr uint32_t bits_for(uint64_t count) {
   uint32_t bits = 0;
   while ((uint64_t(1) << bits) < count) ++bits;
