@@ -129,7 +129,7 @@ __device__ __forceinline__ RecordOrigin record_origin(uint32_t k, const SweepRec
   // An overlapping neighbour's minimum lies at most `reach` before this one's; its offset, rounded
   // to nearest, at most 3 units of rounding of (|lo| + reach) further, widened here past that and
   // the rounding of this sum itself.
-  o.first = cells::quantize_offset(p, lo - (p.reach * (1 + 1e-6) + 8 * DBL_EPSILON * (fabs(lo) + p.reach)));
+  o.first = cells::quantize_offset(p, lo - (cells::widened(p.reach) + 8 * DBL_EPSILON * (fabs(lo) + p.reach)));
   return o;
 }
 

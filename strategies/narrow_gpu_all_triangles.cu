@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "collide/leaf_meshes.hpp"
 #include "gpu/gpu_narrow_phase.cuh"
 #include "gpu_strategies.hpp"
 
@@ -584,24 +585,21 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
  protected:
   void prepare_meshes(const SceneGeometry& geometry) override {
+    // The host's T triangles and boxes (the same rows settled), laid end to end.
+    const LeafMeshes<T> leaf(geometry.meshes);
     std::vector<Triangle<T>> triangles;
+    std::vector<TriangleBox<T>> triangle_boxes;
     std::vector<Triangle<double>> model;  // the world frame moves the model triangles in double
     std::vector<uint32_t> first, count;
-    std::vector<TriangleBox<T>> boxes, triangle_boxes;
-    for (const Mesh& mesh : geometry.meshes) {
+    for (std::size_t m = 0; m < leaf.triangles.size(); ++m) {
       first.push_back(uint32_t(triangles.size()));
-      count.push_back(uint32_t(mesh.size()));
-      for (const auto& t : mesh) {
-        triangles.push_back(cast<T>(t));
-        triangle_boxes.emplace_back(triangles.back());
-      }
-      // The host's box of the same T triangles (min and max round nothing): the same rows settled.
-      boxes.push_back(mesh.empty() ? TriangleBox<T>(Triangle<T>{})
-                                   : box_of(triangles.data() + first.back(), uint32_t(mesh.size())));
-      if (world()) model.insert(model.end(), mesh.begin(), mesh.end());
+      count.push_back(uint32_t(leaf.triangles[m].size()));
+      triangles.insert(triangles.end(), leaf.triangles[m].begin(), leaf.triangles[m].end());
+      triangle_boxes.insert(triangle_boxes.end(), leaf.triangle_boxes[m].begin(), leaf.triangle_boxes[m].end());
+      if (world()) model.insert(model.end(), geometry.meshes[m].begin(), geometry.meshes[m].end());
     }
     triangles_.upload(triangles.data(), triangles.size(), nullptr);
-    mesh_box_.upload(boxes.data(), boxes.size(), nullptr);
+    mesh_box_.upload(leaf.boxes.data(), leaf.boxes.size(), nullptr);
     triangle_box_.upload(triangle_boxes.data(), triangle_boxes.size(), nullptr);
     if (world()) model_.upload(model.data(), model.size(), nullptr);
     mesh_first_.upload(first.data(), first.size(), nullptr);

@@ -33,9 +33,13 @@ struct CellPlan {
 
 namespace cells {
 
-/// The narrowest column for boxes as wide as `extent`: wider by a margin far above the rounding of
-/// cell_of, so that boxes that overlap have home columns at most one apart.
-COLLIDE_HD_INLINE double least_width(double extent) { return extent * (1 + 1e-6); }
+/// A length widened by a margin far above the rounding of the formulas that compare with it: a
+/// column's least width (cell_of), and how far back a sweep looks for neighbours (the plan's reach).
+COLLIDE_HD_INLINE double widened(double length) { return length * (1 + 1e-6); }
+
+/// The narrowest column for boxes as wide as `extent`: boxes that overlap have home columns at most
+/// one apart.
+COLLIDE_HD_INLINE double least_width(double extent) { return widened(extent); }
 
 COLLIDE_HD_INLINE constexpr uint32_t bits_for(uint64_t count) {
   uint32_t bits = 0;
@@ -208,7 +212,7 @@ COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, cons
   // A neighbour overlapping this box starts at most `reach` before it; widened past the rounding
   // of the subtraction, so the bound stays below every such start.
   const double x = o.box.lo[p.axis];
-  const double from = x - (p.reach * (1 + 1e-6) + 4 * DBL_EPSILON * (x < 0 ? -x : x));
+  const double from = x - (cells::widened(p.reach) + 4 * DBL_EPSILON * (x < 0 ? -x : x));
   o.first = cells::quantize(p, from);
   return o;
 }
