@@ -89,8 +89,6 @@ __global__ void apply_impulses(const unsigned long long* keys, const uint32_t* s
   states[object].velocity = v;
 }
 
-unsigned blocks_for(std::size_t items) { return unsigned(items ? (items + kBlock - 1) / kBlock : 1); }
-
 }  // namespace
 
 struct DeviceMotion::State {
@@ -133,7 +131,8 @@ DeviceMotion::DeviceMotion(const SceneDescription& scene) {
   }
   s.step_time.begin(s.stream);
   if (s.objects) {
-    write_poses<<<blocks_for(s.objects), kBlock, 0, s.stream>>>(s.states.data(), s.objects, s.poses.data());
+    write_poses<<<gpu::blocks_for(s.objects, kBlock), kBlock, 0, s.stream>>>(s.states.data(), s.objects,
+                                                                             s.poses.data());
     COLLIDE_CUDA_CHECK_LAUNCH();
   }
   s.step_time.end(s.stream);
@@ -163,9 +162,11 @@ void DeviceMotion::respond(std::span<const Pair> colliding) {
   s.sorted_keys.reserve(entries);
   s.sides.reserve(entries);
   s.sorted_sides.reserve(entries);
-  pair_impulses<<<blocks_for(count), kBlock, 0, s.stream>>>(s.pairs.data(), count, s.poses.data(), s.object_mesh.data(),
-                                                            s.mesh_centers.data(), s.states.data(), s.deltas.data(),
-                                                            s.exchanged.data(), s.keys.data(), s.sides.data());
+  pair_impulses<<<gpu::blocks_for(count, kBlock), kBlock, 0, s.stream>>>(s.pairs.data(), count, s.poses.data(),
+                                                                         s.object_mesh.data(), s.mesh_centers.data(),
+                                                                         s.states.data(), s.deltas.data(),
+                                                                         s.exchanged.data(), s.keys.data(),
+                                                                         s.sides.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
   std::size_t bytes = 0;
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, s.keys.data(), s.sorted_keys.data(), s.sides.data(),
@@ -174,9 +175,9 @@ void DeviceMotion::respond(std::span<const Pair> colliding) {
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(s.sort_temp.data(), bytes, s.keys.data(), s.sorted_keys.data(),
                                                      s.sides.data(), s.sorted_sides.data(), int(entries), 0, 64,
                                                      s.stream));
-  apply_impulses<<<blocks_for(entries), kBlock, 0, s.stream>>>(s.sorted_keys.data(), s.sorted_sides.data(),
-                                                               uint32_t(entries), s.deltas.data(), s.exchanged.data(),
-                                                               s.states.data());
+  apply_impulses<<<gpu::blocks_for(entries, kBlock), kBlock, 0, s.stream>>>(s.sorted_keys.data(), s.sorted_sides.data(),
+                                                                            uint32_t(entries), s.deltas.data(),
+                                                                            s.exchanged.data(), s.states.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
 }
 
@@ -186,8 +187,8 @@ void DeviceMotion::advance(std::size_t frame) {
   s.responded = false;
   s.stepped = true;
   if (s.objects) {
-    advance_objects<<<blocks_for(s.objects), kBlock, 0, s.stream>>>(s.step, s.states.data(), s.objects, frame,
-                                                                    s.poses.data());
+    advance_objects<<<gpu::blocks_for(s.objects, kBlock), kBlock, 0, s.stream>>>(s.step, s.states.data(), s.objects,
+                                                                                 frame, s.poses.data());
     COLLIDE_CUDA_CHECK_LAUNCH();
   }
   s.step_time.end(s.stream);

@@ -30,14 +30,19 @@ struct LaunchTally {
   }
 };
 
-/// Launches `kernel` on `stream` with a thread for each of `items` (at least one block), in blocks
-/// of `block` threads and `shared` bytes of dynamic shared memory: checked and tallied like every
+/// Blocks of `block` threads for a thread an item: at least one, since a grid of none is a launch
+/// error.
+inline unsigned blocks_for(std::size_t items, unsigned block) {
+  return unsigned(items ? (items + block - 1) / block : 1);
+}
+
+/// Launches `kernel` on `stream` with a thread for each of `items` (blocks_for), in blocks of
+/// `block` threads and `shared` bytes of dynamic shared memory: checked and tallied like every
 /// launch of a frame.
 template <class... Params, class... Args>
 void launch_items(std::size_t items, unsigned block, std::size_t shared, cudaStream_t stream, LaunchTally& tally,
                   void (*kernel)(Params...), Args&&... args) {
-  const std::size_t blocks = items ? (items + block - 1) / block : 1;
-  kernel<<<unsigned(blocks), block, shared, stream>>>(std::forward<Args>(args)...);
+  kernel<<<blocks_for(items, block), block, shared, stream>>>(std::forward<Args>(args)...);
   COLLIDE_CUDA_CHECK(cudaGetLastError());
   tally.add();
 }
@@ -57,7 +62,7 @@ void launch_dependent(std::size_t items, unsigned block, std::size_t shared, cud
   attribute.id = cudaLaunchAttributeProgrammaticStreamSerialization;
   attribute.val.programmaticStreamSerializationAllowed = 1;
   cudaLaunchConfig_t config{};
-  config.gridDim = dim3(unsigned(items ? (items + block - 1) / block : 1));
+  config.gridDim = dim3(blocks_for(items, block));
   config.blockDim = dim3(block);
   config.dynamicSmemBytes = shared;
   config.stream = stream;
