@@ -40,7 +40,7 @@ class GpuBrute final : public gpu::GpuBroadPhase {
   void order(const Aabb*, uint32_t) override {}
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
-    const uint32_t block = uint32_t(options_.block_size), blocks = (n + block - 1) / block;
+    const uint32_t block = uint32_t(options_.block_size), blocks = gpu::blocks_for(n, block);
     const dim3 grid(blocks, std::min<uint32_t>(blocks, 65535));  // rows beyond the limit loop
     all_pairs<<<grid, block, block * sizeof(Aabb), stream_>>>(boxes, n, blocks, sink);
     COLLIDE_CUDA_CHECK_LAUNCH();

@@ -61,7 +61,7 @@ class GpuOddEven final : public gpu::SortedSweep {
     COLLIDE_CUDA_CHECK(cudaMemsetAsync(state_.data(), 0, 3 * sizeof(unsigned), stream_));
     tally_.add();
     const int block = options_.block_size;
-    const uint32_t pairs = (n + 1) / 2, blocks = (pairs + block - 1) / block;
+    const uint32_t pairs = (n + 1) / 2, blocks = gpu::blocks_for(pairs, unsigned(block));
     for (;;) {
       for (int b = 0; b < batch_; ++b) {
         transposition_pass<<<blocks, block, 0, stream_>>>(keys_.data(), ids_.data(), n, 0, state_.data());

@@ -137,7 +137,7 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
     COLLIDE_CUDA_CHECK(cudaMemsetAsync(extent.extent, 0, sizeof(ReducedExtent), stream));
     tally.add();
   }
-  const uint32_t blocks = (objects_ + block_size - 1) / block_size;
+  const uint32_t blocks = blocks_for(objects_, unsigned(block_size));
   if (kind_ == BoundsKind::Cube) {
     // As many blocks as the card holds at once, each looping over tiles (its fold of the extent
     // then comes once a block, not once a tile).
