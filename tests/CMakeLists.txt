@@ -47,5 +47,5 @@ add_test(NAME bench_quick_json
 
 # The report scripts, on a small fixed JSON file.
 add_test(NAME scripts_pytest
-  COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE_DIR}/scripts/tests
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE_DIR}/tools/report/tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
