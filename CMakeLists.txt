@@ -60,10 +60,9 @@ if(COLLIDE_HAVE_CUDA)
   find_package(CUDAToolkit REQUIRED)
 endif()
 
-# common/: geometry shared by host and device, scene types, file formats, OBB trees, boxes.
+# common/: geometry shared by host and device, scene types, file formats, the exact oracle, boxes.
 add_library(collide_common STATIC
   common/src/pose.cpp
-  common/src/obb_tree.cpp
   common/src/bounds.cpp
   common/src/vcollide_io.cpp
   common/src/obj_io.cpp
@@ -74,35 +73,37 @@ target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)
 
-# strategies/: one file per broad or narrow strategy, and the registry that names them.
+# strategies/: the phase interfaces, the option schema and the registry; strategies/broad/<family>/ and
+# strategies/narrow/<family>/ hold each algorithm family's CPU and GPU strategies side by side; gpu/ is the
+# GPU runtime they share (buffers, launches, graphs, pair sinks, pose staging).
 add_library(collide_strategies STATIC
   strategies/registry.cpp
-  strategies/broad_brute_force.cpp
-  strategies/broad_linked_list.cpp
-  strategies/broad_sort_sweep.cpp
-  strategies/broad_cell_sweep.cpp
-  strategies/narrow_all_triangles.cpp
-  strategies/narrow_obb_tree.cpp)
+  strategies/broad/brute_force/brute_force.cpp
+  strategies/broad/sweep/linked_list.cpp
+  strategies/broad/sweep/sort_sweep.cpp
+  strategies/broad/cell_sweep/cell_sweep.cpp
+  strategies/narrow/obb_tree/tree.cpp
+  strategies/narrow/obb_tree/obb_tree.cpp
+  strategies/narrow/all_triangles/all_triangles.cpp)
 if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE
-    strategies/gpu/device_scene.cu
-    strategies/gpu/device_pose.cpp
-    strategies/gpu/key_sort.cu
-    strategies/gpu/sorted_sweep.cu
-    strategies/gpu/reference_sort.cu
-    strategies/broad_gpu_brute.cu
-    strategies/broad_gpu_odd_even.cu
-    strategies/broad_gpu_merge_seed.cu
-    strategies/broad_gpu_merge_path.cu
-    strategies/broad_gpu_radix.cu
-    strategies/broad_gpu_cell_sweep.cu
-    strategies/gpu/gpu_narrow_phase.cu
-    strategies/narrow_gpu_bfs.cu
-    strategies/narrow_gpu_dfs.cu
-    strategies/narrow_gpu_warp.cu
-    strategies/narrow_gpu_all_triangles.cu)
+    gpu/device_pose.cpp
+    strategies/broad/device_scene.cu
+    strategies/broad/key_sort.cu
+    strategies/broad/brute_force/gpu_brute.cu
+    strategies/broad/sweep/sorted_sweep.cu
+    strategies/broad/sweep/gpu_odd_even.cu
+    strategies/broad/sweep/gpu_merge_port.cu
+    strategies/broad/sweep/gpu_merge_path.cu
+    strategies/broad/sweep/gpu_radix.cu
+    strategies/broad/cell_sweep/gpu_cell_sweep.cu
+    strategies/narrow/gpu_narrow_phase.cu
+    strategies/narrow/obb_tree/gpu_bfs.cu
+    strategies/narrow/obb_tree/gpu_dfs.cu
+    strategies/narrow/obb_tree/gpu_warp.cu
+    strategies/narrow/all_triangles/gpu_all_triangles.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
-  # Staging a large frame's poses for the device on every core (strategies/gpu/device_pose.cpp).
+  # Staging a large frame's poses for the device on every core (gpu/device_pose.cpp).
   find_package(OpenMP COMPONENTS CXX)
   if(OpenMP_CXX_FOUND)
     target_link_libraries(collide_strategies PRIVATE OpenMP::OpenMP_CXX)
@@ -162,6 +163,10 @@ add_custom_target(collide_commit_header
           -P ${PROJECT_SOURCE_DIR}/cmake/commit.cmake
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/collide_commit.hpp)
 add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp)
+if(COLLIDE_HAVE_CUDA)
+  # The yardstick of the broad phases: a bare CUB radix sort, timed in the same run.
+  target_sources(collide_bench PRIVATE bench/cub_sort_reference.cu)
+endif()
 add_dependencies(collide_bench collide_commit_header)
 target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
@@ -171,8 +176,8 @@ if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
 endif()
 
-# The command-line program.
-add_executable(collide cli/main.cpp cli/demo.cpp)
+# apps/: the programs.
+add_executable(collide apps/collide/main.cpp apps/collide/demo.cpp)
 target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
 
 # distributed/: the slab decomposition (plain C++, tested without MPI) and `collide_mpi`, the
@@ -184,7 +189,7 @@ find_package(MPI COMPONENTS CXX QUIET)
 set(COLLIDE_HAVE_MPI ${MPI_CXX_FOUND})
 message(STATUS "collide-lab MPI: ${COLLIDE_HAVE_MPI}")
 if(COLLIDE_HAVE_MPI)
-  add_executable(collide_mpi distributed/mpi_main.cpp)
+  add_executable(collide_mpi apps/collide_mpi/main.cpp)
   target_link_libraries(collide_mpi PRIVATE collide_distributed collide_bench CLI11::CLI11 MPI::MPI_CXX)
   if(COLLIDE_HAVE_CUDA)
     target_link_libraries(collide_mpi PRIVATE CUDA::cudart_static)

@@ -23,7 +23,7 @@
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "pipeline/device_motion.hpp"
-#include "strategies/gpu_strategies.hpp"
+#include "bench/cub_sort_reference.hpp"
 #endif
 
 namespace collide::bench {

@@ -117,8 +117,8 @@ Suite quick() {
   return s;
 }
 
-Suite seed() {
-  Suite s{"seed", "the seed's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}, {}};
+Suite cuda_port() {
+  Suite s{"cuda-port", "the earlier CUDA port's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}, {}};
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u})
       for (const auto& config : every_pair()) add(s, {brownian(n, t, Speed::Slow, 24), config});
@@ -150,7 +150,7 @@ Suite blocksize() {
 }
 
 Suite launches() {
-  Suite s{"launches", "the seed's sizes are bound by launches: device operations and host submissions a frame, "
+  Suite s{"launches", "the earlier CUDA port's sizes are bound by launches: device operations and host submissions a frame, "
                       "each GPU broad phase with and without CUDA graphs (broad phase alone, 24 triangles)", 0.3, {}, {}, {}};
   bool any = false;
   for (std::size_t n : {1024u, 2048u, 4096u})
@@ -199,7 +199,7 @@ Suite scaling() {
 }
 
 Suite narrow() {
-  Suite s{"narrow", "GPU narrow phases against the CPU's: the seed's largest case (4096 x 24), 1M objects of 24 "
+  Suite s{"narrow", "GPU narrow phases against the CPU's: the earlier CUDA port's largest case (4096 x 24), 1M objects of 24 "
                     "triangles, and T from 8 to 12K triangles at 1024 objects; candidates handed over on the device",
           0.3, {}, {}, {}};
   const auto gpu = gpu_narrow_names();
@@ -281,7 +281,7 @@ Suite narrow() {
         add(s, c);
       }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object, beside
-  // auto's choice, same scenes and pair; and at the seed's size the frame in one block (--one-block),
+  // auto's choice, same scenes and pair; and at the earlier CUDA port's size the frame in one block (--one-block),
   // the comparison.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (int threads : {1, 5, 32}) {
@@ -325,10 +325,10 @@ Suite accuracy() {
 }
 
 // The libraries users would pick instead, beside our CPU baseline and our best CPU and GPU
-// pipelines, on the seed's scenes, larger N and larger meshes; every case counts its errors
+// pipelines, on the earlier CUDA port's scenes, larger N and larger meshes; every case counts its errors
 // against the oracle's answers.
 Suite peers() {
-  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the seed's scenes, N to "
+  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's scenes, N to "
                    "256K, T to 6144; false negatives and positives against the exact oracle",
           0.3, {}, {}, {}};
   std::vector<PipelineConfig> ours = {pair_of("linked-list", "obb-tree"), pair_of("cell-sweep", "obb-tree"),
@@ -359,7 +359,7 @@ Suite peers() {
 
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
-      {"quick", quick}, {"seed", seed}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
+      {"quick", quick}, {"cuda-port", cuda_port}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
       {"narrow", narrow}, {"scaling", scaling}, {"accuracy", accuracy}, {"peers", peers}};
   return t;
 }

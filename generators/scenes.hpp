@@ -1,5 +1,5 @@
 #pragma once
-// Scene generators: the seed's correctness and benchmark scenes.
+// Scene generators: the earlier CUDA port's correctness and benchmark scenes.
 #include <optional>
 #include <string>
 
@@ -7,7 +7,7 @@
 
 namespace collide {
 
-/// The seed's correctness case: two spheres with the same x and z and different y move toward
+/// The earlier CUDA port's correctness case: two spheres with the same x and z and different y move toward
 /// each other; their poles meet between frames 45 and 46 of 100, in the middle of the path.
 SceneDescription make_two_spheres(std::size_t triangles = 200, std::size_t frames = 100,
                                   ResponseModel response = ResponseModel::Elastic);

@@ -8,7 +8,7 @@
 #include <span>
 #include <variant>
 
-#include "collide/leaf_meshes.hpp"
+#include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 #include "collide/precision.hpp"
 #include "collide/scene.hpp"
 

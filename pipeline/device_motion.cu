@@ -4,9 +4,9 @@
 
 #include "collide/motion.hpp"
 #include "device_motion.hpp"
-#include "strategies/gpu/device_memory.cuh"
-#include "strategies/gpu/device_pose.hpp"
-#include "strategies/gpu/frame_graph.cuh"
+#include "gpu/device_memory.cuh"
+#include "gpu/device_pose.hpp"
+#include "gpu/frame_graph.cuh"
 
 namespace collide {
 

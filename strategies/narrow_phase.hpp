@@ -18,7 +18,7 @@ struct NarrowCounters {
   uint64_t max_pair_tests = 0;  ///< the most box plus triangle tests one pair took
   uint64_t escalated_tests = 0; ///< triangle tests a cheaper precision could not decide (exact, filtered)
   uint64_t refined_tests = 0;   ///< filtered: triangle tests its float stage passed on to its double stage
-  /// The seed's load imbalance: the slowest pair's work over the mean pair's.
+  /// The earlier CUDA port's load imbalance: the slowest pair's work over the mean pair's.
   double imbalance() const {
     return pairs_tested && (box_tests + triangle_tests)
                ? double(max_pair_tests) * double(pairs_tested) / double(box_tests + triangle_tests)

@@ -3,7 +3,7 @@
 #include "collide/error.hpp"
 #include "cpu_strategies.hpp"
 #if COLLIDE_HAVE_CUDA
-#include "collide/cuda_check.hpp"
+#include "gpu/cuda_check.hpp"
 #include "gpu_strategies.hpp"
 #endif
 #if COLLIDE_HAVE_FCL || COLLIDE_HAVE_BULLET
@@ -24,7 +24,7 @@ const std::vector<BroadStrategy>& broad_strategies() {
       {"gpu-brute", Device::Gpu, "every pair of boxes, tiled through shared memory (the device reference)", make_gpu_brute},
       {"gpu-odd-even", Device::Gpu, "odd-even transposition passes repairing the previous frame's order, sweep",
        make_gpu_odd_even},
-      {"gpu-merge-seed", Device::Gpu, "bottom-up merge sort, one thread per run pair (the seed's), sweep", make_gpu_merge_seed},
+      {"gpu-merge-port", Device::Gpu, "bottom-up merge sort, one thread per run pair (the earlier CUDA port's), sweep", make_gpu_merge_port},
       {"gpu-merge-path", Device::Gpu, "bottom-up merge sort with merge-path partitions, sweep", make_gpu_merge_path},
       {"gpu-radix", Device::Gpu, "CUB radix sort of order-preserving integer keys, sweep", make_gpu_radix},
       {"gpu-cell-sweep", Device::Gpu, "CUB radix sort by (grid column, minimum), sweep own and 4 neighbour columns",
@@ -48,7 +48,7 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
       {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles, false,
        true},
 #if COLLIDE_HAVE_CUDA
-      {"gpu-bfs", Device::Gpu, "the seed's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, every,
+      {"gpu-bfs", Device::Gpu, "the earlier CUDA port's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, every,
        make_gpu_bfs},
       {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false, every,
        make_gpu_dfs},

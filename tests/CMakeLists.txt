@@ -1,49 +1,50 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The V-Collide sample beside the checkout; tests that need it skip with the reason when absent.
-set(COLLIDE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "shared data folder")
+# The V-Collide sample, in the repository (data/vcollide-nbody); COLLIDE_DATA overrides it at run time.
+set(COLLIDE_TEST_DATA "${PROJECT_SOURCE_DIR}/data")
 
 add_executable(collide_tests
-  test_tri_tri.cpp
-  test_obb.cpp
-  test_io.cpp
-  test_strategies.cpp
-  test_simulation.cpp
-  test_gpu_broad.cpp
-  test_gpu_narrow.cpp
-  test_gpu_motion.cpp
-  test_accuracy.cpp
-  test_peers.cpp
-  test_distributed.cpp
-  test_bench.cpp)
+  common/test_tri_tri.cpp
+  common/test_io.cpp
+  common/test_accuracy.cpp
+  strategies/test_obb.cpp
+  strategies/test_strategies.cpp
+  strategies/test_peers.cpp
+  pipeline/test_simulation.cpp
+  pipeline/test_distributed.cpp
+  bench/test_bench.cpp)
+target_include_directories(collide_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(collide_tests PRIVATE collide_bench collide_distributed GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE
-  COLLIDE_SHARED_DATA="${COLLIDE_SHARED_DATA}"
-  COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  COLLIDE_TEST_DATA="${COLLIDE_TEST_DATA}"
+  COLLIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 if(COLLIDE_HAVE_CUDA)
-  # The shared geometry compiled for the device; these tests skip when no GPU is present.
-  target_sources(collide_tests PRIVATE test_device_geometry.cu)
+  # The GPU strategies, the device motion and the shared geometry compiled for the device; these
+  # tests skip, saying why, when no GPU is present.
+  target_sources(collide_tests PRIVATE gpu/test_gpu_broad.cpp gpu/test_gpu_narrow.cpp gpu/test_gpu_motion.cpp
+                                       gpu/test_device_geometry.cu)
   target_link_libraries(collide_tests PRIVATE CUDA::cudart_static)
 endif()
 gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 
 # The command line, end to end: exit codes and one-line errors on bad input.
 add_test(NAME cli_end_to_end
-  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_SHARED_DATA=${COLLIDE_SHARED_DATA}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_DATA=${COLLIDE_TEST_DATA}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
 
 # The slab decomposition over MPI ranks (mpirun -np 1 to 4) against the single-process run;
 # skipped (exit 77) where Open MPI was not found.
 add_test(NAME mpi_decomposition
   COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide>
-          COLLIDE_MPI=$<$<BOOL:${COLLIDE_HAVE_MPI}>:$<TARGET_FILE:collide_mpi>> bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh)
+          COLLIDE_MPI=$<$<BOOL:${COLLIDE_HAVE_MPI}>:$<TARGET_FILE:collide_mpi>> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_test.sh)
 set_tests_properties(mpi_decomposition PROPERTIES SKIP_RETURN_CODE 77)
 
 # The quick benchmark suite once, and its JSON checked against the pipeline's own answer.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME bench_quick_json
-  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench_quick_check.py)
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_quick_check.py)
 
 # The report scripts, on a small fixed JSON file.
 add_test(NAME scripts_pytest

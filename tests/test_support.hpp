@@ -77,19 +77,18 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
   return scene;
 }
 
-/// The V-Collide demo's folder (COLLIDE_SHARED_DATA overrides where it was at configure time).
+/// The V-Collide demo's folder: the repository's data/ (COLLIDE_DATA overrides it, as for `collide`).
 inline std::string vcollide_sample_dir() {
-  const char* override_dir = std::getenv("COLLIDE_SHARED_DATA");
-  return std::string(override_dir ? override_dir : COLLIDE_SHARED_DATA) + "/vcollide-nbody";
+  const char* override_dir = std::getenv("COLLIDE_DATA");
+  return std::string(override_dir ? override_dir : COLLIDE_TEST_DATA) + "/vcollide-nbody";
 }
 
-/// A clone away from ../shared has no sample: the skip says which variable points at one. The
+/// The sample travels with the repository: a missing one fails the test, it never skips it. The
 /// empty branch keeps a caller's `else` from binding to this `if`, as gtest's own macros do.
-#define SKIP_WITHOUT_VCOLLIDE_SAMPLE(dir)                                                        \
+#define REQUIRE_VCOLLIDE_SAMPLE(dir)                                                              \
   if (std::filesystem::exists((dir) + "/trans")) {                                               \
   } else                                                                                         \
-    GTEST_SKIP() << "V-Collide sample not found at " << (dir)                                    \
-                 << " (set COLLIDE_SHARED_DATA to the folder that holds vcollide-nbody/)"
+    FAIL() << "V-Collide sample not found at " << (dir) << " (COLLIDE_DATA names the folder that holds vcollide-nbody/)"
 
 /// The sample's 100 frames, or under the sanitizer frames 50 to 59 (four of them with contacts).
 inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {

@@ -1,0 +1,479 @@
+// collide: the command-line program. Subcommands: run, simulate, generate, census, list, demo, bench.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "bench/bench.hpp"
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/precision_choice.hpp"
+#include "generators/meshes.hpp"
+#include "generators/scenes.hpp"
+#include "output.hpp"
+#include "pipeline/census.hpp"
+#include "pipeline/simulation.hpp"
+
+namespace collide::cli {
+
+std::string format_pairs(const RunResult& run, Format format, const PipelineConfig& config, std::size_t objects) {
+  std::string out;
+  if (format == Format::Text) {
+    for (std::size_t f = 0; f < run.frames.size(); ++f)
+      for (const Pair& p : run.frames[f]) out += std::to_string(f) + ' ' + std::to_string(p.i) + ' ' + std::to_string(p.j) + '\n';
+    return out;
+  }
+  nlohmann::json pairs = nlohmann::json::array();
+  for (std::size_t f = 0; f < run.frames.size(); ++f)
+    for (const Pair& p : run.frames[f]) pairs.push_back({f, p.i, p.j});
+  const nlohmann::json doc{{"objects", objects},
+                           {"frames", run.frames.size()},
+                           {"broad", config.broad},
+                           {"narrow", config.narrow},
+                           {"precision", to_string(config.options.precision)},
+                           {"pairs", std::move(pairs)}};
+  return doc.dump() + "\n";
+}
+
+Progress::Progress(std::size_t frames, bool quiet) : frames_(frames), quiet_(quiet), terminal_(isatty(STDERR_FILENO)) {}
+
+void Progress::frame_done(std::size_t frame) {
+  if (quiet_) return;
+  if (terminal_) {
+    std::fprintf(stderr, "\rframe %zu/%zu", frame + 1, frames_);
+  } else if (frame + 1 >= next_report_) {
+    std::fprintf(stderr, "frame %zu/%zu\n", frame + 1, frames_);
+    next_report_ = frame + 1 + std::max<std::size_t>(1, frames_ / 4);
+  }
+}
+
+void Progress::finish() {
+  if (!quiet_ && terminal_) std::fprintf(stderr, "\n");
+}
+
+void print_summary(const RunResult& run, const PipelineConfig& config, double seconds) {
+  std::size_t pairs = 0, candidates = 0;
+  double broad = 0, narrow = 0;
+  for (std::size_t f = 0; f < run.frames.size(); ++f) {
+    pairs += run.frames[f].size();
+    candidates += run.stats[f].candidates;
+    broad += run.stats[f].broad_seconds;
+    narrow += run.stats[f].narrow_seconds;
+  }
+  const double frames = double(std::max<std::size_t>(run.frames.size(), 1));
+  std::fprintf(stderr,
+               "%zu frames: %zu colliding pairs of %zu candidates; broad %s %.3f ms/frame, narrow %s (%s) %.3f "
+               "ms/frame; %.2f s in all\n",
+               run.frames.size(), pairs, candidates, config.broad.c_str(), 1e3 * broad / frames, config.narrow.c_str(),
+               std::string(to_string(config.options.precision)).c_str(), 1e3 * narrow / frames, seconds);
+}
+
+namespace {
+
+struct StrategyFlags {
+  PipelineConfig config;
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object",
+              triangle_layout = "auto", one_block = "off", register_cap = "auto";
+  double tolerance = 1e-3;
+  bool quiet = false;
+
+  void add_to(CLI::App* app) {
+    app->add_option("--broad", config.broad, "broad-phase strategy (collide list)")->capture_default_str();
+    app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list)")->capture_default_str();
+    app->add_option("--precision", precision,
+                    "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
+                    "conservative: double widened by its error bound, never missing a contact; filtered: the "
+                    "exact answers, the conservative test deciding what it can (all three: every narrow phase "
+                    "but the peers); auto: the cheapest whose error bound is within "
+                    "--tolerance, said on stderr")
+        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered", "auto"}))
+        ->capture_default_str();
+    app->add_option("--tolerance", tolerance,
+                    "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
+                    "scene's shortest triangle edge")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app->add_option("--frame", frame,
+                    "float and double: compute in the first object's model frame (RAPID's way) or in world "
+                    "coordinates (--narrow all-triangles)")
+        ->check(CLI::IsMember({"object", "world"}))->capture_default_str();
+    app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
+        ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+    app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
+        ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+    app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+    app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
+    app->add_option("--block-size", config.options.block_size, "GPU strategies: threads per block (32 to 1024, by 32)")
+        ->capture_default_str();
+    app->add_option("--sweep-axis", config.options.sweep_axis, "sweep strategies: 0, 1, 2, or -1 for the largest spread")
+        ->check(CLI::Range(-1, 2))->capture_default_str();
+    app->add_option("--sweep-threads", config.options.sweep_threads,
+                    "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column "
+                    "each), 32 (a warp, its lanes along each column) or 0 (auto: by the frame's size against the "
+                    "card's resident threads)")
+        ->check(CLI::IsMember(std::vector<int>(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices))))
+        ->capture_default_str();
+    app->add_option("--one-block", one_block,
+                    "gpu-cell-sweep: a frame's keys, sort, column starts and sweep in one block, its keys and boxes "
+                    "in shared memory (frames of up to " + std::to_string(kOneBlockObjects) + " objects; measured "
+                    "slower than the several kernels, kept as the comparison)")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    app->add_option("--chain", chain,
+                    "a GPU broad phase feeding a GPU narrow phase (but gpu-bfs): queue the narrow phase's work "
+                    "behind the broad phase's, one host wait a frame instead of two")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    app->add_option("--stack-depth", config.options.stack_depth,
+                    "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16x a warp); a full stack falls back "
+                    "to the breadth-first walk")
+        ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
+    app->add_option("--triangle-layout", triangle_layout,
+                    "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
+                    "runs its lanes' full tests together (batched), a warp dealing out its 32 pairs' rows and "
+                    "full tests (pooled), the triangle pairs whose boxes overlap listed, then a full test a "
+                    "thread (listed), or a warp a pair sharing out its full tests a lane (spread); auto: spread "
+                    "for small frames, else pooled")
+        ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
+    std::vector<std::string> caps{"auto"};
+    for (int cap : kRegisterCapChoices) caps.push_back(std::to_string(cap));
+    app->add_option("--register-cap", register_cap,
+                    "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
+                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest); auto: 0 for "
+                    "batched, 128 for the others")
+        ->check(CLI::IsMember(caps))->capture_default_str();
+    app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
+                    "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
+        ->capture_default_str();
+  }
+
+  /// `extent` decides `--precision auto`; without it (no scene read yet) auto stands as double.
+  PipelineConfig resolved(const SceneExtent* extent = nullptr) const {
+    PipelineConfig c = config;
+    c.options.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
+    c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+    c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+    c.options.frame = frame == "world" ? Frame::World : Frame::Object;
+    c.options.graphs = graphs == "on";
+    c.options.chain_phases = chain == "on";
+    for (TriangleLayout l : kTriangleLayouts)
+      if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
+    c.options.one_block = one_block == "on";
+    c.options.register_cap = register_cap == "auto" ? kRegisterCapAuto : std::stoi(register_cap);
+    find_broad(c.broad);  // unknown names fail before any file is read
+    const NarrowStrategy& narrow = find_narrow(c.narrow);
+    if (precision == "auto" && extent) {
+      const bool has_filtered = std::find(narrow.precisions.begin(), narrow.precisions.end(), Precision::Filtered) !=
+                                narrow.precisions.end();
+      const PrecisionChoice choice = choose_precision(*extent, tolerance, has_filtered);
+      c.options.precision = choice.precision;
+      if (!quiet) std::fprintf(stderr, "precision auto: %s\n", choice.why.c_str());
+    }
+    return c;
+  }
+  Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
+};
+
+ResponseModel parse_response(const std::string& s) { return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None; }
+
+int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
+  flags.resolved();  // bad flags fail before any file is read
+  const Replay replay = load_vcollide(mesh, trans, objects);
+  const SceneExtent extent = extent_of(replay);
+  const PipelineConfig config = flags.resolved(&extent);
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress(replay.frame_count(), flags.quiet);
+  const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  std::cout << format_pairs(run, flags.output_format(), config, objects) << std::flush;
+  if (!flags.quiet) print_summary(run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return 0;
+}
+
+void write_replay_files(const Replay& replay, const std::string& mesh_path, const std::string& trans_path) {
+  if (!mesh_path.empty()) write_vcollide_meshes(mesh_path, vcollide_blocks(replay.geometry));
+  if (!trans_path.empty()) write_vcollide_poses(trans_path, replay.poses);
+}
+
+int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
+                     const std::string& motion, const StrategyFlags& flags) {
+  flags.resolved();
+  const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
+  const SceneExtent extent = extent_of(scene);
+  const PipelineConfig config = flags.resolved(&extent);
+  SimulationOptions options;
+  options.motion = motion == "device" ? MotionDevice::Device : MotionDevice::Host;
+  options.record_poses = !write_trans.empty();  // a million objects' poses are 112 MB a frame
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress(scene.frames, flags.quiet);
+  const SimulationResult sim = simulate(scene, config, options, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  write_replay_files(sim.replay, write_mesh, write_trans);
+  std::cout << format_pairs(sim.run, flags.output_format(), config, scene.objects.size()) << std::flush;
+  if (!flags.quiet)
+    print_summary(sim.run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return 0;
+}
+
+struct GenerateFlags {
+  std::string kind, out_dir, speed = "slow", response, mesh;
+  std::size_t objects = 1024, triangles = 0, frames = 100, pairs = 512;
+  double density = 0.05;
+  uint64_t seed = 1;
+};
+
+// --mesh takes a generator name or a mesh file; a file is kept by absolute path, so that the
+// scene file written elsewhere still finds it.
+nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangles) {
+  for (const char* generator : {"sphere", "cube", "torus", "blob"})
+    if (mesh == generator) {
+      nlohmann::json spec{{"generator", mesh}};
+      if (triangles && mesh != "cube") spec["triangles"] = triangles;
+      return spec;
+    }
+  return {{"file", std::filesystem::absolute(mesh).string()}};
+}
+
+int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
+  SceneDescription scene;
+  const bool has_response = !g.response.empty();
+  if (g.kind == "two-spheres") {
+    scene = make_two_spheres(g.triangles ? g.triangles : 200, g.frames,
+                             has_response ? parse_response(g.response) : ResponseModel::Elastic);
+  } else if (g.kind == "sphere-pairs") {
+    scene = make_sphere_pairs(g.pairs, g.triangles ? g.triangles : 80, g.frames, g.seed,
+                              has_response ? parse_response(g.response) : ResponseModel::Elastic);
+  } else {
+    BrownianOptions o;
+    o.objects = g.objects;
+    o.triangles = g.triangles ? g.triangles : 24;
+    o.speed = g.speed == "fast" ? Speed::Fast : Speed::Slow;
+    o.density = g.density;
+    o.seed = g.seed;
+    o.frames = g.frames;
+    o.response = has_response ? parse_response(g.response) : ResponseModel::None;
+    if (!g.mesh.empty()) o.mesh_spec = mesh_spec_from_flag(g.mesh, g.triangles);
+    scene = make_brownian(o);
+  }
+  std::filesystem::create_directories(g.out_dir);
+  const std::string dir = g.out_dir + "/";
+  write_scene_json(dir + "scene.json", scene);
+  const SceneExtent extent = extent_of(scene);
+  const PipelineConfig config = flags.resolved(&extent);
+  Progress progress(scene.frames, flags.quiet);
+  const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
+  progress.finish();
+  write_replay_files(sim.replay, dir + "mesh.inp", dir + "trans");
+  if (flags.quiet) return 0;
+  std::size_t pairs = 0;
+  for (const auto& f : sim.run.frames) pairs += f.size();
+  std::fprintf(stderr, "wrote %sscene.json, %smesh.inp, %strans: %zu objects, %zu frames, %zu colliding pairs\n",
+               dir.c_str(), dir.c_str(), dir.c_str(), scene.objects.size(), scene.frames, pairs);
+  std::fprintf(stderr, "replay: collide run --mesh %smesh.inp --trans %strans --objects %zu\n", dir.c_str(), dir.c_str(),
+               scene.objects.size());
+  return 0;
+}
+
+struct CensusFlags {
+  std::string scene_path, broad = "cell-sweep", precision = "double", tri_test = "sat", bounds = "cube";
+  std::size_t frames = 0;  // 0: every frame of the scene
+};
+
+// The scene's frames as the census walks them: its recorded motion, or, where a response makes the
+// motion depend on detection, a CPU simulation's poses (its broad phase, all-triangles in double).
+Replay census_frames(SceneDescription scene, const CensusFlags& c, const PipelineConfig& config) {
+  if (c.frames) scene.frames = std::min(scene.frames, c.frames);
+  if (scene.response == ResponseModel::None) return record_motion(scene);
+  PipelineConfig simulated = config;
+  simulated.narrow = kReferenceNarrow;
+  simulated.options.precision = Precision::Double;
+  return simulate(scene, simulated).replay;
+}
+
+int command_census(const CensusFlags& c) {
+  PipelineConfig config;
+  config.broad = c.broad;
+  config.options.bounds = c.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+  const Precision precision = *parse_precision(c.precision);
+  const TriTest test = c.tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+  const SceneDescription scene = read_scene_json(c.scene_path, mesh_from_spec);
+  const Replay replay = census_frames(scene, c, config);
+  std::unique_ptr<BroadPhase> broad = find_broad(c.broad).make(config.options);
+  broad->prepare(replay.geometry);
+  CensusWalk walk(replay.geometry, precision, test);
+  std::vector<Pair> candidates;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    broad->find_pairs(replay.frame(f), candidates);
+    walk.add_frame(replay.frame(f), candidates);
+  }
+  const WalkCensus& census = walk.census();
+  const double n = double(std::max<std::size_t>(census.candidates, 1));
+  const LeafCensus& s = census.sums;
+  const nlohmann::json per_candidate{{"rows", double(s.rows) / n},
+                                     {"rows_kept", double(s.rows_kept) / n},
+                                     {"box_overlaps", double(s.box_overlaps) / n},
+                                     {"contacts", double(s.contacts) / n},
+                                     {"walk_rows", double(s.walk_rows) / n},
+                                     {"walk_rows_kept", double(s.walk_rows_kept) / n},
+                                     {"walk_box_tests", double(s.walk_box_tests) / n},
+                                     {"walk_full_tests", double(s.walk_full_tests) / n}};
+  const nlohmann::json doc{{"scene", c.scene_path},
+                           {"objects", replay.geometry.object_count()},
+                           {"frames", census.frames},
+                           {"broad", c.broad},
+                           {"bounds", c.bounds},
+                           {"precision", c.precision},
+                           {"tri_test", c.tri_test},
+                           {"candidates", census.candidates},
+                           {"colliding", census.colliding},
+                           {"per_candidate", per_candidate},
+                           {"mean_walk_tests", census.mean_walk_tests()},
+                           {"max_walk_tests", census.max_walk_tests}};
+  std::cout << doc.dump(2) << "\n";
+  return 0;
+}
+
+int command_list() {
+  auto device = [](Device d) { return d == Device::Cpu ? "cpu" : "gpu"; };
+  std::printf("%-18s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
+  for (const auto& s : broad_strategies()) std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "broad", device(s.device), s.summary.c_str());
+  for (const auto& s : narrow_strategies())
+    std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "narrow", device(s.device), s.summary.c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace collide::cli
+
+int main(int argc, char** argv) {
+  using namespace collide;
+  using namespace collide::cli;
+  const CLI::Validator kPositive(
+      [](std::string& value) {
+        try {
+          std::size_t end = 0;
+          if (std::stoll(value, &end) > 0 && end == value.size()) return std::string();
+        } catch (const std::exception&) {
+        }
+        return "'" + value + "' is not a positive integer";
+      },
+      "POSITIVE");
+  CLI::App app{"collide: N-body dynamic collision detection (V-Collide pipeline), strategies side by side"};
+  app.require_subcommand(1);
+  StrategyFlags run_flags, sim_flags, gen_flags;
+
+  std::string mesh, trans;
+  std::size_t objects = 0;
+  CLI::App* run = app.add_subcommand("run", "detect collisions in a recorded V-Collide run (mesh + transform files)");
+  run->add_option("--mesh", mesh, "V-Collide mesh file")->required();
+  run->add_option("--trans", trans, "V-Collide transform file")->required();
+  run->add_option("--objects", objects, "object count N")->required()->check(kPositive);
+  run_flags.add_to(run);
+
+  std::string scene_path, write_mesh, write_trans, motion = "host";
+  CLI::App* sim = app.add_subcommand("simulate", "simulate a JSON scene with motion and response, detecting every frame");
+  sim->add_option("--scene", scene_path, "JSON scene file")->required();
+  sim->add_option("--write-mesh", write_mesh, "also write the run's meshes as a V-Collide mesh file");
+  sim->add_option("--write-trans", write_trans, "also write the run's poses as a V-Collide transform file");
+  sim->add_option("--motion", motion,
+                  "where the motion and the response are computed: on the device, no pose crosses the bus "
+                  "(GPU broad and narrow phases that chain)")
+      ->check(CLI::IsMember({"host", "device"}))->capture_default_str();
+  sim_flags.add_to(sim);
+
+  GenerateFlags g;
+  CLI::App* gen = app.add_subcommand("generate", "write a generated scene: scene.json, mesh.inp and trans");
+  gen->add_option("kind", g.kind, "two-spheres, sphere-pairs or brownian")
+      ->required()->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
+  gen->add_option("--out", g.out_dir, "output folder")->required();
+  gen->add_option("--objects", g.objects, "brownian: object count")->check(kPositive)->capture_default_str();
+  gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(kPositive)->capture_default_str();
+  gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
+  gen->add_option("--mesh", g.mesh, "brownian: sphere (default), cube, torus, blob, or an .obj / .inp file");
+  gen->add_option("--speed", g.speed, "brownian: slow or fast")->check(CLI::IsMember({"slow", "fast"}))->capture_default_str();
+  gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")->check(CLI::Range(1e-9, 0.999))
+      ->capture_default_str();
+  gen->add_option("--seed", g.seed, "random seed")->capture_default_str();
+  gen->add_option("--frames", g.frames, "frames to simulate")->check(kPositive)->capture_default_str();
+  gen->add_option("--response", g.response, "none or elastic (default: elastic for spheres, none for brownian)")
+      ->check(CLI::IsMember({"none", "elastic"}));
+  gen_flags.add_to(gen);
+
+  CensusFlags census_flags;
+  CLI::App* census = app.add_subcommand(
+      "census", "count a JSON scene's narrow-phase work as all-triangles walks it (rows kept, box overlaps, "
+                "full tests up to the first contact), per candidate; JSON on stdout");
+  census->add_option("--scene", census_flags.scene_path, "JSON scene file")->required();
+  census->add_option("--frames", census_flags.frames, "only the scene's first frames")->check(kPositive);
+  census->add_option("--broad", census_flags.broad, "broad-phase strategy giving the candidates")->capture_default_str();
+  census->add_option("--bounds", census_flags.bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
+      ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+  census->add_option("--precision", census_flags.precision, "the walk's arithmetic")
+      ->check(CLI::IsMember({"float", "double"}))->capture_default_str();
+  census->add_option("--tri-test", census_flags.tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
+      ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+
+  bench::BenchOptions bench_options;
+  bool list_suites = false;
+  CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
+  std::string suite_list;
+  for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
+  bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
+  bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
+  bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex (as results name them, or without their /manual_time)");
+  bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");
+  bench_cmd->add_flag("--list", list_suites, "list the suites");
+  bench_cmd->add_option("--benchmark", bench_options.extra, "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
+
+  CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device");
+  std::size_t demo_frames = 20;
+  CLI::App* demo = app.add_subcommand("demo", "the default job: the earlier CUDA port's correctness scene and a strategy comparison");
+  demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(kPositive)->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error, instead of CLI11's message plus a hint line.
+    std::fprintf(stderr, "collide: error: %s (see collide --help)\n", e.what());
+    return e.get_exit_code() ? e.get_exit_code() : 2;
+  }
+  try {
+    if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
+    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
+    if (gen->parsed()) return command_generate(g, gen_flags);
+    if (census->parsed()) return command_census(census_flags);
+    if (list->parsed()) return command_list();
+    if (bench_cmd->parsed()) {
+      if (list_suites || bench_options.suite.empty()) {
+        for (const auto& name : bench::suite_names()) std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
+        return list_suites ? 0 : 2;
+      }
+      const std::string out = bench::run_bench(bench_options);
+      if (!out.empty()) std::fprintf(stderr, "wrote %s\n", out.c_str());
+      return 0;
+    }
+    if (demo->parsed()) return run_demo(demo_frames);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 2;
+  } catch (const UnsupportedError& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "collide: error: out of memory\n");
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    return 3;
+  }
+  return 1;
+}

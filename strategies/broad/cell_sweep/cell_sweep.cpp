@@ -1,0 +1,53 @@
+// broad `cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
+// (collide/cell_sweep.hpp): the plain sweep's single sort, without its N^(2/3) neighbours per
+// object at fixed density. The CPU twin of gpu-cell-sweep, running the same key and sweep code.
+#include <algorithm>
+#include <numeric>
+
+#include "strategies/broad/cell_sweep/cell_sweep.hpp"
+#include "strategies/cpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+class CellSweep final : public BoxBroadPhase {
+ public:
+  CellSweep(BoundsKind bounds, int fixed_axis) : BoxBroadPhase(bounds), fixed_axis_(fixed_axis) {}
+
+ protected:
+  void restart(std::size_t) override {}
+  void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
+    const auto n = uint32_t(boxes.size());
+    const CellPlan plan = plan_cells(frame_extent(boxes.data(), n), n, fixed_axis_);
+    entries_.resize(n);
+    for (uint32_t i = 0; i < n; ++i) entries_[i] = {cell_sweep_key(plan, boxes[i]), i};
+    std::sort(entries_.begin(), entries_.end());
+    keys_.resize(n);
+    ids_.resize(n);
+    starts_.resize(kColumnStartsSize);
+    sorted_boxes_.resize(n);
+    for (uint32_t k = 0; k < n; ++k) {
+      std::tie(keys_[k], ids_[k]) = entries_[k];
+      sorted_boxes_[k] = boxes[ids_[k]];
+    }
+    for (uint32_t k = 0; k < n; ++k) mark_column_starts(k, keys_.data(), n, plan, starts_.data());
+    for (uint32_t k = 0; k < n; ++k)
+      cell_sweep_from(k, keys_.data(), ids_.data(), sorted_boxes_.data(), starts_.data(), n, plan,
+                      [&](Pair p) { out.push_back(p); });
+  }
+
+ private:
+  int fixed_axis_;
+  std::vector<std::pair<uint32_t, uint32_t>> entries_;
+  std::vector<uint32_t> keys_, ids_, starts_;
+  std::vector<Aabb> sorted_boxes_;
+};
+
+}  // namespace
+
+std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options) {
+  require_sweep_axis(options);
+  return std::make_unique<CellSweep>(options.bounds, options.sweep_axis);
+}
+
+}  // namespace collide

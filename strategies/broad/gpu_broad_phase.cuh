@@ -1,0 +1,231 @@
+#pragma once
+// The GPU side of the broad phase. Each frame: poses up, boxes on the device (DeviceScene), an
+// optional ordering step (a sort), then kernels that push every overlapping pair into a sink; the
+// pairs come back once per frame through pinned memory.
+#include <chrono>
+#include <optional>
+#include <utility>
+
+#include "collide/error.hpp"
+#include "collide/timing.hpp"
+#include "device_scene.cuh"
+#include "frame_extent.cuh"
+#include "gpu/frame_graph.cuh"
+#include "gpu/pair_output.cuh"
+#include "strategies/broad_phase.hpp"
+#include "strategies/registry.hpp"
+
+namespace collide::gpu {
+
+class GpuBroadPhase : public BroadPhase {
+ public:
+  explicit GpuBroadPhase(const StrategyOptions& options) : options_(options), output_(options.pair_capacity) {
+    require_block_size(options);
+  }
+  void prepare(const SceneGeometry& geometry) final {
+    stream_ = own_stream_;
+    scene_.emplace(geometry, options_.bounds);
+    graph_.reset();
+    frames_ = 0;
+    restart(scene_->objects());
+  }
+  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
+    const std::size_t count = run_frame(poses);
+    output_.download(count, stream_, tally_, download_, out);
+    finish_profile();
+  }
+  bool keeps_pairs_on_device() const final { return true; }
+  DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
+    const std::size_t count = run_frame(poses);
+    finish_profile();
+    return {output_.pairs(), count, frame_poses_};
+  }
+  bool queues_pairs_on_device() const final { return true; }
+  DeviceCandidates queue_device_pairs(std::span<const Pose> poses) final {
+    queue_frame(poses);
+    return pending_candidates();
+  }
+  bool takes_resident_poses() const final { return true; }
+  DeviceCandidates queue_resident_pairs(const ResidentPoses& poses) final {
+    queue_frame(poses);
+    return pending_candidates();
+  }
+  DeviceCandidates finish_queued_pairs(bool& emitted_again) final {
+    const std::size_t overflows = output_.overflows();
+    const std::size_t count = settle(/*completed=*/true);
+    emitted_again = output_.overflows() != overflows;
+    finish_profile();
+    return {output_.pairs(), count, frame_poses_};
+  }
+  /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
+  /// (a frame timed without its profile) does not wait on the queries.
+  std::optional<DeviceProfile> last_profile() const final {
+    DeviceProfile p = profile_;
+    p.transfer_seconds = upload_.seconds() + download_.seconds();
+    p.device_seconds = compute_.seconds();
+    p.started = compute_.begin_event();
+    return p;
+  }
+
+ protected:
+  virtual void restart(uint32_t objects) = 0;
+  /// Where the box kernel reduces the frame's extent, for strategies that need it (none: no
+  /// reduction).
+  virtual ExtentTarget extent_target() { return {}; }
+  /// Work done once a frame before emitting (sorting); not repeated when the pair buffer overflows.
+  virtual void order(const Aabb* boxes, uint32_t n) = 0;
+  /// Pushes every overlapping pair, canonical and once; may run twice a frame after an overflow.
+  virtual void emit(const Aabb* boxes, uint32_t n, PairSink sink) = 0;
+  /// Whether a frame's device work is the same fixed sequence every frame, so a graph can replay it
+  /// (not where the host decides mid-frame how many passes to run).
+  virtual bool frame_capturable() const { return true; }
+  /// Passes of an iterative sort in the last frame (odd-even transposition).
+  virtual std::size_t sort_passes() const { return 0; }
+  /// Launches `kernel` with a thread for each of `items`, in blocks of the policy's size, on the
+  /// strategy's stream: checked and tallied like every launch of a frame.
+  template <class... Params, class... Args>
+  void launch_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
+    launch_items(items, unsigned(options_.block_size), 0, stream_, tally_, kernel, std::forward<Args>(args)...);
+  }
+  /// launch_per_item as a programmatic dependent of the kernel before it (gpu::launch_dependent).
+  template <class... Params, class... Args>
+  void launch_dependent_per_item(uint32_t items, void (*kernel)(Params...), Args&&... args) {
+    launch_dependent(items, unsigned(options_.block_size), 0, stream_, tally_, kernel, std::forward<Args>(args)...);
+  }
+
+  StrategyOptions options_;
+  Stream own_stream_;
+  /// Where the frame's work goes: the phase's own stream, or, for poses written on the device,
+  /// the stream that wrote them (queue_frame).
+  cudaStream_t stream_ = own_stream_;
+
+ private:
+  /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
+  std::size_t run_frame(std::span<const Pose> poses) {
+    queue_frame(poses);
+    return settle(/*completed=*/false);
+  }
+  /// The pair count once the frame's work is queued (`completed`: and done, waited for by another
+  /// stream), having emitted again into a larger buffer while the pairs did not fit.
+  std::size_t settle(bool completed) {
+    return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_,
+                          completed);
+  }
+  DeviceCandidates pending_candidates() {
+    DeviceCandidates pending{output_.pairs(), output_.capacity(), frame_poses_};
+    pending.pending_count = output_.device_count();
+    pending.stream = stream_;
+    return pending;
+  }
+  /// Queues the frame's device work from host poses: staged, then uploaded.
+  void queue_frame(std::span<const Pose> poses) {
+    stream_ = own_stream_;
+    tally_ = {};
+    const auto stage_start = std::chrono::steady_clock::now();
+    scene_->poses().stage(poses);
+    stage_seconds_ = seconds_since(stage_start);
+    upload_.begin(stream_);
+    scene_->poses().upload(stream_, tally_);
+    upload_.end(stream_);
+    queue_device_frame(scene_->poses().data());
+  }
+  /// Queues the frame's device work from poses written on the device, after their writing: on
+  /// the stream that wrote them (the phases of a frame run one after another anyway, and one
+  /// stream orders them without a wait across streams).
+  void queue_frame(const ResidentPoses& poses) {
+    tally_ = {};
+    stage_seconds_ = 0;
+    stream_ = poses.stream;
+    upload_.skip();  // nothing crosses the bus: no events to record, the transfer is zero
+    queue_device_frame(poses.poses);
+  }
+  /// Queues the frame's device work on `poses`, up to the copy of its pair count to the host.
+  void queue_device_frame(const DevicePose* poses) {
+    // A graph captured on other poses (a run that switched between host and device motion) reads
+    // the wrong buffer: it is captured again.
+    if (poses != frame_poses_) graph_.reset();
+    frame_poses_ = poses;
+    download_.skip();  // recorded again where the frame's pairs come to the host (find_pairs)
+    compute_.begin(stream_);
+    const auto device_frame = [&] {
+      // The boxes' kernel zeroes the pair count: one node fewer than a memset of its own.
+      scene_->compute_boxes(stream_, options_.block_size, tally_, frame_poses_, extent_target(), output_.sink().count);
+      order(scene_->boxes(), scene_->objects());
+      emit(scene_->boxes(), scene_->objects(), output_.sink());
+      output_.request_count(stream_, tally_);
+    };
+    // The first frame runs directly: it sizes every buffer that the captured frames then reuse.
+    if (options_.graphs && frame_capturable() && frames_ > 0) {
+      const LaunchTally before = tally_;  // what capturing tallies is replaced by the graph's nodes
+      const std::size_t nodes = graph_.launch(stream_, output_.version(), device_frame);
+      tally_ = before;
+      tally_.operations += nodes;
+      tally_.submissions += 1;
+    } else {
+      device_frame();
+    }
+    compute_.end(stream_);  // a re-emit after an overflow is not in it: the overflow is the policy's cost
+  }
+  /// The frame's counts; its event times wait for last_profile().
+  void finish_profile() {
+    profile_ = {0, 0, tally_.operations, tally_.submissions, sort_passes(), stage_seconds_, tally_.waits,
+                tally_.wait_seconds};
+    ++frames_;
+  }
+
+ protected:
+  std::optional<DeviceScene> scene_;
+  PairOutput output_;
+  LaunchTally tally_;  ///< every launch site of the frame adds to it
+  FrameGraph graph_;
+  EventPair upload_, compute_, download_;
+  DeviceProfile profile_;
+  const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
+  double stage_seconds_ = 0;
+  std::size_t frames_ = 0;
+};
+
+/// Strategies that sort (key, object) pairs by 32-bit keys with CUB's radix sort.
+class KeySortPhase : public GpuBroadPhase {
+ public:
+  using GpuBroadPhase::GpuBroadPhase;
+
+ protected:
+  /// Sizes the key buffers, the extent and the sort's scratch for n objects whose keys lie below
+  /// 2^key_bits (the sort's passes cover only those), so that no frame allocates (a captured
+  /// frame must not).
+  void reserve_keys(uint32_t n, int key_bits = 32);
+  /// Sorts keys_ and ids_ (n of them) by key.
+  void radix_sort(uint32_t n);
+
+  DeviceBuffer<uint32_t> keys_, ids_, keys_alt_, ids_alt_;
+  DeviceBuffer<ReducedExtent> extent_;  ///< this frame's, where a strategy needs it (the sweep axis, a grid)
+  DeviceBuffer<unsigned char> sort_temp_;
+  std::size_t sort_temp_bytes_ = 0;
+  std::optional<std::size_t> radix_operations_;  ///< what one CUB sort queues, counted once by capture
+  int key_bits_ = 32;
+};
+
+/// Sorting strategies share the rest: the sweep axis, the keys, and the sweep over sorted keys.
+/// Keys are the boxes' minima on the axis rounded down to float, as order-preserving integers;
+/// rounding down keeps the sweep exact, since a key never exceeds the minimum it stands for.
+class SortedSweep : public KeySortPhase {
+ public:
+  using KeySortPhase::KeySortPhase;
+
+ protected:
+  void restart(uint32_t objects) override;
+  ExtentTarget extent_target() override { return {options_.sweep_axis < 0 ? extent_.data() : nullptr}; }
+  void order(const Aabb* boxes, uint32_t n) final;
+  void emit(const Aabb* boxes, uint32_t n, PairSink sink) final;
+  /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along the sweep axis.
+  virtual void sort(const Aabb* boxes, uint32_t n) = 0;
+
+  /// keys_[i], ids_[i] = key of box i, i (in object order).
+  void keys_in_object_order(const Aabb* boxes, uint32_t n);
+  /// keys_[k] = key of box ids_[k] (in the order ids_ holds from the previous frame).
+  void keys_in_previous_order(const Aabb* boxes, uint32_t n);
+
+};
+
+}  // namespace collide::gpu

@@ -1,0 +1,389 @@
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cub/block/block_radix_sort.cuh>
+#include <cub/device/device_radix_sort.cuh>
+#include <stdexcept>
+#include <vector>
+
+#include "collide/error.hpp"
+#include "collide/timing.hpp"
+#include "gpu_narrow_phase.cuh"
+
+namespace collide::gpu {
+
+GpuNarrowPhase::GpuNarrowPhase(const StrategyOptions& options) : options_(options), published_hits_(kPublishedHits) {
+  require_block_size(options);
+  tally_.reserve(2);
+  COLLIDE_CUDA_CHECK(cudaMemset(tally_.data(), 0, 2 * sizeof(NarrowTally)));
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+}
+
+void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
+  stream_ = own_stream_;
+  object_mesh_.upload(geometry.object_mesh.data(), geometry.object_count(), nullptr);
+  if (bounded()) {
+    const std::vector<double> radius = mesh_radii(geometry.meshes);
+    mesh_radius_.upload(radius.data(), radius.size(), nullptr);
+    COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
+  }
+  poses_.emplace(uint32_t(geometry.object_count()));
+  object_bits_ = std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
+  prepare_meshes(geometry);
+  // Set-up is not part of any frame.
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+  counters_ = {};
+  // Guesses from another scene's frames would only cost time: none.
+  last_tally_ = {};
+  last_candidates_ = 0;
+}
+
+void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
+  stream_ = own_stream_;
+  launches_ = {};
+  const auto stage_start = std::chrono::steady_clock::now();
+  poses_->stage(poses);
+  staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
+  std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
+  stage_seconds_ = seconds_since(stage_start);
+  upload_.begin(stream_);
+  poses_->upload(stream_, launches_);
+  uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
+  if (!candidates.empty()) launches_.add();
+  upload_.end(stream_);
+  run({uploaded_pairs_.data(), uint32_t(candidates.size()), poses_->data(), object_mesh_.data(),
+       bounded() ? mesh_radius_.data() : nullptr},
+      out);
+}
+
+void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
+  stream_ = own_stream_;
+  launches_ = {};
+  stage_seconds_ = 0;
+  upload_.skip();
+  NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
+                    bounded() ? mesh_radius_.data() : nullptr};
+  if (candidates.pending_count) {
+    stream_ = candidates.stream;  // behind the broad phase's work, without the host waiting for it
+    frame.pending_count = candidates.pending_count;
+    // Candidates change little from frame to frame; a quarter more than the last frame's covers
+    // most in one pass of the kernels' loops.
+    frame.launch_count = uint32_t(std::min<std::size_t>(candidates.count, std::max<std::size_t>(
+                                                                           last_candidates_ + last_candidates_ / 4, 1024)));
+  }
+  run(frame, out);
+}
+
+std::optional<DeviceProfile> GpuNarrowPhase::last_profile() const {
+  DeviceProfile p = profile_;
+  p.transfer_seconds = upload_.seconds() + download_.seconds();
+  p.device_seconds = compute_.seconds();
+  return p;
+}
+
+void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32_t, PairSink, NarrowTally*) {
+  throw std::logic_error("a GPU narrow phase deferred pairs but has no walk to settle them");
+}
+
+namespace {
+
+// A frame of few hits has them sorted by one block as it publishes them: no launch more, and the
+// host's sort (about 15 us for the 544 hits of a 4096-object frame) leaves the frame's path. Keys
+// pack (i, j) into 2 x object_bits bits, so the sort's passes cover only those. Canonical pairs
+// have i < j, so no key has those bits all ones: keys of all ones (empty slots) sort last.
+constexpr int kPublishThreads = 256, kSortedPerThread = 16;
+constexpr uint32_t kSortedInBlock = kPublishThreads * kSortedPerThread;
+constexpr unsigned long long kEmptySlot = ~0ull;
+
+__device__ __forceinline__ unsigned long long hit_key(Pair p, uint32_t object_bits) {
+  return (static_cast<unsigned long long>(p.i) << object_bits) | p.j;
+}
+__device__ __forceinline__ Pair hit_of_key(unsigned long long key, uint32_t object_bits) {
+  return {uint32_t(key >> object_bits), uint32_t(key & ((1ull << object_bits) - 1))};
+}
+
+// A frame's n hits sorted by the block, kItems a thread, into host_hits.
+template <int kItems, class Storage>
+__device__ __forceinline__ void sort_in_block(const Pair* hits, uint32_t n, uint32_t object_bits, Pair* host_hits,
+                                              Storage& storage) {
+  unsigned long long keys[kItems];
+  for (int k = 0; k < kItems; ++k) {
+    const uint32_t slot = threadIdx.x * kItems + k;
+    keys[k] = slot < n ? hit_key(hits[slot], object_bits) : kEmptySlot;
+  }
+  cub::BlockRadixSort<unsigned long long, kPublishThreads, kItems>(storage).SortBlockedToStriped(keys, 0,
+                                                                                                int(2 * object_bits));
+  for (int k = 0; k < kItems; ++k) {
+    const uint32_t slot = k * kPublishThreads + threadIdx.x;
+    if (slot < n) host_hits[slot] = hit_of_key(keys[k], object_bits);
+  }
+}
+
+// The sort's work goes with its slots, not the hits: a frame of up to a quarter of
+// kSortedInBlock hits (the earlier CUDA port's 4096 objects have about 540) sorts a quarter of the slots.
+constexpr int kFewSortedPerThread = kSortedPerThread / 4;
+
+__global__ void __launch_bounds__(kPublishThreads)
+    publish_frame(const NarrowTally* tally, const Pair* hits, uint32_t object_bits, NarrowTally* host_tally,
+                  Pair* host_hits, NarrowTally* next_tally) {
+  __shared__ union {
+    cub::BlockRadixSort<unsigned long long, kPublishThreads, kSortedPerThread>::TempStorage many;
+    cub::BlockRadixSort<unsigned long long, kPublishThreads, kFewSortedPerThread>::TempStorage few;
+  } sort_storage;
+  const unsigned long long n = tally->hits;
+  if (n <= kPublishThreads * kFewSortedPerThread)
+    sort_in_block<kFewSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.few);
+  else if (n <= kSortedInBlock)
+    sort_in_block<kSortedPerThread>(hits, uint32_t(n), object_bits, host_hits, sort_storage.many);
+  if (threadIdx.x == 0) {
+    *host_tally = *tally;
+    *next_tally = NarrowTally{};
+  }
+}
+
+// The frame's first `slots` hits as sort keys; slots past its count (the host guessed more) empty.
+__global__ void pack_hit_keys(const NarrowTally* tally, const Pair* hits, uint32_t slots, uint32_t object_bits,
+                              unsigned long long* keys) {
+  const unsigned long long n = tally->hits;
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < slots; k += gridDim.x * blockDim.x)
+    keys[k] = k < n ? hit_key(hits[k], object_bits) : kEmptySlot;
+}
+
+// The tally, and the sorted hits where they all had a slot (the host sorts again where not).
+__global__ void publish_sorted(const NarrowTally* tally, const unsigned long long* sorted_keys, uint32_t slots,
+                               uint32_t object_bits, NarrowTally* host_tally, Pair* host_hits,
+                               NarrowTally* next_tally) {
+  const unsigned long long n = tally->hits;
+  if (n <= slots)
+    for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
+      host_hits[k] = hit_of_key(sorted_keys[k], object_bits);
+  if (blockIdx.x == 0 && threadIdx.x == 0) {
+    *host_tally = *tally;
+    *next_tally = NarrowTally{};
+  }
+}
+
+}  // namespace
+
+void GpuNarrowPhase::publish_and_wait() {
+  static_assert(kSortedInBlock == kPublishedHits, "the publishing block sorts every hit it publishes");
+  download_.begin(stream_);
+  publish_frame<<<1, kPublishThreads, 0, stream_>>>(frame_tally(), hits_.data(), object_bits_,
+                                                     published_tally_.device(), published_hits_.device(), next_tally());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+  launches_.add();
+  tally_zeroed_[tally_side_ ^ 1u] = true;
+  download_.end(stream_);
+  launches_.wait(stream_);
+}
+
+// Hits leave the kernels in the order their atomics gave them; sorting many of them here costs
+// tens of microseconds where the host's sort of a million-object frame's hits costs milliseconds.
+// Queued before the frame's wait, with `slots` guessed, the sort and the hits' copy cost no second
+// round trip.
+void GpuNarrowPhase::publish_sorted_and_wait(std::size_t slots) {
+  hit_keys_.reserve(slots);
+  sorted_hit_keys_.reserve(slots);
+  sorted_hits_.reserve(slots);
+  const int end_bit = int(2 * object_bits_);
+  launch(slots, 0, pack_hit_keys, frame_tally(), hits_.data(), uint32_t(slots), object_bits_, hit_keys_.data());
+  std::size_t bytes = 0;
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(nullptr, bytes, hit_keys_.data(), sorted_hit_keys_.data(), slots, 0,
+                                                    end_bit, stream_));
+  sort_temp_.reserve(std::max<std::size_t>(bytes, 1));
+  const auto queue_sort = [&] {
+    COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortKeys(sort_temp_.data(), bytes, hit_keys_.data(),
+                                                      sorted_hit_keys_.data(), slots, 0, end_bit, stream_));
+  };
+  // CUB decides how many kernels a sort takes (by its bits, and for small sorts by the size: one
+  // tile or several); capturing one (without running it) counts them, once a power of two of size.
+  const int size_class = int(std::bit_width(slots));
+  auto counted = sort_operations_.find(size_class);
+  if (counted == sort_operations_.end())
+    counted = sort_operations_.emplace(size_class, count_operations(stream_, queue_sort)).first;
+  queue_sort();
+  launches_.add(counted->second);
+  compute_.end(stream_);
+  download_.begin(stream_);
+  launch(slots, 0, publish_sorted, frame_tally(), sorted_hit_keys_.data(), uint32_t(slots), object_bits_,
+         published_tally_.device(), sorted_hits_.device(), next_tally());
+  tally_zeroed_[tally_side_ ^ 1u] = true;
+  download_.end(stream_);
+  launches_.wait(stream_);
+}
+
+std::size_t GpuNarrowPhase::sort_ahead_slots(std::size_t room) const {
+  const std::size_t last = last_tally_.hits;
+  return last > kPublishedHits ? std::min(room, last + last / 4) : 0;
+}
+
+void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
+  if (!frame.pending_count) frame.launch_count = frame.count;
+  const std::size_t room = std::max<uint32_t>(frame.count, 1);
+  hits_.reserve(room);
+  deferred_.reserve(room);
+  NarrowTally* const tally = frame_tally();
+  const PairSink hits{hits_.data(), frame.count, &tally->hits};
+  compute_.begin(stream_);
+  // The last frame's publishing zeroed this tally; a frame cut short by an error did not.
+  if (!tally_zeroed_[tally_side_]) {
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(tally, 0, sizeof(NarrowTally), stream_));
+    launches_.add();
+  }
+  tally_zeroed_[tally_side_] = false;
+  if (frame.count) detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
+  compute_.end(stream_);
+  // A frame of many hits (the last one had) sorts them before its wait.
+  std::size_t sorted_slots = sort_ahead_slots(room);
+  if (sorted_slots) publish_sorted_and_wait(sorted_slots);
+  else publish_and_wait();
+  // From here the device has finished the frame's detection: what the host does is on the frame's
+  // path, apart from the time it sits in later waits.
+  const auto tail_start = std::chrono::steady_clock::now();
+  const double waited_before_tail = launches_.wait_seconds;
+  if (published_tally_.host()->deferred) {
+    settle_deferred(frame, deferred_.data(), uint32_t(published_tally_.host()->deferred), hits, tally);
+    compute_.end(stream_);
+    publish_and_wait();
+    sorted_slots = 0;  // hits were added after that sort
+  }
+  const NarrowTally t = *published_tally_.host();
+  last_tally_ = t;
+  const Pair* host_hits = published_hits_.host();
+  if (sorted_slots && t.hits <= sorted_slots) {
+    host_hits = sorted_hits_.host();
+  } else if (sorted_slots || t.hits > kPublishedHits) {  // more than the sort ahead had room for, or not published
+    publish_sorted_and_wait(t.hits);
+    host_hits = sorted_hits_.host();
+  }
+  out.assign(host_hits, host_hits + t.hits);
+  tally_side_ ^= 1u;
+  last_candidates_ = t.pairs_tested;
+  counters_.box_tests += t.box_tests;
+  counters_.triangle_tests += t.triangle_tests;
+  counters_.pairs_tested += t.pairs_tested;
+  counters_.max_pair_tests = std::max<uint64_t>(counters_.max_pair_tests, t.max_pair_tests);
+  // The event times are read when the profile is asked for (last_profile()).
+  profile_ = {0,
+              0,
+              launches_.operations,
+              launches_.submissions,
+              0,
+              stage_seconds_,
+              launches_.waits,
+              launches_.wait_seconds,
+              seconds_since(tail_start) - (launches_.wait_seconds - waited_before_tail),
+              download_.end_event()};  // the publishing kernel's, after every path above
+}
+
+template <class T>
+void DeviceForest<T>::upload(const ObbForest<T>& f) {
+  axes_.upload(f.axes.data(), f.axes.size(), nullptr);
+  center_.upload(f.center.data(), f.center.size(), nullptr);
+  half_.upload(f.half.data(), f.half.size(), nullptr);
+  left_.upload(f.left.data(), f.left.size(), nullptr);
+  right_.upload(f.right.data(), f.right.size(), nullptr);
+  first_.upload(f.first.data(), f.first.size(), nullptr);
+  count_.upload(f.count.data(), f.count.size(), nullptr);
+  triangles_.upload(f.triangles.data(), f.triangles.size(), nullptr);
+  mesh_root_.upload(f.mesh_root.data(), f.mesh_root.size(), nullptr);
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before the caller's forest goes
+}
+
+namespace {
+
+template <class T>
+using Task = typename BreadthFirstWalk<T>::Task;
+
+// Level 0: each item's relative frame (kept for every level) and its root pair.
+template <class T>
+__global__ void bfs_start(NarrowFrame f, ObbForestView<T> forest, const uint32_t* subset, uint32_t count,
+                          TreePairFrame<T>* frames, uint32_t* work, unsigned char* settled, Task<T>* tasks) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= count) return;
+  const Pair p = f.pairs[subset ? subset[k] : k];
+  frames[k] = pair_tree_frame<T>(f, p);
+  work[k] = 0;
+  settled[k] = 0;
+  // An empty mesh has no root: its task is dead from the start.
+  tasks[k] = {k, {forest.mesh_root[f.object_mesh[p.i]], forest.mesh_root[f.object_mesh[p.j]]}};
+}
+
+template <class T>
+__global__ void bfs_level(ObbForestView<T> forest, TriTest test, const TreePairFrame<T>* frames, uint32_t* work,
+                          unsigned char* settled, const Task<T>* tasks, uint32_t count, Task<T>* next,
+                          unsigned long long* next_count, NarrowTally* tally) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  WalkCounts counts;
+  if (k < count) {
+    const Task<T> task = tasks[k];
+    // A pair is settled at its first hit: the rest of its tasks are dropped.
+    if (task.nodes.a >= 0 && task.nodes.b >= 0 && !settled[task.item]) {
+      NodePair children[2];
+      const StepResult r = walk_step(forest, task.nodes, frames[task.item], test, counts, children);
+      atomicAdd(&work[task.item], uint32_t(counts.box_tests + counts.triangle_tests));
+      if (r == StepResult::Contact) settled[task.item] = 1;
+      if (r == StepResult::Split) {
+        const unsigned long long slot = atomicAdd(next_count, 2ULL);
+        next[slot] = {task.item, children[0]};
+        next[slot + 1] = {task.item, children[1]};
+      }
+    }
+  }
+  tally_work(tally, counts.box_tests, counts.triangle_tests, 0, 0);
+}
+
+template <class T>
+__global__ void bfs_finish(NarrowFrame f, const uint32_t* subset, uint32_t count, const uint32_t* work,
+                           const unsigned char* settled, PairSink hits, NarrowTally* tally) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool active = k < count;
+  if (active && settled[k]) hits.push(f.pairs[subset ? subset[k] : k]);
+  tally_work(tally, 0, 0, active ? work[k] : 0, active ? 1 : 0);
+}
+
+}  // namespace
+
+template <class T>
+void BreadthFirstWalk<T>::run(const NarrowFrame& frame, const ObbForestView<T>& forest, TriTest test,
+                              const uint32_t* subset, uint32_t count, PairSink hits, NarrowTally* tally, unsigned block,
+                              cudaStream_t stream, LaunchTally& launches) {
+  levels_ = 0;
+  if (count == 0) return;
+  frames_.reserve(count);
+  work_.reserve(count);
+  settled_.reserve(count);
+  tasks_[0].reserve(count);
+  next_count_.reserve(1);
+  host_next_count_.reserve(1);
+  launch_items(count, block, 0, stream, launches, bfs_start<T>, frame, forest, subset, count, frames_.data(),
+               work_.data(), settled_.data(), tasks_[0].data());
+  std::size_t tasks = count;
+  int current = 0;
+  while (tasks > 0) {
+    DeviceBuffer<Task>& next = tasks_[1 - current];
+    next.reserve(2 * tasks);
+    COLLIDE_CUDA_CHECK(cudaMemsetAsync(next_count_.data(), 0, sizeof(unsigned long long), stream));
+    launches.add();
+    launch_items(tasks, block, 0, stream, launches, bfs_level<T>, forest, test, frames_.data(), work_.data(),
+                 settled_.data(), tasks_[current].data(), uint32_t(tasks), next.data(), next_count_.data(), tally);
+    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_next_count_.data(), next_count_.data(), sizeof(unsigned long long),
+                                       cudaMemcpyDeviceToHost, stream));
+    launches.add();
+    launches.wait(stream);
+    tasks = host_next_count_[0];
+    if (tasks > 0xffffffffull) throw UnsupportedError("breadth-first walk: over 2^32 tasks in one level");
+    current = 1 - current;
+    ++levels_;
+  }
+  launch_items(count, block, 0, stream, launches, bfs_finish<T>, frame, subset, count, work_.data(), settled_.data(),
+               hits, tally);
+}
+
+template class DeviceForest<float>;
+template class DeviceForest<double>;
+template class BreadthFirstWalk<float>;
+template class BreadthFirstWalk<double>;
+
+}  // namespace collide::gpu

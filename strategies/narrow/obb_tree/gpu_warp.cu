@@ -1,0 +1,102 @@
+// narrow `gpu-warp`: one warp per candidate pair, for load balance on large trees. The warp keeps
+// its node pairs in a shared-memory stack; each round every lane takes one from the top, tests it
+// (the same walk_step as every tree strategy), and the lanes that split push their children at
+// offsets from a ballot. A vote ends the pair at the first contact. A round takes no more pairs
+// than the stack has room for their children, so the stack fills only when one lane alone cannot
+// go on; that pair is deferred to the breadth-first walk.
+#include "strategies/narrow/gpu_narrow_phase.cuh"
+#include "strategies/gpu_strategies.hpp"
+
+namespace collide {
+namespace {
+
+using gpu::NarrowFrame;
+
+constexpr unsigned kFullWarp = 0xffffffffu;
+
+template <class T>
+__global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, uint32_t stack_entries,
+                          gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) {
+  extern __shared__ NodePair stacks[];
+  const uint32_t lane = threadIdx.x & 31;
+  NodePair* stack = stacks + (threadIdx.x >> 5) * stack_entries;
+  gpu::ThreadWork work;  // the warp's, on lane 0
+  gpu::for_each_candidate<32>(f, [&](uint32_t k, Pair p) {
+    const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
+    WalkCounts counts;
+    bool contact = false, full = false;
+    if (root_a >= 0 && root_b >= 0) {
+      const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
+      if (lane == 0) stack[0] = {root_a, root_b};
+      __syncwarp();
+      uint32_t top = 1;  // the same on every lane
+      while (top > 0) {
+        // Children of `take` pairs need 2 * take slots where the pairs were and above: top + take <= entries.
+        const uint32_t take = min(min(top, 32u), stack_entries - top);
+        if (take == 0) {
+          full = true;
+          break;
+        }
+        NodePair mine{};
+        if (lane < take) mine = stack[top - take + lane];
+        __syncwarp();
+        top -= take;
+        StepResult r = StepResult::Disjoint;
+        NodePair children[2];
+        if (lane < take) r = walk_step(forest, mine, frame, test, counts, children);
+        if (__any_sync(kFullWarp, r == StepResult::Contact)) {
+          contact = true;
+          break;
+        }
+        const unsigned split = __ballot_sync(kFullWarp, r == StepResult::Split);
+        if (r == StepResult::Split) {
+          const uint32_t at = top + 2 * __popc(split & ((1u << lane) - 1));
+          stack[at] = children[0];
+          stack[at + 1] = children[1];
+        }
+        top += 2 * __popc(split);
+        __syncwarp();
+      }
+    }
+    // The next pair's root overwrites the stack: every lane's reads of this one come first.
+    __syncwarp();
+    const unsigned long long boxes = gpu::warp_sum(counts.box_tests), triangles = gpu::warp_sum(counts.triangle_tests);
+    if (lane == 0) {
+      if (contact) hits.push(p);
+      if (full) deferred.push(k);
+      work.add(boxes, triangles, !full);
+    }
+  });
+  work.tally(tally);
+}
+
+template <class T>
+class GpuWarp final : public gpu::GpuTreeNarrow<T> {
+ public:
+  explicit GpuWarp(const StrategyOptions& options) : gpu::GpuTreeNarrow<T>(options) {
+    const std::size_t bytes = shared_bytes();
+    // Above 48 KB a block's dynamic shared memory must be asked for; the device says if it has it.
+    if (bytes > 48 * 1024)
+      COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(warp_walk<T>, cudaFuncAttributeMaxDynamicSharedMemorySize, int(bytes)));
+  }
+
+ protected:
+  void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
+    this->launch(std::size_t(frame.launch_count) * 32, shared_bytes(), warp_walk<T>, frame, this->forest_.view(),
+                 this->options_.triangle_test, stack_entries(), hits, tally, deferred);
+  }
+
+ private:
+  uint32_t stack_entries() const { return 16 * uint32_t(this->options_.stack_depth); }
+  std::size_t shared_bytes() const { return std::size_t(this->options_.block_size / 32) * stack_entries() * sizeof(NodePair); }
+};
+
+}  // namespace
+
+std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options) {
+  gpu::require_device("gpu-warp");
+  require_stack_depth(options);
+  return gpu::make_in_precision<GpuWarp>(options, "obb-tree");
+}
+
+}  // namespace collide

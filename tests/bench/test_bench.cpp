@@ -1,0 +1,95 @@
+// The suites: every one builds, names are unique and parse back to their parameters, and every
+// combination left out says why.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "bench/bench.hpp"
+#include "collide/error.hpp"
+
+namespace collide::bench {
+namespace {
+
+TEST(Suites, EveryCaseIsNamedOnceAndEverySkipHasAReason) {
+  for (const std::string& name : suite_names()) {
+    const Suite suite = make_suite(name);
+    EXPECT_FALSE(suite.description.empty()) << name;
+    EXPECT_FALSE(suite.cases.empty() && suite.skipped.empty()) << name << " neither runs nor skips anything";
+    std::set<std::string> names;
+    for (const BenchCase& c : suite.cases) {
+      const std::string n = c.name(name);
+      EXPECT_TRUE(names.insert(n).second) << "twice: " << n;
+      if (c.extreme.empty()) {
+        EXPECT_NE(n.find("/N:" + std::to_string(c.scene.objects) + "/"), std::string::npos) << n;
+        EXPECT_NE(n.find("/T:" + std::to_string(c.scene.triangles) + "/"), std::string::npos) << n;
+      } else {
+        EXPECT_NE(n.find("/scene:" + c.extreme + "/N:2/"), std::string::npos) << n;
+      }
+      EXPECT_NE(n.find("/broad:" + c.config.broad + "/"), std::string::npos) << n;
+    }
+    for (const std::string& s : suite.skipped) EXPECT_NE(s.find(": "), std::string::npos) << "no reason: " << s;
+  }
+}
+
+TEST(Suites, CudaPortSuiteCoversTheEarlierPortsTable) {
+  const Suite port = make_suite("cuda-port");
+  std::set<std::pair<std::size_t, std::size_t>> sizes;
+  bool baseline = false;
+  for (const BenchCase& c : port.cases) {
+    sizes.insert({c.scene.objects, c.scene.triangles});
+    baseline = baseline || (c.config.broad == "linked-list" && c.config.narrow == "obb-tree");
+  }
+  EXPECT_EQ(sizes.size(), 6u);
+  for (std::size_t n : {1024u, 2048u, 4096u})
+    for (std::size_t t : {8u, 24u}) EXPECT_TRUE(sizes.count({n, t})) << n << " x " << t;
+  EXPECT_TRUE(baseline);
+}
+
+TEST(Suites, ScalingReachesMillionsOfObjectsAndTenThousandTriangles) {
+  const Suite scaling = make_suite("scaling");
+  std::size_t max_objects = 0, max_triangles = 0;
+  auto note = [&](const std::string& line) {
+    // Skipped entries name their sizes too: the suite covers them, a machine may not run them.
+    const auto n = line.find("/N:"), t = line.find("/T:");
+    max_objects = std::max<std::size_t>(max_objects, std::stoul(line.substr(n + 3)));
+    max_triangles = std::max<std::size_t>(max_triangles, std::stoul(line.substr(t + 3)));
+  };
+  for (const BenchCase& c : scaling.cases) note(c.name("scaling"));
+  for (const std::string& s : scaling.skipped) note(s);
+  EXPECT_GE(max_objects, 4u << 20);
+  EXPECT_GE(max_triangles, 10000u);
+}
+
+// A name copied from a result file (Google Benchmark's, with its suffixes) picks the same case
+// as the harness's own name; a filter that is no regex is one clear error.
+TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
+  Suite suite = make_suite("quick");
+  ASSERT_GE(suite.cases.size(), 2u);
+  suite.cases.resize(2);  // one with its iterations fixed, one left to Google Benchmark
+  suite.cases[0].iterations = 3;
+  suite.cases[1].iterations = 0;
+  for (const BenchCase& c : suite.cases) {
+    const std::string name = c.name(suite.name), reported = c.reported_name(suite.name);
+    EXPECT_EQ(reported, name + (c.iterations == 3 ? "/iterations:3/manual_time" : "/manual_time"));
+    for (const std::string& filter : {"^" + name + "$", "^" + reported + "$"}) {
+      const std::vector<BenchCase> picked = select_cases(suite, filter);
+      ASSERT_EQ(picked.size(), 1u) << filter;
+      EXPECT_EQ(picked.front().name(suite.name), name);
+    }
+  }
+  EXPECT_EQ(select_cases(suite, "").size(), suite.cases.size());
+  EXPECT_TRUE(select_cases(suite, "^quick/nothing-of-this$").empty());
+  EXPECT_THROW(select_cases(suite, "(unclosed"), UnsupportedError);
+}
+
+TEST(Suites, UnknownSuiteFailsClearly) {
+  try {
+    make_suite("fastest");
+    ADD_FAILURE();
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("cuda-port"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace collide::bench

@@ -1,0 +1,299 @@
+// GPU broad phases against the CPU's brute force: the same candidates, canonical and once, frame
+// after frame, under every policy (block size, sweep axis, a pair buffer that must grow), and the
+// full pipeline with them equal to the reference. Without a GPU every test reports skipped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "collide/pose.hpp"
+#include "strategies/registry.hpp"
+#include "generators/scenes.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::record;
+
+std::vector<const BroadStrategy*> gpu_broad() {
+  std::vector<const BroadStrategy*> out;
+  for (const auto& s : broad_strategies())
+    if (s.device == Device::Gpu) out.push_back(&s);
+  return out;
+}
+
+#define SKIP_WITHOUT_GPU_STRATEGIES()                                            \
+  do {                                                                           \
+    std::string why;                                                             \
+    if (gpu_broad().empty()) GTEST_SKIP() << "no GPU strategy in this build";   \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+  } while (0)
+
+std::vector<Pair> sorted(std::vector<Pair> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// Every frame in order through `strategy` and through a CPU strategy (brute force unless the scene
+// is too large for it; the CPU strategies are checked against brute force in their own tests).
+void expect_brute_force_candidates(const Replay& replay, const BroadStrategy& strategy, const StrategyOptions& options,
+                                   const std::string& what, const std::string& cpu = kReferenceBroad) {
+  auto reference = find_broad(cpu).make(options);
+  auto gpu = strategy.make(options);
+  reference->prepare(replay.geometry);
+  gpu->prepare(replay.geometry);
+  std::vector<Pair> expected, got;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    reference->find_pairs(replay.frame(f), expected);
+    gpu->find_pairs(replay.frame(f), got);
+    for (const Pair& p : got) ASSERT_LT(p.i, p.j) << strategy.name << " " << what;
+    got = sorted(got);
+    ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end()) << strategy.name << " " << what << ": a pair twice";
+    ASSERT_EQ(got, sorted(expected)) << strategy.name << " " << what << " frame " << f;
+  }
+}
+
+TEST(GpuBroad, SameCandidatesAsBruteForceSlowAndFast) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription slow = test::random_scene(seed, 600, 10, 1.5);
+  SceneDescription fast = slow;
+  fast.motion = MotionModel::Brownian;
+  fast.brownian_sigma = 3.0;  // objects pass each other every frame: odd-even must do real work
+  const Replay slow_run = record(slow), fast_run = record(fast);
+  for (const BroadStrategy* s : gpu_broad())
+    for (BoundsKind bounds : {BoundsKind::Cube, BoundsKind::Tight}) {
+      StrategyOptions options;
+      options.bounds = bounds;
+      expect_brute_force_candidates(slow_run, *s, options, "slow");
+      expect_brute_force_candidates(fast_run, *s, options, "fast");
+    }
+}
+
+TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 1500, 4, 2.0));
+  for (const BroadStrategy* s : gpu_broad()) {
+    for (int block : {32, 64, 128, 256, 512, 1024}) {
+      StrategyOptions options;
+      options.block_size = block;
+      expect_brute_force_candidates(replay, *s, options, "block " + std::to_string(block));
+    }
+    for (int axis : {-1, 0, 1, 2}) {
+      StrategyOptions options;
+      options.sweep_axis = axis;
+      expect_brute_force_candidates(replay, *s, options, "axis " + std::to_string(axis));
+    }
+    // A pair buffer of one pair must grow, never drop, with a captured frame captured again.
+    for (bool graphs : {true, false}) {
+      StrategyOptions tiny;
+      tiny.pair_capacity = 1;
+      tiny.graphs = graphs;
+      expect_brute_force_candidates(replay, *s, tiny, std::string("pair capacity 1, graphs ") + (graphs ? "on" : "off"));
+    }
+  }
+  // gpu-cell-sweep's thread per object, thread per object and column, and warp per object (the
+  // default, auto, picks one of them by the frame's size): the same pairs, whatever the block and
+  // buffer.
+  for (int threads : {1, 5, 32})
+    for (int block : {32, 256})
+      for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
+        StrategyOptions sweep;
+        sweep.sweep_threads = threads;
+        sweep.block_size = block;
+        sweep.pair_capacity = capacity;
+        expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
+                                      std::to_string(threads) + " threads an object, block " + std::to_string(block) +
+                                          ", capacity " + std::to_string(capacity));
+      }
+  // One block, with a pair buffer that must grow. Under the sanitizers one of these (its kernel is
+  // the same in all four): racecheck tracks its 225 KB of shared memory (with one block on in all
+  // of gpu-cell-sweep's frames, 1fe04f0, this test ran past its 300 s under racecheck).
+  for (bool graphs : {true, false})
+    for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
+      if (test::sanitizing() && !(graphs && capacity == 1)) continue;
+      StrategyOptions options;
+      options.one_block = true;
+      options.graphs = graphs;
+      options.pair_capacity = capacity;
+      expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
+                                    std::string("one block, graphs ") + (graphs ? "on" : "off") + ", capacity " +
+                                        std::to_string(capacity));
+    }
+}
+
+// One block at its limit: every slot of its sort holds an object, and the column starts table is
+// as long as a plan of that many boxes makes it.
+TEST(GpuBroad, OneBlockTakesItsLargestFrame) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (std::size_t objects : {std::size_t(kOneBlockObjects) - 1, std::size_t(kOneBlockObjects)}) {
+    const Replay replay = record(test::random_scene(seed, objects, 3, 2.0));
+    StrategyOptions options;
+    options.one_block = true;
+    expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
+                                  "one block, " + std::to_string(objects) + " objects");
+  }
+}
+
+TEST(GpuBroad, ProfilesCountWhatRan) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = test::random_scene(seed, 800, 6, 1.5);
+  scene.motion = MotionModel::Brownian;
+  scene.brownian_sigma = 2.0;  // objects pass each other: the odd-even sort has real repairs to make
+  const Replay replay = record(scene);
+  for (const BroadStrategy* s : gpu_broad()) {
+    StrategyOptions direct, graphed;
+    direct.graphs = false;
+    auto a = s->make(direct), b = s->make(graphed);
+    a->prepare(replay.geometry);
+    b->prepare(replay.geometry);
+    std::vector<Pair> pa, pb;
+    std::size_t most_passes = 0;
+    for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+      a->find_pairs(replay.frame(f), pa);
+      b->find_pairs(replay.frame(f), pb);
+      const auto da = a->last_profile(), db = b->last_profile();
+      ASSERT_TRUE(da && db) << s->name;
+      // Each launch site's tally against the nodes of the captured graph: the same operations.
+      EXPECT_EQ(da->device_operations, db->device_operations) << s->name << " frame " << f;
+      EXPECT_EQ(da->host_submissions, da->device_operations) << s->name << " frame " << f;
+      EXPECT_GT(da->transfer_seconds, 0.0) << s->name;
+      EXPECT_GT(db->device_seconds, 0.0) << s->name;
+      if (s->name != "gpu-odd-even" && f > 0) {
+        EXPECT_LT(db->host_submissions, da->host_submissions) << s->name << " frame " << f << ": a graph is one launch";
+        EXPECT_EQ(db->host_submissions, pb.empty() ? 2u : 3u) << s->name << " frame " << f << ": upload, graph, pairs";
+      }
+      most_passes = std::max(most_passes, da->sort_passes);
+      EXPECT_EQ(sorted(pa), sorted(pb)) << s->name << " frame " << f;
+    }
+    // Two passes only find the order sorted already; objects that passed each other need more.
+    if (s->name == "gpu-odd-even") EXPECT_GT(most_passes, 2u) << "objects passed each other, yet no pass swapped";
+    else EXPECT_EQ(most_passes, 0u) << s->name;
+  }
+}
+
+TEST(GpuBroad, LargeScenesSortCorrectly) {
+  // Enough objects for many merge levels and several radix passes' worth of blocks. The brute force
+  // sorts nothing and would cost 2.5G box tests a frame under the sanitizers, so it sits this out.
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  BrownianOptions o;
+  o.objects = 70000;
+  o.triangles = 8;
+  o.frames = 3;
+  o.seed = test::test_seed();
+  COLLIDE_SEED_TRACE(o.seed);
+  const Replay replay = record_motion(make_brownian(o));
+  for (const BroadStrategy* s : gpu_broad())
+    if (s->name != "gpu-brute") expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
+}
+
+TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (const auto& [name, replay] : test::awkward_layouts(seed)) {
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+    // Auto picks one of gpu-cell-sweep's sweeps by the frame's size: the other two as well.
+    for (int threads : {1, 5, 32}) {
+      StrategyOptions sweep;
+      sweep.sweep_threads = threads;
+      expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
+                                    name + ", " + std::to_string(threads) + " threads an object");
+    }
+  }
+}
+
+TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  Replay replay;
+  replay.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 1.0}}, "test", "")};
+  for (int k = 0; k < 27; ++k) {
+    replay.geometry.object_mesh.push_back(0);
+    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
+  }
+  StrategyOptions tight;
+  tight.bounds = BoundsKind::Tight;
+  for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, tight, "touching lattice");
+  // One object and two objects: the smallest sorts and sweeps.
+  for (std::size_t n : {1u, 2u}) {
+    Replay small;
+    small.geometry.meshes = replay.geometry.meshes;
+    small.geometry.object_mesh.assign(n, 0);
+    small.poses.assign(replay.poses.begin(), replay.poses.begin() + n);
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(small, *s, tight, std::to_string(n) + " objects");
+  }
+}
+
+TEST(GpuBroad, FullPipelineEqualsTheReference) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 6));
+  const RunResult reference = run_replay(replay, test::reference_config());
+  for (const BroadStrategy* s : gpu_broad())
+    for (const auto& n : narrow_strategies()) {
+      // Peers hold to the reference only away from their tolerances (tests/test_peers.cpp judges them).
+      if (!test::runs_here(n) || n.peer) continue;
+      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
+    }
+}
+
+TEST(GpuBroad, VCollideSampleEqualsTheReference) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const std::string dir = test::vcollide_sample_dir();
+  REQUIRE_VCOLLIDE_SAMPLE(dir);
+  const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
+  const RunResult reference = run_replay(replay, test::reference_config());
+  // The whole pipeline with V-Collide's cubes, the candidates alone with tight boxes: each GPU
+  // broad phase runs the 100 frames twice (the CPU test covers every narrow phase).
+  StrategyOptions tight;
+  tight.bounds = BoundsKind::Tight;
+  for (const BroadStrategy* s : gpu_broad()) {
+    expect_brute_force_candidates(replay, *s, tight, "V-Collide sample, tight boxes");
+    EXPECT_EQ(run_replay(replay, test::config(s->name, "obb-tree")).frames, reference.frames) << s->name;
+  }
+}
+
+TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  StrategyOptions options;
+  options.block_size = 100;
+  for (const BroadStrategy* s : gpu_broad()) EXPECT_THROW(s->make(options), UnsupportedError) << s->name;
+  StrategyOptions threads;
+  threads.sweep_threads = 3;
+  try {
+    find_broad("gpu-cell-sweep").make(threads);
+    ADD_FAILURE() << "gpu-cell-sweep took --sweep-threads 3";
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 0 (auto), 1, 5 or 32"), std::string::npos) << e.what();
+  }
+  // One block sweeps its own way, and holds at most kOneBlockObjects.
+  StrategyOptions both;
+  both.one_block = true;
+  both.sweep_threads = 5;
+  EXPECT_THROW(find_broad("gpu-cell-sweep").make(both), UnsupportedError);
+  StrategyOptions one_block;
+  one_block.one_block = true;
+  auto sweep = find_broad("gpu-cell-sweep").make(one_block);
+  const Replay too_many = record(test::random_scene(test::test_seed(), kOneBlockObjects + 1, 1));
+  try {
+    sweep->prepare(too_many.geometry);
+    ADD_FAILURE() << "gpu-cell-sweep took " << kOneBlockObjects + 1 << " objects in one block";
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("--one-block on takes frames of up to 4096 objects, not 4097"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace collide

@@ -1,0 +1,464 @@
+// GPU narrow phases against the CPU's at the same precision: the same colliding pairs with every
+// broad phase (device hand-off and host candidates alike), meshes from 8 to 12,000 triangles,
+// deep unbalanced trees, pairs never hit and pairs hit everywhere, stacks too shallow to finish.
+// gpu-dfs runs the CPU's walk, so its work counters must equal the CPU's exactly. Without a GPU
+// every test reports skipped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "collide/error.hpp"
+#include "collide/io.hpp"
+#include "strategies/narrow/obb_tree/tree.hpp"
+#include "collide/pose.hpp"
+#include "generators/extreme.hpp"
+#include "generators/meshes.hpp"
+#include "strategies/registry.hpp"
+#include "test_support.hpp"
+
+namespace collide {
+namespace {
+
+using test::config;
+using test::record;
+
+std::vector<std::string> gpu_narrow() {
+  std::vector<std::string> out;
+  for (const auto& s : narrow_strategies())
+    if (s.device == Device::Gpu) out.push_back(s.name);
+  return out;
+}
+
+std::vector<std::string> gpu_broad() {
+  std::vector<std::string> out;
+  for (const auto& s : broad_strategies())
+    if (s.device == Device::Gpu) out.push_back(s.name);
+  return out;
+}
+
+#define SKIP_WITHOUT_GPU_NARROW()                                                \
+  do {                                                                           \
+    std::string why;                                                             \
+    if (gpu_narrow().empty()) GTEST_SKIP() << "no GPU strategy in this build";  \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+  } while (0)
+
+// The CPU's answer at this precision: obb-tree, which the CPU tests hold equal to all-triangles.
+RunResult cpu_answer(const Replay& replay, Precision p, const std::string& narrow = "obb-tree") {
+  return run_replay(replay, config(kReferenceBroad, narrow, p));
+}
+
+std::size_t hits(const RunResult& run) {
+  std::size_t n = 0;
+  for (const auto& f : run.frames) n += f.size();
+  return n;
+}
+
+// GPU narrow phases return their hits sorted: up to 4,096 by the publishing kernel's block (up to
+// 1,024 in a quarter of its slots), above by CUB, after the frame's wait where the previous frame
+// had few hits, before it (in room guessed from the previous frame) where it had many. Lattices of
+// overlapping cubes (each meets its 26 neighbours): 6^3 have 1,940 hits, 8^3 5,068, 16^3 46,620.
+// Frames in turn of all the candidates, all again (sorted ahead), half (ahead, room to spare), all
+// (at 16^3 more hits than the guess: sorted again after the wait) and a quarter (at 6^3 the
+// block's smaller sort); each the reference's pairs, sorted.
+TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const int side : {6, 8, 16}) {
+    if (side > 8 && test::sanitizing()) continue;
+    Replay replay;
+    replay.geometry.meshes = {make_cube(0.6)};
+    for (int x = 0; x < side; ++x)
+      for (int y = 0; y < side; ++y)
+        for (int z = 0; z < side; ++z) {
+          replay.geometry.object_mesh.push_back(0);
+          replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
+        }
+    std::vector<Pair> all;
+    auto broad = find_broad(kReferenceBroad).make({});
+    broad->prepare(replay.geometry);
+    broad->find_pairs(replay.frame(0), all);
+    std::reverse(all.begin(), all.end());  // no help from the input's order
+    const std::vector<Pair> half(all.begin(), all.begin() + all.size() / 2);
+    const std::vector<Pair> quarter(all.begin(), all.begin() + all.size() / 4);
+    auto reference = find_narrow("obb-tree").make({});
+    reference->prepare(replay.geometry);
+    const auto reference_hits = [&](const std::vector<Pair>& candidates) {
+      std::vector<Pair> hits;
+      reference->collide(replay.frame(0), candidates, hits);
+      std::sort(hits.begin(), hits.end());
+      return hits;
+    };
+    const std::vector<Pair> all_hits = reference_hits(all), half_hits = reference_hits(half),
+                            quarter_hits = reference_hits(quarter);
+    // The paths each side's frames take, as above.
+    if (side == 6) {
+      ASSERT_GT(half_hits.size(), 1024u);  // the publishing block's sort of all its slots
+      ASSERT_LE(all_hits.size(), 4096u);
+      ASSERT_LE(quarter_hits.size(), 1024u);  // and of a quarter of them
+    } else if (side == 8) {
+      ASSERT_GT(all_hits.size(), 4096u);
+      ASSERT_LE(half_hits.size(), 4096u);  // the last frame sorted after its wait
+    } else {
+      ASSERT_GT(half_hits.size(), 4096u);
+      ASSERT_LT(half_hits.size() + half_hits.size() / 4, all_hits.size());  // the last frame's guess short
+    }
+    for (const std::string& name : gpu_narrow()) {
+      auto narrow = find_narrow(name).make({});
+      EXPECT_TRUE(narrow->sorts_its_pairs()) << name << ": the pipeline checks no GPU narrow phase's order";
+      narrow->prepare(replay.geometry);
+      const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all, &quarter};
+      for (std::size_t frame = 0; frame < frames.size(); ++frame) {
+        std::vector<Pair> got;
+        narrow->collide(replay.frame(0), *frames[frame], got);
+        EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side << " frame " << frame;
+        const std::vector<Pair>& expected =
+            frames[frame] == &half ? half_hits : frames[frame] == &quarter ? quarter_hits : all_hits;
+        EXPECT_EQ(got, expected) << name << " side " << side << " frame " << frame;
+      }
+    }
+  }
+}
+
+// Chained frames (the narrow phase's work queued behind the broad phase's, the count read on the
+// device): a lattice of overlapping cubes has many more candidates than the first frame's launch
+// is sized for (the kernels loop over the rest: gpu-all-triangles in auto's layout, spread at this
+// size, and in the pooled one too, whose warps take batches of 32) and more hits than come back
+// with the tally; a pair buffer of one overflows, and the frame is decided again. Chained or not,
+// the CPU's pairs.
+TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const int side = test::sanitizing() ? 6 : 12;
+  Replay replay;
+  replay.geometry.meshes = {make_cube(0.6)};
+  for (int frame = 0; frame < 2; ++frame)  // the second frame a little closer: more contacts
+    for (int x = 0; x < side; ++x)
+      for (int y = 0; y < side; ++y)
+        for (int z = 0; z < side; ++z) {
+          if (frame == 0) replay.geometry.object_mesh.push_back(0);
+          const double spacing = frame == 0 ? 1.1 : 0.9;
+          replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0,
+                                                      {spacing * x, spacing * y, spacing * z + 0.01 * (x % 3)}));
+        }
+  const RunResult expected = cpu_answer(replay, Precision::Double);
+  ASSERT_GT(hits(expected), 2048u);
+  // Under the sanitizers, two broad phases: chaining is their base class's, the same for all.
+  std::vector<std::string> broads = gpu_broad();
+  if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
+  for (const std::string& broad : broads)
+    for (const std::string& narrow : gpu_narrow())
+      for (TriangleLayout layout : {TriangleLayout::Auto, TriangleLayout::Pooled})
+        for (bool chain : {true, false})
+          for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
+            if (layout != TriangleLayout::Auto && narrow != "gpu-all-triangles") continue;
+            PipelineConfig c = config(broad, narrow);
+            c.options.triangle_layout = layout;
+            c.options.chain_phases = chain;
+            c.options.pair_capacity = capacity;
+            const std::string what = broad + " x " + narrow + " " + std::string(to_string(layout)) +
+                                     (chain ? " chained" : " unchained") + ", pair capacity " +
+                                     std::to_string(capacity);
+            const RunResult got = run_replay(replay, c);
+            EXPECT_EQ(got.frames, expected.frames) << what;
+            const bool can_chain = chain && find_narrow(narrow).make(c.options)->takes_pending_pairs();
+            for (const FrameStats& st : got.stats) {
+              EXPECT_EQ(st.phases_chained, can_chain) << what;
+              ASSERT_TRUE(st.narrow_profile.has_value()) << what;
+              // Chained, the broad phase waits for nothing but an overflow: once, to emit again
+              // into a larger buffer (the second frame's 77,868 candidates do not fit 65,536); and
+              // gpu-odd-even's host reads between batches of passes whether they swapped.
+              if (can_chain && capacity > 1 && broad != "gpu-odd-even") {
+                EXPECT_EQ(st.broad_profile->host_waits, st.candidates > capacity ? 1u : 0u) << what;
+              }
+            }
+          }
+}
+
+TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 4, 1.5));
+  std::vector<std::string> broads = gpu_broad();
+  broads.push_back("sort-sweep");  // candidates from the host
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p);
+    ASSERT_GT(hits(expected), 0u);
+    for (const std::string& narrow : gpu_narrow())
+      for (const std::string& broad : broads) {
+        const RunResult got = run_replay(replay, config(broad, narrow, p));
+        EXPECT_EQ(got.frames, expected.frames) << broad << " x " << narrow << " " << to_string(p);
+        const bool gpu_pair = find_broad(broad).device == Device::Gpu;
+        for (const FrameStats& s : got.stats) {
+          EXPECT_EQ(s.pairs_stayed_on_device, gpu_pair) << broad << " x " << narrow;
+          ASSERT_TRUE(s.narrow_profile.has_value()) << narrow;
+          EXPECT_GT(s.narrow_profile->device_operations, 0u) << narrow;
+        }
+      }
+  }
+}
+
+TEST(GpuNarrow, DepthFirstDoesExactlyTheCpuWalksWork) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 3, 1.5));
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult cpu = run_replay(replay, config("sort-sweep", "obb-tree", p));
+    const RunResult gpu = run_replay(replay, config("gpu-radix", "gpu-dfs", p));
+    EXPECT_EQ(gpu.frames, cpu.frames);
+    // The same walk in the same order with the same arithmetic: the same tests, pair by pair.
+    EXPECT_EQ(gpu.counters.box_tests, cpu.counters.box_tests) << to_string(p);
+    EXPECT_EQ(gpu.counters.triangle_tests, cpu.counters.triangle_tests) << to_string(p);
+    EXPECT_EQ(gpu.counters.pairs_tested, cpu.counters.pairs_tested) << to_string(p);
+    EXPECT_EQ(gpu.counters.max_pair_tests, cpu.counters.max_pair_tests) << to_string(p);
+    // Every strategy decides every candidate once.
+    for (const std::string& narrow : gpu_narrow()) {
+      const RunResult run = run_replay(replay, config("gpu-radix", narrow, p));
+      EXPECT_EQ(run.counters.pairs_tested, cpu.counters.pairs_tested) << narrow;
+      EXPECT_GT(run.counters.triangle_tests, 0u) << narrow;
+    }
+  }
+}
+
+TEST(GpuNarrow, StacksTooShallowFallBackToTheBreadthFirstWalk) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 120, 3, 1.5));
+  const RunResult expected = cpu_answer(replay, Precision::Double);
+  for (const char* narrow : {"gpu-dfs", "gpu-warp"}) {
+    PipelineConfig deep = config("gpu-cell-sweep", narrow);
+    const RunResult normal = run_replay(replay, deep);
+    EXPECT_EQ(normal.frames, expected.frames) << narrow;
+    for (int depth : {1, 2, 3}) {
+      PipelineConfig shallow = deep;
+      shallow.options.stack_depth = depth;
+      const RunResult run = run_replay(replay, shallow);
+      EXPECT_EQ(run.frames, expected.frames) << narrow << " stack " << depth;
+      EXPECT_EQ(run.counters.pairs_tested, normal.counters.pairs_tested) << narrow << " stack " << depth;
+      // gpu-dfs's fallback must have run (a stack of 3 fills three levels down): each level of the
+      // breadth-first walk is three device operations more. gpu-warp's stack is 16 times larger.
+      std::size_t normal_ops = 0, shallow_ops = 0;
+      for (const auto& s : normal.stats) normal_ops += s.narrow_profile->device_operations;
+      for (const auto& s : run.stats) shallow_ops += s.narrow_profile->device_operations;
+      if (narrow == std::string("gpu-dfs")) {
+        EXPECT_GT(shallow_ops, normal_ops) << narrow << " stack " << depth;
+      }
+    }
+  }
+  StrategyOptions bad;
+  bad.stack_depth = StrategyOptions::kMaxStackDepth + 1;
+  EXPECT_THROW(find_narrow("gpu-dfs").make(bad), UnsupportedError);
+  bad.stack_depth = 0;
+  EXPECT_THROW(find_narrow("gpu-warp").make(bad), UnsupportedError);
+  bad.stack_depth = 8;
+  bad.block_size = 48;
+  EXPECT_THROW(find_narrow("gpu-bfs").make(bad), UnsupportedError);
+}
+
+// Triangles strung along a line at geometrically growing spacing: every mean split cuts off the
+// few farthest, so the tree is three times as deep as a balanced one (24 levels for 160).
+Mesh unbalanced_strip(std::size_t triangles) {
+  Mesh mesh;
+  double x = 0, step = 0.01;
+  for (std::size_t k = 0; k < triangles; ++k) {
+    mesh.push_back({{{x, 0, 0}, {x + 0.005, 0.3, 0}, {x, 0, 0.3}}});
+    x += step;
+    step *= 1.5;
+  }
+  return mesh;
+}
+
+TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
+  SKIP_WITHOUT_GPU_NARROW();
+  Replay replay;
+  replay.geometry.meshes = {make_cube(1.0), make_uv_sphere(12000, 1.0), unbalanced_strip(160), make_torus(2000, 1.0, 0.3)};
+  const std::vector<uint32_t> meshes = {0, 1, 1, 2, 2, 3, 3, 1, 0};
+  replay.geometry.object_mesh = meshes;
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  // Three frames of objects jittered around a cluster: spheres and strips cross, tori interlock.
+  for (int frame = 0; frame < 3; ++frame)
+    for (std::size_t i = 0; i < meshes.size(); ++i) {
+      const double angle = 6.283185307179586 * uniform(seed, i, 10 + frame);
+      const Mat3<double> r{{{std::cos(angle), 0, std::sin(angle)}, {0, 1, 0}, {-std::sin(angle), 0, std::cos(angle)}}};
+      const Vec3<double> at{0.9 * double(i % 3) + 0.3 * uniform(seed, i, frame), 0.9 * double(i / 3 % 3), 0.2 * uniform(seed, i, 20 + frame)};
+      replay.poses.push_back(make_similarity_pose(r, 1.0, at));
+    }
+  const auto forest = build_forest<double>(replay.geometry.meshes);
+  ASSERT_GE(forest.mesh_depth[2], 20u) << "the strip's tree should be unbalanced";
+  ASSERT_GE(forest.mesh_depth[1], 14u);
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p);
+    ASSERT_GT(hits(expected), 0u);
+    for (const std::string& narrow : gpu_narrow())
+      for (int stack_depth : {32, 4}) {
+        if (narrow == "gpu-all-triangles") continue;  // 24M triangle tests a pair on one thread: for small meshes
+        PipelineConfig c = config("gpu-brute", narrow, p);
+        c.options.stack_depth = stack_depth;
+        const RunResult got = run_replay(replay, c);
+        EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p) << " stack " << stack_depth;
+      }
+  }
+}
+
+// Interlocked tori that do not touch (their boxes overlap), and two copies of one sphere in the
+// same place (every triangle touches its twin), and an empty mesh whose box is a point.
+Replay never_and_everywhere() {
+  Replay replay;
+  replay.geometry.meshes = {make_torus(800, 1.0, 0.25), make_uv_sphere(500, 1.0), Mesh{}};
+  replay.geometry.object_mesh = {0, 0, 1, 1, 2};
+  const Mat3<double> flip{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
+  replay.poses = {make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0}), make_similarity_pose(flip, 1.0, {1, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
+                  make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0})};
+  return replay;
+}
+
+TEST(GpuNarrow, PairsNeverHitAndPairsHitEverywhere) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const Replay replay = never_and_everywhere();
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p, kReferenceNarrow);
+    ASSERT_EQ(expected.frames[0], (std::vector<Pair>{{2, 3}})) << "the tori must not touch, the twins must";
+    for (const std::string& narrow : gpu_narrow()) {
+      const RunResult got = run_replay(replay, config("gpu-brute", narrow, p));
+      EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p);
+    }
+  }
+}
+
+// gpu-all-triangles' layouts decide alike: a warp a pair (its full tests shared out or not), a
+// thread a pair (batched or not), pooled, and the listed triangle pairs whose boxes overlap, the
+// list holding all of them, a few, or almost none (a pair that does not fit is decided by its own
+// thread; the list grows for the next frame); the warp, batched, pooled and spread kernels also
+// capped at 128 registers. Meshes of 0 to 800 triangles: rows and a's triangles past one chunk.
+// With Moller's interval test (`--tri-test moller`, double and float; conservative is the SAT's)
+// every layout, uncapped with the whole list, and every other GPU narrow phase too.
+TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
+  const Replay twins = never_and_everywhere();
+  for (const Replay* replay : {&crowd, &twins})
+    for (TriTest tri_test : {TriTest::Sat, TriTest::Moller})
+      for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
+        const bool moller = tri_test == TriTest::Moller;
+        if (moller && p == Precision::Conservative) continue;
+        PipelineConfig reference = config(kReferenceBroad, "all-triangles", p);
+        reference.options.triangle_test = tri_test;
+        const RunResult expected = run_replay(*replay, reference);
+        ASSERT_GT(hits(expected), 0u);
+        const std::string scene = std::string(moller ? " moller " : " sat ") + std::string(to_string(p)) +
+                                  (replay == &twins ? " twins" : " crowd");
+        if (moller)
+          for (const std::string& narrow : gpu_narrow()) {
+            PipelineConfig c = config("gpu-brute", narrow, p);
+            c.options.triangle_test = tri_test;
+            EXPECT_EQ(run_replay(*replay, c).frames, expected.frames) << narrow << scene;
+          }
+        for (TriangleLayout layout : kTriangleLayouts)
+          for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
+            for (int cap : kRegisterCapChoices) {
+              if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) ||
+                  (cap && !takes_register_cap(layout)) || (moller && (capacity || cap)))
+                continue;
+              PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
+              c.options.triangle_test = tri_test;
+              c.options.triangle_layout = layout;
+              c.options.triangle_work_capacity = capacity;
+              c.options.register_cap = cap;
+              const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) +
+                                       " registers " + std::to_string(cap) + scene;
+              const RunResult got = run_replay(*replay, c);
+              EXPECT_EQ(got.frames, expected.frames) << what;
+              EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
+              // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
+              if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+                EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
+              }
+            }
+      }
+  StrategyOptions uncompiled;
+  uncompiled.register_cap = 64;
+  EXPECT_THROW(find_narrow("gpu-all-triangles").make(uncompiled), UnsupportedError);
+}
+
+TEST(GpuNarrow, AllTrianglesTakesShearedPoses) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (double x : {3.4, 3.6}) {
+    const Replay replay = test::sheared_cube_and_cube(x);
+    const RunResult got = run_replay(replay, config("gpu-brute", "gpu-all-triangles"));
+    EXPECT_EQ(got.frames[0].empty(), x > 3.5) << x;
+    EXPECT_EQ(got.frames, run_replay(replay, config("brute-force", "all-triangles")).frames) << x;
+  }
+}
+
+TEST(GpuNarrow, ExtremeScenesGiveTheCpusAnswersAtEachPrecision) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const ExtremeScene& s : extreme_scenes())
+    for (Precision p : {Precision::Double, Precision::Float}) {
+      const RunResult expected = run_replay(s.replay, config(kReferenceBroad, "all-triangles", p));
+      for (const std::string& narrow : gpu_narrow()) {
+        const RunResult got = run_replay(s.replay, config("gpu-brute", narrow, p));
+        EXPECT_EQ(got.frames, expected.frames) << s.name << " " << narrow << " " << to_string(p);
+      }
+    }
+}
+
+// gpu-all-triangles in world coordinates: the CPU's all-triangles in that frame, bit for bit.
+TEST(GpuNarrow, WorldFrameGivesTheCpusAnswers) {
+  SKIP_WITHOUT_GPU_NARROW();
+  for (const ExtremeScene& s : extreme_scenes())
+    for (Precision p : {Precision::Double, Precision::Float}) {
+      PipelineConfig cpu = config(kReferenceBroad, "all-triangles", p), gpu = config("gpu-brute", "gpu-all-triangles", p);
+      cpu.options.frame = gpu.options.frame = Frame::World;
+      EXPECT_EQ(run_replay(s.replay, gpu).frames, run_replay(s.replay, cpu).frames) << s.name << " " << to_string(p);
+    }
+}
+
+// The bounded modes: conservative gives the answers of the CPU strategy computing the same thing
+// (obb-tree for the tree walks, all-triangles for gpu-all-triangles: the same bounds in the same
+// double arithmetic); filtered and exact give the oracle's, whether the candidates stay on the
+// device (gpu-brute) or come from the host (linked-list).
+TEST(GpuNarrow, ExtremeScenesGiveTheOracleInTheBoundedModes) {
+  SKIP_WITHOUT_GPU_NARROW();
+  std::size_t k = 0;
+  std::string family;
+  for (const ExtremeScene& s : extreme_scenes()) {
+    // Under the sanitizer the first scene of each family and every fourth: 1,280 pipelines otherwise.
+    const bool first_of_family = s.family != family;
+    family = s.family;
+    if (test::sanitizing() && !first_of_family && k++ % 4) continue;
+    const RunResult oracle = run_replay(s.replay, config(kReferenceBroad, "all-triangles", Precision::Exact));
+    for (const std::string& narrow : gpu_narrow()) {
+      const std::string cpu = narrow == "gpu-all-triangles" ? "all-triangles" : "obb-tree";
+      EXPECT_EQ(run_replay(s.replay, config("gpu-brute", narrow, Precision::Conservative)).frames,
+                run_replay(s.replay, config(kReferenceBroad, cpu, Precision::Conservative)).frames)
+          << s.name << " " << narrow;
+      for (Precision p : {Precision::Filtered, Precision::Exact})
+        for (const char* broad : {"gpu-brute", "linked-list"})
+          EXPECT_EQ(run_replay(s.replay, config(broad, narrow, p)).frames, oracle.frames)
+              << s.name << " " << narrow << " " << broad << " " << to_string(p);
+    }
+  }
+}
+
+TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const std::string dir = test::vcollide_sample_dir();
+  REQUIRE_VCOLLIDE_SAMPLE(dir);
+  const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
+  const RunResult reference = run_replay(replay, test::reference_config());
+  ASSERT_GT(hits(reference), 0u);
+  for (const std::string& narrow : gpu_narrow())
+    for (const char* broad : {"gpu-cell-sweep", "linked-list"}) {
+      const RunResult got = run_replay(replay, config(broad, narrow));
+      EXPECT_EQ(got.frames, reference.frames) << broad << " x " << narrow;
+    }
+}
+
+}  // namespace
+}  // namespace collide
