@@ -78,6 +78,7 @@ target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohman
 # GPU runtime they share (buffers, launches, graphs, pair sinks, pose staging).
 add_library(collide_strategies STATIC
   strategies/registry.cpp
+  strategies/options.cpp
   strategies/broad/brute_force/brute_force.cpp
   strategies/broad/sweep/linked_list.cpp
   strategies/broad/sweep/sort_sweep.cpp
@@ -179,6 +180,10 @@ endif()
 # apps/: the programs.
 add_executable(collide apps/collide/main.cpp apps/collide/demo.cpp)
 target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
+# Where `collide demo` finds the V-Collide sample: COLLIDE_DATA, then share/collide-lab/data beside an
+# installed program, then the source tree's data/.
+target_compile_definitions(collide PRIVATE COLLIDE_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 
 # distributed/: the slab decomposition (plain C++, tested without MPI) and `collide_mpi`, the
 # detection over MPI ranks, built where Open MPI is (Debian's libopenmpi-dev).
@@ -199,3 +204,7 @@ endif()
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+# Installation and packaging: `cmake --install build --prefix DIR` or `cpack --config build/CPackConfig.cmake`
+# (cmake/packaging.cmake says what goes where).
+include(cmake/packaging.cmake)

@@ -1,6 +1,7 @@
 #pragma once
 // The benchmark harness: suites of strategy x scene x size, run through Google Benchmark, written as
 // its JSON (so tools/compare.py works on it) under results/.
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,8 @@ struct BenchCase {
   bool time_motion = true;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
   std::string name(const std::string& suite) const;
+  /// The case's resolved parameters, defaults included (a result row's `params`).
+  nlohmann::json params(const std::string& suite) const;
   /// The name as Google Benchmark reports it in the result file: name() and its suffixes.
   std::string reported_name(const std::string& suite) const;
 };
@@ -48,6 +51,7 @@ struct BenchOptions {
   std::string suite;
   std::string out_dir = "results";
   std::string filter;               ///< a regex on case names (select_cases)
+  std::string tag;                  ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)
   std::optional<double> min_time;   ///< overrides the suite's
   std::vector<std::string> extra;   ///< further --benchmark_* flags
 };

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iterator>
+#include <map>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -120,24 +121,21 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   auto broad = find_broad(c.config.broad).make(c.config.options);
   broad->prepare(replay.geometry);
   const std::size_t frames = replay.frame_count();
-  std::vector<Pair> pairs;
   double candidates_total = 0;
   const auto setup_start = std::chrono::steady_clock::now();
-  for (std::size_t f = 0; f < frames; ++f) {
-    broad->find_pairs(replay.frame(f), pairs);
-    candidates_total += double(pairs.size());
-  }
+  for (std::size_t f = 0; f < frames; ++f)
+    candidates_total += double(broad->find({replay.frame(f)}, Handoff::Host).host_pairs.size());
   const double warmup_seconds = seconds_since(setup_start);
   double candidates = 0, seconds = 0;
   ProfileSums profile;
   std::size_t step = frames;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    broad->find_pairs(replay.frame(pingpong(step++, frames)), pairs);
+    const std::size_t pairs = broad->find({replay.frame(pingpong(step++, frames))}, Handoff::Host).host_pairs.size();
     const double t = seconds_since(start);
     state.SetIterationTime(t);
     seconds += t;
-    candidates += double(pairs.size());
+    candidates += double(pairs);
     profile.add(broad->last_profile());
   }
   using benchmark::Counter;
@@ -387,14 +385,60 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   std::chrono::steady_clock::time_point start_;
 };
 
+// What the harness adds to Google Benchmark's JSON: each row's resolved parameters (`params`, by the
+// row's run name) and, in the context, every strategy of the run with its option schema and policy.
+struct Annotations {
+  std::map<std::string, nlohmann::json> params;  // by reported name
+  nlohmann::json strategies = nlohmann::json::object();
+
+  void annotate(nlohmann::json& doc) const {
+    for (nlohmann::json& row : doc["benchmarks"]) {
+      const auto it = params.find(row.value("run_name", row.value("name", "")));
+      if (it != params.end()) row["params"] = it->second;
+    }
+    doc["context"]["strategies"] = strategies;
+  }
+};
+
+nlohmann::json schema_json(const OptionSchema& schema) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const OptionSpec& spec : schema) {
+    nlohmann::json o{{"name", spec.name}, {"default", spec.default_value}, {"case_key", spec.key()}, {"help", spec.help}};
+    if (spec.choices.empty())
+      o["range"] = {spec.min, spec.max};
+    else
+      o["choices"] = spec.choices;
+    out.push_back(o);
+  }
+  return out;
+}
+
+template <class Strategy>
+nlohmann::json strategy_json(const Strategy& s, const char* phase) {
+  return {{"phase", phase},
+          {"device", s.device == Device::Gpu ? "gpu" : "cpu"},
+          {"options", schema_json(s.options)},
+          {"policy", s.policy ? s.policy() : nlohmann::json::object()}};
+}
+
+Annotations annotations_of(const std::string& suite, const std::vector<BenchCase>& cases) {
+  Annotations a;
+  for (const BenchCase& c : cases) {
+    a.params[c.reported_name(suite)] = c.params(suite);
+    a.strategies[c.config.broad] = strategy_json(find_broad(c.config.broad), "broad");
+    if (!c.config.narrow.empty()) a.strategies[c.config.narrow] = strategy_json(find_narrow(c.config.narrow), "narrow");
+  }
+  return a;
+}
+
 // The result file's writer (Google Benchmark's own JSON), which also leaves beside it, after each
 // benchmark, a complete file of the benchmarks so far marked incomplete: a run killed by a time
 // limit (the GPU machine's calls have one) keeps what it measured, and says that it is not the
 // whole suite. The harness removes it once the run ends.
 class CheckpointingJsonReporter : public benchmark::JSONReporter {
  public:
-  CheckpointingJsonReporter(std::string written, std::string checkpoint, std::size_t total)
-      : written_(std::move(written)), checkpoint_(std::move(checkpoint)), total_(total) {}
+  CheckpointingJsonReporter(std::string written, std::string checkpoint, std::size_t total, const Annotations& annotations)
+      : written_(std::move(written)), checkpoint_(std::move(checkpoint)), total_(total), annotations_(annotations) {}
 
   void ReportRuns(const std::vector<Run>& runs) override {
     JSONReporter::ReportRuns(runs);
@@ -417,6 +461,7 @@ class CheckpointingJsonReporter : public benchmark::JSONReporter {
     }
     doc["context"]["incomplete"] = "the run stopped after " + std::to_string(done_) + " of its " +
                                    std::to_string(total_) + " benchmarks";
+    annotations_.annotate(doc);
     const std::string temporary = checkpoint_ + ".tmp";
     std::ofstream file(temporary);
     file << doc.dump(2) << "\n";
@@ -437,6 +482,7 @@ class CheckpointingJsonReporter : public benchmark::JSONReporter {
 
   std::string written_, checkpoint_;
   std::size_t total_, done_ = 0;
+  const Annotations& annotations_;
 };
 
 /// Whether the Google Benchmark flags ask only for the list of cases.
@@ -445,6 +491,10 @@ bool lists_only(const std::vector<std::string>& flags) {
     if (flag == "--benchmark_list_tests" || flag == "--benchmark_list_tests=true" || flag == "--benchmark_list_tests=1")
       return true;
   return false;
+}
+
+std::string sort_reference_name(const std::string& suite, uint32_t n) {
+  return suite + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
 }
 
 std::string today() {
@@ -483,14 +533,18 @@ std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filte
 std::string run_bench(const BenchOptions& options) {
   const Suite suite = make_suite(options.suite);
   const Context context = machine_context();
-  std::filesystem::create_directories(options.out_dir);
-  const std::string stem = options.out_dir + "/" + suite.name + "-" + context.device_slug() + "-" + today();
-  const std::string out = stem + ".json";
+  // The canonical run of a suite on a device is <out>/<device>/<suite>.json; a tagged or filtered
+  // run, part of a suite or an experiment, goes beside it under a name of its own.
+  const std::string device_dir = options.out_dir + "/" + context.device_slug();
+  std::filesystem::create_directories(device_dir);
+  const std::string tag = !options.tag.empty() ? options.tag : options.filter.empty() ? "" : "filtered";
+  const std::string out = device_dir + "/" + suite.name + (tag.empty() ? "" : "-" + tag) + ".json";
 
   // Google Benchmark writes the file as it goes: a run cut short leaves it half written, so it is
   // written under a name of its own and takes the result's name only once every case has run.
+  // Neither name ends in .json, so that no glob for results takes one for a whole run.
   const std::string partial = out + ".partial";
-  const std::string checkpoint = stem + ".incomplete.json";
+  const std::string checkpoint = out + ".incomplete";
   std::vector<std::string> args = {"collide-bench", "--benchmark_out=" + partial, "--benchmark_out_format=json"};
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   for (const std::string& flag : options.extra)
@@ -509,13 +563,15 @@ std::string run_bench(const BenchOptions& options) {
       {"suite", suite.name},         {"suite_description", suite.description}, {"gpu_name", context.gpu_name},
       {"gpu_sms", context.gpu_sms},  {"gpu_driver", context.driver},           {"cuda_runtime", context.cuda_runtime},
       {"cpu_model", context.cpu_model}, {"build_type", context.build_type},    {"commit", context.commit},
-      {"skipped", skipped},          {"filter", options.filter}};  // a filtered run holds only part of its suite
+      {"skipped", skipped},          {"filter", options.filter},  // a filtered run holds only part of its suite
+      {"tag", options.tag}};
   for (const auto& [key, value] : facts) benchmark::AddCustomContext(key, value);
 
   if (suite.cases.empty()) {
     // Google Benchmark writes nothing when nothing is registered; the suite's file still records
     // the machine and why nothing ran, in the same layout.
-    nlohmann::json doc{{"context", {{"date", today()}}}, {"benchmarks", nlohmann::json::array()}};
+    nlohmann::json doc{{"context", {{"date", today()}, {"strategies", nlohmann::json::object()}}},
+                       {"benchmarks", nlohmann::json::array()}};
     for (const auto& [key, value] : facts) doc["context"][key] = value;
     std::ofstream(out) << doc.dump(2) << "\n";
     for (const auto& s : suite.skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
@@ -536,7 +592,7 @@ std::string run_bench(const BenchOptions& options) {
   }
 #if COLLIDE_HAVE_CUDA
   for (uint32_t n : suite.sort_references) {
-    const std::string name = suite.name + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
+    const std::string name = sort_reference_name(suite.name, n);
     if (!selects(filter, name, name + "/manual_time")) continue;  // manual time, as the cases
     benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& state) {
       CubSortReference sort(n);
@@ -550,16 +606,31 @@ std::string run_bench(const BenchOptions& options) {
   if (registered == 0)
     throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter +
                            "' (a case's name, with or without the /iterations:N/manual_time that results add)");
+  Annotations annotations = annotations_of(suite.name, cases);
+#if COLLIDE_HAVE_CUDA
+  for (uint32_t n : suite.sort_references) {
+    const std::string name = sort_reference_name(suite.name, n);
+    annotations.params[name + "/manual_time"] = {{"suite", suite.name}, {"reference", "cub-radix-sort-pairs"}, {"objects", n}};
+  }
+#endif
   ProgressReporter progress(registered, out);
-  CheckpointingJsonReporter writer(partial, checkpoint, registered);
+  CheckpointingJsonReporter writer(partial, checkpoint, registered, annotations);
   benchmark::RunSpecifiedBenchmarks(&progress, &writer);  // opens and closes the file
   // A listing (--benchmark=--benchmark_list_tests) ran nothing: its empty file must not stand in
   // for, or replace, the day's results.
   if (lists_only(options.extra)) {
     std::filesystem::remove(partial);
+    std::error_code error;
+    std::filesystem::remove(device_dir, error);  // where the listing made it: only an empty folder goes
     benchmark::ClearRegisteredBenchmarks();
     benchmark::Shutdown();
     return "";
+  }
+  {
+    std::ifstream in(partial);
+    nlohmann::json doc = nlohmann::json::parse(in);
+    annotations.annotate(doc);
+    std::ofstream(partial) << doc.dump(2) << "\n";
   }
   std::filesystem::rename(partial, out);
   std::filesystem::remove(checkpoint);  // the whole file now stands in place of any run's checkpoint

@@ -2,6 +2,7 @@
 // device it fits; combinations that cannot finish in reasonable time are skipped with a reason.
 #include <algorithm>
 #include <functional>
+#include <stdexcept>
 
 #include "bench.hpp"
 #include "collide/error.hpp"
@@ -46,6 +47,12 @@ std::vector<PipelineConfig> every_pair() {
   return out;
 }
 
+std::vector<std::string> option_choices(const NarrowStrategy& strategy, const std::string& option) {
+  for (const OptionSpec& spec : strategy.options)
+    if (spec.name == option) return spec.choices;
+  throw std::logic_error(strategy.name + " declares no option " + option);
+}
+
 std::vector<std::string> gpu_narrow_names() {
   std::vector<std::string> out;
   for (const auto& n : narrow_strategies())
@@ -88,7 +95,20 @@ std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
   return std::nullopt;
 }
 
+bool registered(const std::string& name, bool broad) {
+  const auto has = [&](const auto& table) {
+    return std::any_of(table.begin(), table.end(), [&](const auto& s) { return s.name == name; });
+  };
+  return broad ? has(broad_strategies()) : has(narrow_strategies());
+}
+
 void add(Suite& suite, BenchCase c) {
+  // A suite may name a strategy this build lacks (the GPU ones, built without CUDA).
+  for (const auto& [name, broad] : {std::pair{c.config.broad, true}, std::pair{c.config.narrow, false}})
+    if (!name.empty() && !registered(name, broad)) {
+      suite.skipped.push_back(suite.name + ": " + name + ": not in this build (GPU strategies need CUDA)");
+      return;
+    }
   // Sweeps of a suite may cross (N = 1024, T = 24 is on both axes of scaling): each case runs once.
   const std::string name = c.name(suite.name);
   for (const BenchCase& existing : suite.cases)
@@ -187,7 +207,7 @@ Suite scaling() {
   for (std::size_t n = 1024; n <= (1u << 20); n *= 4)
     for (int threads : {1, 5, 32}) {
       PipelineConfig sweep = pair_of("gpu-cell-sweep", "");
-      sweep.options.sweep_threads = threads;
+      sweep.options.values["sweep-threads"] = std::to_string(threads);
       add(s, {brownian(n, 24, Speed::Slow, frames_for(n)), sweep});
     }
   if (device_available(Device::Gpu))
@@ -223,38 +243,45 @@ Suite narrow() {
   // The same scenes with the motion on the device: what the poses' staging and upload cost.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (const std::string& n : gpu)
-      if (n != "gpu-bfs") {  // its host reads each level's count: it does not chain
+      if (find_narrow(n).takes.queued) {  // the motion on the device needs the phases chained
         BenchCase c{scene, pair_of("gpu-cell-sweep", n)};
         c.device_motion = true;
         add(s, c);
       }
   // gpu-all-triangles' layouts side by side at the sizes where auto picks spread (a warp a pair)
   // and pooled (a warp dealing out 32 pairs' work): what each costs where the other is picked, and
-  // what listing the overlapping triangle pairs costs or saves.
-  if (all_triangles)
+  // what listing the overlapping triangle pairs costs or saves; each layout compiled capped as
+  // well also uncapped and capped (twice the resident warps against the spills).
+  if (all_triangles) {
+    const NarrowStrategy& at = find_narrow("gpu-all-triangles");
+    const Policy capped = at.policy()["compiled_capped"];
+    const auto takes_cap = [&](const std::string& layout) {
+      return std::find(capped.begin(), capped.end(), layout) != capped.end();
+    };
     for (const BrownianOptions& scene : {seed_largest, million})
-      for (TriangleLayout layout : kTriangleLayouts) {
-        if (layout == TriangleLayout::Auto) continue;
+      for (const std::string& layout : option_choices(at, "triangle-layout")) {
+        if (layout == "auto") continue;
         BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-        c.config.options.triangle_layout = layout;
+        c.config.options.values["triangle-layout"] = layout;
         c.device_motion = true;
-        if (!takes_register_cap(layout)) {
+        if (!takes_cap(layout)) {
           add(s, c);
           continue;
         }
-        // Uncapped and capped at 128 registers: twice the resident warps against the spills.
-        for (int cap : kRegisterCapChoices) {
-          c.config.options.register_cap = cap;
+        for (const std::string& cap : option_choices(at, "register-cap")) {
+          if (cap == "auto") continue;
+          c.config.options.values["register-cap"] = cap;
           add(s, c);
         }
       }
+  }
   // What float saves at 1M objects, where the narrow phase is most of the frame; and there what
   // the pooled layout's cap does in float, whose kernel needs fewer registers.
   if (all_triangles)
-    for (int cap : {kRegisterCapAuto, 0}) {
+    for (const char* cap : {"auto", "0"}) {
       BenchCase c{million, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
       c.config.options.precision = Precision::Float;
-      c.config.options.register_cap = cap;
+      c.config.options.values["register-cap"] = cap;
       c.device_motion = true;
       add(s, c);
     }
@@ -286,13 +313,13 @@ Suite narrow() {
   for (const BrownianOptions& scene : {seed_largest, million})
     for (int threads : {1, 5, 32}) {
       BenchCase c{scene, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-      c.config.options.sweep_threads = threads;
+      c.config.options.values["sweep-threads"] = std::to_string(threads);
       c.device_motion = true;
       add(s, c);
     }
   {
     BenchCase c{seed_largest, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
-    c.config.options.one_block = true;
+    c.config.options.values["one-block"] = "on";
     c.device_motion = true;
     add(s, c);
   }
@@ -341,7 +368,8 @@ Suite peers() {
   auto add_scene = [&](const BrownianOptions& scene) {
     for (const auto* list : {&ours, &theirs})
       for (const PipelineConfig& config : *list) {
-        if (config.broad.rfind("gpu-", 0) == 0 && !device_available(Device::Gpu)) {
+        if (registered(config.broad, true) && find_broad(config.broad).device == Device::Gpu &&
+            !device_available(Device::Gpu)) {
           s.skipped.push_back("peers: " + config.broad + " + " + config.narrow + ": no GPU here");
           continue;
         }
@@ -379,17 +407,63 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
-  if (config.options.triangle_layout != TriangleLayout::Auto)
-    name += std::string("/layout:") + to_string(config.options.triangle_layout);
-  if (config.options.register_cap != kRegisterCapAuto)
-    name += "/registers:" + std::to_string(config.options.register_cap);
-  if (!config.broad.empty() && find_broad(config.broad).device == Device::Gpu)
+  // Each strategy option whose value is not its default, under its case key: the narrow phase's
+  // before the GPU settings, the broad phase's after them, as the names always read.
+  const auto own_options = [&](const OptionSchema& schema) {
+    std::string part;
+    for (const OptionSpec& spec : schema) {
+      const auto it = config.options.values.find(spec.name);
+      if (it != config.options.values.end() && it->second != spec.default_value) part += "/" + spec.key() + ":" + it->second;
+    }
+    return part;
+  };
+  if (!config.narrow.empty()) name += own_options(find_narrow(config.narrow).options);
+  const BroadStrategy& broad = find_broad(config.broad);
+  if (broad.device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") +
-            (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "") +
-            (config.options.sweep_threads == 0 ? "" : "/sweep-threads:" + std::to_string(config.options.sweep_threads)) +
-            (config.options.one_block ? "/one-block:on" : "");
+            (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "");
+  name += own_options(broad.options);
   return name;
+}
+
+nlohmann::json BenchCase::params(const std::string& suite) const {
+  nlohmann::json p{{"suite", suite},
+                   {"broad", config.broad},
+                   {"narrow", config.narrow.empty() ? "none" : config.narrow},
+                   {"precision", std::string(to_string(config.options.precision))},
+                   {"motion", device_motion ? (time_motion ? "device" : "resident") : "replay"},
+                   {"bounds", config.options.bounds == BoundsKind::Tight ? "tight" : "cube"},
+                   {"tri-test", config.options.triangle_test == TriTest::Moller ? "moller" : "sat"},
+                   {"frame", config.options.frame == Frame::World ? "world" : "object"}};
+  if (extreme.empty()) {
+    p["scene"] = "brownian-" + speed_name(scene.speed);
+    p["objects"] = scene.objects;
+    p["triangles"] = scene.triangles;
+    p["frames"] = scene.frames;
+  } else {
+    const Replay& r = find_extreme_scene(extreme).replay;
+    p["scene"] = extreme;
+    p["objects"] = r.geometry.object_count();
+    p["triangles"] = r.geometry.meshes[0].size() + r.geometry.meshes[1].size();
+    p["frames"] = r.frame_count();
+  }
+  const BroadStrategy& broad = find_broad(config.broad);
+  const bool gpu = broad.device == Device::Gpu || (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);
+  if (gpu) {
+    p["block-size"] = std::to_string(config.options.block_size);
+    p["graphs"] = config.options.graphs ? "on" : "off";
+    p["chain"] = config.options.chain_phases ? "on" : "off";
+  }
+  // Every option either strategy declares, resolved: defaults included.
+  const OptionValues broad_values(broad.options, config.options.values, broad.name);
+  for (const auto& [name, value] : broad_values.all()) p[name] = value;
+  if (!config.narrow.empty()) {
+    const NarrowStrategy& narrow = find_narrow(config.narrow);
+    const OptionValues narrow_values(narrow.options, config.options.values, narrow.name);
+    for (const auto& [name, value] : narrow_values.all()) p[name] = value;
+  }
+  return p;
 }
 
 std::string BenchCase::reported_name(const std::string& suite) const {

@@ -9,12 +9,26 @@
 
 namespace collide {
 
+namespace {
+
+Handoff handoff_between(const BroadStrategy& broad, const NarrowStrategy& narrow, const StrategyOptions& options) {
+  if (!broad.offers.device || !narrow.takes.device) return Handoff::Host;
+  const auto& refined = narrow.refines_on_host;
+  const bool refines = std::find(refined.begin(), refined.end(), options.precision) != refined.end();
+  return options.chain_phases && broad.offers.queued && narrow.takes.queued && !refines ? Handoff::Queued
+                                                                                         : Handoff::Device;
+}
+
+}  // namespace
+
 Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
-    : config_(config), narrow_info_(&find_narrow(config.narrow)) {
+    : config_(config), broad_info_(&find_broad(config.broad)), narrow_info_(&find_narrow(config.narrow)) {
+  check_options_known(config.options.values, *broad_info_, narrow_info_);
   if (config.options.frame == Frame::World && !narrow_info_->world_frame)
     throw UnsupportedError("narrow phase '" + config.narrow +
                            "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
-  broad_ = find_broad(config.broad).make(config.options);
+  handoff_ = handoff_between(*broad_info_, *narrow_info_, config.options);
+  broad_ = broad_info_->make(config.options);
   narrow_ = narrow_info_->make(config.options);
   broad_->prepare(geometry);
   narrow_->prepare(geometry);
@@ -61,16 +75,13 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
   return detect_frame(poses, nullptr, stats);
 }
 
-bool Pipeline::takes_resident_poses() const {
-  return config_.options.chain_phases && broad_->takes_resident_poses() && broad_->queues_pairs_on_device() &&
-         narrow_->takes_device_pairs() && narrow_->takes_pending_pairs();
-}
+bool Pipeline::takes_resident_poses() const { return handoff_ == Handoff::Queued && broad_info_->offers.resident; }
 
 void Pipeline::require_resident_poses() const {
   if (!takes_resident_poses())
-    throw UnsupportedError("poses on the device (--motion device) need a GPU broad phase and a GPU narrow phase that "
-                           "chain (--chain on; every gpu- narrow phase but gpu-bfs, in float or double), not '" +
-                           config_.broad + "' and '" + config_.narrow + "'");
+    throw UnsupportedError("poses on the device (--motion device) need a broad phase that takes them there, chained "
+                           "(--chain on) to a narrow phase that takes queued candidates (GPU phases; every GPU "
+                           "narrow phase but gpu-bfs), not '" + config_.broad + "' and '" + config_.narrow + "'");
 }
 
 std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
@@ -79,52 +90,36 @@ std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameSta
 }
 
 std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats) {
-  // Two GPU phases hand the candidates over on the device: only the colliding pairs come back.
-  const bool on_device = broad_->keeps_pairs_on_device() && narrow_->takes_device_pairs();
-  // Chained, the narrow phase's work queues behind the broad phase's and the frame waits once.
-  const bool chained = on_device && config_.options.chain_phases && broad_->queues_pairs_on_device() &&
-                       narrow_->takes_pending_pairs();
+  // One path for every pair of phases: the broad phase hands its candidates over as this pipeline's
+  // hand-off says (host, device, or queued behind its work so that the frame waits once).
   auto start = std::chrono::steady_clock::now();
-  DeviceCandidates device_candidates;
-  if (resident)
-    device_candidates = broad_->queue_resident_pairs(*resident);
-  else if (chained)
-    device_candidates = broad_->queue_device_pairs(poses);
-  else if (on_device)
-    device_candidates = broad_->find_device_pairs(poses);
-  else
-    broad_->find_pairs(poses, candidates_);
-  device_candidates.host_poses = poses;
+  Candidates candidates = broad_->find({poses, resident}, handoff_);
   double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();
   std::vector<Pair> colliding;
+  narrow_->collide(candidates, colliding);
   double settle_seconds = 0;  // the broad phase's, inside the narrow phase's stretch
-  if (on_device)
-    narrow_->collide_device(device_candidates, colliding);
-  else
-    narrow_->collide(poses, candidates_, colliding);
-  if (chained) {
+  if (handoff_ == Handoff::Queued) {
     // The broad phase's count is on the host now; where its pairs did not all fit, the narrow
     // phase saw only those that did, and decides the frame again (the overflow's cost).
     const auto settle_start = std::chrono::steady_clock::now();
     bool emitted_again = false;
-    device_candidates = broad_->finish_queued_pairs(emitted_again);
-    device_candidates.host_poses = poses;
+    candidates = broad_->settle(emitted_again);
     settle_seconds = seconds_since(settle_start);
     broad_seconds += settle_seconds;
     if (emitted_again) {
       colliding.clear();
-      narrow_->collide_device(device_candidates, colliding);
+      narrow_->collide(candidates, colliding);
     }
   }
-  // GPU narrow phases return their pairs sorted already (on the device), which their tests hold
-  // them to; the others' are checked (O(N)) and sorted where they are not.
+  // Narrow phases whose registry entry says so return their pairs sorted (GPU ones, on the
+  // device), which their tests hold them to; the others' are checked (O(N)) and sorted where not.
   const auto result_start = std::chrono::steady_clock::now();
-  if (narrow_->sorts_its_pairs()) assert(std::is_sorted(colliding.begin(), colliding.end()));
+  if (narrow_info_->sorts_its_pairs) assert(std::is_sorted(colliding.begin(), colliding.end()));
   else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   const double result_seconds = seconds_since(result_start);
-  last_stats_ = {on_device ? device_candidates.count : candidates_.size(), broad_seconds,
-                 seconds_since(start) - settle_seconds, std::nullopt, std::nullopt, on_device, chained};
+  last_stats_ = {candidates.size(), broad_seconds, seconds_since(start) - settle_seconds, std::nullopt, std::nullopt,
+                 handoff_ != Handoff::Host, handoff_ == Handoff::Queued};
   last_stats_.result_seconds = result_seconds;
   if (stats) *stats = last_frame_stats();
   return colliding;

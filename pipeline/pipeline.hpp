@@ -46,8 +46,12 @@ class Pipeline {
   Pipeline(const SceneGeometry& geometry, const PipelineConfig& config);
   /// Detects one frame: the colliding pairs, sorted. Frames must come in order.
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr);
-  /// Whether detect_resident works: a GPU broad phase and a GPU narrow phase, chained.
+  /// Whether detect_resident works: a broad phase that takes resident poses, chained to a narrow
+  /// phase that takes queued candidates.
   bool takes_resident_poses() const;
+  /// How this pipeline's broad phase hands its candidates to its narrow phase: on the device where
+  /// both registry entries allow it, queued there where both allow it and the phases chain.
+  Handoff handoff() const { return handoff_; }
   /// Throws UnsupportedError naming the phases where takes_resident_poses() is false.
   void require_resident_poses() const;
   /// As detect, from poses written on the device (a device motion's); require_resident_poses first.
@@ -65,10 +69,11 @@ class Pipeline {
   std::vector<Pair> detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats);
 
   PipelineConfig config_;
+  const BroadStrategy* broad_info_;
   const NarrowStrategy* narrow_info_;
+  Handoff handoff_ = Handoff::Host;
   std::unique_ptr<BroadPhase> broad_;
   std::unique_ptr<NarrowPhase> narrow_;
-  std::vector<Pair> candidates_;
   FrameStats last_stats_;  ///< without the phases' profiles (last_frame_stats() adds them)
 };
 

@@ -1,5 +1,6 @@
 #pragma once
-// The broad-phase interface: from this frame's poses to candidate pairs whose boxes overlap.
+// The broad-phase interface: from this frame's poses to candidate pairs whose boxes overlap, handed
+// to the narrow phase as one Candidates value wherever the pairs live (host or device).
 #include <optional>
 #include <span>
 #include <string_view>
@@ -40,22 +41,6 @@ struct DeviceProfile {
   CUevent_st* started = nullptr;
 };
 
-/// A frame's candidates left on the device by a GPU broad phase, for a GPU narrow phase to take
-/// without a round trip through the host. Valid until the broad phase's next frame.
-struct DeviceCandidates {
-  const Pair* pairs = nullptr;             ///< device memory
-  std::size_t count = 0;
-  const gpu::DevicePose* poses = nullptr;  ///< the frame's poses, device memory, one per object
-  std::span<const Pose> host_poses;        ///< the same poses on the host (set by the pipeline)
-  /// A queued frame's (queue_device_pairs): its pair count, still on the device, and the stream
-  /// its work went to, where a narrow phase queues its own behind it (within a frame each phase
-  /// waits for the one before anyway: one stream orders them without a wait across streams);
-  /// `count` is then the pair buffer's size, which a count beyond it overflowed. Null where
-  /// `count` is the frame's count.
-  const unsigned long long* pending_count = nullptr;
-  CUstream_st* stream = nullptr;
-};
-
 /// A frame's poses already on the device, where the motion is integrated there
 /// (pipeline/device_motion.hpp): written by device work queued on `stream`, where a broad phase
 /// queues its frame behind that work.
@@ -64,54 +49,91 @@ struct ResidentPoses {
   CUstream_st* stream = nullptr;
 };
 
+/// A frame's poses, wherever they live: on the host, or written on the device by a device motion
+/// (then `host` is empty).
+struct FramePoses {
+  std::span<const Pose> host;
+  const ResidentPoses* resident = nullptr;
+};
+
+/// How a broad phase hands its candidates over. Host: pairs in host memory. Device: pairs left in
+/// device memory, their count known. Queued: the frame's device work queued and not waited for, its
+/// count still on the device, so that a GPU narrow phase queues its own work behind it and the
+/// frame costs one host wait; the broad phase's settle() gives the count once that wait returned.
+enum class Handoff { Host, Device, Queued };
+
+/// What a strategy offers (broad) or takes (narrow) beyond host pairs, from its registry entry.
+struct Handoffs {
+  bool device = false;    ///< candidates in device memory
+  bool queued = false;    ///< candidates whose count is pending on the device
+  bool resident = false;  ///< broad phases: poses resident on the device (FramePoses::resident)
+};
+
+/// The one hand-off between the phases: a frame's candidates and its poses, wherever they live.
+/// Valid until the broad phase's next frame.
+struct Candidates {
+  Handoff where = Handoff::Host;
+  std::span<const Pair> host_pairs;          ///< Host
+  const Pair* device_pairs = nullptr;        ///< Device and Queued: device memory
+  /// Device: the pair count. Queued: the pair buffer's size, which a count beyond it overflowed.
+  std::size_t count = 0;
+  const unsigned long long* pending_count = nullptr;  ///< Queued: the count, on the device
+  CUstream_st* stream = nullptr;             ///< Queued: where the frame's device work went
+  std::span<const Pose> host_poses;          ///< the frame's poses on the host (empty where resident)
+  const gpu::DevicePose* device_poses = nullptr;  ///< the same on the device, where a GPU phase put them
+  /// The candidates' number, where it is known on the host (not for Queued).
+  std::size_t size() const { return where == Handoff::Host ? host_pairs.size() : count; }
+};
+
 class BroadPhase {
  public:
   virtual ~BroadPhase() = default;
   /// Takes the scene's static data before the first frame; calling it again restarts from scratch.
   virtual void prepare(const SceneGeometry& geometry) = 0;
-  /// Replaces `out` with this frame's candidates: every pair whose boxes overlap, canonical, each
-  /// once, in any order. Frames come in order; a strategy may keep state from the previous one.
-  virtual void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) = 0;
-  /// Whether find_device_pairs works (GPU strategies).
-  virtual bool keeps_pairs_on_device() const { return false; }
-  /// As find_pairs, but the pairs stay on the device and are not copied back.
-  virtual DeviceCandidates find_device_pairs(std::span<const Pose> poses);
-  /// Whether queue_device_pairs works (GPU strategies).
-  virtual bool queues_pairs_on_device() const { return false; }
-  /// As find_device_pairs, but without waiting for the count: the frame's device work is queued and
-  /// the candidates are pending (DeviceCandidates::pending_count), so that a GPU narrow phase can
-  /// queue its own behind it and the frame costs one wait. Once that wait has returned,
-  /// finish_queued_pairs must be called before the next frame.
-  virtual DeviceCandidates queue_device_pairs(std::span<const Pose> poses);
-  /// After the queued frame's work completed: its candidates, with their count. Where they did not
-  /// fit the buffer it emits them again into a larger one (waiting for that) and sets
+  /// This frame's candidates: every pair whose boxes overlap, canonical, each once, in any order,
+  /// handed over as `handoff` asks (one the strategy's registry entry offers; Host always). Frames
+  /// come in order; a strategy may keep state from the previous one. Queued: once the frame's wait
+  /// has returned, settle() must be called before the next frame.
+  virtual Candidates find(const FramePoses& poses, Handoff handoff) = 0;
+  /// A queued frame, after its device work completed: its candidates with their count. Where they
+  /// did not fit the buffer it emits them again into a larger one (waiting for that) and sets
   /// `emitted_again`: what the narrow phase made of the pending candidates is then incomplete.
-  virtual DeviceCandidates finish_queued_pairs(bool& emitted_again);
-  /// Whether queue_resident_pairs works (GPU strategies).
-  virtual bool takes_resident_poses() const { return false; }
-  /// As queue_device_pairs, from poses written on the device: none cross the bus, and the
-  /// candidates' host_poses stay empty. The next frame's poses may be written once the frame's
-  /// wait has returned.
-  virtual DeviceCandidates queue_resident_pairs(const ResidentPoses& poses);
+  virtual Candidates settle(bool& emitted_again);
   /// The last frame's device profile, where the strategy runs on a device.
   virtual std::optional<DeviceProfile> last_profile() const { return std::nullopt; }
+
+  /// find() from host poses to host pairs, copied into `out`: for callers that keep the pairs.
+  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out);
+};
+
+/// A broad phase that hands over host pairs from host poses (every CPU strategy, the peers).
+class HostBroadPhase : public BroadPhase {
+ public:
+  Candidates find(const FramePoses& poses, Handoff handoff) final;
+
+ protected:
+  /// Replaces `out` with the frame's candidates.
+  virtual void find_host(std::span<const Pose> poses, std::vector<Pair>& out) = 0;
+
+ private:
+  std::vector<Pair> pairs_;
 };
 
 /// CPU strategies share the box computation and work on boxes alone.
-class BoxBroadPhase : public BroadPhase {
+class BoxBroadPhase : public HostBroadPhase {
  public:
   explicit BoxBroadPhase(BoundsKind kind) : kind_(kind) {}
   void prepare(const SceneGeometry& geometry) final {
     builder_.emplace(geometry, kind_);
     restart(geometry.object_count());
   }
-  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
+
+ protected:
+  void find_host(std::span<const Pose> poses, std::vector<Pair>& out) final {
     builder_->build(poses, boxes_);
     out.clear();
     pairs_from_boxes(boxes_, out);
   }
-
- protected:
   /// Forgets any state kept between frames.
   virtual void restart(std::size_t objects) = 0;
   /// Appends the overlapping pairs of these boxes.

@@ -2,18 +2,18 @@
 // Factories of the CPU strategies, one source file each; the registry lists them.
 #include <memory>
 
-#include "broad_phase.hpp"
-#include "narrow_phase.hpp"
-#include "registry.hpp"
+#include "strategies/broad_phase.hpp"
+#include "strategies/narrow_phase.hpp"
+#include "strategies/registry.hpp"
 
 namespace collide {
 
-std::unique_ptr<BroadPhase> make_brute_force(const StrategyOptions& options);
-std::unique_ptr<BroadPhase> make_linked_list(const StrategyOptions& options);
-std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options);
-std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options);
+std::unique_ptr<BroadPhase> make_brute_force(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<BroadPhase> make_linked_list(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values);
 
-std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options);
-std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options);
+std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues& values);
 
 }  // namespace collide

@@ -1,40 +1,99 @@
-#include "registry.hpp"
+#include "strategies/registry.hpp"
+
+#include <algorithm>
 
 #include "collide/error.hpp"
-#include "cpu_strategies.hpp"
+#include "strategies/cpu_strategies.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "gpu/cuda_check.hpp"
-#include "gpu_strategies.hpp"
+#include "strategies/gpu_strategies.hpp"
 #endif
 #if COLLIDE_HAVE_FCL || COLLIDE_HAVE_BULLET
-#include "peers/peers.hpp"
+#include "strategies/peers/peers.hpp"
 #endif
 
 namespace collide {
 
+namespace {
+
+// GPU broad phases hand their candidates over on the device, queued or not, and take poses that a
+// device motion wrote; GPU narrow phases take them there.
+[[maybe_unused]] constexpr Handoffs kGpuBroad{.device = true, .queued = true, .resident = true};
+[[maybe_unused]] constexpr Handoffs kGpuNarrow{.device = true, .queued = true};
+// GPU narrow phases decide filtered and exact frames in two stages: the conservative test on the
+// device, then the CPU strategy's filtered mode on what it could not prove apart.
+[[maybe_unused]] const std::vector<Precision> kRefinedOnHost = {Precision::Filtered, Precision::Exact};
+
+}  // namespace
+
 const std::vector<BroadStrategy>& broad_strategies() {
   static const std::vector<BroadStrategy> table = {
-      {"linked-list", Device::Cpu, "V-Collide's incremental sweep and prune over linked endpoint lists (the baseline)",
-       make_linked_list},
-      {"brute-force", Device::Cpu, "every pair of boxes (the reference)", make_brute_force},
-      {"sort-sweep", Device::Cpu, "sort box minima on the axis of largest spread each frame, sweep", make_sort_sweep},
-      {"cell-sweep", Device::Cpu, "sort by (grid column across the sweep axis, minimum), sweep own and 4 neighbour columns",
-       make_cell_sweep},
+      {.name = "linked-list",
+       .device = Device::Cpu,
+       .summary = "V-Collide's incremental sweep and prune over linked endpoint lists (the baseline)",
+       .factory = make_linked_list},
+      {.name = "brute-force", .device = Device::Cpu, .summary = "every pair of boxes (the reference)", .factory = make_brute_force},
+      {.name = "sort-sweep",
+       .device = Device::Cpu,
+       .summary = "sort box minima on the axis of largest spread each frame, sweep",
+       .factory = make_sort_sweep,
+       .options = {sweep_axis_option()}},
+      {.name = "cell-sweep",
+       .device = Device::Cpu,
+       .summary = "sort by (grid column across the sweep axis, minimum), sweep own and 4 neighbour columns",
+       .factory = make_cell_sweep,
+       .options = {sweep_axis_option()}},
 #if COLLIDE_HAVE_CUDA
-      {"gpu-brute", Device::Gpu, "every pair of boxes, tiled through shared memory (the device reference)", make_gpu_brute},
-      {"gpu-odd-even", Device::Gpu, "odd-even transposition passes repairing the previous frame's order, sweep",
-       make_gpu_odd_even},
-      {"gpu-merge-port", Device::Gpu, "bottom-up merge sort, one thread per run pair (the earlier CUDA port's), sweep", make_gpu_merge_port},
-      {"gpu-merge-path", Device::Gpu, "bottom-up merge sort with merge-path partitions, sweep", make_gpu_merge_path},
-      {"gpu-radix", Device::Gpu, "CUB radix sort of order-preserving integer keys, sweep", make_gpu_radix},
-      {"gpu-cell-sweep", Device::Gpu, "CUB radix sort by (grid column, minimum), sweep own and 4 neighbour columns",
-       make_gpu_cell_sweep},
+      {.name = "gpu-brute",
+       .device = Device::Gpu,
+       .summary = "every pair of boxes, tiled through shared memory (the device reference)",
+       .factory = make_gpu_brute,
+       .offers = kGpuBroad},
+      {.name = "gpu-odd-even",
+       .device = Device::Gpu,
+       .summary = "odd-even transposition passes repairing the previous frame's order, sweep",
+       .factory = make_gpu_odd_even,
+       .options = {sweep_axis_option()},
+       .offers = kGpuBroad},
+      {.name = "gpu-merge-port",
+       .device = Device::Gpu,
+       .summary = "bottom-up merge sort, one thread per run pair (the earlier CUDA port's), sweep",
+       .factory = make_gpu_merge_port,
+       .options = {sweep_axis_option()},
+       .offers = kGpuBroad},
+      {.name = "gpu-merge-path",
+       .device = Device::Gpu,
+       .summary = "bottom-up merge sort with merge-path partitions, sweep",
+       .factory = make_gpu_merge_path,
+       .options = {sweep_axis_option()},
+       .offers = kGpuBroad},
+      {.name = "gpu-radix",
+       .device = Device::Gpu,
+       .summary = "CUB radix sort of order-preserving integer keys, sweep",
+       .factory = make_gpu_radix,
+       .options = {sweep_axis_option()},
+       .offers = kGpuBroad},
+      {.name = "gpu-cell-sweep",
+       .device = Device::Gpu,
+       .summary = "CUB radix sort by (grid column, minimum), sweep own and 4 neighbour columns",
+       .factory = make_gpu_cell_sweep,
+       .options = gpu_cell_sweep_options(),
+       .offers = kGpuBroad,
+       .policy = gpu_cell_sweep_policy},
 #endif
 #if COLLIDE_HAVE_FCL
-      {"fcl", Device::Cpu, "peer: FCL's DynamicAABBTreeCollisionManager over its own boxes", make_fcl_broad, true},
+      {.name = "fcl",
+       .device = Device::Cpu,
+       .summary = "peer: FCL's DynamicAABBTreeCollisionManager over its own boxes",
+       .factory = make_fcl_broad,
+       .peer = true},
 #endif
 #if COLLIDE_HAVE_BULLET
-      {"bullet", Device::Cpu, "peer: Bullet's btDbvtBroadphase over its own boxes", make_bullet_broad, true},
+      {.name = "bullet",
+       .device = Device::Cpu,
+       .summary = "peer: Bullet's btDbvtBroadphase over its own boxes",
+       .factory = make_bullet_broad,
+       .peer = true},
 #endif
   };
   return table;
@@ -44,68 +103,126 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
   const std::vector<Precision> every = {Precision::Float, Precision::Double, Precision::Conservative,
                                         Precision::Filtered, Precision::Exact};
   static const std::vector<NarrowStrategy> table = {
-      {"obb-tree", Device::Cpu, "RAPID's OBB trees, 15-axis box test, first contact", false, every, make_obb_tree},
-      {"all-triangles", Device::Cpu, "every triangle pair (the reference)", true, every, make_all_triangles, false,
-       true},
+      {.name = "obb-tree",
+       .device = Device::Cpu,
+       .summary = "RAPID's OBB trees, 15-axis box test, first contact",
+       .handles_general_affine = false,
+       .precisions = every,
+       .factory = make_obb_tree},
+      {.name = "all-triangles",
+       .device = Device::Cpu,
+       .summary = "every triangle pair (the reference)",
+       .handles_general_affine = true,
+       .precisions = every,
+       .factory = make_all_triangles,
+       .world_frame = true},
 #if COLLIDE_HAVE_CUDA
-      {"gpu-bfs", Device::Gpu, "the earlier CUDA port's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel", false, every,
-       make_gpu_bfs},
-      {"gpu-dfs", Device::Gpu, "one thread a pair, depth first on a bounded stack (overflow: breadth first)", false, every,
-       make_gpu_dfs},
-      {"gpu-warp", Device::Gpu, "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit", false, every,
-       make_gpu_warp},
-      {"gpu-all-triangles", Device::Gpu, "one thread a pair, every triangle pair (small meshes)", true, every,
-       make_gpu_all_triangles, false, true},
+      {.name = "gpu-bfs",
+       .device = Device::Gpu,
+       .summary = "the earlier CUDA port's breadth-first walk: a buffer of node-pair tasks, one tree level a kernel",
+       .handles_general_affine = false,
+       .precisions = every,
+       .factory = make_gpu_bfs,
+       // Its host reads each level's count: it takes candidates on the device, but not queued.
+       .takes = {.device = true},
+       .refines_on_host = kRefinedOnHost,
+       .sorts_its_pairs = true},
+      {.name = "gpu-dfs",
+       .device = Device::Gpu,
+       .summary = "one thread a pair, depth first on a bounded stack (overflow: breadth first)",
+       .handles_general_affine = false,
+       .precisions = every,
+       .factory = make_gpu_dfs,
+       .options = gpu_stack_options(),
+       .takes = kGpuNarrow,
+       .refines_on_host = kRefinedOnHost,
+       .sorts_its_pairs = true},
+      {.name = "gpu-warp",
+       .device = Device::Gpu,
+       .summary = "one warp a pair, a shared-memory stack of node pairs, a vote at the first hit",
+       .handles_general_affine = false,
+       .precisions = every,
+       .factory = make_gpu_warp,
+       .options = gpu_stack_options(),
+       .takes = kGpuNarrow,
+       .refines_on_host = kRefinedOnHost,
+       .sorts_its_pairs = true},
+      {.name = "gpu-all-triangles",
+       .device = Device::Gpu,
+       .summary = "every triangle pair, spread over threads and warps by a layout (small meshes)",
+       .handles_general_affine = true,
+       .precisions = every,
+       .factory = make_gpu_all_triangles,
+       .options = gpu_all_triangles_options(),
+       .takes = kGpuNarrow,
+       .refines_on_host = kRefinedOnHost,
+       .policy = gpu_all_triangles_policy,
+       .sorts_its_pairs = true,
+       .world_frame = true},
 #endif
 #if COLLIDE_HAVE_FCL
-      {"fcl", Device::Cpu, "peer: FCL's BVHModel<OBBRSS> meshes, fcl::collide for one contact", false, {Precision::Double},
-       make_fcl_narrow, true},
-      {"fcl-obb", Device::Cpu, "peer: FCL's BVHModel<OBB> meshes, fcl::collide for one contact", false, {Precision::Double},
-       make_fcl_obb_narrow, true},
+      {.name = "fcl",
+       .device = Device::Cpu,
+       .summary = "peer: FCL's BVHModel<OBBRSS> meshes, fcl::collide for one contact",
+       .handles_general_affine = false,
+       .precisions = {Precision::Double},
+       .factory = make_fcl_narrow,
+       .peer = true},
+      {.name = "fcl-obb",
+       .device = Device::Cpu,
+       .summary = "peer: FCL's BVHModel<OBB> meshes, fcl::collide for one contact",
+       .handles_general_affine = false,
+       .precisions = {Precision::Double},
+       .factory = make_fcl_obb_narrow,
+       .peer = true},
 #endif
 #if COLLIDE_HAVE_BULLET
-      {"bullet", Device::Cpu, "peer: Bullet's btGImpactMeshShape meshes and GImpact's collision algorithm", false,
-       {Precision::Double}, make_bullet_narrow, true},
+      {.name = "bullet",
+       .device = Device::Cpu,
+       .summary = "peer: Bullet's btGImpactMeshShape meshes and GImpact's collision algorithm",
+       .handles_general_affine = false,
+       .precisions = {Precision::Double},
+       .factory = make_bullet_narrow,
+       .peer = true},
 #endif
   };
   return table;
 }
 
-DeviceCandidates BroadPhase::find_device_pairs(std::span<const Pose>) {
-  throw UnsupportedError("this broad phase keeps no pairs on a device");
+std::unique_ptr<BroadPhase> BroadStrategy::make(const StrategyOptions& options) const {
+  return factory(options, OptionValues(this->options, options.values, name));
 }
 
-DeviceCandidates BroadPhase::queue_device_pairs(std::span<const Pose>) {
-  throw UnsupportedError("this broad phase queues no pairs on a device");
+std::unique_ptr<NarrowPhase> NarrowStrategy::make(const StrategyOptions& options) const {
+  return factory(options, OptionValues(this->options, options.values, name));
 }
 
-DeviceCandidates BroadPhase::finish_queued_pairs(bool&) {
-  throw UnsupportedError("this broad phase queues no pairs on a device");
+Candidates BroadPhase::settle(bool&) { throw UnsupportedError("this broad phase queues no candidates on a device"); }
+
+void BroadPhase::find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) {
+  const Candidates c = find({poses}, Handoff::Host);
+  out.assign(c.host_pairs.begin(), c.host_pairs.end());
 }
 
-DeviceCandidates BroadPhase::queue_resident_pairs(const ResidentPoses&) {
-  throw UnsupportedError("this broad phase takes no poses from a device");
+Candidates HostBroadPhase::find(const FramePoses& poses, Handoff handoff) {
+  if (handoff != Handoff::Host || poses.resident)
+    throw UnsupportedError("this broad phase takes poses on the host and hands its candidates over there only");
+  find_host(poses.host, pairs_);
+  Candidates c;
+  c.host_pairs = pairs_;
+  c.host_poses = poses.host;
+  return c;
 }
 
-void NarrowPhase::collide_device(const DeviceCandidates&, std::vector<Pair>&) {
-  throw UnsupportedError("this narrow phase takes no pairs from a device");
+void HostNarrowPhase::collide(const Candidates& candidates, std::vector<Pair>& out) {
+  if (candidates.where != Handoff::Host) throw UnsupportedError("this narrow phase takes candidates on the host only");
+  collide_host(candidates.host_poses, candidates.host_pairs, out);
 }
 
 void require_block_size(const StrategyOptions& options) {
   if (options.block_size < 32 || options.block_size > kMaxBlockSize || options.block_size % 32)
     throw UnsupportedError("block size must be a multiple of 32 from 32 to " + std::to_string(kMaxBlockSize) + ", not " +
                            std::to_string(options.block_size));
-}
-
-void require_stack_depth(const StrategyOptions& options) {
-  if (options.stack_depth < 1 || options.stack_depth > StrategyOptions::kMaxStackDepth)
-    throw UnsupportedError("stack depth must be from 1 to " + std::to_string(StrategyOptions::kMaxStackDepth) +
-                           ", not " + std::to_string(options.stack_depth));
-}
-
-void require_sweep_axis(const StrategyOptions& options) {
-  if (options.sweep_axis < -1 || options.sweep_axis > 2)
-    throw UnsupportedError("sweep axis must be -1 (largest spread), 0, 1 or 2, not " + std::to_string(options.sweep_axis));
 }
 
 bool device_available(Device device, std::string* why) {
@@ -131,9 +248,45 @@ const auto& find_in(const Table& table, const std::string& name, const char* pha
   throw UnsupportedError("unknown " + std::string(phase) + " strategy '" + name + "' (known: " + known + ")");
 }
 
+template <class Table>
+void collect_options(const Table& table, std::vector<DeclaredOption>& out) {
+  for (const auto& strategy : table)
+    for (const OptionSpec& spec : strategy.options) {
+      auto it = std::find_if(out.begin(), out.end(), [&](const DeclaredOption& d) { return d.spec.name == spec.name; });
+      if (it == out.end()) {
+        out.push_back({spec, {strategy.name}});
+      } else {
+        // One name, one meaning: a flag means the same to every strategy that declares it.
+        if (it->spec.default_value != spec.default_value || it->spec.choices != spec.choices ||
+            it->spec.min != spec.min || it->spec.max != spec.max || it->spec.key() != spec.key())
+          throw std::logic_error("option --" + spec.name + " is declared differently by " + it->strategies.front() +
+                                 " and " + strategy.name);
+        it->strategies.push_back(strategy.name);
+      }
+    }
+}
+
+bool declares(const OptionSchema& schema, const std::string& name) {
+  return std::any_of(schema.begin(), schema.end(), [&](const OptionSpec& s) { return s.name == name; });
+}
+
 }  // namespace
 
 const BroadStrategy& find_broad(const std::string& name) { return find_in(broad_strategies(), name, "broad"); }
 const NarrowStrategy& find_narrow(const std::string& name) { return find_in(narrow_strategies(), name, "narrow"); }
+
+std::vector<DeclaredOption> declared_options() {
+  std::vector<DeclaredOption> out;
+  collect_options(broad_strategies(), out);
+  collect_options(narrow_strategies(), out);
+  return out;
+}
+
+void check_options_known(const GivenOptions& values, const BroadStrategy& broad, const NarrowStrategy* narrow) {
+  for (const auto& [name, value] : values)
+    if (!declares(broad.options, name) && !(narrow && declares(narrow->options, name)))
+      throw UnsupportedError("--" + name + " is an option of neither broad phase '" + broad.name + "'" +
+                             (narrow ? " nor narrow phase '" + narrow->name + "'" : std::string()));
+}
 
 }  // namespace collide

@@ -9,6 +9,7 @@ add_executable(collide_tests
   common/test_io.cpp
   common/test_accuracy.cpp
   strategies/test_obb.cpp
+  strategies/test_options.cpp
   strategies/test_strategies.cpp
   strategies/test_peers.cpp
   pipeline/test_simulation.cpp

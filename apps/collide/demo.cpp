@@ -1,9 +1,14 @@
-// `collide demo`: the Quick start's job. The earlier CUDA port's correctness scene through every CPU strategy,
-// then a small comparison table on a Brownian scene, each row checked against the reference.
+// `collide demo`: the Quick start's job. The V-Collide sample through every strategy that runs here
+// against the exact reference; the earlier CUDA port's correctness scene through every CPU
+// strategy; then a small comparison table on a Brownian scene, each row checked against the reference.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
+#include "collide/error.hpp"
+#include "collide/io.hpp"
 #include "generators/scenes.hpp"
 #include "output.hpp"
 #include "pipeline/simulation.hpp"
@@ -33,10 +38,73 @@ std::string colliding_frames(const RunResult& run) {
   return s.empty() ? "none" : s;
 }
 
+std::size_t pair_count(const RunResult& run) {
+  std::size_t n = 0;
+  for (const auto& f : run.frames) n += f.size();
+  return n;
+}
+
+// The sample (20 objects, 100 frames): the exact reference, then each broad phase with the
+// reference's narrow phase and each narrow phase with its broad phase, every one in double.
+int vcollide_sample() {
+  const std::string dir = data_dir() + "/vcollide-nbody";
+  const Replay sample = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  PipelineConfig exact;
+  exact.broad = kReferenceBroad;
+  exact.narrow = kReferenceNarrow;
+  exact.options.precision = Precision::Exact;
+  const RunResult reference = run_replay(sample, exact, dir + "/trans");
+  std::printf("## The V-Collide sample: 20 objects, %zu frames (%s)\n\n", sample.frame_count(), dir.c_str());
+  std::printf("exact reference (%s x %s, exact predicates): %zu colliding pairs over the frames\n\n", kReferenceBroad,
+              kReferenceNarrow, pair_count(reference));
+  std::printf("| phase | strategy | device | colliding pairs | same as the exact reference |\n|---|---|---|---:|---|\n");
+  int failures = 0;
+  auto row = [&](const char* phase, const std::string& name, Device device, PipelineConfig config) {
+    std::string why;
+    if (!device_available(device, &why)) {
+      std::printf("| %s | %s | gpu | - | not run: %s |\n", phase, name.c_str(), why.c_str());
+      return;
+    }
+    const RunResult run = run_replay(sample, config, dir + "/trans");
+    const bool same = run.frames == reference.frames;
+    failures += !same;
+    std::printf("| %s | %s | %s | %zu | %s |\n", phase, name.c_str(), device == Device::Gpu ? "gpu" : "cpu",
+                pair_count(run), same ? "yes" : "NO");
+  };
+  for (const auto& b : broad_strategies()) {
+    PipelineConfig c;
+    c.broad = b.name;
+    c.narrow = kReferenceNarrow;
+    row("broad", b.name, b.device, c);
+  }
+  for (const auto& n : narrow_strategies()) {
+    PipelineConfig c;
+    c.broad = kReferenceBroad;
+    c.narrow = n.name;
+    row("narrow", n.name, n.device, c);
+  }
+  std::printf("\n");
+  return failures;
+}
+
 }  // namespace
 
+std::string data_dir() {
+  if (const char* given = std::getenv("COLLIDE_DATA")) return given;
+  std::error_code error;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share" / "collide-lab" / "data";
+    if (std::filesystem::exists(installed / "vcollide-nbody")) return installed.string();
+  }
+  if (std::filesystem::exists(std::filesystem::path(COLLIDE_SOURCE_DATA_DIR) / "vcollide-nbody"))
+    return COLLIDE_SOURCE_DATA_DIR;
+  throw InputError("the V-Collide sample (vcollide-nbody/) is in none of $COLLIDE_DATA, <prefix>/share/collide-lab/data, " +
+                   std::string(COLLIDE_SOURCE_DATA_DIR) + ": set COLLIDE_DATA to the folder that holds it");
+}
+
 int run_demo(std::size_t frames) {
-  int failures = 0;
+  int failures = vcollide_sample();
 
   // 1. The earlier CUDA port's correctness case, simulated with response: they must meet once, in the middle.
   const SceneDescription spheres = make_two_spheres();

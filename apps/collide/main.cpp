@@ -76,8 +76,11 @@ namespace {
 
 struct StrategyFlags {
   PipelineConfig config;
-  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on", frame = "object",
-              triangle_layout = "auto", one_block = "off", register_cap = "auto";
+  std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on",
+              frame = "object";
+  /// The strategies' own options, one flag each, made from their declarations (declared_options).
+  std::vector<std::pair<std::string, CLI::Option*>> own_flags;
+  GivenOptions own_values;
   double tolerance = 1e-3;
   bool quiet = false;
 
@@ -108,19 +111,6 @@ struct StrategyFlags {
     app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
     app->add_option("--block-size", config.options.block_size, "GPU strategies: threads per block (32 to 1024, by 32)")
         ->capture_default_str();
-    app->add_option("--sweep-axis", config.options.sweep_axis, "sweep strategies: 0, 1, 2, or -1 for the largest spread")
-        ->check(CLI::Range(-1, 2))->capture_default_str();
-    app->add_option("--sweep-threads", config.options.sweep_threads,
-                    "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column "
-                    "each), 32 (a warp, its lanes along each column) or 0 (auto: by the frame's size against the "
-                    "card's resident threads)")
-        ->check(CLI::IsMember(std::vector<int>(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices))))
-        ->capture_default_str();
-    app->add_option("--one-block", one_block,
-                    "gpu-cell-sweep: a frame's keys, sort, column starts and sweep in one block, its keys and boxes "
-                    "in shared memory (frames of up to " + std::to_string(kOneBlockObjects) + " objects; measured "
-                    "slower than the several kernels, kept as the comparison)")
-        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
         ->check(CLI::PositiveNumber)->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
@@ -129,27 +119,14 @@ struct StrategyFlags {
                     "a GPU broad phase feeding a GPU narrow phase (but gpu-bfs): queue the narrow phase's work "
                     "behind the broad phase's, one host wait a frame instead of two")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
-    app->add_option("--stack-depth", config.options.stack_depth,
-                    "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16x a warp); a full stack falls back "
-                    "to the breadth-first walk")
-        ->check(CLI::Range(1, StrategyOptions::kMaxStackDepth))->capture_default_str();
-    app->add_option("--triangle-layout", triangle_layout,
-                    "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp "
-                    "runs its lanes' full tests together (batched), a warp dealing out its 32 pairs' rows and "
-                    "full tests (pooled), the triangle pairs whose boxes overlap listed, then a full test a "
-                    "thread (listed), or a warp a pair sharing out its full tests a lane (spread); auto: spread "
-                    "for small frames, else pooled")
-        ->check(CLI::IsMember(triangle_layout_names()))->capture_default_str();
-    std::vector<std::string> caps{"auto"};
-    for (int cap : kRegisterCapChoices) caps.push_back(std::to_string(cap));
-    app->add_option("--register-cap", register_cap,
-                    "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
-                    "compiler's choice) or 128 (twice the resident warps in double, spilling the rest); auto: 0 for "
-                    "batched, 128 for the others")
-        ->check(CLI::IsMember(caps))->capture_default_str();
-    app->add_option("--triangle-work-capacity", config.options.triangle_work_capacity,
-                    "gpu-all-triangles, listed: triangle pairs the list holds at first (0: eight a candidate; it grows)")
-        ->capture_default_str();
+    for (const DeclaredOption& d : declared_options()) {
+      std::string who;
+      for (const std::string& name : d.strategies) who += (who.empty() ? "" : ", ") + name;
+      CLI::Option* flag = app->add_option("--" + d.spec.name, own_values[d.spec.name],
+                                          d.spec.help + " [" + d.spec.domain() + "; default " + d.spec.default_value +
+                                              "; " + who + "]");
+      own_flags.emplace_back(d.spec.name, flag);
+    }
   }
 
   /// `extent` decides `--precision auto`; without it (no scene read yet) auto stands as double.
@@ -161,12 +138,15 @@ struct StrategyFlags {
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
-    for (TriangleLayout l : kTriangleLayouts)
-      if (triangle_layout == to_string(l)) c.options.triangle_layout = l;
-    c.options.one_block = one_block == "on";
-    c.options.register_cap = register_cap == "auto" ? kRegisterCapAuto : std::stoi(register_cap);
-    find_broad(c.broad);  // unknown names fail before any file is read
+    // Only the flags given: each strategy resolves its own defaults.
+    for (const auto& [name, flag] : own_flags)
+      if (flag->count()) c.options.values[name] = own_values.at(name);
+    // Unknown names, and options neither strategy takes, fail before any file is read.
+    const BroadStrategy& broad = find_broad(c.broad);
     const NarrowStrategy& narrow = find_narrow(c.narrow);
+    check_options_known(c.options.values, broad, &narrow);
+    OptionValues(broad.options, c.options.values, broad.name);  // a value outside its domain: one clear error
+    OptionValues(narrow.options, c.options.values, narrow.name);
     if (precision == "auto" && extent) {
       const bool has_filtered = std::find(narrow.precisions.begin(), narrow.precisions.end(), Precision::Filtered) !=
                                 narrow.precisions.end();
@@ -239,7 +219,7 @@ nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangle
   return {{"file", std::filesystem::absolute(mesh).string()}};
 }
 
-int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
+int command_generate(const GenerateFlags& g, const StrategyFlags& flags, const std::string& program) {
   SceneDescription scene;
   const bool has_response = !g.response.empty();
   if (g.kind == "two-spheres") {
@@ -274,8 +254,9 @@ int command_generate(const GenerateFlags& g, const StrategyFlags& flags) {
   for (const auto& f : sim.run.frames) pairs += f.size();
   std::fprintf(stderr, "wrote %sscene.json, %smesh.inp, %strans: %zu objects, %zu frames, %zu colliding pairs\n",
                dir.c_str(), dir.c_str(), dir.c_str(), scene.objects.size(), scene.frames, pairs);
-  std::fprintf(stderr, "replay: collide run --mesh %smesh.inp --trans %strans --objects %zu\n", dir.c_str(), dir.c_str(),
-               scene.objects.size());
+  // The program as the user ran it, so that the line runs when pasted where they stand.
+  std::fprintf(stderr, "replay: %s run --mesh %smesh.inp --trans %strans --objects %zu\n", program.c_str(), dir.c_str(),
+               dir.c_str(), scene.objects.size());
   return 0;
 }
 
@@ -338,12 +319,30 @@ int command_census(const CensusFlags& c) {
   return 0;
 }
 
-int command_list() {
+int command_list(bool with_options) {
   auto device = [](Device d) { return d == Device::Cpu ? "cpu" : "gpu"; };
-  std::printf("%-18s %-7s %-7s %s\n", "name", "phase", "device", "what it does");
-  for (const auto& s : broad_strategies()) std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "broad", device(s.device), s.summary.c_str());
-  for (const auto& s : narrow_strategies())
-    std::printf("%-18s %-7s %-7s %s\n", s.name.c_str(), "narrow", device(s.device), s.summary.c_str());
+  std::string gpu_why;
+  const bool gpu_here = device_available(Device::Gpu, &gpu_why);
+  auto here = [&](Device d) { return d == Device::Cpu || gpu_here ? "yes" : "no"; };
+  std::printf("%-18s %-7s %-7s %-5s %s\n", "name", "phase", "device", "here", "what it does");
+  auto print_options = [&](const OptionSchema& schema) {
+    if (!with_options) return;
+    for (const OptionSpec& o : schema)
+      std::printf("%-18s   --%s %s (default %s)\n", "", o.name.c_str(), o.domain().c_str(), o.default_value.c_str());
+  };
+  for (const auto& s : broad_strategies()) {
+    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "broad", device(s.device), here(s.device), s.summary.c_str());
+    print_options(s.options);
+  }
+  for (const auto& s : narrow_strategies()) {
+    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "narrow", device(s.device), here(s.device), s.summary.c_str());
+    print_options(s.options);
+  }
+#if COLLIDE_HAVE_CUDA
+  if (!gpu_here) std::printf("\nGPU strategies cannot run here: %s\n", gpu_why.c_str());
+#else
+  std::printf("\nGPU strategies: not in this build (configured without CUDA: no nvcc, or -DCOLLIDE_CUDA=OFF)\n");
+#endif
   return 0;
 }
 
@@ -424,13 +423,19 @@ int main(int argc, char** argv) {
   std::string suite_list;
   for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
   bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
-  bench_cmd->add_option("--out-dir", bench_options.out_dir, "folder of the JSON file")->capture_default_str();
+  bench_cmd->add_option("--out-dir", bench_options.out_dir,
+                        "results folder: the run goes to <out-dir>/<device>/<suite>.json (with --tag or --filter, "
+                        "<suite>-<tag>.json)")->capture_default_str();
+  bench_cmd->add_option("--tag", bench_options.tag,
+                        "names a run that is not the suite's canonical one (an experiment, part of a suite)");
   bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex (as results name them, or without their /manual_time)");
   bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");
   bench_cmd->add_flag("--list", list_suites, "list the suites");
   bench_cmd->add_option("--benchmark", bench_options.extra, "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
 
-  CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device");
+  CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device, whether it can run here");
+  bool list_options = false;
+  list->add_flag("--options", list_options, "also each strategy's own options, their values and defaults");
   std::size_t demo_frames = 20;
   CLI::App* demo = app.add_subcommand("demo", "the default job: the earlier CUDA port's correctness scene and a strategy comparison");
   demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(kPositive)->capture_default_str();
@@ -449,9 +454,9 @@ int main(int argc, char** argv) {
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
-    if (gen->parsed()) return command_generate(g, gen_flags);
+    if (gen->parsed()) return command_generate(g, gen_flags, argv[0]);
     if (census->parsed()) return command_census(census_flags);
-    if (list->parsed()) return command_list();
+    if (list->parsed()) return command_list(list_options);
     if (bench_cmd->parsed()) {
       if (list_suites || bench_options.suite.empty()) {
         for (const auto& name : bench::suite_names()) std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());

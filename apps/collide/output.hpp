@@ -27,7 +27,13 @@ class Progress {
 
 void print_summary(const RunResult& run, const PipelineConfig& config, double seconds);
 
-/// The demo: the earlier CUDA port's correctness scene and a small strategy comparison. Returns the exit code.
+/// The demo: the V-Collide sample through every strategy that runs here against the exact
+/// reference, the earlier CUDA port's correctness scene, and a small strategy comparison. Returns
+/// the exit code: non-zero where a strategy disagrees.
 int run_demo(std::size_t frames);
+
+/// The folder that holds the built-in scenes (vcollide-nbody/): $COLLIDE_DATA, else
+/// share/collide-lab/data beside an installed program, else the source tree's data/.
+std::string data_dir();
 
 }  // namespace collide::cli

@@ -4,12 +4,14 @@
 // pairs come back once per frame through pinned memory.
 #include <chrono>
 #include <optional>
+#include <span>
 #include <utility>
+#include <vector>
 
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
-#include "device_scene.cuh"
-#include "frame_extent.cuh"
+#include "strategies/broad/device_scene.cuh"
+#include "strategies/broad/frame_extent.cuh"
 #include "gpu/frame_graph.cuh"
 #include "gpu/pair_output.cuh"
 #include "strategies/broad_phase.hpp"
@@ -19,7 +21,9 @@ namespace collide::gpu {
 
 class GpuBroadPhase : public BroadPhase {
  public:
-  explicit GpuBroadPhase(const StrategyOptions& options) : options_(options), output_(options.pair_capacity) {
+  /// `sweep_axis`: the axis a sweeping strategy sweeps (-1: the frame's largest spread).
+  GpuBroadPhase(const StrategyOptions& options, int sweep_axis)
+      : options_(options), sweep_axis_(sweep_axis), output_(options.pair_capacity) {
     require_block_size(options);
   }
   void prepare(const SceneGeometry& geometry) final {
@@ -29,33 +33,36 @@ class GpuBroadPhase : public BroadPhase {
     frames_ = 0;
     restart(scene_->objects());
   }
-  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) final {
-    const std::size_t count = run_frame(poses);
-    output_.download(count, stream_, tally_, download_, out);
+  Candidates find(const FramePoses& poses, Handoff handoff) final {
+    host_poses_ = poses.host;
+    if (poses.resident) {
+      if (handoff != Handoff::Queued)
+        throw UnsupportedError("poses resident on the device hand their candidates over queued (a chained frame)");
+      queue_frame(*poses.resident);
+      return pending_candidates();
+    }
+    if (handoff == Handoff::Queued) {
+      queue_frame(poses.host);
+      return pending_candidates();
+    }
+    const std::size_t count = run_frame(poses.host);
+    if (handoff == Handoff::Host) output_.download(count, stream_, tally_, download_, host_pairs_);
     finish_profile();
+    if (handoff == Handoff::Host) {
+      Candidates c;
+      c.host_pairs = host_pairs_;
+      c.host_poses = host_poses_;
+      c.device_poses = frame_poses_;
+      return c;
+    }
+    return device_candidates(count);
   }
-  bool keeps_pairs_on_device() const final { return true; }
-  DeviceCandidates find_device_pairs(std::span<const Pose> poses) final {
-    const std::size_t count = run_frame(poses);
-    finish_profile();
-    return {output_.pairs(), count, frame_poses_};
-  }
-  bool queues_pairs_on_device() const final { return true; }
-  DeviceCandidates queue_device_pairs(std::span<const Pose> poses) final {
-    queue_frame(poses);
-    return pending_candidates();
-  }
-  bool takes_resident_poses() const final { return true; }
-  DeviceCandidates queue_resident_pairs(const ResidentPoses& poses) final {
-    queue_frame(poses);
-    return pending_candidates();
-  }
-  DeviceCandidates finish_queued_pairs(bool& emitted_again) final {
+  Candidates settle(bool& emitted_again) final {
     const std::size_t overflows = output_.overflows();
     const std::size_t count = settle(/*completed=*/true);
     emitted_again = output_.overflows() != overflows;
     finish_profile();
-    return {output_.pairs(), count, frame_poses_};
+    return device_candidates(count);
   }
   /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
   /// (a frame timed without its profile) does not wait on the queries.
@@ -94,6 +101,7 @@ class GpuBroadPhase : public BroadPhase {
   }
 
   StrategyOptions options_;
+  int sweep_axis_;
   Stream own_stream_;
   /// Where the frame's work goes: the phase's own stream, or, for poses written on the device,
   /// the stream that wrote them (queue_frame).
@@ -111,11 +119,21 @@ class GpuBroadPhase : public BroadPhase {
     return output_.settle([&](PairSink sink) { emit(scene_->boxes(), scene_->objects(), sink); }, stream_, tally_,
                           completed);
   }
-  DeviceCandidates pending_candidates() {
-    DeviceCandidates pending{output_.pairs(), output_.capacity(), frame_poses_};
-    pending.pending_count = output_.device_count();
-    pending.stream = stream_;
-    return pending;
+  Candidates device_candidates(std::size_t count) const {
+    Candidates c;
+    c.where = Handoff::Device;
+    c.device_pairs = output_.pairs();
+    c.count = count;
+    c.host_poses = host_poses_;
+    c.device_poses = frame_poses_;
+    return c;
+  }
+  Candidates pending_candidates() const {
+    Candidates c = device_candidates(output_.capacity());
+    c.where = Handoff::Queued;
+    c.pending_count = output_.device_count();
+    c.stream = stream_;
+    return c;
   }
   /// Queues the frame's device work from host poses: staged, then uploaded.
   void queue_frame(std::span<const Pose> poses) {
@@ -145,7 +163,7 @@ class GpuBroadPhase : public BroadPhase {
     // the wrong buffer: it is captured again.
     if (poses != frame_poses_) graph_.reset();
     frame_poses_ = poses;
-    download_.skip();  // recorded again where the frame's pairs come to the host (find_pairs)
+    download_.skip();  // recorded again where the frame's pairs come to the host (Handoff::Host)
     compute_.begin(stream_);
     const auto device_frame = [&] {
       // The boxes' kernel zeroes the pair count: one node fewer than a memset of its own.
@@ -181,6 +199,8 @@ class GpuBroadPhase : public BroadPhase {
   EventPair upload_, compute_, download_;
   DeviceProfile profile_;
   const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
+  std::span<const Pose> host_poses_;         ///< the same on the host, where they came from there
+  std::vector<Pair> host_pairs_;             ///< a frame handed over on the host
   double stage_seconds_ = 0;
   std::size_t frames_ = 0;
 };
@@ -215,7 +235,7 @@ class SortedSweep : public KeySortPhase {
 
  protected:
   void restart(uint32_t objects) override;
-  ExtentTarget extent_target() override { return {options_.sweep_axis < 0 ? extent_.data() : nullptr}; }
+  ExtentTarget extent_target() override { return {sweep_axis_ < 0 ? extent_.data() : nullptr}; }
   void order(const Aabb* boxes, uint32_t n) final;
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) final;
   /// Leaves keys_ and ids_ sorted by key, for the boxes of this frame along the sweep axis.

@@ -39,7 +39,15 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   last_candidates_ = 0;
 }
 
-void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) {
+void GpuNarrowPhase::collide(const Candidates& candidates, std::vector<Pair>& out) {
+  if (candidates.where == Handoff::Host)
+    collide_from_host(candidates.host_poses, candidates.host_pairs, out);
+  else
+    collide_on_device(candidates, out);
+}
+
+void GpuNarrowPhase::collide_from_host(std::span<const Pose> poses, std::span<const Pair> candidates,
+                                       std::vector<Pair>& out) {
   stream_ = own_stream_;
   launches_ = {};
   const auto stage_start = std::chrono::steady_clock::now();
@@ -57,12 +65,12 @@ void GpuNarrowPhase::collide(std::span<const Pose> poses, std::span<const Pair> 
       out);
 }
 
-void GpuNarrowPhase::collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) {
+void GpuNarrowPhase::collide_on_device(const Candidates& candidates, std::vector<Pair>& out) {
   stream_ = own_stream_;
   launches_ = {};
   stage_seconds_ = 0;
   upload_.skip();
-  NarrowFrame frame{candidates.pairs, uint32_t(candidates.count), candidates.poses, object_mesh_.data(),
+  NarrowFrame frame{candidates.device_pairs, uint32_t(candidates.count), candidates.device_poses, object_mesh_.data(),
                     bounded() ? mesh_radius_.data() : nullptr};
   if (candidates.pending_count) {
     stream_ = candidates.stream;  // behind the broad phase's work, without the host waiting for it

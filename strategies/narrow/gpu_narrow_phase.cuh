@@ -129,13 +129,10 @@ class GpuNarrowPhase : public NarrowPhase {
  public:
   explicit GpuNarrowPhase(const StrategyOptions& options);
   void prepare(const SceneGeometry& geometry) final;
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) final;
-  bool takes_device_pairs() const final { return true; }
-  void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) final;
-  /// Strategies whose kernels loop over the candidates (every one but the host-driven BFS).
-  bool takes_pending_pairs() const override { return true; }
-  /// Every frame's hits come back sorted by the device (run()).
-  bool sorts_its_pairs() const final { return true; }
+  using NarrowPhase::collide;
+  /// Candidates on the host (uploaded with their poses first) or on the device, queued or not:
+  /// the hits come back sorted by the device (run()).
+  void collide(const Candidates& candidates, std::vector<Pair>& out) final;
   NarrowCounters counters() const final { return counters_; }
   /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
   /// (a frame timed without its profile) does not wait on the queries.
@@ -164,7 +161,7 @@ class GpuNarrowPhase : public NarrowPhase {
   StrategyOptions options_;
   Stream own_stream_;
   /// Where the frame's work goes: the phase's own stream, or the broad phase's where it queued
-  /// the candidates there (collide_device).
+  /// the candidates there (Handoff::Queued).
   cudaStream_t stream_ = own_stream_;
   LaunchTally launches_;
 
@@ -176,6 +173,10 @@ class GpuNarrowPhase : public NarrowPhase {
   /// The conservative mode, and the device's part of filtered and exact: tests widened by bounds.
   bool bounded() const { return options_.precision != Precision::Float && options_.precision != Precision::Double; }
 
+  /// Candidates and poses on the host: staged, uploaded, then decided.
+  void collide_from_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out);
+  /// Candidates a GPU broad phase left on the device, with their count or queued behind its work.
+  void collide_on_device(const Candidates& candidates, std::vector<Pair>& out);
   void run(NarrowFrame frame, std::vector<Pair>& out);
   /// Queues the copy of the tally and, up to kPublishedHits of them, the sorted hits into mapped
   /// host memory (one kernel: the hits' count is on the device), then waits: one round trip.
@@ -296,13 +297,9 @@ class DeviceThenHost final : public NarrowPhase {
     device_->prepare(geometry);
     host_->prepare(geometry);
   }
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
-    device_->collide(poses, candidates, undecided_);
-    host_->collide(poses, undecided_, out);
-  }
-  bool takes_device_pairs() const override { return true; }
-  void collide_device(const DeviceCandidates& candidates, std::vector<Pair>& out) override {
-    device_->collide_device(candidates, undecided_);
+  using NarrowPhase::collide;
+  void collide(const Candidates& candidates, std::vector<Pair>& out) override {
+    device_->collide(candidates, undecided_);
     host_->collide(candidates.host_poses, undecided_, out);
   }
   /// The device's work; escalated_tests are the host's exact predicate calls.
@@ -323,22 +320,23 @@ class DeviceThenHost final : public NarrowPhase {
 /// on the host (the CPU strategy computing what this one does: obb-tree or all-triangles). With
 /// `float_stage`, the device's part of filtered and exact computes in float with float's bound
 /// (about twice the double rate on an H100); the host's filtered mode then refines in double.
-template <template <class> class Strategy>
+/// `own` (the strategy's own resolved options, if any) goes to its constructor after `options`.
+template <template <class> class Strategy, class... Own>
 std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, const std::string& host_narrow,
-                                               bool float_stage = false) {
+                                               bool float_stage, const Own&... own) {
   switch (options.precision) {
-    case Precision::Float: return std::make_unique<Strategy<float>>(options);
+    case Precision::Float: return std::make_unique<Strategy<float>>(options, own...);
     case Precision::Double:
-    case Precision::Conservative: return std::make_unique<Strategy<double>>(options);
+    case Precision::Conservative: return std::make_unique<Strategy<double>>(options, own...);
     case Precision::Filtered:
     case Precision::Exact: {
       StrategyOptions host = options;
       host.precision = Precision::Filtered;
       std::unique_ptr<NarrowPhase> device;
       if (float_stage)
-        device = std::make_unique<Strategy<float>>(options);
+        device = std::make_unique<Strategy<float>>(options, own...);
       else
-        device = std::make_unique<Strategy<double>>(options);
+        device = std::make_unique<Strategy<double>>(options, own...);
       return std::make_unique<DeviceThenHost>(std::move(device), find_narrow(host_narrow).make(host));
     }
   }

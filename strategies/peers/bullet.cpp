@@ -75,7 +75,7 @@ class BulletScene {
   peers::PeerObjects<btCollisionObject, std::unique_ptr<GimpactMesh>> objects_;
 };
 
-class BulletBroad final : public BroadPhase {
+class BulletBroad final : public HostBroadPhase {
  public:
   void prepare(const SceneGeometry& geometry) override {
     world_.reset();  // before the objects it holds
@@ -83,7 +83,7 @@ class BulletBroad final : public BroadPhase {
     broadphase_ = std::make_unique<btDbvtBroadphase>();
     world_ = std::make_unique<btCollisionWorld>(&scene_.dispatcher(), broadphase_.get(), &configuration_);
   }
-  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) override {
+  void find_host(std::span<const Pose> poses, std::vector<Pair>& out) override {
     if (scene_.pose(poses))
       for (std::size_t i = 0; i < scene_.size(); ++i) world_->addCollisionObject(&scene_.object(i));
     world_->updateAabbs();
@@ -105,13 +105,13 @@ class BulletBroad final : public BroadPhase {
   std::unique_ptr<btCollisionWorld> world_;
 };
 
-class BulletNarrow final : public NarrowPhase {
+class BulletNarrow final : public HostNarrowPhase {
  public:
   void prepare(const SceneGeometry& geometry) override {
     scene_.prepare(geometry);
     counters_ = {};
   }
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+  void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     scene_.pose(poses);
     out.clear();
     btDispatcherInfo info;
@@ -145,9 +145,9 @@ class BulletNarrow final : public NarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions&) { return std::make_unique<BulletBroad>(); }
+std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions&, const OptionValues&) { return std::make_unique<BulletBroad>(); }
 
-std::unique_ptr<NarrowPhase> make_bullet_narrow(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_bullet_narrow(const StrategyOptions& options, const OptionValues&) {
   if (options.precision != Precision::Double)
     throw UnsupportedError("peer 'bullet' computes in double only, not " + std::string(to_string(options.precision)));
   return std::make_unique<BulletNarrow>();

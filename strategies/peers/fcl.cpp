@@ -68,13 +68,13 @@ uint32_t index_of(const fcl::CollisionObjectd* o) {
   return uint32_t(reinterpret_cast<uintptr_t>(o->getUserData()));
 }
 
-class FclBroad final : public BroadPhase {
+class FclBroad final : public HostBroadPhase {
  public:
   void prepare(const SceneGeometry& geometry) override {
     scene_.prepare(geometry);
     manager_ = std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>();
   }
-  void find_pairs(std::span<const Pose> poses, std::vector<Pair>& out) override {
+  void find_host(std::span<const Pose> poses, std::vector<Pair>& out) override {
     if (scene_.pose(poses)) {
       manager_->registerObjects(scene_.all());
       manager_->setup();
@@ -94,13 +94,13 @@ class FclBroad final : public BroadPhase {
 };
 
 template <class Volume>
-class FclNarrow final : public NarrowPhase {
+class FclNarrow final : public HostNarrowPhase {
  public:
   void prepare(const SceneGeometry& geometry) override {
     scene_.prepare(geometry);
     counters_ = {};
   }
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+  void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     scene_.pose(poses);
     out.clear();
     const fcl::CollisionRequestd request(1, false);  // one contact, no contact data
@@ -126,14 +126,14 @@ void require_double(const StrategyOptions& options, const char* name) {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions&) { return std::make_unique<FclBroad>(); }
+std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions&, const OptionValues&) { return std::make_unique<FclBroad>(); }
 
-std::unique_ptr<NarrowPhase> make_fcl_narrow(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_fcl_narrow(const StrategyOptions& options, const OptionValues&) {
   require_double(options, "fcl");
   return std::make_unique<FclNarrow<fcl::OBBRSSd>>();
 }
 
-std::unique_ptr<NarrowPhase> make_fcl_obb_narrow(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_fcl_obb_narrow(const StrategyOptions& options, const OptionValues&) {
   require_double(options, "fcl-obb");
   return std::make_unique<FclNarrow<fcl::OBBd>>();
 }

@@ -9,11 +9,11 @@
 
 namespace collide {
 
-std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions& options);
-std::unique_ptr<NarrowPhase> make_fcl_narrow(const StrategyOptions& options);
-std::unique_ptr<NarrowPhase> make_fcl_obb_narrow(const StrategyOptions& options);
+std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_fcl_narrow(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_fcl_obb_narrow(const StrategyOptions& options, const OptionValues& values);
 
-std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions& options);
-std::unique_ptr<NarrowPhase> make_bullet_narrow(const StrategyOptions& options);
+std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_bullet_narrow(const StrategyOptions& options, const OptionValues& values);
 
 }  // namespace collide

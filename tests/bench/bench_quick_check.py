@@ -24,12 +24,13 @@ def check(condition, message):
 with tempfile.TemporaryDirectory() as work:
     bench = subprocess.run([COLLIDE, "bench", "--suite", "quick", "--out-dir", work], capture_output=True, text=True)
     check(bench.returncode == 0, f"collide bench failed: {bench.stderr[-2000:]}")
-    files = [f for f in os.listdir(work) if f.startswith("quick-") and f.endswith(".json")]
-    check(len(files) == 1, f"expected one quick-<device>-<date>.json, got {files}")
+    written = [os.path.join(d, f) for d, _, names in os.walk(work) for f in names]
+    files = [f for f in written if os.path.basename(f) == "quick.json"]
+    check(len(files) == 1, f"expected one <device>/quick.json, got {written}")
     # The file is written under .partial and renamed when every case has run: none may be left.
-    partial = [f for f in os.listdir(work) if f.endswith(".partial") or f.endswith(".incomplete.json")]
+    partial = [f for f in written if f.endswith(".partial") or f.endswith(".incomplete")]
     check(not partial, f"a finished run left {partial}")
-    doc = json.load(open(os.path.join(work, files[0])))
+    doc = json.load(open(files[0]))
     for key in CONTEXT_KEYS:
         check(key in doc["context"], f"context lacks {key}")
     check(doc["context"].get("suite") == "quick", "context.suite is not quick")
@@ -60,6 +61,25 @@ with tempfile.TemporaryDirectory() as work:
         candidates.add(b["candidate_pairs_all_frames"])
     check(len(candidates) == 1, f"strategies disagree on candidate pairs: {candidates}")
 
+    # Every row carries its resolved parameters, defaults included, and the context every strategy's
+    # option schema: what the report labels rows by.
+    strategies = doc["context"].get("strategies", {})
+    for b in benchmarks:
+        params = b.get("params")
+        check(params is not None, f"{b['name']}: no params")
+        if params is None:
+            continue
+        check(params.get("objects") == 256 and params.get("triangles") == 24, f"{b['name']}: params {params}")
+        check(f"/broad:{params.get('broad')}/" in b["name"] and f"/narrow:{params.get('narrow')}/" in b["name"],
+              f"{b['name']}: params name other strategies: {params}")
+        for phase in ("broad", "narrow"):
+            check(params.get(phase) in strategies, f"{b['name']}: context.strategies lacks {params.get(phase)}")
+            for option in strategies.get(params.get(phase), {}).get("options", []):
+                check(params.get(option["name"]) == option["default"],
+                      f"{b['name']}: {option['name']} is {params.get(option['name'])!r}, not its default")
+    check(any(o["name"] == "sweep-axis" for o in strategies.get("sort-sweep", {}).get("options", [])),
+          "sort-sweep declares no sweep-axis in the context")
+
 # A run killed part-way (as a time limit does) leaves the benchmarks it finished as complete JSON
 # marked incomplete, and no file under the result's own name.
 with tempfile.TemporaryDirectory() as work:
@@ -70,20 +90,21 @@ with tempfile.TemporaryDirectory() as work:
     checkpoints = []
     while not checkpoints and time.monotonic() < deadline and bench.poll() is None:
         time.sleep(0.05)
-        checkpoints = [f for f in os.listdir(work) if f.endswith(".incomplete.json")]
+        checkpoints = [os.path.join(d, f) for d, _, names in os.walk(work) for f in names if f.endswith(".incomplete")]
     bench.send_signal(signal.SIGTERM)
     bench.wait()
-    check(len(checkpoints) == 1, f"no checkpoint appeared while the suite ran: {os.listdir(work)}")
-    whole = [f for f in os.listdir(work) if f.endswith(".json") and not f.endswith(".incomplete.json")]
+    check(len(checkpoints) == 1, f"no checkpoint appeared while the suite ran: {list(os.walk(work))}")
+    whole = [f for d, _, names in os.walk(work) for f in names if f.endswith(".json")]
     check(not whole, f"a killed run left {whole}, which reads as the whole suite")
     if checkpoints:
-        doc = json.load(open(os.path.join(work, checkpoints[0])))
+        doc = json.load(open(checkpoints[0]))
         done = [b for b in doc["benchmarks"] if b.get("run_type") == "iteration"]
         check(len(done) >= 1 and all("colliding_pairs_all_frames" in b for b in done),
               f"the checkpoint holds no whole benchmark: {doc['benchmarks']}")
         check(doc["context"].get("suite") == "quick", "the checkpoint's context lacks the suite")
         check(f"after {len(done)} of its " in doc["context"].get("incomplete", ""),
               f"the checkpoint does not say how far the run got: {doc['context'].get('incomplete')!r}")
+        check(all("params" in b for b in done), "the checkpoint's rows lack their params")
 
 for f in failures:
     print("FAIL:", f)

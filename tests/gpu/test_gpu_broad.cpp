@@ -31,6 +31,9 @@ std::vector<const BroadStrategy*> gpu_broad() {
     if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
   } while (0)
 
+// gpu-cell-sweep's largest one-block frame, from its policy.
+std::size_t one_block_objects() { return find_broad("gpu-cell-sweep").policy()["one_block_objects"].get<std::size_t>(); }
+
 std::vector<Pair> sorted(std::vector<Pair> v) {
   std::sort(v.begin(), v.end());
   return v;
@@ -86,7 +89,7 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
     }
     for (int axis : {-1, 0, 1, 2}) {
       StrategyOptions options;
-      options.sweep_axis = axis;
+      options.values["sweep-axis"] = std::to_string(axis);
       expect_brute_force_candidates(replay, *s, options, "axis " + std::to_string(axis));
     }
     // A pair buffer of one pair must grow, never drop, with a captured frame captured again.
@@ -104,7 +107,7 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
     for (int block : {32, 256})
       for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
         StrategyOptions sweep;
-        sweep.sweep_threads = threads;
+        sweep.values["sweep-threads"] = std::to_string(threads);
         sweep.block_size = block;
         sweep.pair_capacity = capacity;
         expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
@@ -118,7 +121,7 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
     for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
       if (test::sanitizing() && !(graphs && capacity == 1)) continue;
       StrategyOptions options;
-      options.one_block = true;
+      options.values["one-block"] = "on";
       options.graphs = graphs;
       options.pair_capacity = capacity;
       expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
@@ -133,10 +136,10 @@ TEST(GpuBroad, OneBlockTakesItsLargestFrame) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  for (std::size_t objects : {std::size_t(kOneBlockObjects) - 1, std::size_t(kOneBlockObjects)}) {
+  for (std::size_t objects : {std::size_t(one_block_objects()) - 1, std::size_t(one_block_objects())}) {
     const Replay replay = record(test::random_scene(seed, objects, 3, 2.0));
     StrategyOptions options;
-    options.one_block = true;
+    options.values["one-block"] = "on";
     expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), options,
                                   "one block, " + std::to_string(objects) + " objects");
   }
@@ -205,7 +208,7 @@ TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
     // Auto picks one of gpu-cell-sweep's sweeps by the frame's size: the other two as well.
     for (int threads : {1, 5, 32}) {
       StrategyOptions sweep;
-      sweep.sweep_threads = threads;
+      sweep.values["sweep-threads"] = std::to_string(threads);
       expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), sweep,
                                     name + ", " + std::to_string(threads) + " threads an object");
     }
@@ -269,25 +272,25 @@ TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
   options.block_size = 100;
   for (const BroadStrategy* s : gpu_broad()) EXPECT_THROW(s->make(options), UnsupportedError) << s->name;
   StrategyOptions threads;
-  threads.sweep_threads = 3;
+  threads.values["sweep-threads"] = "3";
   try {
     find_broad("gpu-cell-sweep").make(threads);
     ADD_FAILURE() << "gpu-cell-sweep took --sweep-threads 3";
   } catch (const UnsupportedError& e) {
     EXPECT_NE(std::string(e.what()).find("--sweep-threads is 0 (auto), 1, 5 or 32"), std::string::npos) << e.what();
   }
-  // One block sweeps its own way, and holds at most kOneBlockObjects.
+  // One block sweeps its own way, and holds at most one_block_objects().
   StrategyOptions both;
-  both.one_block = true;
-  both.sweep_threads = 5;
+  both.values["one-block"] = "on";
+  both.values["sweep-threads"] = "5";
   EXPECT_THROW(find_broad("gpu-cell-sweep").make(both), UnsupportedError);
   StrategyOptions one_block;
-  one_block.one_block = true;
+  one_block.values["one-block"] = "on";
   auto sweep = find_broad("gpu-cell-sweep").make(one_block);
-  const Replay too_many = record(test::random_scene(test::test_seed(), kOneBlockObjects + 1, 1));
+  const Replay too_many = record(test::random_scene(test::test_seed(), one_block_objects() + 1, 1));
   try {
     sweep->prepare(too_many.geometry);
-    ADD_FAILURE() << "gpu-cell-sweep took " << kOneBlockObjects + 1 << " objects in one block";
+    ADD_FAILURE() << "gpu-cell-sweep took " << one_block_objects() + 1 << " objects in one block";
   } catch (const UnsupportedError& e) {
     EXPECT_NE(std::string(e.what()).find("--one-block on takes frames of up to 4096 objects, not 4097"),
               std::string::npos)

@@ -104,7 +104,7 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
     }
     for (const std::string& name : gpu_narrow()) {
       auto narrow = find_narrow(name).make({});
-      EXPECT_TRUE(narrow->sorts_its_pairs()) << name << ": the pipeline checks no GPU narrow phase's order";
+      EXPECT_TRUE(find_narrow(name).sorts_its_pairs) << name << ": the pipeline checks no GPU narrow phase's order";
       narrow->prepare(replay.geometry);
       const std::vector<const std::vector<Pair>*> frames{&all, &all, &half, &all, &quarter};
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
@@ -146,20 +146,20 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
   if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
   for (const std::string& broad : broads)
     for (const std::string& narrow : gpu_narrow())
-      for (TriangleLayout layout : {TriangleLayout::Auto, TriangleLayout::Pooled})
+      for (const std::string layout : {"auto", "pooled"})
         for (bool chain : {true, false})
           for (std::size_t capacity : {std::size_t(1) << 16, std::size_t(1)}) {
-            if (layout != TriangleLayout::Auto && narrow != "gpu-all-triangles") continue;
+            if (layout != "auto" && narrow != "gpu-all-triangles") continue;
             PipelineConfig c = config(broad, narrow);
-            c.options.triangle_layout = layout;
+            if (layout != "auto") c.options.values["triangle-layout"] = layout;
             c.options.chain_phases = chain;
             c.options.pair_capacity = capacity;
-            const std::string what = broad + " x " + narrow + " " + std::string(to_string(layout)) +
+            const std::string what = broad + " x " + narrow + " " + layout +
                                      (chain ? " chained" : " unchained") + ", pair capacity " +
                                      std::to_string(capacity);
             const RunResult got = run_replay(replay, c);
             EXPECT_EQ(got.frames, expected.frames) << what;
-            const bool can_chain = chain && find_narrow(narrow).make(c.options)->takes_pending_pairs();
+            const bool can_chain = chain && find_narrow(narrow).takes.queued;
             for (const FrameStats& st : got.stats) {
               EXPECT_EQ(st.phases_chained, can_chain) << what;
               ASSERT_TRUE(st.narrow_profile.has_value()) << what;
@@ -232,7 +232,7 @@ TEST(GpuNarrow, StacksTooShallowFallBackToTheBreadthFirstWalk) {
     EXPECT_EQ(normal.frames, expected.frames) << narrow;
     for (int depth : {1, 2, 3}) {
       PipelineConfig shallow = deep;
-      shallow.options.stack_depth = depth;
+      shallow.options.values["stack-depth"] = std::to_string(depth);
       const RunResult run = run_replay(replay, shallow);
       EXPECT_EQ(run.frames, expected.frames) << narrow << " stack " << depth;
       EXPECT_EQ(run.counters.pairs_tested, normal.counters.pairs_tested) << narrow << " stack " << depth;
@@ -247,11 +247,11 @@ TEST(GpuNarrow, StacksTooShallowFallBackToTheBreadthFirstWalk) {
     }
   }
   StrategyOptions bad;
-  bad.stack_depth = StrategyOptions::kMaxStackDepth + 1;
+  bad.values["stack-depth"] = "65";  // past the deepest stack compiled
   EXPECT_THROW(find_narrow("gpu-dfs").make(bad), UnsupportedError);
-  bad.stack_depth = 0;
+  bad.values["stack-depth"] = "0";
   EXPECT_THROW(find_narrow("gpu-warp").make(bad), UnsupportedError);
-  bad.stack_depth = 8;
+  bad.values["stack-depth"] = "8";
   bad.block_size = 48;
   EXPECT_THROW(find_narrow("gpu-bfs").make(bad), UnsupportedError);
 }
@@ -295,7 +295,7 @@ TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
       for (int stack_depth : {32, 4}) {
         if (narrow == "gpu-all-triangles") continue;  // 24M triangle tests a pair on one thread: for small meshes
         PipelineConfig c = config("gpu-brute", narrow, p);
-        c.options.stack_depth = stack_depth;
+        if (narrow != "gpu-bfs") c.options.values["stack-depth"] = std::to_string(stack_depth);
         const RunResult got = run_replay(replay, c);
         EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p) << " stack " << stack_depth;
       }
@@ -342,6 +342,17 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
   COLLIDE_SEED_TRACE(seed);
   const Replay crowd = record(test::random_scene(seed, 150, 3, 1.5));
   const Replay twins = never_and_everywhere();
+  // The layouts and the caps compiled, as the strategy declares them.
+  const NarrowStrategy& at = find_narrow("gpu-all-triangles");
+  std::vector<std::string> layouts;
+  for (const OptionSpec& o : at.options)
+    if (o.name == "triangle-layout") layouts = o.choices;
+  ASSERT_EQ(layouts.size(), 7u);
+  const Policy capped = at.policy()["compiled_capped"];
+  ASSERT_EQ(capped.size(), 4u);
+  const auto takes_cap = [&](const std::string& layout) {
+    return std::find(capped.begin(), capped.end(), layout) != capped.end();
+  };
   for (const Replay* replay : {&crowd, &twins})
     for (TriTest tri_test : {TriTest::Sat, TriTest::Moller})
       for (Precision p : {Precision::Double, Precision::Float, Precision::Conservative}) {
@@ -359,30 +370,29 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
             c.options.triangle_test = tri_test;
             EXPECT_EQ(run_replay(*replay, c).frames, expected.frames) << narrow << scene;
           }
-        for (TriangleLayout layout : kTriangleLayouts)
+        for (const std::string& layout : layouts)
           for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
-            for (int cap : kRegisterCapChoices) {
-              if (layout == TriangleLayout::Auto || (layout != TriangleLayout::Listed && capacity) ||
-                  (cap && !takes_register_cap(layout)) || (moller && (capacity || cap)))
+            for (const std::string& cap : {"0", "128"}) {
+              if (layout == "auto" || (layout != "listed" && capacity) || (cap != "0" && !takes_cap(layout)) ||
+                  (moller && (capacity || cap != "0")))
                 continue;
               PipelineConfig c = config("gpu-brute", "gpu-all-triangles", p);
               c.options.triangle_test = tri_test;
-              c.options.triangle_layout = layout;
-              c.options.triangle_work_capacity = capacity;
-              c.options.register_cap = cap;
-              const std::string what = std::string(to_string(layout)) + " list " + std::to_string(capacity) +
-                                       " registers " + std::to_string(cap) + scene;
+              c.options.values["triangle-layout"] = layout;
+              c.options.values["triangle-work-capacity"] = std::to_string(capacity);
+              c.options.values["register-cap"] = cap;
+              const std::string what = layout + " list " + std::to_string(capacity) + " registers " + cap + scene;
               const RunResult got = run_replay(*replay, c);
               EXPECT_EQ(got.frames, expected.frames) << what;
               EXPECT_EQ(got.counters.pairs_tested, expected.counters.pairs_tested) << what;
               // A thread a pair, batched or not, tests the CPU's triangle pairs in the CPU's order.
-              if (layout == TriangleLayout::Thread || layout == TriangleLayout::Batched) {
+              if (layout == "thread" || layout == "batched") {
                 EXPECT_EQ(got.counters.triangle_tests, expected.counters.triangle_tests) << what;
               }
             }
       }
   StrategyOptions uncompiled;
-  uncompiled.register_cap = 64;
+  uncompiled.values["register-cap"] = "64";
   EXPECT_THROW(find_narrow("gpu-all-triangles").make(uncompiled), UnsupportedError);
 }
 

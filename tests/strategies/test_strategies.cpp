@@ -32,7 +32,7 @@ std::vector<Pair> sorted(std::vector<Pair> v) {
 void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1) {
   StrategyOptions options;
   options.bounds = bounds;
-  options.sweep_axis = sweep_axis;
+  options.values["sweep-axis"] = std::to_string(sweep_axis);
   auto reference = find_broad(kReferenceBroad).make(options);
   reference->prepare(replay.geometry);
   std::vector<std::unique_ptr<BroadPhase>> others;
@@ -364,7 +364,7 @@ TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {
   for (const auto& s : broad_strategies()) EXPECT_TRUE(names.insert("broad:" + s.name).second);
   for (const auto& s : narrow_strategies()) EXPECT_TRUE(names.insert("narrow:" + s.name).second);
   StrategyOptions bad_axis;
-  bad_axis.sweep_axis = 3;
+  bad_axis.values["sweep-axis"] = "3";
   for (const char* sweep : {"sort-sweep", "cell-sweep"}) EXPECT_THROW(find_broad(sweep).make(bad_axis), UnsupportedError) << sweep;
   EXPECT_NO_THROW(find_broad(kReferenceBroad));
   EXPECT_NO_THROW(find_narrow(kReferenceNarrow));

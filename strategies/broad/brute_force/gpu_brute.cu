@@ -50,9 +50,9 @@ class GpuBrute final : public gpu::GpuBroadPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_gpu_brute(const StrategyOptions& options) {
+std::unique_ptr<BroadPhase> make_gpu_brute(const StrategyOptions& options, const OptionValues&) {
   gpu::require_device("gpu-brute");
-  return std::make_unique<GpuBrute>(options);
+  return std::make_unique<GpuBrute>(options, /*sweep_axis=*/-1);
 }
 
 }  // namespace collide

@@ -45,9 +45,8 @@ class CellSweep final : public BoxBroadPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options) {
-  require_sweep_axis(options);
-  return std::make_unique<CellSweep>(options.bounds, options.sweep_axis);
+std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
+  return std::make_unique<CellSweep>(options.bounds, sweep_axis_of(values));
 }
 
 }  // namespace collide

@@ -1,5 +1,5 @@
 // broad `gpu-cell-sweep`: sort and sweep inside the columns of a grid across the sweep axis
-// (collide/cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: the boxes, with the
+// (cell_sweep.hpp, the same code as the CPU's cell-sweep). A frame: the boxes, with the
 // reduction of their extent (its last block makes the grid's plan) and each box's key by the plan
 // of the frame before, where the boxes still fit it (else a kernel keys them again); CUB's radix
 // sort; the column starts, with each box gathered into sorted order as a 32-byte record (float
@@ -8,8 +8,8 @@
 // per object; auto picks by the frame's size): O(N) box tests where the plain sweep does O(N^5/3).
 // `--one-block on` runs a frame of up to 4,096 objects in one block instead (measured slower: the
 // comparison). Every kernel after the box kernel but CUB's is launched as a programmatic dependent
-// of the one before (gpu::launch_dependent), placed while that one's last blocks run: on an H200
-// 3.2 us less a frame at 4096 objects (33.4 to 30.2) and 2.2 at 1M (241.5 to 239.3).
+// of the one before (gpu::launch_dependent), placed while that one's last blocks run
+// (docs/decisions/dependent-launches.md).
 #include <algorithm>
 #include <cfloat>
 #include <cub/block/block_radix_sort.cuh>
@@ -27,8 +27,7 @@ using gpu::PairSink;
 
 // The keys again, where the box kernel did not make them with this frame's plan: the first frame,
 // and frames whose boxes outgrew the grid of the frame before (plan_fits). In every other frame
-// each thread reads the plan's flag and stops: a pass over the boxes saved (26 us at 1M objects on
-// an H100, dfd281a).
+// each thread reads the plan's flag and stops: a pass over the boxes saved.
 __global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
   gpu::wait_for_previous_kernel();  // the box kernel's (launch_dependent)
   if (!plan->rekey) return;
@@ -224,13 +223,14 @@ __global__ void cell_sweep_by_warp(const uint32_t* keys, const SweepRecord* reco
   push.flush();
 }
 
-// One block for a frame of few objects. At the earlier CUDA port's sizes a frame's broad phase is a chain of
-// short kernels, each paying its launch and its ramp (87a84e2, H100: 46 us of broad device time at
-// 4096 objects in 8 operations, 57 at 1024): here the keys, their sort, the column starts and the
-// sweep are one launch, and the sweep's walks (chains of dependent loads) read keys, objects and
-// boxes from shared memory. Measured (1fe04f0, H100, Nsight Compute as run): 91 us for this kernel
-// at 4096 objects, against 45 us for the whole several-kernel broad phase; the sweep's double
-// arithmetic for 20,480 (object, column) walks on one SM is what the launches saved cannot pay for.
+// One block for a frame of few objects (--one-block on). At the earlier CUDA port's sizes a frame's
+// broad phase is a chain of short kernels, each paying its launch and its ramp: here the keys, their
+// sort, the column starts and the sweep are one launch, and the sweep's walks (chains of dependent
+// loads) read keys, objects and boxes from shared memory. It trades the launches for the sweep's
+// arithmetic on one SM, which costs more (docs/decisions/one-block-off.md): off by default,
+// kept as the comparison.
+constexpr unsigned kOneBlockThreads = 1024;
+constexpr uint32_t kOneBlockObjects = 4 * kOneBlockThreads;
 constexpr unsigned kOneBlockItems = kOneBlockObjects / kOneBlockThreads;  // keys a thread sorts
 // Every plan of up to kOneBlockObjects boxes has at most this many columns (cells::column_bits).
 constexpr uint32_t kOneBlockStarts = (1u << cells::column_bits(kOneBlockObjects)) + 1;
@@ -287,7 +287,7 @@ __global__ void __launch_bounds__(kOneBlockThreads)
 }
 
 /// The shared memory one_block_cell_sweep takes (about 225 KB), and what the current card gives a
-/// block (an H100: 227 KB).
+/// block.
 constexpr std::size_t kOneBlockSharedBytes = OneBlockLayout::bytes + sizeof(CellPlan);
 std::size_t block_shared_bytes() {
   int device = 0, most = 0;
@@ -296,13 +296,29 @@ std::size_t block_shared_bytes() {
   return std::size_t(most);
 }
 
+/// gpu-cell-sweep's tuning. Auto's threads an object's sweep takes: the more threads, the shorter
+/// its chains of dependent loads, as long as all of them fit the card at once
+/// (docs/decisions/sweep-threads.md).
+struct CellSweepPolicy {
+  std::size_t warp_while_objects_times = 128;   ///< a warp an object while objects x this <= resident threads
+  std::size_t column_while_objects_times = 8;   ///< else a thread a column while objects x this <= resident threads
+};                                              ///< else a thread an object
+constexpr CellSweepPolicy kCellSweepPolicy{};
+
+/// gpu-cell-sweep's own options, resolved.
+struct CellSweepOptions {
+  int sweep_axis = -1;
+  int sweep_threads = 0;  ///< 1, kSweepColumns or 32; 0: auto (CellSweepPolicy)
+  bool one_block = false;
+};
+
 class GpuCellSweep final : public gpu::KeySortPhase {
  public:
-  using KeySortPhase::KeySortPhase;
+  GpuCellSweep(const StrategyOptions& options, const CellSweepOptions& own)
+      : KeySortPhase(options, own.sweep_axis), own_(own) {}
 
  protected:
   void restart(uint32_t objects) override {
-    require_sweep_axis(options_);
     one_block_ = uses_one_block(objects);
     if (one_block_)
       COLLIDE_CUDA_CHECK(cudaFuncSetAttribute(one_block_cell_sweep, cudaFuncAttributeMaxDynamicSharedMemorySize,
@@ -319,8 +335,8 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     }
   }
   gpu::ExtentTarget extent_target() override {
-    if (one_block_) return {extent_.data(), plan_.data(), options_.sweep_axis};  // it keys the boxes itself
-    return {extent_.data(), plan_.data(), options_.sweep_axis, key_plan_.data(), keys_.data(), ids_.data()};
+    if (one_block_) return {extent_.data(), plan_.data(), sweep_axis_};  // it keys the boxes itself
+    return {extent_.data(), plan_.data(), sweep_axis_, key_plan_.data(), keys_.data(), ids_.data()};
   }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0 || one_block_) return;  // one block orders as it emits
@@ -351,22 +367,15 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   }
 
  private:
-  // The more threads an object's sweep takes, the shorter its chains of dependent loads, as long
-  // as all of them fit the card at once. On an H100 (87a84e2, broad alone, the scaling suite's
-  // rows in results/scaling-sweep-threads-nvidia-h100-80gb-hbm3-2026-12-15.json), broad device
-  // us for 1, 5 and 32 threads: 1K objects 57, 49, 42; 4K 60, 48, 51; 16K 99, 91, 100; 64K 105,
-  // 108, 143; 256K 176, 194, 343; 1M 565, 667, 1,319. So a warp an object up to 1/128 of the
-  // card's resident threads (2,112 objects on an H100), a thread a column up to 1/8 (33,792),
-  // a thread an object above.
   int sweep_threads(uint32_t n) const {
-    if (options_.sweep_threads) return options_.sweep_threads;
-    if (std::size_t(n) * 128 <= resident_threads_) return 32;
-    return std::size_t(n) * 8 <= resident_threads_ ? kSweepColumns : 1;
+    if (own_.sweep_threads) return own_.sweep_threads;
+    if (std::size_t(n) * kCellSweepPolicy.warp_while_objects_times <= resident_threads_) return 32;
+    return std::size_t(n) * kCellSweepPolicy.column_while_objects_times <= resident_threads_ ? kSweepColumns : 1;
   }
 
   // One block refuses a frame that does not fit it, or a card that lacks the shared memory.
   bool uses_one_block(uint32_t objects) const {
-    if (!options_.one_block) return false;
+    if (!own_.one_block) return false;
     const std::size_t card = block_shared_bytes();
     if (objects > kOneBlockObjects)
       throw UnsupportedError("gpu-cell-sweep: --one-block on takes frames of up to " +
@@ -377,6 +386,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     return true;
   }
 
+  CellSweepOptions own_;
   const std::size_t resident_threads_ = gpu::resident_threads();
   bool one_block_ = false;  // this scene's frames run in one block
   gpu::DeviceBuffer<uint32_t> starts_;
@@ -387,16 +397,38 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options) {
-  static_assert(kSweepThreadChoices[2] == kSweepColumns, "a thread a column");
-  if (std::find(std::begin(kSweepThreadChoices), std::end(kSweepThreadChoices), options.sweep_threads) ==
-      std::end(kSweepThreadChoices))
-    throw UnsupportedError("gpu-cell-sweep: --sweep-threads is 0 (auto), 1, 5 or 32, not " + std::to_string(options.sweep_threads));
-  if (options.one_block && options.sweep_threads != 0)
+OptionSchema gpu_cell_sweep_options() {
+  static_assert(kSweepColumns == 5, "the choices name a thread a column");
+  return {sweep_axis_option(),
+          {.name = "sweep-threads",
+           .help = "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column each), "
+                   "32 (a warp, its lanes along each column) or 0 (auto: by the frame's size against the card's "
+                   "resident threads)",
+           .default_value = "0",
+           .choices = {"0", "1", "5", "32"}},
+          {.name = "one-block",
+           .help = "gpu-cell-sweep: a frame's keys, sort, column starts and sweep in one block, its keys and boxes in "
+                   "shared memory (frames of up to " + std::to_string(kOneBlockObjects) +
+                   " objects; slower than the several kernels, kept as the comparison)",
+           .default_value = "off",
+           .choices = {"off", "on"}}};
+}
+
+Policy gpu_cell_sweep_policy() {
+  return {{"sweep_threads_auto",
+           {{"warp_while_objects_times", kCellSweepPolicy.warp_while_objects_times},
+            {"column_while_objects_times", kCellSweepPolicy.column_while_objects_times}}},
+          {"one_block_threads", kOneBlockThreads},
+          {"one_block_objects", kOneBlockObjects}};
+}
+
+std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
+  const CellSweepOptions own{sweep_axis_of(values), int(values.integer("sweep-threads")), values.on("one-block")};
+  if (own.one_block && own.sweep_threads != 0)
     throw UnsupportedError("gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
                            "is for frames of several blocks (leave it 0 or --one-block off)");
   gpu::require_device("gpu-cell-sweep");
-  return std::make_unique<GpuCellSweep>(options);
+  return std::make_unique<GpuCellSweep>(options, own);
 }
 
 }  // namespace collide

@@ -11,9 +11,9 @@ constexpr uint32_t kOutputsPerThread = 8;  // enough sequential work to pay for 
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_gpu_merge_path(const StrategyOptions& options) {
+std::unique_ptr<BroadPhase> make_gpu_merge_path(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-merge-path");
-  return std::make_unique<gpu::MergeSortSweep>(options, kOutputsPerThread);
+  return std::make_unique<gpu::MergeSortSweep>(options, sweep_axis_of(values), kOutputsPerThread);
 }
 
 }  // namespace collide

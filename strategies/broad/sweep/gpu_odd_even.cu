@@ -93,12 +93,11 @@ class GpuOddEven final : public gpu::SortedSweep {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_gpu_odd_even(const StrategyOptions& options) {
+std::unique_ptr<BroadPhase> make_gpu_odd_even(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-odd-even");
-  StrategyOptions o = options;
   // A kept order needs a kept axis: x unless one is given, as the earlier CUDA port did.
-  if (o.sweep_axis < 0) o.sweep_axis = 0;
-  return std::make_unique<GpuOddEven>(o);
+  const int axis = sweep_axis_of(values);
+  return std::make_unique<GpuOddEven>(options, axis < 0 ? 0 : axis);
 }
 
 }  // namespace collide

@@ -18,9 +18,9 @@ class GpuRadix final : public gpu::SortedSweep {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_gpu_radix(const StrategyOptions& options) {
+std::unique_ptr<BroadPhase> make_gpu_radix(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-radix");
-  return std::make_unique<GpuRadix>(options);
+  return std::make_unique<GpuRadix>(options, sweep_axis_of(values));
 }
 
 }  // namespace collide

@@ -55,7 +55,8 @@ __global__ inline void merge_level(const uint32_t* keys, const uint32_t* ids, ui
 /// width 1, 2, 4, ..., each thread writing `chunk` outputs (0: a whole pair of runs), then the sweep.
 class MergeSortSweep final : public SortedSweep {
  public:
-  MergeSortSweep(const StrategyOptions& options, uint32_t chunk) : SortedSweep(options), chunk_(chunk) {}
+  MergeSortSweep(const StrategyOptions& options, int sweep_axis, uint32_t chunk)
+      : SortedSweep(options, sweep_axis), chunk_(chunk) {}
 
  protected:
   void sort(const Aabb* boxes, uint32_t n) override {

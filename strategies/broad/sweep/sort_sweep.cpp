@@ -34,9 +34,8 @@ class SortSweep final : public BoxBroadPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options) {
-  require_sweep_axis(options);
-  return std::make_unique<SortSweep>(options.bounds, options.sweep_axis);
+std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values) {
+  return std::make_unique<SortSweep>(options.bounds, sweep_axis_of(values));
 }
 
 }  // namespace collide

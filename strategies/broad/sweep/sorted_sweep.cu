@@ -42,7 +42,6 @@ __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* box
 }  // namespace
 
 void SortedSweep::restart(uint32_t objects) {
-  require_sweep_axis(options_);
   reserve_keys(objects);
 }
 
@@ -53,15 +52,15 @@ void SortedSweep::order(const Aabb* boxes, uint32_t n) {
 
 void SortedSweep::emit(const Aabb* boxes, uint32_t n, PairSink sink) {
   if (n == 0) return;
-  launch_per_item(n, sweep, keys_.data(), ids_.data(), boxes, n, extent_.data(), options_.sweep_axis, sink);
+  launch_per_item(n, sweep, keys_.data(), ids_.data(), boxes, n, extent_.data(), sweep_axis_, sink);
 }
 
 void SortedSweep::keys_in_object_order(const Aabb* boxes, uint32_t n) {
-  launch_per_item(n, object_order_keys, boxes, n, extent_.data(), options_.sweep_axis, keys_.data(), ids_.data());
+  launch_per_item(n, object_order_keys, boxes, n, extent_.data(), sweep_axis_, keys_.data(), ids_.data());
 }
 
 void SortedSweep::keys_in_previous_order(const Aabb* boxes, uint32_t n) {
-  launch_per_item(n, previous_order_keys, boxes, n, extent_.data(), options_.sweep_axis, ids_.data(), keys_.data());
+  launch_per_item(n, previous_order_keys, boxes, n, extent_.data(), sweep_axis_, ids_.data(), keys_.data());
 }
 
 }  // namespace collide::gpu

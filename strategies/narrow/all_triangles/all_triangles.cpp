@@ -26,7 +26,7 @@ void moved(const Affine<double>& pose, const Mesh& mesh, std::vector<Triangle<T>
 // (collide/error_bound.hpp), so that no pair the exact oracle sees is missed. `world`: both
 // meshes moved into world coordinates in double, as the oracle does, then rounded to T.
 template <class T>
-class AllTriangles final : public NarrowPhase {
+class AllTriangles final : public HostNarrowPhase {
  public:
   explicit AllTriangles(TriTest test, bool conservative = false, Frame frame = Frame::Object)
       : test_(test), conservative_(conservative), world_(frame == Frame::World) {}
@@ -38,7 +38,7 @@ class AllTriangles final : public NarrowPhase {
     counters_ = {};
   }
 
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+  void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
     if (world_) return collide_in_world(poses, candidates, out);
     for (const Pair& pair : candidates) {
@@ -93,7 +93,7 @@ class AllTriangles final : public NarrowPhase {
 // the conservative test in float, then in double (in a's frame, each widened by its own error
 // bound): where one proves the triangles apart, they are; only the pairs neither can decide go to
 // the exact predicates, so the answers are the oracle's.
-class ExactAllTriangles final : public NarrowPhase {
+class ExactAllTriangles final : public HostNarrowPhase {
  public:
   explicit ExactAllTriangles(bool filtered) : filtered_(filtered) {}
 
@@ -108,7 +108,7 @@ class ExactAllTriangles final : public NarrowPhase {
     counters_ = {};
   }
 
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+  void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
     for (const Pair& pair : candidates) {
       const Pose& pa = poses[pair.i];
@@ -167,7 +167,7 @@ class ExactAllTriangles final : public NarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options, const OptionValues&) {
   if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("the world frame is for float and double; " + std::string(to_string(options.precision)) +
                            " has its own (exact: world coordinates in double; conservative: its bound is the object "

@@ -1,17 +1,15 @@
 // narrow `gpu-all-triangles`: every triangle pair of each candidate (the same boxes and tests as
 // the CPU's all-triangles, first_contact_in_box), for the earlier CUDA port's small meshes of 8 and 24
 // triangles, where a tree walk costs more than it saves. Any invertible pose. Six layouts
-// (TriangleLayout): a warp a pair sharing out its full tests (spread), auto's for frames too small
+// (`--triangle-layout`, TriangleLayout): a warp a pair sharing out its full tests (spread), auto's for frames too small
 // to fill the card; a warp dealing out the rows and full tests of its 32 pairs (pooled), auto's
 // for the others; a warp a pair (warp); a thread a pair whose lanes gather their full tests
 // across rows (batched); a plain thread a pair; and the triangle pairs whose boxes overlap listed
 // by a thread a pair, then one full test a thread. The warp, batched, pooled and spread kernels
-// also come capped at 128 registers (`--register-cap`), all but batched by default (auto_register_cap).
-// A plain thread a pair leaves lanes idle (a full test that one lane of 32 needs holds the
-// others), which batching cuts, and pooling more; listing boxes every triangle pair twice and
-// gives up the early exit. At 1M objects of 24 triangles on an H200 (b1b317a, results/
-// narrow-pooled-dealt-*), narrow device time a frame in double: pooled 1.84 ms, batched 2.29,
-// spread 4.75; at 4096, spread 0.030 ms, pooled 0.089, batched 0.185.
+// also come capped at 128 registers (`--register-cap`), all but batched by default
+// (AllTrianglesPolicy). A plain thread a pair leaves lanes idle (a full test that one lane of 32
+// needs holds the others), which batching cuts, and pooling more; listing boxes every triangle
+// pair twice and gives up the early exit (docs/decisions/triangle-layouts.md).
 //
 // Precisions: float and double; `conservative` is double with the CPU's error bound (the same
 // slack from the same double arithmetic, so the same answers); `filtered` and `exact` run the
@@ -21,7 +19,9 @@
 // (float and double) moves both triangles into world coordinates in double, then rounds them, as
 // the CPU's all-triangles does in that frame.
 #include <algorithm>
+#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strategies/narrow/all_triangles/leaf_meshes.hpp"
@@ -33,9 +33,52 @@ namespace {
 
 using gpu::NarrowFrame;
 
-// StrategyOptions::register_cap's cap, the one compiled besides none.
-constexpr int kCappedRegisters = 128;
-static_assert(kRegisterCapChoices[1] == kCappedRegisters, "the one cap compiled");
+/// How a frame's triangle pairs spread over threads. Warp: a warp a pair, lanes over b's triangles.
+/// Thread: a thread a pair, every triangle pair in turn up to the first contact. Batched: a thread
+/// a pair whose lanes run their box tests until each holds a triangle pair for the full test, then
+/// run those full tests together. Pooled: a warp takes 32 pairs, each lane boxes its own pair's
+/// rows in step with the others, then the warp deals out the surviving rows of all 32 a row a lane
+/// and the triangle pairs whose boxes overlap a full test a lane. Listed: a thread a pair lists the
+/// triangle pairs whose boxes overlap, then one full test a thread. Spread: a warp a pair, each lane
+/// boxing a row of b's triangles against a's, then the triangle pairs whose boxes overlap shared out
+/// a full test a lane. Auto: AllTrianglesPolicy's choice by the frame's size.
+enum class TriangleLayout { Auto, Warp, Thread, Batched, Pooled, Listed, Spread };
+constexpr std::pair<TriangleLayout, const char*> kLayoutNames[] = {
+    {TriangleLayout::Auto, "auto"},       {TriangleLayout::Warp, "warp"},     {TriangleLayout::Thread, "thread"},
+    {TriangleLayout::Batched, "batched"}, {TriangleLayout::Pooled, "pooled"}, {TriangleLayout::Listed, "listed"},
+    {TriangleLayout::Spread, "spread"}};
+
+/// gpu-all-triangles' tuning (docs/decisions/triangle-layouts.md, register-cap.md).
+struct AllTrianglesPolicy {
+  /// Auto: spread while a warp a candidate takes at most this many times the threads the card
+  /// holds at once (a thread a pair would leave it idle), else pooled.
+  std::size_t spread_within_resident_times = 4;
+  /// The one register cap compiled besides the compiler's choice: twice the resident warps in
+  /// double, spilling the rest.
+  int capped_registers = 128;
+  /// The layouts compiled capped as well; `--register-cap auto` caps all of them but batched,
+  /// whose spills cost more than its warps gain.
+  TriangleLayout compiled_capped[4] = {TriangleLayout::Warp, TriangleLayout::Batched, TriangleLayout::Pooled,
+                                       TriangleLayout::Spread};
+  TriangleLayout uncapped_by_default = TriangleLayout::Batched;
+  /// Listed: the list's first capacity, in triangle pairs a candidate (`--triangle-work-capacity 0`).
+  std::size_t listed_per_candidate = 8;
+};
+constexpr AllTrianglesPolicy kPolicy{};
+constexpr int kCappedRegisters = kPolicy.capped_registers;
+
+const char* name_of(TriangleLayout layout) {
+  for (const auto& [l, name] : kLayoutNames)
+    if (l == layout) return name;
+  return "auto";
+}
+
+/// gpu-all-triangles' own options, resolved.
+struct AllTrianglesOptions {
+  TriangleLayout layout = TriangleLayout::Auto;
+  int register_cap = -1;  ///< 0 or kCappedRegisters; -1: auto
+  std::size_t work_capacity = 0;
+};
 
 // A layout's kernel as the compiler allocates it, and capped (`name_capped`): two entry points on
 // one body, since __maxnreg__(255) is not the same as no attribute (ptxas then allocates
@@ -573,8 +616,9 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
   using Kernel = void (*)(NarrowFrame, DeviceMeshes<T>, TriTest, gpu::PairSink, gpu::NarrowTally*);
 
  public:
-  explicit GpuAllTriangles(const StrategyOptions& options)
+  GpuAllTriangles(const StrategyOptions& options, const AllTrianglesOptions& own)
       : GpuNarrowPhase(options),
+        own_(own),
         by_warp_(capped(TriangleLayout::Warp) ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
         batched_(capped(TriangleLayout::Batched) ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
         pooled_(capped(TriangleLayout::Pooled) ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
@@ -640,7 +684,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     // little), or the initial capacity.
     const unsigned long long wanted = last_tally().listed_work;
     const std::size_t initial =
-        options_.triangle_work_capacity ? options_.triangle_work_capacity : 8 * std::size_t(frame.launch_count);
+        own_.work_capacity ? own_.work_capacity : kPolicy.listed_per_candidate * std::size_t(frame.launch_count);
     work_capacity_ = std::max({work_capacity_, initial, std::size_t(wanted + wanted / 4)});
     work_.reserve(work_capacity_);
     listed_pairs_.reserve(frame.count);
@@ -655,20 +699,22 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
  private:
   bool world() const { return options_.frame == Frame::World; }
   bool capped(TriangleLayout layout) const {
-    return (options_.register_cap == kRegisterCapAuto ? auto_register_cap(layout) : options_.register_cap) != 0;
+    if (own_.register_cap >= 0) return own_.register_cap != 0;
+    return layout != kPolicy.uncapped_by_default;
   }
   DeviceMeshes<T> meshes() const {
     return {triangles_.data(), mesh_box_.data(), triangle_box_.data(), mesh_first_.data(), mesh_count_.data()};
   }
   // Below a few times the threads the card holds at once, a thread a pair leaves it idle and each
-  // pair's 576 tests (24 x 24) in a row set the frame's time: a warp a pair then, its full tests
-  // shared out (spread; on an H200 at 889d6f3, 4096 x 24: narrow 30 us a frame, warp 43). Above,
-  // a warp pools 32 pairs' work (pooled).
+  // pair's tests in a row set the frame's time: a warp a pair then, its full tests shared out
+  // (spread). Above, a warp pools 32 pairs' work (pooled).
   TriangleLayout layout(const NarrowFrame& frame) const {
-    if (options_.triangle_layout != TriangleLayout::Auto) return options_.triangle_layout;
-    return std::size_t(frame.launch_count) * 32 <= 4 * resident_threads_ ? TriangleLayout::Spread
-                                                                          : TriangleLayout::Pooled;
+    if (own_.layout != TriangleLayout::Auto) return own_.layout;
+    return std::size_t(frame.launch_count) * 32 <= kPolicy.spread_within_resident_times * resident_threads_
+               ? TriangleLayout::Spread
+               : TriangleLayout::Pooled;
   }
+  AllTrianglesOptions own_;
   const Kernel by_warp_, batched_, pooled_, spread_;  // with the options' register cap
   const std::size_t resident_threads_;
   const std::size_t batched_threads_;  // every_triangle_batched's threads resident at once
@@ -687,16 +733,54 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options) {
-  if (options.register_cap != kRegisterCapAuto &&
-      std::find(std::begin(kRegisterCapChoices), std::end(kRegisterCapChoices), options.register_cap) ==
-          std::end(kRegisterCapChoices))
-    throw UnsupportedError("gpu-all-triangles: --register-cap is auto, 0 (the compiler's choice) or 128, not " +
-                           std::to_string(options.register_cap));
+OptionSchema gpu_all_triangles_options() {
+  std::vector<std::string> layouts;
+  for (const auto& [layout, name] : kLayoutNames) layouts.emplace_back(name);
+  return {{.name = "triangle-layout",
+           .help = "gpu-all-triangles: a warp a pair (warp), a thread a pair (thread), a thread a pair whose warp runs "
+                   "its lanes' full tests together (batched), a warp dealing out its 32 pairs' rows and full tests "
+                   "(pooled), the triangle pairs whose boxes overlap listed, then a full test a thread (listed), or a "
+                   "warp a pair sharing out its full tests a lane (spread); auto: spread for small frames, else pooled",
+           .default_value = "auto",
+           .choices = layouts,
+           .case_key = "layout"},
+          {.name = "register-cap",
+           .help = "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
+                   "compiler's choice) or " + std::to_string(kCappedRegisters) +
+                   " (twice the resident warps in double, spilling the rest); auto: 0 for batched, " +
+                   std::to_string(kCappedRegisters) + " for the others",
+           .default_value = "auto",
+           .choices = {"auto", "0", std::to_string(kCappedRegisters)},
+           .case_key = "registers"},
+          {.name = "triangle-work-capacity",
+           .help = "gpu-all-triangles, listed: triangle pairs the list holds at first (0: " +
+                   std::to_string(kPolicy.listed_per_candidate) + " a candidate; it grows)",
+           .default_value = "0",
+           .min = 0,
+           .max = std::numeric_limits<int32_t>::max()}};
+}
+
+Policy gpu_all_triangles_policy() {
+  Policy capped = Policy::array();
+  for (TriangleLayout l : kPolicy.compiled_capped) capped.push_back(name_of(l));
+  return {{"auto_layout",
+           {{"spread_within_resident_times", kPolicy.spread_within_resident_times}, {"else", "pooled"}}},
+          {"capped_registers", kPolicy.capped_registers},
+          {"compiled_capped", capped},
+          {"uncapped_by_default", name_of(kPolicy.uncapped_by_default)},
+          {"listed_per_candidate", kPolicy.listed_per_candidate}};
+}
+
+std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options, const OptionValues& values) {
+  AllTrianglesOptions own;
+  for (const auto& [layout, name] : kLayoutNames)
+    if (values.text("triangle-layout") == name) own.layout = layout;
+  own.register_cap = values.text("register-cap") == "auto" ? -1 : int(values.integer("register-cap"));
+  own.work_capacity = std::size_t(values.integer("triangle-work-capacity"));
   gpu::require_device("gpu-all-triangles");
   if (options.frame == Frame::World && options.precision != Precision::Float && options.precision != Precision::Double)
     throw UnsupportedError("the world frame is for float and double, not " + std::string(to_string(options.precision)));
-  return gpu::make_in_precision<GpuAllTriangles>(options, "all-triangles", /*float_stage=*/true);
+  return gpu::make_in_precision<GpuAllTriangles>(options, "all-triangles", /*float_stage=*/true, own);
 }
 
 }  // namespace collide

@@ -10,6 +10,9 @@ namespace {
 
 using gpu::NarrowFrame;
 
+/// The deepest stack a thread's walk may ask for (`--stack-depth`): its local memory is sized by it.
+constexpr int kMaxStackDepth = 64;
+
 class LocalStack {
  public:
   __device__ explicit LocalStack(int depth) : depth_(depth) {}
@@ -23,7 +26,7 @@ class LocalStack {
   __device__ NodePair pop() { return entries_[--top_]; }
 
  private:
-  NodePair entries_[StrategyOptions::kMaxStackDepth];
+  NodePair entries_[kMaxStackDepth];
   int top_ = 0;
   int depth_;
 };
@@ -47,21 +50,32 @@ __global__ void depth_first(NarrowFrame f, ObbForestView<T> forest, TriTest test
 template <class T>
 class GpuDfs final : public gpu::GpuTreeNarrow<T> {
  public:
-  using gpu::GpuTreeNarrow<T>::GpuTreeNarrow;
+  GpuDfs(const StrategyOptions& options, int stack_depth) : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {}
 
  protected:
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
     this->launch(frame.launch_count, 0, depth_first<T>, frame, this->forest_.view(), this->options_.triangle_test,
-                 this->options_.stack_depth, hits, tally, deferred);
+                 stack_depth_, hits, tally, deferred);
   }
+
+ private:
+  int stack_depth_;
 };
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options) {
+OptionSchema gpu_stack_options() {
+  return {{.name = "stack-depth",
+           .help = "gpu-dfs: node pairs its per-thread stack holds (gpu-warp: 16 times as many a warp); a pair that "
+                   "fills its stack falls back to the breadth-first walk",
+           .default_value = "32",
+           .min = 1,
+           .max = kMaxStackDepth}};
+}
+
+std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-dfs");
-  require_stack_depth(options);
-  return gpu::make_in_precision<GpuDfs>(options, "obb-tree");
+  return gpu::make_in_precision<GpuDfs>(options, "obb-tree", /*float_stage=*/false, int(values.integer("stack-depth")));
 }
 
 }  // namespace collide

@@ -73,7 +73,7 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
 template <class T>
 class GpuWarp final : public gpu::GpuTreeNarrow<T> {
  public:
-  explicit GpuWarp(const StrategyOptions& options) : gpu::GpuTreeNarrow<T>(options) {
+  GpuWarp(const StrategyOptions& options, int stack_depth) : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {
     const std::size_t bytes = shared_bytes();
     // Above 48 KB a block's dynamic shared memory must be asked for; the device says if it has it.
     if (bytes > 48 * 1024)
@@ -87,16 +87,17 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
   }
 
  private:
-  uint32_t stack_entries() const { return 16 * uint32_t(this->options_.stack_depth); }
+  uint32_t stack_entries() const { return 16 * uint32_t(stack_depth_); }
   std::size_t shared_bytes() const { return std::size_t(this->options_.block_size / 32) * stack_entries() * sizeof(NodePair); }
+
+  int stack_depth_;
 };
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-warp");
-  require_stack_depth(options);
-  return gpu::make_in_precision<GpuWarp>(options, "obb-tree");
+  return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false, int(values.integer("stack-depth")));
 }
 
 }  // namespace collide

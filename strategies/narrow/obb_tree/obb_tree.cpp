@@ -66,7 +66,7 @@ struct ExactLeaves : RapidTests<double> {
 };
 
 template <class T>
-class ObbTreeNarrow final : public NarrowPhase {
+class ObbTreeNarrow final : public HostNarrowPhase {
  public:
   explicit ObbTreeNarrow(TriTest test, Precision mode = Precision::Double) : test_(test), mode_(mode) {}
 
@@ -77,7 +77,7 @@ class ObbTreeNarrow final : public NarrowPhase {
     counters_ = {};
   }
 
-  void collide(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
+  void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     out.clear();
     const ObbForestView<T> forest = view_of(forest_);
     for (const Pair& pair : candidates) {
@@ -125,7 +125,7 @@ class ObbTreeNarrow final : public NarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options) {
+std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues&) {
   if (options.precision == Precision::Float) return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test);
   return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test, options.precision);
 }

@@ -1,0 +1,67 @@
+#include "strategies/options.hpp"
+
+#include <algorithm>
+#include <charconv>
+
+#include "collide/error.hpp"
+
+namespace collide {
+
+namespace {
+
+bool parse_integer(const std::string& text, long long& out) {
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, out);
+  return ec == std::errc() && ptr == end && !text.empty();
+}
+
+}  // namespace
+
+std::string OptionSpec::domain() const {
+  if (choices.empty()) return "an integer from " + std::to_string(min) + " to " + std::to_string(max);
+  std::string s;
+  for (std::size_t i = 0; i < choices.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ") + choices[i];
+  return s;
+}
+
+bool OptionSpec::accepts(const std::string& value) const {
+  if (!choices.empty()) return std::find(choices.begin(), choices.end(), value) != choices.end();
+  long long v = 0;
+  return parse_integer(value, v) && v >= min && v <= max;
+}
+
+OptionValues::OptionValues(const OptionSchema& schema, const GivenOptions& given, const std::string& strategy)
+    : strategy_(strategy) {
+  for (const OptionSpec& spec : schema) {
+    const auto it = given.find(spec.name);
+    const std::string& value = it == given.end() ? spec.default_value : it->second;
+    if (!spec.accepts(value))
+      throw UnsupportedError(strategy + ": --" + spec.name + " is " + spec.domain() + ", not '" + value + "'");
+    values_[spec.name] = value;
+  }
+}
+
+const std::string& OptionValues::text(const std::string& name) const {
+  const auto it = values_.find(name);
+  // A strategy reads only what its own schema declares: anything else is a programming error.
+  if (it == values_.end()) throw std::logic_error(strategy_ + " reads option '" + name + "' it does not declare");
+  return it->second;
+}
+
+long long OptionValues::integer(const std::string& name) const {
+  long long v = 0;
+  if (!parse_integer(text(name), v))
+    throw std::logic_error(strategy_ + ": option '" + name + "' is no integer: " + text(name));
+  return v;
+}
+
+const OptionSpec& sweep_axis_option() {
+  static const OptionSpec spec{"sweep-axis", "sweep strategies: the axis swept, 0, 1, 2, or -1 for the largest spread",
+                               "-1", {"-1", "0", "1", "2"}};
+  return spec;
+}
+
+int sweep_axis_of(const OptionValues& values) { return int(values.integer("sweep-axis")); }
+
+}  // namespace collide
