@@ -1,124 +1,199 @@
-"""Figures with matplotlib, each written as PNG and SVG. Every function returns the paths written,
-or an empty list when the rows hold nothing to plot."""
+"""The report's figures, PNG only: few lines a panel, each with its own colour, marker and line
+style, the legend outside the data, log axes where sizes span decades, labels placed apart, the
+device and commit in the figure's title line. Every function returns the path written, or None
+where there is nothing to plot."""
+
+import math
 import os
-from collections import defaultdict
 
 import matplotlib
 
 matplotlib.use("Agg")
-# The same results give the same files: fixed SVG ids, no dates (regenerating changes no figure).
-matplotlib.rcParams["svg.hashsalt"] = "collide-lab"
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
-from .results import BASELINE  # noqa: E402
+# Log axes' ticks as plain numbers (0.1, 10, 300), not powers.
+_PLAIN = FuncFormatter(lambda v, _: f"{v:g}")
+
+DPI = 90
+COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"]
+MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*", "<", ">"]
+LINES = ["-", "--", "-.", ":"]
+# PNG files with no date or software stamp: the same results give the same bytes.
+METADATA = {"Software": None}
 
 
-def _save(fig, folder, stem):
-    os.makedirs(folder, exist_ok=True)
-    paths = []
-    for ext in ("png", "svg"):
-        path = os.path.join(folder, f"{stem}.{ext}")
-        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Date": None} if ext == "svg" else None)
-        paths.append(path)
+def style(i):
+    """The i-th series' colour, marker and line style: consecutive series differ in all three."""
+    return {"color": COLOURS[i % len(COLOURS)], "marker": MARKERS[i % len(MARKERS)], "linestyle": LINES[i % len(LINES)]}
+
+
+def _save(fig, path):
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fig.savefig(path, dpi=DPI, metadata=METADATA)
     plt.close(fig)
-    return paths
+    return path
 
 
-def _series(rows, x_of, y_of):
-    series = defaultdict(list)
-    for r in rows:
-        y = y_of(r)
-        if y is not None:
-            series[r.label].append((x_of(r), y))
-    return {label: sorted(points) for label, points in sorted(series.items()) if points}
+def _log2_ticks(ax, xs):
+    """Sizes as 1K, 4K, 1M on a log axis of base 2."""
+    ax.set_xscale("log", base=2)
+    lo, hi = min(xs), max(xs)
+    ticks = [2**k for k in range(int(math.log2(lo)), int(math.log2(hi)) + 1) if lo <= 2**k <= hi]
+    if len(ticks) > 8:
+        ticks = ticks[:: math.ceil(len(ticks) / 8)]
+    ax.set_xticks(ticks)
+    ax.set_xticklabels([size_label(t) for t in ticks])
+    ax.minorticks_off()
 
 
-def _line_plot(series, xlabel, ylabel, title, folder, stem, loglog=True):
-    if not series:
-        return []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for label, points in series.items():
-        xs, ys = zip(*points)
-        ax.plot(xs, ys, marker="o", label=label)
-    if loglog:
-        ax.set_xscale("log", base=2)
-        ax.set_yscale("log")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save(fig, folder, stem)
+def size_label(n):
+    n = int(n)
+    if n >= 1 << 20 and n % (1 << 20) == 0:
+        return f"{n >> 20}M"
+    if n >= 1 << 10 and n % (1 << 10) == 0:
+        return f"{n >> 10}K"
+    return str(n)
 
 
-def time_against_objects(rows, folder, stem="time_vs_objects"):
-    return _line_plot(_series(rows, lambda r: r.objects, lambda r: r.ms_per_frame), "objects N", "ms per frame",
-                      "Time per frame against N (log-log)", folder, stem)
+def lines(path, panels, title, figsize=None):
+    """Line charts side by side. panels: [{"title", "xlabel", "ylabel", "series": {label: [(x, y)]},
+    "sizes": x are object counts (log 2 axis), "ylog": log y, "reference": {label: [(x, y)]}}].
+    One legend for the figure, right of the panels."""
+    panels = [p for p in panels if any(p["series"].values())]
+    if not panels:
+        return None
+    labels = []
+    for p in panels:
+        labels += [label for label in list(p["series"]) + list(p.get("reference", {})) if label not in labels]
+    # Margins in inches, fixed (a layout engine would cost a draw more a figure): the axes, then the
+    # legend's column to their right.
+    width, height, panel = 4.3 * len(panels) + 3.1, 3.6, 4.3
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize or (width, height), squeeze=False)
+    fig.subplots_adjust(
+        left=0.8 / width,
+        right=(panel * len(panels) - 0.2) / width,
+        bottom=0.55 / height,
+        top=1 - 0.55 / height,
+        wspace=1.0 / (panel - 1.0),
+    )
+    for ax, p in zip(axes[0], panels):
+        xs = []
+        for label, points in p["series"].items():
+            if not points:
+                continue
+            x, y = zip(*sorted(points))
+            xs += x
+            ax.plot(x, y, label=label, markersize=5, linewidth=1.4, **style(labels.index(label)))
+        for label, points in p.get("reference", {}).items():
+            x, y = zip(*sorted(points))
+            ax.plot(x, y, label=label, color="black", linestyle=(0, (6, 2)), linewidth=1.2, marker="|", markersize=8)
+        if p.get("sizes", True):
+            _log2_ticks(ax, xs)
+        elif p.get("xlog2"):
+            ax.set_xscale("log", base=2)
+            ax.set_xticks(sorted(set(xs)))
+            ax.set_xticklabels([str(int(x)) for x in sorted(set(xs))])
+            ax.minorticks_off()
+        if p.get("ylog", True):
+            ax.set_yscale("log")
+            ys = [y for points in p["series"].values() for _, y in points if y > 0]
+            if ys and math.log10(max(ys) / min(ys)) <= 2:  # a narrow range: 1, 2, 5 a decade
+                ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ax.yaxis.set_major_formatter(_PLAIN)
+            ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.set_title(p.get("title", ""), fontsize=10)
+        ax.set_xlabel(p.get("xlabel", "objects N"))
+        ax.set_ylabel(p.get("ylabel", ""))
+        ax.grid(True, which="major", alpha=0.3)
+    handles = {}
+    for ax in axes[0]:
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, h)
+    fig.legend(
+        handles.values(),
+        handles.keys(),
+        loc="upper left",
+        fontsize=8,
+        frameon=False,
+        bbox_to_anchor=((panel * len(panels) - 0.05) / width, 1 - 0.45 / height),
+    )
+    fig.suptitle(title, fontsize=9, x=0.01, ha="left")
+    return _save(fig, path)
 
 
-def time_against_triangles(rows, folder, stem="time_vs_triangles"):
-    return _line_plot(_series(rows, lambda r: r.triangles, lambda r: r.ms_per_frame), "triangles per object T",
-                      "ms per frame", "Time per frame against T (log-log)", folder, stem)
+def bars(path, panels, title):
+    """Horizontal bars, one panel each with its own log axis (a 4096-object frame and a 1M one never
+    share an axis), coloured by group. panels: [{"title", "xlabel", "bars": [(label, value, group)]}]."""
+    panels = [p for p in panels if p["bars"]]
+    if not panels:
+        return None
+    height = max(len(p["bars"]) for p in panels)
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(4.6 * len(panels) + 2.2, 0.9 + 0.26 * height), layout="constrained", squeeze=False
+    )
+    for ax, p in zip(axes[0], panels):
+        labels = [b[0] for b in p["bars"]]
+        values = [b[1] for b in p["bars"]]
+        groups = sorted({b[2] for q in panels for b in q["bars"]})
+        ax.barh(
+            range(len(values)),
+            values,
+            color=[COLOURS[groups.index(b[2]) % len(COLOURS)] for b in p["bars"]],
+            height=0.65,
+        )
+        ax.set_yticks(range(len(values)))
+        ax.set_yticklabels(labels, fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(_PLAIN)
+        ax.set_xlim(min(values) / 1.6, max(values) * 2.2)
+        for i, v in enumerate(values):
+            ax.text(v * 1.06, i, f"{v:.3g}", va="center", fontsize=7)
+        ax.set_title(p.get("title", ""), fontsize=10)
+        ax.set_xlabel(p.get("xlabel", ""))
+        ax.grid(True, axis="x", which="major", alpha=0.3)
+    fig.suptitle(title, fontsize=9, x=0.01, ha="left")
+    return _save(fig, path)
 
 
-def cost_per_object(rows, folder, stem="cost_per_object"):
-    return _line_plot(_series(rows, lambda r: r.objects, lambda r: 1e3 * r.us_per_frame / r.objects), "objects N",
-                      "ns per object per frame", "Cost per object against N", folder, stem)
-
-
-def speedup_against_objects(rows, folder, stem="speedup_vs_objects"):
-    base = {(r.scene, r.objects, r.triangles): r.us_per_frame for r in rows if r.pair == BASELINE and r.precision == "double"}
-    series = _series([r for r in rows if r.pair != BASELINE], lambda r: r.objects,
-                     lambda r: base[(r.scene, r.objects, r.triangles)] / r.us_per_frame
-                     if (r.scene, r.objects, r.triangles) in base else None)
-    return _line_plot(series, "objects N", "speedup over linked-list + obb-tree", "Speedup against N", folder, stem)
-
-
-def phase_bars(rows, folder, stem="broad_narrow"):
-    """Broad, narrow and transfer time per frame, stacked, one bar per strategy pair and size."""
+def dots(path, rows, xlabel, title):
+    """A dot plot: one line a row (a precision and the errors it makes, say), one marker a series on
+    it (a narrow phase) at its value on a log x axis; the row's label names it, the legend the
+    series: no label is printed inside the axes, so none overprints another.
+    rows: [(row label, {series label: x})], top row first."""
+    rows = [(label, points) for label, points in rows if points]
     if not rows:
-        return []
-    rows = sorted(rows, key=lambda r: (r.scene, r.objects, r.triangles, r.label))
-    labels = [f"{r.label}\n{r.scene} N={r.objects} T={r.triangles}" for r in rows]
-    fig, ax = plt.subplots(figsize=(max(6, 0.45 * len(rows)), 5))
-    bottom = [0.0] * len(rows)
-    for key, name in (("broad_ms", "broad"), ("narrow_ms", "narrow"), ("transfer_ms", "transfer")):
-        values = [r.counters.get(key, 0.0) for r in rows]
-        ax.bar(range(len(rows)), values, bottom=bottom, label=name)
-        bottom = [b + v for b, v in zip(bottom, values)]
-    ax.set_xticks(range(len(rows)))
-    ax.set_xticklabels(labels, rotation=90, fontsize=6)
-    ax.set_ylabel("ms per frame")
-    ax.set_title("Broad, narrow and transfer time per frame")
-    ax.legend()
-    return _save(fig, folder, stem)
-
-
-def block_size_sweep(rows, folder, stem="block_size"):
-    """Time against threads per block, for rows carrying a block_size counter (GPU strategies)."""
-    rows = [r for r in rows if "block_size" in r.counters]
-    return _line_plot(_series(rows, lambda r: r.counters["block_size"], lambda r: r.ms_per_frame), "threads per block",
-                      "ms per frame", "Block-size sweep", folder, stem)
-
-
-def time_against_errors(rows, folder, stem="time_vs_errors"):
-    """The accuracy study: mean time per frame against errors (false negatives plus positives
-    against the exact oracle), one point per narrow phase and precision."""
-    points = defaultdict(list)
-    for r in rows:
-        if "false_negatives" in r.counters:
-            points[f"{r.narrow} ({r.mode})"].append(r)
-    if not points:
-        return []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for label, group in sorted(points.items()):
-        t = sum(r.us_per_frame for r in group) / len(group)
-        e = sum(r.counters["false_negatives"] + r.counters["false_positives"] for r in group)
-        ax.scatter([t], [e], label=label)
-        ax.annotate(label, (t, e), fontsize=7, xytext=(4, 4), textcoords="offset points")
+        return None
+    names = []
+    for _, points in rows:
+        names += [n for n in points if n not in names]
+    fig, ax = plt.subplots(figsize=(9.5, 0.9 + 0.42 * len(rows)), layout="constrained")
+    for y, (_, points) in enumerate(rows):
+        ax.axhline(y, color="0.85", linewidth=0.8, zorder=1)
+        for name, x in points.items():
+            i = names.index(name)
+            # Each series a little above or below the row's line: equal times stay apart.
+            dy = 0.28 * (i / max(1, len(names) - 1) - 0.5)
+            ax.scatter(
+                [x],
+                [y + dy],
+                color=COLOURS[i % len(COLOURS)],
+                marker=MARKERS[i % len(MARKERS)],
+                s=40,
+                zorder=3,
+                label=name,
+            )
+    ax.set_yticks(range(len(rows)))
+    ax.set_yticklabels([label for label, _ in rows], fontsize=8)
+    ax.set_ylim(len(rows) - 0.5, -0.5)
     ax.set_xscale("log")
-    ax.set_xlabel("mean us per frame (extreme scenes, two objects)")
-    ax.set_ylabel("false negatives + false positives")
-    ax.set_title("Speed against accuracy")
-    ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, folder, stem)
+    ax.xaxis.set_major_formatter(_PLAIN)
+    ax.set_xlabel(xlabel)
+    ax.grid(True, axis="x", which="major", alpha=0.3)
+    handles = {}
+    for h, label in zip(*ax.get_legend_handles_labels()):
+        handles.setdefault(label, h)
+    fig.legend(handles.values(), handles.keys(), loc="outside right upper", fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=9, x=0.01, ha="left")
+    return _save(fig, path)

@@ -1,187 +1,695 @@
-"""Regenerates report/REPORT.md from the newest result file of each suite in results/."""
+"""Regenerates report/REPORT.md (the targets, the headline, one section a question, the method),
+one page a result file under report/files/, the figures (PNG) under report/figures/, and the
+README's generated blocks, from the result files under results/."""
+
 import argparse
+import glob
 import os
+import sys
+import time
 
-from . import plots, tables
-from .results import latest_per_suite
+from . import pages, plots, readme, tables, targets
+from .layout import Store
+from .results import BASELINE, duplicate_labels
 
-RERUN = """To rerun: on the GPU machine, `scripts/gpu run` (or anywhere, `build/bin/collide bench --suite NAME`)
-writes `results/NAME-<device>-<date>.json`; then `python3 scripts/report` regenerates this file."""
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+MAX_LINES = 600
 
-
-def _figure_links(paths, report_dir):
-    return "".join(f"![{os.path.basename(p)}]({os.path.relpath(p, report_dir)})\n" for p in paths if p.endswith(".png"))
-
-
-def _titled(title, intro, table):
-    """A table's section (`intro` may be empty), or nothing where the table is empty."""
-    return [f"### {title}", ""] + ([intro, ""] if intro else []) + [table] if table else []
-
-
-def suite_section(result, report_dir):
-    out = [f"## Suite `{result.suite}` — {result.context.get('suite_description', '')}", "",
-           f"Source: `{os.path.relpath(result.path, os.path.dirname(report_dir))}`. Every number below: {result.provenance()}.",
-           ""]
-    if result.context.get("filter"):
-        out += [f"A partial run: only the benchmarks matching `{result.context['filter']}`.", ""]
-    if result.context.get("incomplete"):
-        out += [f"**An incomplete run**: {result.context['incomplete']} (killed or failed); "
-                "the rows below are those it finished.", ""]
-    rows = result.rows
-    figures = os.path.join(report_dir, "figures")
-    stem = os.path.basename(result.path)[:-5]
-    if rows and result.suite == "accuracy":
-        out += ["### Errors against the exact oracle", "",
-                "Every scene is two objects in one frame (generators/extreme.cpp); the oracle is all-triangles with "
-                "CGAL's exact predicates on the double world coordinates.", "", tables.accuracy_summary_markdown(rows),
-                "### Scenes where some mode errs", "",
-                "miss: a contact the mode did not report; extra: a contact it reported that the oracle does not see.",
-                "", tables.accuracy_errors_markdown(rows)]
-        paths = plots.time_against_errors(rows, figures, f"{stem}-time_vs_errors")
-        if paths:
-            out += ["### Figures", "", _figure_links(paths, report_dir)]
-    elif rows and result.suite == "mpi":
-        out += ["### Strong scaling over MPI ranks", "",
-                f"One scene of {rows[0].objects} objects of {rows[0].triangles} triangles, "
-                f"{rows[0].broad} + {rows[0].narrow} on every rank (`scripts/mpi_scaling`). Ranks beyond the "
-                "machine's cores share them.", "", tables.mpi_scaling_markdown(rows)]
-    elif rows and result.suite == "peers":
-        out += ["### Our best GPU pipeline against the best peer", "",
-                "Peers: FCL (DynamicAABBTreeCollisionManager, BVHModel OBBRSS or OBB meshes) and Bullet (btDbvtBroadphase, "
-                "btGImpactMeshShape), both in double, on the same scenes in the same run.", "",
-                tables.peers_headline_markdown(rows),
-                "### Agreement with the exact oracle", "",
-                "Missed: contacts the oracle sees that the pipeline did not report; reported apart: pairs it reported "
-                "that the oracle sees apart. Where a pipeline and the oracle disagree, the oracle is right: its answers "
-                "are exact predicates' on the same double world coordinates (computed here as obb-tree's filtered "
-                "mode, which the tests hold equal to all-triangles' exact mode).", "",
-                tables.peers_agreement_markdown(rows),
-                "### Every pipeline", "", tables.full_table_markdown(rows)]
-    elif rows:
-        out += ["### Speedup over the CPU baseline (linked-list + obb-tree)", "", tables.seed_table_markdown(rows),
-                "### Every strategy pair", "",
-                "Broad ms is the host's wall time of the broad phase; of it, device is the GPU's own work (boxes, "
-                "sort, sweep, pair output) and transfer the poses up and pairs down, both timed with CUDA events.", "",
-                tables.full_table_markdown(rows)]
-        out += _titled("GPU broad phase against a bare CUB radix sort", "", tables.sort_reference_markdown(rows))
-        out += _titled("Narrow phases",
-                       "Narrow ms is the host's wall time of the narrow phase (and the sort of its output); of it, "
-                       "device is the GPU's own work. Throughput is on the narrow phase's wall time. Load imbalance: "
-                       "the most tests one pair took over the mean pair's. Chained (the narrow phase queued behind "
-                       "the broad phase, one wait a frame), the narrow time holds the broad phase's device work as "
-                       "well.",
-                       tables.narrow_markdown(rows) if result.suite in ("narrow", "seed", "scaling") else "")
-        out += _titled("What chaining the phases saves",
-                       "The same strategy pair with the narrow phase queued behind the broad phase on the device "
-                       "(one host wait a frame) and with the host waiting for the broad phase's count first "
-                       "(`--chain off`).", tables.chaining_markdown(rows))
-        out += _titled("What moving the objects on the device saves",
-                       "The same strategy pair and scene with the poses replayed from the host (each frame staged in "
-                       "pinned memory and uploaded) and with the motion integrated on the device (`simulate "
-                       "--motion device`: one kernel moves the objects and writes the poses where the broad phase "
-                       "reads them). Moving: the device time of that kernel. The device's frames go on past the "
-                       "recorded ones, so the two rows see the same scene at different frames.",
-                       tables.motion_markdown(rows))
-        out += _titled("gpu-all-triangles' layouts",
-                       "A warp a pair (lanes over b's triangles), a thread a pair (every triangle pair in turn), "
-                       "batched (a thread a pair whose lanes run their full tests together, across rows), pooled (a "
-                       "warp sharing out the surviving rows of its 32 pairs, since 532dfe1; since a9bfc1e the rows "
-                       "dealt level by level, every pair's first row before any pair's second, and the full tests "
-                       "32 a round), spread (a warp a pair "
-                       "sharing out its full tests a lane, since 4361c50), and listed: a thread a pair lists the "
-                       "triangle pairs whose boxes overlap, then one full test a thread (`--triangle-layout`); "
-                       "\"at most 128 registers\": the kernel capped (`--register-cap 128`, since 3b69dc9). Auto "
-                       "picks spread below a few times the threads the card holds at once (since 88950a7; a warp "
-                       "a pair from 8c153b5, a thread a pair before), pooled above (since b1b317a; batched before).",
-                       tables.layout_markdown(rows))
-        out += _titled("The host's side of a GPU frame",
-                       "Stage: the frame's poses (and, after a CPU broad phase, its pairs) written into pinned "
-                       "memory. Waits: the frame's synchronizations; waited: the time the host sat blocked in them, "
-                       "which holds the device work it waited for. The rest is the host's own work between them.",
-                       tables.host_side_markdown(rows))
-        out += _titled("The device's side of a frame",
-                       "With the motion on the device: the phases' device times (each from its first to its last "
-                       "operation on its stream), the device's span of the frame from the motion's step to the "
-                       "publishing of the hits, what the span holds beyond the phases (the device's gaps between "
-                       "them: events, the streams' waits, launches) and what the frame holds beyond the span (the "
-                       "device idle while the host launches the frame and takes its hits). Rows with the poses "
-                       "resident on the device time the frame once the step has finished (the boxes, the broad and "
-                       "narrow phases and the pairs' return: the frame the targets name); their span starts at the "
-                       "boxes.",
-                       tables.device_span_markdown(rows))
-        out += _titled("Launches a frame", "", tables.launches_markdown(rows) if result.suite == "launches" else "")
-        paths = []
-        by_t = [r for r in rows if r.triangles == 24]
-        if len({r.objects for r in by_t}) > 1:
-            paths += plots.time_against_objects(by_t, figures, f"{stem}-time_vs_objects")
-            paths += plots.speedup_against_objects(by_t, figures, f"{stem}-speedup_vs_objects")
-            paths += plots.cost_per_object(by_t, figures, f"{stem}-cost_per_object")
-        by_n = [r for r in rows if r.objects == 1024]
-        if len({r.triangles for r in by_n}) > 2:
-            paths += plots.time_against_triangles(by_n, figures, f"{stem}-time_vs_triangles")
-        paths += plots.phase_bars(rows, figures, f"{stem}-broad_narrow")
-        paths += plots.block_size_sweep(rows, figures, f"{stem}-block_size")
-        if paths:
-            out += ["### Figures", "", _figure_links(paths, report_dir)]
-        csv_path = os.path.join(report_dir, "tables", f"{stem}.csv")
-        os.makedirs(os.path.dirname(csv_path), exist_ok=True)
-        with open(csv_path, "w") as f:
-            f.write(tables.speedup_csv(rows))
-        out += [f"CSV: `{os.path.relpath(csv_path, report_dir)}`.", ""]
-    else:
-        out += ["No benchmark ran in this suite.", ""]
-    if result.skipped:
-        out += ["### Not run", ""] + [f"- {s}" for s in result.skipped] + [""]
-    return "\n".join(out)
+# The questions' sources beyond the canonical files: the newest full scaling run on an H100 stopped
+# before the CUB references and the T sweep, but it holds every N of the GPU pipelines.
+SCALING_EXTRA = ("archive/scaling-nvidia-h100-80gb-hbm3-2026-12-21.incomplete.json.gz",)
+PEERS_EXTRA = (
+    "archive/peers-upto16k-nvidia-h100-80gb-hbm3-2026-12-14.json.gz",
+    "archive/peers-65536-nvidia-h100-80gb-hbm3-2026-12-15.json.gz",
+    "archive/peers-262144-nvidia-h100-80gb-hbm3-2026-12-15.json.gz",
+)
+PIPELINES = [
+    ("gpu-cell-sweep", "gpu-all-triangles"),
+    ("gpu-cell-sweep", "gpu-dfs"),
+    ("gpu-cell-sweep", "gpu-bfs"),
+    ("gpu-cell-sweep", "gpu-warp"),
+    ("sort-sweep", "gpu-all-triangles"),
+    ("sort-sweep", "obb-tree"),
+    BASELINE,
+]
+GPU_BROADS = ["gpu-cell-sweep", "gpu-radix", "gpu-merge-path", "gpu-odd-even", "gpu-merge-port", "gpu-brute"]
 
 
-def peers_headline_section(results, report_dir):
-    """The users' first question in one table: every peers file run on a GPU machine, merged, each
-    size from the newest file that measured it (partial runs cover different sizes)."""
-    newest = {}
-    for result in results:
-        if result.suite != "peers" or result.context.get("gpu_name", "none") == "none":
-            continue
-        for (scene, n, t), group in tables.by_size(result.rows).items():
-            date = result.context.get("date", "")
-            if (scene, n, t) not in newest or date > newest[(scene, n, t)][0]:
-                newest[(scene, n, t)] = (date, result, group)
-    if not newest:
-        return ""
-    rows = [r for key in sorted(newest, key=lambda k: (k[1], k[2])) for r in newest[key][2]]
-    sources = sorted({(os.path.relpath(res.path, os.path.dirname(report_dir)), res.provenance())
-                      for _, res, _ in newest.values()})
-    return "\n".join(["## Headline: our best GPU pipeline against the best peer", "",
-                      "Every size of the peers suite run on a GPU machine, each from the newest file that measured it "
-                      "(FCL and Bullet on that machine's CPU, in the same run as ours). Sources:", ""]
-                     + [f"- `{path}`: {where}" for path, where in sources]
-                     + ["", tables.peers_headline_markdown(rows)])
+def size(n):
+    return plots.size_label(n)
 
 
-def build_report(results_dir, report_dir):
-    results = latest_per_suite(results_dir)
-    os.makedirs(report_dir, exist_ok=True)
-    parts = ["# collide-lab benchmark report", "",
-             "Generated by `scripts/report` from the committed result files; do not edit by hand. Times are "
-             "per frame (one broad plus narrow phase), averaged over the timed frames after a warm-up pass.", "",
-             RERUN, ""]
-    headline = peers_headline_section(results, report_dir)
-    if headline:
-        parts.append(headline)
-    order = {"seed": 0, "peers": 0.5, "narrow": 1, "accuracy": 2, "movement": 3, "scaling": 4, "launches": 5, "blocksize": 6,
-             "quick": 7, "mpi": 8}
-    for result in sorted(results, key=lambda r: (order.get(r.suite, 9), r.path)):
-        parts.append(suite_section(result, report_dir))
-    text = "\n".join(parts)
+def plain(r, *allowed):
+    """A row of the strategies' defaults (but for the options named), in double, not a reference."""
+    return not r.reference and r.precision == "double" and all(k in allowed for k in r.changed())
+
+
+class Report:
+    def __init__(self, store, report_dir):
+        self.store = store
+        self.dir = report_dir
+        self.figures = 0
+
+    # Links and provenance -------------------------------------------------------------------
+    def page(self, result):
+        return f"files/{self.store.page_name(result)}.md"
+
+    def src(self, result):
+        rel = f"results/{self.store.rel(result)}".replace(os.sep, "/")
+        return f"[`{rel}`]({self.page(result)})"
+
+    @staticmethod
+    def where(result):
+        return f"{result.card}, commit {result.commit}, {result.date[:10]}"
+
+    def source_line(self, *results):
+        return "Source: " + "; ".join(f"{self.src(r)} ({self.where(r)})" for r in results if r) + "."
+
+    def figure(self, name, written, caption, *results):
+        if not written:
+            return []
+        self.figures += 1
+        where = "; ".join(f"{self.where(r)}, {self.src(r)}" for r in results if r)
+        return [f"![{caption}](figures/{name}.png)", "", f"*Figure {self.figures}. {caption} ({where}).*", ""]
+
+    def figure_path(self, name):
+        return os.path.join(self.dir, "figures", f"{name}.png")
+
+    @staticmethod
+    def title(*results):
+        """A figure's title line: the card(s) and commit(s) it shows."""
+        by_card = {}
+        for r in results:
+            if r and r.commit not in by_card.setdefault(r.card, []):
+                by_card[r.card].append(r.commit)
+        return "; ".join(f"{card}, commit{'s' if len(c) > 1 else ''} {', '.join(c)}" for card, c in by_card.items())
+
+    # Choosing files --------------------------------------------------------------------------
+    def newest(self, suite, extra=(), gpu=True, having=None):
+        """The newest of the canonical runs of `suite` (on a GPU machine, unless gpu is False) and
+        the archive files named, of those for which having(result) holds."""
+        found = [r for (s, d), r in self.store.canonical.items() if s == suite and (d != "cpu") == gpu]
+        found += [self.store.get(x) for x in extra if self.store.get(x)]
+        found = [r for r in found if having is None or having(r)]
+        return max(found, key=lambda r: r.date) if found else None
+
+    # The sections ----------------------------------------------------------------------------
+    def targets(self, standings):
+        return [
+            "## Where the targets stand",
+            "",
+            "Each target on each card from the newest run that measured it (`collide_report/targets.py` names "
+            "the files and cases); margin: how far under the threshold. gpu-cell-sweep + gpu-all-triangles in "
+            "double, Brownian objects of 24 triangles, the motion on the device inside the frame's time, every "
+            "other option its default.",
+            "",
+            tables.targets_markdown(standings, link_of=lambda s: self.page(s.result)),
+        ]
+
+    def peers_rows(self):
+        """Every size of the peers suite run on a GPU machine, each from the newest file that measured it."""
+        newest = {}
+        files = [r for r in self.store.benchmark_files() if r.suite == "peers" and r.device_slug != "cpu"]
+        for result in files:
+            for key, group in tables.by_size(result.rows).items():
+                if key not in newest or result.date > newest[key][0].date:
+                    newest[key] = (result, group)
+        rows = [r for key in sorted(newest, key=lambda k: (k[1], k[2])) for r in newest[key][1]]
+        sources = sorted({res.path: res for res, _ in newest.values()}.values(), key=lambda r: r.date)
+        return rows, sources
+
+    def headline(self, standings):
+        rows, sources = self.peers_rows()
+        out = ["## Headline: our best GPU pipeline against the best peer", ""]
+        if rows:
+            speedups = self.peer_speedups(rows)
+            if speedups:
+                lo, hi = min(s for _, s in speedups), max(s for _, s in speedups)
+                out += [
+                    f"From {size(speedups[0][0][1])} to {size(speedups[-1][0][1])} objects of 24 triangles our best "
+                    f"GPU pipeline takes a frame {lo:.0f}x to {hi:.0f}x faster than the best peer (FCL or Bullet, "
+                    "on the same machine's CPU, in the same run); each size from the newest run that measured "
+                    "it.",
+                    "",
+                ]
+            out += [tables.peers_headline_markdown(rows), self.source_line(*sources), ""]
+        big = [s for s in standings if s.target.key == "frame-1m" and s.measured_us is not None]
+        for s in big:
+            out.append(
+                f"- 1M objects of 24 triangles: {s.measured_us / 1e3:.2f} ms a frame on the "
+                f"{s.result.card} (commit {s.result.commit}; {self.src(s.result)}); no peer was run at 1M."
+            )
+        return out + [""]
+
+    @staticmethod
+    def peer_speedups(rows):
+        out = []
+        for key, group in tables.by_size(rows).items():
+            peers = [r for r in group if tables.is_peer(r)]
+            gpu = [r for r in group if r.device == "gpu"]
+            if peers and gpu and key[2] == 24:
+                out.append((key, min(p.us_per_frame for p in peers) / min(g.us_per_frame for g in gpu)))
+        return sorted(out, key=lambda kv: kv[0][1])
+
+    def scaling(self):
+        res = self.newest("scaling", SCALING_EXTRA)
+        if res is None:
+            return []
+        rows = [r for r in res.rows if plain(r) and r.triangles == 24 and r.pair in PIPELINES]
+        series = {}
+        cost = {}
+        for pair in PIPELINES:
+            mine = sorted((r for r in rows if r.pair == pair), key=lambda r: r.objects)
+            if mine:
+                series[mine[0].label] = [(r.objects, r.ms_per_frame) for r in mine]
+                cost[mine[0].label] = [(r.objects, 1e3 * r.us_per_frame / r.objects) for r in mine]
+        written = plots.lines(
+            self.figure_path("scaling"),
+            [
+                {"title": "time per frame", "ylabel": "ms per frame", "series": series},
+                {"title": "cost per object", "ylabel": "ns per object per frame", "series": cost},
+            ],
+            self.title(res),
+        )
+        labels = [lab for lab in series]
+        table = tables.pivot_markdown(
+            rows,
+            lambda r: r.objects,
+            lambda r: r.label,
+            lambda r: f"{r.ms_per_frame:.3f}",
+            "N",
+            columns=labels,
+            row_label=size,
+        )
+        out = [
+            "## How the pipelines scale with N",
+            "",
+            "Brownian objects of 24 triangles, from 1K to 4M, each pipeline with its defaults in double, the "
+            "poses replayed from the host each frame (staged and uploaded inside the frame's time). ms per "
+            "frame:",
+            "",
+            table,
+            self.source_line(res),
+        ]
+        if res.incomplete:
+            out[-1] += " The run stopped in the triangle-count rows at 1K objects; every N of the rows here finished."
+        other = [r for (s, d), r in self.store.canonical.items() if s == "scaling" and r is not res]
+        if other:
+            out[-1] += " Also: " + ", ".join(f"{self.src(r)} ({self.where(r)})" for r in other) + "."
+        out += [""] + self.figure("scaling", written, "Time per frame and per object against N, log-log", res)
+        return out
+
+    def broad(self):
+        res = self.newest("scaling", SCALING_EXTRA, having=lambda r: any(x.reference for x in r.rows))
+        if res is None:
+            return []
+        refs = {r.objects: r for r in res.rows if r.reference}
+        rows = [r for r in res.rows if plain(r) and r.narrow == "none" and r.triangles == 24]
+        device, wall = {}, {}
+        for broad in GPU_BROADS + ["cell-sweep", "sort-sweep"]:
+            mine = sorted((r for r in rows if r.broad == broad), key=lambda r: r.objects)
+            if not mine:
+                continue
+            if "device_ms" in mine[0].counters:
+                device[broad] = [(r.objects, r.counters["device_ms"]) for r in mine]
+            wall[broad] = [(r.objects, r.ms_per_frame) for r in mine]
+        reference = {"CUB radix sort of N pairs": [(n, r.ms_per_frame) for n, r in sorted(refs.items())]}
+        written = plots.lines(
+            self.figure_path("broad"),
+            [
+                {
+                    "title": "device time (boxes, sort, sweep, pairs)",
+                    "ylabel": "ms per frame",
+                    "series": device,
+                    "reference": reference,
+                },
+                {"title": "wall time (with host work and transfers)", "ylabel": "ms per frame", "series": wall},
+            ],
+            self.title(res),
+        )
+
+        def cell(r):
+            ref = refs.get(r.objects)
+            d = r.counters.get("device_ms")
+            if d is None:
+                return f"{r.ms_per_frame:.3f} (wall)"
+            return f"{d:.3f} ({d / ref.ms_per_frame:.1f}x)" if ref else f"{d:.3f}"
+
+        shown = [r for r in rows if r.broad in GPU_BROADS]
+        table = tables.pivot_markdown(
+            shown + list(refs.values()),
+            lambda r: r.objects,
+            lambda r: "CUB sort" if r.reference else r.broad,
+            lambda r: f"{r.ms_per_frame:.4f}" if r.reference else cell(r),
+            "N",
+            columns=["CUB sort"] + GPU_BROADS,
+            row_label=size,
+        )
+        return [
+            "## Broad phases against each other and the CUB sort",
+            "",
+            "Each GPU broad phase alone (`narrow:none`), 24 triangles an object: its device time a frame in ms "
+            "and, in brackets, in multiples of a bare CUB radix sort of N (key, value) pairs timed in the same "
+            "run. The 1M target's latest measurement is in the targets table above.",
+            "",
+            table,
+            self.source_line(res),
+            "",
+        ] + self.figure("broad", written, "Broad phases' time against N, log-log", res)
+
+    def narrow(self):
+        res = self.newest("narrow")
+        if res is None:
+            return []
+        sizes = (4096, 1048576)
+        rows = [
+            r
+            for r in res.rows
+            if plain(r, "motion", "triangle-layout", "register-cap", "tri-test")
+            and r.broad == "gpu-cell-sweep"
+            and r.motion == "device"
+            and r.objects in sizes
+            and r.triangles == 24
+            and "narrow_device_ms" in r.counters
+        ]
+
+        def name(r):
+            return r.label_without("motion").replace("gpu-cell-sweep + ", "")
+
+        panels = []
+        for n in sizes:
+            mine = sorted((r for r in rows if r.objects == n), key=lambda r: r.counters["narrow_device_ms"])
+            panels.append(
+                {
+                    "title": f"{size(n)} objects x 24 triangles",
+                    "xlabel": "narrow device ms per frame",
+                    "bars": [(name(r), r.counters["narrow_device_ms"], r.narrow) for r in mine],
+                }
+            )
+        written = plots.bars(self.figure_path("narrow"), panels, self.title(res))
+        table = tables.pivot_markdown(
+            rows,
+            name,
+            lambda r: f"{size(r.objects)}: ms/frame (narrow device)",
+            lambda r: f"{r.ms_per_frame:.3f} ({r.counters['narrow_device_ms']:.3f})",
+            "narrow phase after gpu-cell-sweep",
+            columns=[f"{size(n)}: ms/frame (narrow device)" for n in sizes],
+        )
+        return [
+            "## Narrow phases and gpu-all-triangles' layouts at 4096 and 1M",
+            "",
+            "After gpu-cell-sweep, the motion on the device, in double: the frame's time and, in brackets, the "
+            "narrow phase's device time, both in ms. " + pages.LAYOUT_INTRO,
+            "",
+            table,
+            self.source_line(res),
+            "",
+        ] + self.figure(
+            "narrow", written, "Narrow phases' device time at 4096 and 1M objects, each on its own log axis", res
+        )
+
+    def cuda_port(self):
+        found = sorted(
+            (r for (s, d), r in self.store.canonical.items() if s == "cuda-port" and d != "cpu"),
+            key=lambda r: r.device_slug,
+        )
+        cpu = self.store.suite("cuda-port", "cpu")
+        if not found:
+            return []
+        out = [
+            "## The earlier CUDA port's table",
+            "",
+            "The earlier CUDA port, which this project reproduces and beats, reported 10x to 172x over the CPU "
+            "for 1024 to 4096 objects. Its scenes (Brownian objects, N in 1K, 2K, 4K by T in 8 and 24), every "
+            "strategy pair; speedup over the CPU baseline, linked-list + obb-tree, in the same run.",
+            "",
+        ]
+        for res in found:
+            out += [
+                f"{res.card}, commit {res.commit} ({self.src(res)}):",
+                "",
+                tables.cuda_port_table_markdown([r for r in res.rows if not r.reference]),
+            ]
+        if cpu:
+            out += [f"On a machine without a GPU: {self.src(cpu)} ({self.where(cpu)}).", ""]
+        gpu = max(found, key=lambda r: (len(r.rows), r.date), default=None)
+        if gpu is not None:
+            series = {}
+            for broad in GPU_BROADS:
+                points = []
+                for (_, n, t), group in tables.by_size(gpu.rows).items():
+                    base = tables.baseline_of(group)
+                    mine = [r for r in group if r.broad == broad and plain(r)]
+                    if base and mine and t == 24:
+                        points.append((n, base.us_per_frame / min(r.us_per_frame for r in mine)))
+                if points:
+                    series[f"{broad} + its best narrow phase"] = points
+            written = plots.lines(
+                self.figure_path("cuda-port"),
+                [
+                    {
+                        "title": "24 triangles an object",
+                        "ylabel": "speedup over linked-list + obb-tree",
+                        "series": series,
+                    }
+                ],
+                self.title(gpu),
+            )
+            out += self.figure("cuda-port", written, "Speedup of each GPU broad phase's best pair against N", gpu)
+        return out
+
+    def accuracy(self):
+        gpu = self.newest("accuracy")
+        cpu = self.newest("accuracy", gpu=False)
+        res = gpu or cpu
+        if res is None:
+            return []
+        groups = {}
+        for r in res.rows:
+            if "false_negatives" in r.counters:
+                groups.setdefault((r.narrow, r.mode), []).append(r)
+        stats = {}
+        for (narrow, mode), g in groups.items():
+            fn = sum(r.counters["false_negatives"] for r in g)
+            fp = sum(r.counters["false_positives"] for r in g)
+            stats[(narrow, mode)] = (fn, fp, sum(r.us_per_frame for r in g) / len(g))
+        # The figure: a row for each precision and the errors it makes, a marker a narrow phase.
+        lines = {}
+        for (narrow, mode), (fn, fp, us) in stats.items():
+            lines.setdefault((fn + fp, fn, fp, mode), {})[narrow] = us
+        figure_rows = [
+            (f"{mode}: {fn:.0f} missed, {fp:.0f} extra", points) for (_, fn, fp, mode), points in sorted(lines.items())
+        ]
+        written = plots.dots(
+            self.figure_path("accuracy"),
+            figure_rows,
+            "mean us per frame (extreme scenes, two objects)",
+            self.title(res),
+        )
+        modes = sorted({m for _, m in stats}, key=lambda m: (m != "double", m))
+        table = ["| narrow phase | " + " | ".join(modes) + " |", "|---|" + "---:|" * len(modes)]
+        for narrow in sorted({n for n, _ in stats}):
+            cells = []
+            for mode in modes:
+                s = stats.get((narrow, mode))
+                cells.append("—" if s is None else f"{s[2]:.1f} ({s[0]:.0f}/{s[1]:.0f})")
+            table.append(f"| {narrow} | " + " | ".join(cells) + " |")
+        scenes = max(len(g) for g in groups.values()) if groups else 0
+        out = [
+            "## Speed against accuracy",
+            "",
+            f"Each narrow phase at each precision on {scenes} extreme scenes (two objects a scene: gaps "
+            "from 2^-10 to 2^-50, touching faces, edges and vertices, coplanar, degenerate and sliver triangles, "
+            "nested cubes, far from the origin and at extreme scales, each also rotated), against the exact oracle "
+            "(all-triangles with CGAL's exact predicates on the double world coordinates): the mean us a frame "
+            "and, in brackets, the contacts missed / the contacts reported that the oracle does not see, over "
+            "every scene.",
+            "",
+            "\n".join(table) + "\n",
+            self.source_line(res),
+        ]
+        if cpu and cpu is not res:
+            out[-1] += f" The CPU machine's run: {self.src(cpu)} ({self.where(cpu)})."
+        return (
+            out
+            + [""]
+            + self.figure(
+                "accuracy",
+                written,
+                "Mean time a frame of each narrow phase, a row for each precision and the errors it makes",
+                res,
+            )
+        )
+
+    def peers(self):
+        rows, sources = self.peers_rows()
+        if not rows:
+            return []
+        series = {}
+
+        def add(name, pick):
+            points = []
+            for (_, n, t), group in tables.by_size(rows).items():
+                mine = [r for r in group if pick(r)]
+                if mine and t == 24:
+                    points.append((n, min(r.ms_per_frame for r in mine)))
+            if points:
+                series[name] = points
+
+        add("our best GPU pipeline", lambda r: r.device == "gpu")
+        add("our best CPU pipeline", lambda r: r.device == "cpu" and not tables.is_peer(r))
+        add("linked-list + obb-tree (CPU baseline)", lambda r: r.pair == BASELINE)
+        add("FCL (best of its BVHs)", lambda r: r.broad == "fcl")
+        add("Bullet", lambda r: r.broad == "bullet")
+        written = plots.lines(
+            self.figure_path("peers"),
+            [{"title": "24 triangles an object", "ylabel": "ms per frame", "series": series}],
+            self.title(*sources),
+        )
+        cpu = self.newest("peers", gpu=False)
+        out = [
+            "## Peers: FCL and Bullet",
+            "",
+            "FCL (DynamicAABBTreeCollisionManager with BVHModel OBBRSS or OBB meshes) and Bullet "
+            "(btDbvtBroadphase, btGImpactMeshShape), both in double on the GPU machine's CPU, on the same scenes "
+            "in the same runs as ours (times in the headline). Their agreement with the exact oracle: missed, "
+            "contacts the oracle sees that the pipeline did not report; reported apart, pairs it reported that "
+            "the oracle sees apart.",
+            "",
+            tables.peers_agreement_markdown(rows),
+            self.source_line(*sources),
+        ]
+        if cpu:
+            out[-1] += f" On a machine without a GPU: {self.src(cpu)} ({self.where(cpu)})."
+        return (
+            out
+            + [""]
+            + self.figure("peers", written, "Time per frame against N: ours and the peers, log-log", *sources)
+        )
+
+    def launches(self):
+        res = self.newest("launches")
+        if res is None:
+            return []
+        rows = [r for r in res.rows if "device_operations" in r.counters and plain(r, "graphs")]
+        by = {}
+        for r in rows:
+            by.setdefault((r.objects, r.broad), {})[r.graphs] = r
+        lines = [
+            "| N | broad phase | ms/frame, graphs on | graphs off | device operations | host submissions, on | off |",
+            "|---:|---|---:|---:|---:|---:|---:|",
+        ]
+        for (n, broad), pair in sorted(by.items()):
+            on, off = pair.get(True), pair.get(False)
+
+            def f(r, key=None, fmt=".3f"):
+                if r is None:
+                    return "—"
+                return format(r.ms_per_frame if key is None else r.counters.get(key, 0), fmt)
+
+            lines.append(
+                f"| {size(n)} | {broad} | {f(on)} | {f(off)} | {f(on, 'device_operations', '.0f')} | "
+                f"{f(on, 'host_submissions', '.1f')} | {f(off, 'host_submissions', '.1f')} |"
+            )
+        return [
+            "## Launches and CUDA graphs",
+            "",
+            "The GPU broad phases alone, 24 triangles an object, each frame replayed as one CUDA graph (the "
+            "default) or launched kernel by kernel (`--graphs off`): the frame's time, the device operations "
+            "a frame and the host's submissions a frame.",
+            "",
+            "\n".join(lines) + "\n",
+            self.source_line(res),
+            "",
+        ]
+
+    def block_size(self):
+        res = self.newest("blocksize")
+        if res is None:
+            return []
+        rows = [r for r in res.rows if plain(r, "block-size") and not r.reference]
+
+        def name(r):
+            return r.label_without("block-size").replace(" + none", "")
+
+        series = {}
+        for r in sorted(rows, key=lambda r: int(r.option("block-size"))):
+            series.setdefault(name(r), []).append((int(r.option("block-size")), r.ms_per_frame))
+        written = plots.lines(
+            self.figure_path("blocksize"),
+            [
+                {
+                    "title": f"{size(rows[0].objects)} objects x {rows[0].triangles} triangles" if rows else "",
+                    "xlabel": "threads per block",
+                    "ylabel": "ms per frame",
+                    "series": series,
+                    "sizes": False,
+                    "xlog2": True,
+                }
+            ],
+            self.title(res),
+        )
+        table = tables.pivot_markdown(
+            rows,
+            name,
+            lambda r: int(r.option("block-size")),
+            lambda r: f"{r.ms_per_frame:.3f}",
+            "threads per block: ms/frame",
+        )
+        return [
+            "## Block size",
+            "",
+            "The GPU broad phases' main kernels at each block size (`--block-size`), ms per frame:",
+            "",
+            table,
+            self.source_line(res),
+            "",
+        ] + self.figure("blocksize", written, "Time per frame against the block size", res)
+
+    def motion(self):
+        res = self.newest("narrow", having=lambda r: any(x.motion == "device" for x in r.rows))
+        if res is None:
+            return []
+        rows = [
+            r
+            for r in res.rows
+            if plain(r, "motion") or (r.precision == "float" and all(k == "motion" for k in r.changed()))
+        ]
+        rows = [r for r in rows if r.broad == "gpu-cell-sweep" and r.triangles == 24]
+        return [
+            "## Motion on the device",
+            "",
+            "The same pair and scene with the poses replayed from the host (staged in pinned memory and "
+            "uploaded each frame) and with the motion integrated on the device (one kernel moves the objects and "
+            "writes the poses where the broad phase reads them).",
+            "",
+            tables.motion_markdown(rows),
+            "Where a frame goes on the device: " + pages.SPAN_INTRO,
+            "",
+            tables.device_span_markdown(rows),
+            self.source_line(res),
+            "",
+        ]
+
+    @staticmethod
+    def method():
+        return [
+            "## Method",
+            "",
+            "- `collide bench --suite NAME` runs a suite's cases under Google Benchmark with manual timing: "
+            "each case replays a recorded scene (or moves it on the device), one warm-up pass first, then times "
+            "its frames; a frame is the broad phase, the narrow phase and the sorted pairs back on the host. "
+            "Times are per frame; a case repeated (`--benchmark_repetitions`) shows its repetitions' median.",
+            "- Device times (broad, narrow, motion, the frame's span) are CUDA events on the phases' streams; "
+            "the wall time is the host's clock around the frame.",
+            "- The CUB sort reference (`reference:cub-radix-sort-pairs`) is a bare CUB radix sort of N (key, "
+            "value) pairs, timed in the same run as the broad phases it is set beside.",
+            "- Accuracy: every mode's pairs against the exact oracle on the extreme scenes; agreement in the "
+            "peers suite: each pipeline's pairs against the oracle on every frame.",
+            "- Each result file records its machine (card, SMs, driver, CUDA runtime, CPU), build type, commit "
+            "and date; every table here names its file. `results/validation.md` lists the tests and "
+            "sanitizers run on each card.",
+            "- To rerun: build, then `collide bench --suite NAME` on the machine (it writes "
+            "`results/<device>/<suite>.json`), then `python3 tools/report/report`.",
+            "",
+        ]
+
+    def build(self):
+        standings = targets.standings(self.store)
+        parts = [
+            "# collide-lab benchmark report",
+            "",
+            "Generated by `tools/report/report` from the result files under `results/`; do not edit by hand. "
+            "Times are per frame. Every table and figure names its result file, card and commit; "
+            "[every result file](files/index.md) has a page of its own with all its tables.",
+            "",
+        ]
+        parts += self.targets(standings)
+        parts += self.headline(standings)
+        for section in (
+            self.scaling,
+            self.broad,
+            self.narrow,
+            self.cuda_port,
+            self.accuracy,
+            self.peers,
+            self.launches,
+            self.block_size,
+            self.motion,
+        ):
+            parts += section()
+        parts += self.method()
+        return "\n".join(parts), standings
+
+
+def headline_block(report, standings):
+    """The README's headline: 2 to 4 lines."""
+    rows, sources = report.peers_rows()
+    speedups = report.peer_speedups(rows)
+    lines = []
+    if speedups:
+        lo, hi = min(s for _, s in speedups), max(s for _, s in speedups)
+        cards = sorted({r.card for r in sources})
+        commits = list(dict.fromkeys(r.commit for r in sorted(sources, key=lambda r: r.date)))
+        lines.append(
+            f"On an {' and '.join(cards)}, the best GPU pipeline takes a frame {lo:.0f}x to {hi:.0f}x faster "
+            f"than the best peer (FCL or Bullet) for {size(speedups[0][0][1])} to "
+            f"{size(speedups[-1][0][1])} objects of 24 triangles (commits {', '.join(commits)})."
+        )
+    for s in standings:
+        if s.target.key == "frame-1m" and s.measured_us is not None:
+            lines.append(
+                f"1M objects of 24 triangles: {s.measured_us / 1e3:.2f} ms a frame on the {s.result.card} "
+                f"(commit {s.result.commit})."
+            )
+            break
+    lines.append("Details: [report/REPORT.md](report/REPORT.md).")
+    return "\n".join(lines)
+
+
+def build_report(results_dir, report_dir, readme_path=None):
+    store = Store(results_dir)
+    os.makedirs(os.path.join(report_dir, "files"), exist_ok=True)
+    os.makedirs(os.path.join(report_dir, "figures"), exist_ok=True)
+    for old in glob.glob(os.path.join(report_dir, "figures", "*")) + glob.glob(os.path.join(report_dir, "files", "*")):
+        os.remove(old)
+    report = Report(store, report_dir)
+    text, standings = report.build()
     path = os.path.join(report_dir, "REPORT.md")
     with open(path, "w") as f:
         f.write(text)
+    for rel, result in store.files.items():
+        for scene, n, t, label in duplicate_labels(result.rows):
+            print(f"warning: results/{rel}: two rows of {scene} N={n} T={t} read '{label}'", file=sys.stderr)
+        with open(os.path.join(report_dir, report.page(result)), "w") as f:
+            f.write(pages.file_page(store, result))
+    with open(os.path.join(report_dir, "files", "index.md"), "w") as f:
+        f.write(pages.index_page(store, lambda r: f"{store.page_name(r)}.md"))
+    if readme_path:
+        readme.rewrite(
+            readme_path,
+            {
+                "headline": headline_block(report, standings),
+                "targets": tables.targets_markdown(standings, numbers_only=True),
+            },
+        )
     return path
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--results", default="results", help="folder of result JSON files")
-    parser.add_argument("--report", default="report", help="folder of the generated report")
+    parser.add_argument("--results", default=os.path.join(ROOT, "results"), help="folder of result files")
+    parser.add_argument("--report", default=os.path.join(ROOT, "report"), help="folder of the generated report")
+    parser.add_argument(
+        "--readme",
+        default=os.path.join(ROOT, "README.md"),
+        help="README whose generated blocks to rewrite ('' for none)",
+    )
     args = parser.parse_args(argv)
-    print(build_report(args.results, args.report))
+    start = time.monotonic()
+    path = build_report(args.results, args.report, args.readme or None)
+    with open(path) as f:
+        count = sum(1 for _ in f)
+    print(f"{path}: {count} lines, in {time.monotonic() - start:.1f} s")
+    if count > MAX_LINES:
+        print(f"warning: {path} has more than {MAX_LINES} lines", file=sys.stderr)

@@ -1,14 +1,17 @@
-"""Reading result files: one row per benchmark, with the parameters parsed from its name."""
-import glob
+"""Reading result files (Google Benchmark's JSON, plain or gzipped): one row per benchmark case, its
+parameters from the row's `params` where the file has them, else parsed from its name."""
+
+import gzip
 import json
-import os
+import re
 from dataclasses import dataclass, field
+
+from . import names
 
 # The CPU pipeline of V-Collide, against which every speedup is computed.
 BASELINE = ("linked-list", "obb-tree")
 UNIT_TO_US = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
-# A row label's note on where its poses came from (none: replayed from the host).
-MOTION_LABELS = {"device": " (motion on the device)", "resident": " (poses resident on the device, the step untimed)"}
+MOTION_LABELS = names.MOTION_LABELS
 
 
 @dataclass
@@ -22,21 +25,64 @@ class Row:
     precision: str
     us_per_frame: float
     counters: dict = field(default_factory=dict)
-    graphs: bool = True      # GPU strategies: frames replayed as CUDA graphs
-    chained: bool = True     # GPU broad + GPU narrow: the narrow phase queued behind the broad (one wait a frame)
-    reference: str = ""      # a yardstick, not a strategy pair (a bare CUB sort)
-    frame: str = "object"    # float and double: the frame the narrow phase computed in
-    ranks: int = 0           # collide_mpi: the MPI ranks of the run
-    # where the poses come from: replayed from the host, moved on the device (the step in the frame's
-    # time), or resident there (moved on the device before the frame's clock starts)
-    motion: str = "host"
-    layout: str = "auto"     # gpu-all-triangles: how triangle pairs spread over threads (warp, thread, batched, listed)
-    # gpu-cell-sweep: threads an object's sweep takes (0: the default, auto since 8c153b5 and 1
-    # before it; 1: a thread; 5: a column each; 32: a warp)
-    sweep_threads: int = 0
-    registers: int = 0       # gpu-all-triangles: its kernels' register cap (0: the compiler's choice)
-    one_block: bool = False  # gpu-cell-sweep: a frame of up to 4096 objects in one block (--one-block on)
-    tri_test: str = "sat"    # the full triangle test (--tri-test): the separating axes or Moller's intervals
+    options: dict = field(default_factory=dict)  # option name -> value (strings, as on the command line)
+    defaults: dict = field(default_factory=dict)  # option name -> default, where the file declares it
+    reference: str = ""  # a yardstick, not a strategy pair (a bare CUB sort)
+    ranks: int = 0  # collide_mpi: the MPI ranks of the run
+    params: dict = field(default_factory=dict)  # the row's `params` as the file has them (new files)
+
+    def default(self, name):
+        return self.defaults.get(name, names.DEFAULTS.get(name))
+
+    def option(self, name):
+        value = self.options.get(name)
+        return self.default(name) if value is None else value
+
+    def changed(self):
+        """The options whose value differs from their default, in label order."""
+        changed = {k: v for k, v in self.options.items() if v != self.default(k)}
+        return {k: changed[k] for k in names.label_order(changed)}
+
+    # The options the tables compare by.
+    @property
+    def graphs(self):
+        return self.option("graphs") != "off"
+
+    @property
+    def chained(self):
+        return self.option("chain") != "off"
+
+    @property
+    def frame(self):
+        return self.option("frame")
+
+    @property
+    def motion(self):
+        """Where the poses come from: 'replay' (from the host), 'device' or 'resident'."""
+        return self.option("motion")
+
+    @property
+    def layout(self):
+        return self.option("triangle-layout")
+
+    @property
+    def registers(self):
+        """gpu-all-triangles' register cap: 'auto', '0' (none) or a number of registers."""
+        return self.option("register-cap")
+
+    @property
+    def sweep_threads(self):
+        """gpu-cell-sweep's threads a sweep: 0 for auto."""
+        value = self.option("sweep-threads")
+        return int(value) if value and value.isdigit() else 0
+
+    @property
+    def one_block(self):
+        return self.option("one-block") == "on"
+
+    @property
+    def tri_test(self):
+        return self.option("tri-test")
 
     @property
     def default_policies(self):
@@ -53,20 +99,19 @@ class Row:
     def pair(self):
         return (self.broad, self.narrow)
 
-    @property
-    def label(self):
+    def label_without(self, *option_names):
         if self.reference:
             return f"reference: {self.reference}"
-        return (f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
-                + ("" if self.graphs else " (graphs off)") + ("" if self.chained else " (unchained)")
-                + MOTION_LABELS.get(self.motion, "")
-                + ("" if self.layout == "auto" else f" (layout {self.layout})")
-                + (f" (at most {self.registers} registers)" if self.registers else "")
-                + {0: "", 1: " (a thread a sweep)", 5: " (a thread a sweep column)"}.get(self.sweep_threads,
-                                                               f" ({self.sweep_threads} threads a sweep)")
-                + (" (one block)" if self.one_block else "")
-                + (" (Moller's test)" if self.tri_test == "moller" else "")
-                + (f" ({self.ranks} ranks)" if self.ranks else ""))
+        text = f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
+        for name, value in self.changed().items():
+            if name != "frame" and name not in option_names:
+                text += names.describe(name, value)
+        return text + (f" ({self.ranks} ranks)" if self.ranks else "")
+
+    @property
+    def label(self):
+        """The strategy pair and every option that differs from its default."""
+        return self.label_without()
 
     @property
     def device(self):
@@ -78,30 +123,97 @@ class Row:
     def ms_per_frame(self):
         return self.us_per_frame / 1e3
 
+    def value(self, counter):
+        """A measured value in microseconds: 'real_time' (the frame's) or a counter in ms."""
+        if counter == "real_time":
+            return self.us_per_frame
+        v = self.counters.get(counter)
+        return None if v is None else v * 1e3
+
+    def matches(self, case):
+        """Whether this row is the case named by `case` (params: sizes, strategies, options), with
+        every option `case` leaves out at its default."""
+        fields = {
+            "suite": self.suite,
+            "scene": self.scene,
+            "objects": self.objects,
+            "triangles": self.triangles,
+            "broad": self.broad,
+            "narrow": self.narrow,
+            "precision": self.precision,
+            "reference": self.reference,
+        }
+        for key, want in case.items():
+            have = fields[key] if key in fields else self.option(key)
+            if str(have) != str(want):
+                return False
+        return all(k in case for k in self.changed())
+
 
 @dataclass
 class ResultFile:
     path: str
     context: dict
     rows: list
+    doc: dict = field(default_factory=dict)  # the parsed JSON (census files: their whole content)
 
     @property
     def suite(self):
-        return self.context.get("suite", "?")
+        return names.suite(self.context.get("suite", "?"))
+
+    @property
+    def is_benchmark(self):
+        return "benchmarks" in self.doc or bool(self.rows) or "suite" in self.context
+
+    @property
+    def device_slug(self):
+        gpu = self.context.get("gpu_name") or "none"
+        return "cpu" if gpu == "none" else re.sub(r"[^a-z0-9]+", "-", gpu.lower()).strip("-")
+
+    @property
+    def card(self):
+        """The machine in a few words: 'NVIDIA H100 80GB HBM3', or the CPU's model."""
+        gpu = self.context.get("gpu_name") or "none"
+        return gpu if gpu != "none" else f"CPU ({self.context.get('cpu_model', '?')})"
+
+    @property
+    def commit(self):
+        return str(self.context.get("commit", "?"))[:7]
+
+    @property
+    def date(self):
+        return str(self.context.get("date", ""))
+
+    @property
+    def filtered(self):
+        return bool(self.context.get("filter"))
+
+    @property
+    def incomplete(self):
+        return bool(self.context.get("incomplete"))
 
     @property
     def skipped(self):
         text = self.context.get("skipped", "")
-        return [line for line in text.split("\n") if line]
+        return [names.modern_text(line) for line in text.split("\n") if line]
+
+    @property
+    def description(self):
+        return names.modern_text(self.context.get("suite_description", ""))
 
     def provenance(self):
         """Where every number of this file comes from: device, CPU, commit, date."""
         c = self.context
         gpu = c.get("gpu_name", "none")
-        device = f"{gpu} ({c.get('gpu_sms', '?')} SMs, driver {c.get('gpu_driver', '?')}, CUDA {c.get('cuda_runtime', '?')})" \
-            if gpu != "none" else "no GPU"
-        return (f"{device}; CPU {c.get('cpu_model', '?')}; {c.get('build_type', '?')} build; "
-                f"commit {c.get('commit', '?')}; run {c.get('date', '?')}")
+        device = (
+            f"{gpu} ({c.get('gpu_sms', '?')} SMs, driver {c.get('gpu_driver', '?')}, CUDA {c.get('cuda_runtime', '?')})"
+            if gpu != "none"
+            else "no GPU"
+        )
+        return (
+            f"{device}; CPU {c.get('cpu_model', '?')}; {c.get('build_type', '?')} build; "
+            f"commit {c.get('commit', '?')}; run {c.get('date', '?')}"
+        )
 
 
 def parse_name(name):
@@ -115,17 +227,25 @@ def parse_name(name):
     return fields
 
 
+def read_json(path):
+    opener = gzip.open if path.endswith(".gz") else open
+    with opener(path, "rt") as f:
+        return json.load(f)
+
+
 def load(path):
-    with open(path) as f:
-        return load_doc(json.load(f), path)
+    return load_doc(read_json(path), path)
 
 
 def measured_runs(benchmarks):
     """Each case's measurement once: its own entry, or for a case repeated
     (--benchmark_repetitions) its repetitions' median, Google Benchmark's aggregate, named as the
     case and counting its repetitions; the other aggregates are dropped."""
-    medians = {b.get("run_name"): b for b in benchmarks
-               if b.get("run_type") == "aggregate" and b.get("aggregate_name") == "median"}
+    medians = {
+        b.get("run_name"): b
+        for b in benchmarks
+        if b.get("run_type") == "aggregate" and b.get("aggregate_name") == "median"
+    }
     out, seen = [], set()
     for b in benchmarks:
         if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"):
@@ -140,36 +260,81 @@ def measured_runs(benchmarks):
     return out
 
 
+def strategy_defaults(context, *strategies):
+    """The defaults the context's `strategies` declares for these strategies' options."""
+    declared = context.get("strategies") or {}
+    defaults = {}
+    for name in strategies:
+        spec = declared.get(name) or {}
+        for option in spec.get("options", []):
+            default = option.get("default", option.get("default_value"))
+            if "name" in option and default is not None:
+                defaults[option["name"]] = str(default)
+    return defaults
+
+
+def _row_from_params(b, params, context, us, counters):
+    broad, narrow = params.get("broad", "?"), params.get("narrow", "?")
+    options = {k: str(v) for k, v in params.items() if k not in names.PARAM_FIELDS}
+    return Row(
+        suite=names.suite(str(params.get("suite", "?"))),
+        scene=str(params.get("scene", "?")),
+        objects=int(params.get("objects", 0)),
+        triangles=int(params.get("triangles", 0)),
+        broad=names.strategy(str(broad)),
+        narrow=names.strategy(str(narrow)),
+        precision=str(params.get("precision", "double")),
+        us_per_frame=us,
+        counters=counters,
+        options=options,
+        defaults=strategy_defaults(context, broad, narrow),
+        reference=str(params.get("reference", "")),
+        ranks=int(params.get("ranks", 0)),
+        params=dict(params),
+    )
+
+
+def _row_from_name(b, us, counters):
+    f = parse_name(b["name"])
+    options = {names.option_of_case_key(k): v for k, v in f.items() if k not in names.NAME_FIELDS and k != "suite"}
+    return Row(
+        suite=names.suite(f["suite"]),
+        scene=f.get("scene", "?"),
+        objects=int(f.get("N", 0)),
+        triangles=int(f.get("T", 0)),
+        broad=names.strategy(f.get("broad", "?")),
+        narrow=names.strategy(f.get("narrow", "?")),
+        precision=f.get("precision", "double"),
+        us_per_frame=us,
+        counters=counters,
+        options=options,
+        reference=f.get("reference", ""),
+        ranks=int(f.get("ranks", 0)),
+    )
+
+
 def load_doc(doc, path=""):
     """A result file's parsed JSON as rows."""
+    context = doc.get("context", {}) if isinstance(doc, dict) else {}
     rows = []
-    for b in measured_runs(doc.get("benchmarks", [])):
-        f = parse_name(b["name"])
+    for b in measured_runs(doc.get("benchmarks", []) if isinstance(doc, dict) else []):
         counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
-        rows.append(Row(suite=f["suite"], scene=f.get("scene", "?"), objects=int(f.get("N", 0)), triangles=int(f.get("T", 0)),
-                        broad=f.get("broad", "?"), narrow=f.get("narrow", "?"), precision=f.get("precision", "double"),
-                        us_per_frame=b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")], counters=counters,
-                        graphs=f.get("graphs", "on") != "off", chained=f.get("chain", "on") != "off",
-                        reference=f.get("reference", ""),
-                        frame=f.get("frame", "object"), ranks=int(f.get("ranks", 0)),
-                        motion=f.get("motion", "host"), layout=f.get("layout", "auto"),
-                        sweep_threads=int(f.get("sweep-threads", 0)), registers=int(f.get("registers", 0)),
-                        one_block=f.get("one-block", "off") == "on", tri_test=f.get("tri-test", "sat")))
-    return ResultFile(path=path, context=doc.get("context", {}), rows=rows)
+        us = b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")]
+        params = b.get("params")
+        if isinstance(params, dict) and params:
+            rows.append(_row_from_params(b, params, context, us, counters))
+        else:
+            rows.append(_row_from_name(b, us, counters))
+    return ResultFile(path=path, context=context, rows=rows, doc=doc if isinstance(doc, dict) else {})
 
 
-INCOMPLETE = ".incomplete"  # a killed run's checkpoint: suite-device-date.incomplete.json
-
-
-def latest_per_suite(folder):
-    """The newest file of each suite and device in a results folder (names: suite-device-date.json);
-    of one date, a whole run's file before a killed run's checkpoint."""
-    newest = {}
-    for path in sorted(glob.glob(os.path.join(folder, "*.json"))):
-        stem = os.path.basename(path)[:-5]
-        whole = not stem.endswith(INCOMPLETE)
-        stem = stem if whole else stem[:-len(INCOMPLETE)]
-        suite_device, date = stem.rsplit("-", 3)[0], "-".join(stem.rsplit("-", 3)[1:])
-        if suite_device not in newest or (date, whole) >= newest[suite_device][0]:
-            newest[suite_device] = ((date, whole), path)
-    return [load(path) for _, (_, path) in sorted(newest.items())]
+def duplicate_labels(rows):
+    """(scene, N, T, label) of every label that two rows of one size share: two cases that would read
+    alike in a table (an explicit option given its default's name, say)."""
+    seen, twice = set(), []
+    for r in rows:
+        key = (r.scene, r.objects, r.triangles, r.label)
+        if key in seen and key not in twice:
+            twice.append(key)
+        seen.add(key)
+    return twice

@@ -1,0 +1,167 @@
+"""The project's targets as data: what each asks, its threshold, and where its latest measurement
+is (a result file under results/ per card, the case by its params, the counter read). A target
+prefers a canonical file; it names an archive file where its latest measurement is only there
+(a run filtered to the target's cases)."""
+
+from dataclasses import dataclass
+
+# The frame the frame targets name: gpu-cell-sweep + gpu-all-triangles in double, Brownian objects
+# of 24 triangles, the motion on the device inside the frame's time, every other option its default.
+FRAME = {
+    "scene": "brownian-slow",
+    "triangles": 24,
+    "broad": "gpu-cell-sweep",
+    "narrow": "gpu-all-triangles",
+    "precision": "double",
+    "motion": "device",
+}
+BROAD_1M = {
+    "scene": "brownian-slow",
+    "objects": 1048576,
+    "triangles": 24,
+    "broad": "gpu-cell-sweep",
+    "narrow": "none",
+    "precision": "double",
+}
+CUB_SORT_1M = {"reference": "cub-radix-sort-pairs", "objects": 1048576}
+
+
+@dataclass(frozen=True)
+class Target:
+    key: str
+    text: str  # what it asks, in a few words
+    case: dict  # the case to read, by params (old files: parsed from the case's name)
+    counter: str  # "real_time": the frame's time; else a counter in ms ("device_ms")
+    threshold_us: float = 0.0  # met at or under this many microseconds
+    reference: dict = None  # or: met at or under `times` x this row of the same run
+    times: float = 0.0
+    unit: str = "us"  # how measured values are shown: "us" or "ms"
+    # Result files under results/ that measure it: of each card's, the newest run that has the case
+    # counts, so that a new canonical run takes over from an older archive file by itself.
+    sources: tuple = ()
+
+
+TARGETS = (
+    Target(
+        key="frame-4096",
+        text="4096 x 24, the whole frame (motion, boxes, broad, narrow, pairs on the host)",
+        case=dict(FRAME, objects=4096),
+        counter="real_time",
+        threshold_us=100.0,
+        unit="us",
+        sources=(
+            "nvidia-h100-80gb-hbm3/narrow.json",
+            "nvidia-h200/narrow.json",
+            "archive/narrow-cell-records-nvidia-h100-80gb-hbm3-2026-12-21.json.gz",
+            "archive/narrow-spread-cap-rerun-nvidia-h200-2026-12-21.json.gz",
+        ),
+    ),
+    Target(
+        key="frame-1m",
+        text="1M x 24, the whole frame",
+        case=dict(FRAME, objects=1048576),
+        counter="real_time",
+        threshold_us=2000.0,
+        unit="ms",
+        sources=(
+            "nvidia-h100-80gb-hbm3/narrow.json",
+            "nvidia-h200/narrow.json",
+            "archive/narrow-cell-records-nvidia-h100-80gb-hbm3-2026-12-21.json.gz",
+            # 262d978's own rows were of a change reverted after the call: its base, cd10a9f, in the same call.
+            "archive/base/narrow-object-table-cd10a9f-nvidia-h200-2026-12-21.json.gz",
+        ),
+    ),
+    Target(
+        key="broad-1m",
+        text="1M objects, the broad phase's device time (boxes, sort, sweep, pairs) within 3x a bare CUB radix "
+        "sort of 1M (key, value) pairs in the same run",
+        case=BROAD_1M,
+        counter="device_ms",
+        reference=CUB_SORT_1M,
+        times=3.0,
+        unit="us",
+        sources=(
+            "nvidia-h100-80gb-hbm3/scaling.json",
+            "nvidia-h200/scaling.json",
+            "archive/scaling-dependent-launch-rerun-nvidia-h100-80gb-hbm3-2026-12-22.json.gz",
+            "archive/scaling-dependent-launch-nvidia-h200-2026-12-22.json.gz",
+        ),
+    ),
+)
+
+
+@dataclass
+class Standing:
+    """One target measured in one file."""
+
+    target: Target
+    source: str  # the file, under results/
+    result: object = None  # its ResultFile (None: the file is missing)
+    measured_us: float = None
+    threshold_us: float = None
+    reference_us: float = None
+    problem: str = ""  # why there is no measurement
+
+    @property
+    def met(self):
+        return self.measured_us is not None and self.measured_us <= self.threshold_us
+
+    @property
+    def margin_us(self):
+        """How far under the threshold (negative: over it)."""
+        return None if self.measured_us is None else self.threshold_us - self.measured_us
+
+
+def _one(rows, case):
+    found = [r for r in rows if r.matches(case)]
+    return found[0] if len(found) == 1 else None, len(found)
+
+
+def measure(target, store, source):
+    """The target's standing in one result file of a Store."""
+    result = store.get(source)
+    standing = Standing(target, source, result)
+    if result is None:
+        standing.problem = "file missing"
+        return standing
+    row, count = _one(result.rows, target.case)
+    if row is None:
+        standing.problem = f"{count} rows match the case"
+        return standing
+    standing.measured_us = row.value(target.counter)
+    if standing.measured_us is None:
+        standing.problem = f"no {target.counter} in the row"
+        return standing
+    if target.reference is not None:
+        ref, count = _one(result.rows, target.reference)
+        if ref is None:
+            standing.problem = f"{count} reference rows in the run"
+            standing.measured_us = None
+            return standing
+        standing.reference_us = ref.us_per_frame
+        standing.threshold_us = target.times * ref.us_per_frame
+    else:
+        standing.threshold_us = target.threshold_us
+    return standing
+
+
+def standings(store, targets=TARGETS):
+    """Each target on each card, from the newest of its sources that measures it (a card with no
+    measurement shows the newest source's problem)."""
+    out = []
+    for target in targets:
+        by_card = {}
+        for source in target.sources:
+            s = measure(target, store, source)
+            if s.result is None:
+                continue
+            card = s.result.device_slug
+            best = by_card.get(card)
+            rank = (s.measured_us is not None, s.result.date)
+            if best is None or rank > (best.measured_us is not None, best.result.date):
+                by_card[card] = s
+        if by_card:
+            out += [by_card[card] for card in sorted(by_card)]
+        elif target.sources:
+            out.append(measure(target, store, target.sources[0]))
+    return out
