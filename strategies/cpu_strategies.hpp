@@ -11,6 +11,7 @@ namespace collide {
 std::unique_ptr<BroadPhase> make_brute_force(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<BroadPhase> make_linked_list(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values);
+OptionSchema sort_sweep_options();
 std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values);
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options, const OptionValues& values);

@@ -37,7 +37,7 @@ const std::vector<BroadStrategy>& broad_strategies() {
        .device = Device::Cpu,
        .summary = "sort box minima on the axis of largest spread each frame, sweep",
        .factory = make_sort_sweep,
-       .options = {sweep_axis_option()}},
+       .options = sort_sweep_options()},
       {.name = "cell-sweep",
        .device = Device::Cpu,
        .summary = "sort by (grid column across the sweep axis, minimum), sweep own and 4 neighbour columns",

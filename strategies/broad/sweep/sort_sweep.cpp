@@ -34,6 +34,8 @@ class SortSweep final : public BoxBroadPhase {
 
 }  // namespace
 
+OptionSchema sort_sweep_options() { return {sweep_axis_option()}; }
+
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values) {
   return std::make_unique<SortSweep>(options.bounds, sweep_axis_of(values));
 }
