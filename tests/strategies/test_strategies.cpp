@@ -29,9 +29,10 @@ std::vector<Pair> sorted(std::vector<Pair> v) {
 }
 
 // All broad phases see the same frames in order (linked-list keeps state between them).
-void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1) {
+void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1, const GivenOptions& own = {}) {
   StrategyOptions options;
   options.bounds = bounds;
+  options.values = own;
   options.values["sweep-axis"] = std::to_string(sweep_axis);
   auto reference = find_broad(kReferenceBroad).make(options);
   reference->prepare(replay.geometry);
@@ -79,6 +80,18 @@ TEST(BroadPhase, FastMotionReordersEndpointsHeavily) {
   scene.motion = MotionModel::Brownian;
   scene.brownian_sigma = 3.0;
   expect_same_candidates(record(scene), BoundsKind::Cube);
+}
+
+TEST(BroadPhase, SortSweepRepairingThePreviousOrderFindsBruteForceCandidates) {
+  // Coherent motion (few boxes pass each other), large jumps (most do, the repair's worst case),
+  // and a fixed axis as well as the largest spread's (whose change sorts afresh).
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription fast = test::random_scene(seed, 200, 10, 2.0);
+  fast.motion = MotionModel::Brownian;
+  fast.brownian_sigma = 3.0;
+  for (const Replay& replay : {record(test::random_scene(seed, 300, 12, 1.5)), record(fast)})
+    for (int axis : {-1, 1}) expect_same_candidates(replay, BoundsKind::Cube, axis, {{"order", "previous"}});
 }
 
 TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
