@@ -48,6 +48,8 @@ message(STATUS "collide-lab: CUDA ${COLLIDE_HAVE_CUDA}")
 # the device round every shared geometric predicate the same way and agree bit for bit.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off> $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+# Designated initializers leave members to their defaults on purpose (registry entries, option specs).
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-missing-field-initializers>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
