@@ -125,8 +125,8 @@ void add(Suite& suite, BenchCase c) {
     return;
   }
   // A few frames on the CPU are seconds already. With the motion on the device a frame is a few
-  // milliseconds, and the first ones after the warm-up run slower (1M x 24 on an H100: the narrow
-  // phase 1.58 to 1.90 ms over two frames, 1.33 to 1.41 over twenty): twenty.
+  // milliseconds, and the first ones after the warm-up run slower: twenty
+  // (docs/decisions/twenty-frames-at-1m.md).
   if (c.scene.objects >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
   suite.cases.push_back(std::move(c));
 }
@@ -190,7 +190,7 @@ Suite launches() {
 Suite scaling() {
   Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}, {}};
   // The CPU rows at 64K to 256K objects take minutes (linked-list's first frame alone, tens of
-  // seconds); results/scaling-cpu-2026-12-12.json has them from the development machine.
+  // seconds): results/cpu/scaling.json has them from a run on a CPU machine.
   s.cpu_object_cap = 1u << 14;
   for (std::size_t n = 1024; n <= (4u << 20); n *= 4)
     for (const auto& b : broad_strategies()) {
@@ -296,8 +296,7 @@ Suite narrow() {
         c.time_motion = false;
         add(s, c);
       }
-  // Moller's interval test beside the default SAT (on the development machine's CPU, all-triangles
-  // at 16K objects of 24 triangles: 7.6 to 7.9 ms a frame against 8.9 to 9.2).
+  // Moller's interval test beside the default SAT (docs/decisions/moller-not-default.md).
   if (all_triangles)
     for (const BrownianOptions& scene : {seed_largest, million})
       for (Precision p : {Precision::Double, Precision::Float}) {

@@ -32,9 +32,9 @@ __device__ void copy_words(const T* from, T* to, uint32_t count) {
 /// whole block; finish_load_to_shared waits for them (a barrier of the block), so that a block
 /// may work between the two. Asynchronous copies (cp.async) go straight to shared memory, all in
 /// flight at once: copy_words' loop of a load and a store waits out the memory's latency once a
-/// word (14 times a thread for a block's poses: 3c47f8a's PTX), and holding the words in
-/// registers instead took cube_boxes from 62 registers to 95, past what a block of 1,024 threads
-/// may use (b64f76d). A source off 16 bytes takes copy_words (done before the wait).
+/// word, and holding the words in registers instead takes a kernel past the registers a block of
+/// 1,024 threads may use (docs/decisions/box-kernel.md). A source off 16 bytes takes copy_words
+/// (done before the wait).
 template <class T>
 __device__ void start_load_to_shared(const T* from, T* to, uint32_t count) {
   static_assert(sizeof(T) % 16 == 0, "whole 16-byte copies");

@@ -13,8 +13,8 @@ struct DevicePose {
   double scale;    ///< the uniform scale, or 0 where the pose is no similarity (narrow phases)
 };
 
-/// Writes poses[i] as out[i]. A million poses are 112 MB a frame: one core takes 20 ms to write
-/// them, so frames of thousands of poses and more are staged by every core.
+/// Writes poses[i] as out[i]. A million poses are 112 MB a frame, more than one core writes in a
+/// frame's time, so frames of thousands of poses and more are staged by every core.
 void stage_poses(std::span<const Pose> poses, DevicePose* out);
 
 }  // namespace collide::gpu

@@ -11,20 +11,13 @@ namespace {
 constexpr std::size_t kCubeStagedBytes = sizeof(DevicePose) + sizeof(Aabb);
 
 // With an extent target, each block folds its boxes into the frame's extent as it writes them.
-// The block's poses come into shared memory by asynchronous copies (start_load_to_shared) and its boxes
-// leave through it a word a thread: read and written a struct a thread (112-byte poses, 48-byte
-// boxes), each warp's access touched a sector a lane (Nsight Compute at 1fe04f0: 113 us at 1M
-// objects with DRAM at 47%). Staged a word at a time, it still took 113 us (H200, 889d6f3: DRAM
-// at 33%, half the warps resident); the extent's atomics spread over 64 cache lines instead of
-// one changed nothing either (a79ae5a, reverted: the 1M broad phase 0.341 ms a frame against 0.343).
-// Copied asynchronously, with the block's fold of the extent by one warp (788f319), it takes 86 us
-// (H200, Nsight Compute as run), and the 1M broad phase 0.318 to 0.323 ms against 0.345 to 0.348.
-// Then a third of its warps' stall samples sat at the barrier after each block's one load, and a
-// tenth in the last-block check that ends each block's fold (6bdac25, H200, 88 us). So each block
-// now takes a tile of blockDim objects after another, the next tile's poses coming in while it
-// stages and writes the boxes of the one before, and folds its extent once, at the end.
-// Both box kernels are bounded to 64 registers, so that every block size a policy may ask for
-// launches (at 3c47f8a tight_boxes took 72: no block of 1,024 threads). Both zero `zeroed_count`
+// The block's poses come into shared memory by asynchronous copies (start_load_to_shared) and its
+// boxes leave through it a word a thread: read and written a struct a thread (112-byte poses,
+// 48-byte boxes), each warp's access would touch a sector a lane. Each block takes a tile of
+// blockDim objects after another, the next tile's poses coming in while it stages and writes the
+// boxes of the one before, and folds its extent once, at the end (docs/decisions/box-kernel.md
+// says what else was tried). Both box kernels are bounded to 64 registers, so that every block
+// size a policy may ask for launches. Both zero `zeroed_count`
 // (where not null: the frame's pair count) from their first thread, in place of a memset node,
 // and both key the boxes where the target asks (write_key), from the block's copy of the plan.
 __global__ void __launch_bounds__(kMaxBlockSize)

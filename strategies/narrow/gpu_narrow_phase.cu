@@ -97,7 +97,7 @@ void GpuNarrowPhase::settle_deferred(const NarrowFrame&, const uint32_t*, uint32
 namespace {
 
 // A frame of few hits has them sorted by one block as it publishes them: no launch more, and the
-// host's sort (about 15 us for the 544 hits of a 4096-object frame) leaves the frame's path. Keys
+// host's sort leaves the frame's path (docs/decisions/hits-sorted-on-device.md). Keys
 // pack (i, j) into 2 x object_bits bits, so the sort's passes cover only those. Canonical pairs
 // have i < j, so no key has those bits all ones: keys of all ones (empty slots) sort last.
 constexpr int kPublishThreads = 256, kSortedPerThread = 16;

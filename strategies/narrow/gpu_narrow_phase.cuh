@@ -319,7 +319,7 @@ class DeviceThenHost final : public NarrowPhase {
 /// widened tests; filtered and exact as the conservative walk then `host_narrow`'s filtered mode
 /// on the host (the CPU strategy computing what this one does: obb-tree or all-triangles). With
 /// `float_stage`, the device's part of filtered and exact computes in float with float's bound
-/// (about twice the double rate on an H100); the host's filtered mode then refines in double.
+/// (about twice the double rate on the GPUs measured); the host's filtered mode then refines in double.
 /// `own` (the strategy's own resolved options, if any) goes to its constructor after `options`.
 template <template <class> class Strategy, class... Own>
 std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, const std::string& host_narrow,

@@ -116,7 +116,7 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
       }
   // One block, with a pair buffer that must grow. Under the sanitizers one of these (its kernel is
   // the same in all four): racecheck tracks its 225 KB of shared memory (with one block on in all
-  // of gpu-cell-sweep's frames, 1fe04f0, this test ran past its 300 s under racecheck).
+  // of gpu-cell-sweep's frames, this test ran past its time limit under racecheck).
   for (bool graphs : {true, false})
     for (std::size_t capacity : {std::size_t(1), std::size_t(1) << 16}) {
       if (test::sanitizing() && !(graphs && capacity == 1)) continue;

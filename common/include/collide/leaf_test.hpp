@@ -123,9 +123,8 @@ COLLIDE_HD_INLINE uint32_t first_contact_in_row(const TriangleBox<T>* a_boxes, c
 /// being the box of all of a's triangles and `a_boxes` each one's (null: computed here, for a
 /// tree's leaves of a few triangles; meshes keep theirs): BoxedTriangleWalk with each full test
 /// made where the walk stops, written as loops over b's rows and a's triangles: the walk's form
-/// was no faster on the CPU (all-triangles at 4096 x 24: 1.62 to 1.70 ms a frame against 1.37 to
-/// 1.64, on the noisy development machine). `triangle_tests` counts the triangle pairs settled,
-/// however settled.
+/// was no faster on the CPU (docs/decisions/leaf-test-boxes.md). `triangle_tests` counts the
+/// triangle pairs settled, however settled.
 template <class T>
 COLLIDE_HD bool first_contact_in_box(const TriangleBox<T>& a_all, const TriangleBox<T>* a_boxes, const Triangle<T>* a,
                                      uint32_t a_count, const Triangle<T>* b, uint32_t b_count, const Affine<T>& b_in_a,

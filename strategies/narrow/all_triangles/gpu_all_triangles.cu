@@ -235,7 +235,7 @@ class WarpBits {
 /// brownian-slow at 64K x 24 (`collide census`), a pair's walk moves 17.5 of b's triangles
 /// (rows), of which 15.5 miss a's box, and makes 44 box tests and 6 full tests of a's triangles:
 /// a thread a pair (batched) runs the moves, box tests and full tests of its lanes at different
-/// times, each with the few lanes that need it (Nsight Compute, 1M: 3.7 threads of 32 active).
+/// times, each with the few lanes that need it.
 /// Here each lane first moves and boxes every row of its own pair against a's box, in step with
 /// the other lanes. The surviving rows of all 32 pairs are then dealt 32 at a time, a row a lane,
 /// whoever's pair it is (the pair's frame comes by shuffles): every pair's first surviving row,
@@ -530,8 +530,7 @@ COLLIDE_LAYOUT_KERNELS(every_triangle_by_warp)
 /// whose boxes overlap; the warp then numbers the marked triangle pairs of all its lanes and gives
 /// each lane one to test in turn (the row's moved triangle coming by shuffles), so a round of full
 /// tests is 32 of the pair's, however they fall on rows. The warp layout's lanes each run their own
-/// row's full tests, the row with the most setting the pair's time (Nsight Compute at 4096 x 24:
-/// every_triangle_by_warp 38 us, a wave's warps each walking ~15 us). The same triangle pairs
+/// row's full tests, the row with the most setting the pair's time. The same triangle pairs
 /// decide each pair, so the same answers; past a contact a warp has boxed the rest of its chunk.
 template <class T>
 __device__ __forceinline__ void every_triangle_spread_body(NarrowFrame f, DeviceMeshes<T> m, TriTest test,

@@ -15,7 +15,7 @@ from .results import BASELINE, duplicate_labels
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 MAX_LINES = 600
 
-# The questions' sources beyond the canonical files: the newest full scaling run on an H100 stopped
+# The questions' sources beyond the canonical files: the newest full scaling run on a GPU stopped
 # before the CUB references and the T sweep, but it holds every N of the GPU pipelines.
 SCALING_EXTRA = ("archive/scaling-nvidia-h100-80gb-hbm3-2026-12-21.incomplete.json.gz",)
 PEERS_EXTRA = (

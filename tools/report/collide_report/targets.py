@@ -67,7 +67,7 @@ TARGETS = (
             "nvidia-h100-80gb-hbm3/narrow.json",
             "nvidia-h200/narrow.json",
             "archive/narrow-cell-records-nvidia-h100-80gb-hbm3-2026-12-21.json.gz",
-            # 262d978's own rows were of a change reverted after the call: its base, cd10a9f, in the same call.
+            # That run measured a change that was reverted: its base's rows, from the same run, stand.
             "archive/base/narrow-object-table-cd10a9f-nvidia-h200-2026-12-21.json.gz",
         ),
     ),
