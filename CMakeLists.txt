@@ -27,7 +27,7 @@ if(NOT COLLIDE_CUDA STREQUAL "OFF")
   check_language(CUDA)
   if(CMAKE_CUDA_COMPILER)
     if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
-      set(CMAKE_CUDA_ARCHITECTURES 90)  # H100
+      set(CMAKE_CUDA_ARCHITECTURES 90)  # Hopper, the cards the project is measured on
     endif()
     enable_language(CUDA)
     # CMake 3.25 predates nvcc 13 and does not know its C++20 flag.
