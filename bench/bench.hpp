@@ -38,7 +38,7 @@ struct Suite {
   std::string name, description;
   double min_time = 0.5;  ///< seconds per benchmark
   std::vector<BenchCase> cases;
-  std::vector<std::string> skipped;  ///< combinations not run, each with its reason
+  std::vector<std::string> skipped;       ///< combinations not run, each with its reason
   std::vector<uint32_t> sort_references;  ///< sizes at which a bare CUB radix sort is timed too
   std::size_t cpu_object_cap = 1u << 18;  ///< CPU strategies run up to this many objects
 };
@@ -50,10 +50,10 @@ Suite make_suite(const std::string& name);
 struct BenchOptions {
   std::string suite;
   std::string out_dir = "results";
-  std::string filter;               ///< a regex on case names (select_cases)
-  std::string tag;                  ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)
-  std::optional<double> min_time;   ///< overrides the suite's
-  std::vector<std::string> extra;   ///< further --benchmark_* flags
+  std::string filter;              ///< a regex on case names (select_cases)
+  std::string tag;                 ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)
+  std::optional<double> min_time;  ///< overrides the suite's
+  std::vector<std::string> extra;  ///< further --benchmark_* flags
 };
 
 /// The suite's cases whose name() or reported_name() matches the regular expression `filter`

@@ -4,9 +4,9 @@
 #include <cub/device/device_radix_sort.cuh>
 #include <vector>
 
+#include "bench/cub_sort_reference.hpp"
 #include "collide/random.hpp"
 #include "gpu/device_memory.cuh"
-#include "bench/cub_sort_reference.hpp"
 
 namespace collide {
 
@@ -30,8 +30,8 @@ CubSortReference::CubSortReference(uint32_t n) : state_(new State{n, {}, {}, {},
   s.values.upload(values.data(), n, s.stream);
   s.keys_out.reserve(n);
   s.values_out.reserve(n);
-  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, s.temp_bytes, s.keys.data(), s.keys_out.data(), s.values.data(),
-                                                     s.values_out.data(), n, 0, 32, s.stream));
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, s.temp_bytes, s.keys.data(), s.keys_out.data(),
+                                                     s.values.data(), s.values_out.data(), n, 0, 32, s.stream));
   s.temp.reserve(s.temp_bytes);
   COLLIDE_CUDA_CHECK(cudaEventCreate(&s.start));
   COLLIDE_CUDA_CHECK(cudaEventCreate(&s.stop));

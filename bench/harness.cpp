@@ -7,15 +7,15 @@
 
 #include <algorithm>
 #include <chrono>
-#include <iterator>
-#include <map>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <memory>
-#include <regex>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "bench.hpp"
 #include "collide/error.hpp"
@@ -23,8 +23,8 @@
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
-#include "pipeline/device_motion.hpp"
 #include "bench/cub_sort_reference.hpp"
+#include "pipeline/device_motion.hpp"
 #endif
 
 namespace collide::bench {
@@ -368,8 +368,8 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
         std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  ETA %3.0f s  %-60.60s", filled, "##############################",
                      width - filled, "", done_, total_, eta, run.benchmark_name().c_str());
       } else {
-        std::fprintf(stderr, "[%zu/%zu] %s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_, run.benchmark_name().c_str(),
-                     per_frame_us, run.error_occurred ? " ERROR" : "", eta);
+        std::fprintf(stderr, "[%zu/%zu] %s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_,
+                     run.benchmark_name().c_str(), per_frame_us, run.error_occurred ? " ERROR" : "", eta);
       }
     }
   }
@@ -403,11 +403,10 @@ struct Annotations {
 nlohmann::json schema_json(const OptionSchema& schema) {
   nlohmann::json out = nlohmann::json::array();
   for (const OptionSpec& spec : schema) {
-    nlohmann::json o{{"name", spec.name}, {"default", spec.default_value}, {"case_key", spec.key()}, {"help", spec.help}};
-    if (spec.choices.empty())
-      o["range"] = {spec.min, spec.max};
-    else
-      o["choices"] = spec.choices;
+    nlohmann::json o{
+        {"name", spec.name}, {"default", spec.default_value}, {"case_key", spec.key()}, {"help", spec.help}};
+    if (spec.choices.empty()) o["range"] = {spec.min, spec.max};
+    else o["choices"] = spec.choices;
     out.push_back(o);
   }
   return out;
@@ -437,7 +436,8 @@ Annotations annotations_of(const std::string& suite, const std::vector<BenchCase
 // whole suite. The harness removes it once the run ends.
 class CheckpointingJsonReporter : public benchmark::JSONReporter {
  public:
-  CheckpointingJsonReporter(std::string written, std::string checkpoint, std::size_t total, const Annotations& annotations)
+  CheckpointingJsonReporter(std::string written, std::string checkpoint, std::size_t total,
+                            const Annotations& annotations)
       : written_(std::move(written)), checkpoint_(std::move(checkpoint)), total_(total), annotations_(annotations) {}
 
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -549,7 +549,8 @@ std::string run_bench(const BenchOptions& options) {
   args.push_back("--benchmark_min_time=" + std::to_string(options.min_time.value_or(suite.min_time)));
   for (const std::string& flag : options.extra)
     if (flag.rfind("--benchmark_out", 0) == 0)
-      throw UnsupportedError("--benchmark=" + flag + ": the output file is collide bench's own (choose its folder with --out-dir)");
+      throw UnsupportedError("--benchmark=" + flag +
+                             ": the output file is collide bench's own (choose its folder with --out-dir)");
   args.insert(args.end(), options.extra.begin(), options.extra.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -560,10 +561,17 @@ std::string run_bench(const BenchOptions& options) {
   std::string skipped;
   for (const auto& s : suite.skipped) skipped += (skipped.empty() ? "" : "\n") + s;
   const std::vector<std::pair<std::string, std::string>> facts = {
-      {"suite", suite.name},         {"suite_description", suite.description}, {"gpu_name", context.gpu_name},
-      {"gpu_sms", context.gpu_sms},  {"gpu_driver", context.driver},           {"cuda_runtime", context.cuda_runtime},
-      {"cpu_model", context.cpu_model}, {"build_type", context.build_type},    {"commit", context.commit},
-      {"skipped", skipped},          {"filter", options.filter},  // a filtered run holds only part of its suite
+      {"suite", suite.name},
+      {"suite_description", suite.description},
+      {"gpu_name", context.gpu_name},
+      {"gpu_sms", context.gpu_sms},
+      {"gpu_driver", context.driver},
+      {"cuda_runtime", context.cuda_runtime},
+      {"cpu_model", context.cpu_model},
+      {"build_type", context.build_type},
+      {"commit", context.commit},
+      {"skipped", skipped},
+      {"filter", options.filter},  // a filtered run holds only part of its suite
       {"tag", options.tag}};
   for (const auto& [key, value] : facts) benchmark::AddCustomContext(key, value);
 
@@ -594,12 +602,15 @@ std::string run_bench(const BenchOptions& options) {
   for (uint32_t n : suite.sort_references) {
     const std::string name = sort_reference_name(suite.name, n);
     if (!selects(filter, name, name + "/manual_time")) continue;  // manual time, as the cases
-    benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& state) {
-      CubSortReference sort(n);
-      sort.run();  // warm-up
-      for (auto _ : state) state.SetIterationTime(sort.run());
-      state.counters["objects"] = n;
-    })->UseManualTime()->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(name.c_str(),
+                                 [n](benchmark::State& state) {
+                                   CubSortReference sort(n);
+                                   sort.run();  // warm-up
+                                   for (auto _ : state) state.SetIterationTime(sort.run());
+                                   state.counters["objects"] = n;
+                                 })
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond);
     ++registered;
   }
 #endif
@@ -610,7 +621,8 @@ std::string run_bench(const BenchOptions& options) {
 #if COLLIDE_HAVE_CUDA
   for (uint32_t n : suite.sort_references) {
     const std::string name = sort_reference_name(suite.name, n);
-    annotations.params[name + "/manual_time"] = {{"suite", suite.name}, {"reference", "cub-radix-sort-pairs"}, {"objects", n}};
+    annotations.params[name + "/manual_time"] = {
+        {"suite", suite.name}, {"reference", "cub-radix-sort-pairs"}, {"objects", n}};
   }
 #endif
   ProgressReporter progress(registered, out);

@@ -63,17 +63,17 @@ std::vector<std::string> gpu_narrow_names() {
 // Frames for a scene: enough to replay coherent motion, few where one frame is already costly.
 std::size_t frames_for(std::size_t objects) { return objects >= (1u << 20) ? 3 : objects >= (1u << 16) ? 6 : 24; }
 
-// Predicted seconds a frame for CPU strategies (and the GPU brute force), from their complexity at the suites' density, so
-// that hopeless combinations are skipped with a reason instead of running for hours.
+// Predicted seconds a frame for CPU strategies (and the GPU brute force), from their complexity at the suites' density,
+// so that hopeless combinations are skipped with a reason instead of running for hours.
 std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
   const std::size_t n = c.scene.objects, t = c.scene.triangles;
   const auto& broad = find_broad(c.config.broad);
-  if (c.config.broad == "gpu-brute" && n > (1u << 18))
-    return "gpu-brute is O(N^2): minutes a frame above 256K objects";
+  if (c.config.broad == "gpu-brute" && n > (1u << 18)) return "gpu-brute is O(N^2): minutes a frame above 256K objects";
   const std::string cap_reason = "CPU strategies stop at " + std::to_string(cpu_cap) +
                                  " objects in this suite, so that it fits one GPU machine call";
   if (broad.device == Device::Cpu) {
-    if (c.config.broad == "brute-force" && n > 16384) return "brute force is O(N^2): over 1 s a frame above 16K objects";
+    if (c.config.broad == "brute-force" && n > 16384)
+      return "brute force is O(N^2): over 1 s a frame above 16K objects";
     if (c.config.broad == "linked-list" && n > 65536)
       return "linked-list's first frame stores every pair overlapping on one axis, O(N^5/3) at fixed density: "
              "tens of GB above 64K objects";
@@ -81,14 +81,16 @@ std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
     // cell-sweep is O(N log N): the fair CPU contender at every size, so it runs at every size.
     if (c.config.broad != "cell-sweep") {
       if (n > (1u << 18))
-        return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed density)";
+        return "CPU broad phases take over 10 s a frame above 256K objects (the 1-D sweep is O(N^5/3) at fixed "
+               "density)";
       if (n > cpu_cap) return cap_reason;
     }
   }
   if (c.config.narrow == "gpu-all-triangles" && t > 1536)
     return "gpu-all-triangles is O(T^2) a pair on one thread: seconds a frame above 1536 triangles";
   if (!c.config.narrow.empty() && find_narrow(c.config.narrow).device == Device::Cpu) {
-    if (c.config.narrow == "all-triangles" && t > 400) return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
+    if (c.config.narrow == "all-triangles" && t > 400)
+      return "all-triangles is O(T^2) a pair: over 1 s a frame above 400 triangles";
     if (n > (1u << 18)) return "CPU narrow phases take seconds a frame above 256K objects";
     if (n > cpu_cap) return cap_reason;
   }
@@ -132,13 +134,19 @@ void add(Suite& suite, BenchCase c) {
 }
 
 Suite quick() {
-  Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {}, {}};
+  Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {},
+          {}};
   for (const auto& config : every_pair()) add(s, {brownian(256, 24, Speed::Slow, 8), config});
   return s;
 }
 
 Suite cuda_port() {
-  Suite s{"cuda-port", "the earlier CUDA port's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair", 0.3, {}, {}, {}};
+  Suite s{"cuda-port",
+          "the earlier CUDA port's table: Brownian scenes, N in {1024, 2048, 4096} x T in {8, 24}, every strategy pair",
+          0.3,
+          {},
+          {},
+          {}};
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u})
       for (const auto& config : every_pair()) add(s, {brownian(n, t, Speed::Slow, 24), config});
@@ -146,7 +154,9 @@ Suite cuda_port() {
 }
 
 Suite movement() {
-  Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart", 0.3, {}, {}, {}};
+  Suite s{"movement", "slow against fast motion, 4096 objects of 24 triangles: broad and narrow time apart",
+          0.3,        {},
+          {},         {}};
   for (Speed speed : {Speed::Slow, Speed::Fast})
     for (const auto& b : broad_strategies())
       if (!b.peer) add(s, {brownian(4096, 24, speed, 24), pair_of(b.name, "obb-tree")});
@@ -154,7 +164,9 @@ Suite movement() {
 }
 
 Suite blocksize() {
-  Suite s{"blocksize", "threads per block from 32 to 1024 for each GPU strategy (broad phase alone, 64K objects)", 0.3, {}, {}, {}};
+  Suite s{"blocksize", "threads per block from 32 to 1024 for each GPU strategy (broad phase alone, 64K objects)",
+          0.3,         {},
+          {},          {}};
   bool any = false;
   for (const auto& b : broad_strategies())
     if (b.device == Device::Gpu) {
@@ -170,8 +182,13 @@ Suite blocksize() {
 }
 
 Suite launches() {
-  Suite s{"launches", "the earlier CUDA port's sizes are bound by launches: device operations and host submissions a frame, "
-                      "each GPU broad phase with and without CUDA graphs (broad phase alone, 24 triangles)", 0.3, {}, {}, {}};
+  Suite s{"launches",
+          "the earlier CUDA port's sizes are bound by launches: device operations and host submissions a frame, "
+          "each GPU broad phase with and without CUDA graphs (broad phase alone, 24 triangles)",
+          0.3,
+          {},
+          {},
+          {}};
   bool any = false;
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (const auto& b : broad_strategies())
@@ -188,7 +205,9 @@ Suite launches() {
 }
 
 Suite scaling() {
-  Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects", 0.3, {}, {}, {}};
+  Suite s{"scaling", "N from 1K to 4M objects of 24 triangles, and T from 8 to 12K triangles at 1024 objects",
+          0.3,       {},
+          {},        {}};
   // The CPU rows at 64K to 256K objects take minutes (linked-list's first frame alone, tens of
   // seconds): results/cpu/scaling.json has them from a run on a CPU machine.
   s.cpu_object_cap = 1u << 14;
@@ -219,9 +238,13 @@ Suite scaling() {
 }
 
 Suite narrow() {
-  Suite s{"narrow", "GPU narrow phases against the CPU's: the earlier CUDA port's largest case (4096 x 24), 1M objects of 24 "
-                    "triangles, and T from 8 to 12K triangles at 1024 objects; candidates handed over on the device",
-          0.3, {}, {}, {}};
+  Suite s{"narrow",
+          "GPU narrow phases against the CPU's: the earlier CUDA port's largest case (4096 x 24), 1M objects of 24 "
+          "triangles, and T from 8 to 12K triangles at 1024 objects; candidates handed over on the device",
+          0.3,
+          {},
+          {},
+          {}};
   const auto gpu = gpu_narrow_names();
   if (gpu.empty()) s.skipped.push_back("narrow: no GPU strategy in this build");
   const bool all_triangles = std::find(gpu.begin(), gpu.end(), "gpu-all-triangles") != gpu.end();
@@ -330,10 +353,15 @@ Suite narrow() {
 }
 
 Suite accuracy() {
-  Suite s{"accuracy", "speed against accuracy: every narrow phase in every precision it has (float and double; the "
-                      "conservative, filtered and exact modes of every narrow phase of ours; the peers in "
-                      "double), on scenes at the extremes of floating point; false negatives and positives against "
-                      "the oracle", 0.02, {}, {}, {}};
+  Suite s{"accuracy",
+          "speed against accuracy: every narrow phase in every precision it has (float and double; the "
+          "conservative, filtered and exact modes of every narrow phase of ours; the peers in "
+          "double), on scenes at the extremes of floating point; false negatives and positives against "
+          "the oracle",
+          0.02,
+          {},
+          {},
+          {}};
   for (const ExtremeScene& e : extreme_scenes())
     for (const auto& n : narrow_strategies())
       for (Precision p : n.precisions) {
@@ -354,12 +382,16 @@ Suite accuracy() {
 // pipelines, on the earlier CUDA port's scenes, larger N and larger meshes; every case counts its errors
 // against the oracle's answers.
 Suite peers() {
-  Suite s{"peers", "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's scenes, N to "
-                   "256K, T to 6144; false negatives and positives against the exact oracle",
-          0.3, {}, {}, {}};
+  Suite s{"peers",
+          "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's scenes, N to "
+          "256K, T to 6144; false negatives and positives against the exact oracle",
+          0.3,
+          {},
+          {},
+          {}};
   std::vector<PipelineConfig> ours = {pair_of("linked-list", "obb-tree"), pair_of("cell-sweep", "obb-tree"),
-                                      pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
-                                      pair_of("gpu-brute", "gpu-warp")};
+                                      pair_of("gpu-cell-sweep", "gpu-warp"),
+                                      pair_of("gpu-cell-sweep", "gpu-all-triangles"), pair_of("gpu-brute", "gpu-warp")};
   std::vector<PipelineConfig> theirs;
   for (const auto& n : narrow_strategies())
     if (n.peer) theirs.push_back(pair_of(n.name == "fcl-obb" ? "fcl" : n.name, n.name));
@@ -386,20 +418,21 @@ Suite peers() {
 
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
-      {"quick", quick}, {"cuda-port", cuda_port}, {"movement", movement}, {"blocksize", blocksize}, {"launches", launches},
-      {"narrow", narrow}, {"scaling", scaling}, {"accuracy", accuracy}, {"peers", peers}};
+      {"quick", quick},         {"cuda-port", cuda_port}, {"movement", movement},
+      {"blocksize", blocksize}, {"launches", launches},   {"narrow", narrow},
+      {"scaling", scaling},     {"accuracy", accuracy},   {"peers", peers}};
   return t;
 }
 
 }  // namespace
 
 std::string BenchCase::name(const std::string& suite) const {
-  std::string where = "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) + "/T:" +
-                      std::to_string(scene.triangles);
+  std::string where = "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
+                      "/T:" + std::to_string(scene.triangles);
   if (!extreme.empty()) {
     const Replay& r = find_extreme_scene(extreme).replay;
-    where = "/scene:" + extreme + "/N:" + std::to_string(r.geometry.object_count()) + "/T:" +
-            std::to_string(r.geometry.meshes[0].size() + r.geometry.meshes[1].size());
+    where = "/scene:" + extreme + "/N:" + std::to_string(r.geometry.object_count()) +
+            "/T:" + std::to_string(r.geometry.meshes[0].size() + r.geometry.meshes[1].size());
   }
   std::string name = suite + where + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
@@ -412,7 +445,8 @@ std::string BenchCase::name(const std::string& suite) const {
     std::string part;
     for (const OptionSpec& spec : schema) {
       const auto it = config.options.values.find(spec.name);
-      if (it != config.options.values.end() && it->second != spec.default_value) part += "/" + spec.key() + ":" + it->second;
+      if (it != config.options.values.end() && it->second != spec.default_value)
+        part += "/" + spec.key() + ":" + it->second;
     }
     return part;
   };
@@ -448,7 +482,8 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
     p["frames"] = r.frame_count();
   }
   const BroadStrategy& broad = find_broad(config.broad);
-  const bool gpu = broad.device == Device::Gpu || (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);
+  const bool gpu = broad.device == Device::Gpu ||
+                   (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);
   if (gpu) {
     p["block-size"] = std::to_string(config.options.block_size);
     p["graphs"] = config.options.graphs ? "on" : "off";

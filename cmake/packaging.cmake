@@ -17,19 +17,21 @@ foreach(program collide_tests collide_mpi)
 endforeach()
 
 # DT_RPATH rather than DT_RUNPATH: an RPATH also serves the libraries' own dependencies (FCL's
-# libccd, Open MPI's libevent), which a RUNPATH would leave to the system's search path.
+# libccd, octomap), which a RUNPATH would leave to the system's search path.
 set_target_properties(${COLLIDE_PROGRAMS} PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
 set_property(TARGET ${COLLIDE_PROGRAMS} APPEND PROPERTY LINK_OPTIONS "LINKER:--disable-new-dtags")
 
 install(TARGETS ${COLLIDE_PROGRAMS} RUNTIME_DEPENDENCY_SET collide_runtime_libraries
         RUNTIME DESTINATION bin)
-# What a machine with only glibc, libstdc++ and the NVIDIA driver has: everything else travels.
-# libcuda comes with the driver and must match it; the CUDA runtime is linked statically.
+# What a machine with only glibc (as new as the build machine's or newer), libstdc++ and the NVIDIA
+# driver has: everything else travels. libcuda comes with the driver and must match it; the CUDA
+# runtime is linked statically. Open MPI stays out: collide_mpi runs under the machine's own mpirun,
+# whose libraries and plugins must be the ones it loads.
 install(RUNTIME_DEPENDENCY_SET collide_runtime_libraries
         PRE_EXCLUDE_REGEXES
           "^linux-vdso" "^ld-linux" "^libc\\.so" "^libm\\.so" "^libstdc\\+\\+\\.so" "^libgcc_s\\.so"
           "^libpthread\\.so" "^libdl\\.so" "^librt\\.so" "^libutil\\.so" "^libresolv\\.so" "^libcuda\\.so"
-          "^libnvidia-"
+          "^libnvidia-" "^libmpi" "^libopen-(pal|rte)\\.so"
         POST_EXCLUDE_REGEXES "/ld-linux[^/]*$" "/libc\\.so[^/]*$" "/libcuda\\.so[^/]*$"
         DESTINATION lib)
 
@@ -52,7 +54,14 @@ if(COLLIDE_HAVE_CUDA)
     "cuda_compiler ${CMAKE_CUDA_COMPILER_ID} ${CMAKE_CUDA_COMPILER_VERSION}\n"
     "cuda_architectures ${CMAKE_CUDA_ARCHITECTURES}\n")
 endif()
-list(APPEND COLLIDE_BUILD_INFO "fcl ${COLLIDE_HAVE_FCL}\n" "bullet ${COLLIDE_HAVE_BULLET}\n" "mpi ${COLLIDE_HAVE_MPI}\n")
+foreach(part FCL BULLET MPI)
+  string(TOLOWER ${part} name)
+  if(COLLIDE_HAVE_${part})
+    list(APPEND COLLIDE_BUILD_INFO "${name} ON\n")
+  else()
+    list(APPEND COLLIDE_BUILD_INFO "${name} OFF\n")
+  endif()
+endforeach()
 list(JOIN COLLIDE_BUILD_INFO "" COLLIDE_BUILD_INFO)
 file(WRITE ${CMAKE_BINARY_DIR}/packaging/build-info.in "commit @COLLIDE_COMMIT@\n${COLLIDE_BUILD_INFO}")
 install(CODE "

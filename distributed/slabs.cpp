@@ -8,7 +8,8 @@ Slabs Slabs::at_quantiles(std::vector<double> sample, int count) {
   Slabs slabs(count);
   std::sort(sample.begin(), sample.end());
   if (sample.empty() || count < 2) return slabs;
-  for (int s = 1; s < count; ++s) slabs.boundaries_.push_back(sample[sample.size() * std::size_t(s) / std::size_t(count)]);
+  for (int s = 1; s < count; ++s)
+    slabs.boundaries_.push_back(sample[sample.size() * std::size_t(s) / std::size_t(count)]);
   return slabs;
 }
 

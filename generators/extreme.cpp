@@ -24,9 +24,7 @@ Mesh pyramid() {
 }
 
 // The square [-1, 1]^2 in the plane z = 0, two triangles.
-Mesh square() {
-  return {{{{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}}}, {{{-1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}}};
-}
+Mesh square() { return {{{{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}}}, {{{-1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}}}; }
 
 class Builder {
  public:
@@ -75,7 +73,8 @@ std::vector<ExtremeScene> build() {
   for (int k : {-20, -10, 10, 20}) {
     const double s = std::ldexp(1.0, k);
     b.add("scale", power_of_two(k) + "-touching", cube, cube, at({0, 0, 0}, s), at({2 * s, 0, 0}, s), true);
-    b.add("scale", power_of_two(k) + "-gap-2^-20", cube, cube, at({0, 0, 0}, s), at({2 * s + s * 0x1p-20, 0, 0}, s), false);
+    b.add("scale", power_of_two(k) + "-gap-2^-20", cube, cube, at({0, 0, 0}, s), at({2 * s + s * 0x1p-20, 0, 0}, s),
+          false);
   }
   // Near-touching faces at the origin: gaps from about 1e-3 to 1e-15 of the size.
   for (int k : {-10, -20, -30, -40, -50})

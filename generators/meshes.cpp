@@ -90,7 +90,8 @@ Mesh make_cube(double h) {
 Mesh make_torus(std::size_t triangles, double major_radius, double minor_radius) {
   // 2 * around * across triangles, around about 2.5 times across for even cells.
   const std::size_t across = std::max<std::size_t>(3, std::size_t(std::lround(std::sqrt(double(triangles) / 5.0))));
-  const std::size_t around = std::max<std::size_t>(3, std::size_t(std::lround(double(triangles) / (2.0 * double(across)))));
+  const std::size_t around =
+      std::max<std::size_t>(3, std::size_t(std::lround(double(triangles) / (2.0 * double(across)))));
   auto vertex = [&](std::size_t u, std::size_t v) {
     const double a = 2 * pi * double(u % around) / double(around), b = 2 * pi * double(v % across) / double(across);
     const double r = major_radius + minor_radius * std::cos(b);
@@ -130,7 +131,8 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   };
   auto triangles = [&](double fallback) {
     const double t = number_or("triangles", fallback);
-    if (t < 1 || t > 1e8 || t != std::floor(t)) throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
+    if (t < 1 || t > 1e8 || t != std::floor(t))
+      throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
     return std::size_t(t);
   };
   if (auto file = spec.find("file"); file != spec.end()) {

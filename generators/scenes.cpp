@@ -21,7 +21,8 @@ SceneDescription with_sphere_mesh(std::size_t triangles, double radius) {
 
 // A uniformly distributed rotation from a normalized Gaussian quaternion.
 Mat3<double> random_rotation(uint64_t seed, uint64_t stream) {
-  Eigen::Quaterniond q(normal(seed, stream, 0), normal(seed, stream, 2), normal(seed, stream, 4), normal(seed, stream, 6));
+  Eigen::Quaterniond q(normal(seed, stream, 0), normal(seed, stream, 2), normal(seed, stream, 4),
+                       normal(seed, stream, 6));
   const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
   Mat3<double> m;
   for (int k = 0; k < 3; ++k) m.row[k] = {r(k, 0), r(k, 1), r(k, 2)};
@@ -60,7 +61,8 @@ SceneDescription make_sphere_pairs(std::size_t pairs, std::size_t triangles, std
   const double spacing = 40;
   const auto side = std::size_t(std::ceil(std::cbrt(double(pairs)) - 1e-9));
   for (std::size_t k = 0; k < pairs; ++k) {
-    const Vec3<double> center{spacing * double(k % side), spacing * double((k / side) % side), spacing * double(k / (side * side))};
+    const Vec3<double> center{spacing * double(k % side), spacing * double((k / side) % side),
+                              spacing * double(k / (side * side))};
     const double gap = 5 + 4 * uniform(seed, kPlacementStream + k, 0);  // surfaces meet after gap / 0.2 frames
     ObjectState left, right;
     left.position = center - Vec3<double>{1 + gap / 2, 0, 0};

@@ -31,10 +31,10 @@ struct BrownianOptions {
   ResponseModel response = ResponseModel::None;
 };
 
-/// N unit spheres of about T triangles (or objects of another mesh, of bounding radius 1) at seeded random positions and orientations in a cube sized
-/// for the density, under Brownian motion reflected by the cube's walls. Slow steps are 0.02 of
-/// the radius a frame, fast ones 0.5: fast motion breaks the frame-to-frame coherence that
-/// incremental sorts rely on.
+/// N unit spheres of about T triangles (or objects of another mesh, of bounding radius 1) at seeded random positions
+/// and orientations in a cube sized for the density, under Brownian motion reflected by the cube's walls. Slow steps
+/// are 0.02 of the radius a frame, fast ones 0.5: fast motion breaks the frame-to-frame coherence that incremental
+/// sorts rely on.
 SceneDescription make_brownian(const BrownianOptions& options);
 
 }  // namespace collide

@@ -11,8 +11,8 @@
 #include <cooperative_groups/memcpy_async.h>
 #include <cuda/barrier>  // cuda::aligned_size_t
 
-#include "gpu/cuda_check.hpp"
 #include "collide/error.hpp"
+#include "gpu/cuda_check.hpp"
 
 namespace collide::gpu {
 
@@ -42,8 +42,7 @@ __device__ void start_load_to_shared(const T* from, T* to, uint32_t count) {
   if (reinterpret_cast<uintptr_t>(from) % 16 == 0)
     cg::memcpy_async(cg::this_thread_block(), static_cast<void*>(to), static_cast<const void*>(from),
                      cuda::aligned_size_t<16>(std::size_t(count) * sizeof(T)));
-  else
-    copy_words(from, to, count);
+  else copy_words(from, to, count);
 }
 
 /// Waits for every load the block started, and for the whole block.
@@ -168,7 +167,8 @@ class Stream {
 /// Strategy factories refuse to build without a device, naming the strategy and the reason.
 inline void require_device(const char* strategy) {
   std::string why;
-  if (!cuda_device_available(why)) throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
+  if (!cuda_device_available(why))
+    throw UnsupportedError(std::string("strategy '") + strategy + "' needs a GPU: " + why);
 }
 
 /// Threads the current device holds at once (every SM full): the size below which a launch leaves

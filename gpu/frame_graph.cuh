@@ -6,8 +6,8 @@
 #include <cstddef>
 #include <utility>
 
-#include "gpu/cuda_check.hpp"
 #include "collide/timing.hpp"
+#include "gpu/cuda_check.hpp"
 
 namespace collide::gpu {
 

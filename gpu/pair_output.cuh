@@ -105,7 +105,8 @@ class PairOutput {
   }
 
   /// Copies the first `count` pairs into `out`, the copy timed by `download`.
-  void download(std::size_t count, cudaStream_t stream, LaunchTally& tally, EventPair& download, std::vector<Pair>& out) {
+  void download(std::size_t count, cudaStream_t stream, LaunchTally& tally, EventPair& download,
+                std::vector<Pair>& out) {
     host_pairs_.reserve(count);
     download.begin(stream);
     if (count) {

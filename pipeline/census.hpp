@@ -8,9 +8,9 @@
 #include <span>
 #include <variant>
 
-#include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 #include "collide/precision.hpp"
 #include "collide/scene.hpp"
+#include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 
 namespace collide {
 

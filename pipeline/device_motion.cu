@@ -162,15 +162,14 @@ void DeviceMotion::respond(std::span<const Pair> colliding) {
   s.sorted_keys.reserve(entries);
   s.sides.reserve(entries);
   s.sorted_sides.reserve(entries);
-  pair_impulses<<<gpu::blocks_for(count, kBlock), kBlock, 0, s.stream>>>(s.pairs.data(), count, s.poses.data(),
-                                                                         s.object_mesh.data(), s.mesh_centers.data(),
-                                                                         s.states.data(), s.deltas.data(),
-                                                                         s.exchanged.data(), s.keys.data(),
-                                                                         s.sides.data());
+  pair_impulses<<<gpu::blocks_for(count, kBlock), kBlock, 0, s.stream>>>(
+      s.pairs.data(), count, s.poses.data(), s.object_mesh.data(), s.mesh_centers.data(), s.states.data(),
+      s.deltas.data(), s.exchanged.data(), s.keys.data(), s.sides.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
   std::size_t bytes = 0;
-  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, s.keys.data(), s.sorted_keys.data(), s.sides.data(),
-                                                     s.sorted_sides.data(), int(entries), 0, 64, s.stream));
+  COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, s.keys.data(), s.sorted_keys.data(),
+                                                     s.sides.data(), s.sorted_sides.data(), int(entries), 0, 64,
+                                                     s.stream));
   s.sort_temp.reserve(bytes);
   COLLIDE_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(s.sort_temp.data(), bytes, s.keys.data(), s.sorted_keys.data(),
                                                      s.sides.data(), s.sorted_sides.data(), int(entries), 0, 64,

@@ -16,7 +16,7 @@ Handoff handoff_between(const BroadStrategy& broad, const NarrowStrategy& narrow
   const auto& refined = narrow.refines_on_host;
   const bool refines = std::find(refined.begin(), refined.end(), options.precision) != refined.end();
   return options.chain_phases && broad.offers.queued && narrow.takes.queued && !refines ? Handoff::Queued
-                                                                                         : Handoff::Device;
+                                                                                        : Handoff::Device;
 }
 
 }  // namespace
@@ -25,8 +25,9 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
     : config_(config), broad_info_(&find_broad(config.broad)), narrow_info_(&find_narrow(config.narrow)) {
   check_options_known(config.options.values, *broad_info_, narrow_info_);
   if (config.options.frame == Frame::World && !narrow_info_->world_frame)
-    throw UnsupportedError("narrow phase '" + config.narrow +
-                           "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
+    throw UnsupportedError(
+        "narrow phase '" + config.narrow +
+        "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
   handoff_ = handoff_between(*broad_info_, *narrow_info_, config.options);
   broad_ = broad_info_->make(config.options);
   narrow_ = narrow_info_->make(config.options);
@@ -79,9 +80,11 @@ bool Pipeline::takes_resident_poses() const { return handoff_ == Handoff::Queued
 
 void Pipeline::require_resident_poses() const {
   if (!takes_resident_poses())
-    throw UnsupportedError("poses on the device (--motion device) need a broad phase that takes them there, chained "
-                           "(--chain on) to a narrow phase that takes queued candidates (GPU phases; every GPU "
-                           "narrow phase but gpu-bfs), not '" + config_.broad + "' and '" + config_.narrow + "'");
+    throw UnsupportedError(
+        "poses on the device (--motion device) need a broad phase that takes them there, chained "
+        "(--chain on) to a narrow phase that takes queued candidates (GPU phases; every GPU "
+        "narrow phase but gpu-bfs), not '" +
+        config_.broad + "' and '" + config_.narrow + "'");
 }
 
 std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
@@ -89,7 +92,8 @@ std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameSta
   return detect_frame({}, &poses, stats);
 }
 
-std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats) {
+std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const ResidentPoses* resident,
+                                         FrameStats* stats) {
   // One path for every pair of phases: the broad phase hands its candidates over as this pipeline's
   // hand-off says (host, device, or queued behind its work so that the frame waits once).
   auto start = std::chrono::steady_clock::now();
@@ -118,8 +122,13 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   if (narrow_info_->sorts_its_pairs) assert(std::is_sorted(colliding.begin(), colliding.end()));
   else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
   const double result_seconds = seconds_since(result_start);
-  last_stats_ = {candidates.size(), broad_seconds, seconds_since(start) - settle_seconds, std::nullopt, std::nullopt,
-                 handoff_ != Handoff::Host, handoff_ == Handoff::Queued};
+  last_stats_ = {candidates.size(),
+                 broad_seconds,
+                 seconds_since(start) - settle_seconds,
+                 std::nullopt,
+                 std::nullopt,
+                 handoff_ != Handoff::Host,
+                 handoff_ == Handoff::Queued};
   last_stats_.result_seconds = result_seconds;
   if (stats) *stats = last_frame_stats();
   return colliding;
@@ -133,7 +142,7 @@ FrameStats Pipeline::last_frame_stats() const {
 }
 
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
-                 const std::function<void(std::size_t)>& on_frame) {
+                     const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
   check_replay_poses(replay, config.narrow, source);
   RunResult result;

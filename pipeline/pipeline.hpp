@@ -24,7 +24,7 @@ struct FrameStats {
   double narrow_seconds = 0;
   std::optional<DeviceProfile> broad_profile;   ///< GPU broad phases: transfers and launches
   std::optional<DeviceProfile> narrow_profile;  ///< GPU narrow phases
-  bool pairs_stayed_on_device = false;  ///< a GPU broad phase handed its candidates to a GPU narrow phase
+  bool pairs_stayed_on_device = false;          ///< a GPU broad phase handed its candidates to a GPU narrow phase
   /// ...and the narrow phase's work was queued behind the broad phase's: one wait for both. The
   /// broad phase's time is then its queueing (and its overflow's, if any); its device work is
   /// inside the narrow phase's wait.
@@ -97,6 +97,6 @@ Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std
 /// Detects every frame of a recorded run. All poses are checked against the narrow phase first,
 /// so that a run never stops half way. `source` names the poses in error messages.
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source = "poses",
-                 const std::function<void(std::size_t)>& on_frame = {});
+                     const std::function<void(std::size_t)>& on_frame = {});
 
 }  // namespace collide

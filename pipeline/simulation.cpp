@@ -24,13 +24,16 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
   std::vector<Impulse> impulses;
   for (const Pair& p : pairs) {
     Vec3<double> delta;
-    if (!elastic_exchange(centroids[p.i], centroids[p.j], objects[p.i].velocity, objects[p.j].velocity, delta)) continue;
+    if (!elastic_exchange(centroids[p.i], centroids[p.j], objects[p.i].velocity, objects[p.j].velocity, delta))
+      continue;
     impulses.push_back({p.i, p.j, delta});  // i gains j's component along the line, and j gains i's
     impulses.push_back({p.j, p.i, -delta});
   }
-  std::sort(impulses.begin(), impulses.end(),
-            [](const Impulse& a, const Impulse& b) { return a.object != b.object ? a.object < b.object : a.partner < b.partner; });
-  for (const Impulse& impulse : impulses) objects[impulse.object].velocity = objects[impulse.object].velocity + impulse.delta;
+  std::sort(impulses.begin(), impulses.end(), [](const Impulse& a, const Impulse& b) {
+    return a.object != b.object ? a.object < b.object : a.partner < b.partner;
+  });
+  for (const Impulse& impulse : impulses)
+    objects[impulse.object].velocity = objects[impulse.object].velocity + impulse.delta;
 }
 
 void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, std::size_t frame) {
@@ -59,7 +62,8 @@ Replay record_motion(const SceneDescription& scene) {
 namespace {
 
 SimulationResult simulate_on_device(const SceneDescription& scene, const PipelineConfig& config,
-                                    const SimulationOptions& options, const std::function<void(std::size_t)>& on_frame) {
+                                    const SimulationOptions& options,
+                                    const std::function<void(std::size_t)>& on_frame) {
 #if COLLIDE_HAVE_CUDA
   SimulationResult result;
   result.replay.geometry = scene.geometry();
@@ -121,7 +125,8 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
     if (scene.response == ResponseModel::Elastic) {
 #pragma omp parallel for schedule(static) if (n >= 4096)
       for (std::int64_t i = 0; i < n; ++i)
-        centroids[std::size_t(i)] = poses[std::size_t(i)].affine.apply(spheres[geometry.object_mesh[std::size_t(i)]].center);
+        centroids[std::size_t(i)] =
+            poses[std::size_t(i)].affine.apply(spheres[geometry.object_mesh[std::size_t(i)]].center);
       apply_elastic_response(objects, centroids, colliding);
     }
     if (options.record_poses) result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());

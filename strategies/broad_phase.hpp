@@ -73,14 +73,14 @@ struct Handoffs {
 /// Valid until the broad phase's next frame.
 struct Candidates {
   Handoff where = Handoff::Host;
-  std::span<const Pair> host_pairs;          ///< Host
-  const Pair* device_pairs = nullptr;        ///< Device and Queued: device memory
+  std::span<const Pair> host_pairs;    ///< Host
+  const Pair* device_pairs = nullptr;  ///< Device and Queued: device memory
   /// Device: the pair count. Queued: the pair buffer's size, which a count beyond it overflowed.
   std::size_t count = 0;
   const unsigned long long* pending_count = nullptr;  ///< Queued: the count, on the device
-  CUstream_st* stream = nullptr;             ///< Queued: where the frame's device work went
-  std::span<const Pose> host_poses;          ///< the frame's poses on the host (empty where resident)
-  const gpu::DevicePose* device_poses = nullptr;  ///< the same on the device, where a GPU phase put them
+  CUstream_st* stream = nullptr;                      ///< Queued: where the frame's device work went
+  std::span<const Pose> host_poses;                   ///< the frame's poses on the host (empty where resident)
+  const gpu::DevicePose* device_poses = nullptr;      ///< the same on the device, where a GPU phase put them
   /// The candidates' number, where it is known on the host (not for Queued).
   std::size_t size() const { return where == Handoff::Host ? host_pairs.size() : count; }
 };

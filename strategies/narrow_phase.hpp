@@ -15,10 +15,10 @@ namespace collide {
 struct NarrowCounters {
   uint64_t box_tests = 0;
   uint64_t triangle_tests = 0;
-  uint64_t pairs_tested = 0;    ///< candidates the narrow phase decided
-  uint64_t max_pair_tests = 0;  ///< the most box plus triangle tests one pair took
-  uint64_t escalated_tests = 0; ///< triangle tests a cheaper precision could not decide (exact, filtered)
-  uint64_t refined_tests = 0;   ///< filtered: triangle tests its float stage passed on to its double stage
+  uint64_t pairs_tested = 0;     ///< candidates the narrow phase decided
+  uint64_t max_pair_tests = 0;   ///< the most box plus triangle tests one pair took
+  uint64_t escalated_tests = 0;  ///< triangle tests a cheaper precision could not decide (exact, filtered)
+  uint64_t refined_tests = 0;    ///< filtered: triangle tests its float stage passed on to its double stage
   /// The load imbalance the earlier CUDA port measured: the slowest pair's work over the mean pair's.
   double imbalance() const {
     return pairs_tested && (box_tests + triangle_tests)

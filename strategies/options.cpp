@@ -57,8 +57,10 @@ long long OptionValues::integer(const std::string& name) const {
 }
 
 const OptionSpec& sweep_axis_option() {
-  static const OptionSpec spec{"sweep-axis", "sweep strategies: the axis swept, 0, 1, 2, or -1 for the largest spread",
-                               "-1", {"-1", "0", "1", "2"}};
+  static const OptionSpec spec{"sweep-axis",
+                               "sweep strategies: the axis swept, 0, 1, 2, or -1 for the largest spread",
+                               "-1",
+                               {"-1", "0", "1", "2"}};
   return spec;
 }
 

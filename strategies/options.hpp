@@ -11,9 +11,9 @@ namespace collide {
 
 /// One option a strategy declares.
 struct OptionSpec {
-  std::string name;           ///< the flag without its dashes (`stack-depth`); the key in `params`
-  std::string help;           ///< one line for --help and `collide list --options`
-  std::string default_value;  ///< as given on the command line
+  std::string name;                  ///< the flag without its dashes (`stack-depth`); the key in `params`
+  std::string help;                  ///< one line for --help and `collide list --options`
+  std::string default_value;         ///< as given on the command line
   std::vector<std::string> choices;  ///< the values it takes; empty: an integer from `min` to `max`
   long long min = 0, max = 0;
   std::string case_key;  ///< its key in benchmark case names (`/layout:warp`); empty: `name`

@@ -25,10 +25,10 @@ struct StrategyOptions {
   Precision precision = Precision::Double;
   TriTest triangle_test = TriTest::Sat;
   BoundsKind bounds = BoundsKind::Cube;
-  Frame frame = Frame::Object;  ///< all-triangles in float or double: the frame it computes in
-  int block_size = 256;         ///< GPU strategies: threads per block of their main kernels
+  Frame frame = Frame::Object;          ///< all-triangles in float or double: the frame it computes in
+  int block_size = 256;                 ///< GPU strategies: threads per block of their main kernels
   std::size_t pair_capacity = 1 << 16;  ///< GPU strategies: initial pair buffer; grows on overflow
-  bool graphs = true;  ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
+  bool graphs = true;                   ///< GPU strategies: replay a frame's fixed device work as one CUDA graph
   /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad
   /// phase's, which the host does not wait for (one wait a frame instead of two).
   bool chain_phases = true;

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "collide/bounds.hpp"
-#include "collide/random.hpp"
 #include "collide/pose.hpp"
+#include "collide/random.hpp"
 #include "generators/meshes.hpp"
 #include "pipeline/simulation.hpp"
 
@@ -25,7 +25,7 @@ inline uint64_t test_seed() {
   return uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
 }
 
-/// Under compute-sanitizer (scripts/gpu sets COLLIDE_SANITIZING) every kernel runs tens of times
+/// Under compute-sanitizer (scripts/gpu-host validate sets COLLIDE_SANITIZING) every kernel runs tens of times
 /// slower: the GPU tests keep their scenes and code paths but replay fewer frames.
 inline bool sanitizing() { return std::getenv("COLLIDE_SANITIZING") != nullptr; }
 inline std::size_t test_frames(std::size_t frames) { return sanitizing() ? std::min<std::size_t>(frames, 2) : frames; }
@@ -47,7 +47,9 @@ inline PipelineConfig config(const std::string& broad, const std::string& narrow
   return c;
 }
 
-inline PipelineConfig reference_config(Precision p = Precision::Double) { return config(kReferenceBroad, kReferenceNarrow, p); }
+inline PipelineConfig reference_config(Precision p = Precision::Double) {
+  return config(kReferenceBroad, kReferenceNarrow, p);
+}
 
 /// A mixed scene: spheres, cubes, tori and blobs of different sizes, random orientations, uniform
 /// scales and velocities, in a box sized so that about `crowding` boxes overlap each object.
@@ -85,9 +87,9 @@ inline std::string vcollide_sample_dir() {
 
 /// The sample travels with the repository: a missing one fails the test, it never skips it. The
 /// empty branch keeps a caller's `else` from binding to this `if`, as gtest's own macros do.
-#define REQUIRE_VCOLLIDE_SAMPLE(dir)                                                              \
-  if (std::filesystem::exists((dir) + "/trans")) {                                               \
-  } else                                                                                         \
+#define REQUIRE_VCOLLIDE_SAMPLE(dir)               \
+  if (std::filesystem::exists((dir) + "/trans")) { \
+  } else                                           \
     FAIL() << "V-Collide sample not found at " << (dir) << " (COLLIDE_DATA names the folder that holds vcollide-nbody/)"
 
 /// The sample's 100 frames, or under the sanitizer frames 50 to 59 (four of them with contacts).
@@ -123,7 +125,9 @@ inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed
     out.emplace_back(name, std::move(r));
   };
   const auto u = [&](std::size_t i, std::size_t frame, int k) { return uniform(seed, i, 100 * frame + k); };
-  layout("flat", 400, [&](std::size_t i, std::size_t f, double&) { return Vec3<double>{30 * u(i, f, 0), 30 * u(i, f, 1), 0}; });
+  layout("flat", 400, [&](std::size_t i, std::size_t f, double&) {
+    return Vec3<double>{30 * u(i, f, 0), 30 * u(i, f, 1), 0};
+  });
   layout("line", 300, [&](std::size_t i, std::size_t f, double&) { return Vec3<double>{100 * u(i, f, 0), 0, 0}; });
   layout("one point", 50, [&](std::size_t, std::size_t, double&) { return Vec3<double>{1, 2, 3}; });
   layout("far away", 300, [&](std::size_t i, std::size_t f, double&) {
@@ -138,7 +142,8 @@ inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed
   });
   // A grid of 2,500 cubes has columns little wider than a box (16 x 8 across 40): doubled boxes
   // outgrow them, halved ones fit them with room to spare.
-  for (const auto& [name, first, second] : {std::tuple{"growing boxes", 1.0, 2.0}, std::tuple{"shrinking boxes", 2.0, 1.0}})
+  for (const auto& [name, first, second] :
+       {std::tuple{"growing boxes", 1.0, 2.0}, std::tuple{"shrinking boxes", 2.0, 1.0}})
     layout(name, 2500, [&, first, second](std::size_t i, std::size_t f, double& scale) {
       scale = f == 0 ? first : second;
       return Vec3<double>{40 * u(i, 0, 0), 40 * u(i, 0, 1), 40 * u(i, 0, 2)};  // in place

@@ -57,7 +57,8 @@ int vcollide_sample() {
   std::printf("## The V-Collide sample: 20 objects, %zu frames (%s)\n\n", sample.frame_count(), dir.c_str());
   std::printf("exact reference (%s x %s, exact predicates): %zu colliding pairs over the frames\n\n", kReferenceBroad,
               kReferenceNarrow, pair_count(reference));
-  std::printf("| phase | strategy | device | colliding pairs | same as the exact reference |\n|---|---|---|---:|---|\n");
+  std::printf(
+      "| phase | strategy | device | colliding pairs | same as the exact reference |\n|---|---|---|---:|---|\n");
   int failures = 0;
   auto row = [&](const char* phase, const std::string& name, Device device, PipelineConfig config) {
     std::string why;
@@ -99,8 +100,9 @@ std::string data_dir() {
   }
   if (std::filesystem::exists(std::filesystem::path(COLLIDE_SOURCE_DATA_DIR) / "vcollide-nbody"))
     return COLLIDE_SOURCE_DATA_DIR;
-  throw InputError("the V-Collide sample (vcollide-nbody/) is in none of $COLLIDE_DATA, <prefix>/share/collide-lab/data, " +
-                   std::string(COLLIDE_SOURCE_DATA_DIR) + ": set COLLIDE_DATA to the folder that holds it");
+  throw InputError(
+      "the V-Collide sample (vcollide-nbody/) is in none of $COLLIDE_DATA, <prefix>/share/collide-lab/data, " +
+      std::string(COLLIDE_SOURCE_DATA_DIR) + ": set COLLIDE_DATA to the folder that holds it");
 }
 
 int run_demo(std::size_t frames) {
@@ -108,8 +110,10 @@ int run_demo(std::size_t frames) {
 
   // 1. The earlier CUDA port's correctness case, simulated with response: they must meet once, in the middle.
   const SceneDescription spheres = make_two_spheres();
-  std::printf("## The earlier CUDA port's correctness case: two spheres of %zu triangles approaching along y (elastic response)\n\n",
-              spheres.meshes[0].size());
+  std::printf(
+      "## The earlier CUDA port's correctness case: two spheres of %zu triangles approaching along y (elastic "
+      "response)\n\n",
+      spheres.meshes[0].size());
   std::printf("| broad | narrow | precision | frames in contact |\n|---|---|---|---|\n");
   for (Precision precision : {Precision::Double, Precision::Float})
     for (const PipelineConfig& config : every_cpu_combination(precision)) {
@@ -130,10 +134,12 @@ int run_demo(std::size_t frames) {
   PipelineConfig reference_config;
   reference_config.broad = kReferenceBroad;
   reference_config.narrow = kReferenceNarrow;
-  std::printf("\n## Strategy comparison: Brownian scene, %zu objects of %zu triangles, slow motion, %zu frames (CPU)\n\n",
-              options.objects, brownian.meshes[0].size(), frames);
-  std::printf("| broad | narrow | precision | broad ms/frame | narrow ms/frame | candidates/frame | colliding/frame | "
-              "same pairs as reference |\n|---|---|---|---:|---:|---:|---:|---|\n");
+  std::printf(
+      "\n## Strategy comparison: Brownian scene, %zu objects of %zu triangles, slow motion, %zu frames (CPU)\n\n",
+      options.objects, brownian.meshes[0].size(), frames);
+  std::printf(
+      "| broad | narrow | precision | broad ms/frame | narrow ms/frame | candidates/frame | colliding/frame | "
+      "same pairs as reference |\n|---|---|---|---:|---:|---:|---:|---|\n");
   std::vector<PipelineConfig> rows = every_cpu_combination(Precision::Double);
   PipelineConfig float_row = rows.front();
   float_row.options.precision = Precision::Float;

@@ -24,7 +24,8 @@ std::string format_pairs(const RunResult& run, Format format, const PipelineConf
   std::string out;
   if (format == Format::Text) {
     for (std::size_t f = 0; f < run.frames.size(); ++f)
-      for (const Pair& p : run.frames[f]) out += std::to_string(f) + ' ' + std::to_string(p.i) + ' ' + std::to_string(p.j) + '\n';
+      for (const Pair& p : run.frames[f])
+        out += std::to_string(f) + ' ' + std::to_string(p.i) + ' ' + std::to_string(p.j) + '\n';
     return out;
   }
   nlohmann::json pairs = nlohmann::json::array();
@@ -98,27 +99,34 @@ struct StrategyFlags {
     app->add_option("--tolerance", tolerance,
                     "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
                     "scene's shortest triangle edge")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     app->add_option("--frame", frame,
                     "float and double: compute in the first object's model frame (RAPID's way) or in world "
                     "coordinates (--narrow all-triangles)")
-        ->check(CLI::IsMember({"object", "world"}))->capture_default_str();
+        ->check(CLI::IsMember({"object", "world"}))
+        ->capture_default_str();
     app->add_option("--tri-test", tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
-        ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+        ->check(CLI::IsMember({"sat", "moller"}))
+        ->capture_default_str();
     app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
-        ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+        ->check(CLI::IsMember({"cube", "tight"}))
+        ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
     app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
     app->add_option("--block-size", config.options.block_size, "GPU strategies: threads per block (32 to 1024, by 32)")
         ->capture_default_str();
     app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
-        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
     app->add_option("--chain", chain,
                     "a GPU broad phase feeding a GPU narrow phase (but gpu-bfs): queue the narrow phase's work "
                     "behind the broad phase's, one host wait a frame instead of two")
-        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
     for (const DeclaredOption& d : declared_options()) {
       std::string who;
       for (const std::string& name : d.strategies) who += (who.empty() ? "" : ", ") + name;
@@ -159,7 +167,9 @@ struct StrategyFlags {
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
 };
 
-ResponseModel parse_response(const std::string& s) { return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None; }
+ResponseModel parse_response(const std::string& s) {
+  return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None;
+}
 
 int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
@@ -171,7 +181,8 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
   const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();
   std::cout << format_pairs(run, flags.output_format(), config, objects) << std::flush;
-  if (!flags.quiet) print_summary(run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  if (!flags.quiet)
+    print_summary(run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return 0;
 }
 
@@ -331,11 +342,13 @@ int command_list(bool with_options) {
       std::printf("%-18s   --%s %s (default %s)\n", "", o.name.c_str(), o.domain().c_str(), o.default_value.c_str());
   };
   for (const auto& s : broad_strategies()) {
-    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "broad", device(s.device), here(s.device), s.summary.c_str());
+    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "broad", device(s.device), here(s.device),
+                s.summary.c_str());
     print_options(s.options);
   }
   for (const auto& s : narrow_strategies()) {
-    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "narrow", device(s.device), here(s.device), s.summary.c_str());
+    std::printf("%-18s %-7s %-7s %-5s %s\n", s.name.c_str(), "narrow", device(s.device), here(s.device),
+                s.summary.c_str());
     print_options(s.options);
   }
 #if COLLIDE_HAVE_CUDA
@@ -375,27 +388,33 @@ int main(int argc, char** argv) {
   run_flags.add_to(run);
 
   std::string scene_path, write_mesh, write_trans, motion = "host";
-  CLI::App* sim = app.add_subcommand("simulate", "simulate a JSON scene with motion and response, detecting every frame");
+  CLI::App* sim = app.add_subcommand("simulate",
+                                     "simulate a JSON scene with motion and response, detecting every frame");
   sim->add_option("--scene", scene_path, "JSON scene file")->required();
   sim->add_option("--write-mesh", write_mesh, "also write the run's meshes as a V-Collide mesh file");
   sim->add_option("--write-trans", write_trans, "also write the run's poses as a V-Collide transform file");
   sim->add_option("--motion", motion,
                   "where the motion and the response are computed: on the device, no pose crosses the bus "
                   "(GPU broad and narrow phases that chain)")
-      ->check(CLI::IsMember({"host", "device"}))->capture_default_str();
+      ->check(CLI::IsMember({"host", "device"}))
+      ->capture_default_str();
   sim_flags.add_to(sim);
 
   GenerateFlags g;
   CLI::App* gen = app.add_subcommand("generate", "write a generated scene: scene.json, mesh.inp and trans");
   gen->add_option("kind", g.kind, "two-spheres, sphere-pairs or brownian")
-      ->required()->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
+      ->required()
+      ->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
   gen->add_option("--out", g.out_dir, "output folder")->required();
   gen->add_option("--objects", g.objects, "brownian: object count")->check(kPositive)->capture_default_str();
   gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(kPositive)->capture_default_str();
   gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
   gen->add_option("--mesh", g.mesh, "brownian: sphere (default), cube, torus, blob, or an .obj / .inp file");
-  gen->add_option("--speed", g.speed, "brownian: slow or fast")->check(CLI::IsMember({"slow", "fast"}))->capture_default_str();
-  gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")->check(CLI::Range(1e-9, 0.999))
+  gen->add_option("--speed", g.speed, "brownian: slow or fast")
+      ->check(CLI::IsMember({"slow", "fast"}))
+      ->capture_default_str();
+  gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")
+      ->check(CLI::Range(1e-9, 0.999))
       ->capture_default_str();
   gen->add_option("--seed", g.seed, "random seed")->capture_default_str();
   gen->add_option("--frames", g.frames, "frames to simulate")->check(kPositive)->capture_default_str();
@@ -404,40 +423,53 @@ int main(int argc, char** argv) {
   gen_flags.add_to(gen);
 
   CensusFlags census_flags;
-  CLI::App* census = app.add_subcommand(
-      "census", "count a JSON scene's narrow-phase work as all-triangles walks it (rows kept, box overlaps, "
-                "full tests up to the first contact), per candidate; JSON on stdout");
+  CLI::App* census =
+      app.add_subcommand("census",
+                         "count a JSON scene's narrow-phase work as all-triangles walks it (rows kept, box overlaps, "
+                         "full tests up to the first contact), per candidate; JSON on stdout");
   census->add_option("--scene", census_flags.scene_path, "JSON scene file")->required();
   census->add_option("--frames", census_flags.frames, "only the scene's first frames")->check(kPositive);
-  census->add_option("--broad", census_flags.broad, "broad-phase strategy giving the candidates")->capture_default_str();
+  census->add_option("--broad", census_flags.broad, "broad-phase strategy giving the candidates")
+      ->capture_default_str();
   census->add_option("--bounds", census_flags.bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
-      ->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
+      ->check(CLI::IsMember({"cube", "tight"}))
+      ->capture_default_str();
   census->add_option("--precision", census_flags.precision, "the walk's arithmetic")
-      ->check(CLI::IsMember({"float", "double"}))->capture_default_str();
-  census->add_option("--tri-test", census_flags.tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
-      ->check(CLI::IsMember({"sat", "moller"}))->capture_default_str();
+      ->check(CLI::IsMember({"float", "double"}))
+      ->capture_default_str();
+  census
+      ->add_option("--tri-test", census_flags.tri_test, "triangle test: RAPID's separating axes or Moller's intervals")
+      ->check(CLI::IsMember({"sat", "moller"}))
+      ->capture_default_str();
 
   bench::BenchOptions bench_options;
   bool list_suites = false;
-  CLI::App* bench_cmd = app.add_subcommand("bench", "run a benchmark suite; writes Google Benchmark JSON under results/");
+  CLI::App* bench_cmd = app.add_subcommand("bench",
+                                           "run a benchmark suite; writes Google Benchmark JSON under results/");
   std::string suite_list;
   for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
   bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
-  bench_cmd->add_option("--out-dir", bench_options.out_dir,
-                        "results folder: the run goes to <out-dir>/<device>/<suite>.json (with --tag or --filter, "
-                        "<suite>-<tag>.json)")->capture_default_str();
+  bench_cmd
+      ->add_option("--out-dir", bench_options.out_dir,
+                   "results folder: the run goes to <out-dir>/<device>/<suite>.json (with --tag or --filter, "
+                   "<suite>-<tag>.json)")
+      ->capture_default_str();
   bench_cmd->add_option("--tag", bench_options.tag,
                         "names a run that is not the suite's canonical one (an experiment, part of a suite)");
-  bench_cmd->add_option("--filter", bench_options.filter, "only benchmarks whose name matches this regex (as results name them, or without their /manual_time)");
+  bench_cmd->add_option(
+      "--filter", bench_options.filter,
+      "only benchmarks whose name matches this regex (as results name them, or without their /manual_time)");
   bench_cmd->add_option("--min-time", bench_options.min_time, "seconds per benchmark (default: the suite's)");
   bench_cmd->add_flag("--list", list_suites, "list the suites");
-  bench_cmd->add_option("--benchmark", bench_options.extra, "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
+  bench_cmd->add_option("--benchmark", bench_options.extra,
+                        "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
 
   CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device, whether it can run here");
   bool list_options = false;
   list->add_flag("--options", list_options, "also each strategy's own options, their values and defaults");
   std::size_t demo_frames = 20;
-  CLI::App* demo = app.add_subcommand("demo", "the default job: the earlier CUDA port's correctness scene and a strategy comparison");
+  CLI::App* demo = app.add_subcommand(
+      "demo", "the default job: the earlier CUDA port's correctness scene and a strategy comparison");
   demo->add_option("--frames", demo_frames, "frames of the comparison scene")->check(kPositive)->capture_default_str();
 
   try {
@@ -459,7 +491,8 @@ int main(int argc, char** argv) {
     if (list->parsed()) return command_list(list_options);
     if (bench_cmd->parsed()) {
       if (list_suites || bench_options.suite.empty()) {
-        for (const auto& name : bench::suite_names()) std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
+        for (const auto& name : bench::suite_names())
+          std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
         return list_suites ? 0 : 2;
       }
       const std::string out = bench::run_bench(bench_options);

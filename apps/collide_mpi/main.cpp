@@ -23,8 +23,8 @@
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/timing.hpp"
-#include "pipeline/pipeline.hpp"
 #include "distributed/slabs.hpp"
+#include "pipeline/pipeline.hpp"
 
 namespace collide::distributed {
 namespace {
@@ -71,8 +71,7 @@ class Ranks {
 
   /// Sends to[r] to rank r; returns what every rank sent here, in rank order.
   std::vector<uint32_t> exchange(const std::vector<std::vector<uint32_t>>& to) const {
-    std::vector<int> send_counts(slots()), send_offsets(slots()), recv_counts(slots()),
-        recv_offsets(slots());
+    std::vector<int> send_counts(slots()), send_offsets(slots()), recv_counts(slots()), recv_offsets(slots());
     std::vector<uint32_t> send;
     for (int r = 0; r < size_; ++r) {
       send_offsets[std::size_t(r)] = int(send.size());
@@ -81,7 +80,8 @@ class Ranks {
     }
     check(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Alltoall");
     int total = 0;
-    for (int r = 0; r < size_; ++r) recv_offsets[std::size_t(r)] = std::exchange(total, total + recv_counts[std::size_t(r)]);
+    for (int r = 0; r < size_; ++r)
+      recv_offsets[std::size_t(r)] = std::exchange(total, total + recv_counts[std::size_t(r)]);
     std::vector<uint32_t> received(static_cast<std::size_t>(total));
     check(MPI_Alltoallv(send.data(), send_counts.data(), send_offsets.data(), MPI_UINT32_T, received.data(),
                         recv_counts.data(), recv_offsets.data(), MPI_UINT32_T, MPI_COMM_WORLD),
@@ -116,9 +116,9 @@ struct Totals {
 class RankDetector {
  public:
   RankDetector(const Replay& replay, const PipelineConfig& config, const Ranks& ranks, int axis, double tolerance)
-      : replay_(replay), ranks_(ranks), axis_(axis), tolerance_(tolerance), boxes_(replay.geometry, config.options.bounds),
-        broad_(find_broad(config.broad).make(config.options)), narrow_(find_narrow(config.narrow).make(config.options)),
-        slabs_(ranks.size()) {
+      : replay_(replay), ranks_(ranks), axis_(axis), tolerance_(tolerance),
+        boxes_(replay.geometry, config.options.bounds), broad_(find_broad(config.broad).make(config.options)),
+        narrow_(find_narrow(config.narrow).make(config.options)), slabs_(ranks.size()) {
     narrow_->prepare(replay.geometry);
     local_.meshes = replay.geometry.meshes;  // once: the broad phase reads meshes through it every frame
     // Before the first frame's slabs exist, objects are dealt round-robin.
@@ -231,7 +231,7 @@ struct Options {
   int axis = 0;
   double tolerance = 0.1;
   bool quiet = false;
-  std::string json;  ///< where rank 0 writes the run as a Google Benchmark result file
+  std::string json;              ///< where rank 0 writes the run as a Google Benchmark result file
   std::string scene = "replay";  ///< the scene's name in that file
 };
 
@@ -241,14 +241,18 @@ void write_json(const Options& o, const Replay& replay, int ranks, double wall_s
                 std::size_t ghosts, std::size_t migrations, std::size_t owned_min, std::size_t owned_max) {
   const bench::Context c = bench::machine_context();
   const double frames = double(std::max<std::size_t>(totals.frames, 1));
-  const std::string name = "mpi/scene:" + o.scene + "/N:" + std::to_string(o.objects) + "/T:" +
-                           std::to_string(replay.geometry.meshes[0].size()) + "/broad:" + o.config.broad +
-                           "/narrow:" + o.config.narrow + "/precision:" + o.precision + "/ranks:" + std::to_string(ranks);
+  const std::string name = "mpi/scene:" + o.scene + "/N:" + std::to_string(o.objects) +
+                           "/T:" + std::to_string(replay.geometry.meshes[0].size()) + "/broad:" + o.config.broad +
+                           "/narrow:" + o.config.narrow + "/precision:" + o.precision +
+                           "/ranks:" + std::to_string(ranks);
   const nlohmann::json doc{
       {"context",
        {{"suite", "mpi"},
         {"suite_description", "the detection over MPI ranks (collide_mpi): time a frame against the ranks"},
-        {"cpu_model", c.cpu_model}, {"build_type", c.build_type}, {"commit", c.commit}, {"gpu_name", "none"}}},
+        {"cpu_model", c.cpu_model},
+        {"build_type", c.build_type},
+        {"commit", c.commit},
+        {"gpu_name", "none"}}},
       {"benchmarks",
        {{{"name", name},
          {"run_type", "iteration"},
@@ -296,7 +300,8 @@ int run(const Options& o, const Ranks& ranks) {
   const double wall_seconds = seconds_since(start);
   // Every rank's own figures, summed or bounded on rank 0.
   const std::vector<std::size_t> ghosts = ranks.all_counts(totals.ghosts), lows = ranks.all_counts(totals.owned_min),
-                                 highs = ranks.all_counts(totals.owned_max), moves = ranks.all_counts(totals.migrations);
+                                 highs = ranks.all_counts(totals.owned_max),
+                                 moves = ranks.all_counts(totals.migrations);
   if (ranks.rank() != 0) return 0;
   std::fputs(out.c_str(), stdout);
   const std::size_t owned_min = *std::min_element(lows.begin(), lows.end()),
@@ -304,13 +309,16 @@ int run(const Options& o, const Ranks& ranks) {
   std::size_t ghost_total = 0, migrations = 0;
   for (std::size_t g : ghosts) ghost_total += g;
   for (std::size_t m : moves) migrations += m;
-  if (!o.json.empty()) write_json(o, replay, ranks.size(), wall_seconds, totals, ghost_total, migrations, owned_min, owned_max);
+  if (!o.json.empty())
+    write_json(o, replay, ranks.size(), wall_seconds, totals, ghost_total, migrations, owned_min, owned_max);
   if (!o.quiet)
     std::fprintf(stderr,
                  "collide_mpi: %d ranks, %zu frames, %zu objects: owned per rank %zu to %zu, %zu ghosts a frame, "
-                 "%zu rebalances, %zu migrations (the first frame's included; rank 0: %.3f ms a frame exchanging, %.3f ms detecting)\n",
-                 ranks.size(), totals.frames, o.objects, owned_min, owned_max, ghost_total / std::max<std::size_t>(totals.frames, 1),
-                 totals.rebalances, migrations, 1e3 * totals.exchange_seconds / double(std::max<std::size_t>(totals.frames, 1)),
+                 "%zu rebalances, %zu migrations (the first frame's included; rank 0: %.3f ms a frame exchanging, %.3f "
+                 "ms detecting)\n",
+                 ranks.size(), totals.frames, o.objects, owned_min, owned_max,
+                 ghost_total / std::max<std::size_t>(totals.frames, 1), totals.rebalances, migrations,
+                 1e3 * totals.exchange_seconds / double(std::max<std::size_t>(totals.frames, 1)),
                  1e3 * totals.detect_seconds / double(std::max<std::size_t>(totals.frames, 1)));
   return 0;
 }
@@ -332,14 +340,17 @@ int main(int argc, char** argv) {
     app.add_option("--mesh", o.mesh, "V-Collide mesh file")->required();
     app.add_option("--trans", o.trans, "V-Collide transform file")->required();
     app.add_option("--objects", o.objects, "object count N")->required()->check(CLI::PositiveNumber);
-    app.add_option("--broad", o.config.broad, "broad phase on each rank (it restarts every frame)")->capture_default_str();
+    app.add_option("--broad", o.config.broad, "broad phase on each rank (it restarts every frame)")
+        ->capture_default_str();
     app.add_option("--narrow", o.config.narrow, "narrow phase on each rank")->capture_default_str();
     app.add_option("--precision", o.precision, "narrow-phase arithmetic")
-        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered"}))->capture_default_str();
+        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered"}))
+        ->capture_default_str();
     app.add_option("--bounds", o.bounds, "box kind")->check(CLI::IsMember({"cube", "tight"}))->capture_default_str();
     app.add_option("--axis", o.axis, "the axis the slabs cut")->check(CLI::Range(0, 2))->capture_default_str();
     app.add_option("--rebalance", o.tolerance, "recompute the slabs when a rank holds this much over the mean")
-        ->check(CLI::NonNegativeNumber)->capture_default_str();
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_flag("--quiet,-q", o.quiet, "no summary on stderr");
     app.add_option("--json", o.json, "rank 0 also writes the run's figures here (Google Benchmark's format)");
     app.add_option("--scene-name", o.scene, "the scene's name in --json")->capture_default_str();

@@ -54,7 +54,8 @@ void write_obj(const std::string& path, const Mesh& mesh) {
   out << std::setprecision(17) << "# written by collide\n";
   for (const auto& t : mesh)
     for (const auto& v : t.v) out << "v " << v.x << ' ' << v.y << ' ' << v.z << "\n";
-  for (std::size_t f = 0; f < mesh.size(); ++f) out << "f " << 3 * f + 1 << ' ' << 3 * f + 2 << ' ' << 3 * f + 3 << "\n";
+  for (std::size_t f = 0; f < mesh.size(); ++f)
+    out << "f " << 3 * f + 1 << ' ' << 3 * f + 2 << ' ' << 3 * f + 3 << "\n";
   out.close();
   if (!out) throw InputError(path + ": write failed");
 }

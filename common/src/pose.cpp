@@ -52,7 +52,8 @@ std::optional<Pose> make_pose(const double (&m)[16], std::string& why) {
   }
   pose.stretch = smax;
   const double scale2 = gram.trace() / 3;
-  pose.similarity = ((gram - scale2 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= kSimilarityTolerance * scale2);
+  pose.similarity =
+      ((gram - scale2 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= kSimilarityTolerance * scale2);
   pose.scale = pose.similarity ? std::sqrt(scale2) : 0;
   return pose;
 }

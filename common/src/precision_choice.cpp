@@ -107,11 +107,14 @@ PrecisionChoice choose_precision(const SceneExtent& extent, double tolerance, bo
             std::string(has_filtered ? "filtered (exact answers)" : "double (this narrow phase has no filtered mode)") +
                 ": every triangle edge has zero length, so no tolerance can be scaled to the scene"};
   if (float_bound <= allowed) return {Precision::Float, "float: " + std::string(numbers)};
-  if (double_bound <= allowed) return {Precision::Double, "double: float's bound exceeds the tolerance; " + std::string(numbers)};
+  if (double_bound <= allowed)
+    return {Precision::Double, "double: float's bound exceeds the tolerance; " + std::string(numbers)};
   if (has_filtered)
     return {Precision::Filtered, "filtered (exact answers): both bounds exceed the tolerance; " + std::string(numbers)};
-  return {Precision::Double, "double, though its bound exceeds the tolerance too (this narrow phase has no filtered "
-                             "mode; every narrow phase of collide-lab's own has): " + std::string(numbers)};
+  return {Precision::Double,
+          "double, though its bound exceeds the tolerance too (this narrow phase has no filtered "
+          "mode; every narrow phase of collide-lab's own has): " +
+              std::string(numbers)};
 }
 
 }  // namespace collide

@@ -72,13 +72,15 @@ Mat3<double> json_rotation(const json& object, const std::string& where) {
       throw InputError(where + ".rotation: not a rotation matrix (rows must be orthonormal, determinant +1)");
   } else if (const json* q = member(object, "quaternion")) {
     if (!q->is_array() || q->size() != 4) throw InputError(where + ".quaternion: expected [w, x, y, z]");
-    Eigen::Quaterniond quat(json_number((*q)[0], where + ".quaternion[0]"), json_number((*q)[1], where + ".quaternion[1]"),
-                            json_number((*q)[2], where + ".quaternion[2]"), json_number((*q)[3], where + ".quaternion[3]"));
+    Eigen::Quaterniond quat(
+        json_number((*q)[0], where + ".quaternion[0]"), json_number((*q)[1], where + ".quaternion[1]"),
+        json_number((*q)[2], where + ".quaternion[2]"), json_number((*q)[3], where + ".quaternion[3]"));
     if (quat.norm() == 0) throw InputError(where + ".quaternion: zero quaternion");
     r = quat.normalized().toRotationMatrix();
   } else if (const json* aa = member(object, "axis_angle")) {
     if (!aa->is_array() || aa->size() != 4) throw InputError(where + ".axis_angle: expected [x, y, z, radians]");
-    Eigen::Vector3d axis(json_number((*aa)[0], where + ".axis_angle[0]"), json_number((*aa)[1], where + ".axis_angle[1]"),
+    Eigen::Vector3d axis(json_number((*aa)[0], where + ".axis_angle[0]"),
+                         json_number((*aa)[1], where + ".axis_angle[1]"),
                          json_number((*aa)[2], where + ".axis_angle[2]"));
     if (axis.norm() == 0) throw InputError(where + ".axis_angle: zero axis");
     r = Eigen::AngleAxisd(json_number((*aa)[3], where + ".axis_angle[3]"), axis.normalized()).toRotationMatrix();
@@ -134,7 +136,8 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   }
 
   const json* meshes = member(doc, "meshes");
-  if (!meshes || !meshes->is_array() || meshes->empty()) throw InputError(source + ": meshes: expected a non-empty array");
+  if (!meshes || !meshes->is_array() || meshes->empty())
+    throw InputError(source + ": meshes: expected a non-empty array");
   for (std::size_t m = 0; m < meshes->size(); ++m) {
     const std::string where = source + ": meshes[" + std::to_string(m) + "]";
     if (!(*meshes)[m].is_object()) throw InputError(where + ": expected an object");
@@ -144,7 +147,8 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   }
 
   const json* objects = member(doc, "objects");
-  if (!objects || !objects->is_array() || objects->empty()) throw InputError(source + ": objects: expected a non-empty array");
+  if (!objects || !objects->is_array() || objects->empty())
+    throw InputError(source + ": objects: expected a non-empty array");
   scene.objects.reserve(objects->size());
   for (std::size_t i = 0; i < objects->size(); ++i) {
     const std::string where = source + ": objects[" + std::to_string(i) + "]";
@@ -163,7 +167,8 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     if (const json* s = member(o, "scale")) state.scale = json_number(*s, where + ".scale");
     if (!(state.scale > 0)) throw InputError(where + ".scale: must be positive");
     if (const json* v = member(o, "velocity")) state.velocity = json_vec3(*v, where + ".velocity");
-    if (const json* w = member(o, "angular_velocity")) state.angular_velocity = json_vec3(*w, where + ".angular_velocity");
+    if (const json* w = member(o, "angular_velocity"))
+      state.angular_velocity = json_vec3(*w, where + ".angular_velocity");
     scene.objects.push_back(state);
   }
   return scene;
@@ -191,7 +196,7 @@ json scene_to_json(const SceneDescription& scene) {
   doc["dt"] = scene.dt;
   doc["seed"] = scene.seed;
   doc["motion"] = scene.motion == MotionModel::Linear ? json{{"model", "linear"}}
-                                                       : json{{"model", "brownian"}, {"sigma", scene.brownian_sigma}};
+                                                      : json{{"model", "brownian"}, {"sigma", scene.brownian_sigma}};
   doc["response"] = scene.response == ResponseModel::Elastic ? "elastic" : "none";
   if (scene.walls) doc["walls"] = {{"min", vec(scene.walls->lo)}, {"max", vec(scene.walls->hi)}};
   doc["meshes"] = scene.mesh_specs;

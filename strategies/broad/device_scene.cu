@@ -30,7 +30,7 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
   auto* staged_boxes = reinterpret_cast<Aabb*>(staged_poses + blockDim.x);
   const uint32_t t = threadIdx.x, stride = gridDim.x * blockDim.x;  // every block starts below n
-  if (extent.key_plan && t == 0) key_plan = *extent.key_plan;  // read after the first wait's barrier
+  if (extent.key_plan && t == 0) key_plan = *extent.key_plan;       // read after the first wait's barrier
   ExtentShare share;
   uint32_t first = blockIdx.x * blockDim.x;
   start_load_to_shared(poses + first, staged_poses, min(blockDim.x, n - first));
@@ -44,7 +44,8 @@ __global__ void __launch_bounds__(kMaxBlockSize)
       if (extent.extent) share.add(box);
     }
     __syncthreads();  // every pose read: the next tile's may come in
-    if (first + stride < n) start_load_to_shared(poses + first + stride, staged_poses, min(blockDim.x, n - first - stride));
+    if (first + stride < n)
+      start_load_to_shared(poses + first + stride, staged_poses, min(blockDim.x, n - first - stride));
     if (t < here) {
       staged_boxes[t] = box;
       if (extent.key_plan) write_key(extent, key_plan, first + t, box);
@@ -142,9 +143,8 @@ void DeviceScene::compute_boxes(cudaStream_t stream, int block_size, LaunchTally
     cube_boxes<<<std::min(blocks, cube_resident_blocks_), block_size, block_size * kCubeStagedBytes, stream>>>(
         poses, object_mesh_.data(), spheres_.data(), objects_, boxes_.data(), extent, zeroed_count);
   } else {
-    tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(),
-                                                   mesh_first_.data(), mesh_count_.data(), objects_, boxes_.data(),
-                                                   extent, zeroed_count);
+    tight_boxes<<<blocks, block_size, 0, stream>>>(poses, object_mesh_.data(), triangles_.data(), mesh_first_.data(),
+                                                   mesh_count_.data(), objects_, boxes_.data(), extent, zeroed_count);
   }
   COLLIDE_CUDA_CHECK_LAUNCH();
   tally.add();

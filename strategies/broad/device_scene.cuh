@@ -5,9 +5,9 @@
 #include <span>
 
 #include "collide/bounds.hpp"
+#include "frame_extent.cuh"
 #include "gpu/device_memory.cuh"
 #include "gpu/device_pose.hpp"
-#include "frame_extent.cuh"
 #include "gpu/frame_graph.cuh"
 
 namespace collide::gpu {
@@ -55,7 +55,7 @@ class DeviceScene {
   DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
   DevicePoses poses_;
   DeviceBuffer<Aabb> boxes_;
-  int cube_block_size_ = 0;           // the block size cube_resident_blocks_ was worked out for
+  int cube_block_size_ = 0;            // the block size cube_resident_blocks_ was worked out for
   uint32_t cube_resident_blocks_ = 0;  // cube_boxes' blocks that the card holds at once
 };
 

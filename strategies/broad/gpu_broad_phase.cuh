@@ -10,10 +10,10 @@
 
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
-#include "strategies/broad/device_scene.cuh"
-#include "strategies/broad/frame_extent.cuh"
 #include "gpu/frame_graph.cuh"
 #include "gpu/pair_output.cuh"
+#include "strategies/broad/device_scene.cuh"
+#include "strategies/broad/frame_extent.cuh"
 #include "strategies/broad_phase.hpp"
 #include "strategies/registry.hpp"
 
@@ -186,8 +186,8 @@ class GpuBroadPhase : public BroadPhase {
   }
   /// The frame's counts; its event times wait for last_profile().
   void finish_profile() {
-    profile_ = {0, 0, tally_.operations, tally_.submissions, sort_passes(), stage_seconds_, tally_.waits,
-                tally_.wait_seconds};
+    profile_ = {
+        0, 0, tally_.operations, tally_.submissions, sort_passes(), stage_seconds_, tally_.waits, tally_.wait_seconds};
     ++frames_;
   }
 
@@ -245,7 +245,6 @@ class SortedSweep : public KeySortPhase {
   void keys_in_object_order(const Aabb* boxes, uint32_t n);
   /// keys_[k] = key of box ids_[k] (in the order ids_ holds from the previous frame).
   void keys_in_previous_order(const Aabb* boxes, uint32_t n);
-
 };
 
 }  // namespace collide::gpu

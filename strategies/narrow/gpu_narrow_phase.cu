@@ -29,7 +29,8 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
   }
   poses_.emplace(uint32_t(geometry.object_count()));
-  object_bits_ = std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
+  object_bits_ =
+      std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
   prepare_meshes(geometry);
   // Set-up is not part of any frame.
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
@@ -40,10 +41,8 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
 }
 
 void GpuNarrowPhase::collide(const Candidates& candidates, std::vector<Pair>& out) {
-  if (candidates.where == Handoff::Host)
-    collide_from_host(candidates.host_poses, candidates.host_pairs, out);
-  else
-    collide_on_device(candidates, out);
+  if (candidates.where == Handoff::Host) collide_from_host(candidates.host_poses, candidates.host_pairs, out);
+  else collide_on_device(candidates, out);
 }
 
 void GpuNarrowPhase::collide_from_host(std::span<const Pose> poses, std::span<const Pair> candidates,
@@ -77,8 +76,8 @@ void GpuNarrowPhase::collide_on_device(const Candidates& candidates, std::vector
     frame.pending_count = candidates.pending_count;
     // Candidates change little from frame to frame; a quarter more than the last frame's covers
     // most in one pass of the kernels' loops.
-    frame.launch_count = uint32_t(std::min<std::size_t>(candidates.count, std::max<std::size_t>(
-                                                                           last_candidates_ + last_candidates_ / 4, 1024)));
+    frame.launch_count = uint32_t(
+        std::min<std::size_t>(candidates.count, std::max<std::size_t>(last_candidates_ + last_candidates_ / 4, 1024)));
   }
   run(frame, out);
 }
@@ -121,7 +120,7 @@ __device__ __forceinline__ void sort_in_block(const Pair* hits, uint32_t n, uint
     keys[k] = slot < n ? hit_key(hits[slot], object_bits) : kEmptySlot;
   }
   cub::BlockRadixSort<unsigned long long, kPublishThreads, kItems>(storage).SortBlockedToStriped(keys, 0,
-                                                                                                int(2 * object_bits));
+                                                                                                 int(2 * object_bits));
   for (int k = 0; k < kItems; ++k) {
     const uint32_t slot = k * kPublishThreads + threadIdx.x;
     if (slot < n) host_hits[slot] = hit_of_key(keys[k], object_bits);
@@ -178,7 +177,7 @@ void GpuNarrowPhase::publish_and_wait() {
   static_assert(kSortedInBlock == kPublishedHits, "the publishing block sorts every hit it publishes");
   download_.begin(stream_);
   publish_frame<<<1, kPublishThreads, 0, stream_>>>(frame_tally(), hits_.data(), object_bits_,
-                                                     published_tally_.device(), published_hits_.device(), next_tally());
+                                                    published_tally_.device(), published_hits_.device(), next_tally());
   COLLIDE_CUDA_CHECK_LAUNCH();
   launches_.add();
   tally_zeroed_[tally_side_ ^ 1u] = true;

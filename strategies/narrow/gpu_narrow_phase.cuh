@@ -9,9 +9,9 @@
 #include <optional>
 #include <type_traits>
 
-#include "strategies/narrow/obb_tree/tree.hpp"
-#include "strategies/broad/device_scene.cuh"
 #include "gpu/pair_output.cuh"
+#include "strategies/broad/device_scene.cuh"
+#include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/narrow_phase.hpp"
 #include "strategies/registry.hpp"
 
@@ -152,7 +152,8 @@ class GpuNarrowPhase : public NarrowPhase {
 
   template <class... Params, class... Args>
   void launch(std::size_t threads, std::size_t shared, void (*kernel)(Params...), Args&&... args) {
-    launch_items(threads, unsigned(options_.block_size), shared, stream_, launches_, kernel, std::forward<Args>(args)...);
+    launch_items(threads, unsigned(options_.block_size), shared, stream_, launches_, kernel,
+                 std::forward<Args>(args)...);
   }
 
   /// The last frame's tally, as published (zeros before the first frame).
@@ -208,7 +209,7 @@ class GpuNarrowPhase : public NarrowPhase {
   NarrowTally* next_tally() { return tally_.data() + (tally_side_ ^ 1u); }
   MappedBuffer<NarrowTally> published_tally_{1};
   MappedBuffer<Pair> published_hits_;
-  MappedBuffer<Pair> sorted_hits_;  // frames of more hits than published_hits_ holds
+  MappedBuffer<Pair> sorted_hits_;   // frames of more hits than published_hits_ holds
   std::size_t last_candidates_ = 0;  // the size of the previous frame, for a pending frame's launch
   uint32_t object_bits_ = 1;         // bits of an object's index: a published hit's sort key has twice as many
   EventPair upload_, compute_, download_;
@@ -224,8 +225,8 @@ class DeviceForest {
  public:
   void upload(const ObbForest<T>& forest);
   ObbForestView<T> view() const {
-    return {axes_.data(), center_.data(), half_.data(), left_.data(), right_.data(),
-            first_.data(), count_.data(), triangles_.data(), mesh_root_.data()};
+    return {axes_.data(),  center_.data(), half_.data(),      left_.data(),     right_.data(),
+            first_.data(), count_.data(),  triangles_.data(), mesh_root_.data()};
   }
 
  private:
@@ -333,10 +334,8 @@ std::unique_ptr<NarrowPhase> make_in_precision(const StrategyOptions& options, c
       StrategyOptions host = options;
       host.precision = Precision::Filtered;
       std::unique_ptr<NarrowPhase> device;
-      if (float_stage)
-        device = std::make_unique<Strategy<float>>(options, own...);
-      else
-        device = std::make_unique<Strategy<double>>(options, own...);
+      if (float_stage) device = std::make_unique<Strategy<float>>(options, own...);
+      else device = std::make_unique<Strategy<double>>(options, own...);
       return std::make_unique<DeviceThenHost>(std::move(device), find_narrow(host_narrow).make(host));
     }
   }

@@ -60,9 +60,10 @@ class BulletScene {
         },
         [](btCollisionObject& object, const peers::RigidPose& rigid) {
           const Mat3<double>& r = rigid.rotation;
-          object.setWorldTransform(btTransform(btMatrix3x3(r.row[0].x, r.row[0].y, r.row[0].z, r.row[1].x, r.row[1].y,
-                                                           r.row[1].z, r.row[2].x, r.row[2].y, r.row[2].z),
-                                               btVector3(rigid.translation.x, rigid.translation.y, rigid.translation.z)));
+          object.setWorldTransform(
+              btTransform(btMatrix3x3(r.row[0].x, r.row[0].y, r.row[0].z, r.row[1].x, r.row[1].y, r.row[1].z,
+                                      r.row[2].x, r.row[2].y, r.row[2].z),
+                          btVector3(rigid.translation.x, rigid.translation.y, rigid.translation.z)));
         });
   }
   btCollisionObject& object(std::size_t i) { return objects_[i]; }
@@ -145,7 +146,9 @@ class BulletNarrow final : public HostNarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions&, const OptionValues&) { return std::make_unique<BulletBroad>(); }
+std::unique_ptr<BroadPhase> make_bullet_broad(const StrategyOptions&, const OptionValues&) {
+  return std::make_unique<BulletBroad>();
+}
 
 std::unique_ptr<NarrowPhase> make_bullet_narrow(const StrategyOptions& options, const OptionValues&) {
   if (options.precision != Precision::Double)

@@ -64,9 +64,7 @@ class FclScene {
   peers::PeerObjects<fcl::CollisionObjectd, Model> objects_;
 };
 
-uint32_t index_of(const fcl::CollisionObjectd* o) {
-  return uint32_t(reinterpret_cast<uintptr_t>(o->getUserData()));
-}
+uint32_t index_of(const fcl::CollisionObjectd* o) { return uint32_t(reinterpret_cast<uintptr_t>(o->getUserData())); }
 
 class FclBroad final : public HostBroadPhase {
  public:
@@ -126,7 +124,9 @@ void require_double(const StrategyOptions& options, const char* name) {
 
 }  // namespace
 
-std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions&, const OptionValues&) { return std::make_unique<FclBroad>(); }
+std::unique_ptr<BroadPhase> make_fcl_broad(const StrategyOptions&, const OptionValues&) {
+  return std::make_unique<FclBroad>();
+}
 
 std::unique_ptr<NarrowPhase> make_fcl_narrow(const StrategyOptions& options, const OptionValues&) {
   require_double(options, "fcl");

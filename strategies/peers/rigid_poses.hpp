@@ -34,7 +34,8 @@ class ObjectScales {
     if (scale_[i] == 0) scale_[i] = pose.scale;
     if (std::fabs(pose.scale - scale_[i]) > 1e-6 * scale_[i])
       throw UnsupportedError(std::string(library) + " moves objects rigidly: object " + std::to_string(i) +
-                             " changes its scale from " + std::to_string(scale_[i]) + " to " + std::to_string(pose.scale));
+                             " changes its scale from " + std::to_string(scale_[i]) + " to " +
+                             std::to_string(pose.scale));
     return {(1.0 / pose.scale) * pose.affine.linear, pose.affine.translation};
   }
   double operator[](std::size_t i) const { return scale_[i]; }

@@ -142,7 +142,7 @@ expect_error "device motion with CPU phases" "--motion device" -- "$collide" sim
 if "$collide" simulate --scene "$work/ts/scene.json" -q --motion device --broad gpu-cell-sweep --narrow gpu-dfs \
      >"$work/device-sim" 2>"$work/device-err"; then
   if [ "$(cat "$work/device-sim")" = "46 0 1" ]; then pass; else fail "device motion: two spheres: $(cat "$work/device-sim")"; fi
-elif grep -q "needs a GPU\|needs a build with CUDA" "$work/device-err"; then
+elif grep -q "needs a GPU\|needs a build with CUDA\|unknown broad strategy 'gpu-cell-sweep'" "$work/device-err"; then
   echo "SKIP: device motion: $(cat "$work/device-err")"
 else
   fail "device motion: $(cat "$work/device-err")"

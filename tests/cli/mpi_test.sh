@@ -5,7 +5,12 @@
 set -u
 collide=${COLLIDE:?set COLLIDE to the collide binary}
 mpi=${COLLIDE_MPI:-$(dirname "$collide")/collide_mpi}
-if [ ! -x "$mpi" ] || ! command -v mpirun >/dev/null; then echo "SKIP: collide_mpi or mpirun not built here"; exit 77; fi
+# The reason goes on a "SKIP: " line, which scripts/test lists.
+if [ ! -x "$mpi" ]; then
+  echo "SKIP: collide_mpi is not built: Open MPI was not found at configure time (Debian: libopenmpi-dev)"
+  exit 77
+fi
+if ! command -v mpirun >/dev/null; then echo "SKIP: mpirun is not on PATH (Debian: openmpi-bin)"; exit 77; fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # Two cores run four ranks: oversubscribe; CI runs as root.

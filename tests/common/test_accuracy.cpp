@@ -92,9 +92,10 @@ Replay random_touching_pair(uint64_t seed, int k, bool gap) {
   Vec3<double> axis{normal(seed, k, 1), normal(seed, k, 3), normal(seed, k, 5)};
   axis = (1 / std::sqrt(dot(axis, axis))) * axis;
   const double c = std::cos(angle), sn = std::sin(angle), t = 1 - c;
-  const Mat3<double> r{{{t * axis.x * axis.x + c, t * axis.x * axis.y - sn * axis.z, t * axis.x * axis.z + sn * axis.y},
-                        {t * axis.x * axis.y + sn * axis.z, t * axis.y * axis.y + c, t * axis.y * axis.z - sn * axis.x},
-                        {t * axis.x * axis.z - sn * axis.y, t * axis.y * axis.z + sn * axis.x, t * axis.z * axis.z + c}}};
+  const Mat3<double> r{
+      {{t * axis.x * axis.x + c, t * axis.x * axis.y - sn * axis.z, t * axis.x * axis.z + sn * axis.y},
+       {t * axis.x * axis.y + sn * axis.z, t * axis.y * axis.y + c, t * axis.y * axis.z - sn * axis.x},
+       {t * axis.x * axis.z - sn * axis.y, t * axis.y * axis.z + sn * axis.x, t * axis.z * axis.z + c}}};
   const double scale = std::ldexp(1.0, int(random_bits(seed, k, 7) % 21) - 10);
   const double reach = std::pow(10.0, double(random_bits(seed, k, 8) % 7));  // offsets up to 1e6
   const Vec3<double> offset{reach * uniform(seed, k, 9), reach * uniform(seed, k, 10), reach * uniform(seed, k, 11)};

@@ -41,7 +41,8 @@ class Files : public ::testing::Test {
     } catch (const InputError& e) {
       const std::string message = e.what();
       EXPECT_EQ(message.find('\n'), std::string::npos) << "more than one line: " << message;
-      for (const std::string& f : fragments) EXPECT_NE(message.find(f), std::string::npos) << "'" << f << "' not in: " << message;
+      for (const std::string& f : fragments)
+        EXPECT_NE(message.find(f), std::string::npos) << "'" << f << "' not in: " << message;
     }
   }
 
@@ -101,16 +102,21 @@ TEST_F(Files, OneMeshBlockIsInstancedForEveryObject) {
 TEST_F(Files, BadMeshFiles) {
   expect_error([&] { read_vcollide_meshes((dir_ / "missing.inp").string()); }, {"missing.inp", "cannot open"});
   expect_error([&] { read_vcollide_meshes(write("empty.inp", "  \n")); }, {"empty.inp", "no mesh block"});
-  expect_error([&] { read_vcollide_meshes(write("word.inp", "1\n0 0 0\n1 zero 0\n0 1 0\n")); }, {"word.inp:3", "'zero'"});
-  expect_error([&] { read_vcollide_meshes(write("nan.inp", "1\n0 0 0 1 0 0 0 nan 0\n")); }, {"nan.inp:2", "not a finite number"});
-  expect_error([&] { read_vcollide_meshes(write("inf.inp", "1\n0 0 0 1 0 0 0 1 inf\n")); }, {"inf.inp:2", "not a finite number"});
-  expect_error([&] { read_vcollide_meshes(write("huge.inp", "1\n0 0 0 1 0 0 0 1 1e999\n")); }, {"huge.inp:2", "out of range"});
+  expect_error([&] { read_vcollide_meshes(write("word.inp", "1\n0 0 0\n1 zero 0\n0 1 0\n")); },
+               {"word.inp:3", "'zero'"});
+  expect_error([&] { read_vcollide_meshes(write("nan.inp", "1\n0 0 0 1 0 0 0 nan 0\n")); },
+               {"nan.inp:2", "not a finite number"});
+  expect_error([&] { read_vcollide_meshes(write("inf.inp", "1\n0 0 0 1 0 0 0 1 inf\n")); },
+               {"inf.inp:2", "not a finite number"});
+  expect_error([&] { read_vcollide_meshes(write("huge.inp", "1\n0 0 0 1 0 0 0 1 1e999\n")); },
+               {"huge.inp:2", "out of range"});
   expect_error([&] { read_vcollide_meshes(write("zero.inp", "0\n")); }, {"zero.inp:1", "triangle count 0"});
   expect_error([&] { read_vcollide_meshes(write("neg.inp", "-3\n")); }, {"neg.inp:1", "triangle count -3"});
   expect_error([&] { read_vcollide_meshes(write("frac.inp", "2.5\n")); }, {"frac.inp:1", "integer", "'2.5'"});
   expect_error([&] { read_vcollide_meshes(write("short.inp", "2\n0 0 0 1 0 0 0 1 0\n0 0 1\n")); },
                {"short.inp:3", "ends early"});
-  expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "x\n")); }, {"second.inp:3", "triangle count", "'x'"});
+  expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "x\n")); },
+               {"second.inp:3", "triangle count", "'x'"});
 }
 
 TEST_F(Files, BadTransformFiles) {
@@ -120,7 +126,8 @@ TEST_F(Files, BadTransformFiles) {
   // 3 matrices for 2 objects: one frame and a half.
   expect_error([&] { load_vcollide(mesh, write("half", kIdentity + kIdentity + kIdentity), 2); },
                {"half", "48 numbers", "not a whole number of frames", "2 objects"});
-  expect_error([&] { load_vcollide(mesh, write("cut", kIdentity + "1 0 0\n"), 1); }, {"cut", "frame 1 object 0", "cut short"});
+  expect_error([&] { load_vcollide(mesh, write("cut", kIdentity + "1 0 0\n"), 1); },
+               {"cut", "frame 1 object 0", "cut short"});
   expect_error([&] { load_vcollide(mesh, write("word", kIdentity + "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n"), 1); },
                {"word:7", "'one'"});
   expect_error([&] { load_vcollide(mesh, write("nan", "1 0 0 0 0 1 0 0 0 0 1 NaN 0 0 0 1\n"), 1); },
@@ -130,14 +137,18 @@ TEST_F(Files, BadTransformFiles) {
   expect_error([&] { load_vcollide(mesh, write("flat", "1 0 0 0\n0 1 0 0\n0 0 0 0\n0 0 0 1\n"), 1); },
                {"flat:1", "frame 0 object 0", "singular"});
   // Two mesh blocks for three objects.
-  expect_error([&] { load_vcollide(write("two.inp", kTriangle + kTriangle), write("t3", kIdentity + kIdentity + kIdentity), 3); },
-               {"two.inp", "2 mesh blocks for 3 objects"});
+  expect_error(
+      [&] {
+        load_vcollide(write("two.inp", kTriangle + kTriangle), write("t3", kIdentity + kIdentity + kIdentity), 3);
+      },
+      {"two.inp", "2 mesh blocks for 3 objects"});
   expect_error([&] { load_vcollide(mesh, write("t0", kIdentity), 0); }, {"object count must be positive"});
 }
 
 TEST_F(Files, ShearIsReadAsAGeneralAffinePose) {
   const std::string mesh = write("m.inp", kTriangle);
-  const Replay replay = load_vcollide(mesh, write("shear", "1 0.5 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n2 0 0 0 0 2 0 0 0 0 2 0 0 0 0 1\n"), 1);
+  const Replay replay =
+      load_vcollide(mesh, write("shear", "1 0.5 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n2 0 0 0 0 2 0 0 0 0 2 0 0 0 0 1\n"), 1);
   EXPECT_FALSE(replay.poses[0].similarity);
   EXPECT_TRUE(replay.poses[1].similarity);
   EXPECT_DOUBLE_EQ(replay.poses[1].scale, 2.0);
@@ -216,7 +227,8 @@ TEST_F(Files, BadSceneJson) {
                {"gen.json", "meshes[0].generator", "teapot"});
   expect_error(load("tri.json", R"({"meshes": [{"generator": "sphere", "triangles": 0}], "objects": [{}]})"),
                {"tri.json", "meshes[0].triangles"});
-  expect_error(load("file.json", R"({"meshes": [{"file": "nowhere.obj"}], "objects": [{}]})"), {"nowhere.obj", "cannot open"});
+  expect_error(load("file.json", R"({"meshes": [{"file": "nowhere.obj"}], "objects": [{}]})"),
+               {"nowhere.obj", "cannot open"});
   expect_error(load("motion.json", "{" + mesh + R"(, "objects": [{}], "motion": {"model": "brownian"}})"),
                {"motion.json", "sigma"});
   expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 0})"), {"frames.json", "frames"});

@@ -8,12 +8,12 @@
 #include <string>
 #include <vector>
 
-#include "gpu/cuda_check.hpp"
 #include "collide/obb.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "generators/meshes.hpp"
+#include "gpu/cuda_check.hpp"
 #include "gpu/device_pose.hpp"
 #include "strategies/broad/device_scene.cuh"
 #include "strategies/registry.hpp"
@@ -50,10 +50,10 @@ struct DeviceArray {
   }
 };
 
-#define SKIP_WITHOUT_DEVICE()                              \
-  do {                                                     \
-    std::string why;                                       \
-    if (!cuda_device_available(why)) GTEST_SKIP() << why;  \
+#define SKIP_WITHOUT_DEVICE()                             \
+  do {                                                    \
+    std::string why;                                      \
+    if (!cuda_device_available(why)) GTEST_SKIP() << why; \
   } while (0)
 
 template <class T>
@@ -149,9 +149,9 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
     for (uint32_t i = 0; i < n; ++i) {
       geometry.object_mesh[i] = i % 3 == 0 ? 1 : 0;
       const double reach = i % 97 == 0 ? 1e6 : 1e3;
-      poses[i] = make_similarity_pose(Mat3<double>::identity(), 0.5 + uniform(seed, i, 10),
-                                      {reach * (2 * uniform(seed, i, 11) - 1), reach * (2 * uniform(seed, i, 12) - 1),
-                                       100 * uniform(seed, i, 13)});
+      poses[i] = make_similarity_pose(
+          Mat3<double>::identity(), 0.5 + uniform(seed, i, 10),
+          {reach * (2 * uniform(seed, i, 11) - 1), reach * (2 * uniform(seed, i, 12) - 1), 100 * uniform(seed, i, 13)});
     }
     for (BoundsKind kind : {BoundsKind::Cube, BoundsKind::Tight}) {
       gpu::DeviceScene scene(geometry, kind);
@@ -234,8 +234,9 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
   const auto poses_of = [&](double scale) {
     std::vector<Pose> poses(n);
     for (uint32_t i = 0; i < n; ++i)
-      poses[i] = make_similarity_pose(Mat3<double>::identity(), scale * (0.5 + uniform(seed, i, 0)),
-                                      {300 * uniform(seed, i, 1), 200 * uniform(seed, i, 2), 100 * uniform(seed, i, 3) - 50});
+      poses[i] =
+          make_similarity_pose(Mat3<double>::identity(), scale * (0.5 + uniform(seed, i, 0)),
+                               {300 * uniform(seed, i, 1), 200 * uniform(seed, i, 2), 100 * uniform(seed, i, 3) - 50});
     return poses;
   };
   const std::vector<Pose> frames[3] = {poses_of(1), poses_of(1), poses_of(200)};

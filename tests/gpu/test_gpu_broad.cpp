@@ -8,8 +8,8 @@
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/pose.hpp"
-#include "strategies/registry.hpp"
 #include "generators/scenes.hpp"
+#include "strategies/registry.hpp"
 #include "test_support.hpp"
 
 namespace collide {
@@ -24,15 +24,17 @@ std::vector<const BroadStrategy*> gpu_broad() {
   return out;
 }
 
-#define SKIP_WITHOUT_GPU_STRATEGIES()                                            \
-  do {                                                                           \
-    std::string why;                                                             \
-    if (gpu_broad().empty()) GTEST_SKIP() << "no GPU strategy in this build";   \
-    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+#define SKIP_WITHOUT_GPU_STRATEGIES()                                         \
+  do {                                                                        \
+    std::string why;                                                          \
+    if (gpu_broad().empty()) GTEST_SKIP() << "no GPU strategy in this build"; \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;            \
   } while (0)
 
 // gpu-cell-sweep's largest one-block frame, from its policy.
-std::size_t one_block_objects() { return find_broad("gpu-cell-sweep").policy()["one_block_objects"].get<std::size_t>(); }
+std::size_t one_block_objects() {
+  return find_broad("gpu-cell-sweep").policy()["one_block_objects"].get<std::size_t>();
+}
 
 std::vector<Pair> sorted(std::vector<Pair> v) {
   std::sort(v.begin(), v.end());
@@ -53,7 +55,8 @@ void expect_brute_force_candidates(const Replay& replay, const BroadStrategy& st
     gpu->find_pairs(replay.frame(f), got);
     for (const Pair& p : got) ASSERT_LT(p.i, p.j) << strategy.name << " " << what;
     got = sorted(got);
-    ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end()) << strategy.name << " " << what << ": a pair twice";
+    ASSERT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end())
+        << strategy.name << " " << what << ": a pair twice";
     ASSERT_EQ(got, sorted(expected)) << strategy.name << " " << what << " frame " << f;
   }
 }
@@ -97,7 +100,8 @@ TEST(GpuBroad, EveryPolicyGivesTheSameCandidates) {
       StrategyOptions tiny;
       tiny.pair_capacity = 1;
       tiny.graphs = graphs;
-      expect_brute_force_candidates(replay, *s, tiny, std::string("pair capacity 1, graphs ") + (graphs ? "on" : "off"));
+      expect_brute_force_candidates(replay, *s, tiny,
+                                    std::string("pair capacity 1, graphs ") + (graphs ? "on" : "off"));
     }
   }
   // gpu-cell-sweep's thread per object, thread per object and column, and warp per object (the
@@ -221,7 +225,8 @@ TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
   replay.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 1.0}}, "test", "")};
   for (int k = 0; k < 27; ++k) {
     replay.geometry.object_mesh.push_back(0);
-    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
+    replay.poses.push_back(
+        make_similarity_pose(Mat3<double>::identity(), 1.0, {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
   }
   StrategyOptions tight;
   tight.bounds = BoundsKind::Tight;
@@ -232,7 +237,8 @@ TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
     small.geometry.meshes = replay.geometry.meshes;
     small.geometry.object_mesh.assign(n, 0);
     small.poses.assign(replay.poses.begin(), replay.poses.begin() + n);
-    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(small, *s, tight, std::to_string(n) + " objects");
+    for (const BroadStrategy* s : gpu_broad())
+      expect_brute_force_candidates(small, *s, tight, std::to_string(n) + " objects");
   }
 }
 
@@ -246,7 +252,8 @@ TEST(GpuBroad, FullPipelineEqualsTheReference) {
     for (const auto& n : narrow_strategies()) {
       // Peers hold to the reference only away from their tolerances (tests/test_peers.cpp judges them).
       if (!test::runs_here(n) || n.peer) continue;
-      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames) << s->name << " x " << n.name;
+      EXPECT_EQ(run_replay(replay, test::config(s->name, n.name)).frames, reference.frames)
+          << s->name << " x " << n.name;
     }
 }
 

@@ -18,10 +18,10 @@ namespace {
 
 using test::config;
 
-#define SKIP_WITHOUT_GPU()                                          \
-  do {                                                              \
-    std::string why;                                                \
-    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;  \
+#define SKIP_WITHOUT_GPU()                                         \
+  do {                                                             \
+    std::string why;                                               \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why; \
   } while (0)
 
 SimulationOptions on_device() {

@@ -9,10 +9,10 @@
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
-#include "strategies/narrow/obb_tree/tree.hpp"
 #include "collide/pose.hpp"
 #include "generators/extreme.hpp"
 #include "generators/meshes.hpp"
+#include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -36,11 +36,11 @@ std::vector<std::string> gpu_broad() {
   return out;
 }
 
-#define SKIP_WITHOUT_GPU_NARROW()                                                \
-  do {                                                                           \
-    std::string why;                                                             \
-    if (gpu_narrow().empty()) GTEST_SKIP() << "no GPU strategy in this build";  \
-    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;               \
+#define SKIP_WITHOUT_GPU_NARROW()                                              \
+  do {                                                                         \
+    std::string why;                                                           \
+    if (gpu_narrow().empty()) GTEST_SKIP() << "no GPU strategy in this build"; \
+    if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;             \
   } while (0)
 
 // The CPU's answer at this precision: obb-tree, which the CPU tests hold equal to all-triangles.
@@ -71,7 +71,8 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
       for (int y = 0; y < side; ++y)
         for (int z = 0; z < side; ++z) {
           replay.geometry.object_mesh.push_back(0);
-          replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
+          replay.poses.push_back(
+              make_similarity_pose(Mat3<double>::identity(), 1.0, {double(x), double(y), double(z)}));
         }
     std::vector<Pair> all;
     auto broad = find_broad(kReferenceBroad).make({});
@@ -111,8 +112,9 @@ TEST(GpuNarrow, HitsComeBackSortedAndWhole) {
         std::vector<Pair> got;
         narrow->collide(replay.frame(0), *frames[frame], got);
         EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << name << " side " << side << " frame " << frame;
-        const std::vector<Pair>& expected =
-            frames[frame] == &half ? half_hits : frames[frame] == &quarter ? quarter_hits : all_hits;
+        const std::vector<Pair>& expected = frames[frame] == &half      ? half_hits
+                                            : frames[frame] == &quarter ? quarter_hits
+                                                                        : all_hits;
         EXPECT_EQ(got, expected) << name << " side " << side << " frame " << frame;
       }
     }
@@ -154,9 +156,8 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
             if (layout != "auto") c.options.values["triangle-layout"] = layout;
             c.options.chain_phases = chain;
             c.options.pair_capacity = capacity;
-            const std::string what = broad + " x " + narrow + " " + layout +
-                                     (chain ? " chained" : " unchained") + ", pair capacity " +
-                                     std::to_string(capacity);
+            const std::string what = broad + " x " + narrow + " " + layout + (chain ? " chained" : " unchained") +
+                                     ", pair capacity " + std::to_string(capacity);
             const RunResult got = run_replay(replay, c);
             EXPECT_EQ(got.frames, expected.frames) << what;
             const bool can_chain = chain && find_narrow(narrow).takes.queued;
@@ -272,7 +273,8 @@ Mesh unbalanced_strip(std::size_t triangles) {
 TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
   SKIP_WITHOUT_GPU_NARROW();
   Replay replay;
-  replay.geometry.meshes = {make_cube(1.0), make_uv_sphere(12000, 1.0), unbalanced_strip(160), make_torus(2000, 1.0, 0.3)};
+  replay.geometry.meshes = {make_cube(1.0), make_uv_sphere(12000, 1.0), unbalanced_strip(160),
+                            make_torus(2000, 1.0, 0.3)};
   const std::vector<uint32_t> meshes = {0, 1, 1, 2, 2, 3, 3, 1, 0};
   replay.geometry.object_mesh = meshes;
   const uint64_t seed = test::test_seed();
@@ -282,7 +284,8 @@ TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
     for (std::size_t i = 0; i < meshes.size(); ++i) {
       const double angle = 6.283185307179586 * uniform(seed, i, 10 + frame);
       const Mat3<double> r{{{std::cos(angle), 0, std::sin(angle)}, {0, 1, 0}, {-std::sin(angle), 0, std::cos(angle)}}};
-      const Vec3<double> at{0.9 * double(i % 3) + 0.3 * uniform(seed, i, frame), 0.9 * double(i / 3 % 3), 0.2 * uniform(seed, i, 20 + frame)};
+      const Vec3<double> at{0.9 * double(i % 3) + 0.3 * uniform(seed, i, frame), 0.9 * double(i / 3 % 3),
+                            0.2 * uniform(seed, i, 20 + frame)};
       replay.poses.push_back(make_similarity_pose(r, 1.0, at));
     }
   const auto forest = build_forest<double>(replay.geometry.meshes);
@@ -309,7 +312,8 @@ Replay never_and_everywhere() {
   replay.geometry.meshes = {make_torus(800, 1.0, 0.25), make_uv_sphere(500, 1.0), Mesh{}};
   replay.geometry.object_mesh = {0, 0, 1, 1, 2};
   const Mat3<double> flip{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
-  replay.poses = {make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0}), make_similarity_pose(flip, 1.0, {1, 0, 0}),
+  replay.poses = {make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0}),
+                  make_similarity_pose(flip, 1.0, {1, 0, 0}),
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0}),
                   make_similarity_pose(Mat3<double>::identity(), 1.0, {10, 0, 0})};
@@ -372,7 +376,7 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
           }
         for (const std::string& layout : layouts)
           for (std::size_t capacity : {std::size_t(0), std::size_t(1), std::size_t(100)})
-            for (const std::string& cap : {"0", "128"}) {
+            for (const std::string cap : {"0", "128"}) {
               if (layout == "auto" || (layout != "listed" && capacity) || (cap != "0" && !takes_cap(layout)) ||
                   (moller && (capacity || cap != "0")))
                 continue;
@@ -423,7 +427,8 @@ TEST(GpuNarrow, WorldFrameGivesTheCpusAnswers) {
   SKIP_WITHOUT_GPU_NARROW();
   for (const ExtremeScene& s : extreme_scenes())
     for (Precision p : {Precision::Double, Precision::Float}) {
-      PipelineConfig cpu = config(kReferenceBroad, "all-triangles", p), gpu = config("gpu-brute", "gpu-all-triangles", p);
+      PipelineConfig cpu = config(kReferenceBroad, "all-triangles", p),
+                     gpu = config("gpu-brute", "gpu-all-triangles", p);
       cpu.options.frame = gpu.options.frame = Frame::World;
       EXPECT_EQ(run_replay(s.replay, gpu).frames, run_replay(s.replay, cpu).frames) << s.name << " " << to_string(p);
     }

@@ -57,8 +57,7 @@ TEST(Slabs, EveryOverlappingPairHasOneOwnerHoldingBoth) {
       const auto& mine = held[std::size_t(r)];
       for (std::size_t a = 0; a < mine.size(); ++a)
         for (std::size_t b = a + 1; b < mine.size(); ++b)
-          if (overlaps(boxes[mine[a]], boxes[mine[b]]) &&
-              pair_owner(slabs, boxes[mine[a]], boxes[mine[b]], 0) == r)
+          if (overlaps(boxes[mine[a]], boxes[mine[b]]) && pair_owner(slabs, boxes[mine[a]], boxes[mine[b]], 0) == r)
             ++reported[canonical_pair(mine[a], mine[b])];
     }
     std::size_t overlapping = 0;

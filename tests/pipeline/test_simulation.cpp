@@ -158,8 +158,10 @@ TEST(Motion, EveryCoreStepsAsOneWould) {
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const Pose p = pose_of(objects[i]);
       const Pose& q = recorded.frame(f)[i];
-      differing += !(p.affine.translation == q.affine.translation) || !(p.affine.linear.row[0] == q.affine.linear.row[0]) ||
-                   !(p.affine.linear.row[1] == q.affine.linear.row[1]) || !(p.affine.linear.row[2] == q.affine.linear.row[2]);
+      differing += !(p.affine.translation == q.affine.translation) ||
+                   !(p.affine.linear.row[0] == q.affine.linear.row[0]) ||
+                   !(p.affine.linear.row[1] == q.affine.linear.row[1]) ||
+                   !(p.affine.linear.row[2] == q.affine.linear.row[2]);
     }
     for (std::size_t i = 0; i < objects.size(); ++i) advance_object(step, objects[i], i, f);
   }
@@ -252,7 +254,8 @@ TEST(Replay, RecordedMotionEqualsTheSimulatedPosesWithoutResponse) {
   ASSERT_EQ(motion.poses.size(), simulated.poses.size());
   for (std::size_t k = 0; k < motion.poses.size(); ++k) {
     ASSERT_TRUE(motion.poses[k].affine.translation == simulated.poses[k].affine.translation);
-    for (int r = 0; r < 3; ++r) ASSERT_TRUE(motion.poses[k].affine.linear.row[r] == simulated.poses[k].affine.linear.row[r]);
+    for (int r = 0; r < 3; ++r)
+      ASSERT_TRUE(motion.poses[k].affine.linear.row[r] == simulated.poses[k].affine.linear.row[r]);
   }
   SceneDescription bouncing = scene;
   bouncing.response = ResponseModel::Elastic;
@@ -264,7 +267,8 @@ TEST(Replay, SimulationWithoutRecordingKeepsNoPosesAndTheSamePairs) {
   const SceneDescription scene = make_sphere_pairs(16, 80, 40, 3, ResponseModel::Elastic);
   SimulationOptions quiet;
   quiet.record_poses = false;
-  const SimulationResult recorded = simulate(scene, PipelineConfig{}), unrecorded = simulate(scene, PipelineConfig{}, quiet);
+  const SimulationResult recorded = simulate(scene, PipelineConfig{}),
+                         unrecorded = simulate(scene, PipelineConfig{}, quiet);
   EXPECT_TRUE(unrecorded.replay.poses.empty());
   EXPECT_EQ(recorded.replay.poses.size(), scene.frames * scene.objects.size());
   EXPECT_EQ(recorded.run.frames, unrecorded.run.frames);

@@ -2,11 +2,11 @@
 // test against the triangles the boxes hold.
 #include <gtest/gtest.h>
 
-#include "strategies/narrow/obb_tree/tree.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "generators/meshes.hpp"
+#include "strategies/narrow/obb_tree/tree.hpp"
 #include "test_support.hpp"
 
 namespace collide {
@@ -38,7 +38,8 @@ bool inside(const Obb<double>& box, Vec3<double> p) {
 }
 
 TEST(ObbTree, EveryBoxHoldsItsTrianglesAndLeavesPartitionTheMesh) {
-  for (const Mesh& mesh : {make_uv_sphere(500, 1.0), make_torus(300, 2.0, 0.5), make_blob(400, 1.0, 0.5, 7), make_cube(1.0)}) {
+  for (const Mesh& mesh :
+       {make_uv_sphere(500, 1.0), make_torus(300, 2.0, 0.5), make_blob(400, 1.0, 0.5, 7), make_cube(1.0)}) {
     const ObbTree<double> tree = build_obb_tree(mesh);
     ASSERT_EQ(tree.triangles.size(), mesh.size());
     std::vector<int> seen(mesh.size(), 0);

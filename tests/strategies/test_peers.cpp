@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "collide/error.hpp"
-#include "collide/pose.hpp"
 #include "collide/io.hpp"
+#include "collide/pose.hpp"
 #include "test_support.hpp"
 
 namespace collide {

@@ -6,13 +6,13 @@
 #include <cmath>
 #include <set>
 
-#include "strategies/broad/cell_sweep/cell_sweep.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
-#include "collide/random.hpp"
 #include "collide/pose.hpp"
+#include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "pipeline/census.hpp"
+#include "strategies/broad/cell_sweep/cell_sweep.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -29,7 +29,8 @@ std::vector<Pair> sorted(std::vector<Pair> v) {
 }
 
 // All broad phases see the same frames in order (linked-list keeps state between them).
-void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1, const GivenOptions& own = {}) {
+void expect_same_candidates(const Replay& replay, BoundsKind bounds, int sweep_axis = -1,
+                            const GivenOptions& own = {}) {
   StrategyOptions options;
   options.bounds = bounds;
   options.values = own;
@@ -121,7 +122,8 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
         e.lo[k] = (draw_uniform() - 0.5) * 1e3;
         const double span = trial % 7 == 0 ? 0.0 : std::pow(10.0, 6 * draw_uniform() - 2);
         e.hi[k] = e.lo[k] + span;
-        e.extent[k] = trial % 5 == 0 ? 0.0 : span * std::pow(10.0, 4 * draw_uniform() - 4) * (trial % 11 == 0 ? 100 : 1);
+        e.extent[k] = trial % 5 == 0 ? 0.0
+                                     : span * std::pow(10.0, 4 * draw_uniform() - 4) * (trial % 11 == 0 ? 100 : 1);
         e.sum[k] = n * (e.lo[k] + e.hi[k]) / 2;
         e.sum_sq[k] = n * e.lo[k] * e.lo[k];
       }
@@ -136,7 +138,8 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
         ASSERT_GE(uint64_t(1) << p.x_bits << p.column_bits, std::min<uint64_t>(16 * uint64_t(n), uint64_t(1) << 32));
         Aabb corner;
         corner.lo = corner.hi = {e.hi[0] + 1, e.hi[1] + 1, e.hi[2] + 1};  // past the extent: the largest key
-        ASSERT_LT(uint64_t(cell_sweep_key(p, corner)), uint64_t(1) << cells::key_bits(n)) << n << " boxes, trial " << trial;
+        ASSERT_LT(uint64_t(cell_sweep_key(p, corner)), uint64_t(1) << cells::key_bits(n))
+            << n << " boxes, trial " << trial;
       }
     }
 }
@@ -167,7 +170,8 @@ TEST(CellPlan, ColumnStartsAreEachColumnsFirstPosition) {
       uint32_t first = 0;
       for (uint32_t c = 0; c <= columns; ++c) {
         while (first < n && cells::column_of_key(p, keys[first]) < c) ++first;
-        ASSERT_EQ(starts[c], first) << "column " << c << " of " << columns << ", " << n << " keys in " << used << " columns";
+        ASSERT_EQ(starts[c], first) << "column " << c << " of " << columns << ", " << n << " keys in " << used
+                                    << " columns";
       }
     }
 }
@@ -178,8 +182,8 @@ TEST(BroadPhase, BoxesThatOnlyTouchAreCandidates) {
   replay.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 1.0}}, "test", "")};
   for (int k = 0; k < 27; ++k) {
     replay.geometry.object_mesh.push_back(0);
-    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0,
-                                                {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
+    replay.poses.push_back(
+        make_similarity_pose(Mat3<double>::identity(), 1.0, {2.0 * (k % 3), 2.0 * (k / 3 % 3), 2.0 * (k / 9)}));
   }
   for (const auto& s : broad_strategies()) {
     if (!test::runs_here(s) || s.peer) continue;
@@ -242,8 +246,8 @@ TEST(Pipeline, EveryCombinationEqualsTheReferenceOnRandomScenes) {
     for (const Combination& c : every_cpu_combination(false)) {
       const RunResult run = run_replay(replay, config(c.broad, c.narrow, Precision::Double, c.test, c.bounds));
       for (std::size_t f = 0; f < run.frames.size(); ++f)
-        ASSERT_EQ(run.frames[f], reference.frames[f]) << c.broad << " x " << c.narrow << " frame " << f << " scene "
-                                                      << scene_index;
+        ASSERT_EQ(run.frames[f], reference.frames[f])
+            << c.broad << " x " << c.narrow << " frame " << f << " scene " << scene_index;
     }
   }
 }
@@ -378,7 +382,8 @@ TEST(Registry, NamesAreUniqueAndLookupsFailClearly) {
   for (const auto& s : narrow_strategies()) EXPECT_TRUE(names.insert("narrow:" + s.name).second);
   StrategyOptions bad_axis;
   bad_axis.values["sweep-axis"] = "3";
-  for (const char* sweep : {"sort-sweep", "cell-sweep"}) EXPECT_THROW(find_broad(sweep).make(bad_axis), UnsupportedError) << sweep;
+  for (const char* sweep : {"sort-sweep", "cell-sweep"})
+    EXPECT_THROW(find_broad(sweep).make(bad_axis), UnsupportedError) << sweep;
   EXPECT_NO_THROW(find_broad(kReferenceBroad));
   EXPECT_NO_THROW(find_narrow(kReferenceNarrow));
   try {

@@ -42,8 +42,7 @@ struct PairErrorBound {
 /// meshes whose coordinates are at most `radius_a` and `radius_b` in absolute value.
 COLLIDE_HD_INLINE PairErrorBound pair_error_bound(const Affine<double>& a, double a_scale, const Affine<double>& b,
                                                   double radius_a, double radius_b) {
-  const Mat3<double> a_inverse =
-      a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
+  const Mat3<double> a_inverse = a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
   const double inv = norm_inf(a_inverse), la = norm_inf(a.linear), lb = norm_inf(b.linear);
   const double ta = norm_inf(a.translation), tb = norm_inf(b.translation);
   const double condition = inv * la;
@@ -91,8 +90,8 @@ COLLIDE_HD_INLINE double conservative_slack_float(const PairErrorBound& e) {
 /// of 8 magnitudes (about 7e-9 of the coordinates) as a margin for what this accounting may have
 /// missed: it costs no measurable pruning. Doubled: the bound needs to hold, not to be tight.
 COLLIDE_HD_INLINE double box_slack(const PairErrorBound& e) {
-  return 2 * (1.7320508075688772 * e.displacement + gamma_of(16) * 16 * e.magnitude +
-              1e6 * gamma_of(8) * 8 * e.magnitude);
+  return 2 *
+         (1.7320508075688772 * e.displacement + gamma_of(16) * 16 * e.magnitude + 1e6 * gamma_of(8) * 8 * e.magnitude);
 }
 
 }  // namespace collide

@@ -49,7 +49,8 @@ COLLIDE_HD_INLINE bool full_triangle_contact(const Triangle<T>& a, const Triangl
 /// One triangle pair, b already in a's frame: their boxes, then the full test.
 template <class T>
 COLLIDE_HD_INLINE bool triangle_contact(const Triangle<T>& a, const Triangle<T>& b_moved, TriTest test, T slack) {
-  return !boxes_apart(TriangleBox<T>(a), TriangleBox<T>(b_moved), slack) && full_triangle_contact(a, b_moved, test, slack);
+  return !boxes_apart(TriangleBox<T>(a), TriangleBox<T>(b_moved), slack) &&
+         full_triangle_contact(a, b_moved, test, slack);
 }
 
 /// The box tests of first_contact_in_box, as a walk that stops at each triangle pair whose boxes

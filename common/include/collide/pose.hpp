@@ -17,8 +17,7 @@ Pose make_similarity_pose(const Mat3<double>& rotation, double scale, Vec3<doubl
 /// host and device. `a_scale` is a's uniform scale, or 0 where a is no similarity.
 COLLIDE_HD_INLINE Affine<double> relative_affine(const Affine<double>& a, double a_scale, const Affine<double>& b) {
   // (s R)^-1 = R^T / s = (s R)^T / s^2, without a general inverse's rounding.
-  const Mat3<double> a_inverse =
-      a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
+  const Mat3<double> a_inverse = a_scale != 0 ? (1.0 / (a_scale * a_scale)) * transpose(a.linear) : inverse(a.linear);
   return {a_inverse * b.linear, a_inverse * (b.translation - a.translation)};
 }
 

@@ -31,7 +31,8 @@ enum class Frame { Object, World };
 inline std::string_view to_string(Frame f) { return f == Frame::Object ? "object" : "world"; }
 
 inline std::optional<Precision> parse_precision(std::string_view s) {
-  for (Precision p : {Precision::Float, Precision::Double, Precision::Exact, Precision::Conservative, Precision::Filtered})
+  for (Precision p :
+       {Precision::Float, Precision::Double, Precision::Exact, Precision::Conservative, Precision::Filtered})
     if (s == to_string(p)) return p;
   return std::nullopt;
 }

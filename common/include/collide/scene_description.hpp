@@ -34,7 +34,8 @@ struct SceneDescription {
 };
 
 /// Turns a mesh spec into a mesh; `base_dir` resolves relative file names.
-using MeshResolver = std::function<Mesh(const nlohmann::json& spec, const std::string& where, const std::string& base_dir)>;
+using MeshResolver =
+    std::function<Mesh(const nlohmann::json& spec, const std::string& where, const std::string& base_dir)>;
 
 /// Reads a JSON scene; every error names the file and the JSON path of the offending value.
 SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve);

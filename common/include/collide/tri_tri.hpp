@@ -63,7 +63,9 @@ COLLIDE_HD_INLINE T orient2d(T ax, T ay, T bx, T by, T cx, T cy) {
 }
 
 template <class T>
-COLLIDE_HD_INLINE int sign(T v) { return (v > T(0)) - (v < T(0)); }
+COLLIDE_HD_INLINE int sign(T v) {
+  return (v > T(0)) - (v < T(0));
+}
 
 // Closed segments p1p2 and q1q2 in the plane.
 template <class T>
@@ -95,20 +97,23 @@ COLLIDE_HD bool coplanar_intersect(Vec3<T> normal, const Vec3<T> (&p)[3], const 
   const Vec3<T> an = abs(normal);
   int i0 = 1, i1 = 2;  // kept coordinates
   if (an.y >= an.x && an.y >= an.z) {
-    i0 = 0; i1 = 2;
+    i0 = 0;
+    i1 = 2;
   } else if (an.z >= an.x && an.z >= an.y) {
-    i0 = 0; i1 = 1;
+    i0 = 0;
+    i1 = 1;
   }
   T a[3][2], b[3][2];
   for (int k = 0; k < 3; ++k) {
-    a[k][0] = p[k][i0]; a[k][1] = p[k][i1];
-    b[k][0] = q[k][i0]; b[k][1] = q[k][i1];
+    a[k][0] = p[k][i0];
+    a[k][1] = p[k][i1];
+    b[k][0] = q[k][i0];
+    b[k][1] = q[k][i1];
   }
   COLLIDE_UNROLL
-  for (int i = 0; i < 3; ++i)
-    COLLIDE_UNROLL
-    for (int j = 0; j < 3; ++j)
-      if (segments_intersect_2d(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3])) return true;
+  for (int i = 0; i < 3; ++i) COLLIDE_UNROLL
+  for (int j = 0; j < 3; ++j)
+    if (segments_intersect_2d(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3])) return true;
   return point_in_triangle_2d(a[0], b) || point_in_triangle_2d(b[0], a);
 }
 
@@ -168,8 +173,8 @@ COLLIDE_HD_INLINE void shift_to_origin(const Triangle<T>& a, const Triangle<T>& 
 /// the test never reports disjoint triangles that touch: the conservative mode.
 template <class T>
 COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>& b, T slack = T(0)) {
-  using detail::separates;
   using detail::edge;
+  using detail::separates;
   Vec3<T> p[3], q[3];
   detail::shift_to_origin(a, b, p, q);
   // Edges are recomputed where used rather than held (the same differences, so the same axes):
@@ -177,10 +182,9 @@ COLLIDE_HD bool triangles_intersect_sat(const Triangle<T>& a, const Triangle<T>&
   const Vec3<T> n = cross(edge(p, 0), edge(p, 1)), m = cross(edge(q, 0), edge(q, 1));
   if (separates(n, p, q, slack) || separates(m, p, q, slack)) return false;
   COLLIDE_UNROLL
-  for (int i = 0; i < 3; ++i)
-    COLLIDE_UNROLL
-    for (int j = 0; j < 3; ++j)
-      if (separates(cross(edge(p, i), edge(q, j)), p, q, slack)) return false;
+  for (int i = 0; i < 3; ++i) COLLIDE_UNROLL
+  for (int j = 0; j < 3; ++j)
+    if (separates(cross(edge(p, i), edge(q, j)), p, q, slack)) return false;
   if (is_zero(n) || is_zero(m)) {
     const Vec3<T> e[3] = {edge(p, 0), edge(p, 1), edge(p, 2)}, f[3] = {edge(q, 0), edge(q, 1), edge(q, 2)};
     return !detail::degenerate_separated(p, q, e, f, n, m, slack);

@@ -19,7 +19,7 @@ __global__ void all_pairs(const Aabb* boxes, uint32_t n, uint32_t row_blocks, Pa
   for (uint32_t row = blockIdx.y; row < row_blocks; row += gridDim.y) {
     const uint32_t first = row * blockDim.x;
     if (base + blockDim.x <= first + 1) continue;  // every j of the tile <= every i of the row
-    __syncthreads();  // the previous row's reads of the tile are done
+    __syncthreads();                               // the previous row's reads of the tile are done
     if (base + threadIdx.x < n) tile[threadIdx.x] = boxes[base + threadIdx.x];
     __syncthreads();
     const uint32_t i = first + threadIdx.x;

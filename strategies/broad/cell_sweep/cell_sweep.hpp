@@ -19,16 +19,16 @@ namespace collide {
 
 /// The grid of one frame: the sweep axis, the columns across it and the quantized sweep keys.
 struct CellPlan {
-  int axis, u, v;                ///< sweep axis and the two across it
-  double origin[3];              ///< the frame's smallest minima
-  double width[2];               ///< column width along u and v
-  double inverse_cell[2];        ///< 1 / width
-  int cells[2];                  ///< columns along u and v
-  uint32_t v_bits, x_bits;       ///< key layout: [u cell | v cell | quantized minimum]
-  uint32_t column_bits;          ///< of the column part (u and v cells); keys lie below 2^(column_bits + x_bits)
-  double x_scale;                ///< quantization of the sweep axis
-  double reach;                  ///< largest extent along the sweep axis: how far before a box a neighbour may start
-  uint32_t rekey;                ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
+  int axis, u, v;           ///< sweep axis and the two across it
+  double origin[3];         ///< the frame's smallest minima
+  double width[2];          ///< column width along u and v
+  double inverse_cell[2];   ///< 1 / width
+  int cells[2];             ///< columns along u and v
+  uint32_t v_bits, x_bits;  ///< key layout: [u cell | v cell | quantized minimum]
+  uint32_t column_bits;     ///< of the column part (u and v cells); keys lie below 2^(column_bits + x_bits)
+  double x_scale;           ///< quantization of the sweep axis
+  double reach;             ///< largest extent along the sweep axis: how far before a box a neighbour may start
+  uint32_t rekey;           ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
 };
 
 namespace cells {
@@ -84,8 +84,8 @@ COLLIDE_HD_INLINE uint32_t column_count(const CellPlan& p) { return 1u << p.colu
 namespace cells {
 
 /// The bits of a plan's column index for n boxes: about 32 boxes a column, at most 2^16 columns
-/// (so below n/16 columns, or one, and at most key_bits(n) - 4 bits). A plan has at most 2^column_bits(n) columns, whatever
-/// the extent (plan_cells: each axis across gets at most 2^(its share of the bits) cells).
+/// (so below n/16 columns, or one, and at most key_bits(n) - 4 bits). A plan has at most 2^column_bits(n) columns,
+/// whatever the extent (plan_cells: each axis across gets at most 2^(its share of the bits) cells).
 COLLIDE_HD_INLINE constexpr uint32_t column_bits(uint64_t n) {
   uint32_t bits = 0;
   while (bits < 16 && (uint64_t(32) << bits) < n) ++bits;
@@ -163,7 +163,7 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixe
   }
   p.v_bits = cells::bits_for(uint32_t(p.cells[1]));
   p.column_bits = cells::bits_for(uint32_t(p.cells[0])) + p.v_bits;  // at most column_bits(n)
-  p.x_bits = cells::key_bits(n) - p.column_bits;                       // 4 or more
+  p.x_bits = cells::key_bits(n) - p.column_bits;                     // 4 or more
   const double span_x = e.hi[p.axis] - e.lo[p.axis];
   p.x_scale = span_x > 0 ? double((uint64_t(1) << p.x_bits) - 1) / span_x : 0;
   p.reach = e.extent[p.axis];
@@ -184,7 +184,8 @@ COLLIDE_HD_INLINE bool plan_fits(const CellPlan& p, const FrameExtent& e) {
 
 COLLIDE_HD_INLINE uint32_t cell_sweep_key(const CellPlan& p, const Aabb& b) {
   return cells::key(p, cells::cell_of(b.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]),
-                    cells::cell_of(b.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]), cells::quantize(p, b.lo[p.axis]));
+                    cells::cell_of(b.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]),
+                    cells::quantize(p, b.lo[p.axis]));
 }
 
 /// The columns an object's sweep visits: its own (0), then the four neighbouring columns that come
@@ -201,7 +202,8 @@ struct SweepOrigin {
 
 /// `sorted_boxes[k]` is the box at sorted position k (ids[k]'s): the sweep reads boxes in the order
 /// it walks them, not scattered by object.
-COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, const Aabb* sorted_boxes, const CellPlan& p) {
+COLLIDE_HD_INLINE SweepOrigin sweep_origin(uint32_t k, const uint32_t* ids, const Aabb* sorted_boxes,
+                                           const CellPlan& p) {
   SweepOrigin o;
   o.k = k;
   o.a = ids[k];
@@ -237,8 +239,7 @@ COLLIDE_HD_INLINE ColumnSpan column_span(const Origin& o, int c, const uint32_t*
   const int nu = o.cu + (c > 1 ? 1 : 0), nv = o.cv + (c == 1 ? 1 : c - 3);
   if (nu >= p.cells[0] || nv < 0 || nv >= p.cells[1]) return {true, 0, 0, 0, 0};
   const uint32_t column = cells::column_of_key(p, cells::key(p, nu, nv, 0));
-  return {false, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first),
-          cells::key(p, nu, nv, o.last)};
+  return {false, starts[column], starts[column + 1], cells::key(p, nu, nv, o.first), cells::key(p, nu, nv, o.last)};
 }
 
 /// The pairs that the box `o` owns in column `c` (column_span). keys[] are sorted, ids[k] is the

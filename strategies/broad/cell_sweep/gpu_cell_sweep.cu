@@ -15,8 +15,8 @@
 #include <cub/block/block_radix_sort.cuh>
 #include <string>
 
-#include "strategies/broad/cell_sweep/cell_sweep.hpp"
 #include "collide/error.hpp"
+#include "strategies/broad/cell_sweep/cell_sweep.hpp"
 #include "strategies/broad/gpu_broad_phase.cuh"
 #include "strategies/gpu_strategies.hpp"
 
@@ -104,7 +104,9 @@ __device__ __forceinline__ bool records_overlap(const SweepRecord& a, const Swee
 }
 
 /// v[axis] without indexing by a variable, which would put the record on the stack.
-__device__ __forceinline__ float along(const float (&v)[3], int axis) { return axis == 0 ? v[0] : axis == 1 ? v[1] : v[2]; }
+__device__ __forceinline__ float along(const float (&v)[3], int axis) {
+  return axis == 0 ? v[0] : axis == 1 ? v[1] : v[2];
+}
 
 /// SweepOrigin from a record: the column from the key, and the span a neighbour's key may lie in
 /// from the float bounds, which bound the double ones' (see cell_sweep.hpp's sweep_origin).
@@ -300,9 +302,9 @@ std::size_t block_shared_bytes() {
 /// its chains of dependent loads, as long as all of them fit the card at once
 /// (docs/decisions/sweep-threads.md).
 struct CellSweepPolicy {
-  std::size_t warp_while_objects_times = 128;   ///< a warp an object while objects x this <= resident threads
-  std::size_t column_while_objects_times = 8;   ///< else a thread a column while objects x this <= resident threads
-};                                              ///< else a thread an object
+  std::size_t warp_while_objects_times = 128;  ///< a warp an object while objects x this <= resident threads
+  std::size_t column_while_objects_times = 8;  ///< else a thread a column while objects x this <= resident threads
+};                                             ///< else a thread an object
 constexpr CellSweepPolicy kCellSweepPolicy{};
 
 /// gpu-cell-sweep's own options, resolved.
@@ -350,8 +352,8 @@ class GpuCellSweep final : public gpu::KeySortPhase {
   void emit(const Aabb* boxes, uint32_t n, PairSink sink) override {
     if (n == 0) return;
     if (one_block_) {
-      gpu::launch_items(kOneBlockThreads, kOneBlockThreads, OneBlockLayout::bytes, stream_, tally_, one_block_cell_sweep,
-                        boxes, n, plan_.data(), sink);
+      gpu::launch_items(kOneBlockThreads, kOneBlockThreads, OneBlockLayout::bytes, stream_, tally_,
+                        one_block_cell_sweep, boxes, n, plan_.data(), sink);
       return;
     }
     const int threads = sweep_threads(n);
@@ -408,7 +410,8 @@ OptionSchema gpu_cell_sweep_options() {
            .choices = {"0", "1", "5", "32"}},
           {.name = "one-block",
            .help = "gpu-cell-sweep: a frame's keys, sort, column starts and sweep in one block, its keys and boxes in "
-                   "shared memory (frames of up to " + std::to_string(kOneBlockObjects) +
+                   "shared memory (frames of up to " +
+                   std::to_string(kOneBlockObjects) +
                    " objects; slower than the several kernels, kept as the comparison)",
            .default_value = "off",
            .choices = {"off", "on"}}};
@@ -425,8 +428,9 @@ Policy gpu_cell_sweep_policy() {
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
   const CellSweepOptions own{sweep_axis_of(values), int(values.integer("sweep-threads")), values.on("one-block")};
   if (own.one_block && own.sweep_threads != 0)
-    throw UnsupportedError("gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
-                           "is for frames of several blocks (leave it 0 or --one-block off)");
+    throw UnsupportedError(
+        "gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
+        "is for frames of several blocks (leave it 0 or --one-block off)");
   gpu::require_device("gpu-cell-sweep");
   return std::make_unique<GpuCellSweep>(options, own);
 }

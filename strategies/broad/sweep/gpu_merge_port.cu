@@ -8,7 +8,8 @@ namespace collide {
 
 std::unique_ptr<BroadPhase> make_gpu_merge_port(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-merge-port");
-  return std::make_unique<gpu::MergeSortSweep>(options, sweep_axis_of(values), 0);  // chunk 0: a whole pair of runs a thread
+  return std::make_unique<gpu::MergeSortSweep>(options, sweep_axis_of(values),
+                                               0);  // chunk 0: a whole pair of runs a thread
 }
 
 }  // namespace collide

@@ -69,7 +69,8 @@ class GpuOddEven final : public gpu::SortedSweep {
         close_pass_pair<<<1, 1, 0, stream_>>>(state_.data());
       }
       COLLIDE_CUDA_CHECK_LAUNCH();
-      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(host_state_.data(), state_.data(), 3 * sizeof(unsigned), cudaMemcpyDeviceToHost, stream_));
+      COLLIDE_CUDA_CHECK(
+          cudaMemcpyAsync(host_state_.data(), state_.data(), 3 * sizeof(unsigned), cudaMemcpyDeviceToHost, stream_));
       tally_.add(3 * std::size_t(batch_) + 1);
       tally_.wait(stream_);
       if (host_state_[0]) break;

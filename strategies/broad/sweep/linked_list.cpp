@@ -4,11 +4,11 @@
 // maximum starts or ends their overlap on that axis; a pair is a candidate while it overlaps on all
 // three. Overlap counts live in a sparse map keyed by pair, never an N x N matrix; an open-addressing
 // map (Abseil's), since a node-based one spends most of the baseline's time allocating.
+#include <absl/container/flat_hash_map.h>
+#include <absl/container/flat_hash_set.h>
 #include <algorithm>
 #include <array>
 #include <numeric>
-#include <absl/container/flat_hash_map.h>
-#include <absl/container/flat_hash_set.h>
 
 #include "strategies/cpu_strategies.hpp"
 

@@ -33,8 +33,8 @@ __device__ inline void merge_range(const uint32_t* ka, const uint32_t* ia, uint3
 __device__ __forceinline__ uint64_t min_u64(uint64_t a, uint64_t b) { return a < b ? a : b; }
 
 /// One level: threads take `chunk` outputs each of a run pair (a chunk of 0 means the whole pair).
-__global__ inline void merge_level(const uint32_t* keys, const uint32_t* ids, uint32_t n, uint32_t width, uint32_t chunk,
-                                   uint32_t* keys_out, uint32_t* ids_out) {
+__global__ inline void merge_level(const uint32_t* keys, const uint32_t* ids, uint32_t n, uint32_t width,
+                                   uint32_t chunk, uint32_t* keys_out, uint32_t* ids_out) {
   const uint64_t pair_span = 2ull * width;
   const uint64_t chunks_per_pair = chunk ? (pair_span + chunk - 1) / chunk : 1;
   const uint64_t t = uint64_t(blockIdx.x) * blockDim.x + threadIdx.x;

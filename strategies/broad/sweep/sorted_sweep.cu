@@ -41,9 +41,7 @@ __global__ void sweep(const uint32_t* keys, const uint32_t* ids, const Aabb* box
 
 }  // namespace
 
-void SortedSweep::restart(uint32_t objects) {
-  reserve_keys(objects);
-}
+void SortedSweep::restart(uint32_t objects) { reserve_keys(objects); }
 
 void SortedSweep::order(const Aabb* boxes, uint32_t n) {
   if (n == 0) return;

@@ -7,10 +7,10 @@
 #include "collide/error.hpp"
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
-#include "collide/pose.hpp"
-#include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 #include "collide/leaf_test.hpp"
+#include "collide/pose.hpp"
 #include "strategies/cpu_strategies.hpp"
+#include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 
 namespace collide {
 namespace {
@@ -52,10 +52,9 @@ class AllTriangles final : public HostNarrowPhase {
                                                            radius_[ma], radius_[mb]))
                                     : T(0);
       uint64_t tests = 0;
-      const bool contact =
-          !a.empty() && first_contact_in_box(meshes_.boxes[ma], meshes_.triangle_boxes[ma].data(), a.data(),
-                                             uint32_t(a.size()), b.data(), uint32_t(b.size()), b_in_a, test_, tests,
-                                             slack);
+      const bool contact = !a.empty() && first_contact_in_box(meshes_.boxes[ma], meshes_.triangle_boxes[ma].data(),
+                                                              a.data(), uint32_t(a.size()), b.data(),
+                                                              uint32_t(b.size()), b_in_a, test_, tests, slack);
       counters_.add_pair(0, tests);
       if (contact) out.push_back(pair);
     }
@@ -136,7 +135,8 @@ class ExactAllTriangles final : public HostNarrowPhase {
         for (std::size_t i = 0; i < a.size() && !contact; ++i) {
           ++tests;
           if (filtered_) {
-            if (!triangle_contact(a_f[i], b_in_a_f_[j], TriTest::Sat, float(slack_f))) continue;  // proven apart in float
+            if (!triangle_contact(a_f[i], b_in_a_f_[j], TriTest::Sat, float(slack_f)))
+              continue;  // proven apart in float
             ++counters_.refined_tests;
             if (!triangle_contact(a[i], b_in_a_[j], TriTest::Sat, slack)) continue;  // proven apart in double
           }

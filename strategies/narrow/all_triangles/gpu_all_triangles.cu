@@ -24,9 +24,9 @@
 #include <utility>
 #include <vector>
 
+#include "strategies/gpu_strategies.hpp"
 #include "strategies/narrow/all_triangles/leaf_meshes.hpp"
 #include "strategies/narrow/gpu_narrow_phase.cuh"
-#include "strategies/gpu_strategies.hpp"
 
 namespace collide {
 namespace {
@@ -352,7 +352,8 @@ __device__ __forceinline__ void every_triangle_pooled_body(NarrowFrame f, Device
             const uint32_t t_a_first = __shfl_sync(kAll, o_a_first, pair.lane);
             const T t_slack = __shfl_sync(kAll, o_slack, pair.lane);
             const bool hit = item < total && !(settled >> t_owner & 1u) &&
-                             full_triangle_contact(m.triangles[t_a_first + a_chunk + pair.bit()], theirs, test, t_slack);
+                             full_triangle_contact(m.triangles[t_a_first + a_chunk + pair.bit()], theirs, test,
+                                                   t_slack);
             settled |= __reduce_or_sync(kAll, hit ? 1u << t_owner : 0u);
           }
         }
@@ -428,8 +429,9 @@ __global__ void list_overlapping_boxes(NarrowFrame f, DeviceMeshes<T> m, TriTest
     settled[k] = 0;
     listed_pairs[k] = {c.b_in_a, c.slack};
     unsigned long long slot = first;
-    for_each_overlapping_box(a_all, a_boxes, c.a_count, b, c.b_count, c.b_in_a, c.slack,
-                             [&](uint32_t i, uint32_t j) { work[slot++] = {k, i, j}; });
+    for_each_overlapping_box(a_all, a_boxes, c.a_count, b, c.b_count, c.b_in_a, c.slack, [&](uint32_t i, uint32_t j) {
+      work[slot++] = {k, i, j};
+    });
   });
   done.tally(tally);
 }
@@ -438,9 +440,9 @@ __global__ void list_overlapping_boxes(NarrowFrame f, DeviceMeshes<T> m, TriTest
 /// first contact settles it; its other listed triangle pairs are then skipped (`settled` is read
 /// while other threads may set it: a stale 0 costs one test, never an answer).
 template <class T>
-__global__ void test_listed(NarrowFrame f, DeviceMeshes<T> m, TriTest test,
-                            const ListedPair<T>* listed_pairs, unsigned* settled, const TriangleWork* work,
-                            unsigned long long capacity, const gpu::NarrowTally* tally, gpu::PairSink hits) {
+__global__ void test_listed(NarrowFrame f, DeviceMeshes<T> m, TriTest test, const ListedPair<T>* listed_pairs,
+                            unsigned* settled, const TriangleWork* work, unsigned long long capacity,
+                            const gpu::NarrowTally* tally, gpu::PairSink hits) {
   const unsigned long long n = min(tally->listed_work, capacity);
   for (unsigned long long w = blockIdx.x * blockDim.x + threadIdx.x; w < n; w += gridDim.x * blockDim.x) {
     const TriangleWork item = work[w];
@@ -616,8 +618,7 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
 
  public:
   GpuAllTriangles(const StrategyOptions& options, const AllTrianglesOptions& own)
-      : GpuNarrowPhase(options),
-        own_(own),
+      : GpuNarrowPhase(options), own_(own),
         by_warp_(capped(TriangleLayout::Warp) ? every_triangle_by_warp_capped<T> : every_triangle_by_warp<T>),
         batched_(capped(TriangleLayout::Batched) ? every_triangle_batched_capped<T> : every_triangle_batched<T>),
         pooled_(capped(TriangleLayout::Pooled) ? every_triangle_pooled_capped<T> : every_triangle_pooled<T>),
@@ -657,12 +658,10 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     }
     switch (layout(frame)) {
       case TriangleLayout::Warp:
-        launch(std::size_t(frame.launch_count) * 32, 0, by_warp_, frame, meshes(), options_.triangle_test, hits,
-               tally);
+        launch(std::size_t(frame.launch_count) * 32, 0, by_warp_, frame, meshes(), options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Spread:
-        launch(std::size_t(frame.launch_count) * 32, 0, spread_, frame, meshes(), options_.triangle_test, hits,
-               tally);
+        launch(std::size_t(frame.launch_count) * 32, 0, spread_, frame, meshes(), options_.triangle_test, hits, tally);
         return;
       case TriangleLayout::Batched:
         // No more threads than the card holds at once: each lane then takes several pairs in turn.
@@ -682,8 +681,8 @@ class GpuAllTriangles final : public gpu::GpuNarrowPhase {
     // Listed. The list is sized for the last frame's wants and a quarter more (frames change
     // little), or the initial capacity.
     const unsigned long long wanted = last_tally().listed_work;
-    const std::size_t initial =
-        own_.work_capacity ? own_.work_capacity : kPolicy.listed_per_candidate * std::size_t(frame.launch_count);
+    const std::size_t initial = own_.work_capacity ? own_.work_capacity
+                                                   : kPolicy.listed_per_candidate * std::size_t(frame.launch_count);
     work_capacity_ = std::max({work_capacity_, initial, std::size_t(wanted + wanted / 4)});
     work_.reserve(work_capacity_);
     listed_pairs_.reserve(frame.count);
@@ -745,7 +744,8 @@ OptionSchema gpu_all_triangles_options() {
            .case_key = "layout"},
           {.name = "register-cap",
            .help = "gpu-all-triangles, warp, batched, pooled and spread layouts: registers a thread may use, 0 (the "
-                   "compiler's choice) or " + std::to_string(kCappedRegisters) +
+                   "compiler's choice) or " +
+                   std::to_string(kCappedRegisters) +
                    " (twice the resident warps in double, spilling the rest); auto: 0 for batched, " +
                    std::to_string(kCappedRegisters) + " for the others",
            .default_value = "auto",
@@ -762,8 +762,7 @@ OptionSchema gpu_all_triangles_options() {
 Policy gpu_all_triangles_policy() {
   Policy capped = Policy::array();
   for (TriangleLayout l : kPolicy.compiled_capped) capped.push_back(name_of(l));
-  return {{"auto_layout",
-           {{"spread_within_resident_times", kPolicy.spread_within_resident_times}, {"else", "pooled"}}},
+  return {{"auto_layout", {{"spread_within_resident_times", kPolicy.spread_within_resident_times}, {"else", "pooled"}}},
           {"capped_registers", kPolicy.capped_registers},
           {"compiled_capped", capped},
           {"uncapped_by_default", name_of(kPolicy.uncapped_by_default)},

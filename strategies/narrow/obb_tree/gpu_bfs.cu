@@ -3,8 +3,8 @@
 // dropping the tasks of pairs already hit (gpu_narrow_phase.cu, BreadthFirstWalk).
 #include <stdexcept>
 
-#include "strategies/narrow/gpu_narrow_phase.cuh"
 #include "strategies/gpu_strategies.hpp"
+#include "strategies/narrow/gpu_narrow_phase.cuh"
 
 namespace collide {
 namespace {

@@ -2,8 +2,8 @@
 // CPU's obb-tree does (the same walk_trees), on an explicit stack in local memory of a depth the
 // policy sets. A pair whose walk fills the stack is deferred whole to the breadth-first walk, so a
 // shallow stack costs time, never a wrong answer.
-#include "strategies/narrow/gpu_narrow_phase.cuh"
 #include "strategies/gpu_strategies.hpp"
+#include "strategies/narrow/gpu_narrow_phase.cuh"
 
 namespace collide {
 namespace {

@@ -4,8 +4,8 @@
 // offsets from a ballot. A vote ends the pair at the first contact. A round takes no more pairs
 // than the stack has room for their children, so the stack fills only when one lane alone cannot
 // go on; that pair is deferred to the breadth-first walk.
-#include "strategies/narrow/gpu_narrow_phase.cuh"
 #include "strategies/gpu_strategies.hpp"
+#include "strategies/narrow/gpu_narrow_phase.cuh"
 
 namespace collide {
 namespace {
@@ -88,7 +88,9 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 
  private:
   uint32_t stack_entries() const { return 16 * uint32_t(stack_depth_); }
-  std::size_t shared_bytes() const { return std::size_t(this->options_.block_size / 32) * stack_entries() * sizeof(NodePair); }
+  std::size_t shared_bytes() const {
+    return std::size_t(this->options_.block_size / 32) * stack_entries() * sizeof(NodePair);
+  }
 
   int stack_depth_;
 };
@@ -97,7 +99,8 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-warp");
-  return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false, int(values.integer("stack-depth")));
+  return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false,
+                                         int(values.integer("stack-depth")));
 }
 
 }  // namespace collide

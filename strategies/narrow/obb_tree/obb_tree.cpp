@@ -16,8 +16,8 @@
 #include "collide/error.hpp"
 #include "collide/error_bound.hpp"
 #include "collide/exact.hpp"
-#include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/cpu_strategies.hpp"
+#include "strategies/narrow/obb_tree/tree.hpp"
 
 namespace collide {
 namespace {
@@ -87,9 +87,9 @@ class ObbTreeNarrow final : public HostNarrowPhase {
         throw UnsupportedError("narrow phase 'obb-tree' needs rigid poses with uniform scale");
       const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
       const bool bounded = mode_ != Precision::Double && mode_ != Precision::Float;
-      const TreePairFrame<T> frame =
-          bounded ? bounded_tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale, radius_[ma], radius_[mb])
-                  : tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
+      const TreePairFrame<T> frame = bounded ? bounded_tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale,
+                                                                          radius_[ma], radius_[mb])
+                                             : tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
       WalkCounts counts;
       WalkResult r;
       if constexpr (std::is_same_v<T, double>) {

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "collide/obb.hpp"
-#include "strategies/narrow/obb_tree/walk.hpp"
 #include "collide/scene.hpp"
+#include "strategies/narrow/obb_tree/walk.hpp"
 
 namespace collide {
 
@@ -24,10 +24,10 @@ struct ObbNode {
 
 template <class T>
 struct ObbTree {
-  std::vector<ObbNode<T>> nodes;        ///< nodes[0] is the root; empty for an empty mesh
-  std::vector<Triangle<T>> triangles;   ///< in leaf order
-  std::vector<uint32_t> source_index;   ///< triangles[k] is mesh triangle source_index[k]
-  std::size_t depth = 0;                ///< levels from the root to the deepest leaf
+  std::vector<ObbNode<T>> nodes;       ///< nodes[0] is the root; empty for an empty mesh
+  std::vector<Triangle<T>> triangles;  ///< in leaf order
+  std::vector<uint32_t> source_index;  ///< triangles[k] is mesh triangle source_index[k]
+  std::size_t depth = 0;               ///< levels from the root to the deepest leaf
 };
 
 struct ObbBuildOptions {
@@ -59,8 +59,8 @@ struct ObbForest {
 
 template <class T>
 ObbForestView<T> view_of(const ObbForest<T>& f) {
-  return {f.axes.data(), f.center.data(), f.half.data(), f.left.data(), f.right.data(),
-          f.first.data(), f.count.data(), f.triangles.data(), f.mesh_root.data()};
+  return {f.axes.data(),  f.center.data(), f.half.data(),      f.left.data(),     f.right.data(),
+          f.first.data(), f.count.data(),  f.triangles.data(), f.mesh_root.data()};
 }
 
 template <class T>
