@@ -100,6 +100,7 @@ if(COLLIDE_HAVE_CUDA)
     strategies/broad/sweep/gpu_merge_path.cu
     strategies/broad/sweep/gpu_radix.cu
     strategies/broad/cell_sweep/gpu_cell_sweep.cu
+    strategies/broad/lbvh/gpu_lbvh.cu
     strategies/narrow/gpu_narrow_phase.cu
     strategies/narrow/obb_tree/gpu_bfs.cu
     strategies/narrow/obb_tree/gpu_dfs.cu
@@ -153,10 +154,11 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(collide_pipeline PRIVATE OpenMP::OpenMP_CXX)
 endif()
 
-# generators/: meshes and scenes.
+# generators/: meshes, scenes and the scene families.
 add_library(collide_generators STATIC
   generators/meshes.cpp
   generators/scenes.cpp
+  generators/families.cpp
   generators/extreme.cpp)
 target_link_libraries(collide_generators PUBLIC collide_pipeline)
 
@@ -180,7 +182,7 @@ if(COLLIDE_HAVE_CUDA)
 endif()
 
 # apps/: the programs.
-add_executable(collide apps/collide/main.cpp apps/collide/demo.cpp)
+add_executable(collide apps/collide/main.cpp apps/collide/demo.cpp apps/collide/generate.cpp)
 target_link_libraries(collide PRIVATE collide_bench CLI11::CLI11)
 # Where `collide demo` finds the V-Collide sample: COLLIDE_DATA, then share/collide-lab/data beside an
 # installed program, then the source tree's data/.

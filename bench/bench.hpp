@@ -1,6 +1,8 @@
 #pragma once
 // The benchmark harness: suites of strategy x scene x size, run through Google Benchmark, written as
 // its JSON (so tools/compare.py works on it) under results/.
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -27,6 +29,19 @@ struct BenchCase {
   /// device to the pairs on the host (boxes, broad phase, narrow phase, the pairs' return).
   bool time_motion = true;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
+  /// A scene of another family, or the user's own scene file, instead of the Brownian one, made
+  /// when the case runs (a suite lists its cases without making their scenes): named `scene_label`
+  /// in the case's name, with its size given here (T: the family's, or the largest mesh's).
+  std::function<std::shared_ptr<const SceneDescription>()> scene_source = {};
+  std::string scene_label = {};
+  std::size_t scene_objects = 0, scene_triangles = 0, scene_largest_mesh = 0;
+  std::size_t objects() const;
+  /// The T of the case's name: the family's, or the largest mesh's.
+  std::size_t triangles() const;
+  /// The largest mesh's triangles (what bounds a narrow phase's work a pair).
+  std::size_t largest_mesh() const;
+  /// The scene's part of the name: "scene:<label>/N:<objects>/T:<triangles>".
+  std::string scene_part() const;
   std::string name(const std::string& suite) const;
   /// The case's resolved parameters, defaults included (a result row's `params`).
   nlohmann::json params(const std::string& suite) const;
@@ -46,9 +61,16 @@ struct Suite {
 const std::vector<std::string>& suite_names();
 /// Throws UnsupportedError for an unknown suite.
 Suite make_suite(const std::string& name);
+/// The suite of a user's scene file (BenchOptions::scene_file); throws InputError on a bad file.
+Suite make_scene_file_suite(const std::string& path, const std::vector<std::string>& broad,
+                            const std::vector<std::string>& narrow);
 
 struct BenchOptions {
   std::string suite;
+  /// The user's own scene (a scene.json) instead of a suite: every requested strategy pair on it,
+  /// as the suite `scene-<file's stem>`.
+  std::string scene_file;
+  std::vector<std::string> broad, narrow;  ///< with scene_file: the strategies (empty: the defaults)
   std::string out_dir = "results";
   std::string filter;              ///< a regex on case names (select_cases)
   std::string tag;                 ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)

@@ -30,16 +30,34 @@
 namespace collide::bench {
 namespace {
 
+// What tells a case's scene from another's: its part of the name (a suite's scenes have labels of
+// their own).
+std::string scene_key(const BenchCase& c) {
+  if (!c.extreme.empty()) return c.extreme;
+  if (c.scene_source) return c.scene_part();
+  return BenchCase{c.scene, {}}.name("");
+}
+
+// The frames a case replays: the scene's recorded motion, or where a response makes the motion
+// depend on detection, a CPU simulation's (cell-sweep and obb-tree in double), which every case of
+// the scene then replays.
+Replay replay_of(const SceneDescription& scene) {
+  if (scene.response == ResponseModel::None) return record_motion(scene);
+  PipelineConfig simulated;
+  simulated.broad = "cell-sweep";
+  simulated.narrow = "obb-tree";
+  return simulate(scene, simulated).replay;
+}
+
 // One scene alive at a time: cases of a scene are registered together, so each is made once.
 class SceneCache {
  public:
   const Replay& get(const BenchCase& c) {
     if (!c.extreme.empty()) return find_extreme_scene(c.extreme).replay;
-    const BrownianOptions& o = c.scene;
-    const std::string key = BenchCase{o, {}}.name("");
+    const std::string key = scene_key(c);
     if (key != key_) {
       replay_.reset();  // free the previous scene first: large scenes take gigabytes
-      replay_ = std::make_unique<Replay>(record_motion(make_brownian(o)));
+      replay_ = std::make_unique<Replay>(replay_of(c.scene_source ? *c.scene_source() : make_brownian(c.scene)));
       key_ = key;
     }
     return *replay_;
@@ -153,7 +171,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
 const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const Replay& replay) {
   static std::string key;
   static std::vector<std::vector<Pair>> frames;
-  const std::string scene = c.extreme.empty() ? BenchCase{c.scene, {}}.name("") : c.extreme;
+  const std::string scene = scene_key(c);
   if (scene != key) {
     PipelineConfig oracle;
     // The extreme scenes (two objects, any pose) get the oracle itself. Larger scenes get the
@@ -254,10 +272,11 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
 // last, the walls keeping the Brownian scene as crowded as it started.
 void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 #if COLLIDE_HAVE_CUDA
-  const SceneDescription scene = make_brownian(c.scene);
+  const SceneDescription scene = c.scene_source ? *c.scene_source() : make_brownian(c.scene);
   const SceneGeometry geometry = scene.geometry();
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(geometry, c.config);
+  state.counters["setup_s"] = seconds_since(setup_start);
   pipeline.require_resident_poses();
   DeviceMotion motion(scene);
   FrameStats stats;
@@ -318,6 +337,8 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(replay.geometry, c.config);
+  // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once).
+  state.counters["setup_s"] = seconds_since(setup_start);
   const std::size_t frames = replay.frame_count();
   FrameStats stats;
   Warmup warmup;
@@ -350,8 +371,8 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   ProgressReporter(std::size_t total, std::string out) : total_(total), out_(std::move(out)), terminal_(isatty(2)) {}
 
   bool ReportContext(const Context&) override {
-    std::fprintf(stderr, "%zu benchmarks; results go to %s (those done so far to its .incomplete.json while it runs)\n",
-                 total_, out_.c_str());
+    std::fprintf(stderr, "%zu benchmarks; results go to %s (those done so far to %s.incomplete while it runs)\n",
+                 total_, out_.c_str(), out_.c_str());
     start_ = std::chrono::steady_clock::now();
     return true;
   }
@@ -531,7 +552,9 @@ std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filte
 }
 
 std::string run_bench(const BenchOptions& options) {
-  const Suite suite = make_suite(options.suite);
+  const Suite suite = options.scene_file.empty()
+                          ? make_suite(options.suite)
+                          : make_scene_file_suite(options.scene_file, options.broad, options.narrow);
   const Context context = machine_context();
   // The canonical run of a suite on a device is <out>/<device>/<suite>.json; a tagged or filtered
   // run, part of a suite or an experiment, goes beside it under a name of its own.

@@ -1,12 +1,16 @@
 // The suites. A strategy registered in strategies/registry.cpp joins every suite whose phase and
 // device it fits; combinations that cannot finish in reasonable time are skipped with a reason.
 #include <algorithm>
+#include <filesystem>
 #include <functional>
 #include <stdexcept>
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "collide/scene_description.hpp"
 #include "generators/extreme.hpp"
+#include "generators/families.hpp"
+#include "generators/meshes.hpp"
 
 namespace collide::bench {
 namespace {
@@ -66,7 +70,7 @@ std::size_t frames_for(std::size_t objects) { return objects >= (1u << 20) ? 3 :
 // Predicted seconds a frame for CPU strategies (and the GPU brute force), from their complexity at the suites' density,
 // so that hopeless combinations are skipped with a reason instead of running for hours.
 std::optional<std::string> too_slow(const BenchCase& c, std::size_t cpu_cap) {
-  const std::size_t n = c.scene.objects, t = c.scene.triangles;
+  const std::size_t n = c.objects(), t = c.largest_mesh();
   const auto& broad = find_broad(c.config.broad);
   if (c.config.broad == "gpu-brute" && n > (1u << 18)) return "gpu-brute is O(N^2): minutes a frame above 256K objects";
   const std::string cap_reason = "CPU strategies stop at " + std::to_string(cpu_cap) +
@@ -129,8 +133,52 @@ void add(Suite& suite, BenchCase c) {
   // A few frames on the CPU are seconds already. With the motion on the device a frame is a few
   // milliseconds, and the first ones after the warm-up run slower: twenty
   // (docs/decisions/twenty-frames-at-1m.md).
-  if (c.scene.objects >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
+  if (c.objects() >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
   suite.cases.push_back(std::move(c));
+}
+
+// The strategy pairs a scene is measured with where the user names none: every GPU broad phase with
+// the GPU narrow phases that suit small and large meshes, and the CPU's best pipeline.
+std::vector<PipelineConfig> default_scene_pairs() {
+  std::vector<PipelineConfig> out;
+  for (const auto& b : broad_strategies())
+    if (!b.peer && b.device == Device::Gpu)
+      for (const char* narrow : {"gpu-all-triangles", "gpu-dfs"}) out.push_back(pair_of(b.name, narrow));
+  out.push_back(pair_of("cell-sweep", "obb-tree"));
+  return out;
+}
+
+// A scene's cases: each strategy pair replayed (with its errors against the oracle where asked),
+// and where both phases are on the GPU, also from poses resident on the device.
+struct SceneCases {
+  std::function<std::shared_ptr<const SceneDescription>()> source;
+  std::string label;
+  std::size_t objects = 0, triangles = 0, largest_mesh = 0;
+};
+
+void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<PipelineConfig>& pairs,
+                     bool count_errors) {
+  for (const PipelineConfig& config : pairs) {
+    BenchCase c;
+    c.scene_source = scene.source;
+    c.scene_label = scene.label;
+    c.scene_objects = scene.objects;
+    c.scene_triangles = scene.triangles;
+    c.scene_largest_mesh = scene.largest_mesh;
+    c.config = config;
+    c.count_errors = count_errors;
+    add(suite, c);  // a strategy this build lacks: skipped, with the reason
+    if (!registered(config.broad, true) || (!config.narrow.empty() && !registered(config.narrow, false))) continue;
+    // The GPU pipeline from poses resident on the device too, where both phases chain there.
+    const bool chains = find_broad(config.broad).device == Device::Gpu && !config.narrow.empty() &&
+                        find_narrow(config.narrow).device == Device::Gpu;
+    if (chains) {
+      c.count_errors = false;
+      c.device_motion = true;
+      c.time_motion = false;
+      add(suite, c);
+    }
+  }
 }
 
 Suite quick() {
@@ -416,25 +464,159 @@ Suite peers() {
   return s;
 }
 
+// The Brownian scene with one large fixed object under it: a cube whose top face is a floor below
+// every object (none touches it) and whose box holds them all, as a container or a room would.
+SceneDescription container_scene(std::size_t objects, std::size_t frames) {
+  SceneDescription scene = make_brownian(brownian(objects, 24, Speed::Slow, frames));
+  const double side = scene.walls->hi[0] - scene.walls->lo[0], half = 2 * side;
+  scene.mesh_specs.push_back({{"generator", "cube"}, {"half_side", half}});
+  scene.meshes.push_back(make_cube(half));
+  ObjectState floor;
+  floor.mesh = uint32_t(scene.meshes.size() - 1);
+  floor.fixed = true;
+  floor.position = {scene.walls->lo[0] + side / 2, scene.walls->lo[1] - half - 1.5, scene.walls->lo[2] + side / 2};
+  scene.objects.push_back(floor);
+  return scene;
+}
+
+// Every scene family at 64K and 1M objects (big meshes at their own sizes): the GPU broad phases
+// with the narrow phase that suits the meshes, the CPU's best pipeline at 64K, every replayed case
+// checked against the oracle, and the GPU pipelines also from poses resident on the device.
+Suite scenes() {
+  Suite s{"scenes",
+          "the scene families users have (mixed sizes, a terrain, a pile, clusters, a container, big meshes) beside "
+          "the uniform Brownian scene: GPU broad phases, the best GPU and CPU pipelines, errors against the oracle",
+          0.2,
+          {},
+          {},
+          {}};
+  s.cpu_object_cap = (1u << 16) + 1;  // the ground and the container: 64K objects and one more
+  using Source = std::function<std::shared_ptr<const SceneDescription>()>;
+  const auto shared = [](auto make) -> Source {
+    return [make] { return std::make_shared<const SceneDescription>(make()); };
+  };
+  for (std::size_t n : {std::size_t(1) << 16, std::size_t(1) << 20}) {
+    const bool large = n >= (1u << 20);
+    const std::size_t frames = frames_for(n);
+    // The GPU broad phases with `narrow`; the CPU's best at 64K; with `in_grid`, the cell sweep's
+    // grid as wide as the largest box too, for comparison where one box outgrows the rest.
+    const auto pairs_with = [&](const std::vector<std::string>& narrows, bool in_grid) {
+      std::vector<PipelineConfig> out;
+      for (const std::string& narrow : narrows)
+        for (const auto& b : broad_strategies())
+          if (!b.peer && b.device == Device::Gpu && (!large || b.name == "gpu-cell-sweep" || b.name == "gpu-radix"))
+            out.push_back(pair_of(b.name, narrow));
+      if (in_grid) {
+        PipelineConfig c = pair_of("gpu-cell-sweep", narrows.front());
+        c.options.values["large-boxes"] = "in-grid";
+        out.push_back(c);
+      }
+      if (!large) out.push_back(pair_of("cell-sweep", "obb-tree"));
+      return out;
+    };
+    const std::vector<PipelineConfig> pairs = pairs_with({"gpu-all-triangles"}, false);
+    // A terrain of many triangles under small objects: the tree walks (all-triangles is O(T^2) a pair).
+    std::vector<PipelineConfig> terrain_pairs = pairs_with({"gpu-warp"}, true);
+    terrain_pairs.push_back(pair_of("gpu-cell-sweep", "gpu-dfs"));
+    const std::vector<PipelineConfig> with_in_grid = pairs_with({"gpu-all-triangles"}, true);
+    for (Speed speed : {Speed::Slow, Speed::Fast}) {
+      if (speed == Speed::Fast && large) continue;  // fast motion at 64K: the coherence it breaks shows there
+      const std::string suffix = speed == Speed::Fast ? "-fast" : "";
+      add_scene_cases(s,
+                      {shared([=] { return make_brownian(brownian(n, 24, speed, frames)); }),
+                       "brownian-" + speed_name(speed), n, 24, 24},
+                      pairs, true);
+      MixedSizesOptions mixed;
+      mixed.objects = n;
+      mixed.speed = speed;
+      mixed.frames = frames;
+      add_scene_cases(s, {shared([=] { return make_mixed_sizes(mixed); }), "mixed-sizes" + suffix, n, 24, 24}, pairs,
+                      true);
+      GroundOptions ground;
+      ground.objects = n;
+      ground.terrain_triangles = large ? 200000 : 20000;
+      ground.speed = speed;
+      ground.frames = frames;
+      add_scene_cases(
+          s, {shared([=] { return make_ground(ground); }), "ground" + suffix, n + 1, 24, ground.terrain_triangles},
+          terrain_pairs, true);
+      ClustersOptions clusters;
+      clusters.objects = n;
+      clusters.speed = speed;
+      clusters.frames = frames;
+      add_scene_cases(s, {shared([=] { return make_clusters(clusters); }), "clusters" + suffix, n, 24, 24}, pairs,
+                      true);
+      PileOptions pile;
+      pile.objects = n;
+      pile.speed = speed;
+      pile.frames = frames;
+      add_scene_cases(s, {shared([=] { return make_pile(pile); }), "pile" + suffix, n, 24, 24}, pairs, true);
+    }
+    add_scene_cases(s, {shared([=] { return container_scene(n, frames); }), "container", n + 1, 24, 24}, with_in_grid,
+                    true);
+  }
+  // Big meshes: two linked tori of a million triangles each, and sixteen blobs of 100,000, with
+  // the tree walks (all-triangles is O(T^2) a pair).
+  std::vector<PipelineConfig> walks;
+  for (const char* narrow : {"gpu-dfs", "gpu-warp", "gpu-bfs"}) walks.push_back(pair_of("gpu-cell-sweep", narrow));
+  walks.push_back(pair_of("cell-sweep", "obb-tree"));
+  for (const auto& [objects, triangles, shape, label] :
+       {std::tuple{std::size_t(2), std::size_t(1000000), BigShape::Torus, "big-tori"},
+        std::tuple{std::size_t(16), std::size_t(100000), BigShape::Blob, "big-blobs"}}) {
+    BigMeshesOptions big;
+    big.objects = objects;
+    big.triangles = triangles;
+    big.shape = shape;
+    big.frames = 24;
+    add_scene_cases(s, {shared([=] { return make_big_meshes(big); }), label, objects, triangles, triangles}, walks,
+                    true);
+  }
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
-      {"quick", quick},         {"cuda-port", cuda_port}, {"movement", movement},
-      {"blocksize", blocksize}, {"launches", launches},   {"narrow", narrow},
-      {"scaling", scaling},     {"accuracy", accuracy},   {"peers", peers}};
+      {"quick", quick},       {"cuda-port", cuda_port}, {"movement", movement}, {"blocksize", blocksize},
+      {"launches", launches}, {"narrow", narrow},       {"scaling", scaling},   {"accuracy", accuracy},
+      {"peers", peers},       {"scenes", scenes}};
   return t;
 }
 
 }  // namespace
 
-std::string BenchCase::name(const std::string& suite) const {
-  std::string where = "/scene:brownian-" + speed_name(scene.speed) + "/N:" + std::to_string(scene.objects) +
-                      "/T:" + std::to_string(scene.triangles);
+std::size_t BenchCase::objects() const {
+  if (scene_source) return scene_objects;
+  if (!extreme.empty()) return find_extreme_scene(extreme).replay.geometry.object_count();
+  return scene.objects;
+}
+
+std::size_t BenchCase::largest_mesh() const {
+  if (scene_source) return scene_largest_mesh;
+  std::size_t most = 0;
+  if (!extreme.empty())
+    for (const Mesh& m : find_extreme_scene(extreme).replay.geometry.meshes) most = std::max(most, m.size());
+  else most = scene.triangles;
+  return most;
+}
+
+std::size_t BenchCase::triangles() const {
+  if (scene_source) return scene_triangles;
   if (!extreme.empty()) {
     const Replay& r = find_extreme_scene(extreme).replay;
-    where = "/scene:" + extreme + "/N:" + std::to_string(r.geometry.object_count()) +
-            "/T:" + std::to_string(r.geometry.meshes[0].size() + r.geometry.meshes[1].size());
+    return r.geometry.meshes[0].size() + r.geometry.meshes[1].size();
   }
-  std::string name = suite + where + "/broad:" + config.broad +
+  return scene.triangles;
+}
+
+std::string BenchCase::scene_part() const {
+  const std::string label = scene_source       ? scene_label
+                            : !extreme.empty() ? extreme
+                                               : "brownian-" + speed_name(scene.speed);
+  return "scene:" + label + "/N:" + std::to_string(objects()) + "/T:" + std::to_string(triangles());
+}
+
+std::string BenchCase::name(const std::string& suite) const {
+  std::string name = suite + "/" + scene_part() + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
@@ -469,7 +651,12 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
                    {"bounds", config.options.bounds == BoundsKind::Tight ? "tight" : "cube"},
                    {"tri-test", config.options.triangle_test == TriTest::Moller ? "moller" : "sat"},
                    {"frame", config.options.frame == Frame::World ? "world" : "object"}};
-  if (extreme.empty()) {
+  if (scene_source) {
+    p["scene"] = scene_label;
+    p["objects"] = objects();
+    p["triangles"] = triangles();
+    p["largest_mesh"] = largest_mesh();
+  } else if (extreme.empty()) {
     p["scene"] = "brownian-" + speed_name(scene.speed);
     p["objects"] = scene.objects;
     p["triangles"] = scene.triangles;
@@ -520,6 +707,43 @@ Suite make_suite(const std::string& name) {
   std::string known;
   for (const auto& n : suite_names()) known += (known.empty() ? "" : ", ") + n;
   throw UnsupportedError("unknown suite '" + name + "' (known: " + known + ")");
+}
+
+Suite make_scene_file_suite(const std::string& path, const std::vector<std::string>& broad,
+                            const std::vector<std::string>& narrow) {
+  auto scene = std::make_shared<SceneDescription>(read_scene_json(path, mesh_from_spec));
+  if (scene->objects.size() < 2) throw InputError(path + ": a benchmark needs at least two objects");
+  // Replays keep every frame's poses: a large scene replays a few frames.
+  scene->frames = std::min(scene->frames, frames_for(scene->objects.size()));
+  std::vector<PipelineConfig> pairs;
+  if (broad.empty() && narrow.empty()) {
+    pairs = default_scene_pairs();
+  } else {
+    const std::vector<std::string> broads = broad.empty() ? std::vector<std::string>{"gpu-cell-sweep"} : broad;
+    const std::vector<std::string> narrows = narrow.empty() ? std::vector<std::string>{"gpu-all-triangles"} : narrow;
+    for (const auto& b : broads)
+      for (const auto& n : narrows) pairs.push_back(pair_of(b, n == "none" ? "" : n));
+  }
+  // Named for the file, or for its folder where the file is a generated scene.json.
+  const std::filesystem::path file(path);
+  const std::string stem = file.stem() == "scene" && !file.parent_path().filename().empty()
+                               ? file.parent_path().filename().string()
+                               : file.stem().string();
+  Suite suite;
+  suite.name = "scene-" + stem;
+  suite.description = "the strategies on the scene file " + path;
+  suite.min_time = 0.2;
+  // The oracle (cell-sweep + obb-tree, filtered) on the CPU: affordable up to a few hundred thousand objects.
+  const bool errors = scene->objects.size() <= (1u << 18);
+  if (!errors)
+    suite.skipped.push_back(suite.name +
+                            ": errors against the oracle not counted above 262,144 objects (its CPU "
+                            "cost)");
+  std::size_t largest = 0;
+  for (const Mesh& m : scene->meshes) largest = std::max(largest, m.size());
+  const std::shared_ptr<const SceneDescription> read = scene;
+  add_scene_cases(suite, {[read] { return read; }, stem, scene->objects.size(), largest, largest}, pairs, errors);
+  return suite;
 }
 
 }  // namespace collide::bench

@@ -69,6 +69,29 @@ void require_positive(double v, const std::string& where) {
   if (!(v > 0) || !std::isfinite(v)) throw InputError(where + ": must be a positive number");
 }
 
+// A mesh spec's optional members, each error naming the member.
+struct SpecReader {
+  const nlohmann::json& spec;
+  const std::string& where;
+  double number_or(const char* key, double fallback) const {
+    auto it = spec.find(key);
+    return it == spec.end() ? fallback : json_number(*it, where + "." + key);
+  }
+  uint64_t count_or(const char* key, uint64_t fallback) const {
+    auto it = spec.find(key);
+    if (it == spec.end()) return fallback;
+    if (!it->is_number_integer() || (!it->is_number_unsigned() && it->get<int64_t>() < 0))
+      throw InputError(where + "." + key + ": expected a non-negative integer, got " + it->dump());
+    return it->get<uint64_t>();
+  }
+  std::size_t triangles(double fallback) const {
+    const double t = number_or("triangles", fallback);
+    if (t < 1 || t > 1e8 || t != std::floor(t))
+      throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
+    return std::size_t(t);
+  }
+};
+
 }  // namespace
 
 Mesh make_uv_sphere(std::size_t triangles, double radius) {
@@ -120,21 +143,114 @@ Mesh make_blob(std::size_t triangles, double radius, double roughness, uint64_t 
   });
 }
 
+HeightField make_height_field(std::size_t triangles, double size_x, double size_z, double height, std::size_t bumps,
+                              uint64_t seed) {
+  HeightField f;
+  f.size_x = size_x;
+  f.size_z = size_z;
+  // The grid whose 2 nx nz is closest to the request, then whose cells are closest to square.
+  const double cells = std::max(1.0, double(triangles) / 2.0);
+  const double ideal_nx = std::sqrt(cells * size_x / size_z);
+  double best = 1e300;
+  for (std::size_t nx = std::max<std::size_t>(1, std::size_t(ideal_nx / 4)); double(nx) <= 4 * ideal_nx + 1; ++nx)
+    for (std::size_t nz : {std::size_t(std::floor(cells / double(nx))), std::size_t(std::ceil(cells / double(nx)))}) {
+      if (nz == 0) continue;
+      const double miss = std::fabs(2.0 * double(nx) * double(nz) - double(triangles));
+      const double cost = miss * 1000 + std::fabs(std::log(double(nx) / double(nz) * size_z / size_x));
+      if (cost < best) {
+        best = cost;
+        f.nx = nx;
+        f.nz = nz;
+      }
+    }
+  // Hills and dips of seeded centres and widths from a tenth to a third of the shorter side: smooth
+  // at any resolution, the same surface for every triangle count.
+  struct Bump {
+    double x, z, inverse_two_w2, amplitude;
+  };
+  std::vector<Bump> shape;
+  const double side = std::min(size_x, size_z);
+  for (std::size_t k = 0; k < bumps; ++k) {
+    const uint64_t stream = 200 + k;
+    const double w = side * (0.1 + 0.23 * uniform(seed, stream, 2));
+    shape.push_back({size_x * uniform(seed, stream, 0), size_z * uniform(seed, stream, 1), 1.0 / (2 * w * w),
+                     (k % 3 == 2 ? -1.0 : 1.0) * (0.5 + 0.5 * uniform(seed, stream, 3))});
+  }
+  f.heights.resize((f.nx + 1) * (f.nz + 1));
+  double lo = 1e300, hi = -1e300;
+  for (std::size_t j = 0; j <= f.nz; ++j)
+    for (std::size_t i = 0; i <= f.nx; ++i) {
+      const double x = size_x * double(i) / double(f.nx), z = size_z * double(j) / double(f.nz);
+      double h = 0;
+      for (const Bump& b : shape)
+        h += b.amplitude * std::exp(-((x - b.x) * (x - b.x) + (z - b.z) * (z - b.z)) * b.inverse_two_w2);
+      f.heights[j * (f.nx + 1) + i] = h;
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+  for (double& h : f.heights) h = hi > lo ? height * (h - lo) / (hi - lo) : 0.0;
+  return f;
+}
+
+double HeightField::highest_near(double x, double z, double r) const {
+  const auto cell = [](double at, double size, std::size_t n) {
+    return std::min<double>(double(n), std::max(0.0, std::floor(at / size * double(n))));
+  };
+  const auto i0 = std::size_t(cell(x - r, size_x, nx)),
+             i1 = std::size_t(std::min<double>(double(nx), cell(x + r, size_x, nx) + 1));
+  const auto j0 = std::size_t(cell(z - r, size_z, nz)),
+             j1 = std::size_t(std::min<double>(double(nz), cell(z + r, size_z, nz) + 1));
+  double highest = -1e300;
+  for (std::size_t j = j0; j <= j1; ++j)
+    for (std::size_t i = i0; i <= i1; ++i) highest = std::max(highest, at(i, j));
+  return highest;
+}
+
+Mesh make_terrain(const HeightField& f) {
+  auto vertex = [&](std::size_t i, std::size_t j) {
+    return Vec3<double>{f.size_x * double(i) / double(f.nx), f.at(i, j), f.size_z * double(j) / double(f.nz)};
+  };
+  Mesh mesh;
+  mesh.reserve(2 * f.nx * f.nz);
+  for (std::size_t j = 0; j < f.nz; ++j)
+    for (std::size_t i = 0; i < f.nx; ++i) {
+      const Vec3<double> a = vertex(i, j), b = vertex(i + 1, j), c = vertex(i + 1, j + 1), d = vertex(i, j + 1);
+      mesh.push_back({{a, d, c}});  // counter-clockwise seen from above
+      mesh.push_back({{a, c, b}});
+    }
+  return mesh;
+}
+
 nlohmann::json sphere_spec(std::size_t triangles, double radius) {
   return {{"generator", "sphere"}, {"triangles", triangles}, {"radius", radius}};
 }
 
+nlohmann::json terrain_spec(std::size_t triangles, double size_x, double size_z, double height, std::size_t bumps,
+                            uint64_t seed) {
+  return {{"generator", "terrain"}, {"triangles", triangles}, {"size", {size_x, size_z}},
+          {"height", height},       {"bumps", bumps},         {"seed", seed}};
+}
+
+HeightField height_field_from_spec(const nlohmann::json& spec, const std::string& where) {
+  const SpecReader read{spec, where};
+  double size[2] = {100, 100};
+  if (auto it = spec.find("size"); it != spec.end()) {
+    if (!it->is_array() || it->size() != 2) throw InputError(where + ".size: expected [x, z]");
+    for (int k = 0; k < 2; ++k) {
+      size[k] = json_number((*it)[k], where + ".size[" + std::to_string(k) + "]");
+      require_positive(size[k], where + ".size[" + std::to_string(k) + "]");
+    }
+  }
+  const double height = read.number_or("height", 10);
+  if (!(height >= 0) || !std::isfinite(height)) throw InputError(where + ".height: must not be negative");
+  return make_height_field(read.triangles(20000), size[0], size[1], height, read.count_or("bumps", 12),
+                           read.count_or("seed", 1));
+}
+
 Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir) {
-  auto number_or = [&](const char* key, double fallback) {
-    auto it = spec.find(key);
-    return it == spec.end() ? fallback : json_number(*it, where + "." + key);
-  };
-  auto triangles = [&](double fallback) {
-    const double t = number_or("triangles", fallback);
-    if (t < 1 || t > 1e8 || t != std::floor(t))
-      throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
-    return std::size_t(t);
-  };
+  const SpecReader read{spec, where};
+  auto number_or = [&](const char* key, double fallback) { return read.number_or(key, fallback); };
+  auto triangles = [&](double fallback) { return read.triangles(fallback); };
   if (auto file = spec.find("file"); file != spec.end()) {
     if (!file->is_string()) throw InputError(where + ".file: expected a file name");
     std::filesystem::path path = file->get<std::string>();
@@ -148,7 +264,7 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   }
   auto generator = spec.find("generator");
   if (generator == spec.end() || !generator->is_string())
-    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, cube, torus, blob)");
+    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, cube, torus, blob, terrain)");
   const std::string kind = generator->get<std::string>();
   if (kind == "sphere") {
     const double r = number_or("radius", 1);
@@ -172,7 +288,8 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
     if (rough < 0 || rough >= 1) throw InputError(where + ".roughness: expected a number in [0, 1)");
     return make_blob(triangles(200), r, rough, uint64_t(number_or("seed", 1)));
   }
-  throw InputError(where + ".generator: '" + kind + "' is not a mesh generator (sphere, cube, torus, blob)");
+  if (kind == "terrain") return make_terrain(height_field_from_spec(spec, where));
+  throw InputError(where + ".generator: '" + kind + "' is not a mesh generator (sphere, cube, torus, blob, terrain)");
 }
 
 }  // namespace collide

@@ -19,8 +19,15 @@ SceneDescription with_sphere_mesh(std::size_t triangles, double radius) {
   return scene;
 }
 
-// A uniformly distributed rotation from a normalized Gaussian quaternion.
+// Streams of the scene generators' random numbers, apart from the motion's (object ids).
+constexpr uint64_t kPlacementStream = 1ULL << 40;
+constexpr uint64_t kRotationStream = 2ULL << 40;
+constexpr uint64_t kSpinStream = 3ULL << 40;
+
+}  // namespace
+
 Mat3<double> random_rotation(uint64_t seed, uint64_t stream) {
+  // A normalized Gaussian quaternion.
   Eigen::Quaterniond q(normal(seed, stream, 0), normal(seed, stream, 2), normal(seed, stream, 4),
                        normal(seed, stream, 6));
   const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
@@ -28,13 +35,6 @@ Mat3<double> random_rotation(uint64_t seed, uint64_t stream) {
   for (int k = 0; k < 3; ++k) m.row[k] = {r(k, 0), r(k, 1), r(k, 2)};
   return m;
 }
-
-// Streams of the scene generators' random numbers, apart from the motion's (object ids).
-constexpr uint64_t kPlacementStream = 1ULL << 40;
-constexpr uint64_t kRotationStream = 2ULL << 40;
-constexpr uint64_t kSpinStream = 3ULL << 40;
-
-}  // namespace
 
 SceneDescription make_two_spheres(std::size_t triangles, std::size_t frames, ResponseModel response) {
   SceneDescription scene = with_sphere_mesh(triangles, 1.0);

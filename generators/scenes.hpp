@@ -17,6 +17,9 @@ SceneDescription make_two_spheres(std::size_t triangles = 200, std::size_t frame
 SceneDescription make_sphere_pairs(std::size_t pairs = 512, std::size_t triangles = 80, std::size_t frames = 100,
                                    uint64_t seed = 1, ResponseModel response = ResponseModel::Elastic);
 
+/// A uniformly distributed rotation, a pure function of (seed, stream).
+Mat3<double> random_rotation(uint64_t seed, uint64_t stream);
+
 enum class Speed { Slow, Fast };
 
 struct BrownianOptions {

@@ -64,7 +64,7 @@ __global__ void pair_impulses(const Pair* pairs, uint32_t count, const gpu::Devi
   const Vec3<double> ci = poses[p.i].affine.apply(mesh_centers[object_mesh[p.i]]);
   const Vec3<double> cj = poses[p.j].affine.apply(mesh_centers[object_mesh[p.j]]);
   Vec3<double> delta{0, 0, 0};
-  exchanged[k] = elastic_exchange(ci, cj, states[p.i].velocity, states[p.j].velocity, delta);
+  exchanged[k] = elastic_exchange(states[p.i], states[p.j], ci, cj, delta);
   deltas[k] = delta;
   keys[2 * k] = (unsigned long long)p.i << 32 | p.j;
   keys[2 * k + 1] = (unsigned long long)p.j << 32 | p.i;
@@ -80,6 +80,7 @@ __global__ void apply_impulses(const unsigned long long* keys, const uint32_t* s
   if (t >= entries) return;
   const uint32_t object = uint32_t(keys[t] >> 32);
   if (t > 0 && uint32_t(keys[t - 1] >> 32) == object) return;
+  if (!takes_impulses(states[object])) return;
   Vec3<double> v = states[object].velocity;
   for (uint32_t u = t; u < entries && uint32_t(keys[u] >> 32) == object; ++u) {
     const uint32_t pair = sides[u] / 2;

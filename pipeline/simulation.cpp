@@ -24,10 +24,10 @@ void apply_elastic_response(std::vector<ObjectState>& objects, const std::vector
   std::vector<Impulse> impulses;
   for (const Pair& p : pairs) {
     Vec3<double> delta;
-    if (!elastic_exchange(centroids[p.i], centroids[p.j], objects[p.i].velocity, objects[p.j].velocity, delta))
-      continue;
-    impulses.push_back({p.i, p.j, delta});  // i gains j's component along the line, and j gains i's
-    impulses.push_back({p.j, p.i, -delta});
+    if (!elastic_exchange(objects[p.i], objects[p.j], centroids[p.i], centroids[p.j], delta)) continue;
+    // i gains j's component along the line, and j gains i's (or the reflection off a fixed one).
+    if (takes_impulses(objects[p.i])) impulses.push_back({p.i, p.j, delta});
+    if (takes_impulses(objects[p.j])) impulses.push_back({p.j, p.i, -delta});
   }
   std::sort(impulses.begin(), impulses.end(), [](const Impulse& a, const Impulse& b) {
     return a.object != b.object ? a.object < b.object : a.partner < b.partner;
@@ -45,17 +45,28 @@ void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, s
   for (std::int64_t i = 0; i < n; ++i) advance_object(step, objects[std::size_t(i)], uint64_t(i), frame);
 }
 
-Replay record_motion(const SceneDescription& scene) {
+void record_motion(const SceneDescription& scene,
+                   const std::function<void(std::size_t frame, std::span<const Pose> poses)>& on_frame) {
   if (scene.response != ResponseModel::None)
     throw UnsupportedError("record_motion: a scene with a response needs detection every frame; use simulate");
-  Replay replay;
-  replay.geometry = scene.geometry();
   std::vector<ObjectState> objects = scene.objects;
-  replay.poses.reserve(scene.frames * objects.size());
+  std::vector<Pose> poses(objects.size());
+  const auto n = static_cast<std::int64_t>(objects.size());
   for (std::size_t f = 0; f < scene.frames; ++f) {
-    for (const ObjectState& o : objects) replay.poses.push_back(pose_of(o));
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (std::int64_t i = 0; i < n; ++i) poses[std::size_t(i)] = pose_of(objects[std::size_t(i)]);
+    on_frame(f, poses);
     if (f + 1 < scene.frames) advance(scene, objects, f);
   }
+}
+
+Replay record_motion(const SceneDescription& scene) {
+  Replay replay;
+  replay.geometry = scene.geometry();
+  replay.poses.reserve(scene.response == ResponseModel::None ? scene.frames * scene.objects.size() : 0);
+  record_motion(scene, [&](std::size_t, std::span<const Pose> poses) {
+    replay.poses.insert(replay.poses.end(), poses.begin(), poses.end());
+  });
   return replay;
 }
 
@@ -77,10 +88,9 @@ SimulationResult simulate_on_device(const SceneDescription& scene, const Pipelin
     std::vector<Pair> colliding = pipeline.detect_resident(motion.poses(), &stats);
     // The detection waited for the poses it read: the motion's events are complete.
     motion.time_frame(stats);
-    if (options.record_poses) {
-      motion.download_poses(poses);
-      result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
-    }
+    if (options.record_poses || options.on_poses) motion.download_poses(poses);
+    if (options.record_poses) result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
+    if (options.on_poses) options.on_poses(f, poses);
     if (scene.response == ResponseModel::Elastic) motion.respond(colliding);
     result.run.frames.push_back(std::move(colliding));
     result.run.stats.push_back(stats);
@@ -130,6 +140,7 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
       apply_elastic_response(objects, centroids, colliding);
     }
     if (options.record_poses) result.replay.poses.insert(result.replay.poses.end(), poses.begin(), poses.end());
+    if (options.on_poses) options.on_poses(f, poses);
     result.run.frames.push_back(std::move(colliding));
     result.run.stats.push_back(stats);
     if (f + 1 < scene.frames) advance(scene, objects, f);

@@ -2,6 +2,7 @@
 // Simulated runs: detection each frame, then an optional collision response that changes the
 // following motion, then integration to the next frame. Frames are therefore sequential.
 #include <functional>
+#include <span>
 
 #include "collide/scene_description.hpp"
 #include "pipeline.hpp"
@@ -25,6 +26,9 @@ void advance(const SceneDescription& scene, std::vector<ObjectState>& objects, s
 /// The poses of every frame when motion does not depend on detection (no response): the frames a
 /// simulation would record, without detecting anything. Throws for a scene with a response.
 Replay record_motion(const SceneDescription& scene);
+/// The same frames handed to `on_frame` one at a time, none kept.
+void record_motion(const SceneDescription& scene,
+                   const std::function<void(std::size_t frame, std::span<const Pose> poses)>& on_frame);
 
 struct SimulationResult {
   Replay replay;  ///< the poses of every frame, as a V-Collide run would record them (where asked)
@@ -42,6 +46,9 @@ struct SimulationOptions {
   /// Keep every frame's poses in the result's replay (with the motion on the device: one copy back
   /// a frame).
   bool record_poses = true;
+  /// Called with every frame's poses as they are detected, recorded or not (with the motion on the
+  /// device: one copy back a frame).
+  std::function<void(std::size_t frame, std::span<const Pose> poses)> on_poses;
 };
 
 SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,

@@ -13,6 +13,8 @@ std::unique_ptr<BroadPhase> make_linked_list(const StrategyOptions& options, con
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values);
 OptionSchema sort_sweep_options();
 std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values);
+OptionSchema cell_sweep_options();
+Policy cell_sweep_policy();
 
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues& values);

@@ -17,6 +17,7 @@ std::unique_ptr<BroadPhase> make_gpu_radix(const StrategyOptions& options, const
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options, const OptionValues& values);
 OptionSchema gpu_cell_sweep_options();
 Policy gpu_cell_sweep_policy();
+std::unique_ptr<BroadPhase> make_gpu_lbvh(const StrategyOptions& options, const OptionValues& values);
 
 std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options, const OptionValues& values);

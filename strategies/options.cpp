@@ -66,4 +66,16 @@ const OptionSpec& sweep_axis_option() {
 
 int sweep_axis_of(const OptionValues& values) { return int(values.integer("sweep-axis")); }
 
+const OptionSpec& large_boxes_option() {
+  static const OptionSpec spec{"large-boxes",
+                               "cell sweeps: apart (the few largest boxes left out of the grid and tested against "
+                               "every box directly, so that a floor or container does not widen every column) or "
+                               "in-grid (the columns as wide as the largest box)",
+                               "apart",
+                               {"apart", "in-grid"}};
+  return spec;
+}
+
+bool large_boxes_apart(const OptionValues& values) { return values.text("large-boxes") == "apart"; }
+
 }  // namespace collide

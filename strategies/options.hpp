@@ -56,4 +56,9 @@ const OptionSpec& sweep_axis_option();
 /// The axis a sweep strategy's resolved options give: 0, 1, 2, or -1 for the largest spread.
 int sweep_axis_of(const OptionValues& values);
 
+/// `large-boxes`, declared alike by the cell sweeps: `apart` leaves the few largest boxes out of the
+/// grid and tests them directly (cell_sweep.hpp, large_boxes), `in-grid` sizes the columns for them.
+const OptionSpec& large_boxes_option();
+bool large_boxes_apart(const OptionValues& values);
+
 }  // namespace collide

@@ -45,7 +45,8 @@ const std::vector<BroadStrategy>& broad_strategies() {
      .device = Device::Cpu,
      .summary = "sort by (grid column across the sweep axis, minimum), sweep own and 4 neighbour columns",
      .factory = make_cell_sweep,
-     .options = {sweep_axis_option()}},
+     .options = cell_sweep_options(),
+     .policy = cell_sweep_policy},
 #if COLLIDE_HAVE_CUDA
     {.name = "gpu-brute",
      .device = Device::Gpu,
@@ -83,6 +84,11 @@ const std::vector<BroadStrategy>& broad_strategies() {
      .options = gpu_cell_sweep_options(),
      .offers = kGpuBroad,
      .policy = gpu_cell_sweep_policy},
+    {.name = "gpu-lbvh",
+     .device = Device::Gpu,
+     .summary = "linear BVH built each frame (Karras: Morton codes, CUB radix sort), a stackless walk a box",
+     .factory = make_gpu_lbvh,
+     .offers = kGpuBroad},
 #endif
 #if COLLIDE_HAVE_FCL
     {.name = "fcl",

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -104,6 +105,17 @@ inline Replay vcollide_sample_for_gpu_tests(const Replay& full) {
   return r;
 }
 
+/// Every nth frame of a replay, from the first.
+inline Replay every_nth_frame(const Replay& full, std::size_t nth) {
+  Replay r;
+  r.geometry = full.geometry;
+  for (std::size_t f = 0; f < full.frame_count(); f += nth) {
+    const auto frame = full.frame(f);
+    r.poses.insert(r.poses.end(), frame.begin(), frame.end());
+  }
+  return r;
+}
+
 /// Layouts that strain a broad phase's assumptions, each two frames of cubes: flat, on a line, all
 /// at one point, far from the origin, one huge box among small ones, and enough objects for a fine
 /// grid; boxes that grow or shrink or leave the first frame's extent in the second (a grid kept
@@ -136,6 +148,29 @@ inline std::vector<std::pair<std::string, Replay>> awkward_layouts(uint64_t seed
   layout("one huge box", 500, [&](std::size_t i, std::size_t f, double& scale) {
     if (i == 7) scale = 60;
     return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  // Boxes the cell sweeps leave out of their grid (cell_sweep.hpp's large_boxes): a container
+  // holding every other box, a few large boxes overlapping each other and the small ones, large
+  // boxes that shrink in the second frame (the grid of the first no longer leaves them out), and
+  // sizes over three decades (too many large ones to leave out).
+  layout("a container", 3000, [&](std::size_t i, std::size_t f, double& scale) {
+    if (i == 1234) {
+      scale = 100;
+      return Vec3<double>{20, 20, 20};
+    }
+    return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  layout("a few large boxes", 3000, [&](std::size_t i, std::size_t f, double& scale) {
+    if (i % 300 == 17) scale = 10 + 20 * u(i, f, 3);
+    return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};
+  });
+  layout("large boxes shrinking", 3000, [&](std::size_t i, std::size_t f, double& scale) {
+    if (i % 250 == 3 && f == 0) scale = 30;
+    return Vec3<double>{40 * u(i, 0, 0), 40 * u(i, 0, 1), 40 * u(i, 0, 2)};
+  });
+  layout("sizes over decades", 2000, [&](std::size_t i, std::size_t f, double& scale) {
+    scale = 0.1 * std::pow(10.0, 3 * u(i, f, 3));
+    return Vec3<double>{60 * u(i, f, 0), 60 * u(i, f, 1), 60 * u(i, f, 2)};
   });
   layout("fine grid", 4000, [&](std::size_t i, std::size_t f, double&) {
     return Vec3<double>{40 * u(i, f, 0), 40 * u(i, f, 1), 40 * u(i, f, 2)};

@@ -12,8 +12,8 @@
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/precision_choice.hpp"
+#include "generate.hpp"
 #include "generators/meshes.hpp"
-#include "generators/scenes.hpp"
 #include "output.hpp"
 #include "pipeline/census.hpp"
 #include "pipeline/simulation.hpp"
@@ -167,12 +167,15 @@ struct StrategyFlags {
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
 };
 
-ResponseModel parse_response(const std::string& s) {
-  return s == "elastic" ? ResponseModel::Elastic : ResponseModel::None;
-}
-
 int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
+  if (objects == 0) {
+    if (!is_binary_pose_file(trans))
+      throw InputError(trans + ": --objects is required with a text transform file (it holds no object count)");
+    std::size_t declared = 0;
+    read_binary_poses_header(trans, declared);
+    objects = declared;
+  }
   const Replay replay = load_vcollide(mesh, trans, objects);
   const SceneExtent extent = extent_of(replay);
   const PipelineConfig config = flags.resolved(&extent);
@@ -188,7 +191,7 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
 
 void write_replay_files(const Replay& replay, const std::string& mesh_path, const std::string& trans_path) {
   if (!mesh_path.empty()) write_vcollide_meshes(mesh_path, vcollide_blocks(replay.geometry));
-  if (!trans_path.empty()) write_vcollide_poses(trans_path, replay.poses);
+  if (!trans_path.empty()) write_vcollide_poses(trans_path, replay.poses, replay.geometry.object_count());
 }
 
 int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
@@ -208,66 +211,6 @@ int command_simulate(const std::string& scene_path, const std::string& write_mes
   std::cout << format_pairs(sim.run, flags.output_format(), config, scene.objects.size()) << std::flush;
   if (!flags.quiet)
     print_summary(sim.run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  return 0;
-}
-
-struct GenerateFlags {
-  std::string kind, out_dir, speed = "slow", response, mesh;
-  std::size_t objects = 1024, triangles = 0, frames = 100, pairs = 512;
-  double density = 0.05;
-  uint64_t seed = 1;
-};
-
-// --mesh takes a generator name or a mesh file; a file is kept by absolute path, so that the
-// scene file written elsewhere still finds it.
-nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangles) {
-  for (const char* generator : {"sphere", "cube", "torus", "blob"})
-    if (mesh == generator) {
-      nlohmann::json spec{{"generator", mesh}};
-      if (triangles && mesh != "cube") spec["triangles"] = triangles;
-      return spec;
-    }
-  return {{"file", std::filesystem::absolute(mesh).string()}};
-}
-
-int command_generate(const GenerateFlags& g, const StrategyFlags& flags, const std::string& program) {
-  SceneDescription scene;
-  const bool has_response = !g.response.empty();
-  if (g.kind == "two-spheres") {
-    scene = make_two_spheres(g.triangles ? g.triangles : 200, g.frames,
-                             has_response ? parse_response(g.response) : ResponseModel::Elastic);
-  } else if (g.kind == "sphere-pairs") {
-    scene = make_sphere_pairs(g.pairs, g.triangles ? g.triangles : 80, g.frames, g.seed,
-                              has_response ? parse_response(g.response) : ResponseModel::Elastic);
-  } else {
-    BrownianOptions o;
-    o.objects = g.objects;
-    o.triangles = g.triangles ? g.triangles : 24;
-    o.speed = g.speed == "fast" ? Speed::Fast : Speed::Slow;
-    o.density = g.density;
-    o.seed = g.seed;
-    o.frames = g.frames;
-    o.response = has_response ? parse_response(g.response) : ResponseModel::None;
-    if (!g.mesh.empty()) o.mesh_spec = mesh_spec_from_flag(g.mesh, g.triangles);
-    scene = make_brownian(o);
-  }
-  std::filesystem::create_directories(g.out_dir);
-  const std::string dir = g.out_dir + "/";
-  write_scene_json(dir + "scene.json", scene);
-  const SceneExtent extent = extent_of(scene);
-  const PipelineConfig config = flags.resolved(&extent);
-  Progress progress(scene.frames, flags.quiet);
-  const SimulationResult sim = simulate(scene, config, [&](std::size_t f) { progress.frame_done(f); });
-  progress.finish();
-  write_replay_files(sim.replay, dir + "mesh.inp", dir + "trans");
-  if (flags.quiet) return 0;
-  std::size_t pairs = 0;
-  for (const auto& f : sim.run.frames) pairs += f.size();
-  std::fprintf(stderr, "wrote %sscene.json, %smesh.inp, %strans: %zu objects, %zu frames, %zu colliding pairs\n",
-               dir.c_str(), dir.c_str(), dir.c_str(), scene.objects.size(), scene.frames, pairs);
-  // The program as the user ran it, so that the line runs when pasted where they stand.
-  std::fprintf(stderr, "replay: %s run --mesh %smesh.inp --trans %strans --objects %zu\n", program.c_str(), dir.c_str(),
-               dir.c_str(), scene.objects.size());
   return 0;
 }
 
@@ -383,8 +326,12 @@ int main(int argc, char** argv) {
   std::size_t objects = 0;
   CLI::App* run = app.add_subcommand("run", "detect collisions in a recorded V-Collide run (mesh + transform files)");
   run->add_option("--mesh", mesh, "V-Collide mesh file")->required();
-  run->add_option("--trans", trans, "V-Collide transform file")->required();
-  run->add_option("--objects", objects, "object count N")->required()->check(kPositive);
+  run->add_option("--trans", trans,
+                  "V-Collide transform file, or a binary pose file (collide generate --pose-format "
+                  "binary)")
+      ->required();
+  run->add_option("--objects", objects, "object count N (a binary pose file's header gives it; given, it must agree)")
+      ->check(kPositive);
   run_flags.add_to(run);
 
   std::string scene_path, write_mesh, write_trans, motion = "host";
@@ -392,7 +339,9 @@ int main(int argc, char** argv) {
                                      "simulate a JSON scene with motion and response, detecting every frame");
   sim->add_option("--scene", scene_path, "JSON scene file")->required();
   sim->add_option("--write-mesh", write_mesh, "also write the run's meshes as a V-Collide mesh file");
-  sim->add_option("--write-trans", write_trans, "also write the run's poses as a V-Collide transform file");
+  sim->add_option(
+      "--write-trans", write_trans,
+      "also write the run's poses as a V-Collide transform file (a name ending in .poses: the binary pose file)");
   sim->add_option("--motion", motion,
                   "where the motion and the response are computed: on the device, no pose crosses the bus "
                   "(GPU broad and narrow phases that chain)")
@@ -400,26 +349,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sim_flags.add_to(sim);
 
-  GenerateFlags g;
-  CLI::App* gen = app.add_subcommand("generate", "write a generated scene: scene.json, mesh.inp and trans");
-  gen->add_option("kind", g.kind, "two-spheres, sphere-pairs or brownian")
-      ->required()
-      ->check(CLI::IsMember({"two-spheres", "sphere-pairs", "brownian"}));
-  gen->add_option("--out", g.out_dir, "output folder")->required();
-  gen->add_option("--objects", g.objects, "brownian: object count")->check(kPositive)->capture_default_str();
-  gen->add_option("--pairs", g.pairs, "sphere-pairs: pair count")->check(kPositive)->capture_default_str();
-  gen->add_option("--triangles", g.triangles, "triangles per mesh (about; default: 200, 80, 24 by kind)");
-  gen->add_option("--mesh", g.mesh, "brownian: sphere (default), cube, torus, blob, or an .obj / .inp file");
-  gen->add_option("--speed", g.speed, "brownian: slow or fast")
-      ->check(CLI::IsMember({"slow", "fast"}))
-      ->capture_default_str();
-  gen->add_option("--density", g.density, "brownian: volume fraction of bounding spheres")
-      ->check(CLI::Range(1e-9, 0.999))
-      ->capture_default_str();
-  gen->add_option("--seed", g.seed, "random seed")->capture_default_str();
-  gen->add_option("--frames", g.frames, "frames to simulate")->check(kPositive)->capture_default_str();
-  gen->add_option("--response", g.response, "none or elastic (default: elastic for spheres, none for brownian)")
-      ->check(CLI::IsMember({"none", "elastic"}));
+  GenerateCommand generate(app, kPositive);
+  gen_flags.config.broad = "cell-sweep";  // a fast CPU broad phase, for the scenes that must be simulated
+  CLI::App* gen = generate.app();
   gen_flags.add_to(gen);
 
   CensusFlags census_flags;
@@ -449,6 +381,17 @@ int main(int argc, char** argv) {
   std::string suite_list;
   for (const std::string& name : bench::suite_names()) suite_list += (suite_list.empty() ? "" : ", ") + name;
   bench_cmd->add_option("--suite", bench_options.suite, "one of: " + suite_list);
+  bench_cmd
+      ->add_option("--scene", bench_options.scene_file,
+                   "a scene file (scene.json, as collide generate writes it) instead of a suite: each strategy pair "
+                   "on it, with its errors against the oracle up to 262,144 objects (suite scene-<name>)")
+      ->check(CLI::ExistingFile);
+  bench_cmd->add_option("--broad", bench_options.broad,
+                        "with --scene: the broad phases (several: --broad a --broad b; default every GPU one, and "
+                        "cell-sweep)");
+  bench_cmd->add_option("--narrow", bench_options.narrow,
+                        "with --scene: the narrow phases, none for the broad phase alone (default gpu-all-triangles "
+                        "and gpu-dfs, and obb-tree after cell-sweep)");
   bench_cmd
       ->add_option("--out-dir", bench_options.out_dir,
                    "results folder: the run goes to <out-dir>/<device>/<suite>.json (with --tag or --filter, "
@@ -481,16 +424,22 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // One line, like every other error, instead of CLI11's message plus a hint line.
     std::fprintf(stderr, "collide: error: %s (see collide --help)\n", e.what());
-    return e.get_exit_code() ? e.get_exit_code() : 2;
+    return 2;  // a usage error, as a bad value found later is
   }
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
-    if (gen->parsed()) return command_generate(g, gen_flags, argv[0]);
+    if (gen->parsed())
+      return generate.run([&](const SceneExtent* extent) { return gen_flags.resolved(extent); }, gen_flags.quiet,
+                          argv[0]);
     if (census->parsed()) return command_census(census_flags);
     if (list->parsed()) return command_list(list_options);
     if (bench_cmd->parsed()) {
-      if (list_suites || bench_options.suite.empty()) {
+      if (!bench_options.scene_file.empty() && !bench_options.suite.empty())
+        throw UnsupportedError("collide bench: --scene and --suite: one or the other");
+      if ((!bench_options.broad.empty() || !bench_options.narrow.empty()) && bench_options.scene_file.empty())
+        throw UnsupportedError("collide bench: --broad and --narrow go with --scene (a suite names its own)");
+      if (list_suites || (bench_options.suite.empty() && bench_options.scene_file.empty())) {
         for (const auto& name : bench::suite_names())
           std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
         return list_suites ? 0 : 2;

@@ -65,8 +65,14 @@ SceneExtent extent_of(const SceneDescription& scene) {
   const std::vector<MeshSizes> sizes = sizes_of(scene.meshes);
   const double duration = scene.dt * double(scene.frames);
   for (const ObjectState& o : scene.objects) {
-    double reach = norm_inf(o.position) + norm_inf(o.velocity) * duration +
-                   (scene.motion == MotionModel::Brownian ? 6 * scene.brownian_sigma * std::sqrt(duration) : 0.0);
+    double reach = norm_inf(o.position);
+    if (o.fixed) {  // it never moves, walls or not
+      extent.offset = std::fmax(extent.offset, reach);
+      widen(extent, sizes[o.mesh], o.scale, o.scale);
+      continue;
+    }
+    reach += norm_inf(o.velocity) * duration + 0.5 * norm_inf(scene.gravity) * duration * duration +
+             (scene.motion == MotionModel::Brownian ? 6 * scene.brownian_sigma * std::sqrt(duration) : 0.0);
     if (scene.walls)
       reach = std::fmin(reach, std::fmax(norm_inf(scene.walls->lo), norm_inf(scene.walls->hi)) +
                                    std::sqrt(3.0) * o.scale * sizes[o.mesh].radius);

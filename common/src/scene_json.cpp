@@ -24,6 +24,7 @@ MotionStep SceneDescription::motion_step() const {
   step.dt = dt;
   step.brownian_step_sigma = motion == MotionModel::Brownian ? brownian_sigma * std::sqrt(dt) : 0.0;
   step.seed = seed;
+  step.gravity = gravity;
   step.walls = walls.has_value();
   if (walls) step.box = *walls;
   return step;
@@ -51,6 +52,11 @@ const json* member(const json& object, const char* key) {
 std::string json_string(const json& j, const std::string& where) {
   if (!j.is_string()) throw InputError(where + ": expected a string, got " + j.dump());
   return j.get<std::string>();
+}
+
+bool json_bool(const json& j, const std::string& where) {
+  if (!j.is_boolean()) throw InputError(where + ": expected true or false, got " + j.dump());
+  return j.get<bool>();
 }
 
 uint64_t json_count(const json& j, const std::string& where) {
@@ -124,6 +130,7 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     else if (r == "elastic") scene.response = ResponseModel::Elastic;
     else throw InputError(source + ": response: '" + r + "' is not a response model (none, elastic)");
   }
+  if (const json* g = member(doc, "gravity")) scene.gravity = json_vec3(*g, source + ": gravity");
   if (const json* walls = member(doc, "walls")) {
     if (!walls->is_object()) throw InputError(source + ": walls: expected {\"min\": [x,y,z], \"max\": [x,y,z]}");
     const json* lo = member(*walls, "min");
@@ -169,6 +176,7 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     if (const json* v = member(o, "velocity")) state.velocity = json_vec3(*v, where + ".velocity");
     if (const json* w = member(o, "angular_velocity"))
       state.angular_velocity = json_vec3(*w, where + ".angular_velocity");
+    if (const json* fixed = member(o, "fixed")) state.fixed = json_bool(*fixed, where + ".fixed");
     scene.objects.push_back(state);
   }
   return scene;
@@ -198,6 +206,7 @@ json scene_to_json(const SceneDescription& scene) {
   doc["motion"] = scene.motion == MotionModel::Linear ? json{{"model", "linear"}}
                                                       : json{{"model", "brownian"}, {"sigma", scene.brownian_sigma}};
   doc["response"] = scene.response == ResponseModel::Elastic ? "elastic" : "none";
+  if (!is_zero(scene.gravity)) doc["gravity"] = vec(scene.gravity);
   if (scene.walls) doc["walls"] = {{"min", vec(scene.walls->lo)}, {"max", vec(scene.walls->hi)}};
   doc["meshes"] = scene.mesh_specs;
   json objects = json::array();
@@ -209,6 +218,7 @@ json scene_to_json(const SceneDescription& scene) {
     if (o.scale != 1) j["scale"] = o.scale;
     if (!is_zero(o.velocity)) j["velocity"] = vec(o.velocity);
     if (!is_zero(o.angular_velocity)) j["angular_velocity"] = vec(o.angular_velocity);
+    if (o.fixed) j["fixed"] = true;
     objects.push_back(std::move(j));
   }
   doc["objects"] = std::move(objects);

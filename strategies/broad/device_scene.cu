@@ -27,6 +27,9 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   if (zeroed_count && blockIdx.x == 0 && threadIdx.x == 0) *zeroed_count = 0;
   extern __shared__ __align__(16) unsigned long long staged[];  // kCubeStagedBytes a thread
   __shared__ CellPlan key_plan;
+  __shared__ unsigned size_bins[cells::kSizeBins];
+  const SizeCount sizes{size_bins};
+  if (extent.counts_sizes()) sizes.zero();  // before the first wait's barrier
   auto* staged_poses = reinterpret_cast<DevicePose*>(staged);
   auto* staged_boxes = reinterpret_cast<Aabb*>(staged_poses + blockDim.x);
   const uint32_t t = threadIdx.x, stride = gridDim.x * blockDim.x;  // every block starts below n
@@ -41,7 +44,8 @@ __global__ void __launch_bounds__(kMaxBlockSize)
     Aabb box{};
     if (t < here) {
       box = cube_box(staged_poses[t].affine, staged_poses[t].stretch, spheres[object_mesh[first + t]]);
-      if (extent.extent) share.add(box);
+      if (extent.extent) share.add(box, extent.counts_sizes() && !(extent.key_plan && left_out(key_plan, box)));
+      if (extent.counts_sizes()) sizes.add(box);
     }
     __syncthreads();  // every pose read: the next tile's may come in
     if (first + stride < n)
@@ -53,7 +57,7 @@ __global__ void __launch_bounds__(kMaxBlockSize)
     __syncthreads();
     copy_words(staged_boxes, boxes + first, here);
   }
-  if (extent.extent) fold_extent(share, extent, n);
+  if (extent.extent) fold_extent(share, extent, n, sizes);
 }
 
 __global__ void __launch_bounds__(kMaxBlockSize)
@@ -64,8 +68,11 @@ __global__ void __launch_bounds__(kMaxBlockSize)
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (zeroed_count && i == 0) *zeroed_count = 0;
   __shared__ CellPlan key_plan;
-  if (extent.key_plan) {
-    if (threadIdx.x == 0) key_plan = *extent.key_plan;
+  __shared__ unsigned size_bins[cells::kSizeBins];
+  const SizeCount sizes{size_bins};
+  if (extent.key_plan || extent.counts_sizes()) {
+    if (threadIdx.x == 0 && extent.key_plan) key_plan = *extent.key_plan;
+    if (extent.counts_sizes()) sizes.zero();
     __syncthreads();
   }
   ExtentShare share;
@@ -73,10 +80,11 @@ __global__ void __launch_bounds__(kMaxBlockSize)
     const uint32_t m = object_mesh[i];
     const Aabb box = tight_box(poses[i].affine, triangles + mesh_first[m], mesh_count[m]);
     boxes[i] = box;
-    if (extent.extent) share.add(box);
+    if (extent.extent) share.add(box, extent.counts_sizes() && !(extent.key_plan && left_out(key_plan, box)));
+    if (extent.counts_sizes()) sizes.add(box);
     if (extent.key_plan) write_key(extent, key_plan, i, box);
   }
-  if (extent.extent) fold_extent(share, extent, n);
+  if (extent.extent) fold_extent(share, extent, n, sizes);
 }
 
 }  // namespace

@@ -16,8 +16,12 @@ namespace collide::gpu {
 /// of their complements) and sums.
 struct ReducedExtent {
   unsigned long long not_lo[3], hi[3], extent[3];
+  /// The same minima and maxima of the boxes the previous frame's plan keeps in its grid (where
+  /// sizes are counted): this frame's grid spans those, where it leaves the same boxes out.
+  unsigned long long kept_not_lo[3], kept_hi[3];
   double sum[3], sum_sq[3];
-  unsigned blocks_done;  ///< the blocks that have folded theirs in: the last one knows the whole
+  unsigned size_bins[cells::kSizeBins];  ///< boxes of each size class, where the plan leaves large ones out
+  unsigned blocks_done;                  ///< the blocks that have folded theirs in: the last one knows the whole
 };
 
 /// Where a frame's extent goes: `extent` (null: the frame needs none), and with `plan`, the cell
@@ -36,6 +40,9 @@ struct ReducedExtent {
 /// the keys again; and this frame's plan in key_plan, for the next frame. The keys then take no
 /// pass of their own over the boxes in frames whose boxes fit the last frame's grid: all of them
 /// in a scene whose boxes keep their size.
+///
+/// With `large_apart` (and a plan), the box kernels also count the boxes of each size class, and the
+/// plan leaves the few largest out of the grid (cell_sweep.hpp's large_boxes, under `large`).
 struct ExtentTarget {
   ReducedExtent* extent = nullptr;
   CellPlan* plan = nullptr;
@@ -43,6 +50,24 @@ struct ExtentTarget {
   CellPlan* key_plan = nullptr;
   uint32_t* keys = nullptr;
   uint32_t* ids = nullptr;
+  bool large_apart = false;
+  LargeBoxPolicy large{};
+  /// Whether the box kernels count size classes (SizeCount) for this target.
+  __host__ __device__ bool counts_sizes() const { return plan && large_apart; }
+};
+
+/// A block's count of its boxes' size classes, in shared memory: each warp's lanes of one class
+/// add once. Zeroed by the block before its first box (then a barrier), folded by fold_extent.
+struct SizeCount {
+  unsigned* bins;  // cells::kSizeBins, shared
+  __device__ void zero() const {
+    for (uint32_t b = threadIdx.x; b < uint32_t(cells::kSizeBins); b += blockDim.x) bins[b] = 0;
+  }
+  __device__ void add(const Aabb& box) const {
+    const int bin = cells::size_bin(box);
+    const unsigned peers = __match_any_sync(__activemask(), bin);
+    if (__ffs(peers) - 1 == int(threadIdx.x & 31)) atomicAdd(&bins[bin], unsigned(__popc(peers)));
+  }
 };
 
 /// The box kernels' share of keying (ExtentTarget::key_plan): object i's key by `previous` (the
@@ -91,13 +116,20 @@ __device__ __forceinline__ int sweep_axis(const ReducedExtent& r, uint32_t n, in
 
 /// One thread's share of the extent: the boxes it computed.
 struct ExtentShare {
-  unsigned long long maxima[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // not_lo, hi, extent
-  double sums[6] = {0, 0, 0, 0, 0, 0};                         // sum, sum_sq
-  __device__ void add(const Aabb& b) {
+  static constexpr int kMaxima = 15;
+  unsigned long long maxima[kMaxima] = {};  // not_lo, hi, extent, kept_not_lo, kept_hi
+  double sums[6] = {0, 0, 0, 0, 0, 0};      // sum, sum_sq
+  /// `kept`: the box stays in the grid of the plan its frame is keyed by.
+  __device__ void add(const Aabb& b, bool kept = false) {
     for (int k = 0; k < 3; ++k) {
-      maxima[k] = max(maxima[k], ~ordered(b.lo[k]));
-      maxima[3 + k] = max(maxima[3 + k], ordered(b.hi[k]));
+      const unsigned long long not_lo = ~ordered(b.lo[k]), hi = ordered(b.hi[k]);
+      maxima[k] = max(maxima[k], not_lo);
+      maxima[3 + k] = max(maxima[3 + k], hi);
       maxima[6 + k] = max(maxima[6 + k], ordered(b.hi[k] - b.lo[k]));
+      if (kept) {
+        maxima[9 + k] = max(maxima[9 + k], not_lo);
+        maxima[12 + k] = max(maxima[12 + k], hi);
+      }
       const double centre = 0.5 * (b.lo[k] + b.hi[k]);
       sums[k] += centre;
       sums[3 + k] += centre * centre;
@@ -106,7 +138,7 @@ struct ExtentShare {
   /// The whole warp's share, in lane 0 (every lane of a full warp calls it).
   __device__ void fold_warp() {
     for (int d = 16; d > 0; d /= 2) {
-      for (int k = 0; k < 9; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
+      for (int k = 0; k < kMaxima; ++k) maxima[k] = max(maxima[k], __shfl_down_sync(0xffffffffu, maxima[k], d));
       for (int k = 0; k < 6; ++k) sums[k] += __shfl_down_sync(0xffffffffu, sums[k], d);
     }
   }
@@ -119,28 +151,36 @@ struct ExtentShare {
 /// other block touches it by then: each counted itself done after its last atomic). The block's
 /// fold takes no shared-memory atomics (lane 0 of each warp took its turn at 15 of them, 64-bit
 /// maxima and double sums), and the block's own sums come in a fixed order.
-__device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n) {
-  __shared__ unsigned long long warp_maxima[32][9];
+/// `sizes` (where target.counts_sizes()): the block's size classes, folded in as well.
+__device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target, uint32_t n, SizeCount sizes = {}) {
+  __shared__ unsigned long long warp_maxima[32][ExtentShare::kMaxima];
   __shared__ double warp_sums[32][6];
   const uint32_t warp = threadIdx.x / 32, lane = threadIdx.x & 31;
   share.fold_warp();
   if (lane == 0) {
-    for (int k = 0; k < 9; ++k) warp_maxima[warp][k] = share.maxima[k];
+    for (int k = 0; k < ExtentShare::kMaxima; ++k) warp_maxima[warp][k] = share.maxima[k];
     for (int k = 0; k < 6; ++k) warp_sums[warp][k] = share.sums[k];
   }
   __syncthreads();
   if (warp != 0) return;
+  ReducedExtent* out = target.extent;
+  if (target.counts_sizes()) {
+    for (uint32_t b = lane; b < uint32_t(cells::kSizeBins); b += 32)
+      if (sizes.bins[b]) atomicAdd(&out->size_bins[b], sizes.bins[b]);
+    __threadfence();  // seen before lane 0 counts the block done
+  }
   ExtentShare block_share;
   if (lane < blockDim.x / 32) {
-    for (int k = 0; k < 9; ++k) block_share.maxima[k] = warp_maxima[lane][k];
+    for (int k = 0; k < ExtentShare::kMaxima; ++k) block_share.maxima[k] = warp_maxima[lane][k];
     for (int k = 0; k < 6; ++k) block_share.sums[k] = warp_sums[lane][k];
   }
   block_share.fold_warp();
   if (lane != 0) return;
-  ReducedExtent* out = target.extent;
-  unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent: nine in a row
-  double* sum_out = &out->sum[0];                 // sum, sum_sq: six in a row
-  for (int k = 0; k < 9; ++k) atomicMax(&max_out[k], block_share.maxima[k]);
+  unsigned long long* max_out = &out->not_lo[0];  // not_lo, hi, extent, kept_not_lo, kept_hi: in a row
+  static_assert(offsetof(ReducedExtent, kept_hi) == 12 * sizeof(unsigned long long));
+  const int maxima = target.counts_sizes() ? ExtentShare::kMaxima : 9;
+  double* sum_out = &out->sum[0];  // sum, sum_sq: six in a row
+  for (int k = 0; k < maxima; ++k) atomicMax(&max_out[k], block_share.maxima[k]);
   for (int k = 0; k < 6; ++k) atomicAdd(&sum_out[k], block_share.sums[k]);
   if (!target.plan) return;
   __threadfence();  // this block's atomics are seen before its count
@@ -156,15 +196,32 @@ __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target
     whole.sum_sq[k] = __ldcg(&out->sum_sq[k]);
   }
   const FrameExtent e = decode(whole);
-  const CellPlan made = plan_cells(e, n, target.fixed_axis);
+  LargeBoxes large;
+  if (target.counts_sizes()) {
+    uint32_t bins[cells::kSizeBins];
+    for (int b = 0; b < cells::kSizeBins; ++b) bins[b] = __ldcg(&out->size_bins[b]);
+    large = large_boxes(bins, n, e, target.large);
+  }
+  // Every block read the previous plan before counting itself done: it may be replaced.
+  CellPlan previous{};
+  if (target.key_plan) previous = *target.key_plan;
+  // The grid spans the boxes it keeps where they are known: those the previous plan kept, where
+  // this frame leaves the same classes out (else it spans every box, which is exact but wider).
+  FrameExtent spanned = e;
+  if (large.count && previous.x_bits != 0 && previous.large_count && previous.large_from_bin == large.from_bin)
+    for (int k = 0; k < 3; ++k) {
+      spanned.lo[k] = unordered(~__ldcg(&out->kept_not_lo[k]));
+      spanned.hi[k] = unordered(__ldcg(&out->kept_hi[k]));
+    }
+  const CellPlan made = plan_cells(spanned, n, target.fixed_axis, large);
+  const FrameExtent grid = grid_extent(spanned, large);
   CellPlan swept = made;
   swept.rekey = 1;
   if (target.key_plan) {
-    // Every block read the previous plan before counting itself done: it may be replaced.
-    const CellPlan previous = *target.key_plan;
-    if (previous.x_bits != 0 && plan_fits(previous, e)) {
+    if (previous.x_bits != 0 && keys_still_serve(previous, made, grid)) {
       swept = previous;
-      swept.reach = e.extent[previous.axis];
+      swept.reach = grid.extent[previous.axis];
+      swept.large_count = made.large_count;
       swept.rekey = 0;
     }
     *target.key_plan = made;

@@ -20,8 +20,8 @@ TEST(Suites, EveryCaseIsNamedOnceAndEverySkipHasAReason) {
       const std::string n = c.name(name);
       EXPECT_TRUE(names.insert(n).second) << "twice: " << n;
       if (c.extreme.empty()) {
-        EXPECT_NE(n.find("/N:" + std::to_string(c.scene.objects) + "/"), std::string::npos) << n;
-        EXPECT_NE(n.find("/T:" + std::to_string(c.scene.triangles) + "/"), std::string::npos) << n;
+        EXPECT_NE(n.find("/N:" + std::to_string(c.objects()) + "/"), std::string::npos) << n;
+        EXPECT_NE(n.find("/T:" + std::to_string(c.triangles()) + "/"), std::string::npos) << n;
       } else {
         EXPECT_NE(n.find("/scene:" + c.extreme + "/N:2/"), std::string::npos) << n;
       }
@@ -51,6 +51,7 @@ TEST(Suites, ScalingReachesMillionsOfObjectsAndTenThousandTriangles) {
   auto note = [&](const std::string& line) {
     // Skipped entries name their sizes too: the suite covers them, a machine may not run them.
     const auto n = line.find("/N:"), t = line.find("/T:");
+    if (n == std::string::npos || t == std::string::npos) return;  // a strategy this build lacks
     max_objects = std::max<std::size_t>(max_objects, std::stoul(line.substr(n + 3)));
     max_triangles = std::max<std::size_t>(max_triangles, std::stoul(line.substr(t + 3)));
   };

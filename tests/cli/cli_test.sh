@@ -148,6 +148,97 @@ else
   fail "device motion: $(cat "$work/device-err")"
 fi
 
+# Every family: generate writes a scene that simulate reads, and replay files that replay the
+# simulation's pairs. Without --count it detects nothing and prints no pair count; with it, the
+# count is the simulation's.
+objects_of() { python3 -c "import json, sys; print(len(json.load(open(sys.argv[1]))['objects']))" "$1"; }
+for family in "brownian --objects 120 --density 0.2 --frames 8" "brownian --objects 120 --density 0.2 --speed fast --frames 8" \
+              "mixed-sizes --objects 120 --density 0.2 --frames 8" \
+              "ground --objects 40 --terrain-triangles 2000 --resting 0.5 --frames 8" "pile --objects 27 --frames 8" \
+              "clusters --objects 120 --clusters 3 --frames 8" "big-meshes --triangles 400 --frames 8" \
+              "big-meshes --mesh blob --objects 3 --triangles 300 --frames 8" "sphere-pairs --pairs 8" "two-spheres"; do
+  name=${family// /_}
+  dir="$work/gen-$name"
+  # shellcheck disable=SC2086  # the family and its flags, word by word
+  if ! "$collide" generate $family --out "$dir" 2>"$dir.err"; then fail "generate $family: $(cat "$dir.err")"; continue; fi
+  if grep -q "colliding pairs" "$dir.err"; then fail "generate $family counted pairs unasked: $(cat "$dir.err")"; fi
+  grep -q "^replay: $collide run --mesh $dir/mesh.inp" "$dir.err" || fail "generate $family: no replay line: $(cat "$dir.err")"
+  n=$(objects_of "$dir/scene.json")
+  if "$collide" simulate --scene "$dir/scene.json" -q >"$dir.sim" && run "$dir/mesh.inp" "$dir/trans" "$n" -q >"$dir.rep" &&
+     cmp -s "$dir.sim" "$dir.rep" && [ -s "$dir.sim" ]; then
+    pass
+  else
+    fail "generate $family: simulate and replay disagree, or no pair at all ($(wc -l <"$dir.sim") and $(wc -l <"$dir.rep") lines)"
+  fi
+  # shellcheck disable=SC2086
+  "$collide" generate $family --out "$dir-count" --count --replay off 2>"$dir.count"
+  if grep -q "colliding pairs" "$dir.count" && grep -q ", $(wc -l <"$dir.sim") colliding pairs" "$dir.count" &&
+     [ ! -e "$dir-count/trans" ] && grep -q "^simulate: $collide simulate --scene $dir-count/scene.json" "$dir.count"; then
+    pass
+  else
+    fail "generate $family --count --replay off: $(cat "$dir.count")"
+  fi
+done
+# A mesh file for the big meshes: two copies of it, a gap apart.
+printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nf 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 3 4 8 7\nf 2 3 7 6\nf 1 5 8 4\n' >"$work/box.obj"
+if "$collide" generate big-meshes --mesh "$work/box.obj" --frames 8 --out "$work/gen-box" -q &&
+   "$collide" simulate --scene "$work/gen-box/scene.json" -q >"$work/gen-box.sim" &&
+   [ "$(cut -d' ' -f1 "$work/gen-box.sim" | tr '\n' ' ')" = "4 5 6 7 " ]; then
+  pass
+else
+  fail "big-meshes of a mesh file: apart for half the run, then touching: $(tr '\n' ' ' <"$work/gen-box.sim")"
+fi
+# The help lists every family and its own flags.
+"$collide" generate --help >"$work/gen-help"
+for word in two-spheres sphere-pairs brownian mixed-sizes ground pile clusters big-meshes --min-size --max-size \
+            --terrain-triangles --bumps --relief --resting --gap --layers --gravity --overlap --clusters \
+            --cluster-density --count --replay --speed; do
+  grep -q -- "$word" "$work/gen-help" || fail "generate --help does not name $word"
+done
+pass
+# A bad value or a flag of another family: one line, exit 2, no scene written.
+expect_usage_error() {
+  local name=$1; shift
+  "$@" >"$work/out" 2>"$work/err"
+  local rc=$?
+  if [ $rc -ne 2 ] || [ "$(wc -l <"$work/err")" -ne 1 ] || [ -e "$work/nothing/scene.json" ]; then
+    fail "$name: exit $rc, $(wc -l <"$work/err") lines: $(cat "$work/err")"
+  else
+    pass
+  fi
+}
+g() { "$collide" generate "$@" --out "$work/nothing"; }
+expect_usage_error "unknown family" g teapots
+expect_usage_error "a flag of another family" g brownian --clusters 3
+expect_usage_error "a flag of no family" g ground --pairs 3
+expect_usage_error "sizes upside down" g mixed-sizes --min-size 5 --max-size 1
+expect_usage_error "zero size" g mixed-sizes --min-size 0
+expect_usage_error "resting fraction" g ground --resting 1.5
+expect_usage_error "negative gravity" g pile --gravity -1
+expect_usage_error "pile without response" g pile --response none
+expect_usage_error "density out of range" g clusters --density 2
+expect_usage_error "clusters too dense" g clusters --density 0.5
+expect_usage_error "zero gap" g big-meshes --gap 0
+expect_usage_error "missing mesh file" g big-meshes --mesh "$work/nowhere.obj"
+expect_usage_error "bad speed" g ground --speed warp
+expect_usage_error "bad replay" g brownian --replay sometimes
+expect_usage_error "zero objects" g clusters --objects 0
+
+# The binary pose file: generate writes it, run reads it without --objects, with the text file's pairs.
+"$collide" generate brownian --objects 64 --frames 5 --out "$work/bin" --pose-format binary --replay on 2>"$work/bin.err"
+"$collide" generate brownian --objects 64 --frames 5 --out "$work/txt" --replay on 2>/dev/null
+if [ -f "$work/bin/trans.poses" ] && grep -q "run --mesh $work/bin/mesh.inp --trans $work/bin/trans.poses" "$work/bin.err" &&
+   [ "$("$collide" run --mesh "$work/bin/mesh.inp" --trans "$work/bin/trans.poses")" = \
+     "$("$collide" run --mesh "$work/txt/mesh.inp" --trans "$work/txt/trans" --objects 64)" ]; then
+  pass
+else
+  fail "binary pose file: $(cat "$work/bin.err")"
+fi
+expect_error "binary poses, wrong object count" "trans.poses" "header says 64 objects, not 65" -- \
+  "$collide" run --mesh "$work/bin/mesh.inp" --trans "$work/bin/trans.poses" --objects 65
+expect_error "text poses without --objects" "--objects is required" -- \
+  "$collide" run --mesh "$work/txt/mesh.inp" --trans "$work/txt/trans"
+
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi
 

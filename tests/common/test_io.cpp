@@ -2,6 +2,8 @@
 // the line, object or frame.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <filesystem>
 #include <fstream>
 
@@ -77,7 +79,7 @@ TEST_F(Files, VCollideRoundTrip) {
     const double c = std::cos(0.3 * k), s = std::sin(0.3 * k);
     poses.push_back(make_similarity_pose({{{c, -s, 0}, {s, c, 0}, {0, 0, 1}}}, 1.0 + 0.1 * k, {0.1 * k, 1e6, -3.0}));
   }
-  write_vcollide_poses((dir_ / "t").string(), poses);
+  write_vcollide_poses((dir_ / "t").string(), poses, 2);
   const Replay replay = load_vcollide((dir_ / "m.inp").string(), (dir_ / "t").string(), 2);
   ASSERT_EQ(replay.frame_count(), 3u);
   for (std::size_t k = 0; k < poses.size(); ++k) {
@@ -145,6 +147,49 @@ TEST_F(Files, BadTransformFiles) {
   expect_error([&] { load_vcollide(mesh, write("t0", kIdentity), 0); }, {"object count must be positive"});
 }
 
+// The binary pose file: the same doubles back, its object count from the header, and one clear
+// error where the header and the file disagree, before anything is allocated.
+TEST_F(Files, BinaryPoseFilesRoundTripAndCheckTheirHeader) {
+  const std::string mesh = write("m.inp", kTriangle);
+  std::vector<Pose> poses;
+  for (int k = 0; k < 6; ++k) {
+    const double c = std::cos(0.7 * k), s = std::sin(0.7 * k);
+    poses.push_back(make_similarity_pose({{{c, 0, s}, {0, 1, 0}, {-s, 0, c}}}, 0.5 + k, {1e7 + 0.1 * k, -2.0, 1e-9}));
+  }
+  const std::string path = (dir_ / "run.poses").string();
+  write_vcollide_poses(path, poses, 3);
+  EXPECT_TRUE(is_binary_pose_file(path));
+  EXPECT_EQ(fs::file_size(path), 32u + 6u * 96u);
+  std::size_t objects = 0;
+  EXPECT_EQ(read_binary_poses_header(path, objects), 2u);
+  EXPECT_EQ(objects, 3u);
+  const Replay replay = load_vcollide(mesh, path, 3);
+  ASSERT_EQ(replay.poses.size(), poses.size());
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    for (int r = 0; r < 3; ++r) EXPECT_TRUE(replay.poses[k].affine.linear.row[r] == poses[k].affine.linear.row[r]);
+    EXPECT_TRUE(replay.poses[k].affine.translation == poses[k].affine.translation);
+  }
+  expect_error([&] { load_vcollide(mesh, path, 2); }, {"run.poses", "header says 3 objects, not 2"});
+  // A header declaring more frames than the file holds, and a file cut short.
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::string huge = bytes;
+  const uint64_t frames = uint64_t(1) << 60;
+  std::memcpy(huge.data() + 16, &frames, 8);
+  expect_error([&] { load_vcollide(mesh, write("huge.poses", huge), 3); }, {"huge.poses", "hold 2"});
+  expect_error([&] { load_vcollide(mesh, write("cut.poses", bytes.substr(0, bytes.size() - 8)), 3); },
+               {"cut.poses", "hold 1"});
+  std::string longer = bytes + std::string(8, '\0');
+  expect_error([&] { load_vcollide(mesh, write("long.poses", longer), 3); }, {"long.poses", "but the file has 616"});
+  std::string singular = bytes;
+  const double zero = 0;
+  for (int k = 0; k < 12; ++k) std::memcpy(singular.data() + 32 + 96 * 4 + 8 * k, &zero, 8);
+  expect_error([&] { load_vcollide(mesh, write("flat.poses", singular), 3); }, {"flat.poses", "frame 1 object 1"});
+}
+
 TEST_F(Files, ShearIsReadAsAGeneralAffinePose) {
   const std::string mesh = write("m.inp", kTriangle);
   const Replay replay =
@@ -185,6 +230,8 @@ TEST_F(Files, SceneJsonRoundTrip) {
   scene.objects[3].mesh = 1;
   scene.objects[3].scale = 2.5;
   scene.objects[4].velocity = {1, 2, 3};
+  scene.objects[5].fixed = true;
+  scene.gravity = {0, -0.5, 0.125};
   write_scene_json((dir_ / "scene.json").string(), scene);
   const SceneDescription back = read_scene_json((dir_ / "scene.json").string(), mesh_from_spec);
   EXPECT_EQ(back.frames, 7u);
@@ -192,6 +239,7 @@ TEST_F(Files, SceneJsonRoundTrip) {
   EXPECT_EQ(back.motion, MotionModel::Brownian);
   EXPECT_EQ(back.brownian_sigma, scene.brownian_sigma);
   EXPECT_EQ(back.response, ResponseModel::Elastic);
+  EXPECT_TRUE(back.gravity == scene.gravity);
   ASSERT_TRUE(back.walls.has_value());
   EXPECT_TRUE(back.walls->hi == scene.walls->hi);
   ASSERT_EQ(back.meshes.size(), 2u);
@@ -204,6 +252,7 @@ TEST_F(Files, SceneJsonRoundTrip) {
     EXPECT_TRUE(back.objects[i].velocity == scene.objects[i].velocity);
     EXPECT_TRUE(back.objects[i].angular_velocity == scene.objects[i].angular_velocity);
     EXPECT_EQ(back.objects[i].scale, scene.objects[i].scale);
+    EXPECT_EQ(back.objects[i].fixed, i == 5);
     for (int r = 0; r < 3; ++r) EXPECT_TRUE(back.objects[i].rotation.row[r] == scene.objects[i].rotation.row[r]);
   }
 }
@@ -233,6 +282,14 @@ TEST_F(Files, BadSceneJson) {
                {"motion.json", "sigma"});
   expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 0})"), {"frames.json", "frames"});
   expect_error(load("resp.json", "{" + mesh + R"(, "objects": [{}], "response": "sticky"})"), {"resp.json", "sticky"});
+  expect_error(load("fixed.json", "{" + mesh + R"(, "objects": [{}, {"fixed": 1}]})"),
+               {"fixed.json", "objects[1].fixed", "true or false"});
+  expect_error(load("gravity.json", "{" + mesh + R"(, "objects": [{}], "gravity": [0, -1]})"),
+               {"gravity.json", "gravity", "3 numbers"});
+  expect_error(load("terrain.json", R"({"meshes": [{"generator": "terrain", "size": [10]}], "objects": [{}]})"),
+               {"terrain.json", "meshes[0].size"});
+  expect_error(load("bumps.json", R"({"meshes": [{"generator": "terrain", "bumps": -2}], "objects": [{}]})"),
+               {"bumps.json", "meshes[0].bumps"});
 }
 
 }  // namespace

@@ -149,8 +149,10 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
     for (uint32_t i = 0; i < n; ++i) {
       geometry.object_mesh[i] = i % 3 == 0 ? 1 : 0;
       const double reach = i % 97 == 0 ? 1e6 : 1e3;
+      // A few boxes thousands of times the others' size: the plan that leaves large boxes out does.
+      const double scale = i % 997 == 5 ? 3000 : 0.5 + uniform(seed, i, 10);
       poses[i] = make_similarity_pose(
-          Mat3<double>::identity(), 0.5 + uniform(seed, i, 10),
+          Mat3<double>::identity(), scale,
           {reach * (2 * uniform(seed, i, 11) - 1), reach * (2 * uniform(seed, i, 12) - 1), 100 * uniform(seed, i, 13)});
     }
     for (BoundsKind kind : {BoundsKind::Cube, BoundsKind::Tight}) {
@@ -213,6 +215,24 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
           EXPECT_TRUE(std::all_of(bytes, bytes + sizeof left, [](unsigned char b) { return b == 0; }))
               << "the extent is not left zeroed for the next frame";
         }
+        // With the size classes counted: the host's choice of the boxes left out, and its plan.
+        uint32_t bins[cells::kSizeBins] = {};
+        for (const Aabb& b : boxes) ++bins[cells::size_bin(b)];
+        const LargeBoxPolicy policy{};
+        const LargeBoxes large = large_boxes(bins, n, host, policy);
+        if (n >= 5000) EXPECT_GT(large.count, 0u) << "the few large boxes are not left out";
+        const CellPlan expected_apart = plan_cells(host, n, -1, large);
+        gpu::ExtentTarget apart{planned.data(), plan.data(), -1};
+        apart.large_apart = true;
+        apart.large = policy;
+        scene.compute_boxes(nullptr, block, tally, scene.poses().data(), apart);
+        COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
+        CellPlan device_plan;
+        COLLIDE_CUDA_CHECK(cudaMemcpy(&device_plan, plan.data(), sizeof device_plan, cudaMemcpyDeviceToHost));
+        EXPECT_EQ(device_plan.large_count, expected_apart.large_count);
+        EXPECT_EQ(device_plan.large_from_bin, expected_apart.large_from_bin);
+        for (int w = 0; w < 2; ++w) EXPECT_EQ(device_plan.width[w], expected_apart.width[w]);
+        EXPECT_EQ(device_plan.reach, expected_apart.reach);
       }
     }
   }

@@ -219,6 +219,45 @@ TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
   }
 }
 
+// Layouts that collapse a Morton grid (gpu-lbvh's codes), two frames of cubes each: many boxes on
+// three codes; a cluster beside a far outlier, which puts the whole cluster in one cell, so that
+// its tree is shaped by the objects' places in sorted order alone; and every count from 3 to 9 (the
+// smallest trees of each shape) at one point and in a row of boxes that touch, then overlap.
+TEST(GpuBroad, CollapsedMortonGridsGiveBruteForceCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const auto layout = [](std::size_t n, auto&& place) {
+    Replay r;
+    r.geometry.meshes = {mesh_from_spec({{"generator", "cube"}, {"half_side", 0.5}}, "test", "")};
+    r.geometry.object_mesh.assign(n, 0);
+    for (std::size_t frame = 0; frame < 2; ++frame)
+      for (std::size_t i = 0; i < n; ++i)
+        r.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, place(i, frame)));
+    return r;
+  };
+  std::vector<std::pair<std::string, Replay>> layouts;
+  layouts.emplace_back("three points", layout(1200, [](std::size_t i, std::size_t f) {
+                         return Vec3<double>{0.75 * double(i % 3) + double(f), 0, 0};
+                       }));
+  layouts.emplace_back("a cluster and a far outlier", layout(2000, [&](std::size_t i, std::size_t f) {
+                         if (i == 1000) return Vec3<double>{1e12, -1e12, 1e12};
+                         const auto u = [&](int k) { return 30 * uniform(seed, i, 100 * f + k); };
+                         return Vec3<double>{u(0), u(1), u(2)};
+                       }));
+  const double r = bounding_sphere(make_cube(0.5)).radius;
+  for (std::size_t n = 3; n <= 9; ++n) {
+    layouts.emplace_back(std::to_string(n) + " at one point", layout(n, [](std::size_t, std::size_t) {
+                           return Vec3<double>{1, 2, 3};
+                         }));
+    layouts.emplace_back(std::to_string(n) + " in a row", layout(n, [r](std::size_t i, std::size_t f) {
+                           return Vec3<double>{(f == 0 ? 2 * r : 1.5 * r) * double(i), 0, 0};
+                         }));
+  }
+  for (const auto& [name, replay] : layouts)
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+}
+
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   Replay replay;

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "collide/error.hpp"
+#include "generators/families.hpp"
 #include "generators/scenes.hpp"
 #include "pipeline/device_motion.hpp"
 #include "strategies/registry.hpp"
@@ -132,6 +133,40 @@ TEST(GpuMotion, EveryChainingPairOfPhasesDecidesTheDevicesPosesAsTheCpuDoes) {
         have_truth = true;
       } else {
         expect_same_pairs(truth, device.run);
+      }
+    }
+  }
+}
+
+// Gravity, fixed objects (the pile's floor, and walled_scene's objects marked fixed with their
+// velocities kept) and the reflection off them round alike on both sides: the same poses bit for bit.
+TEST(GpuMotion, GravityAndFixedObjectsEqualTheHostsBitForBit) {
+  SKIP_WITHOUT_GPU();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  PileOptions pile;
+  pile.objects = 200;
+  pile.frames = test::test_frames(30);
+  pile.gravity = 0.002;
+  SceneDescription walled = walled_scene(seed, ResponseModel::Elastic, /*spin=*/false);
+  walled.gravity = {0, -0.01, 0.002};
+  for (std::size_t i = 0; i < walled.objects.size(); i += 7) walled.objects[i].fixed = true;
+  for (const SceneDescription& scene : {make_pile(pile), walled}) {
+    const PipelineConfig gpu = config("gpu-cell-sweep", "gpu-dfs");
+    const SimulationResult host = simulate(scene, gpu);
+    const SimulationResult device = simulate(scene, gpu, on_device());
+    ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
+    std::size_t differing = 0;
+    for (std::size_t k = 0; k < host.replay.poses.size(); ++k)
+      differing += !(host.replay.poses[k].affine.translation == device.replay.poses[k].affine.translation);
+    EXPECT_EQ(differing, 0u) << "poses that differ between the host's motion and the device's";
+    expect_same_pairs(host.run, device.run);
+    const std::size_t n = scene.objects.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!scene.objects[i].fixed) continue;
+      for (std::size_t f = 1; f < device.replay.frame_count(); ++f) {
+        ASSERT_TRUE(device.replay.frame(f)[i].affine.translation == device.replay.frame(0)[i].affine.translation)
+            << "fixed object " << i << " moved in frame " << f;
       }
     }
   }

@@ -11,6 +11,7 @@
 #include "collide/io.hpp"
 #include "collide/pose.hpp"
 #include "generators/extreme.hpp"
+#include "generators/families.hpp"
 #include "generators/meshes.hpp"
 #include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/registry.hpp"
@@ -302,6 +303,32 @@ TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
         const RunResult got = run_replay(replay, c);
         EXPECT_EQ(got.frames, expected.frames) << narrow << " " << to_string(p) << " stack " << stack_depth;
       }
+  }
+}
+
+// Big meshes (the scenes family): linked tori of hundreds of thousands of triangles a few
+// thousandths of a radius apart, approaching until they touch; every tree walk agrees with the
+// CPU's frame by frame, touching and not.
+TEST(GpuNarrow, BigInterlockedMeshesGiveTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  BigMeshesOptions big;
+  big.objects = 2;
+  big.triangles = test::sanitizing() ? 20000 : 300000;
+  big.shape = BigShape::Torus;
+  big.frames = 24;
+  big.seed = test::test_seed();
+  COLLIDE_SEED_TRACE(big.seed);
+  Replay replay = record_motion(make_big_meshes(big));
+  replay = test::every_nth_frame(replay, test::sanitizing() ? 12 : 4);
+  const RunResult expected = cpu_answer(replay, Precision::Double);
+  std::size_t touching = 0;
+  for (const auto& f : expected.frames) touching += f.empty() ? 0 : 1;
+  ASSERT_GT(touching, 0u) << "the tori never touch";
+  ASSERT_LT(touching, expected.frames.size()) << "the tori touch from the first frame";
+  for (const std::string& narrow : gpu_narrow()) {
+    if (narrow == "gpu-all-triangles") continue;  // O(T^2) a pair: for small meshes
+    const RunResult got = run_replay(replay, config("gpu-cell-sweep", narrow, Precision::Double));
+    EXPECT_EQ(got.frames, expected.frames) << narrow;
   }
 }
 

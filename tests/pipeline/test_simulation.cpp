@@ -229,7 +229,7 @@ TEST(Replay, SimulatedRunWrittenAsVCollideFilesReplaysTheSamePairs) {
   const auto dir = std::filesystem::temp_directory_path() / ("collide-replay-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   write_vcollide_meshes((dir / "m.inp").string(), vcollide_blocks(sim.replay.geometry));
-  write_vcollide_poses((dir / "t").string(), sim.replay.poses);
+  write_vcollide_poses((dir / "t").string(), sim.replay.poses, scene.objects.size());
   const Replay back = load_vcollide((dir / "m.inp").string(), (dir / "t").string(), scene.objects.size());
   std::filesystem::remove_all(dir);
   const RunResult replayed = run_replay(back, PipelineConfig{});

@@ -103,7 +103,47 @@ TEST(BroadPhase, AwkwardLayoutsGiveBruteForceCandidates) {
     SCOPED_TRACE(name);
     expect_same_candidates(replay, BoundsKind::Cube);
     expect_same_candidates(replay, BoundsKind::Cube, 2);
+    expect_same_candidates(replay, BoundsKind::Cube, -1, {{"large-boxes", "in-grid"}});
   }
+}
+
+// The cell sweeps leave out of their grid only a few boxes, only where that narrows the columns
+// fourfold, and never all of them.
+TEST(CellSweep, LeavesOutOnlyAFewMuchLargerBoxes) {
+  const LargeBoxPolicy policy{};
+  const auto extent_of = [](double largest) {
+    FrameExtent e{};
+    for (int k = 0; k < 3; ++k) e.extent[k] = largest;
+    return e;
+  };
+  const auto box_of = [](double side) { return Aabb{{0, 0, 0}, {side, side, side}}; };
+  uint32_t bins[cells::kSizeBins] = {};
+  bins[cells::size_bin(box_of(1.5))] = 100000;
+  bins[cells::size_bin(box_of(400))] = 1;
+  LargeBoxes large = large_boxes(bins, 100001, extent_of(400), policy);
+  EXPECT_EQ(large.count, 1u);
+  EXPECT_EQ(large.from_bin, cells::size_bin(box_of(400)));
+  EXPECT_GE(large.grid_bound, 1.5);
+  EXPECT_LT(large.grid_bound, 400);
+  // The grid keeps the rest: its columns sized for them, the large box keyed past every other.
+  FrameExtent whole = extent_of(400);
+  for (int k = 0; k < 3; ++k) whole.hi[k] = 1000;
+  const CellPlan plan = plan_cells(whole, 100001, 0, large);
+  EXPECT_LT(plan.width[0], 20);  // 64 columns across 1000: the small boxes' size does not bound them
+  EXPECT_GE(plan_cells(whole, 100001, 0).width[0], 400);
+  EXPECT_EQ(cell_sweep_key(plan, box_of(400)), cells::large_key(plan));
+  EXPECT_LT(cell_sweep_key(plan, Aabb{{999, 999, 999}, {1000, 1000, 1000}}), cells::large_key(plan));
+  // Too many large boxes, not much larger ones, or nothing left to grid: none left out.
+  bins[cells::size_bin(box_of(400))] = policy.most + 1;
+  EXPECT_EQ(large_boxes(bins, 100033, extent_of(400), policy).count, 0u);
+  bins[cells::size_bin(box_of(400))] = 0;
+  bins[cells::size_bin(box_of(2.5))] = 3;
+  EXPECT_EQ(large_boxes(bins, 100003, extent_of(2.5), policy).count, 0u);
+  uint32_t only[cells::kSizeBins] = {};
+  only[cells::size_bin(box_of(9))] = 20;
+  EXPECT_EQ(large_boxes(only, 20, extent_of(9), policy).count, 0u);
+  EXPECT_EQ(cells::size_bin(box_of(0)), 0);
+  EXPECT_EQ(cells::size_bin(box_of(1e300)), cells::kSizeBins - 1);
 }
 
 // gpu-cell-sweep's one block sizes its column-start table by cells::column_bits: no plan may have

@@ -1,6 +1,8 @@
 #pragma once
 // Scene files: V-Collide's nbody text format and OBJ meshes. Readers throw InputError with one line
 // naming the file, the line and what was wrong.
+#include <fstream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -12,16 +14,47 @@ namespace collide {
 std::vector<Mesh> read_vcollide_meshes(const std::string& path);
 
 /// A V-Collide transform file for `objects` objects: 16 numbers per object per frame, row-major
-/// 4x4 applied to column vectors. Every matrix must be an invertible affine map.
+/// 4x4 applied to column vectors. Every matrix must be an invertible affine map. A binary pose file
+/// (below) is read as such, its object count checked against `objects`.
 std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objects);
+
+/// The binary pose file, for replays too large for text: a 32-byte header (the 8 bytes
+/// "CLDPOSE1", then little-endian uint64 objects, uint64 frames, uint32 12 (doubles a pose),
+/// uint32 0), then frame after frame each object's pose as the first three rows of its 4x4 matrix,
+/// 12 little-endian float64 (the fourth row is 0 0 0 1). Files named *.poses are written so.
+inline constexpr char kBinaryPoseMagic[8] = {'C', 'L', 'D', 'P', 'O', 'S', 'E', '1'};
+bool is_binary_pose_file(const std::string& path);
+bool names_binary_pose_file(const std::string& path);  ///< ends in .poses
+/// The poses of a binary pose file, and its object count in `objects`.
+std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& objects);
+/// Its header alone, checked against the file's size: the frames, and the object count in `objects`.
+std::size_t read_binary_poses_header(const std::string& path, std::size_t& objects);
 
 /// Both files: one mesh block is instanced for every object, otherwise one block per object.
 Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects);
 
 /// Writes meshes as V-Collide blocks (one block when every object shares one mesh).
 void write_vcollide_meshes(const std::string& path, const std::vector<Mesh>& blocks);
-/// Writes poses frame after frame, with enough digits to read back the same doubles.
-void write_vcollide_poses(const std::string& path, const std::vector<Pose>& poses);
+/// Writes the blocks vcollide_blocks(geometry) holds, without copying a mesh for each object.
+void write_vcollide_meshes(const std::string& path, const SceneGeometry& geometry);
+/// Writes poses frame after frame, with enough digits to read back the same doubles (a *.poses
+/// path: the binary pose file, the same doubles).
+void write_vcollide_poses(const std::string& path, const std::vector<Pose>& poses, std::size_t objects);
+/// Writes a transform file a frame at a time, as write_vcollide_poses writes them all at once:
+/// a long run's poses need not fit in memory. A *.poses path gets the binary pose file.
+class PoseFileWriter {
+ public:
+  PoseFileWriter(const std::string& path, std::size_t objects);
+  void write(std::span<const Pose> poses);
+  /// Throws InputError naming the file where a write failed.
+  void close();
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+  bool binary_;
+  std::size_t objects_, poses_ = 0;
+};
 /// The blocks a scene's geometry needs in the V-Collide format.
 std::vector<Mesh> vcollide_blocks(const SceneGeometry& geometry);
 

@@ -16,18 +16,25 @@ namespace collide {
 
 struct ObjectState {
   uint32_t mesh = 0;
+  /// Never moves (a floor, a terrain): no velocity, Brownian step, spin or wall reflection, and an
+  /// infinite mass to the response. Its velocities are ignored.
+  bool fixed = false;
   Vec3<double> position{0, 0, 0};
   Mat3<double> rotation = Mat3<double>::identity();
   double scale = 1;
   Vec3<double> velocity{0, 0, 0};          ///< per unit time
   Vec3<double> angular_velocity{0, 0, 0};  ///< radians per unit time, about the object's origin
 };
+// The flag sits in the mesh id's padding: the device stages states in whole 16-byte words, and a
+// million states stay 160 MB.
+static_assert(sizeof(ObjectState) == 160, "ObjectState grew: the device's staging and its memory depend on it");
 
 /// What one time step of a scene's motion needs, flattened for a kernel's argument.
 struct MotionStep {
   double dt = 1;
   double brownian_step_sigma = 0;  ///< standard deviation of a Brownian position step (0: none)
   uint64_t seed = 1;
+  Vec3<double> gravity{0, 0, 0};  ///< a constant acceleration of every object that is not fixed
   bool walls = false;
   Aabb box{};  ///< the walls, where there are
 };
@@ -55,9 +62,15 @@ COLLIDE_HD_INLINE Mat3<double> spin_rotation(Vec3<double> w, double dt) {
   return r;
 }
 
-/// Moves object `index` by one time step from `frame` to the next: linear motion, the seeded
-/// Brownian step, rotation by the angular velocity, and reflection off the walls.
+/// Moves object `index` by one time step from `frame` to the next: gravity, linear motion, the
+/// seeded Brownian step, rotation by the angular velocity, and reflection off the walls. A fixed
+/// object stays as it is, bit for bit.
 COLLIDE_HD_INLINE void advance_object(const MotionStep& step, ObjectState& o, uint64_t index, uint64_t frame) {
+  if (o.fixed) return;
+  // Gravity before the position (semi-implicit Euler): an object resting on another sinks into it
+  // slowly and their contact persists; the position first would lift it off after each
+  // reflection, and the contact would flicker.
+  if (!is_zero(step.gravity)) o.velocity = o.velocity + step.dt * step.gravity;
   o.position = o.position + step.dt * o.velocity;
   if (step.brownian_step_sigma != 0) {
     // Six numbers per object per frame: three normals, two uniforms each.
@@ -82,19 +95,28 @@ COLLIDE_HD_INLINE void advance_object(const MotionStep& step, ObjectState& o, ui
 /// The affine map of an object's state: rotation and scale about its origin, then the position.
 COLLIDE_HD_INLINE Affine<double> state_affine(const ObjectState& o) { return {o.scale * o.rotation, o.position}; }
 
-/// The elastic exchange between equal masses i and j whose centroids are ci and cj: where they
-/// approach, the velocity components along the line of centroids are exchanged; i gains `delta`
-/// and j loses it. False (nothing to exchange) where they separate or the centroids coincide.
-COLLIDE_HD_INLINE bool elastic_exchange(Vec3<double> ci, Vec3<double> cj, Vec3<double> vi, Vec3<double> vj,
+/// The elastic response to a colliding pair a, b whose centroids are ca and cb: where they
+/// approach, equal masses exchange their velocity components along the line of centroids; where
+/// one of them is fixed (an infinite mass, its velocity taken as zero), the other's component is
+/// reflected. a gains `delta` and b loses it, but a fixed object takes nothing (takes_impulses).
+/// False (nothing to exchange) where they separate, the centroids coincide or both are fixed.
+COLLIDE_HD_INLINE bool elastic_exchange(const ObjectState& a, const ObjectState& b, Vec3<double> ca, Vec3<double> cb,
                                         Vec3<double>& delta) {
-  const Vec3<double> axis = cj - ci;
+  if (a.fixed && b.fixed) return false;
+  const Vec3<double> axis = cb - ca;
   const double length2 = dot(axis, axis);
   if (length2 == 0) return false;  // coincident centroids: no line to exchange along
   const Vec3<double> n = (1.0 / std::sqrt(length2)) * axis;
-  const double closing = dot(vj - vi, n);
+  const Vec3<double> still{0, 0, 0};
+  const double closing = dot((b.fixed ? still : b.velocity) - (a.fixed ? still : a.velocity), n);
   if (closing >= 0) return false;  // already separating
-  delta = closing * n;
+  // The moving object of a fixed pair leaves at the speed it came, along the line: twice the
+  // equal masses' change.
+  delta = ((a.fixed || b.fixed) ? 2.0 * closing : closing) * n;
   return true;
 }
+
+/// Whether the response changes an object's velocity: a fixed object takes no impulse.
+COLLIDE_HD_INLINE bool takes_impulses(const ObjectState& o) { return !o.fixed; }
 
 }  // namespace collide

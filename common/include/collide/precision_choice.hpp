@@ -22,8 +22,9 @@ struct SceneExtent {
 /// Every frame of a recorded run.
 SceneExtent extent_of(const Replay& replay);
 /// A scene to simulate, whose motion is not known in advance: origins bounded by the walls where
-/// there are walls, else by the initial positions plus the farthest the velocities and six
-/// standard deviations of the Brownian steps carry them in the scene's frames.
+/// there are walls, else by the initial positions plus the farthest the velocities, gravity and
+/// six standard deviations of the Brownian steps carry them in the scene's frames; fixed objects
+/// where they are.
 SceneExtent extent_of(const SceneDescription& scene);
 
 /// A bound, in world units, on how far a float or double narrow phase's view of a pair can be

@@ -1,6 +1,6 @@
 #pragma once
 // A scene to simulate: meshes, objects with initial state, motion and response. Read from and
-// written to the JSON scene format (see README "File formats").
+// written to the JSON scene format (docs/usage.md, "File formats").
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -23,7 +23,8 @@ struct SceneDescription {
   std::size_t frames = 100;
   double dt = 1;
   MotionModel motion = MotionModel::Linear;
-  double brownian_sigma = 0;  ///< standard deviation of each position step, per sqrt(unit time)
+  double brownian_sigma = 0;      ///< standard deviation of each position step, per sqrt(unit time)
+  Vec3<double> gravity{0, 0, 0};  ///< acceleration of every object that is not fixed, per unit time squared
   uint64_t seed = 1;
   ResponseModel response = ResponseModel::None;
   std::optional<Aabb> walls;  ///< object origins reflect off these planes

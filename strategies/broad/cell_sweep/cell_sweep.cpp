@@ -2,6 +2,7 @@
 // (collide/cell_sweep.hpp): the plain sweep's single sort, without its N^(2/3) neighbours per
 // object at fixed density. The CPU twin of gpu-cell-sweep, running the same key and sweep code.
 #include <algorithm>
+#include <cfloat>
 #include <numeric>
 
 #include "strategies/broad/cell_sweep/cell_sweep.hpp"
@@ -10,15 +11,37 @@
 namespace collide {
 namespace {
 
+constexpr LargeBoxPolicy kLargeBoxPolicy{};
+
 class CellSweep final : public BoxBroadPhase {
  public:
-  CellSweep(BoundsKind bounds, int fixed_axis) : BoxBroadPhase(bounds), fixed_axis_(fixed_axis) {}
+  CellSweep(BoundsKind bounds, int fixed_axis, bool large_apart)
+      : BoxBroadPhase(bounds), fixed_axis_(fixed_axis), large_apart_(large_apart) {}
 
  protected:
   void restart(std::size_t) override {}
   void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
     const auto n = uint32_t(boxes.size());
-    const CellPlan plan = plan_cells(frame_extent(boxes.data(), n), n, fixed_axis_);
+    FrameExtent extent = frame_extent(boxes.data(), n);
+    LargeBoxes large;
+    if (large_apart_) {
+      uint32_t bins[cells::kSizeBins] = {};
+      for (const Aabb& b : boxes) ++bins[cells::size_bin(b)];
+      large = large_boxes(bins, n, extent, kLargeBoxPolicy);
+    }
+    if (large.count) {  // the grid spans the boxes it keeps
+      for (int k = 0; k < 3; ++k) {
+        extent.lo[k] = DBL_MAX;
+        extent.hi[k] = -DBL_MAX;
+      }
+      for (const Aabb& b : boxes)
+        if (cells::size_bin(b) < large.from_bin)
+          for (int k = 0; k < 3; ++k) {
+            extent.lo[k] = std::min(extent.lo[k], b.lo[k]);
+            extent.hi[k] = std::max(extent.hi[k], b.hi[k]);
+          }
+    }
+    const CellPlan plan = plan_cells(extent, n, fixed_axis_, large);
     entries_.resize(n);
     for (uint32_t i = 0; i < n; ++i) entries_[i] = {cell_sweep_key(plan, boxes[i]), i};
     std::sort(entries_.begin(), entries_.end());
@@ -38,6 +61,7 @@ class CellSweep final : public BoxBroadPhase {
 
  private:
   int fixed_axis_;
+  bool large_apart_;
   std::vector<std::pair<uint32_t, uint32_t>> entries_;
   std::vector<uint32_t> keys_, ids_, starts_;
   std::vector<Aabb> sorted_boxes_;
@@ -46,7 +70,13 @@ class CellSweep final : public BoxBroadPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
-  return std::make_unique<CellSweep>(options.bounds, sweep_axis_of(values));
+  return std::make_unique<CellSweep>(options.bounds, sweep_axis_of(values), large_boxes_apart(values));
+}
+
+OptionSchema cell_sweep_options() { return {sweep_axis_option(), large_boxes_option()}; }
+
+Policy cell_sweep_policy() {
+  return {{"large_boxes", {{"most", kLargeBoxPolicy.most}, {"least_narrowing", kLargeBoxPolicy.least_narrowing}}}};
 }
 
 }  // namespace collide

@@ -29,6 +29,10 @@ struct CellPlan {
   double x_scale;           ///< quantization of the sweep axis
   double reach;             ///< largest extent along the sweep axis: how far before a box a neighbour may start
   uint32_t rekey;           ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
+  /// The boxes the grid leaves out (LargeBoxes): those of size class large_from_bin or above, where
+  /// large_count is not 0. They take the largest key and sort last.
+  uint32_t large_count;
+  int large_from_bin;
 };
 
 namespace cells {
@@ -46,6 +50,21 @@ COLLIDE_HD_INLINE constexpr uint32_t bits_for(uint64_t count) {
   while ((uint64_t(1) << bits) < count) ++bits;
   return bits;
 }
+
+/// Size classes: a box's class is the binary exponent of its largest side, offset so that sides
+/// from 2^-32 to 2^31 each get their own (smaller and larger ones clamp to the ends).
+inline constexpr int kSizeBins = 64;
+
+COLLIDE_HD_INLINE int size_bin(const Aabb& b) {
+  const double x = b.hi[0] - b.lo[0], y = b.hi[1] - b.lo[1], z = b.hi[2] - b.lo[2];
+  const double side = x > y ? (x > z ? x : z) : (y > z ? y : z);
+  if (!(side > 0)) return 0;  // zero, or not a number
+  const int bin = ::ilogb(side) + kSizeBins / 2;
+  return bin < 0 ? 0 : bin >= kSizeBins ? kSizeBins - 1 : bin;
+}
+
+/// Every box of a class below `bin` has sides shorter than this.
+COLLIDE_HD_INLINE double bin_floor(int bin) { return ::ldexp(1.0, bin - kSizeBins / 2); }
 
 /// Column index of a coordinate: monotone in x, so that boxes that overlap have home columns at
 /// most one apart (a column is wider than any box, with margin for the rounding of this formula).
@@ -68,9 +87,18 @@ COLLIDE_HD_INLINE uint32_t quantize_offset(const CellPlan& p, double offset) {
 /// of the minima up to ties, and a key never exceeds the minimum it stands for.
 COLLIDE_HD_INLINE uint32_t quantize(const CellPlan& p, double x) { return quantize_offset(p, x - p.origin[p.axis]); }
 
+/// The largest key of a plan, which only the boxes the grid leaves out take (cell_sweep_key): the
+/// sort puts them last, after every box of the grid.
+COLLIDE_HD_INLINE uint32_t large_key(const CellPlan& p) {
+  return uint32_t((uint64_t(1) << (p.column_bits + p.x_bits)) - 1);
+}
+
+/// A grid box's key, below large_key: the last column's highest level shares the level below it
+/// (ties only lengthen the walks).
 COLLIDE_HD_INLINE uint32_t key(const CellPlan& p, int cu, int cv, uint32_t quantized) {
   const uint64_t column = (uint64_t(cu) << p.v_bits) | uint64_t(cv);
-  return uint32_t((column << p.x_bits) | quantized);
+  const uint32_t k = uint32_t((column << p.x_bits) | quantized), largest = large_key(p);
+  return k < largest ? k : largest - 1;
 }
 
 /// The column part of a key: (u cell, v cell), below 2^16.
@@ -138,9 +166,60 @@ COLLIDE_HD_INLINE void mark_column_starts(uint32_t k, const uint32_t* keys, uint
   if (k == 0) starts[columns] = n;
 }
 
+/// The few largest boxes the grid leaves out, so that columns fit the rest: a container, a floor or
+/// a terrain under many small objects would otherwise widen every column to its own size, and the
+/// grid would collapse into one sweep. The classes from the top down while they hold at most
+/// `most` boxes (and under a sixteenth of all), where that narrows the columns fourfold or more.
+/// Each left-out box meets every other box by a direct test (large_box_pairs): n x count tests.
+struct LargeBoxes {
+  uint32_t count = 0;
+  int from_bin = cells::kSizeBins;
+  double grid_bound = 0;  ///< every other box's sides are shorter (where count is not 0)
+};
+
+/// gpu-cell-sweep's and cell-sweep's limit on the boxes left out (the direct tests' share).
+struct LargeBoxPolicy {
+  uint32_t most = 32;
+  double least_narrowing = 4;  ///< the largest box's size over the rest's bound
+};
+
+COLLIDE_HD_INLINE LargeBoxes large_boxes(const uint32_t* bins, uint32_t n, const FrameExtent& e,
+                                         const LargeBoxPolicy& policy) {
+  LargeBoxes l;
+  uint32_t count = 0;
+  int b = cells::kSizeBins - 1;
+  for (; b > 0; --b) {
+    if (!bins[b]) continue;
+    if (count + bins[b] > policy.most || uint64_t(count + bins[b]) * 16 >= n) break;
+    count += bins[b];
+    l.from_bin = b;
+  }
+  if (count == 0 || b == 0) return {};  // none, or nothing smaller left for the grid
+  const double largest = e.extent[0] > e.extent[1] ? (e.extent[0] > e.extent[2] ? e.extent[0] : e.extent[2])
+                                                   : (e.extent[1] > e.extent[2] ? e.extent[1] : e.extent[2]);
+  const double bound = cells::bin_floor(b + 1);  // b: the largest class the grid keeps
+  if (!(largest >= policy.least_narrowing * bound)) return {};
+  l.count = count;
+  l.grid_bound = bound;
+  return l;
+}
+
+/// The extent the grid is made for: the boxes it keeps, whose sides are below the bound.
+COLLIDE_HD_INLINE FrameExtent grid_extent(FrameExtent e, const LargeBoxes& l) {
+  if (l.count)
+    for (int k = 0; k < 3; ++k) e.extent[k] = e.extent[k] < l.grid_bound ? e.extent[k] : l.grid_bound;
+  return e;
+}
+
 /// The plan for n boxes of this extent; `fixed_axis` -1 picks the axis of largest spread.
-COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& e, uint32_t n, int fixed_axis) {
+/// With `large` (large_boxes), the grid is made for the boxes it keeps (grid_extent), and those it
+/// leaves out take large_key.
+COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& whole, uint32_t n, int fixed_axis,
+                                      const LargeBoxes& large = {}) {
+  const FrameExtent e = grid_extent(whole, large);
   CellPlan p{};
+  p.large_count = large.count;
+  p.large_from_bin = large.from_bin;
   p.axis = fixed_axis >= 0 ? fixed_axis : axis_of_largest_spread(e, n);
   p.u = (p.axis + 1) % 3;
   p.v = (p.axis + 2) % 3;
@@ -182,7 +261,25 @@ COLLIDE_HD_INLINE bool plan_fits(const CellPlan& p, const FrameExtent& e) {
   return true;
 }
 
+/// Whether the keys made with `previous` serve a frame whose own plan is `made` and whose grid
+/// extent is `grid` (grid_extent): the same classes left out, and the rest fit previous's grid.
+/// Nor are its columns more than twice as wide as this frame's own: a grid made before the large
+/// boxes were left out, or across a wider span, would otherwise sweep coarser columns for good.
+COLLIDE_HD_INLINE bool keys_still_serve(const CellPlan& previous, const CellPlan& made, const FrameExtent& grid) {
+  if ((previous.large_count != 0) != (made.large_count != 0)) return false;
+  if (made.large_count && previous.large_from_bin != made.large_from_bin) return false;
+  for (int w = 0; w < 2; ++w)
+    if (made.cells[w] > 1 && !(previous.width[w] <= 2 * made.width[w])) return false;
+  return plan_fits(previous, grid);
+}
+
+/// Whether the box left out of the grid (left_out: its class is large_from_bin or above).
+COLLIDE_HD_INLINE bool left_out(const CellPlan& p, const Aabb& b) {
+  return p.large_count && cells::size_bin(b) >= p.large_from_bin;
+}
+
 COLLIDE_HD_INLINE uint32_t cell_sweep_key(const CellPlan& p, const Aabb& b) {
+  if (left_out(p, b)) return cells::large_key(p);
   return cells::key(p, cells::cell_of(b.lo[p.u], p.origin[p.u], p.inverse_cell[0], p.cells[0]),
                     cells::cell_of(b.lo[p.v], p.origin[p.v], p.inverse_cell[1], p.cells[1]),
                     cells::quantize(p, b.lo[p.axis]));
@@ -252,11 +349,31 @@ template <class Emit>
 COLLIDE_HD_INLINE void cell_sweep_column(const SweepOrigin& o, int c, const uint32_t* keys, const uint32_t* ids,
                                          const Aabb* sorted_boxes, const uint32_t* starts, uint32_t n,
                                          const CellPlan& p, Emit&& emit) {
+  if (keys[o.k] == cells::large_key(p)) return;  // left out of the grid: large_box_pairs
   const ColumnSpan s = column_span(o, c, starts, n, p);
   if (s.empty) return;
   uint32_t m = s.begin + (c > 0 ? lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest) : 0);
   for (; m < s.end && keys[m] <= s.highest; ++m)
     if (overlaps(o.box, sorted_boxes[m])) emit(canonical_pair(o.a, ids[m]));
+}
+
+/// The first sorted position that the box at position k meets directly: the boxes left out of the
+/// grid sort last, at [n - large_count, n); every box meets those after it there, so that each pair
+/// with a left-out box comes once.
+COLLIDE_HD_INLINE uint32_t first_large_partner(uint32_t k, uint32_t n, const CellPlan& p) {
+  const uint32_t from = n - p.large_count;
+  return k + 1 > from ? k + 1 : from;
+}
+
+/// The pairs of the box at sorted position k with the boxes left out of the grid.
+#if defined(__CUDACC__)
+#pragma nv_exec_check_disable
+#endif
+template <class Emit>
+COLLIDE_HD_INLINE void large_box_pairs(uint32_t k, const uint32_t* ids, const Aabb* sorted_boxes, uint32_t n,
+                                       const CellPlan& p, Emit&& emit) {
+  for (uint32_t m = first_large_partner(k, n, p); m < n; ++m)
+    if (overlaps(sorted_boxes[k], sorted_boxes[m])) emit(canonical_pair(ids[k], ids[m]));
 }
 
 /// Every pair that the box at sorted position `k` owns: its columns in turn.
@@ -268,6 +385,7 @@ COLLIDE_HD_INLINE void cell_sweep_from(uint32_t k, const uint32_t* keys, const u
                                        const uint32_t* starts, uint32_t n, const CellPlan& p, Emit&& emit) {
   const SweepOrigin o = sweep_origin(k, ids, sorted_boxes, p);
   for (int c = 0; c < kSweepColumns; ++c) cell_sweep_column(o, c, keys, ids, sorted_boxes, starts, n, p, emit);
+  large_box_pairs(k, ids, sorted_boxes, n, p, emit);
 }
 
 }  // namespace collide

@@ -138,6 +138,7 @@ template <class Push>
 __device__ __forceinline__ void sweep_record_column(const RecordOrigin& o, int c, const uint32_t* keys,
                                                     const SweepRecord* records, const Aabb* boxes,
                                                     const uint32_t* starts, uint32_t n, const CellPlan& p, Push& push) {
+  if (o.record.key == cells::large_key(p)) return;  // left out of the grid: large_record_pairs
   const ColumnSpan s = column_span(o, c, starts, n, p);
   if (s.empty) return;
   uint32_t m = s.begin + (c > 0 ? lower_bound_key(keys + s.begin, s.end - s.begin, s.lowest) : 0);
@@ -145,6 +146,18 @@ __device__ __forceinline__ void sweep_record_column(const RecordOrigin& o, int c
     const SweepRecord r = load_record(records + m);
     if (r.key > s.highest) break;
     if (records_overlap(o.record, r, boxes)) push(canonical_pair(o.record.id, r.id));
+  }
+}
+
+/// The pairs of the box at sorted position k with the boxes left out of the grid (cell_sweep.hpp's
+/// large_box_pairs), from `lane` of `lanes` on.
+template <class Push>
+__device__ __forceinline__ void large_record_pairs(uint32_t k, const SweepRecord& own, const SweepRecord* records,
+                                                   const Aabb* boxes, uint32_t n, const CellPlan& p, Push& push,
+                                                   uint32_t lane = 0, uint32_t lanes = 1) {
+  for (uint32_t m = first_large_partner(k, n, p) + lane; m < n; m += lanes) {
+    const SweepRecord r = load_record(records + m);
+    if (records_overlap(own, r, boxes)) push(canonical_pair(own.id, r.id));
   }
 }
 
@@ -172,6 +185,7 @@ __global__ void cell_sweep(const uint32_t* keys, const SweepRecord* records, con
     const CellPlan& p = *plan;
     const RecordOrigin o = record_origin(k, records, p);
     for (int c = 0; c < kSweepColumns; ++c) sweep_record_column(o, c, keys, records, boxes, starts, n, p, push);
+    large_record_pairs(k, o.record, records, boxes, n, p, push);
   }
   push.flush();
 }
@@ -185,8 +199,9 @@ __global__ void cell_sweep_by_column(const uint32_t* keys, const SweepRecord* re
   gpu::WarpBatchedPush<> push(sink);
   if (t < n * uint32_t(kSweepColumns)) {
     const CellPlan& p = *plan;
-    sweep_record_column(record_origin(t / kSweepColumns, records, p), int(t % kSweepColumns), keys, records, boxes,
-                        starts, n, p, push);
+    const RecordOrigin o = record_origin(t / kSweepColumns, records, p);
+    sweep_record_column(o, int(t % kSweepColumns), keys, records, boxes, starts, n, p, push);
+    if (t % kSweepColumns == 0) large_record_pairs(o.k, o.record, records, boxes, n, p, push);
   }
   push.flush();
 }
@@ -205,7 +220,8 @@ __global__ void cell_sweep_by_warp(const uint32_t* keys, const SweepRecord* reco
   if (k < n) {  // the same for the whole warp
     const CellPlan& p = *plan;
     const RecordOrigin o = record_origin(k, records, p);
-    for (int c = 0; c < kSweepColumns; ++c) {
+    large_record_pairs(k, o.record, records, boxes, n, p, push, lane, 32);
+    for (int c = 0; c < kSweepColumns && o.record.key != cells::large_key(p); ++c) {
       const ColumnSpan s = column_span(o, c, starts, n, p);
       if (s.empty) continue;
       uint32_t from = s.begin;
@@ -284,6 +300,7 @@ __global__ void __launch_bounds__(kOneBlockThreads)
     const uint32_t k = t / kSweepColumns;
     cell_sweep_column(sweep_origin(k, ids, sorted_boxes, plan), int(t % kSweepColumns), keys, ids, sorted_boxes, starts,
                       n, plan, push);
+    if (t % kSweepColumns == 0) large_box_pairs(k, ids, sorted_boxes, n, plan, push);
   }
   push.flush();
 }
@@ -306,10 +323,12 @@ struct CellSweepPolicy {
   std::size_t column_while_objects_times = 8;  ///< else a thread a column while objects x this <= resident threads
 };                                             ///< else a thread an object
 constexpr CellSweepPolicy kCellSweepPolicy{};
+constexpr LargeBoxPolicy kLargeBoxPolicy{};
 
 /// gpu-cell-sweep's own options, resolved.
 struct CellSweepOptions {
   int sweep_axis = -1;
+  bool large_apart = true;
   int sweep_threads = 0;  ///< 1, kSweepColumns or 32; 0: auto (CellSweepPolicy)
   bool one_block = false;
 };
@@ -337,8 +356,14 @@ class GpuCellSweep final : public gpu::KeySortPhase {
     }
   }
   gpu::ExtentTarget extent_target() override {
-    if (one_block_) return {extent_.data(), plan_.data(), sweep_axis_};  // it keys the boxes itself
-    return {extent_.data(), plan_.data(), sweep_axis_, key_plan_.data(), keys_.data(), ids_.data()};
+    gpu::ExtentTarget target{extent_.data(), plan_.data(), sweep_axis_};
+    target.large_apart = own_.large_apart;
+    target.large = kLargeBoxPolicy;
+    if (one_block_) return target;  // it keys the boxes itself
+    target.key_plan = key_plan_.data();
+    target.keys = keys_.data();
+    target.ids = ids_.data();
+    return target;
   }
   void order(const Aabb* boxes, uint32_t n) override {
     if (n == 0 || one_block_) return;  // one block orders as it emits
@@ -402,6 +427,7 @@ class GpuCellSweep final : public gpu::KeySortPhase {
 OptionSchema gpu_cell_sweep_options() {
   static_assert(kSweepColumns == 5, "the choices name a thread a column");
   return {sweep_axis_option(),
+          large_boxes_option(),
           {.name = "sweep-threads",
            .help = "gpu-cell-sweep: threads an object's sweep takes: 1 (its five columns in turn), 5 (a column each), "
                    "32 (a warp, its lanes along each column) or 0 (auto: by the frame's size against the card's "
@@ -421,12 +447,14 @@ Policy gpu_cell_sweep_policy() {
   return {{"sweep_threads_auto",
            {{"warp_while_objects_times", kCellSweepPolicy.warp_while_objects_times},
             {"column_while_objects_times", kCellSweepPolicy.column_while_objects_times}}},
+          {"large_boxes", {{"most", kLargeBoxPolicy.most}, {"least_narrowing", kLargeBoxPolicy.least_narrowing}}},
           {"one_block_threads", kOneBlockThreads},
           {"one_block_objects", kOneBlockObjects}};
 }
 
 std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
-  const CellSweepOptions own{sweep_axis_of(values), int(values.integer("sweep-threads")), values.on("one-block")};
+  const CellSweepOptions own{sweep_axis_of(values), large_boxes_apart(values), int(values.integer("sweep-threads")),
+                             values.on("one-block")};
   if (own.one_block && own.sweep_threads != 0)
     throw UnsupportedError(
         "gpu-cell-sweep: --one-block on sweeps with a thread per object and column; --sweep-threads "
