@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -380,17 +381,24 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
       if (run.run_type != Run::RT_Iteration) continue;
-      ++done_;
+      // A benchmark's repetitions count once: total_ counts benchmarks.
+      if (run.benchmark_name() != last_) ++done_;
+      last_ = run.benchmark_name();
       const double elapsed = seconds_since(start_);
-      const double eta = elapsed / double(done_) * double(total_ - done_);
+      const double eta = done_ < total_ ? elapsed / double(done_) * double(total_ - done_) : 0.0;
       const double per_frame_us = run.GetAdjustedRealTime() * (run.time_unit == benchmark::kMillisecond ? 1e3 : 1.0);
       if (terminal_) {
         const int width = 30, filled = int(double(width) * double(done_) / double(std::max<std::size_t>(total_, 1)));
         std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  ETA %3.0f s  %-60.60s", filled, "##############################",
                      width - filled, "", done_, total_, eta, run.benchmark_name().c_str());
       } else {
-        std::fprintf(stderr, "[%zu/%zu] %s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_,
-                     run.benchmark_name().c_str(), per_frame_us, run.error_occurred ? " ERROR" : "", eta);
+        const std::string repetition =
+            run.repetitions > 1 ? " repetition " + std::to_string(run.repetition_index + 1) + " of " +
+                                      std::to_string(run.repetitions)
+                                : "";
+        std::fprintf(stderr, "[%zu/%zu] %s%s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_,
+                     run.benchmark_name().c_str(), repetition.c_str(), per_frame_us, run.error_occurred ? " ERROR" : "",
+                     eta);
       }
     }
   }
@@ -401,7 +409,7 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
 
  private:
   std::size_t total_, done_ = 0;
-  std::string out_;
+  std::string out_, last_;
   bool terminal_;
   std::chrono::steady_clock::time_point start_;
 };
@@ -451,6 +459,37 @@ Annotations annotations_of(const std::string& suite, const std::vector<BenchCase
   return a;
 }
 
+// Google Benchmark's JSON as nlohmann reads it: the aggregates of repetitions write statistics of
+// a counter that are no number (the coefficient of variation of a counter that is 0 every time) as
+// bare NaN or inf, which JSON lacks; they read as null.
+nlohmann::json parse_benchmark_json(const std::string& text) {
+  std::string clean;
+  clean.reserve(text.size());
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      clean += c;
+      if (c == '\\' && i + 1 < text.size()) clean += text[++i];
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    bool replaced = false;
+    for (const char* word : {"-nan", "-NaN", "-inf", "-Infinity", "nan", "NaN", "inf", "Infinity"}) {
+      const std::size_t length = std::strlen(word);
+      if (text.compare(i, length, word) == 0) {
+        clean += "null";
+        i += length - 1;
+        replaced = true;
+        break;
+      }
+    }
+    if (!replaced) clean += c;
+  }
+  return nlohmann::json::parse(clean, nullptr, /*allow_exceptions=*/false);
+}
+
 // The result file's writer (Google Benchmark's own JSON), which also leaves beside it, after each
 // benchmark, a complete file of the benchmarks so far marked incomplete: a run killed by a time
 // limit (the GPU machine's calls have one) keeps what it measured, and says that it is not the
@@ -474,7 +513,7 @@ class CheckpointingJsonReporter : public benchmark::JSONReporter {
     std::ifstream in(written_);
     const std::string so_far{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     // Each report is whole: only the benchmark list and the top object are open.
-    nlohmann::json doc = nlohmann::json::parse(so_far + "]}", nullptr, /*allow_exceptions=*/false);
+    nlohmann::json doc = parse_benchmark_json(so_far + "]}");
     if (doc.is_discarded() || !doc.contains("context")) {
       std::fprintf(stderr, "collide bench: warning: no checkpoint after benchmark %zu (%s does not close as JSON)\n",
                    done_, written_.c_str());
@@ -663,7 +702,9 @@ std::string run_bench(const BenchOptions& options) {
   }
   {
     std::ifstream in(partial);
-    nlohmann::json doc = nlohmann::json::parse(in);
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    nlohmann::json doc = parse_benchmark_json(text);
+    if (doc.is_discarded()) throw std::runtime_error(partial + ": Google Benchmark's output is no JSON");
     annotations.annotate(doc);
     std::ofstream(partial) << doc.dump(2) << "\n";
   }

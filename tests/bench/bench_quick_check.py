@@ -106,6 +106,24 @@ with tempfile.TemporaryDirectory() as work:
               f"the checkpoint does not say how far the run got: {doc['context'].get('incomplete')!r}")
         check(all("params" in b for b in done), "the checkpoint's rows lack their params")
 
+# Repetitions: Google Benchmark's aggregates (a cv of a counter that is 0 every time is no number)
+# still make a result file, and the progress counts each benchmark once.
+with tempfile.TemporaryDirectory() as work:
+    bench = subprocess.run([COLLIDE, "bench", "--suite", "quick", "--out-dir", work, "--filter",
+                            "broad:cell-sweep/narrow:obb-tree/", "--min-time", "0.01",
+                            "--benchmark=--benchmark_repetitions=3"], capture_output=True, text=True)
+    check(bench.returncode == 0, f"collide bench with repetitions failed: {bench.stderr[-2000:]}")
+    files = [os.path.join(d, f) for d, _, names in os.walk(work) for f in names if f.endswith(".json")]
+    if len(files) == 1:
+        doc = json.load(open(files[0]))
+        aggregates = {b.get("aggregate_name") for b in doc["benchmarks"] if b.get("run_type") == "aggregate"}
+        check({"mean", "median", "stddev"} <= aggregates, f"aggregates missing: {aggregates}")
+        check(all("params" in b for b in doc["benchmarks"]), "a row lacks its params")
+    else:
+        check(False, f"expected one result file with repetitions, got {files}")
+    check("[1/1]" in bench.stderr and "[2/1]" not in bench.stderr and "repetition 3 of 3" in bench.stderr,
+          f"the progress does not count benchmarks once: {bench.stderr[-1500:]}")
+
 for f in failures:
     print("FAIL:", f)
 print(f"bench quick: {0 if failures else 1} passed, {1 if failures else 0} failed")

@@ -323,7 +323,7 @@ TEST(GpuBroad, BadPoliciesAreRefusedClearly) {
     find_broad("gpu-cell-sweep").make(threads);
     ADD_FAILURE() << "gpu-cell-sweep took --sweep-threads 3";
   } catch (const UnsupportedError& e) {
-    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 0 (auto), 1, 5 or 32"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--sweep-threads is 0, 1, 5 or 32, not '3'"), std::string::npos) << e.what();
   }
   // One block sweeps its own way, and holds at most one_block_objects().
   StrategyOptions both;
