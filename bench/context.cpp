@@ -13,7 +13,7 @@
 namespace collide::bench {
 namespace {
 
-std::string command_output(const std::string& command) {
+[[maybe_unused]] std::string command_output(const std::string& command) {  // CUDA builds only
   std::string out;
   if (FILE* pipe = popen(command.c_str(), "r")) {
     char buffer[256];
@@ -24,7 +24,9 @@ std::string command_output(const std::string& command) {
   return out;
 }
 
-std::string version_string(int v) { return std::to_string(v / 1000) + "." + std::to_string(v % 1000 / 10); }
+[[maybe_unused]] std::string version_string(int v) {
+  return std::to_string(v / 1000) + "." + std::to_string(v % 1000 / 10);
+}
 
 }  // namespace
 

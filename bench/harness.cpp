@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -179,7 +179,10 @@ const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const 
     // same answers cheaper: cell-sweep gives brute force's candidates (tests/test_strategies.cpp)
     // without its N^2, and obb-tree's filtered mode the exact predicates' answers
     // (tests/test_accuracy.cpp) at a tree walk's cost, for the similarity poses they have.
-    const bool large = replay.geometry.object_count() > 64;
+    // So do big meshes, where every triangle pair of the reference is O(T^2) a pair.
+    std::size_t largest_mesh = 0;
+    for (const Mesh& m : replay.geometry.meshes) largest_mesh = std::max(largest_mesh, m.size());
+    const bool large = replay.geometry.object_count() > 64 || largest_mesh > 2048;
     oracle.broad = large ? "cell-sweep" : kReferenceBroad;
     oracle.narrow = large ? "obb-tree" : kReferenceNarrow;
     oracle.options.precision = large ? Precision::Filtered : Precision::Exact;
@@ -392,10 +395,9 @@ class ProgressReporter : public benchmark::BenchmarkReporter {
         std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  ETA %3.0f s  %-60.60s", filled, "##############################",
                      width - filled, "", done_, total_, eta, run.benchmark_name().c_str());
       } else {
-        const std::string repetition =
-            run.repetitions > 1 ? " repetition " + std::to_string(run.repetition_index + 1) + " of " +
-                                      std::to_string(run.repetitions)
-                                : "";
+        const std::string repetition = run.repetitions > 1 ? " repetition " + std::to_string(run.repetition_index + 1) +
+                                                                 " of " + std::to_string(run.repetitions)
+                                                           : "";
         std::fprintf(stderr, "[%zu/%zu] %s%s: %.1f us/frame%s (ETA %.0f s)\n", done_, total_,
                      run.benchmark_name().c_str(), repetition.c_str(), per_frame_us, run.error_occurred ? " ERROR" : "",
                      eta);
@@ -553,7 +555,7 @@ bool lists_only(const std::vector<std::string>& flags) {
   return false;
 }
 
-std::string sort_reference_name(const std::string& suite, uint32_t n) {
+[[maybe_unused]] std::string sort_reference_name(const std::string& suite, uint32_t n) {  // CUDA builds only
   return suite + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
 }
 

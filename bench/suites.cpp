@@ -504,7 +504,7 @@ Suite scenes() {
       std::vector<PipelineConfig> out;
       for (const std::string& narrow : narrows)
         for (const auto& b : broad_strategies())
-          if (!b.peer && b.device == Device::Gpu && (!large || b.name == "gpu-cell-sweep" || b.name == "gpu-radix"))
+          if (!b.peer && b.device == Device::Gpu)
             out.push_back(pair_of(b.name, narrow));
       if (in_grid) {
         PipelineConfig c = pair_of("gpu-cell-sweep", narrows.front());
@@ -621,6 +621,7 @@ std::string BenchCase::name(const std::string& suite) const {
                      "/precision:" + std::string(to_string(config.options.precision));
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
+  if (!config.options.keep_unmoved) name += "/static:off";
   // Each strategy option whose value is not its default, under its case key: the narrow phase's
   // before the GPU settings, the broad phase's after them, as the names always read.
   const auto own_options = [&](const OptionSchema& schema) {
@@ -651,6 +652,8 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
                    {"bounds", config.options.bounds == BoundsKind::Tight ? "tight" : "cube"},
                    {"tri-test", config.options.triangle_test == TriTest::Moller ? "moller" : "sat"},
                    {"frame", config.options.frame == Frame::World ? "world" : "object"}};
+  // Written where off only: rows from before the switch have no `static` and ran as on.
+  if (!config.options.keep_unmoved) p["static"] = "off";
   if (scene_source) {
     p["scene"] = scene_label;
     p["objects"] = objects();

@@ -20,6 +20,7 @@ PARAM_FIELDS = {
     "objects",
     "triangles",
     "frames",
+    "largest_mesh",
     "broad",
     "narrow",
     "precision",

@@ -32,7 +32,15 @@ PIPELINES = [
     ("sort-sweep", "obb-tree"),
     BASELINE,
 ]
-GPU_BROADS = ["gpu-cell-sweep", "gpu-radix", "gpu-merge-path", "gpu-odd-even", "gpu-merge-port", "gpu-brute"]
+GPU_BROADS = [
+    "gpu-cell-sweep",
+    "gpu-lbvh",
+    "gpu-radix",
+    "gpu-merge-path",
+    "gpu-odd-even",
+    "gpu-merge-port",
+    "gpu-brute",
+]
 
 
 def size(n):
@@ -571,6 +579,55 @@ class Report:
             "",
         ]
 
+    def scenes(self):
+        """The scene families beside the uniform Brownian scene: each pipeline's frame, its phases,
+        its candidates per object, its errors against the oracle, and its frame over the uniform
+        scene's (same N, pipeline and motion)."""
+        res = self.newest("scenes") or self.newest("scenes", gpu=False)
+        if res is None:
+            return []
+        rows = [r for r in res.rows if not r.reference and "aggregate_name" not in r.counters]
+        base = {
+            (r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r.us_per_frame
+            for r in rows
+            if r.scene == "brownian-slow"
+        }
+        lines = [
+            "## Scenes users have",
+            "",
+            "The scene families of `collide generate` beside the uniform Brownian scene of the same size: "
+            "mixed sizes over two decades, a fixed terrain under the objects (`ground`), a pile under gravity, "
+            "dense clusters, a container (one fixed cube whose box holds every object), and big meshes. "
+            "`vs uniform`: the frame over the uniform scene's with the same pipeline and motion. "
+            "Errors: missed and extra pairs against the oracle over the replayed frames.",
+            "",
+            "| scene | N | broad | narrow | options | motion | frame ms | broad ms | narrow ms | candidates / object "
+            "| missed | extra | vs uniform |",
+            "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for r in sorted(rows, key=lambda r: (r.objects, r.scene, r.broad, r.narrow, r.motion)):
+            c = r.counters
+            # A fixed terrain or container is one object more than the family's N.
+            keys = [(n, r.broad, r.narrow, r.motion, tuple(r.changed().items())) for n in (r.objects, r.objects - 1)]
+            uniform = next((base[k] for k in keys if k in base), None)
+            ratio = "" if r.scene == "brownian-slow" or uniform is None else f"{r.us_per_frame / uniform:.2f}x"
+            options = ", ".join(f"{k} {v}" for k, v in r.changed().items() if k != "motion")
+            per_object = c.get("candidate_pairs", 0) / max(r.objects, 1)
+
+            def ms(name, c=c):
+                return f"{c[name]:.3f}" if isinstance(c.get(name), (int, float)) else ""
+
+            def count(name, c=c):
+                return f"{c[name]:.0f}" if isinstance(c.get(name), (int, float)) else ""
+
+            lines.append(
+                f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {options} | {r.motion} | "
+                f"{r.us_per_frame / 1e3:.3f} | {ms('broad_ms')} | {ms('narrow_ms')} | {per_object:.2f} | "
+                f"{count('false_negatives')} | {count('false_positives')} | {ratio} |"
+            )
+        lines += ["", self.source_line(res), ""]
+        return lines
+
     @staticmethod
     def method():
         return [
@@ -616,6 +673,7 @@ class Report:
             self.launches,
             self.block_size,
             self.motion,
+            self.scenes,
         ):
             parts += section()
         parts += self.method()

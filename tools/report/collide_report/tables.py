@@ -453,7 +453,8 @@ def targets_markdown(standings, link_of=None, numbers_only=False):
         card = s.result.card if s.result else "—"
         commit = s.result.commit if s.result else "—"
         if s.measured_us is None:
-            cells = [t.text, "—", "—", "not measured", s.problem, card, commit]
+            why = t.pending if t.pending and s.result is None else s.problem
+            cells = [t.text, "—", "—", "not measured", why, card, commit]
         else:
             threshold = _us(s.threshold_us, t.unit)
             if t.reference is not None:

@@ -24,6 +24,19 @@ BROAD_1M = {
     "precision": "double",
 }
 CUB_SORT_1M = {"reference": "cub-radix-sort-pairs", "objects": 1048576}
+# The scenes suite's default GPU pipeline at 1M objects, from poses resident on the device; each
+# family against the uniform Brownian scene of the same run.
+SCENE_1M = {
+    "triangles": 24,
+    "broad": "gpu-cell-sweep",
+    "narrow": "gpu-all-triangles",
+    "precision": "double",
+    "motion": "resident",
+    "objects": 1048576,
+}
+UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
+SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json")
+SCENES_PENDING = "the scenes suite has not run on a GPU yet"
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,8 @@ class Target:
     # Result files under results/ that measure it: of each card's, the newest run that has the case
     # counts, so that a new canonical run takes over from an older archive file by itself.
     sources: tuple = ()
+    # Why no file measures it yet (a target set before its suite has run on a GPU); "" once one does.
+    pending: str = ""
 
 
 TARGETS = (
@@ -86,6 +101,40 @@ TARGETS = (
             "archive/scaling-dependent-launch-rerun-nvidia-h100-80gb-hbm3-2026-12-22.json.gz",
             "archive/scaling-dependent-launch-nvidia-h200-2026-12-22.json.gz",
         ),
+    ),
+    *(
+        Target(
+            key=f"scene-{family}-1m",
+            text=f"{family}, 1M x 24 (the default GPU pipeline from resident poses) within 2x of the uniform "
+            "scene's frame in the same run",
+            case=dict(SCENE_1M, scene=family, **extra),
+            counter="real_time",
+            reference=UNIFORM_1M,
+            times=2.0,
+            unit="ms",
+            sources=SCENE_SOURCES,
+            pending=SCENES_PENDING,
+        )
+        for family, extra in (
+            ("mixed-sizes", {}),
+            ("clusters", {}),
+            ("pile", {}),
+            # A fixed terrain or container is one object more; the terrain's pairs take a tree walk.
+            ("ground", {"objects": 1048577, "narrow": "gpu-warp"}),
+            ("container", {"objects": 1048577}),
+        )
+    ),
+    Target(
+        key="big-tori",
+        text="two linked tori of 10^6 triangles each, near-touching: the narrow phase's device time (trees built "
+        "before)",
+        case={"scene": "big-tori", "broad": "gpu-cell-sweep", "narrow": "gpu-dfs", "precision": "double",
+              "motion": "resident"},
+        counter="narrow_ms",
+        threshold_us=1000.0,
+        unit="ms",
+        sources=SCENE_SOURCES,
+        pending=SCENES_PENDING,
     ),
 )
 

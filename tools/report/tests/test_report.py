@@ -551,6 +551,8 @@ def test_the_projects_targets_name_files_that_exist_and_cases_they_hold():
     found = targets.standings(store)
     assert {s.target.key for s in found} == {t.key for t in targets.TARGETS}
     for s in found:
+        if s.target.pending and s.result is None:
+            continue  # set before its suite ran; once a file exists, it must hold the case
         assert s.measured_us is not None, (s.target.key, s.source, s.problem)
 
 
