@@ -17,6 +17,7 @@
 
 #include "collide/error.hpp"
 #include "strategies/broad/cell_sweep/cell_sweep.hpp"
+#include "strategies/broad/float_bounds.cuh"
 #include "strategies/broad/gpu_broad_phase.cuh"
 #include "strategies/gpu_strategies.hpp"
 
@@ -51,12 +52,7 @@ static_assert(sizeof(SweepRecord) == 32);
 
 __device__ __forceinline__ SweepRecord sweep_record(const Aabb& b, uint32_t id, uint32_t key, const CellPlan& p) {
   SweepRecord r;
-  for (int k = 0; k < 3; ++k) {
-    // The offsets rounded to nearest in double are monotone in the bounds; rounding down the
-    // minima and up the maxima keeps every overlap of the doubles.
-    r.lo[k] = __double2float_rd(b.lo[k] - p.origin[k]);
-    r.hi[k] = __double2float_ru(b.hi[k] - p.origin[k]);
-  }
+  gpu::outward_offsets(b, p.origin, r.lo, r.hi);
   r.id = id;
   r.key = key;
   return r;
@@ -78,29 +74,9 @@ __device__ __forceinline__ SweepRecord load_record(const SweepRecord* from) {
   return r;
 }
 
-/// The next float up (finite x; +0 and -0 both give the smallest subnormal).
-__device__ __forceinline__ float next_up(float x) {
-  if (x == 0.f) return __int_as_float(1);
-  const int bits = __float_as_int(x);
-  return __int_as_float(x > 0.f ? bits + 1 : bits - 1);
-}
-
-__device__ __forceinline__ bool may_overlap(const SweepRecord& a, const SweepRecord& b) {
-  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] && a.lo[2] <= b.hi[2] &&
-         b.lo[2] <= a.hi[2];
-}
-
-/// A record's minimum lies below the double offset's next float up, a maximum above the previous
-/// float down: where each minimum's next float up lies below the other's maximum, the double
-/// offsets are strictly ordered, and so are the bounds they are offsets of.
-__device__ __forceinline__ bool surely_overlap(const SweepRecord& a, const SweepRecord& b) {
-  return next_up(a.lo[0]) < b.hi[0] && next_up(b.lo[0]) < a.hi[0] && next_up(a.lo[1]) < b.hi[1] &&
-         next_up(b.lo[1]) < a.hi[1] && next_up(a.lo[2]) < b.hi[2] && next_up(b.lo[2]) < a.hi[2];
-}
-
 /// The boxes' own test (closed boxes), the doubles read only where the floats cannot tell.
 __device__ __forceinline__ bool records_overlap(const SweepRecord& a, const SweepRecord& b, const Aabb* boxes) {
-  return may_overlap(a, b) && (surely_overlap(a, b) || overlaps(boxes[a.id], boxes[b.id]));
+  return gpu::may_overlap(a, b) && (gpu::surely_overlap(a, b) || overlaps(boxes[a.id], boxes[b.id]));
 }
 
 /// v[axis] without indexing by a variable, which would put the record on the stack.

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cub/device/device_radix_sort.cuh>
 
+#include "strategies/broad/float_bounds.cuh"
 #include "strategies/broad/gpu_broad_phase.cuh"
 #include "strategies/broad/lbvh/lbvh_tree.cuh"
 #include "strategies/gpu_strategies.hpp"
@@ -70,38 +71,14 @@ __device__ __forceinline__ void frame_origin(const gpu::ReducedExtent& extent, d
   for (int k = 0; k < 3; ++k) origin[k] = gpu::unordered(~extent.not_lo[k]);
 }
 
-/// A leaf's record. The offsets rounded to nearest in double are monotone in the bounds; rounding
-/// down the minima and up the maxima keeps every overlap of the doubles.
+/// A leaf's record: its box's float offsets rounded outward (float_bounds.cuh).
 __device__ __forceinline__ NodeRecord leaf_record(const Aabb& b, const double (&origin)[3], uint32_t object,
                                                   uint32_t rope) {
   NodeRecord r;
-  for (int k = 0; k < 3; ++k) {
-    r.lo[k] = __double2float_rd(b.lo[k] - origin[k]);
-    r.hi[k] = __double2float_ru(b.hi[k] - origin[k]);
-  }
+  gpu::outward_offsets(b, origin, r.lo, r.hi);
   r.link = object;
   r.rope = rope;
   return r;
-}
-
-/// The next float up (finite x; +0 and -0 both give the smallest subnormal).
-__device__ __forceinline__ float next_up(float x) {
-  if (x == 0.f) return __int_as_float(1);
-  const int bits = __float_as_int(x);
-  return __int_as_float(x > 0.f ? bits + 1 : bits - 1);
-}
-
-__device__ __forceinline__ bool may_overlap(const NodeRecord& a, const NodeRecord& b) {
-  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] && a.lo[2] <= b.hi[2] &&
-         b.lo[2] <= a.hi[2];
-}
-
-/// A record's minimum lies below the double offset's next float up, a maximum above the previous
-/// float down: where each minimum's next float up lies below the other's maximum, the double
-/// offsets are strictly ordered, and so are the bounds they are offsets of.
-__device__ __forceinline__ bool surely_overlap(const NodeRecord& a, const NodeRecord& b) {
-  return next_up(a.lo[0]) < b.hi[0] && next_up(b.lo[0]) < a.hi[0] && next_up(a.lo[1]) < b.hi[1] &&
-         next_up(b.lo[1]) < a.hi[1] && next_up(a.lo[2]) < b.hi[2] && next_up(b.lo[2]) < a.hi[2];
 }
 
 // Each object's code from its box centre on a grid of 2^21 cells an axis over the frame's extent;
@@ -188,9 +165,9 @@ __global__ void walk_tree(const NodeRecord* nodes, const Aabb* boxes, uint32_t n
     const Aabb box = boxes[own.link];
     lbvh::walk(
         own.rope, first_leaf, [&](uint32_t node) { return load_record(nodes + node); },
-        [&](const NodeRecord& r) { return may_overlap(own, r); },
+        [&](const NodeRecord& r) { return gpu::may_overlap(own, r); },
         [&](uint32_t, const NodeRecord& r) {
-          if (surely_overlap(own, r) || overlaps(box, boxes[r.link])) push(canonical_pair(own.link, r.link));
+          if (gpu::surely_overlap(own, r) || overlaps(box, boxes[r.link])) push(canonical_pair(own.link, r.link));
         });
   }
   push.flush();
