@@ -137,7 +137,9 @@ void write_profiles(benchmark::State& state, const ProfileSums& broad, const Pro
 
 // The broad phase alone: candidates only, no narrow phase to hide its cost.
 void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
-  auto broad = find_broad(c.config.broad).make(c.config.options);
+  StrategyOptions options = c.config.options;
+  if (replay.frame_count() < 2) options.keep_unmoved = false;  // as run_case: each timed frame afresh
+  auto broad = find_broad(c.config.broad).make(options);
   broad->prepare(replay.geometry);
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0;
@@ -210,11 +212,12 @@ void count_errors(benchmark::State& state, const BenchCase& c, const Replay& rep
 
 // What a pipeline case adds up over its timed frames.
 struct FrameSums {
-  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0, result = 0, span = 0;
+  double candidates = 0, colliding = 0, broad = 0, narrow = 0, motion = 0, result = 0, span = 0, static_pairs = 0;
   ProfileSums broad_profile, narrow_profile;
   bool on_device = false, chained = false;
   void add(const FrameStats& stats, std::size_t pairs) {
     candidates += double(stats.candidates);
+    static_pairs += double(stats.static_pairs);
     colliding += double(pairs);
     broad += stats.broad_seconds;
     narrow += stats.narrow_seconds;
@@ -240,6 +243,8 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
   const auto per_frame = Counter::kAvgIterations;
   state.counters["candidate_pairs"] = Counter(sums.candidates, per_frame);
   state.counters["colliding_pairs"] = Counter(sums.colliding, per_frame);
+  // Of candidate_pairs: those that kept last frame's answer, the narrow phase skipped (--static).
+  state.counters["static_pairs"] = Counter(sums.static_pairs, per_frame);
   state.counters["broad_ms"] = Counter(1e3 * sums.broad, per_frame);
   state.counters["narrow_ms"] = Counter(1e3 * sums.narrow, per_frame);
   // Inside narrow_ms: the pipeline's check of the pairs' order (and sort, where needed).
@@ -340,7 +345,11 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const Replay& replay = cache.get(c);
   if (c.config.narrow.empty()) return run_broad_case(state, c, replay);
   const auto setup_start = std::chrono::steady_clock::now();
-  Pipeline pipeline(replay.geometry, c.config);
+  // A replay of one frame times that frame again and again: the objects would count as unmoved, and
+  // every pair would come from the frame before (--static). Each timed frame detects it afresh.
+  PipelineConfig config = c.config;
+  if (replay.frame_count() < 2) config.options.keep_unmoved = false;
+  Pipeline pipeline(replay.geometry, config);
   // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once).
   state.counters["setup_s"] = seconds_since(setup_start);
   const std::size_t frames = replay.frame_count();

@@ -504,8 +504,7 @@ Suite scenes() {
       std::vector<PipelineConfig> out;
       for (const std::string& narrow : narrows)
         for (const auto& b : broad_strategies())
-          if (!b.peer && b.device == Device::Gpu)
-            out.push_back(pair_of(b.name, narrow));
+          if (!b.peer && b.device == Device::Gpu) out.push_back(pair_of(b.name, narrow));
       if (in_grid) {
         PipelineConfig c = pair_of("gpu-cell-sweep", narrows.front());
         c.options.values["large-boxes"] = "in-grid";
@@ -652,7 +651,8 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
                    {"bounds", config.options.bounds == BoundsKind::Tight ? "tight" : "cube"},
                    {"tri-test", config.options.triangle_test == TriTest::Moller ? "moller" : "sat"},
                    {"frame", config.options.frame == Frame::World ? "world" : "object"}};
-  // Written where off only: rows from before the switch have no `static` and ran as on.
+  // Only where off, so that default rows keep their params. Rows from before the switch ran without
+  // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
   if (scene_source) {
     p["scene"] = scene_label;

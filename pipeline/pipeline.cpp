@@ -72,6 +72,37 @@ Disagreement disagreement(const std::vector<std::vector<Pair>>& truth, const std
   return d;
 }
 
+namespace {
+
+uint64_t pair_key(const Pair& p) { return uint64_t(p.i) << 32 | p.j; }
+
+}  // namespace
+
+std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const Pair> candidates,
+                                   std::vector<Pair>& to_test, std::vector<Pair>& kept_colliding) {
+  to_test.clear();
+  kept_colliding.clear();
+  // A pair needs two unmoved objects, and an answer from last frame.
+  if (unmoved_.update(poses, marks_) < 2 || candidates_.empty()) return 0;
+  std::size_t answered = 0;
+  for (const Pair& p : candidates) {
+    if (marks_[p.i] && marks_[p.j] && std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p))) {
+      ++answered;
+      if (std::binary_search(colliding_.begin(), colliding_.end(), p)) kept_colliding.push_back(p);
+    } else {
+      to_test.push_back(p);
+    }
+  }
+  return answered;
+}
+
+void StaticPairCache::record(std::span<const Pair> candidates, std::span<const Pair> colliding) {
+  candidates_.resize(candidates.size());
+  std::transform(candidates.begin(), candidates.end(), candidates_.begin(), pair_key);
+  if (!std::is_sorted(candidates_.begin(), candidates_.end())) std::sort(candidates_.begin(), candidates_.end());
+  colliding_.assign(colliding.begin(), colliding.end());
+}
+
 std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
   return detect_frame(poses, nullptr, stats);
 }
@@ -100,8 +131,17 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   Candidates candidates = broad_->find({poses, resident}, handoff_);
   double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();
+  // --static, where the candidates are on the host: those of two unmoved objects keep last frame's
+  // answer, and only the others go to the narrow phase. Candidates left on the device all go there.
+  const bool keep_static = config_.options.keep_unmoved && handoff_ == Handoff::Host && !resident;
+  std::size_t static_pairs = 0;
+  Candidates tested = candidates;
+  if (keep_static) {
+    static_pairs = static_pairs_.split(poses, candidates.host_pairs, to_test_, kept_colliding_);
+    if (static_pairs) tested.host_pairs = to_test_;
+  }
   std::vector<Pair> colliding;
-  narrow_->collide(candidates, colliding);
+  narrow_->collide(tested, colliding);
   double settle_seconds = 0;  // the broad phase's, inside the narrow phase's stretch
   if (handoff_ == Handoff::Queued) {
     // The broad phase's count is on the host now; where its pairs did not all fit, the narrow
@@ -121,6 +161,13 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   const auto result_start = std::chrono::steady_clock::now();
   if (narrow_info_->sorts_its_pairs) assert(std::is_sorted(colliding.begin(), colliding.end()));
   else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
+  if (!kept_colliding_.empty()) {  // disjoint from the narrow phase's: each candidate went one way
+    std::sort(kept_colliding_.begin(), kept_colliding_.end());
+    const auto tested_end = colliding.insert(colliding.end(), kept_colliding_.begin(), kept_colliding_.end());
+    std::inplace_merge(colliding.begin(), tested_end, colliding.end());
+    kept_colliding_.clear();
+  }
+  if (keep_static) static_pairs_.record(candidates.host_pairs, colliding);
   const double result_seconds = seconds_since(result_start);
   last_stats_ = {candidates.size(),
                  broad_seconds,
@@ -130,6 +177,7 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
                  handoff_ != Handoff::Host,
                  handoff_ == Handoff::Queued};
   last_stats_.result_seconds = result_seconds;
+  last_stats_.static_pairs = static_pairs;
   if (stats) *stats = last_frame_stats();
   return colliding;
 }

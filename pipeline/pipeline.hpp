@@ -4,10 +4,12 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "collide/scene.hpp"
+#include "collide/unmoved.hpp"
 #include "strategies/registry.hpp"
 
 namespace collide {
@@ -36,8 +38,36 @@ struct FrameStats {
   /// the phases' device times and the device's gaps between them (0 where not measured).
   double frame_device_seconds = 0;
   /// The pipeline's work on the colliding pairs after the narrow phase returned them (checking
-  /// their order, sorting them where they are not).
+  /// their order, sorting them where they are not; with --static, merging in the answers kept from
+  /// last frame and recording this frame's for the next).
   double result_seconds = 0;
+  /// --static: the candidates that kept last frame's answer instead of going to the narrow phase
+  /// (both objects' poses bit-identical to last frame's; candidates on the host only). The poses'
+  /// comparison and the lookups are inside narrow_seconds.
+  std::size_t static_pairs = 0;
+};
+
+/// --static on, where the candidates come to the host: a candidate whose two objects kept their
+/// poses bit for bit, and which was a candidate last frame, keeps last frame's answer. This is exact
+/// for every deterministic narrow phase: a pair's answer is a function of the two poses and meshes
+/// alone (no state from other pairs or frames), so the same poses give the same answer. Memory:
+/// last frame's candidates and colliding pairs, sorted (lookups by binary search).
+class StaticPairCache {
+ public:
+  /// This frame's candidates of two unmoved objects that were candidates last frame take last
+  /// frame's answer (the colliding ones appended to `kept_colliding`); the others go to `to_test`,
+  /// in their order. Returns how many were answered; where none were, `to_test` means nothing and
+  /// the candidates go to the narrow phase as they came.
+  std::size_t split(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& to_test,
+                    std::vector<Pair>& kept_colliding);
+  /// Keeps this frame's candidates and its colliding pairs (sorted) for the next frame's split.
+  void record(std::span<const Pair> candidates, std::span<const Pair> colliding);
+
+ private:
+  UnmovedObjects unmoved_;
+  std::vector<uint8_t> marks_;        ///< this frame's: 1 where the pose is last frame's
+  std::vector<uint64_t> candidates_;  ///< last frame's, as sorted (i, j) keys
+  std::vector<Pair> colliding_;       ///< last frame's, sorted
 };
 
 class Pipeline {
@@ -75,6 +105,8 @@ class Pipeline {
   std::unique_ptr<BroadPhase> broad_;
   std::unique_ptr<NarrowPhase> narrow_;
   FrameStats last_stats_;  ///< without the phases' profiles (last_frame_stats() adds them)
+  StaticPairCache static_pairs_;
+  std::vector<Pair> to_test_, kept_colliding_;  ///< the cache's split of a frame's candidates
 };
 
 struct RunResult {

@@ -8,6 +8,7 @@
 
 #include "collide/bounds.hpp"
 #include "collide/scene.hpp"
+#include "collide/unmoved.hpp"
 
 // What cudaEvent_t and cudaStream_t point to: host code names events and streams without the CUDA headers.
 struct CUevent_st;
@@ -122,15 +123,26 @@ class HostBroadPhase : public BroadPhase {
 /// CPU strategies share the box computation and work on boxes alone.
 class BoxBroadPhase : public HostBroadPhase {
  public:
-  explicit BoxBroadPhase(BoundsKind kind) : kind_(kind) {}
+  /// `keep_unmoved` (--static): an object whose pose is bit-identical to the previous frame's keeps
+  /// its box, which is the box build() would give (the same pose and mesh through the same function).
+  BoxBroadPhase(BoundsKind kind, bool keep_unmoved) : kind_(kind), keep_unmoved_(keep_unmoved) {}
   void prepare(const SceneGeometry& geometry) final {
     builder_.emplace(geometry, kind_);
+    unmoved_.restart();
+    boxes_.clear();
     restart(geometry.object_count());
   }
 
  protected:
   void find_host(std::span<const Pose> poses, std::vector<Pair>& out) final {
-    builder_->build(poses, boxes_);
+    kept_boxes_ = keep_unmoved_ ? unmoved_.update(poses, unmoved_marks_) : 0;
+    if (kept_boxes_ && boxes_.size() == poses.size()) {
+      for (std::size_t i = 0; i < poses.size(); ++i)
+        if (!unmoved_marks_[i]) boxes_[i] = builder_->box_of(i, poses[i]);
+    } else {
+      kept_boxes_ = 0;
+      builder_->build(poses, boxes_);
+    }
     out.clear();
     pairs_from_boxes(boxes_, out);
   }
@@ -138,11 +150,17 @@ class BoxBroadPhase : public HostBroadPhase {
   virtual void restart(std::size_t objects) = 0;
   /// Appends the overlapping pairs of these boxes.
   virtual void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) = 0;
+  /// How many of the last frame's boxes were kept from the frame before (--static).
+  std::size_t kept_boxes() const { return kept_boxes_; }
 
  private:
   BoundsKind kind_;
+  bool keep_unmoved_;
   std::optional<BoxBuilder> builder_;
-  std::vector<Aabb> boxes_;
+  std::vector<Aabb> boxes_;  ///< the last frame's, one an object
+  UnmovedObjects unmoved_;
+  std::vector<uint8_t> unmoved_marks_;
+  std::size_t kept_boxes_ = 0;
 };
 
 }  // namespace collide

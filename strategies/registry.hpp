@@ -32,6 +32,10 @@ struct StrategyOptions {
   /// A GPU broad phase feeding a GPU narrow phase: the narrow phase's work queued behind the broad
   /// phase's, which the host does not wait for (one wait a frame instead of two).
   bool chain_phases = true;
+  /// --static: an object whose pose is bit-identical to the previous frame's keeps its box (CPU box
+  /// broad phases), and a candidate of two such objects keeps last frame's answer (the pipeline, where
+  /// the candidates come to the host). Off: everything computed afresh, for comparison.
+  bool keep_unmoved = true;
   /// The strategies' own options by name, as given; each strategy resolves those its schema
   /// declares (defaults for the rest).
   GivenOptions values;

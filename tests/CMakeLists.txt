@@ -13,8 +13,10 @@ add_executable(collide_tests
   strategies/test_strategies.cpp
   strategies/test_peers.cpp
   strategies/test_family_strategies.cpp
+  strategies/test_unmoved_boxes.cpp
   pipeline/test_simulation.cpp
   pipeline/test_scene_families.cpp
+  pipeline/test_static_pairs.cpp
   pipeline/test_distributed.cpp
   bench/test_bench.cpp)
 target_include_directories(collide_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -214,4 +214,15 @@ inline Replay sheared_cube_and_cube(double x) {
 /// The poses of a scene's run, recorded once so that every strategy replays the same frames.
 inline Replay record(const SceneDescription& scene) { return simulate(scene, PipelineConfig{}).replay; }
 
+/// The replay with every object but each third kept at its first frame's pose: poses repeated bit
+/// for bit, as --static keeps them.
+inline Replay mostly_frozen(const Replay& moving) {
+  Replay r = moving;
+  const std::size_t n = r.geometry.object_count();
+  for (std::size_t f = 1; f < r.frame_count(); ++f)
+    for (std::size_t i = 0; i < n; ++i)
+      if (i % 3 != 0) r.poses[f * n + i] = moving.poses[i];
+  return r;
+}
+
 }  // namespace collide::test

@@ -57,20 +57,23 @@ void Progress::finish() {
 }
 
 void print_summary(const RunResult& run, const PipelineConfig& config, double seconds) {
-  std::size_t pairs = 0, candidates = 0;
+  std::size_t pairs = 0, candidates = 0, kept = 0;
   double broad = 0, narrow = 0;
   for (std::size_t f = 0; f < run.frames.size(); ++f) {
     pairs += run.frames[f].size();
     candidates += run.stats[f].candidates;
+    kept += run.stats[f].static_pairs;
     broad += run.stats[f].broad_seconds;
     narrow += run.stats[f].narrow_seconds;
   }
   const double frames = double(std::max<std::size_t>(run.frames.size(), 1));
+  const std::string kept_part = kept ? " (" + std::to_string(kept) + " answered as the frame before: --static)" : "";
   std::fprintf(stderr,
-               "%zu frames: %zu colliding pairs of %zu candidates; broad %s %.3f ms/frame, narrow %s (%s) %.3f "
+               "%zu frames: %zu colliding pairs of %zu candidates%s; broad %s %.3f ms/frame, narrow %s (%s) %.3f "
                "ms/frame; %.2f s in all\n",
-               run.frames.size(), pairs, candidates, config.broad.c_str(), 1e3 * broad / frames, config.narrow.c_str(),
-               std::string(to_string(config.options.precision)).c_str(), 1e3 * narrow / frames, seconds);
+               run.frames.size(), pairs, candidates, kept_part.c_str(), config.broad.c_str(), 1e3 * broad / frames,
+               config.narrow.c_str(), std::string(to_string(config.options.precision)).c_str(), 1e3 * narrow / frames,
+               seconds);
 }
 
 namespace {
@@ -78,7 +81,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on",
-              frame = "object";
+              frame = "object", static_objects = "on";
   /// The strategies' own options, one flag each, made from their declarations (declared_options).
   std::vector<std::pair<std::string, CLI::Option*>> own_flags;
   GivenOptions own_values;
@@ -111,6 +114,12 @@ struct StrategyFlags {
         ->capture_default_str();
     app->add_option("--bounds", bounds, "broad-phase boxes: V-Collide's cubes or tight boxes")
         ->check(CLI::IsMember({"cube", "tight"}))
+        ->capture_default_str();
+    app->add_option("--static", static_objects,
+                    "an object whose pose is bit-identical to the previous frame's keeps its box (CPU broad "
+                    "phases), and a candidate of two such objects keeps last frame's answer, exactly (not yet where "
+                    "GPU phases keep the candidates on the device); off: everything afresh, for comparison")
+        ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
     app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
@@ -146,6 +155,7 @@ struct StrategyFlags {
     c.options.frame = frame == "world" ? Frame::World : Frame::Object;
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
+    c.options.keep_unmoved = static_objects == "on";
     // Only the flags given: each strategy resolves its own defaults.
     for (const auto& [name, flag] : own_flags)
       if (flag->count()) c.options.values[name] = own_values.at(name);

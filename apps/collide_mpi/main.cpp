@@ -277,6 +277,8 @@ int run(const Options& o, const Ranks& ranks) {
   PipelineConfig config = o.config;
   config.options.precision = *parse_precision(o.precision);
   config.options.bounds = o.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+  // The rank's broad phase restarts every frame (its objects change): it has no box to keep.
+  config.options.keep_unmoved = false;
   const Replay replay = load_vcollide(o.mesh, o.trans, o.objects);
   // Poses are checked on every rank alike before any frame, so that no rank fails alone mid-run.
   check_replay_poses(replay, config.narrow, o.trans);

@@ -124,6 +124,20 @@ with tempfile.TemporaryDirectory() as work:
     check("[1/1]" in bench.stderr and "[2/1]" not in bench.stderr and "repetition 3 of 3" in bench.stderr,
           f"the progress does not count benchmarks once: {bench.stderr[-1500:]}")
 
+# A replay of one frame (the accuracy suite's extreme scenes) times that frame afresh each time:
+# nothing may come from the frame before (--static), which would time the cache instead.
+with tempfile.TemporaryDirectory() as work:
+    bench = subprocess.run([COLLIDE, "bench", "--suite", "accuracy", "--out-dir", work, "--filter",
+                            "scene:far-1e3-touching/.*broad:brute-force/narrow:obb-tree/precision:exact$",
+                            "--min-time", "0.01"], capture_output=True, text=True)
+    check(bench.returncode == 0, f"collide bench --suite accuracy failed: {bench.stderr[-2000:]}")
+    files = [os.path.join(d, f) for d, _, names in os.walk(work) for f in names if f.endswith(".json")]
+    rows = json.load(open(files[0]))["benchmarks"] if len(files) == 1 else []
+    check(len(rows) == 1, f"expected one accuracy row, got {files}")
+    for b in rows:
+        check(b.get("static_pairs") == 0 and b.get("triangle_tests", 0) > 0,
+              f"a one-frame replay was answered from the frame before: {b.get('static_pairs')} pairs kept")
+
 for f in failures:
     print("FAIL:", f)
 print(f"bench quick: {0 if failures else 1} passed, {1 if failures else 0} failed")

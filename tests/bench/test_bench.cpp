@@ -83,6 +83,19 @@ TEST(Suites, FiltersTakeNamesAsResultsWriteThem) {
   EXPECT_THROW(select_cases(suite, "(unclosed"), UnsupportedError);
 }
 
+// --static off, a shared option away from its default, shows in the case's name and params; on,
+// the default, leaves both as they were before the switch.
+TEST(Suites, StaticOffShowsInTheNameAndParams) {
+  const Suite suite = make_suite("quick");
+  ASSERT_FALSE(suite.cases.empty());
+  BenchCase c = suite.cases.front();
+  EXPECT_EQ(c.name(suite.name).find("static"), std::string::npos);
+  EXPECT_FALSE(c.params(suite.name).contains("static"));
+  c.config.options.keep_unmoved = false;
+  EXPECT_NE(c.name(suite.name).find("/static:off"), std::string::npos) << c.name(suite.name);
+  EXPECT_EQ(c.params(suite.name).value("static", ""), "off");
+}
+
 TEST(Suites, UnknownSuiteFailsClearly) {
   try {
     make_suite("fastest");

@@ -179,6 +179,19 @@ for family in "brownian --objects 120 --density 0.2 --frames 8" "brownian --obje
     fail "generate $family --count --replay off: $(cat "$dir.count")"
   fi
 done
+# --static: the same pairs with it and without. On the pile, whose floor tiles are fixed, it answers
+# the tiles' pairs as the frame before, and the summary says how many.
+pile="$work/gen-pile_--objects_27_--frames_8"
+n=$(objects_of "$pile/scene.json")
+if run "$pile/mesh.inp" "$pile/trans" "$n" --static off >"$work/static-off" 2>"$work/static-off.err" &&
+   run "$pile/mesh.inp" "$pile/trans" "$n" --static on >"$work/static-on" 2>"$work/static-on.err" &&
+   cmp -s "$work/static-off" "$work/static-on" && [ -s "$work/static-on" ] &&
+   grep -q "answered as the frame before" "$work/static-on.err" &&
+   ! grep -q "answered as the frame before" "$work/static-off.err"; then
+  pass
+else
+  fail "--static on and off: $(cat "$work/static-on.err" "$work/static-off.err")"
+fi
 # A mesh file for the big meshes: two copies of it, a gap apart.
 printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nf 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 3 4 8 7\nf 2 3 7 6\nf 1 5 8 4\n' >"$work/box.obj"
 if "$collide" generate big-meshes --mesh "$work/box.obj" --frames 8 --out "$work/gen-box" -q &&

@@ -21,7 +21,7 @@ class BruteForce final : public BoxBroadPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_brute_force(const StrategyOptions& options, const OptionValues&) {
-  return std::make_unique<BruteForce>(options.bounds);
+  return std::make_unique<BruteForce>(options.bounds, options.keep_unmoved);
 }
 
 }  // namespace collide

@@ -15,8 +15,8 @@ constexpr LargeBoxPolicy kLargeBoxPolicy{};
 
 class CellSweep final : public BoxBroadPhase {
  public:
-  CellSweep(BoundsKind bounds, int fixed_axis, bool large_apart)
-      : BoxBroadPhase(bounds), fixed_axis_(fixed_axis), large_apart_(large_apart) {}
+  CellSweep(BoundsKind bounds, bool keep_unmoved, int fixed_axis, bool large_apart)
+      : BoxBroadPhase(bounds, keep_unmoved), fixed_axis_(fixed_axis), large_apart_(large_apart) {}
 
  protected:
   void restart(std::size_t) override {}
@@ -70,7 +70,8 @@ class CellSweep final : public BoxBroadPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_cell_sweep(const StrategyOptions& options, const OptionValues& values) {
-  return std::make_unique<CellSweep>(options.bounds, sweep_axis_of(values), large_boxes_apart(values));
+  return std::make_unique<CellSweep>(options.bounds, options.keep_unmoved, sweep_axis_of(values),
+                                     large_boxes_apart(values));
 }
 
 OptionSchema cell_sweep_options() { return {sweep_axis_option(), large_boxes_option()}; }

@@ -152,7 +152,7 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
 }  // namespace
 
 std::unique_ptr<BroadPhase> make_linked_list(const StrategyOptions& options, const OptionValues&) {
-  return std::make_unique<LinkedListSweepAndPrune>(options.bounds);
+  return std::make_unique<LinkedListSweepAndPrune>(options.bounds, options.keep_unmoved);
 }
 
 }  // namespace collide

@@ -18,7 +18,8 @@ struct SortSweepPolicy {
 
 class SortSweep final : public BoxBroadPhase {
  public:
-  SortSweep(BoundsKind bounds, const SortSweepPolicy& policy) : BoxBroadPhase(bounds), policy_(policy) {}
+  SortSweep(BoundsKind bounds, bool keep_unmoved, const SortSweepPolicy& policy)
+      : BoxBroadPhase(bounds, keep_unmoved), policy_(policy) {}
 
  protected:
   void restart(std::size_t) override { order_.clear(); }
@@ -60,7 +61,7 @@ OptionSchema sort_sweep_options() {
 }
 
 std::unique_ptr<BroadPhase> make_sort_sweep(const StrategyOptions& options, const OptionValues& values) {
-  return std::make_unique<SortSweep>(options.bounds,
+  return std::make_unique<SortSweep>(options.bounds, options.keep_unmoved,
                                      SortSweepPolicy{sweep_axis_of(values), values.text("order") == "previous"});
 }
 

@@ -31,6 +31,7 @@ PARAM_FIELDS = {
 # Defaults of the options old files name without declaring them, and of the options every strategy
 # shares (the context's `strategies` declares only each strategy's own).
 DEFAULTS = {
+    "static": "on",
     "bounds": "cube",
     "tri-test": "sat",
     "frame": "object",
