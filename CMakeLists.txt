@@ -81,6 +81,7 @@ target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohman
 add_library(collide_strategies STATIC
   strategies/registry.cpp
   strategies/options.cpp
+  strategies/auto_choice.cpp
   strategies/broad/brute_force/brute_force.cpp
   strategies/broad/sweep/linked_list.cpp
   strategies/broad/sweep/sort_sweep.cpp

@@ -10,6 +10,7 @@ add_executable(collide_tests
   common/test_accuracy.cpp
   strategies/test_obb.cpp
   strategies/test_options.cpp
+  strategies/test_auto_choice.cpp
   strategies/test_strategies.cpp
   strategies/test_peers.cpp
   strategies/test_family_strategies.cpp

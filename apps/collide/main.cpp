@@ -17,6 +17,7 @@
 #include "output.hpp"
 #include "pipeline/census.hpp"
 #include "pipeline/simulation.hpp"
+#include "strategies/auto_choice.hpp"
 
 namespace collide::cli {
 
@@ -89,8 +90,10 @@ struct StrategyFlags {
   bool quiet = false;
 
   void add_to(CLI::App* app) {
-    app->add_option("--broad", config.broad, "broad-phase strategy (collide list)")->capture_default_str();
-    app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list)")->capture_default_str();
+    app->add_option("--broad", config.broad, "broad-phase strategy (collide list), or auto: picked for the scene")
+        ->capture_default_str();
+    app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list), or auto: picked for the scene")
+        ->capture_default_str();
     app->add_option("--precision", precision,
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
                     "conservative: double widened by its error bound, never missing a contact; filtered: the "
@@ -146,9 +149,17 @@ struct StrategyFlags {
     }
   }
 
-  /// `extent` decides `--precision auto`; without it (no scene read yet) auto stands as double.
-  PipelineConfig resolved(const SceneExtent* extent = nullptr) const {
+  /// `extent` decides `--precision auto`, `shape` `--broad auto` and `--narrow auto`; without them
+  /// (no scene read yet) auto stands as double, and as the picks for an empty scene.
+  PipelineConfig resolved(const SceneExtent* extent = nullptr, const SceneShape* shape = nullptr) const {
     PipelineConfig c = config;
+    if (c.broad == kAutoStrategy || c.narrow == kAutoStrategy) {
+      const StrategyChoice choice = choose_strategies(c.broad, c.narrow, shape ? *shape : SceneShape{},
+                                                      device_available(Device::Gpu));
+      c.broad = choice.broad;
+      c.narrow = choice.narrow;
+      if (shape && !quiet) std::fprintf(stderr, "%s\n", choice.why.c_str());
+    }
     c.options.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
     c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
     c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
@@ -188,7 +199,8 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
   }
   const Replay replay = load_vcollide(mesh, trans, objects);
   const SceneExtent extent = extent_of(replay);
-  const PipelineConfig config = flags.resolved(&extent);
+  const SceneShape shape = shape_of(replay.geometry);
+  const PipelineConfig config = flags.resolved(&extent, &shape);
   const auto start = std::chrono::steady_clock::now();
   Progress progress(replay.frame_count(), flags.quiet);
   const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
@@ -209,7 +221,8 @@ int command_simulate(const std::string& scene_path, const std::string& write_mes
   flags.resolved();
   const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
   const SceneExtent extent = extent_of(scene);
-  const PipelineConfig config = flags.resolved(&extent);
+  const SceneShape shape = shape_of(scene.geometry());
+  const PipelineConfig config = flags.resolved(&extent, &shape);
   SimulationOptions options;
   options.motion = motion == "device" ? MotionDevice::Device : MotionDevice::Host;
   options.record_poses = !write_trans.empty();  // a million objects' poses are 112 MB a frame

@@ -252,6 +252,16 @@ expect_error "binary poses, wrong object count" "trans.poses" "header says 64 ob
 expect_error "text poses without --objects" "--objects is required" -- \
   "$collide" run --mesh "$work/txt/mesh.inp" --trans "$work/txt/trans"
 
+# --broad auto and --narrow auto: the reference's pairs on the sample, and the picks said on stderr.
+"$collide" run --mesh "$data/obj20.inp" --trans "$data/trans" --objects 20 -q >"$work/ref-pairs"
+"$collide" run --mesh "$data/obj20.inp" --trans "$data/trans" --objects 20 --broad auto --narrow auto \
+  >"$work/auto-pairs" 2>"$work/auto-err"
+if cmp -s "$work/ref-pairs" "$work/auto-pairs" && grep -q "^auto: --broad .*--narrow " "$work/auto-err"; then
+  pass
+else
+  fail "auto strategies: $(head -3 "$work/auto-err")"
+fi
+
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi
 

@@ -1,0 +1,38 @@
+#pragma once
+// `--broad auto` and `--narrow auto`: the strategies picked from what a scene shows and what this
+// machine has, by a rule read off the benchmarks (docs/decisions/auto-strategies.md says which
+// runs), with the reason given to the user.
+#include <cstddef>
+#include <string>
+
+#include "collide/scene.hpp"
+
+namespace collide {
+
+inline constexpr const char* kAutoStrategy = "auto";
+
+/// What the rule reads of a scene.
+struct SceneShape {
+  std::size_t objects = 0;
+  std::size_t largest_mesh = 0;  ///< triangles of the largest mesh an object instances
+};
+SceneShape shape_of(const SceneGeometry& geometry);
+
+/// The rule's thresholds, as data.
+struct AutoPolicy {
+  /// GPU narrow phase: every triangle pair (gpu-all-triangles) while the largest mesh has at most
+  /// this many triangles, else the warp's tree walk (gpu-warp).
+  std::size_t all_triangles_up_to = 96;
+};
+
+struct StrategyChoice {
+  std::string broad, narrow;
+  std::string why;  ///< one line: what was picked and why (empty where nothing was auto)
+};
+
+/// `broad` and `narrow` as given, each "auto" replaced by the rule's pick for `shape` on a machine
+/// with (`gpu`) or without a usable GPU.
+StrategyChoice choose_strategies(const std::string& broad, const std::string& narrow, const SceneShape& shape, bool gpu,
+                                 const AutoPolicy& policy = {});
+
+}  // namespace collide

@@ -1,0 +1,64 @@
+// --broad auto and --narrow auto: the rule's picks on each kind of machine and mesh, a name given
+// kept as given, and a reason a user can read.
+#include <gtest/gtest.h>
+
+#include "generators/meshes.hpp"
+#include "strategies/auto_choice.hpp"
+#include "strategies/registry.hpp"
+
+namespace collide {
+namespace {
+
+bool gpu_strategies_built() {
+  for (const auto& s : broad_strategies())
+    if (s.name == "gpu-cell-sweep") return true;
+  return false;
+}
+
+TEST(AutoChoice, WithoutAGpuTheCellSweepAndTheTreeWalk) {
+  const StrategyChoice c = choose_strategies("auto", "auto", {100000, 24}, /*gpu=*/false);
+  EXPECT_EQ(c.broad, "cell-sweep");
+  EXPECT_EQ(c.narrow, "obb-tree");
+  EXPECT_NE(c.why.find("no GPU here"), std::string::npos) << c.why;
+  EXPECT_NE(c.why.find("docs/decisions/auto-strategies.md"), std::string::npos) << c.why;
+}
+
+TEST(AutoChoice, OnAGpuEveryTrianglePairForSmallMeshesAndTheWarpsWalkForLargeOnes) {
+  if (!gpu_strategies_built()) GTEST_SKIP() << "this build has no GPU strategies (built without CUDA)";
+  const AutoPolicy policy;
+  const StrategyChoice small = choose_strategies("auto", "auto", {4096, policy.all_triangles_up_to}, true);
+  EXPECT_EQ(small.broad, "gpu-cell-sweep");
+  EXPECT_EQ(small.narrow, "gpu-all-triangles");
+  const StrategyChoice large = choose_strategies("auto", "auto", {16, policy.all_triangles_up_to + 1}, true);
+  EXPECT_EQ(large.narrow, "gpu-warp");
+  EXPECT_NE(large.why.find("largest mesh " + std::to_string(policy.all_triangles_up_to + 1)), std::string::npos)
+      << large.why;
+  // Every pick is a registered strategy.
+  for (const StrategyChoice& c : {small, large}) {
+    EXPECT_NO_THROW(find_broad(c.broad));
+    EXPECT_NO_THROW(find_narrow(c.narrow));
+  }
+}
+
+TEST(AutoChoice, ANameGivenStaysAndOnlyAutoIsExplained) {
+  const StrategyChoice both = choose_strategies("linked-list", "all-triangles", {10, 8}, false);
+  EXPECT_EQ(both.broad, "linked-list");
+  EXPECT_EQ(both.narrow, "all-triangles");
+  EXPECT_TRUE(both.why.empty());
+  const StrategyChoice narrow_only = choose_strategies("sort-sweep", "auto", {10, 8}, false);
+  EXPECT_EQ(narrow_only.broad, "sort-sweep");
+  EXPECT_EQ(narrow_only.narrow, "obb-tree");
+  EXPECT_EQ(narrow_only.why.find("--broad"), std::string::npos) << narrow_only.why;
+}
+
+TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {
+  SceneGeometry geometry;
+  geometry.meshes = {make_cube(1.0), make_uv_sphere(400, 1.0), make_uv_sphere(5000, 1.0)};
+  geometry.object_mesh = {0, 1, 1, 0};  // the third mesh is instanced by none
+  const SceneShape shape = shape_of(geometry);
+  EXPECT_EQ(shape.objects, 4u);
+  EXPECT_EQ(shape.largest_mesh, geometry.meshes[1].size());
+}
+
+}  // namespace
+}  // namespace collide
