@@ -13,6 +13,13 @@ SceneShape shape_of(const SceneGeometry& geometry) {
   return shape;
 }
 
+SceneShape shape_of(const Replay& replay) {
+  SceneShape shape = shape_of(replay.geometry);
+  shape.general_affine = std::any_of(replay.poses.begin(), replay.poses.end(),
+                                     [](const Pose& p) { return !p.similarity; });
+  return shape;
+}
+
 namespace {
 
 bool registered_broad(const std::string& name) {
@@ -30,26 +37,28 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
   std::string why;
   if (broad == kAutoStrategy) {
     c.broad = use_gpu ? "gpu-cell-sweep" : "cell-sweep";
-    why = "--broad " + c.broad + (use_gpu ? " (a GPU here" : " (no GPU here") +
-          "; the cell sweep was the fastest broad phase at every size measured, 1K to 4M objects)";
+    why = "--broad " + c.broad + (use_gpu ? " (a GPU here)" : " (no GPU here)");
   }
   if (narrow == kAutoStrategy) {
     // On a GPU machine a GPU narrow phase, after a GPU broad phase or a CPU one (its candidates
-    // uploaded).
-    if (!use_gpu) {
+    // uploaded). Only every triangle pair takes sheared poses and the world frame.
+    const bool all_pairs = shape.general_affine || shape.world_frame;
+    const bool small = shape.largest_mesh <= policy.all_triangles_up_to;
+    std::string reason;
+    if (all_pairs) {
+      c.narrow = use_gpu ? "gpu-all-triangles" : "all-triangles";
+      reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
+    } else if (!use_gpu) {
       c.narrow = "obb-tree";
-      why += std::string(why.empty() ? "" : ", ") +
-             "--narrow obb-tree (on the CPU the tree walk beat every triangle pair from 8 triangles up)";
+      reason = "no GPU here";
     } else {
-      const bool small = shape.largest_mesh <= policy.all_triangles_up_to;
       c.narrow = small ? "gpu-all-triangles" : "gpu-warp";
-      why += std::string(why.empty() ? "" : ", ") + "--narrow " + c.narrow + " (largest mesh " +
-             std::to_string(shape.largest_mesh) + " triangles, " + (small ? "at most " : "over ") +
-             std::to_string(policy.all_triangles_up_to) +
-             (small ? ": every triangle pair beats the tree walk there)" : ": the warp's tree walk is the fastest)");
+      reason = "largest mesh " + std::to_string(shape.largest_mesh) + " triangles, " + (small ? "at most " : "over ") +
+               std::to_string(policy.all_triangles_up_to);
     }
+    why += std::string(why.empty() ? "" : ", ") + "--narrow " + c.narrow + " (" + reason + ")";
   }
-  if (!why.empty()) c.why = "auto: " + why + " (docs/decisions/auto-strategies.md)";
+  if (!why.empty()) c.why = "auto: " + why + "; the rule and its runs: docs/decisions/auto-strategies.md";
   return c;
 }
 

@@ -15,8 +15,12 @@ inline constexpr const char* kAutoStrategy = "auto";
 struct SceneShape {
   std::size_t objects = 0;
   std::size_t largest_mesh = 0;  ///< triangles of the largest mesh an object instances
+  bool general_affine = false;   ///< some pose has shear or a non-uniform scale
+  bool world_frame = false;      ///< --frame world asked for
 };
 SceneShape shape_of(const SceneGeometry& geometry);
+/// With the poses too: whether some pose is a general affine map.
+SceneShape shape_of(const Replay& replay);
 
 /// The rule's thresholds, as data.
 struct AutoPolicy {

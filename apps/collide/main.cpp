@@ -120,7 +120,7 @@ struct StrategyFlags {
         ->capture_default_str();
     app->add_option("--static", static_objects,
                     "an object whose pose is bit-identical to the previous frame's keeps its box (CPU broad "
-                    "phases), and a candidate of two such objects keeps last frame's answer, exactly (not yet where "
+                    "phases), and a candidate of two such objects keeps last frame's answer, exactly (except where "
                     "GPU phases keep the candidates on the device); off: everything afresh, for comparison")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
@@ -154,8 +154,9 @@ struct StrategyFlags {
   PipelineConfig resolved(const SceneExtent* extent = nullptr, const SceneShape* shape = nullptr) const {
     PipelineConfig c = config;
     if (c.broad == kAutoStrategy || c.narrow == kAutoStrategy) {
-      const StrategyChoice choice = choose_strategies(c.broad, c.narrow, shape ? *shape : SceneShape{},
-                                                      device_available(Device::Gpu));
+      SceneShape seen = shape ? *shape : SceneShape{};
+      seen.world_frame = frame == "world";
+      const StrategyChoice choice = choose_strategies(c.broad, c.narrow, seen, device_available(Device::Gpu));
       c.broad = choice.broad;
       c.narrow = choice.narrow;
       if (shape && !quiet) std::fprintf(stderr, "%s\n", choice.why.c_str());
@@ -199,7 +200,7 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
   }
   const Replay replay = load_vcollide(mesh, trans, objects);
   const SceneExtent extent = extent_of(replay);
-  const SceneShape shape = shape_of(replay.geometry);
+  const SceneShape shape = shape_of(replay);
   const PipelineConfig config = flags.resolved(&extent, &shape);
   const auto start = std::chrono::steady_clock::now();
   Progress progress(replay.frame_count(), flags.quiet);

@@ -270,10 +270,12 @@ BinaryPoseHeader read_header(std::ifstream& in, const std::string& path) {
   if (size < kBinaryPoseHeader || !in.read(header, kBinaryPoseHeader) || std::memcmp(header, kBinaryPoseMagic, 8))
     throw InputError(path + ": not a binary pose file (it starts with the 32-byte header, \"CLDPOSE1\" first)");
   uint64_t count = 0, frames = 0;
-  uint32_t doubles = 0;
+  uint32_t doubles = 0, reserved = 0;
   std::memcpy(&count, header + 8, 8);
   std::memcpy(&frames, header + 16, 8);
   std::memcpy(&doubles, header + 24, 4);
+  std::memcpy(&reserved, header + 28, 4);
+  if (reserved != 0) throw InputError(path + ": header's last word is " + std::to_string(reserved) + "; it must be 0");
   if (doubles != kDoublesAPose)
     throw InputError(path + ": header says " + std::to_string(doubles) + " doubles a pose; this format has 12");
   if (count == 0 || count >= (uint64_t(1) << 32))

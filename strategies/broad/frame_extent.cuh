@@ -25,21 +25,20 @@ struct ReducedExtent {
 };
 
 /// Where a frame's extent goes: `extent` (null: the frame needs none), and with `plan`, the cell
-/// sweep's plan of the whole extent (`fixed_axis` as plan_cells takes it), made once by the last
-/// block; every thread of the later kernels working it out again cost tens of microseconds a
-/// kernel at 1M objects (a chain of double divisions a thread). With a plan, the extent is read
-/// by nothing but the plan's making, so the last block zeroes it for the next frame once the
-/// plan is written: the frame then takes no memset node (the caller zeroes it once, before the
-/// first frame). Without one, later kernels read the extent, and the caller zeroes it each frame.
+/// sweep's plan of the extent (`fixed_axis` as plan_cells takes it), made once by the last block
+/// rather than by every thread of the later kernels (a chain of double divisions a thread). With a plan, the extent is
+/// read by nothing but the plan's making, so the last block zeroes it for the next frame once the plan is written: the
+/// frame then takes no memset node (the caller zeroes it once, before the first frame). Without one, later kernels read
+/// the extent, and the caller zeroes it each frame.
 ///
 /// With `key_plan` too (and a plan), the box kernel also writes each object's sweep key and index
 /// (`keys`, `ids`: the sort's input), keyed by the plan the previous frame made, which key_plan
 /// holds (zeroed before the first frame: no plan yet, no keys). The last block then leaves in
-/// `plan` the plan those keys were made with, with this frame's reach, where this frame's boxes
-/// fit it (plan_fits), and otherwise this frame's own plan with `rekey` set, for a kernel to make
-/// the keys again; and this frame's plan in key_plan, for the next frame. The keys then take no
-/// pass of their own over the boxes in frames whose boxes fit the last frame's grid: all of them
-/// in a scene whose boxes keep their size.
+/// `plan` the plan those keys were made with, with this frame's reach, where they still serve this
+/// frame (keys_still_serve: the same boxes left out, the rest fitting its columns), and otherwise this frame's own plan
+/// with `rekey` set, for a kernel to make the keys again; and this frame's plan in key_plan, for the next frame. The
+/// keys then take no pass of their own over the boxes in frames whose boxes fit the last frame's grid: all of them in a
+/// scene whose boxes keep their size.
 ///
 /// With `large_apart` (and a plan), the box kernels also count the boxes of each size class, and the
 /// plan leaves the few largest out of the grid (cell_sweep.hpp's large_boxes, under `large`).
@@ -167,7 +166,8 @@ __device__ inline void fold_extent(ExtentShare share, const ExtentTarget& target
   if (target.counts_sizes()) {
     for (uint32_t b = lane; b < uint32_t(cells::kSizeBins); b += 32)
       if (sizes.bins[b]) atomicAdd(&out->size_bins[b], sizes.bins[b]);
-    __threadfence();  // seen before lane 0 counts the block done
+    __threadfence();  // seen before lane 0 counts the block done (the warp's barrier orders the lanes)
+    __syncwarp();
   }
   ExtentShare block_share;
   if (lane < blockDim.x / 32) {

@@ -8,6 +8,7 @@
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/pose.hpp"
+#include "family_scenes.hpp"
 #include "generators/scenes.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
@@ -256,6 +257,22 @@ TEST(GpuBroad, CollapsedMortonGridsGiveBruteForceCandidates) {
   }
   for (const auto& [name, replay] : layouts)
     for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+}
+
+// The scene families (a terrain and a pile's floor far larger than the objects, sizes over decades,
+// clusters, big meshes), six frames each: the plans a frame reuses from the one before, with large
+// boxes left out of the grid and without.
+TEST(GpuBroad, FamilyScenesGiveBruteForceCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  for (const auto& [name, scene] : test::family_scenes(seed, test::test_frames(6))) {
+    const Replay replay = record(scene);
+    for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+    StrategyOptions in_grid;
+    in_grid.values["large-boxes"] = "in-grid";
+    expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), in_grid, name + ", large boxes in the grid");
+  }
 }
 
 TEST(GpuBroad, TouchingBoxesAndTinyScenes) {

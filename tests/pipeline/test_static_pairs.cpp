@@ -186,7 +186,7 @@ TEST(StaticPairs, PoseBitsNotValues) {
   EXPECT_FALSE(same_pose_bits(p, q));
 }
 
-// Where both phases keep the candidates on the device, the cache does not apply (yet): nothing is
+// Where both phases keep the candidates on the device, the cache does not apply: nothing is
 // answered from it, and the pairs are the host's.
 TEST(StaticPairs, DeviceHandOffsAnswerNothingFromIt) {
   std::string why;

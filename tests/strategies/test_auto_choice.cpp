@@ -51,6 +51,33 @@ TEST(AutoChoice, ANameGivenStaysAndOnlyAutoIsExplained) {
   EXPECT_EQ(narrow_only.why.find("--broad"), std::string::npos) << narrow_only.why;
 }
 
+// Only every triangle pair takes sheared poses and the world frame: auto picks what runs.
+TEST(AutoChoice, ShearedPosesAndTheWorldFrameTakeEveryTrianglePair) {
+  SceneShape sheared{100, 5000};
+  sheared.general_affine = true;
+  EXPECT_EQ(choose_strategies("auto", "auto", sheared, false).narrow, "all-triangles");
+  SceneShape world{100, 24};
+  world.world_frame = true;
+  const StrategyChoice c = choose_strategies("cell-sweep", "auto", world, false);
+  EXPECT_EQ(c.narrow, "all-triangles");
+  EXPECT_NE(c.why.find("--frame world"), std::string::npos) << c.why;
+  if (gpu_strategies_built()) {
+    EXPECT_EQ(choose_strategies("auto", "auto", sheared, true).narrow, "gpu-all-triangles");
+  }
+  for (const char* name : {"all-triangles", "gpu-all-triangles"}) {
+    bool registered = false;
+    for (const auto& s : narrow_strategies())
+      if (s.name == name) {
+        registered = true;
+        EXPECT_TRUE(s.handles_general_affine) << name;
+        EXPECT_TRUE(s.world_frame) << name;
+      }
+    if (std::string(name) == "all-triangles") {
+      EXPECT_TRUE(registered);
+    }
+  }
+}
+
 TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {
   SceneGeometry geometry;
   geometry.meshes = {make_cube(1.0), make_uv_sphere(400, 1.0), make_uv_sphere(5000, 1.0)};

@@ -50,12 +50,21 @@ TEST(Families, EveryCpuCombinationEqualsTheReferenceOnEveryFamily) {
       for (std::size_t f = 0; f < run.frames.size(); ++f)
         ASSERT_EQ(run.frames[f], reference.frames[f]) << c.broad << " x " << c.narrow << " frame " << f;
     }
-    // Broad phases that are not peers find brute force's candidates exactly.
+    // Broad phases that are not peers find brute force's candidates exactly, pair for pair.
     for (const auto& b : broad_strategies()) {
       if (b.device != Device::Cpu || b.peer) continue;
-      const RunResult run = run_replay(replay, test::config(b.name, "obb-tree"));
-      for (std::size_t f = 0; f < run.frames.size(); ++f)
-        EXPECT_EQ(run.stats[f].candidates, reference.stats[f].candidates) << b.name << " frame " << f;
+      auto brute = find_broad(kReferenceBroad).make(StrategyOptions{});
+      auto broad = b.make(StrategyOptions{});
+      brute->prepare(replay.geometry);
+      broad->prepare(replay.geometry);
+      std::vector<Pair> expected, got;
+      for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+        brute->find_pairs(replay.frame(f), expected);
+        broad->find_pairs(replay.frame(f), got);
+        std::sort(expected.begin(), expected.end());
+        std::sort(got.begin(), got.end());
+        ASSERT_EQ(got, expected) << b.name << " frame " << f;
+      }
     }
   }
 }

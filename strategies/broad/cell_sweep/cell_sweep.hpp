@@ -2,7 +2,8 @@
 // Sweep and prune inside the columns of a grid. A 1-D sweep at fixed density tests about N^(2/3)
 // neighbours per object (every box whose extent along the sweep axis overlaps), so a million
 // objects cost billions of box tests. Cutting space across the sweep axis into columns at least
-// as wide as the largest box keeps that to a handful: each object is sorted once, by the key
+// as wide as the largest box the grid keeps (the few largest are tested apart: large_boxes) keeps
+// that to a handful: each object is sorted once, by the key
 // (its home column, its minimum along the sweep axis), and meets only its own column and four
 // neighbouring ones. One sort of N keys of at most 32 bits, as in the plain sweep, and O(N) box tests.
 //
@@ -27,7 +28,8 @@ struct CellPlan {
   uint32_t v_bits, x_bits;  ///< key layout: [u cell | v cell | quantized minimum]
   uint32_t column_bits;     ///< of the column part (u and v cells); keys lie below 2^(column_bits + x_bits)
   double x_scale;           ///< quantization of the sweep axis
-  double reach;             ///< largest extent along the sweep axis: how far before a box a neighbour may start
+  double reach;             ///< largest extent along the sweep axis of the boxes the grid keeps: how far before a
+                            ///< box a neighbour may start
   uint32_t rekey;           ///< GPU only: the keys of the frame were not made with this plan (gpu-cell-sweep)
   /// The boxes the grid leaves out (LargeBoxes): those of size class large_from_bin or above, where
   /// large_count is not 0. They take the largest key and sort last.
@@ -58,7 +60,8 @@ inline constexpr int kSizeBins = 64;
 COLLIDE_HD_INLINE int size_bin(const Aabb& b) {
   const double x = b.hi[0] - b.lo[0], y = b.hi[1] - b.lo[1], z = b.hi[2] - b.lo[2];
   const double side = x > y ? (x > z ? x : z) : (y > z ? y : z);
-  if (!(side > 0)) return 0;  // zero, or not a number
+  if (!(side > 0)) return 0;                     // zero, or not a number
+  if (!(side <= DBL_MAX)) return kSizeBins - 1;  // infinite: the largest class
   const int bin = ::ilogb(side) + kSizeBins / 2;
   return bin < 0 ? 0 : bin >= kSizeBins ? kSizeBins - 1 : bin;
 }

@@ -27,7 +27,7 @@ namespace {
 using gpu::PairSink;
 
 // The keys again, where the box kernel did not make them with this frame's plan: the first frame,
-// and frames whose boxes outgrew the grid of the frame before (plan_fits). In every other frame
+// and frames the grid of the frame before no longer serves (keys_still_serve). In every other frame
 // each thread reads the plan's flag and stops: a pass over the boxes saved.
 __global__ void rekey_cells(const Aabb* boxes, uint32_t n, const CellPlan* plan, uint32_t* keys, uint32_t* ids) {
   gpu::wait_for_previous_kernel();  // the box kernel's (launch_dependent)

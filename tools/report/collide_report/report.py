@@ -587,10 +587,14 @@ class Report:
         if res is None:
             return []
         rows = [r for r in res.rows if not r.reference and "aggregate_name" not in r.counters]
+        # A family's fast variant ("-fast") against the fast uniform scene.
+        def speed(scene):
+            return "fast" if scene.endswith("-fast") else "slow"
+
         base = {
-            (r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r.us_per_frame
+            (speed(r.scene), r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r.us_per_frame
             for r in rows
-            if r.scene == "brownian-slow"
+            if r.scene.startswith("brownian-")
         }
         lines = [
             "## Scenes users have",
@@ -598,7 +602,7 @@ class Report:
             "The scene families of `collide generate` beside the uniform Brownian scene of the same size: "
             "mixed sizes over two decades, a fixed terrain under the objects (`ground`), a pile under gravity, "
             "dense clusters, a container (one fixed cube whose box holds every object), and big meshes. "
-            "`vs uniform`: the frame over the uniform scene's with the same pipeline and motion. "
+            "`vs uniform`: the frame over the uniform scene's with the same pipeline, motion and speed. "
             "Errors: missed and extra pairs against the oracle over the replayed frames.",
             "",
             "| scene | N | broad | narrow | options | motion | frame ms | broad ms | narrow ms | candidates / object "
@@ -608,9 +612,12 @@ class Report:
         for r in sorted(rows, key=lambda r: (r.objects, r.scene, r.broad, r.narrow, r.motion)):
             c = r.counters
             # A fixed terrain or container is one object more than the family's N.
-            keys = [(n, r.broad, r.narrow, r.motion, tuple(r.changed().items())) for n in (r.objects, r.objects - 1)]
+            keys = [
+                (speed(r.scene), n, r.broad, r.narrow, r.motion, tuple(r.changed().items()))
+                for n in (r.objects, r.objects - 1)
+            ]
             uniform = next((base[k] for k in keys if k in base), None)
-            ratio = "" if r.scene == "brownian-slow" or uniform is None else f"{r.us_per_frame / uniform:.2f}x"
+            ratio = "" if r.scene.startswith("brownian-") or uniform is None else f"{r.us_per_frame / uniform:.2f}x"
             options = ", ".join(f"{k} {v}" for k, v in r.changed().items() if k != "motion")
             per_object = c.get("candidate_pairs", 0) / max(r.objects, 1)
 

@@ -105,8 +105,8 @@ TARGETS = (
     *(
         Target(
             key=f"scene-{family}-1m",
-            text=f"{family}, 1M x 24 (the default GPU pipeline from resident poses) within 2x of the uniform "
-            "scene's frame in the same run",
+            text=f"{family}, 1M x 24 (gpu-cell-sweep + {extra.get('narrow', 'gpu-all-triangles')} from resident "
+            "poses) within 2x of the uniform scene's frame (gpu-all-triangles) in the same run",
             case=dict(SCENE_1M, scene=family, **extra),
             counter="real_time",
             reference=UNIFORM_1M,
