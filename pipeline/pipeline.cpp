@@ -141,7 +141,12 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
     if (static_pairs) tested.host_pairs = to_test_;
   }
   std::vector<Pair> colliding;
-  narrow_->collide(tested, colliding);
+  try {
+    narrow_->collide(tested, colliding);
+  } catch (...) {
+    if (keep_static) static_pairs_.forget();
+    throw;
+  }
   double settle_seconds = 0;  // the broad phase's, inside the narrow phase's stretch
   if (handoff_ == Handoff::Queued) {
     // The broad phase's count is on the host now; where its pairs did not all fit, the narrow

@@ -62,6 +62,9 @@ class StaticPairCache {
                     std::vector<Pair>& kept_colliding);
   /// Keeps this frame's candidates and its colliding pairs (sorted) for the next frame's split.
   void record(std::span<const Pair> candidates, std::span<const Pair> colliding);
+  /// A frame split but never recorded (its detection threw): its poses stand, its answers do not,
+  /// so the next frame answers nothing from the cache.
+  void forget() { candidates_.clear(); }
 
  private:
   UnmovedObjects unmoved_;

@@ -19,13 +19,15 @@ struct Combination {
 };
 
 // Every broad x narrow pair that can run here and hands its candidates over on the host: the CPU
-// ones (peers included: the cache holds each strategy to its own answers), and GPU narrow phases
-// after CPU broad phases.
+// ones (peers included: the cache holds each strategy to its own answers), GPU narrow phases after
+// CPU broad phases, and CPU narrow phases after GPU broad phases (their candidates downloaded).
 std::vector<Combination> host_handoff_combinations() {
   std::vector<Combination> out;
   for (const auto& b : broad_strategies())
-    for (const auto& n : narrow_strategies())
-      if (b.device == Device::Cpu && test::runs_here(n)) out.push_back({b.name, n.name});
+    for (const auto& n : narrow_strategies()) {
+      const bool host = b.device == Device::Cpu || n.device == Device::Cpu;
+      if (host && test::runs_here(b) && test::runs_here(n)) out.push_back({b.name, n.name});
+    }
   return out;
 }
 
