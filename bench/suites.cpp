@@ -573,11 +573,48 @@ Suite scenes() {
   return s;
 }
 
+// Each simplification a scene allows, on and off, with its errors against the oracle: --static on
+// the ground family with 90% of its objects resting, fixed, on the terrain (pairs of two unmoved
+// objects keep their answers, their boxes are kept), at 64K and 1M objects. The cache applies where
+// the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one); the
+// device-chained pipeline is measured beside it, where it does not apply.
+Suite model() {
+  Suite s{"model",
+          "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
+          "rest, 64K and 1M objects; errors against the oracle",
+          0.2,
+          {},
+          {},
+          {}};
+  s.cpu_object_cap = (1u << 16) + 1;
+  using Source = std::function<std::shared_ptr<const SceneDescription>()>;
+  for (std::size_t n : {std::size_t(1) << 16, std::size_t(1) << 20}) {
+    GroundOptions ground;
+    ground.objects = n;
+    ground.terrain_triangles = n >= (1u << 20) ? 200000 : 20000;
+    ground.resting = 0.9;
+    ground.gap = 0;
+    ground.resting_fixed = true;
+    ground.frames = frames_for(n);
+    const Source source = [ground] { return std::make_shared<const SceneDescription>(make_ground(ground)); };
+    std::vector<PipelineConfig> pairs;
+    for (const auto& [broad, narrow] : {std::pair{"cell-sweep", "obb-tree"}, std::pair{"gpu-cell-sweep", "obb-tree"},
+                                        std::pair{"gpu-cell-sweep", "gpu-warp"}})
+      for (bool keep : {true, false}) {
+        PipelineConfig c = pair_of(broad, narrow);
+        c.options.keep_unmoved = keep;
+        pairs.push_back(c);
+      }
+    add_scene_cases(s, {source, "ground-resting", n + 1, 24, ground.terrain_triangles}, pairs, true);
+  }
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
       {"quick", quick},       {"cuda-port", cuda_port}, {"movement", movement}, {"blocksize", blocksize},
       {"launches", launches}, {"narrow", narrow},       {"scaling", scaling},   {"accuracy", accuracy},
-      {"peers", peers},       {"scenes", scenes}};
+      {"peers", peers},       {"scenes", scenes},       {"model", model}};
   return t;
 }
 

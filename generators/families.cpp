@@ -206,6 +206,7 @@ SceneDescription make_ground(const GroundOptions& o) {
                                          0.05, kTolerance);
     // Touching: a tolerance deeper than the first contact found, so that every narrow phase agrees.
     s.position.y = !touch ? clear + o.gap : o.gap > 0 ? touch->apart + o.gap : touch->touching - kTolerance;
+    s.fixed = o.resting_fixed;
   }
   ObjectState ground;
   ground.mesh = 1;

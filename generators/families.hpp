@@ -34,11 +34,12 @@ struct GroundOptions {
   std::size_t triangles = 24;               ///< of the default sphere mesh
   std::optional<nlohmann::json> mesh_spec;  ///< another mesh, scaled to a bounding radius of 1
   std::size_t terrain_triangles = 20000;
-  std::size_t bumps = 12;  ///< the terrain's hills and dips
-  double relief = 0.1;     ///< the terrain's height range over the world's side
-  double resting = 0.25;   ///< the fraction of the objects placed resting on the terrain
-  double gap = 0.01;       ///< between a resting object's mesh and the terrain, straight down, in radii
-  double density = 0.05;   ///< of the small objects' bounding spheres in the world's cube
+  std::size_t bumps = 12;      ///< the terrain's hills and dips
+  double relief = 0.1;         ///< the terrain's height range over the world's side
+  double resting = 0.25;       ///< the fraction of the objects placed resting on the terrain
+  double gap = 0.01;           ///< between a resting object's mesh and the terrain, straight down, in radii
+  bool resting_fixed = false;  ///< the resting objects never move (a settled scene: most of it at rest)
+  double density = 0.05;       ///< of the small objects' bounding spheres in the world's cube
   Speed speed = Speed::Slow;
   uint64_t seed = 1;
   std::size_t frames = 100;

@@ -37,7 +37,7 @@ const std::vector<Family>& families() {
       {"ground",
        "a fixed height-field terrain under N objects, a --resting fraction of them --gap above it, Brownian",
        {"--objects", "--triangles", "--mesh", "--speed", "--density", "--terrain-triangles", "--bumps", "--relief",
-        "--resting", "--gap"}},
+        "--resting", "--gap", "--resting-fixed"}},
       {"pile",
        "N objects stacked in touching layers on fixed floor tiles under gravity and the elastic response: most "
        "contacts persist frame after frame",
@@ -180,6 +180,8 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
           ->capture_default_str());
   own(app_->add_option("--resting", resting_, "ground: the fraction of the objects resting on the terrain")
           ->capture_default_str());
+  own(app_->add_flag("--resting-fixed", resting_fixed_,
+                     "ground: the resting objects never move (a scene mostly at rest)"));
   own(app_->add_option("--gap", gap_,
                        "ground: a resting object's gap above the terrain, in radii (0: touching); big-meshes: the "
                        "gap between a pair, in bounding radii")
@@ -262,6 +264,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     o.bumps = bumps_;
     o.relief = relief_;
     o.resting = resting_;
+    o.resting_fixed = resting_fixed_;
     if (given("--gap")) o.gap = gap_;
     o.response = response_or(ResponseModel::None);
     scene = make_ground(o);

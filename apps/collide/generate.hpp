@@ -27,7 +27,7 @@ class GenerateCommand {
   std::size_t objects_ = 0, triangles_ = 0, frames_ = 100, pairs_ = 512;
   double density_ = 0;
   uint64_t seed_ = 1;
-  bool count_ = false;
+  bool count_ = false, resting_fixed_ = false;
   // The families' own flags, by name, with their values (defaults from the options structs).
   std::map<std::string, CLI::Option*> flags_;
   double min_size_, max_size_, relief_, resting_, gap_, gravity_, overlap_, cluster_density_;

@@ -151,6 +151,24 @@ TEST(MixedSizes, SizesSpanTheirRangeLogUniformlyAtTheDensity) {
   }
 }
 
+// --resting-fixed: the resting objects are the scene's fixed ones, and only they (and the terrain).
+TEST(Ground, RestingFixedFixesTheRestingObjectsOnly) {
+  GroundOptions o;
+  o.objects = 50;
+  o.terrain_triangles = 2000;
+  o.resting = 0.6;
+  o.gap = 0;
+  o.resting_fixed = true;
+  o.frames = 3;
+  const SceneDescription scene = make_ground(o);
+  ASSERT_EQ(scene.objects.size(), 51u);
+  for (std::size_t i = 0; i < 50; ++i) EXPECT_EQ(scene.objects[i].fixed, i < 30) << "object " << i;
+  EXPECT_TRUE(scene.objects.back().fixed);  // the terrain
+  o.resting_fixed = false;
+  const SceneDescription moving = make_ground(o);
+  for (std::size_t i = 0; i < 50; ++i) EXPECT_FALSE(moving.objects[i].fixed) << "object " << i;
+}
+
 TEST(Ground, TheTerrainHasTheTrianglesAskedAndSpansTheWorld) {
   for (std::size_t t : {10000u, 20000u, 180000u}) {
     GroundOptions o;

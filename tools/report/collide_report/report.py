@@ -579,6 +579,39 @@ class Report:
             "",
         ]
 
+    def model(self):
+        """What a scene lets the pipeline leave out, on and off: each row's frame, the candidates kept
+        from the frame before, and the errors against the oracle."""
+        res = self.newest("model") or self.newest("model", gpu=False)
+        if res is None:
+            return []
+        rows = [r for r in res.rows if not r.reference]
+        lines = [
+            "## What a scene lets the pipeline leave out",
+            "",
+            "`--static on`: a pair of two objects whose poses are bit-identical to the frame before keeps that "
+            "frame's answer, and their boxes are kept (where the candidates come to the host). The scene: a "
+            "terrain with 90% of its objects resting on it, fixed.",
+            "",
+            "| scene | N | broad | narrow | static | motion | frame ms | broad ms | narrow ms | kept from the frame "
+            "before | missed | extra |",
+            "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|",
+        ]
+        for r in sorted(rows, key=lambda r: (r.objects, r.broad, r.narrow, r.motion, r.option("static"))):
+            c = r.counters
+
+            def num(name, fmt, c=c):
+                return format(c[name], fmt) if isinstance(c.get(name), (int, float)) else ""
+
+            lines.append(
+                f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {r.option('static')} | {r.motion} | "
+                f"{r.us_per_frame / 1e3:.3f} | {num('broad_ms', '.3f')} | {num('narrow_ms', '.3f')} | "
+                f"{num('static_pairs', '.0f')} of {num('candidate_pairs', '.0f')} | {num('false_negatives', '.0f')} | "
+                f"{num('false_positives', '.0f')} |"
+            )
+        lines += ["", self.source_line(res), ""]
+        return lines
+
     def scenes(self):
         """The scene families beside the uniform Brownian scene: each pipeline's frame, its phases,
         its candidates per object, its errors against the oracle, and its frame over the uniform
@@ -681,6 +714,7 @@ class Report:
             self.block_size,
             self.motion,
             self.scenes,
+            self.model,
         ):
             parts += section()
         parts += self.method()
