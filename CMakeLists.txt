@@ -88,6 +88,7 @@ add_library(collide_strategies STATIC
   strategies/broad/cell_sweep/cell_sweep.cpp
   strategies/narrow/obb_tree/tree.cpp
   strategies/narrow/obb_tree/obb_tree.cpp
+  strategies/narrow/spheres/spheres.cpp
   strategies/narrow/all_triangles/all_triangles.cpp)
 if(COLLIDE_HAVE_CUDA)
   target_sources(collide_strategies PRIVATE

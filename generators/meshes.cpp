@@ -221,8 +221,10 @@ Mesh make_terrain(const HeightField& f) {
   return mesh;
 }
 
-nlohmann::json sphere_spec(std::size_t triangles, double radius) {
-  return {{"generator", "sphere"}, {"triangles", triangles}, {"radius", radius}};
+nlohmann::json sphere_spec(std::size_t triangles, double radius, bool analytic) {
+  nlohmann::json spec{{"generator", "sphere"}, {"triangles", triangles}, {"radius", radius}};
+  if (analytic) spec["shape"] = "sphere";
+  return spec;
 }
 
 nlohmann::json terrain_spec(std::size_t triangles, double size_x, double size_z, double height, std::size_t bumps,
@@ -249,6 +251,7 @@ HeightField height_field_from_spec(const nlohmann::json& spec, const std::string
 
 Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir) {
   const SpecReader read{spec, where};
+  analytic_shape_of_spec(spec, where);  // a bad "shape", or one on another mesh, fails here
   auto number_or = [&](const char* key, double fallback) { return read.number_or(key, fallback); };
   auto triangles = [&](double fallback) { return read.triangles(fallback); };
   if (auto file = spec.find("file"); file != spec.end()) {

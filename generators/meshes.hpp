@@ -35,12 +35,14 @@ HeightField make_height_field(std::size_t triangles, double size_x, double size_
 /// The height field's surface: two triangles a cell, in world coordinates (an object at the origin).
 Mesh make_terrain(const HeightField& field);
 
-/// {"generator": "sphere"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"};
-/// throws InputError naming `where` on a bad spec.
+/// {"generator": "sphere"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"}; a
+/// sphere's optional "shape": "sphere" keeps its tessellation; throws InputError naming `where` on a
+/// bad spec.
 Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir);
 
-/// The spec of a generated mesh, as mesh_from_spec reads it.
-nlohmann::json sphere_spec(std::size_t triangles, double radius);
+/// The spec of a generated mesh, as mesh_from_spec reads it. `analytic`: "shape": "sphere", the
+/// mesh an exact sphere's tessellation (analytic_shape_of_spec).
+nlohmann::json sphere_spec(std::size_t triangles, double radius, bool analytic = false);
 nlohmann::json terrain_spec(std::size_t triangles, double size_x, double size_z, double height, std::size_t bumps,
                             uint64_t seed);
 /// The height field a terrain spec describes (mesh_from_spec's terrain is its make_terrain).

@@ -12,9 +12,9 @@
 namespace collide {
 namespace {
 
-SceneDescription with_sphere_mesh(std::size_t triangles, double radius) {
+SceneDescription with_sphere_mesh(std::size_t triangles, double radius, bool analytic = false) {
   SceneDescription scene;
-  scene.mesh_specs.push_back(sphere_spec(triangles, radius));
+  scene.mesh_specs.push_back(sphere_spec(triangles, radius, analytic));
   scene.meshes.push_back(make_uv_sphere(triangles, radius));
   return scene;
 }
@@ -80,10 +80,16 @@ SceneDescription make_brownian(const BrownianOptions& o) {
   if (!(o.density > 0 && o.density < 1)) throw InputError("brownian: the density must be in (0, 1)");
   SceneDescription scene;
   if (o.mesh_spec) {
-    scene.mesh_specs.push_back(*o.mesh_spec);
-    scene.meshes.push_back(mesh_from_spec(*o.mesh_spec, "brownian mesh", ""));
+    nlohmann::json spec = *o.mesh_spec;
+    if (o.analytic_spheres) {
+      if (auto g = spec.find("generator"); g == spec.end() || *g != "sphere")
+        throw InputError("brownian: analytic spheres need the sphere mesh, not " + spec.dump());
+      spec["shape"] = "sphere";
+    }
+    scene.mesh_specs.push_back(spec);
+    scene.meshes.push_back(mesh_from_spec(spec, "brownian mesh", ""));
   } else {
-    scene = with_sphere_mesh(o.triangles, 1.0);
+    scene = with_sphere_mesh(o.triangles, 1.0, o.analytic_spheres);
   }
   // Unit bounding radius, so that the density means the same for every mesh.
   const double unit_scale = 1.0 / std::max(bounding_sphere(scene.meshes[0]).radius, 1e-300);

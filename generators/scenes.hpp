@@ -32,6 +32,8 @@ struct BrownianOptions {
   uint64_t seed = 1;
   std::size_t frames = 100;
   ResponseModel response = ResponseModel::None;
+  /// The spheres' spec says "shape": "sphere": analytic spheres (their tessellation kept).
+  bool analytic_spheres = false;
 };
 
 /// N unit spheres of about T triangles (or objects of another mesh, of bounding radius 1) at seeded random positions

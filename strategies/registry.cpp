@@ -125,6 +125,12 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .precisions = every,
      .factory = make_all_triangles,
      .world_frame = true},
+    {.name = "spheres",
+     .device = Device::Cpu,
+     .summary = "analytic spheres: surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for meshes",
+     .handles_general_affine = false,
+     .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
+     .factory = make_spheres},
 #if COLLIDE_HAVE_CUDA
     {.name = "gpu-bfs",
      .device = Device::Gpu,

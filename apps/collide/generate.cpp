@@ -30,7 +30,7 @@ const std::vector<Family>& families() {
        {"--pairs", "--triangles"}},
       {"brownian",
        "N objects of one size at a volume fraction, Brownian motion in a walled cube",
-       {"--objects", "--triangles", "--mesh", "--speed", "--density"}},
+       {"--objects", "--triangles", "--mesh", "--speed", "--density", "--shape"}},
       {"mixed-sizes",
        "spheres, cubes and tori of sizes log-uniform over --min-size to --max-size, Brownian",
        {"--objects", "--triangles", "--speed", "--density", "--min-size", "--max-size"}},
@@ -153,6 +153,11 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
   own(app_->add_option("--mesh", mesh_,
                        "the objects' mesh: sphere (default), cube, torus, blob, or an .obj / .inp file (big-meshes: "
                        "torus (default), blob, sphere or a file)"));
+  own(app_->add_option("--shape", shape_,
+                       "brownian: mesh, or sphere: the sphere mesh's spec says \"shape\": \"sphere\", analytic "
+                       "spheres (their tessellation kept) that --narrow spheres decides exactly")
+          ->check(CLI::IsMember({"mesh", "sphere"}))
+          ->capture_default_str());
   own(app_->add_option("--speed", speed_, "slow, or fast: Brownian steps of 0.5 radius a frame and spin")
           ->check(CLI::IsMember({"slow", "fast"}))
           ->capture_default_str());
@@ -246,6 +251,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     if (given("--density")) o.density = density_;
     o.response = response_or(ResponseModel::None);
     o.mesh_spec = mesh_spec();
+    o.analytic_spheres = shape_ == "sphere";
     scene = make_brownian(o);
   } else if (kind_ == "mixed-sizes") {
     MixedSizesOptions o;

@@ -23,7 +23,8 @@ class GenerateCommand {
 
  private:
   CLI::App* app_;
-  std::string kind_, out_dir_, speed_ = "slow", response_, mesh_, replay_ = "auto", pose_format_ = "text";
+  std::string kind_, out_dir_, speed_ = "slow", response_, mesh_, shape_ = "mesh", replay_ = "auto",
+                               pose_format_ = "text";
   std::size_t objects_ = 0, triangles_ = 0, frames_ = 100, pairs_ = 512;
   double density_ = 0;
   uint64_t seed_ = 1;

@@ -180,7 +180,13 @@ struct StrategyFlags {
     if (precision == "auto" && extent) {
       const bool has_filtered = std::find(narrow.precisions.begin(), narrow.precisions.end(), Precision::Filtered) !=
                                 narrow.precisions.end();
-      const PrecisionChoice choice = choose_precision(*extent, tolerance, has_filtered);
+      PrecisionChoice choice = choose_precision(*extent, tolerance, has_filtered);
+      // A narrow phase without float (spheres) takes double where float would do.
+      if (choice.precision == Precision::Float &&
+          std::find(narrow.precisions.begin(), narrow.precisions.end(), Precision::Float) == narrow.precisions.end()) {
+        choice.precision = Precision::Double;
+        choice.why = "double (this narrow phase has no float mode), where " + choice.why;
+      }
       c.options.precision = choice.precision;
       if (!quiet) std::fprintf(stderr, "precision auto: %s\n", choice.why.c_str());
     }

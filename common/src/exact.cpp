@@ -1,6 +1,7 @@
 #include "collide/exact.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Exact_rational.h>
 #include <CGAL/intersections.h>
 
 #include <variant>
@@ -44,6 +45,17 @@ struct Intersects {
 
 bool exact_triangles_intersect(const Triangle<double>& a, const Triangle<double>& b) {
   return std::visit(Intersects{}, shape_of(a), shape_of(b));
+}
+
+bool exact_spheres_meet(Vec3<double> c1, double r1, Vec3<double> c2, double r2) {
+  using Q = CGAL::Exact_rational;
+  Q d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Q d = Q(c1[k]) - Q(c2[k]);
+    d2 += d * d;
+  }
+  const Q sum = Q(r1) + Q(r2), difference = Q(r1) - Q(r2);
+  return difference * difference <= d2 && d2 <= sum * sum;
 }
 
 }  // namespace collide

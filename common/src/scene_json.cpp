@@ -1,4 +1,5 @@
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -16,7 +17,34 @@ SceneGeometry SceneDescription::geometry() const {
   SceneGeometry g;
   g.meshes = meshes;
   for (const ObjectState& o : objects) g.object_mesh.push_back(o.mesh);
+  if (mesh_specs.size() == meshes.size()) {
+    for (std::size_t m = 0; m < meshes.size(); ++m)
+      g.shapes.push_back(analytic_shape_of_spec(mesh_specs[m], "meshes[" + std::to_string(m) + "]"));
+    // Only meshes: no shapes, as before the shapes existed.
+    if (std::all_of(g.shapes.begin(), g.shapes.end(),
+                    [](const AnalyticShape& s) { return s.kind == AnalyticShape::Kind::Mesh; }))
+      g.shapes.clear();
+  }
   return g;
+}
+
+AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where) {
+  auto shape = spec.find("shape");
+  if (shape == spec.end()) return {};
+  if (!shape->is_string()) throw InputError(where + ".shape: expected \"sphere\" or \"mesh\", got " + shape->dump());
+  const std::string kind = shape->get<std::string>();
+  if (kind == "mesh") return {};
+  if (kind != "sphere") throw InputError(where + ".shape: '" + kind + "' is not a shape (sphere, mesh)");
+  auto generator = spec.find("generator");
+  if (generator == spec.end() || *generator != "sphere")
+    throw InputError(where + ".shape: \"sphere\" needs the sphere generator (\"generator\": \"sphere\")");
+  double radius = 1;
+  if (auto r = spec.find("radius"); r != spec.end()) radius = json_number(*r, where + ".radius");
+  if (!(radius > 0)) throw InputError(where + ".radius: must be a positive number");
+  AnalyticShape out;
+  out.kind = AnalyticShape::Kind::Sphere;
+  out.radius = radius;
+  return out;
 }
 
 MotionStep SceneDescription::motion_step() const {
@@ -151,6 +179,7 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     scene.mesh_specs.push_back((*meshes)[m]);
     scene.meshes.push_back(resolve((*meshes)[m], where, base_dir));
     if (scene.meshes.back().empty()) throw InputError(where + ": the mesh has no triangles");
+    analytic_shape_of_spec((*meshes)[m], where);  // a bad "shape" fails here, naming the file
   }
 
   const json* objects = member(doc, "objects");

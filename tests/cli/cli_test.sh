@@ -262,6 +262,20 @@ else
   fail "auto strategies: $(head -3 "$work/auto-err")"
 fi
 
+# Analytic spheres: generate brownian --shape sphere marks the sphere mesh, --narrow spheres runs on it.
+"$collide" generate brownian --shape sphere --objects 64 --frames 3 --out "$work/sph" --replay off 2>/dev/null
+if grep -q '"shape": "sphere"' "$work/sph/scene.json" &&
+   "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision exact -q >/dev/null &&
+   "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision auto -q >/dev/null; then
+  pass
+else
+  fail "analytic spheres"
+fi
+expect_error "analytic spheres of a cube" "analytic spheres need the sphere mesh" -- \
+  "$collide" generate brownian --shape sphere --mesh cube --out "$work/sph-cube"
+expect_error "spheres in float" "'spheres'" "float" -- \
+  "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision float
+
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi
 

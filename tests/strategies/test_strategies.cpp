@@ -371,7 +371,9 @@ TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
   EXPECT_GT(pairs, 0u);
   for (Precision p : {Precision::Double, Precision::Float})
     for (const Combination& c : every_cpu_combination(true)) {
-      if (p != Precision::Double && find_narrow(c.narrow).peer) continue;  // peers compute in double only
+      // The modes a strategy lists: peers compute in double only, spheres in neither float nor conservative.
+      const std::vector<Precision>& modes = find_narrow(c.narrow).precisions;
+      if (std::find(modes.begin(), modes.end(), p) == modes.end()) continue;
       const RunResult run = run_replay(replay, config(c.broad, c.narrow, p, c.test, c.bounds));
       EXPECT_EQ(run.frames, reference.frames) << c.broad << " x " << c.narrow << " " << to_string(p);
     }

@@ -27,11 +27,22 @@ struct Pose {
   double stretch = 1;      ///< largest singular value of the linear part
 };
 
+/// What a mesh is exactly, where its triangles only approximate it: a sphere (centre and radius
+/// in the mesh's model frame) that the mesh tessellates. Mesh: the triangles are the shape.
+struct AnalyticShape {
+  enum class Kind : uint8_t { Mesh, Sphere };
+  Kind kind = Kind::Mesh;
+  Vec3<double> center{0, 0, 0};
+  double radius = 0;
+};
+
 struct SceneGeometry {
   std::vector<Mesh> meshes;
   std::vector<uint32_t> object_mesh;  ///< mesh id of each object
+  std::vector<AnalyticShape> shapes;  ///< parallel to meshes, or empty: every mesh a Mesh
   std::size_t object_count() const { return object_mesh.size(); }
   const Mesh& mesh_of(std::size_t object) const { return meshes[object_mesh[object]]; }
+  AnalyticShape shape_of_mesh(std::size_t mesh) const { return mesh < shapes.size() ? shapes[mesh] : AnalyticShape{}; }
 };
 
 /// A recorded run: absolute poses per frame, frame after frame.

@@ -29,6 +29,7 @@ struct SceneDescription {
   ResponseModel response = ResponseModel::None;
   std::optional<Aabb> walls;  ///< object origins reflect off these planes
 
+  /// The meshes, objects and, where a spec declares one, each mesh's analytic shape.
   SceneGeometry geometry() const;
   /// The scene's time step as the shared motion code takes it.
   MotionStep motion_step() const;
@@ -44,6 +45,11 @@ SceneDescription parse_scene_json(const nlohmann::json& doc, const std::string& 
                                   const MeshResolver& resolve);
 nlohmann::json scene_to_json(const SceneDescription& scene);
 void write_scene_json(const std::string& path, const SceneDescription& scene);
+
+/// A mesh spec's analytic shape: {"generator": "sphere", "radius": r, "shape": "sphere"} is an
+/// exact sphere of radius r about the origin; no "shape" (or "mesh") is a Mesh. Throws InputError
+/// naming `where` for another value, or "shape": "sphere" on another generator.
+AnalyticShape analytic_shape_of_spec(const nlohmann::json& spec, const std::string& where);
 
 /// JSON reading helpers that throw InputError naming `where`.
 double json_number(const nlohmann::json& j, const std::string& where);
