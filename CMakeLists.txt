@@ -141,6 +141,7 @@ target_link_libraries(collide_strategies PUBLIC collide_common PRIVATE absl::fla
 # phase's work.
 add_library(collide_pipeline STATIC
   pipeline/census.cpp
+  pipeline/model.cpp
   pipeline/pipeline.cpp
   pipeline/simulation.cpp)
 target_link_libraries(collide_pipeline PUBLIC collide_strategies)

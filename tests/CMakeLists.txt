@@ -17,6 +17,7 @@ add_executable(collide_tests
   strategies/test_unmoved_boxes.cpp
   strategies/test_spheres.cpp
   pipeline/test_simulation.cpp
+  pipeline/test_model.cpp
   pipeline/test_scene_families.cpp
   pipeline/test_static_pairs.cpp
   pipeline/test_distributed.cpp

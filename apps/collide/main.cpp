@@ -16,6 +16,7 @@
 #include "generators/meshes.hpp"
 #include "output.hpp"
 #include "pipeline/census.hpp"
+#include "pipeline/model.hpp"
 #include "pipeline/simulation.hpp"
 #include "strategies/auto_choice.hpp"
 
@@ -195,8 +196,10 @@ struct StrategyFlags {
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
 };
 
-int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const StrategyFlags& flags) {
+int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const std::string& model,
+                const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
+  const ModelChoice modelled = parse_model(model);
   if (objects == 0) {
     if (!is_binary_pose_file(trans))
       throw InputError(trans + ": --objects is required with a text transform file (it holds no object count)");
@@ -204,7 +207,9 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
     read_binary_poses_header(trans, declared);
     objects = declared;
   }
-  const Replay replay = load_vcollide(mesh, trans, objects);
+  Replay replay = load_vcollide(mesh, trans, objects);
+  for (const std::string& line : model_shapes(replay.geometry, modelled))
+    if (!flags.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   const SceneExtent extent = extent_of(replay);
   const SceneShape shape = shape_of(replay);
   const PipelineConfig config = flags.resolved(&extent, &shape);
@@ -362,6 +367,13 @@ int main(int argc, char** argv) {
       ->required();
   run->add_option("--objects", objects, "object count N (a binary pose file's header gives it; given, it must agree)")
       ->check(kPositive);
+  std::string model = "off";
+  run->add_option(
+         "--model", model,
+         "off; auto (each mesh by the simplest shape it is exactly: none yet, a tessellation is no sphere); or "
+         "tolerance=EPS (a mesh whose surface lies within EPS of its bounding sphere's radius from it is taken "
+         "as that sphere, which --narrow spheres decides; each replacement said on stderr)")
+      ->capture_default_str();
   run_flags.add_to(run);
 
   std::string scene_path, write_mesh, write_trans, motion = "host";
@@ -457,7 +469,7 @@ int main(int argc, char** argv) {
     return 2;  // a usage error, as a bad value found later is
   }
   try {
-    if (run->parsed()) return command_run(mesh, trans, objects, run_flags);
+    if (run->parsed()) return command_run(mesh, trans, objects, model, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
     if (gen->parsed())
       return generate.run([&](const SceneExtent* extent) { return gen_flags.resolved(extent); }, gen_flags.quiet,

@@ -276,6 +276,17 @@ expect_error "analytic spheres of a cube" "analytic spheres need the sphere mesh
 expect_error "spheres in float" "'spheres'" "float" -- \
   "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision float
 
+# --model tolerance=EPS: the 200-triangle spheres taken as spheres, said on stderr; a bad value, one line.
+"$collide" generate brownian --objects 64 --frames 3 --triangles 200 --replay on --out "$work/model" 2>/dev/null
+if "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --narrow spheres \
+     --model tolerance=0.05 >/dev/null 2>"$work/model.err" && grep -q "^model: mesh 0 (200 triangles) as the sphere" "$work/model.err"; then
+  pass
+else
+  fail "--model tolerance: $(head -3 "$work/model.err")"
+fi
+expect_error "--model, a bad value" "--model" "tolerance=EPS" -- \
+  "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --model tolerance=1.5
+
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi
 

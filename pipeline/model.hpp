@@ -1,0 +1,31 @@
+#pragma once
+// --model: objects modelled by the simplest shape they are, or are within a tolerance of, with what
+// was replaced said to the user. A mesh within `tolerance` of a sphere (every point of its surface
+// between (1 - tolerance) r and r from the centre) is taken as that sphere (SceneGeometry::shapes),
+// which narrow `spheres` decides exactly; its misses and extra contacts against the mesh are the
+// tolerance's cost.
+#include <string>
+#include <vector>
+
+#include "collide/scene.hpp"
+
+namespace collide {
+
+struct ModelChoice {
+  bool enabled = false;
+  double tolerance = 0;  ///< 0: only what a mesh is exactly (--model auto)
+};
+
+/// "off", "auto" or "tolerance=EPS" (EPS in [0, 1)); throws InputError naming --model otherwise.
+ModelChoice parse_model(const std::string& text);
+
+/// How far a mesh is from the sphere about `center` through its farthest vertex: 1 minus the least
+/// distance of its surface from the centre over that radius (an upper bound: each face's distance
+/// by its plane). 0 would be the sphere itself; a tessellation is above 0.
+double sphere_deviation(const Mesh& mesh, Vec3<double> center, double& radius);
+
+/// Marks each mesh within the choice's tolerance of its bounding sphere as that sphere; returns
+/// one line a mesh replaced, saying what and why.
+std::vector<std::string> model_shapes(SceneGeometry& geometry, const ModelChoice& choice);
+
+}  // namespace collide
