@@ -581,7 +581,7 @@ Suite scenes() {
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
-          "rest, 64K and 1M objects; errors against the oracle",
+          "rest; analytic spheres as spheres and as their meshes; 64K and 1M objects; errors against the oracle",
           0.2,
           {},
           {},
@@ -606,6 +606,14 @@ Suite model() {
         pairs.push_back(c);
       }
     add_scene_cases(s, {source, "ground-resting", n + 1, 24, ground.terrain_triangles}, pairs, true);
+    // Spheres as spheres: the Brownian scene's 24-triangle spheres declared analytic, decided as
+    // spheres (`spheres`) and as their meshes (`obb-tree`, the oracle's answer): the rows' errors
+    // are what the tessellation misses of the true spheres.
+    BrownianOptions spheres = brownian(n, 24, Speed::Slow, frames_for(n));
+    spheres.analytic_spheres = true;
+    const Source sphere_source = [spheres] { return std::make_shared<const SceneDescription>(make_brownian(spheres)); };
+    add_scene_cases(s, {sphere_source, "brownian-analytic-spheres", n, 24, 24},
+                    {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "obb-tree")}, true);
   }
   return s;
 }
