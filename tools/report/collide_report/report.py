@@ -590,8 +590,10 @@ class Report:
             "## What a scene lets the pipeline leave out",
             "",
             "`--static on`: a pair of two objects whose poses are bit-identical to the frame before keeps that "
-            "frame's answer, and their boxes are kept (where the candidates come to the host). The scene: a "
-            "terrain with 90% of its objects resting on it, fixed.",
+            "frame's answer, and their boxes are kept (where the candidates come to the host), on a terrain with "
+            "90% of its objects resting on it, fixed. Analytic spheres: the Brownian scene's 24-triangle spheres "
+            "decided as spheres (`spheres`) and as their meshes (`obb-tree`); the oracle decides the meshes, so the "
+            "spheres' extra pairs are the contacts of the true spheres that the tessellation misses.",
             "",
             "| scene | N | broad | narrow | static | motion | frame ms | broad ms | narrow ms | kept from the frame "
             "before | missed | extra |",
