@@ -17,6 +17,29 @@ __device__ __forceinline__ void outward_offsets(const Aabb& b, const double (&or
   }
 }
 
+/// 32-byte records (a box's float bounds and two words), stored and read as two 16-byte words: one
+/// sector each, where a struct's member-wise access would take several.
+template <class Record>
+__device__ __forceinline__ void store_record(Record* to, const Record& r) {
+  static_assert(sizeof(Record) == 32 && alignof(Record) >= 16, "a record is one aligned 32-byte sector");
+  const auto* words = reinterpret_cast<const uint4*>(&r);
+  auto* out = reinterpret_cast<uint4*>(to);
+  out[0] = words[0];
+  out[1] = words[1];
+}
+
+/// A record written by an earlier kernel, through the read-only cache.
+template <class Record>
+__device__ __forceinline__ Record load_record(const Record* from) {
+  static_assert(sizeof(Record) == 32 && alignof(Record) >= 16, "a record is one aligned 32-byte sector");
+  Record r;
+  const auto* in = reinterpret_cast<const uint4*>(from);
+  auto* words = reinterpret_cast<uint4*>(&r);
+  words[0] = __ldg(in);
+  words[1] = __ldg(in + 1);
+  return r;
+}
+
 /// The next float up (finite x; +0 and -0 both give the smallest subnormal).
 __device__ __forceinline__ float next_up(float x) {
   if (x == 0.f) return __int_as_float(1);

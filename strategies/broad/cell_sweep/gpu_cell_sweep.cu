@@ -58,21 +58,8 @@ __device__ __forceinline__ SweepRecord sweep_record(const Aabb& b, uint32_t id, 
   return r;
 }
 
-__device__ __forceinline__ void store_record(SweepRecord* to, const SweepRecord& r) {
-  const auto* words = reinterpret_cast<const uint4*>(&r);
-  auto* out = reinterpret_cast<uint4*>(to);
-  out[0] = words[0];
-  out[1] = words[1];
-}
-
-__device__ __forceinline__ SweepRecord load_record(const SweepRecord* from) {
-  SweepRecord r;
-  const auto* in = reinterpret_cast<const uint4*>(from);
-  auto* words = reinterpret_cast<uint4*>(&r);
-  words[0] = __ldg(in);
-  words[1] = __ldg(in + 1);
-  return r;
-}
+using gpu::load_record;
+using gpu::store_record;
 
 /// The boxes' own test (closed boxes), the doubles read only where the floats cannot tell.
 __device__ __forceinline__ bool records_overlap(const SweepRecord& a, const SweepRecord& b, const Aabb* boxes) {

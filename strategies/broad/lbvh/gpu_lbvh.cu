@@ -38,22 +38,8 @@ struct alignas(16) NodeRecord {
 };
 static_assert(sizeof(NodeRecord) == 32);
 
-__device__ __forceinline__ void store_record(NodeRecord* to, const NodeRecord& r) {
-  const auto* words = reinterpret_cast<const uint4*>(&r);
-  auto* out = reinterpret_cast<uint4*>(to);
-  out[0] = words[0];
-  out[1] = words[1];
-}
-
-/// A record written by an earlier kernel.
-__device__ __forceinline__ NodeRecord load_record(const NodeRecord* from) {
-  NodeRecord r;
-  const auto* in = reinterpret_cast<const uint4*>(from);
-  auto* words = reinterpret_cast<uint4*>(&r);
-  words[0] = __ldg(in);
-  words[1] = __ldg(in + 1);
-  return r;
-}
+using gpu::load_record;  // a record written by an earlier kernel
+using gpu::store_record;
 
 /// A record written by another thread of this kernel (seen through its fence and our atomic): read
 /// from L2, past an L1 that may hold an older copy.
