@@ -57,6 +57,19 @@ void expect_same_pairs(const RunResult& truth, const RunResult& got) {
 // The CPU pipeline's pairs on a run's recorded poses.
 RunResult cpu_pairs_on(const Replay& replay) { return run_replay(replay, config("linked-list", "obb-tree")); }
 
+// The scene simulated with its motion on the host and on the device: the same poses, bit for bit,
+// and the same pairs; `device` gets the device's run.
+void expect_motions_agree(const SceneDescription& scene, const PipelineConfig& gpu, SimulationResult& device) {
+  const SimulationResult host = simulate(scene, gpu);
+  device = simulate(scene, gpu, on_device());
+  ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < host.replay.poses.size(); ++k)
+    differing += !(host.replay.poses[k].affine.translation == device.replay.poses[k].affine.translation);
+  EXPECT_EQ(differing, 0u) << "poses that differ between the host's motion and the device's";
+  expect_same_pairs(host.run, device.run);
+}
+
 TEST(GpuMotion, LinearMotionWallsAndResponseEqualTheHostsBitForBit) {
   SKIP_WITHOUT_GPU();
   const uint64_t seed = test::test_seed();
@@ -65,14 +78,9 @@ TEST(GpuMotion, LinearMotionWallsAndResponseEqualTheHostsBitForBit) {
   for (const std::string narrow : {"gpu-dfs", "gpu-all-triangles"}) {
     SCOPED_TRACE(narrow);
     const PipelineConfig gpu = config("gpu-cell-sweep", narrow);
-    const SimulationResult host = simulate(scene, gpu);
-    const SimulationResult device = simulate(scene, gpu, on_device());
-    ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
-    std::size_t differing = 0;
-    for (std::size_t k = 0; k < host.replay.poses.size(); ++k)
-      differing += !(host.replay.poses[k].affine.translation == device.replay.poses[k].affine.translation);
-    EXPECT_EQ(differing, 0u) << "poses that differ between the host's motion and the device's";
-    expect_same_pairs(host.run, device.run);
+    SimulationResult device;
+    expect_motions_agree(scene, gpu, device);
+    if (::testing::Test::HasFatalFailure()) return;
     std::size_t pairs = 0;
     for (const auto& f : device.run.frames) pairs += f.size();
     EXPECT_GT(pairs, 0u) << "a scene without contact tests no response";
@@ -153,14 +161,9 @@ TEST(GpuMotion, GravityAndFixedObjectsEqualTheHostsBitForBit) {
   for (std::size_t i = 0; i < walled.objects.size(); i += 7) walled.objects[i].fixed = true;
   for (const SceneDescription& scene : {make_pile(pile), walled}) {
     const PipelineConfig gpu = config("gpu-cell-sweep", "gpu-dfs");
-    const SimulationResult host = simulate(scene, gpu);
-    const SimulationResult device = simulate(scene, gpu, on_device());
-    ASSERT_EQ(host.replay.poses.size(), device.replay.poses.size());
-    std::size_t differing = 0;
-    for (std::size_t k = 0; k < host.replay.poses.size(); ++k)
-      differing += !(host.replay.poses[k].affine.translation == device.replay.poses[k].affine.translation);
-    EXPECT_EQ(differing, 0u) << "poses that differ between the host's motion and the device's";
-    expect_same_pairs(host.run, device.run);
+    SimulationResult device;
+    expect_motions_agree(scene, gpu, device);
+    if (::testing::Test::HasFatalFailure()) return;
     const std::size_t n = scene.objects.size();
     for (std::size_t i = 0; i < n; ++i) {
       if (!scene.objects[i].fixed) continue;

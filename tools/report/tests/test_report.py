@@ -352,7 +352,7 @@ def test_host_side_table_leaves_the_rest_after_staging_and_waits():
     cpu = results.Row("narrow", "brownian-slow", 4096, 24, "linked-list", "obb-tree", "double", 9000.0, {})
     text = tables.host_side_markdown([gpu, cpu])
     line = next(line for line in text.splitlines() if "gpu-warp" in line)
-    # 0.300 ms a frame less 0.04 staging and 0.16 waited leaves 0.100 of the host's own work.
+    # The row's frame less its staging and both phases' waits leaves the host's own work (the last column).
     assert "| 0.300 | 0.040 | 1.0 | 0.100 | 0.000 | 2.0 | 0.060 | 0.100 |" in line
     assert "obb-tree" not in text
     assert tables.host_side_markdown([cpu]) == ""
