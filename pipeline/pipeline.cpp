@@ -140,6 +140,10 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
     static_pairs = static_pairs_.split(poses, candidates.host_pairs, to_test_, kept_colliding_);
     if (static_pairs) tested.host_pairs = to_test_;
   }
+  // Where the candidates stay on the device, a GPU narrow phase keeps the unmoved pairs' answers
+  // itself (its counters say how many).
+  const bool kept_on_device = config_.options.keep_unmoved && handoff_ != Handoff::Host;
+  const uint64_t kept_before = kept_on_device ? narrow_->counters().kept_pairs : 0;
   std::vector<Pair> colliding;
   try {
     narrow_->collide(tested, colliding);
@@ -157,6 +161,7 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
     settle_seconds = seconds_since(settle_start);
     broad_seconds += settle_seconds;
     if (emitted_again) {
+      candidates.repeats_frame = true;
       colliding.clear();
       narrow_->collide(candidates, colliding);
     }
@@ -182,7 +187,7 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
                  handoff_ != Handoff::Host,
                  handoff_ == Handoff::Queued};
   last_stats_.result_seconds = result_seconds;
-  last_stats_.static_pairs = static_pairs;
+  last_stats_.static_pairs = kept_on_device ? std::size_t(narrow_->counters().kept_pairs - kept_before) : static_pairs;
   if (stats) *stats = last_frame_stats();
   return colliding;
 }

@@ -82,6 +82,9 @@ struct Candidates {
   CUstream_st* stream = nullptr;                      ///< Queued: where the frame's device work went
   std::span<const Pose> host_poses;                   ///< the frame's poses on the host (empty where resident)
   const gpu::DevicePose* device_poses = nullptr;      ///< the same on the device, where a GPU phase put them
+  /// The frame's candidates again, emitted anew after an overflow (settle()): a phase that keeps
+  /// state from frame to frame decides them as the same frame, not the next.
+  bool repeats_frame = false;
   /// The candidates' number, where it is known on the host (not for Queued).
   std::size_t size() const { return where == Handoff::Host ? host_pairs.size() : count; }
 };

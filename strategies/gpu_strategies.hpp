@@ -22,6 +22,7 @@ std::unique_ptr<BroadPhase> make_gpu_lbvh(const StrategyOptions& options, const 
 std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_gpu_spheres(const StrategyOptions& options, const OptionValues& values);
 /// gpu-dfs's and gpu-warp's options: the depth of their bounded stacks.
 OptionSchema gpu_stack_options();
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options, const OptionValues& values);

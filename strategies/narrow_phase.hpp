@@ -19,6 +19,9 @@ struct NarrowCounters {
   uint64_t max_pair_tests = 0;   ///< the most box plus triangle tests one pair took
   uint64_t escalated_tests = 0;  ///< triangle tests a cheaper precision could not decide (exact, filtered)
   uint64_t refined_tests = 0;    ///< filtered: triangle tests its float stage passed on to its double stage
+  /// --static where the candidates stay on the device: candidates of two unmoved objects that
+  /// kept the last frame's answer (not in pairs_tested)
+  uint64_t kept_pairs = 0;
   /// The load imbalance the earlier CUDA port measured: the slowest pair's work over the mean pair's.
   double imbalance() const {
     return pairs_tested && (box_tests + triangle_tests)

@@ -10,6 +10,7 @@
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
 #include "gpu_narrow_phase.cuh"
+#include "strategies/narrow/spheres/sphere_contact.hpp"
 
 namespace collide::gpu {
 
@@ -32,6 +33,25 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   object_bits_ =
       std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
   prepare_meshes(geometry);
+  object_count_ = uint32_t(geometry.object_count());
+  if (analytic_spheres_) {
+    std::vector<DeviceSphere> spheres(geometry.meshes.size(), DeviceSphere{{0, 0, 0}, 0});
+    for (std::size_t m = 0; m < spheres.size(); ++m) {
+      const AnalyticShape shape = geometry.shape_of_mesh(m);
+      if (shape.kind == AnalyticShape::Kind::Sphere) spheres[m] = {shape.center, shape.radius};
+    }
+    spheres_.upload(spheres.data(), spheres.size(), nullptr);
+    COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `spheres` goes
+  }
+  if (options_.keep_unmoved) {
+    seen_poses_.reserve(std::max<uint32_t>(object_count_, 1));
+    moved_.reserve(std::max<uint32_t>(object_count_, 1));
+  }
+  watching_ = false;
+  probe_countdown_ = 0;
+  poses_recorded_ = false;
+  last_hits_ = LastHits::None;
+  last_rest_ = 0;
   // Set-up is not part of any frame.
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   counters_ = {};
@@ -54,6 +74,7 @@ void GpuNarrowPhase::collide_from_host(std::span<const Pose> poses, std::span<co
   staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
   std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
   stage_seconds_ = seconds_since(stage_start);
+  plan_unmoved(/*on_device=*/false, /*repeats_frame=*/false);
   upload_.begin(stream_);
   poses_->upload(stream_, launches_);
   uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
@@ -79,6 +100,7 @@ void GpuNarrowPhase::collide_on_device(const Candidates& candidates, std::vector
     frame.launch_count = uint32_t(
         std::min<std::size_t>(candidates.count, std::max<std::size_t>(last_candidates_ + last_candidates_ / 4, 1024)));
   }
+  plan_unmoved(/*on_device=*/true, candidates.repeats_frame);
   run(frame, out);
 }
 
@@ -171,7 +193,149 @@ __global__ void publish_sorted(const NarrowTally* tally, const unsigned long lon
   }
 }
 
+// --static on the device: marks each object whose pose differs in any bit from the one recorded
+// (every object, where none was), records the new ones, and counts the unmoved. Bits, not values:
+// the same bits give the same answer through the same arithmetic.
+__global__ void mark_moved(const DevicePose* poses, uint32_t n, bool compare, DevicePose* seen, uint8_t* moved,
+                           NarrowTally* tally) {
+  static_assert(sizeof(DevicePose) % sizeof(unsigned long long) == 0, "a pose compared word by word");
+  constexpr int kWords = sizeof(DevicePose) / sizeof(unsigned long long);
+  unsigned long long unmoved = 0;
+  for (uint32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
+    const auto* now = reinterpret_cast<const unsigned long long*>(poses + i);
+    auto* recorded = reinterpret_cast<unsigned long long*>(seen + i);
+    unsigned long long words[kWords];
+    bool same = compare;
+#pragma unroll
+    for (int w = 0; w < kWords; ++w) {
+      words[w] = now[w];
+      if (compare) same = same && words[w] == recorded[w];
+    }
+    if (!same)
+#pragma unroll
+      for (int w = 0; w < kWords; ++w) recorded[w] = words[w];
+    moved[i] = same ? 0 : 1;
+    unmoved += same;
+  }
+  const unsigned long long sum = warp_sum(unmoved);
+  if ((threadIdx.x & 31) == 0 && sum) atomicAdd(&tally->unmoved, sum);
+}
+
+// The previous frame's hits, published sorted into mapped host memory, as sort keys on the device.
+__global__ void keys_of_published(const Pair* published, uint32_t n, uint32_t object_bits, unsigned long long* keys) {
+  for (uint32_t k = blockIdx.x * blockDim.x + threadIdx.x; k < n; k += gridDim.x * blockDim.x)
+    keys[k] = hit_key(published[k], object_bits);
+}
+
+__device__ __forceinline__ bool sorted_keys_hold(const unsigned long long* keys, uint32_t n, unsigned long long key) {
+  uint32_t low = 0, high = n;
+  while (low < high) {
+    const uint32_t mid = low + (high - low) / 2;
+    if (keys[mid] < key) low = mid + 1;
+    else high = mid;
+  }
+  return low < n && keys[low] == key;
+}
+
+// Two analytic spheres, their centres and radii in double from similarity poses. Bounded modes
+// (the host decides every pair the device reports) drop only pairs proved apart: the distance
+// past the touching range by more than the rounding of centres of that magnitude.
+__device__ __forceinline__ bool spheres_may_meet(Vec3<double> ca, double ra, Vec3<double> cb, double rb, bool bounded) {
+  if (!bounded) return spheres_meet_double(ca, ra, cb, rb);
+  const Vec3<double> d = ca - cb;
+  const double distance = sqrt(dot(d, d));
+  const double magnitude =
+      fmax(fmax(fmax(fabs(ca.x), fabs(ca.y)), fmax(fabs(ca.z), fabs(cb.x))), fmax(fabs(cb.y), fabs(cb.z))) + ra + rb;
+  const double slack = 1e-12 * magnitude;
+  return distance <= ra + rb + slack && distance >= fabs(ra - rb) - slack;
+}
+
+// The pre-decision: a candidate of two unmoved objects keeps last frame's answer (moved non-null),
+// a pair of two analytic spheres is decided as spheres (spheres non-null); the others go on, in
+// `rest`, to the strategy's kernels.
+__global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsigned long long* last_keys,
+                                uint32_t last_count, uint32_t object_bits, const DeviceSphere* spheres, bool bounded,
+                                PairSink hits, PairSink rest, NarrowTally* tally) {
+  WarpBatchedPush<> hit(hits), later(rest);
+  unsigned long long kept = 0, sphere_pairs = 0;
+  for_each_candidate<1>(f, [&](uint32_t, Pair p) {
+    if (moved && !moved[p.i] && !moved[p.j]) {
+      ++kept;
+      if (sorted_keys_hold(last_keys, last_count, hit_key(p, object_bits))) hit(p);
+      return;
+    }
+    if (spheres) {
+      const DeviceSphere a = spheres[f.object_mesh[p.i]], b = spheres[f.object_mesh[p.j]];
+      const DevicePose& pa = f.poses[p.i];
+      const DevicePose& pb = f.poses[p.j];
+      if (a.radius > 0 && b.radius > 0 && pa.scale > 0 && pb.scale > 0) {
+        ++sphere_pairs;
+        if (spheres_may_meet(pa.affine.apply(a.center), pa.scale * a.radius, pb.affine.apply(b.center),
+                             pb.scale * b.radius, bounded))
+          hit(p);
+        return;
+      }
+    }
+    later(p);
+  });
+  hit.flush();
+  later.flush();
+  const unsigned long long kept_sum = warp_sum(kept), sphere_sum = warp_sum(sphere_pairs);
+  if ((threadIdx.x & 31) == 0) {
+    if (kept_sum) atomicAdd(&tally->kept, kept_sum);
+    if (sphere_sum) atomicAdd(&tally->pairs_tested, sphere_sum);  // a sphere pair takes no box or triangle test
+  }
+}
+
 }  // namespace
+
+void GpuNarrowPhase::plan_unmoved(bool on_device, bool repeats_frame) {
+  repeat_pass_ = repeats_frame;
+  if (repeats_frame) return;
+  unmoved_plan_ = {};
+  if (!options_.keep_unmoved || !on_device) {
+    poses_recorded_ = false;  // the pipeline's cache answers for host candidates
+    return;
+  }
+  unmoved_plan_.watch = watching_ || probe_countdown_ == 0;
+  unmoved_plan_.compare = unmoved_plan_.watch && poses_recorded_ && last_hits_ != LastHits::None;
+  poses_recorded_ = false;  // until this frame completes
+  if (!unmoved_plan_.compare) return;
+  last_key_count_ = uint32_t(last_hit_count_);
+  if (last_hits_ == LastHits::Sorted) {
+    last_keys_.swap(sorted_hit_keys_);  // this frame sorts into the other buffer
+  } else if (last_key_count_) {
+    last_keys_.reserve(last_key_count_);
+    launch(last_key_count_, 0, keys_of_published, published_hits_.device(), last_key_count_, object_bits_,
+           last_keys_.data());
+  }
+}
+
+void GpuNarrowPhase::review_unmoved(const NarrowTally& t, bool repeats_frame) {
+  if (repeats_frame) return;  // the first pass reviewed the frame
+  poses_recorded_ = unmoved_plan_.watch;
+  if (unmoved_plan_.compare) {
+    watching_ = double(t.unmoved) >= unmoved_policy_.min_unmoved_share * double(object_count_);
+    if (!watching_) probe_countdown_ = unmoved_policy_.probe_every;
+  } else if (unmoved_plan_.watch) {
+    watching_ = true;  // recorded: the next frame compares
+  } else if (probe_countdown_) {
+    --probe_countdown_;
+  }
+}
+
+NarrowFrame GpuNarrowPhase::predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally) {
+  rest_.reserve(std::max<uint32_t>(frame.count, 1));
+  launch(frame.launch_count, 0, predecide_pairs, frame, unmoved_plan_.compare ? moved_.data() : nullptr,
+         last_keys_.data(), last_key_count_, object_bits_, analytic_spheres_ ? spheres_.data() : nullptr, bounded(),
+         hits, PairSink{rest_.data(), frame.count, &tally->rest}, tally);
+  NarrowFrame rest = frame;
+  rest.pairs = rest_.data();
+  rest.pending_count = &tally->rest;
+  rest.launch_count =
+      uint32_t(std::min<std::size_t>(frame.count, std::max<std::size_t>(last_rest_ + last_rest_ / 4, 1024)));
+  return rest;
+}
 
 void GpuNarrowPhase::publish_and_wait() {
   static_assert(kSortedInBlock == kPublishedHits, "the publishing block sorts every hit it publishes");
@@ -239,7 +403,13 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
     launches_.add();
   }
   tally_zeroed_[tally_side_] = false;
-  if (frame.count) detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
+  if (unmoved_plan_.watch && !repeat_pass_)
+    launch(object_count_, 0, mark_moved, frame.poses, object_count_, unmoved_plan_.compare, seen_poses_.data(),
+           moved_.data(), tally);
+  if (frame.count) {
+    if (unmoved_plan_.compare || analytic_spheres_) frame = predecide(frame, hits, tally);
+    detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
+  }
   compute_.end(stream_);
   // A frame of many hits (the last one had) sorts them before its wait.
   std::size_t sorted_slots = sort_ahead_slots(room);
@@ -266,7 +436,14 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   }
   out.assign(host_hits, host_hits + t.hits);
   tally_side_ ^= 1u;
-  last_candidates_ = t.pairs_tested;
+  last_hits_ = host_hits == sorted_hits_.host() ? LastHits::Sorted : LastHits::Published;
+  last_hit_count_ = t.hits;
+  review_unmoved(t, repeat_pass_);
+  if (repeat_pass_) counters_.kept_pairs -= pass_kept_;  // the first pass's answers were partial
+  pass_kept_ = t.kept;
+  counters_.kept_pairs += t.kept;
+  last_rest_ = t.rest;
+  last_candidates_ = t.pairs_tested + t.kept;
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;
   counters_.pairs_tested += t.pairs_tested;

@@ -12,6 +12,7 @@
 #include "gpu/pair_output.cuh"
 #include "strategies/broad/device_scene.cuh"
 #include "strategies/narrow/obb_tree/tree.hpp"
+#include "strategies/narrow/unmoved_policy.hpp"
 #include "strategies/narrow_phase.hpp"
 #include "strategies/registry.hpp"
 
@@ -45,6 +46,15 @@ struct NarrowTally {
   unsigned long long deferred;  ///< pairs left to the breadth-first walk
   unsigned long long box_tests, triangle_tests, pairs_tested, max_pair_tests;
   unsigned long long listed_work;  ///< gpu-all-triangles, listed: the triangle pairs the frame wanted listed
+  unsigned long long unmoved;      ///< --static: objects whose poses are bit-identical to the last frame's
+  unsigned long long kept;         ///< --static: candidates of two unmoved objects answered as last frame
+  unsigned long long rest;         ///< candidates left to the strategy's kernels after the pre-decision
+};
+
+/// A mesh's analytic sphere on the device (gpu-spheres); radius 0 where the mesh is no sphere.
+struct DeviceSphere {
+  Vec3<double> center;
+  double radius;
 };
 
 /// Indices of the candidates a bounded walk could not decide; as large as the candidates.
@@ -137,6 +147,9 @@ class GpuNarrowPhase : public NarrowPhase {
   /// Reads the frame's timing events here, not as the frame ends: a caller that does not ask
   /// (a frame timed without its profile) does not wait on the queries.
   std::optional<DeviceProfile> last_profile() const final;
+  /// Decides pairs of two analytic spheres (SceneGeometry::shapes) as spheres, before the
+  /// strategy's kernels see the rest (gpu-spheres); call before prepare().
+  void decide_analytic_spheres() { analytic_spheres_ = true; }
 
  protected:
   /// Uploads what the strategy needs of the meshes, once.
@@ -189,6 +202,39 @@ class GpuNarrowPhase : public NarrowPhase {
   /// The previous frame's hits and a quarter more, where it had too many for the publishing
   /// block (frames change little); 0 otherwise.
   std::size_t sort_ahead_slots(std::size_t room) const;
+  /// Plans the frame's look for unmoved objects (--static on the device) and, where it compares,
+  /// queues the previous frame's sorted hits into last_keys_; a frame again (after the broad
+  /// phase's overflow) keeps the plan, the marks and the keys of its first pass.
+  void plan_unmoved(bool on_device, bool repeats_frame);
+  /// After a frame's pass: whether the next frame watches, from what this one found.
+  void review_unmoved(const NarrowTally& t, bool repeats_frame);
+  /// Queues the pre-decision: pairs of two unmoved objects answered from last frame's hits,
+  /// pairs of two analytic spheres decided as spheres; the others into rest_, the frame the
+  /// strategy's kernels then see.
+  NarrowFrame predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally);
+
+  bool analytic_spheres_ = false;
+  DeviceBuffer<DeviceSphere> spheres_;  // one a mesh, where analytic_spheres_
+  DeviceBuffer<Pair> rest_;
+  std::size_t last_rest_ = 0;
+  // --static on the device (the pipeline's cache answers where the candidates come to the host).
+  UnmovedPolicy unmoved_policy_;
+  uint32_t object_count_ = 0;
+  DeviceBuffer<DevicePose> seen_poses_;         // each object's pose when last recorded
+  DeviceBuffer<uint8_t> moved_;                 // this frame's marks: pose differs from the recorded one
+  DeviceBuffer<unsigned long long> last_keys_;  // the previous frame's hits, sorted, as hit keys
+  struct UnmovedPlan {
+    bool watch = false;    // marks the objects and records their poses this frame
+    bool compare = false;  // ... against the previous frame's, whose hits are in last_keys_
+  } unmoved_plan_;
+  bool watching_ = false;         // the last comparison found enough unmoved objects
+  uint32_t probe_countdown_ = 0;  // frames until the watch starts again
+  bool poses_recorded_ = false;   // the previous frame recorded every pose
+  enum class LastHits : uint8_t { None, Published, Sorted } last_hits_ = LastHits::None;
+  uint64_t last_hit_count_ = 0;
+  uint32_t last_key_count_ = 0;
+  bool repeat_pass_ = false;  // this pass decides the frame's candidates again (Candidates::repeats_frame)
+  uint64_t pass_kept_ = 0;    // the last pass's --static answers
 
   std::optional<DevicePoses> poses_;  // where candidates come from the host
   DeviceBuffer<uint32_t> object_mesh_;

@@ -6,14 +6,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/pose.hpp"
+#include "collide/random.hpp"
 #include "generators/extreme.hpp"
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
+#include "generators/scenes.hpp"
 #include "strategies/narrow/obb_tree/tree.hpp"
+#include "strategies/narrow/unmoved_policy.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -500,6 +504,154 @@ TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
       const RunResult got = run_replay(replay, config(broad, narrow));
       EXPECT_EQ(got.frames, reference.frames) << broad << " x " << narrow;
     }
+}
+
+// gpu-spheres decides two analytic spheres as spheres and every other pair as gpu-warp: the CPU's
+// `spheres` answers, with every kind of candidate hand-off, on spheres of many sizes (small ones
+// inside large ones too) and on a scene where only one mesh of four is a sphere.
+TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  BrownianOptions o;
+  o.objects = 300;
+  o.triangles = 80;
+  o.density = 0.25;
+  o.frames = test::test_frames(4);
+  o.seed = seed;
+  o.analytic_spheres = true;
+  SceneDescription sizes = make_brownian(o);
+  for (std::size_t i = 0; i < sizes.objects.size(); ++i) sizes.objects[i].scale *= 0.2 + 1.6 * uniform(3, i, 0);
+  SceneDescription some = test::random_scene(seed, 150, test::test_frames(4));
+  some.mesh_specs[0]["shape"] = "sphere";
+  for (const auto& [name, replay] : std::vector<std::pair<std::string, Replay>>{{"many sizes", record(sizes)},
+                                                                                {"one mesh a sphere", record(some)}}) {
+    SCOPED_TRACE(name);
+    ASSERT_FALSE(replay.geometry.shapes.empty());
+    for (Precision p : {Precision::Double, Precision::Exact}) {
+      const RunResult expected = run_replay(replay, config(kReferenceBroad, "spheres", p));
+      ASSERT_GT(hits(expected), 0u);
+      for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
+        const RunResult got = run_replay(replay, config(broad, "gpu-spheres", p));
+        EXPECT_EQ(got.frames, expected.frames) << broad << " " << to_string(p);
+      }
+    }
+    // Decided as spheres in double whatever the mode: float gives double's answers, conservative
+    // at least them.
+    const RunResult in_double = run_replay(replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Double));
+    if (name == "many sizes") {
+      EXPECT_EQ(in_double.counters.triangle_tests, 0u) << "a sphere pair takes no triangle test";
+      EXPECT_GT(in_double.counters.pairs_tested, 0u);
+      EXPECT_EQ(run_replay(replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames, in_double.frames);
+    }
+    const RunResult widened = run_replay(replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Conservative));
+    for (std::size_t f = 0; f < replay.frame_count(); ++f)
+      EXPECT_TRUE(std::includes(widened.frames[f].begin(), widened.frames[f].end(), in_double.frames[f].begin(),
+                                in_double.frames[f].end()))
+          << "frame " << f;
+  }
+}
+
+// A lattice of overlapping cubes (each meets its neighbours); from frame 1 on, the cubes of
+// `moving` (by index) get a new jitter each frame and the others stay at their frame-0 pose.
+Replay lattice_in_part_frozen(int side, std::size_t frames,
+                              const std::function<bool(std::size_t, std::size_t)>& moving) {
+  Replay replay;
+  replay.geometry.meshes = {make_cube(0.6)};
+  const std::size_t n = std::size_t(side) * side * side;
+  replay.geometry.object_mesh.assign(n, 0);
+  for (std::size_t f = 0; f < frames; ++f)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t at_frame = f == 0 || moving(f, i) ? f : 0;
+      const Vec3<double> base{0.9 * double(i % side), 0.9 * double(i / side % side), 0.9 * double(i / side / side)};
+      const Vec3<double> jitter{0.05 * uniform(11, i, 3 * at_frame), 0.05 * uniform(11, i, 3 * at_frame + 1),
+                                0.05 * uniform(11, i, 3 * at_frame + 2)};
+      replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, base + jitter));
+    }
+  return replay;
+}
+
+// The candidates of two objects whose poses are bit-identical to the frame before's, of broad
+// phase `broad`, frame by frame.
+std::vector<std::size_t> unmoved_candidates(const Replay& replay, const std::string& broad) {
+  auto phase = find_broad(broad).make(StrategyOptions{});
+  phase->prepare(replay.geometry);
+  std::vector<std::size_t> out(replay.frame_count(), 0);
+  std::vector<Pair> pairs;
+  for (std::size_t f = 1; f < replay.frame_count(); ++f) {
+    phase->find_pairs(replay.frame(f), pairs);
+    for (const Pair& p : pairs)
+      out[f] += same_pose_bits(replay.frame(f - 1)[p.i], replay.frame(f)[p.i]) &&
+                same_pose_bits(replay.frame(f - 1)[p.j], replay.frame(f)[p.j]);
+  }
+  return out;
+}
+
+PipelineConfig with_static(PipelineConfig c, bool on) {
+  c.options.keep_unmoved = on;
+  return c;
+}
+
+// --static where the candidates stay on the device: the narrow phase marks the unmoved objects and
+// answers each candidate of two of them from the last frame's hits; the pairs are those without it,
+// frame by frame, with every GPU broad and narrow phase, in a bounded mode, and where the broad
+// phase's buffer overflows (the frame's candidates come again: decided as the same frame).
+TEST(GpuNarrow, UnmovedPairsKeepTheirAnswersOnTheDevice) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const Replay replay = lattice_in_part_frozen(test::sanitizing() ? 5 : 7, test::test_frames(4),
+                                               [](std::size_t, std::size_t i) { return i % 3 == 0; });
+  const RunResult truth = run_replay(replay, with_static(config("cell-sweep", "obb-tree"), false));
+  std::size_t kept_contacts = 0;
+  for (std::size_t f = 1; f < replay.frame_count(); ++f)
+    for (const Pair& p : truth.frames[f]) kept_contacts += p.i % 3 != 0 && p.j % 3 != 0;
+  ASSERT_GT(kept_contacts, 0u) << "no contact between unmoved objects: the kept hits go untested";
+  std::vector<std::string> broads = gpu_broad();
+  if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
+  for (const std::string& broad : broads) {
+    const std::vector<std::size_t> may = unmoved_candidates(replay, broad);
+    for (const std::string& narrow : gpu_narrow()) {
+      SCOPED_TRACE(broad + " x " + narrow);
+      const RunResult on = run_replay(replay, with_static(config(broad, narrow), true));
+      const RunResult off = run_replay(replay, with_static(config(broad, narrow), false));
+      EXPECT_EQ(on.frames, truth.frames);
+      EXPECT_EQ(off.frames, truth.frames);
+      for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+        EXPECT_TRUE(on.stats[f].pairs_stayed_on_device);
+        EXPECT_EQ(on.stats[f].static_pairs, may[f]) << "frame " << f;
+        EXPECT_EQ(off.stats[f].static_pairs, 0u) << "frame " << f;
+      }
+      EXPECT_GT(may.back(), 0u);
+    }
+  }
+  const std::vector<std::size_t> may = unmoved_candidates(replay, "gpu-cell-sweep");
+  PipelineConfig overflowing = with_static(config("gpu-cell-sweep", "gpu-warp"), true);
+  overflowing.options.pair_capacity = 1;
+  const RunResult again = run_replay(replay, overflowing);
+  EXPECT_EQ(again.frames, truth.frames);
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) EXPECT_EQ(again.stats[f].static_pairs, may[f]) << f;
+  const RunResult exact = run_replay(replay, with_static(config("gpu-cell-sweep", "gpu-warp", Precision::Exact), true));
+  EXPECT_EQ(exact.frames, run_replay(replay, config(kReferenceBroad, "all-triangles", Precision::Exact)).frames);
+  EXPECT_GT(exact.stats.back().static_pairs, 0u);
+}
+
+// Where every object moves, the watch stops after one comparison and looks again policy.probe_every
+// frames later: a scene that comes to rest at frame 3 is answered from the frame after that look.
+TEST(GpuNarrow, TheWatchForUnmovedObjectsStopsAndLooksAgain) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const UnmovedPolicy policy;
+  const std::size_t rests_from = 3, first_kept = rests_from + policy.probe_every;
+  const Replay replay = lattice_in_part_frozen(4, first_kept + 3, [](std::size_t, std::size_t) { return true; });
+  Replay resting = replay;
+  const std::size_t n = replay.geometry.object_count();
+  for (std::size_t f = rests_from; f < replay.frame_count(); ++f)
+    std::copy_n(replay.poses.begin() + std::ptrdiff_t((rests_from - 1) * n), n,
+                resting.poses.begin() + std::ptrdiff_t(f * n));
+  const RunResult truth = run_replay(resting, with_static(config("cell-sweep", "obb-tree"), false));
+  const RunResult on = run_replay(resting, with_static(config("gpu-cell-sweep", "gpu-warp"), true));
+  EXPECT_EQ(on.frames, truth.frames);
+  for (std::size_t f = 0; f < resting.frame_count(); ++f)
+    EXPECT_EQ(on.stats[f].static_pairs, f < first_kept ? 0u : on.stats[f].candidates) << "frame " << f;
+  EXPECT_GT(on.stats.back().candidates, 0u);
 }
 
 }  // namespace

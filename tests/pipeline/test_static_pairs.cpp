@@ -188,27 +188,5 @@ TEST(StaticPairs, PoseBitsNotValues) {
   EXPECT_FALSE(same_pose_bits(p, q));
 }
 
-// Where both phases keep the candidates on the device, the cache does not apply: nothing is
-// answered from it, and the pairs are the host's.
-TEST(StaticPairs, DeviceHandOffsAnswerNothingFromIt) {
-  std::string why;
-  if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << why;
-  const uint64_t seed = test::test_seed();
-  COLLIDE_SEED_TRACE(seed);
-  const Replay replay = mostly_frozen(seed);
-  const RunResult truth = run_replay(replay, test::config("cell-sweep", "obb-tree"));
-  for (const auto& b : broad_strategies())
-    for (const auto& n : narrow_strategies()) {
-      if (b.device != Device::Gpu || n.device != Device::Gpu) continue;
-      SCOPED_TRACE(b.name + " x " + n.name);
-      const RunResult on = run_replay(replay, with_static(test::config(b.name, n.name), true));
-      for (std::size_t f = 0; f < replay.frame_count(); ++f) {
-        EXPECT_TRUE(on.stats[f].pairs_stayed_on_device);
-        EXPECT_EQ(on.stats[f].static_pairs, 0u) << "frame " << f;
-        EXPECT_EQ(on.frames[f], truth.frames[f]) << "frame " << f;
-      }
-    }
-}
-
 }  // namespace
 }  // namespace collide

@@ -4,6 +4,11 @@
 // offsets from a ballot. A vote ends the pair at the first contact. A round takes no more pairs
 // than the stack has room for their children, so the stack fills only when one lane alone cannot
 // go on; that pair is deferred to the breadth-first walk.
+//
+// narrow `gpu-spheres`: the same walk, after a pre-decision that decides each pair of two analytic
+// spheres as spheres (gpu_narrow_phase.cu). Sphere pairs are decided in double in float and double
+// (the test costs no more), widened by the rounding of their centres in conservative; filtered and
+// exact refine what the device reports on the host with `spheres`, in exact rationals.
 #include "strategies/gpu_strategies.hpp"
 #include "strategies/narrow/gpu_narrow_phase.cuh"
 
@@ -73,7 +78,9 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
 template <class T>
 class GpuWarp final : public gpu::GpuTreeNarrow<T> {
  public:
-  GpuWarp(const StrategyOptions& options, int stack_depth) : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {
+  GpuWarp(const StrategyOptions& options, int stack_depth, bool analytic_spheres)
+      : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {
+    if (analytic_spheres) this->decide_analytic_spheres();
     const std::size_t bytes = shared_bytes();
     // Above 48 KB a block's dynamic shared memory must be asked for; the device says if it has it.
     if (bytes > 48 * 1024)
@@ -99,8 +106,14 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-warp");
-  return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false,
-                                         int(values.integer("stack-depth")));
+  return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false, int(values.integer("stack-depth")),
+                                         /*analytic_spheres=*/false);
+}
+
+std::unique_ptr<NarrowPhase> make_gpu_spheres(const StrategyOptions& options, const OptionValues& values) {
+  gpu::require_device("gpu-spheres");
+  return gpu::make_in_precision<GpuWarp>(options, "spheres", /*float_stage=*/false, int(values.integer("stack-depth")),
+                                         /*analytic_spheres=*/true);
 }
 
 }  // namespace collide
