@@ -575,9 +575,10 @@ Suite scenes() {
 
 // Each simplification a scene allows, on and off, with its errors against the oracle: --static on
 // the ground family with 90% of its objects resting, fixed, on the terrain (pairs of two unmoved
-// objects keep their answers, their boxes are kept), at 64K and 1M objects. The cache applies where
-// the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one); the
-// device-chained pipeline is measured beside it, where it does not apply.
+// objects keep their answers, their boxes are kept), at 64K and 1M objects: the pipeline's cache
+// where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
+// the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
+// their 24-triangle meshes.
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
@@ -613,7 +614,10 @@ Suite model() {
     spheres.analytic_spheres = true;
     const Source sphere_source = [spheres] { return std::make_shared<const SceneDescription>(make_brownian(spheres)); };
     add_scene_cases(s, {sphere_source, "brownian-analytic-spheres", n, 24, 24},
-                    {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "obb-tree")}, true);
+                    {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "obb-tree"),
+                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
+                     pair_of("gpu-cell-sweep", "gpu-warp")},
+                    true);
   }
   return s;
 }
