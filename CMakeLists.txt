@@ -68,6 +68,7 @@ add_library(collide_common STATIC
   common/src/bounds.cpp
   common/src/vcollide_io.cpp
   common/src/obj_io.cpp
+  common/src/text_file.cpp
   common/src/scene_json.cpp
   common/src/exact.cpp
   common/src/precision_choice.cpp)

@@ -196,8 +196,8 @@ struct StrategyFlags {
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
 };
 
-int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, const std::string& model,
-                const StrategyFlags& flags) {
+int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, std::size_t frames,
+                const std::string& model, const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
   const ModelChoice modelled = parse_model(model);
   if (objects == 0) {
@@ -207,7 +207,7 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
     read_binary_poses_header(trans, declared);
     objects = declared;
   }
-  Replay replay = load_vcollide(mesh, trans, objects);
+  Replay replay = load_vcollide(mesh, trans, objects, frames);
   for (const std::string& line : model_shapes(replay.geometry, modelled))
     if (!flags.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   const SceneExtent extent = extent_of(replay);
@@ -367,6 +367,12 @@ int main(int argc, char** argv) {
       ->required();
   run->add_option("--objects", objects, "object count N (a binary pose file's header gives it; given, it must agree)")
       ->check(kPositive);
+  std::size_t frames = 0;
+  run->add_option("--frames", frames,
+                  "frame count F: the transform file must hold exactly F frames of --objects (without it, an object "
+                  "count that makes every object jump between frames, where another count makes them move "
+                  "continuously, is refused)")
+      ->check(kPositive);
   std::string model = "off";
   run->add_option(
          "--model", model,
@@ -469,7 +475,7 @@ int main(int argc, char** argv) {
     return 2;  // a usage error, as a bad value found later is
   }
   try {
-    if (run->parsed()) return command_run(mesh, trans, objects, model, run_flags);
+    if (run->parsed()) return command_run(mesh, trans, objects, frames, model, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
     if (gen->parsed())
       return generate.run([&](const SceneExtent* extent) { return gen_flags.resolved(extent); }, gen_flags.quiet,

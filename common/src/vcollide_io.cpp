@@ -6,28 +6,27 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/pose.hpp"
+#include "text_file.hpp"
 
 namespace collide {
 namespace {
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": read error");
-  return buffer.str();
-}
+// No number is this long: a longer token is garbage, and the read stops there.
+constexpr std::size_t kMaxToken = 1024;
+// The least text a number takes: one digit and the whitespace after it.
+constexpr std::size_t kMinNumberBytes = 2;
 
 // Whitespace-separated tokens with their line numbers, for error messages that point at the text.
 class Tokens {
  public:
-  explicit Tokens(std::string path) : path_(std::move(path)), text_(read_file(path_)) {}
+  explicit Tokens(std::string path)
+      : path_(std::move(path)), text_(detail::read_text_file(path_, {.max_token = kMaxToken})) {}
 
   bool at_end() {
     skip_space();
@@ -35,6 +34,8 @@ class Tokens {
   }
 
   std::size_t line() const { return line_; }
+  /// Bytes not yet read: what any count declared at this point must fit in.
+  std::size_t remaining() const { return text_.size() - pos_; }
   const std::string& path() const { return path_; }
 
   [[noreturn]] void fail(const std::string& what) const {
@@ -46,10 +47,10 @@ class Tokens {
     const std::string_view digits = unsigned_part(token);
     double value = 0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (ec == std::errc::result_out_of_range) fail(std::string(what) + " '" + std::string(token) + "' is out of range");
+    if (ec == std::errc::result_out_of_range) fail(std::string(what) + " '" + excerpt(token) + "' is out of range");
     if (ec != std::errc() || end != digits.data() + digits.size())
-      fail("expected " + std::string(what) + ", got '" + std::string(token) + "'");
-    if (!std::isfinite(value)) fail(std::string(what) + " is '" + std::string(token) + "', not a finite number");
+      fail("expected " + std::string(what) + ", got '" + excerpt(token) + "'");
+    if (!std::isfinite(value)) fail(std::string(what) + " is '" + excerpt(token) + "', not a finite number");
     return value;
   }
 
@@ -59,7 +60,7 @@ class Tokens {
     long long value = 0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
     if (ec != std::errc() || end != digits.data() + digits.size())
-      fail("expected " + std::string(what) + " (an integer), got '" + std::string(token) + "'");
+      fail("expected " + std::string(what) + " (an integer), got '" + excerpt(token) + "'");
     return value;
   }
 
@@ -94,9 +95,26 @@ class Tokens {
   std::size_t last_token_line_ = 1;
 };
 
-}  // namespace
+// A pose in text is 16 numbers.
+constexpr std::size_t kMinPoseBytes = 16 * kMinNumberBytes;
+// The motion of a layout is continuous where its objects move less than this part of the scene's
+// extent a frame; a stated count is refused where its step is this many times the layout's.
+constexpr double kContinuousStep = 0.25, kWorseStep = 1.25;
 
-std::vector<Mesh> read_vcollide_meshes(const std::string& path) {
+// A text transform file too small for one frame of `objects` (or `frames` of them) fails before
+// their poses are allocated. A pipe or a device has no size, and is checked as it is read.
+void check_pose_file_size(const std::string& path, std::size_t objects, std::size_t frames) {
+  const std::size_t size = detail::regular_file_size(path);
+  if (size == 0) return;
+  const std::size_t most = (size + 1) / kMinPoseBytes;
+  if (frames ? frames > most / objects : objects > most)
+    throw InputError(path + ": " + (frames ? std::to_string(frames) + " frames of " : std::string("a frame of ")) +
+                     std::to_string(objects) + " objects need at least " + std::to_string(kMinPoseBytes) +
+                     " bytes a pose (16 numbers); the file's " + std::to_string(size) + " bytes hold at most " +
+                     std::to_string(most) + " poses");
+}
+
+std::vector<Mesh> read_meshes(const std::string& path) {
   Tokens tokens(path);
   std::vector<Mesh> blocks;
   // Counts far beyond any mesh are typos or binary data, and would exhaust memory before failing.
@@ -106,6 +124,13 @@ std::vector<Mesh> read_vcollide_meshes(const std::string& path) {
     if (count <= 0 || count > kMaxTriangles)
       tokens.fail("mesh block " + std::to_string(blocks.size()) + " has triangle count " + std::to_string(count) +
                   "; it must be positive");
+    // A triangle is 9 numbers, each at least a digit and a separator: a count the rest of the file
+    // cannot hold fails here, not after allocating for it.
+    const std::size_t most = (tokens.remaining() + 1) / (9 * kMinNumberBytes);
+    if (std::size_t(count) > most)
+      tokens.fail("mesh block " + std::to_string(blocks.size()) + " declares " + std::to_string(count) +
+                  " triangles; the " + std::to_string(tokens.remaining()) + " bytes after it hold at most " +
+                  std::to_string(most) + " (9 numbers a triangle)");
     Mesh& mesh = blocks.emplace_back();
     mesh.resize(std::size_t(count));
     for (auto& t : mesh)
@@ -116,7 +141,74 @@ std::vector<Mesh> read_vcollide_meshes(const std::string& path) {
   return blocks;
 }
 
-std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objects) {
+}  // namespace
+
+std::vector<Mesh> read_vcollide_meshes(const std::string& path) {
+  return detail::out_of_memory_as_error(path, "reading its mesh blocks", [&] { return read_meshes(path); });
+}
+
+namespace {
+
+std::string frames_of(std::size_t frames, std::size_t objects) {
+  return std::to_string(frames) + (frames == 1 ? " frame of " : " frames of ") + std::to_string(objects) +
+         (objects == 1 ? " object" : " objects");
+}
+
+// The frame-to-frame step of a reading of the poses as frames of `n` objects: the mean distance an
+// object's origin moves from one frame to the next, over an even sample of the objects and frames.
+double frame_step(const std::vector<Pose>& poses, std::size_t n) {
+  constexpr std::size_t kSamples = 4096;
+  const std::size_t steps = poses.size() - n, samples = std::min(steps, kSamples);
+  double sum = 0;
+  for (std::size_t s = 0; s < samples; ++s) {
+    const std::size_t k = std::size_t((unsigned __int128)s * steps / samples);
+    const Vec3<double> d = poses[k + n].affine.translation - poses[k].affine.translation;
+    sum += std::sqrt(dot(d, d));
+  }
+  return sum / double(samples);
+}
+
+// A text transform file holds no object count: each candidate count (a divisor of the poses, two
+// frames or more) is tried, and the one whose objects move least between frames is the layout.
+// None where no count makes the motion continuous: still objects, or no motion to speak of.
+struct Layout {
+  std::size_t objects = 0;
+  double step = 0;
+};
+std::optional<Layout> continuous_layout(const std::vector<Pose>& poses) {
+  const std::size_t count = poses.size();
+  constexpr std::size_t kSamples = 4096;
+  Vec3<double> mean{0, 0, 0};
+  const std::size_t samples = std::min(count, kSamples);
+  for (std::size_t s = 0; s < samples; ++s) mean = mean + poses[s * count / samples].affine.translation;
+  mean = (1.0 / double(samples)) * mean;
+  double spread = 0;
+  for (std::size_t s = 0; s < samples; ++s) {
+    const Vec3<double> d = poses[s * count / samples].affine.translation - mean;
+    spread += std::sqrt(dot(d, d));
+  }
+  spread /= double(samples);
+  if (!(spread > 0)) return std::nullopt;
+  std::vector<std::size_t> divisors;
+  for (std::size_t d = 1; d * d <= count; ++d)
+    if (count % d == 0) {
+      divisors.push_back(d);
+      if (d * d != count) divisors.push_back(count / d);
+    }
+  std::sort(divisors.begin(), divisors.end());
+  std::optional<Layout> best;
+  for (std::size_t n : divisors) {
+    if (count / n < 2) break;
+    const double step = frame_step(poses, n);
+    // A multiple of the true count steps several frames at once: the smaller count wins a tie.
+    if (!best || step < 0.95 * best->step) best = Layout{n, step};
+  }
+  // Continuous: objects move a small part of the scene's extent a frame.
+  if (!best || !(best->step < kContinuousStep * spread)) return std::nullopt;
+  return best;
+}
+
+std::vector<Pose> read_poses(const std::string& path, std::size_t objects, std::size_t frames) {
   if (objects == 0) throw InputError(path + ": the object count must be positive");
   if (is_binary_pose_file(path)) {
     std::size_t declared = 0;
@@ -124,8 +216,12 @@ std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objec
     if (declared != objects)
       throw InputError(path + ": the file's header says " + std::to_string(declared) + " objects, not " +
                        std::to_string(objects));
+    if (frames && poses.size() != frames * objects)
+      throw InputError(path + ": the file's header says " + std::to_string(poses.size() / objects) + " frames, not " +
+                       std::to_string(frames));
     return poses;
   }
+  check_pose_file_size(path, objects, frames);
   Tokens tokens(path);
   std::vector<Pose> poses;
   std::size_t numbers = 0;
@@ -155,22 +251,63 @@ std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objec
   if (poses.size() % objects != 0)
     throw InputError(path + ": " + std::to_string(numbers) + " numbers is not a whole number of frames of " +
                      std::to_string(objects) + " objects (" + std::to_string(16 * objects) + " numbers a frame)");
+  if (frames) {
+    if (poses.size() != frames * objects)
+      throw InputError(path + ": " + std::to_string(poses.size()) + " poses is " +
+                       std::to_string(poses.size() / objects) + " frames of " + std::to_string(objects) +
+                       " objects, not " + std::to_string(frames));
+    return poses;  // the layout as stated, whatever the motion says
+  }
+  // An object count that divides the poses but is not the file's: objects would jump between
+  // frames, read as other objects' poses, and the pairs would be wrong without a word.
+  if (const auto layout = continuous_layout(poses); layout && layout->objects != objects) {
+    const std::size_t stated_frames = poses.size() / objects;
+    const bool worse = stated_frames < 2 || frame_step(poses, objects) > kWorseStep * layout->step;
+    if (worse)
+      throw InputError(path + ": " + std::to_string(poses.size()) + " poses move continuously as " +
+                       frames_of(poses.size() / layout->objects, layout->objects) + ", not as " +
+                       frames_of(stated_frames, objects) + "; to read them so, state the frame count too (--frames " +
+                       std::to_string(stated_frames) + ")");
+  }
   return poses;
 }
 
-Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects) {
+}  // namespace
+
+std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objects, std::size_t frames) {
+  return detail::out_of_memory_as_error(path, "reading its poses", [&] { return read_poses(path, objects, frames); });
+}
+
+Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects,
+                     std::size_t frames) {
   // Object ids are 32-bit throughout (pairs, device arrays).
   if (objects >= (std::size_t(1) << 32))
     throw InputError(trans_path + ": " + std::to_string(objects) + " objects is more than the 2^32 - 1 supported");
+  if (objects == 0) throw InputError(trans_path + ": the object count must be positive");
+  // The counts against the transform file before anything is allocated for them.
+  if (is_binary_pose_file(trans_path)) {
+    std::size_t declared = 0;
+    const std::size_t declared_frames = read_binary_poses_header(trans_path, declared);
+    if (declared != objects)
+      throw InputError(trans_path + ": the file's header says " + std::to_string(declared) + " objects, not " +
+                       std::to_string(objects));
+    if (frames && declared_frames != frames)
+      throw InputError(trans_path + ": the file's header says " + std::to_string(declared_frames) + " frames, not " +
+                       std::to_string(frames));
+  } else {
+    check_pose_file_size(trans_path, objects, frames);
+  }
   Replay replay;
   replay.geometry.meshes = read_vcollide_meshes(mesh_path);
   const std::size_t blocks = replay.geometry.meshes.size();
   if (blocks != 1 && blocks != objects)
     throw InputError(mesh_path + ": " + std::to_string(blocks) + " mesh blocks for " + std::to_string(objects) +
                      " objects; expected 1 (instanced by every object) or " + std::to_string(objects));
-  replay.geometry.object_mesh.resize(objects);
-  for (std::size_t i = 0; i < objects; ++i) replay.geometry.object_mesh[i] = blocks == 1 ? 0 : uint32_t(i);
-  replay.poses = read_vcollide_poses(trans_path, objects);
+  replay.poses = read_vcollide_poses(trans_path, objects, frames);
+  detail::out_of_memory_as_error(trans_path, "for the objects' meshes", [&] {
+    replay.geometry.object_mesh.resize(objects);
+    for (std::size_t i = 0; i < objects; ++i) replay.geometry.object_mesh[i] = blocks == 1 ? 0 : uint32_t(i);
+  });
   return replay;
 }
 
@@ -293,16 +430,7 @@ BinaryPoseHeader read_header(std::ifstream& in, const std::string& path) {
   return {count, frames};
 }
 
-}  // namespace
-
-std::size_t read_binary_poses_header(const std::string& path, std::size_t& objects) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  const BinaryPoseHeader h = read_header(in, path);
-  objects = std::size_t(h.objects);
-  return std::size_t(h.frames);
-}
-
-std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& objects) {
+std::vector<Pose> read_binary(const std::string& path, std::size_t& objects) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   const BinaryPoseHeader h = read_header(in, path);
   const uint64_t count = h.objects, frames = h.frames;
@@ -324,6 +452,19 @@ std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& object
     }
   }
   return poses;
+}
+
+}  // namespace
+
+std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& objects) {
+  return detail::out_of_memory_as_error(path, "reading its poses", [&] { return read_binary(path, objects); });
+}
+
+std::size_t read_binary_poses_header(const std::string& path, std::size_t& objects) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const BinaryPoseHeader h = read_header(in, path);
+  objects = std::size_t(h.objects);
+  return std::size_t(h.frames);
 }
 
 PoseFileWriter::PoseFileWriter(const std::string& path, std::size_t objects)

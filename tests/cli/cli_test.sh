@@ -37,7 +37,7 @@ cat "$work/id" "$work/id" "$work/id" >"$work/three"
 printf '1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 2\n' >"$work/proj"
 printf '1 2 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n' >"$work/shear"
 printf '1\n0 0 0 1 0 0 0 x 0\n' >"$work/word.inp"
-printf '2\n0 0 0 1 0 0 0 1 0\n' >"$work/short.inp"
+printf '2\n0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0 0.0\n' >"$work/short.inp"
 
 run() { "$collide" run --mesh "$1" --trans "$2" --objects "$3" "${@:4}"; }
 expect_error "missing mesh" "nowhere.inp" "cannot open" -- run "$work/nowhere.inp" "$work/id" 1
@@ -107,6 +107,17 @@ assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc
       if cmp -s "$work/pairs" "$work/other"; then pass; else fail "peer $peer differs on the sample"; fi
     fi
   done
+  # An object count that divides the sample's poses but not its layout (20 objects, 100 frames):
+  # refused, the error naming the layout, unless the frame count is stated too. A count the file
+  # cannot hold is refused before it is allocated.
+  expect_error "objects, not the layout" "trans" "100 frames of 20 objects, not as 50 frames of 40" "--frames 50" -- \
+    run "$data/obj20.inp" "$data/trans" 40
+  expect_error "objects, not the layout" "trans" "not as 200 frames of 10" -- run "$data/obj20.inp" "$data/trans" 10
+  if run "$data/obj20.inp" "$data/trans" 40 --frames 50 -q >/dev/null; then pass; else fail "--objects 40 --frames 50"; fi
+  expect_error "frames, not the file's" "trans" "50 frames of 40 objects, not 51" -- \
+    run "$data/obj20.inp" "$data/trans" 40 --frames 51
+  expect_error "objects beyond the file" "trans" "a frame of 1000000000 objects" "hold at most" -- \
+    run "$data/obj20.inp" "$data/trans" 1000000000
   for broad in brute-force sort-sweep; do
     run "$data/obj20.inp" "$data/trans" 20 -q --broad $broad --narrow all-triangles >"$work/other"
     if cmp -s "$work/pairs" "$work/other"; then pass; else fail "$broad x all-triangles differs on the sample"; fi

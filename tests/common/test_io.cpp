@@ -115,10 +115,61 @@ TEST_F(Files, BadMeshFiles) {
   expect_error([&] { read_vcollide_meshes(write("zero.inp", "0\n")); }, {"zero.inp:1", "triangle count 0"});
   expect_error([&] { read_vcollide_meshes(write("neg.inp", "-3\n")); }, {"neg.inp:1", "triangle count -3"});
   expect_error([&] { read_vcollide_meshes(write("frac.inp", "2.5\n")); }, {"frac.inp:1", "integer", "'2.5'"});
-  expect_error([&] { read_vcollide_meshes(write("short.inp", "2\n0 0 0 1 0 0 0 1 0\n0 0 1\n")); },
-               {"short.inp:3", "ends early"});
+  expect_error(
+      [&] { read_vcollide_meshes(write("short.inp", "2\n0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0 0.0\n0.0 0.0 1.0\n")); },
+      {"short.inp:3", "ends early"});
   expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "x\n")); },
                {"second.inp:3", "triangle count", "'x'"});
+}
+
+// Input that would take unbounded memory or time fails at once, and an error echoes at most a few
+// dozen characters of the text it quotes.
+TEST_F(Files, MeshFilesAreBoundedBeforeTheyAreRead) {
+  // 1e8 triangles declared in a few bytes: refused before 7 GB are allocated for them.
+  expect_error([&] { read_vcollide_meshes(write("declared.inp", "100000000\n" + kTriangle.substr(2))); },
+               {"declared.inp:1", "declares 100000000 triangles", "hold at most 1"});
+  expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "2000000000\n0 0 0\n")); },
+               {"second.inp:3", "mesh block 1 declares 2000000000 triangles"});
+  // A device that never ends, and binary data: the first bytes that are no text stop the read.
+  expect_error([&] { read_vcollide_meshes("/dev/zero"); }, {"/dev/zero:1", "byte 0x00 is not text"});
+  expect_error([&] { read_vcollide_meshes(write("bin.inp", "1\n0 0 0 1 0\x01 0 0 1 0\n")); },
+               {"bin.inp:2", "byte 0x01"});
+  expect_error([&] { read_vcollide_meshes(write("long.inp", "1\n" + std::string(5000, '7') + "\n")); },
+               {"long.inp:2", "longer than 1024 characters"});
+  try {
+    read_vcollide_meshes(write("echo.inp", "1\n0 0 0 1 0 0 0 1 " + std::string(1000, 'x') + "\n"));
+    ADD_FAILURE() << "no error for a word among the numbers";
+  } catch (const InputError& e) {
+    EXPECT_LT(std::strlen(e.what()), 200u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("xxx..."), std::string::npos) << e.what();
+  }
+}
+
+// A text transform file holds no object count: a count that divides its poses but makes every
+// object jump between frames is refused, the error naming the count its motion shows, unless the
+// frame count is stated too.
+TEST_F(Files, TransformFilesReadAsTheirMotionShows) {
+  std::string text;
+  for (int f = 0; f < 8; ++f)
+    for (int i = 0; i < 3; ++i)
+      text += "1 0 0 " + std::to_string(10 * i + 0.1 * f) + " 0 1 0 0 0 0 1 " + std::to_string(5 * i) + " 0 0 0 1\n";
+  const std::string path = write("moving", text);
+  EXPECT_EQ(read_vcollide_poses(path, 3).size(), 24u);
+  expect_error([&] { read_vcollide_poses(path, 6); },
+               {"moving", "24 poses move continuously as 8 frames of 3 objects, not as 4 frames of 6", "--frames 4"});
+  expect_error([&] { read_vcollide_poses(path, 12); }, {"moving", "not as 2 frames of 12"});
+  expect_error([&] { read_vcollide_poses(path, 24); }, {"moving", "not as 1 frame of 24"});
+  EXPECT_EQ(read_vcollide_poses(path, 6, 4).size(), 24u);  // as stated
+  expect_error([&] { read_vcollide_poses(path, 6, 5); }, {"moving", "24 poses is 4 frames of 6 objects, not 5"});
+  // Still objects show no layout: any count that divides the poses is taken.
+  std::string still;
+  for (int k = 0; k < 12; ++k) still += kIdentity;
+  EXPECT_EQ(read_vcollide_poses(write("still", still), 4).size(), 12u);
+  // A count the file cannot hold fails before a pose is allocated.
+  const std::string mesh = write("m.inp", kTriangle);
+  expect_error([&] { load_vcollide(mesh, path, 1000000000); },
+               {"moving", "a frame of 1000000000 objects", "hold at most"});
+  expect_error([&] { load_vcollide(mesh, path, 3, 1000000); }, {"moving", "1000000 frames of 3 objects"});
 }
 
 TEST_F(Files, BadTransformFiles) {

@@ -14,9 +14,13 @@ namespace collide {
 std::vector<Mesh> read_vcollide_meshes(const std::string& path);
 
 /// A V-Collide transform file for `objects` objects: 16 numbers per object per frame, row-major
-/// 4x4 applied to column vectors. Every matrix must be an invertible affine map. A binary pose file
-/// (below) is read as such, its object count checked against `objects`.
-std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objects);
+/// 4x4 applied to column vectors. Every matrix must be an invertible affine map. A text file holds
+/// no object count: without `frames`, one that divides the poses but makes every object jump
+/// between frames, where another count makes them move continuously, is refused, the error saying
+/// which count the motion shows; with `frames` (not 0), the file must hold exactly that many frames
+/// and the count is taken as given. A binary pose file (below) is read as such, its header checked
+/// against `objects` (and `frames`).
+std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objects, std::size_t frames = 0);
 
 /// The binary pose file, for replays too large for text: a 32-byte header (the 8 bytes
 /// "CLDPOSE1", then little-endian uint64 objects, uint64 frames, uint32 12 (doubles a pose),
@@ -30,8 +34,10 @@ std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& object
 /// Its header alone, checked against the file's size: the frames, and the object count in `objects`.
 std::size_t read_binary_poses_header(const std::string& path, std::size_t& objects);
 
-/// Both files: one mesh block is instanced for every object, otherwise one block per object.
-Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects);
+/// Both files: one mesh block is instanced for every object, otherwise one block per object. The
+/// counts are checked against the transform file's size (its header) before either file is read.
+Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects,
+                     std::size_t frames = 0);
 
 /// Writes meshes as V-Collide blocks (one block when every object shares one mesh).
 void write_vcollide_meshes(const std::string& path, const std::vector<Mesh>& blocks);
