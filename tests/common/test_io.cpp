@@ -266,6 +266,31 @@ TEST_F(Files, ObjRoundTripAndErrors) {
   expect_error([&] { read_obj(write("bad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n")); }, {"bad.obj"});
 }
 
+// Each bad OBJ line is named: indices out of range (one that would overflow 3 * index among
+// them), coordinates that are no finite numbers, binary data and runaway lines.
+TEST_F(Files, BadObjFilesNameTheLine) {
+  const std::string square = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+  expect_error([&] { read_obj(write("far.obj", square + "f 1 2 1431655767\n")); },
+               {"far.obj:5", "vertex 1431655767", "has 4"});
+  expect_error([&] { read_obj(write("later.obj", square + "f 1 2 5\nf 1 2 3\n")); }, {"later.obj:5", "vertex 5"});
+  expect_error([&] { read_obj(write("back.obj", square + "f -1 -2 -5\n")); }, {"back.obj:5", "vertex -5"});
+  expect_error([&] { read_obj(write("zero.obj", square + "f 0 1 2\n")); }, {"zero.obj:5", "vertex index", "'0'"});
+  expect_error([&] { read_obj(write("word.obj", square + "f 1 two 3\n")); }, {"word.obj:5", "'two'"});
+  expect_error([&] { read_obj(write("nan.obj", "v 0 0 0\nv 1 nan 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"nan.obj:2", "'nan'", "not a finite number"});
+  expect_error([&] { read_obj(write("abc.obj", "v 0 0 0\nv 1 0 0\nv abc 1 0\nf 1 2 3\n")); }, {"abc.obj:3", "'abc'"});
+  expect_error([&] { read_obj(write("huge.obj", "v 0 0 1e999\nv 1 0 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"huge.obj:1", "out of range"});
+  expect_error([&] { read_obj(write("two.obj", "v 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"two.obj:1", "3 coordinates"});
+  expect_error([&] { read_obj("/dev/zero"); }, {"/dev/zero:1", "not text"});
+  expect_error([&] { read_obj(write("line.obj", "# " + std::string(5 << 20, 'x') + "\n")); },
+               {"line.obj:1", "a line longer than"});
+  // Comments, texture and normal indices, and the extra w or colour are no vertices' business.
+  EXPECT_EQ(read_obj(write("fine.obj", square + "v 0 0 1 1\n# a face\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 -3\n")).size(),
+            1u);
+}
+
 TEST_F(Files, SceneJsonRoundTrip) {
   BrownianOptions options;
   options.objects = 20;
