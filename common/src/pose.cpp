@@ -1,8 +1,8 @@
 #include "collide/pose.hpp"
 
 #include <Eigen/Dense>
+#include <charconv>
 #include <cmath>
-#include <sstream>
 
 namespace collide {
 namespace {
@@ -30,10 +30,13 @@ std::optional<Pose> make_pose(const double (&m)[16], std::string& why) {
       return std::nullopt;
     }
   if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) {
-    std::ostringstream s;
-    s << "last row is " << m[12] << ' ' << m[13] << ' ' << m[14] << ' ' << m[15]
-      << ", expected 0 0 0 1 (projective matrices are not poses)";
-    why = s.str();
+    // Each entry as the shortest text that reads back the same double: 1.0000001 is not "1".
+    auto text = [](double v) {
+      char buffer[32];
+      return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, v).ptr);
+    };
+    why = "last row is " + text(m[12]) + ' ' + text(m[13]) + ' ' + text(m[14]) + ' ' + text(m[15]) +
+          ", expected 0 0 0 1 (projective matrices are not poses)";
     return std::nullopt;
   }
   Pose pose;

@@ -187,6 +187,9 @@ TEST_F(Files, BadTransformFiles) {
                {"nan:1", "not a finite number"});
   expect_error([&] { load_vcollide(mesh, write("proj", kIdentity + "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0.5 1\n"), 1); },
                {"proj:5", "frame 1 object 0", "last row"});
+  // Nearly 0 0 0 1 is said as it is, not rounded to what was expected.
+  expect_error([&] { load_vcollide(mesh, write("near", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1e-300 1.0000001\n"), 1); },
+               {"near:1", "last row is 0 0 1e-300 1.0000001, expected 0 0 0 1"});
   expect_error([&] { load_vcollide(mesh, write("flat", "1 0 0 0\n0 1 0 0\n0 0 0 0\n0 0 0 1\n"), 1); },
                {"flat:1", "frame 0 object 0", "singular"});
   // Two mesh blocks for three objects.
