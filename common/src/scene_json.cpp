@@ -8,6 +8,7 @@
 
 #include "collide/error.hpp"
 #include "collide/scene_description.hpp"
+#include "text_file.hpp"
 
 namespace collide {
 
@@ -31,10 +32,11 @@ SceneGeometry SceneDescription::geometry() const {
 AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where) {
   auto shape = spec.find("shape");
   if (shape == spec.end()) return {};
-  if (!shape->is_string()) throw InputError(where + ".shape: expected \"sphere\" or \"mesh\", got " + shape->dump());
+  if (!shape->is_string())
+    throw InputError(where + ".shape: expected \"sphere\" or \"mesh\", got " + json_excerpt(*shape));
   const std::string kind = shape->get<std::string>();
   if (kind == "mesh") return {};
-  if (kind != "sphere") throw InputError(where + ".shape: '" + kind + "' is not a shape (sphere, mesh)");
+  if (kind != "sphere") throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, mesh)");
   auto generator = spec.find("generator");
   if (generator == spec.end() || *generator != "sphere")
     throw InputError(where + ".shape: \"sphere\" needs the sphere generator (\"generator\": \"sphere\")");
@@ -59,15 +61,48 @@ MotionStep SceneDescription::motion_step() const {
 }
 
 double json_number(const json& j, const std::string& where) {
-  if (!j.is_number()) throw InputError(where + ": expected a number, got " + j.dump());
+  if (!j.is_number()) throw InputError(where + ": expected a number, got " + json_excerpt(j));
   const double v = j.get<double>();
   if (!std::isfinite(v)) throw InputError(where + ": not a finite number");
   return v;
 }
 
 Vec3<double> json_vec3(const json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3) throw InputError(where + ": expected an array of 3 numbers, got " + j.dump());
+  if (!j.is_array() || j.size() != 3)
+    throw InputError(where + ": expected an array of 3 numbers, got " + json_excerpt(j));
   return {json_number(j[0], where + "[0]"), json_number(j[1], where + "[1]"), json_number(j[2], where + "[2]")};
+}
+
+namespace {
+
+// Serializes until about `most` characters are out, so that a huge value costs no more than that.
+void dump_bounded(const json& j, std::string& out, std::size_t most) {
+  if (out.size() > most) return;
+  if (j.is_array() || j.is_object()) {
+    out += j.is_array() ? '[' : '{';
+    bool first = true;
+    for (auto it = j.begin(); it != j.end() && out.size() <= most; ++it) {
+      out += first ? "" : ", ";
+      first = false;
+      if (j.is_object())
+        out += json(excerpt(it.key(), most)).dump(-1, ' ', false, json::error_handler_t::replace) + ": ";
+      dump_bounded(*it, out, most);
+    }
+    out += j.is_array() ? ']' : '}';
+  } else if (j.is_string()) {
+    out += json(excerpt(j.get_ref<const std::string&>(), most)).dump(-1, ' ', false, json::error_handler_t::replace);
+  } else {
+    out += j.dump();
+  }
+}
+
+}  // namespace
+
+std::string json_excerpt(const json& j) {
+  constexpr std::size_t kMost = 60;
+  std::string out;
+  dump_bounded(j, out, kMost);
+  return excerpt(out, kMost);
 }
 
 namespace {
@@ -78,18 +113,18 @@ const json* member(const json& object, const char* key) {
 }
 
 std::string json_string(const json& j, const std::string& where) {
-  if (!j.is_string()) throw InputError(where + ": expected a string, got " + j.dump());
+  if (!j.is_string()) throw InputError(where + ": expected a string, got " + json_excerpt(j));
   return j.get<std::string>();
 }
 
 bool json_bool(const json& j, const std::string& where) {
-  if (!j.is_boolean()) throw InputError(where + ": expected true or false, got " + j.dump());
+  if (!j.is_boolean()) throw InputError(where + ": expected true or false, got " + json_excerpt(j));
   return j.get<bool>();
 }
 
 uint64_t json_count(const json& j, const std::string& where) {
   if (!j.is_number_integer() || j.get<long long>() < 0)
-    throw InputError(where + ": expected a non-negative integer, got " + j.dump());
+    throw InputError(where + ": expected a non-negative integer, got " + json_excerpt(j));
   return j.get<uint64_t>();
 }
 
@@ -109,6 +144,9 @@ Mat3<double> json_rotation(const json& object, const std::string& where) {
     Eigen::Quaterniond quat(
         json_number((*q)[0], where + ".quaternion[0]"), json_number((*q)[1], where + ".quaternion[1]"),
         json_number((*q)[2], where + ".quaternion[2]"), json_number((*q)[3], where + ".quaternion[3]"));
+    // Its norm must be a double too: four 1e300s would normalize to nothing, read as the identity.
+    if (!std::isfinite(quat.norm()))
+      throw InputError(where + ".quaternion: its norm overflows a double (expected a unit quaternion)");
     if (quat.norm() == 0) throw InputError(where + ".quaternion: zero quaternion");
     r = quat.normalized().toRotationMatrix();
   } else if (const json* aa = member(object, "axis_angle")) {
@@ -116,6 +154,7 @@ Mat3<double> json_rotation(const json& object, const std::string& where) {
     Eigen::Vector3d axis(json_number((*aa)[0], where + ".axis_angle[0]"),
                          json_number((*aa)[1], where + ".axis_angle[1]"),
                          json_number((*aa)[2], where + ".axis_angle[2]"));
+    if (!std::isfinite(axis.norm())) throw InputError(where + ".axis_angle: the axis's length overflows a double");
     if (axis.norm() == 0) throw InputError(where + ".axis_angle: zero axis");
     r = Eigen::AngleAxisd(json_number((*aa)[3], where + ".axis_angle[3]"), axis.normalized()).toRotationMatrix();
   }
@@ -132,6 +171,9 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   SceneDescription scene;
   if (const json* f = member(doc, "frames")) scene.frames = json_count(*f, source + ": frames");
   if (scene.frames == 0) throw InputError(source + ": frames: must be at least 1");
+  if (scene.frames > kMaxSceneFrames)
+    throw InputError(source + ": frames: " + std::to_string(scene.frames) + " is more than the " +
+                     std::to_string(kMaxSceneFrames) + " a scene may run");
   if (const json* dt = member(doc, "dt")) scene.dt = json_number(*dt, source + ": dt");
   if (!(scene.dt > 0)) throw InputError(source + ": dt: must be positive");
   if (const json* seed = member(doc, "seed")) scene.seed = json_count(*seed, source + ": seed");
@@ -149,14 +191,14 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
       scene.brownian_sigma = json_number(*sigma, where + ".sigma");
       if (scene.brownian_sigma < 0) throw InputError(where + ".sigma: must not be negative");
     } else {
-      throw InputError(where + ".model: '" + model + "' is not a motion model (linear, brownian)");
+      throw InputError(where + ".model: '" + excerpt(model) + "' is not a motion model (linear, brownian)");
     }
   }
   if (const json* response = member(doc, "response")) {
     const std::string r = json_string(*response, source + ": response");
     if (r == "none") scene.response = ResponseModel::None;
     else if (r == "elastic") scene.response = ResponseModel::Elastic;
-    else throw InputError(source + ": response: '" + r + "' is not a response model (none, elastic)");
+    else throw InputError(source + ": response: '" + excerpt(r) + "' is not a response model (none, elastic)");
   }
   if (const json* g = member(doc, "gravity")) scene.gravity = json_vec3(*g, source + ": gravity");
   if (const json* walls = member(doc, "walls")) {
@@ -211,17 +253,167 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   return scene;
 }
 
-SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": not valid JSON: " + e.what());
+namespace {
+
+// Deeper than any scene: bounds the recursion of what walks a document (teardown, dump_bounded).
+constexpr std::size_t kMaxJsonDepth = 64;
+
+// nlohmann's DOM parser, with what it lets pass refused: a key given twice (it keeps the last),
+// a number beyond a double (it throws without the file), nesting without bound. Errors carry the
+// JSON path of the value where they arose.
+class DocumentBuilder final : public nlohmann::json_sax<json> {
+ public:
+  explicit DocumentBuilder(json& root) : root_(root) {}
+
+  bool null() override { return put(nullptr) != nullptr; }
+  bool boolean(bool v) override { return put(v) != nullptr; }
+  bool number_integer(number_integer_t v) override { return put(v) != nullptr; }
+  bool number_unsigned(number_unsigned_t v) override { return put(v) != nullptr; }
+  bool number_float(number_float_t v, const string_t&) override { return put(v) != nullptr; }
+  bool string(string_t& v) override { return put(std::move(v)) != nullptr; }
+  bool binary(binary_t&) override { return refuse("binary data is no JSON text"); }
+  bool start_object(std::size_t) override { return open(json::object()); }
+  bool start_array(std::size_t) override { return open(json::array()); }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+  bool key(string_t& key) override {
+    open_.back().key = nullptr;  // an error names the object, not its previous key
+    auto [it, fresh] = open_.back().value->get_ref<json::object_t&>().emplace(std::move(key), nullptr);
+    if (!fresh) return refuse("key '" + excerpt(it->first) + "' appears twice");
+    open_.back().key = &it->first;
+    open_.back().slot = &it->second;
+    return true;
   }
-  const std::string base = std::filesystem::path(path).parent_path().string();
-  return parse_scene_json(doc, path, base, resolve);
+  bool parse_error(std::size_t position, const std::string& last_token, const nlohmann::detail::exception& e) override {
+    position_ = position;
+    if (e.id == 406) {  // a number nlohmann reads as infinite
+      error_ = where() + "number '" + excerpt(last_token) + "' is out of range of a double";
+    } else {
+      // "[json.exception.parse_error.101] parse error at line 1, column 5: <what>": the what.
+      std::string what = e.what();
+      if (const std::size_t column = what.find("column "); column != std::string::npos)
+        if (const std::size_t colon = what.find(": ", column); colon != std::string::npos) what.erase(0, colon + 2);
+      error_ = "not valid JSON: " + excerpt(what, 120);
+    }
+    return false;
+  }
+
+  /// Why the parse stopped, and where in the text (npos where the text is fine, the value not).
+  const std::string& error() const { return error_; }
+  std::size_t position() const { return position_; }
+
+ private:
+  struct Open {
+    json* value;
+    const std::string* key = nullptr;  ///< an object's key being filled
+    json* slot = nullptr;              ///< its value
+  };
+
+  json* put(json&& v) {
+    if (open_.empty()) {
+      root_ = std::move(v);
+      return &root_;
+    }
+    Open& top = open_.back();
+    if (top.value->is_array()) {
+      auto& array = top.value->get_ref<json::array_t&>();
+      array.push_back(std::move(v));
+      return &array.back();
+    }
+    *top.slot = std::move(v);
+    return top.slot;
+  }
+  bool open(json&& container) {
+    if (open_.size() >= kMaxJsonDepth) return refuse("nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    open_.push_back({put(std::move(container))});
+    return true;
+  }
+  bool close() {
+    open_.pop_back();
+    return true;
+  }
+  bool refuse(const std::string& why) {
+    error_ = where() + why;
+    return false;
+  }
+  // The JSON path of the value being read, as parse_scene_json's errors name values.
+  std::string where() const {
+    std::string path;
+    for (std::size_t k = 0; k < open_.size(); ++k) {
+      const Open& o = open_[k];
+      if (o.value->is_array()) {
+        const std::size_t n = o.value->size();
+        // A container still open is its parent's last element; the value being read comes next.
+        path += '[';
+        path += std::to_string(k + 1 < open_.size() ? n - 1 : n);
+        path += ']';
+      } else if (o.key) {
+        if (!path.empty()) path += '.';
+        path += excerpt(*o.key);
+      }
+    }
+    return path.empty() ? std::string() : excerpt(path, 120) + ": ";
+  }
+
+  json& root_;
+  std::vector<Open> open_;
+  std::string error_;
+  std::size_t position_ = std::string::npos;
+};
+
+// Destroys a document leaves first, so that nothing allocates: nlohmann's destructor moves a
+// container's values into a vector first, which throws where memory ran out, and aborts there.
+void teardown(json& j) noexcept {
+  if (j.is_array()) {
+    auto& array = j.get_ref<json::array_t&>();
+    while (!array.empty()) {
+      teardown(array.back());
+      array.pop_back();
+    }
+  } else if (j.is_object()) {
+    auto& object = j.get_ref<json::object_t&>();
+    while (!object.empty()) {
+      teardown(object.begin()->second);
+      object.erase(object.begin());
+    }
+  }
+}
+
+struct TornDown {
+  json& doc;
+  ~TornDown() { teardown(doc); }
+};
+
+void parse_json_text(const std::string& text, const std::string& path, json& doc) {
+  DocumentBuilder builder(doc);
+  if (json::sax_parse(text, &builder)) return;
+  std::string at;
+  if (builder.position() != std::string::npos) {
+    const std::size_t end = std::min(builder.position(), text.size());
+    const std::size_t line = 1 + std::size_t(std::count(text.begin(), text.begin() + std::ptrdiff_t(end), '\n'));
+    at = ':';
+    at += std::to_string(line);
+  }
+  throw InputError(path + at + ": " + builder.error());
+}
+
+}  // namespace
+
+SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve) {
+  json doc;
+  const TornDown torn_down{doc};
+  const char* stage = "reading its text";
+  try {
+    const std::string text = detail::read_text_file(path, {});
+    stage = "parsing its JSON";
+    parse_json_text(text, path, doc);
+    stage = "reading the scene";
+    const std::string base = std::filesystem::path(path).parent_path().string();
+    return parse_scene_json(doc, path, base, resolve);
+  } catch (const std::bad_alloc&) {
+    teardown(doc);  // frees the memory the message needs
+    throw ResourceError(path + ": out of memory " + stage);
+  }
 }
 
 json scene_to_json(const SceneDescription& scene) {

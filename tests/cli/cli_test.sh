@@ -56,6 +56,11 @@ expect_error "bad one-block choice" "one-block" -- run "$work/tri.inp" "$work/id
 expect_error "world frame without its strategy" "obb-tree" "first object's frame only" -- run "$work/tri.inp" "$work/id" 1 --frame world
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
+printf '{"meshes": [{"generator": "sphere"}],\n "objects": [{"position": [1e400, 0, 0]}]}' >"$work/huge.json"
+expect_error "number beyond a double" "huge.json:2" "objects[0].position[0]" "out of range" -- \
+  "$collide" simulate --scene "$work/huge.json"
+printf '{"meshes": [{"generator": "sphere"}], "objects": [{}], "frames": 2, "frames": 3}' >"$work/twice.json"
+expect_error "duplicate key" "twice.json" "key 'frames' appears twice" -- "$collide" simulate --scene "$work/twice.json"
 expect_error "bench output flag" "--benchmark_out" "--out-dir" -- "$collide" bench --suite quick --benchmark=--benchmark_out=x.json
 # Listing a suite's cases runs nothing and writes no result file.
 mkdir -p "$work/listed"

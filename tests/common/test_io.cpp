@@ -2,8 +2,10 @@
 // the line, object or frame.
 #include <gtest/gtest.h>
 
-#include <cstring>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -369,6 +371,71 @@ TEST_F(Files, BadSceneJson) {
                {"terrain.json", "meshes[0].size"});
   expect_error(load("bumps.json", R"({"meshes": [{"generator": "terrain", "bumps": -2}], "objects": [{}]})"),
                {"bumps.json", "meshes[0].bumps"});
+}
+
+// What nlohmann's parser lets pass or reports without the file: duplicate keys (the last would
+// win), numbers beyond a double, nesting without bound; and values that overflow once read.
+TEST_F(Files, SceneJsonRefusesWhatItCannotReadFaithfully) {
+  auto load = [&](const std::string& name, const std::string& text) {
+    return [this, name, text] { read_scene_json(write(name, text), mesh_from_spec); };
+  };
+  const std::string mesh = R"("meshes": [{"generator": "sphere", "triangles": 24}])";
+  expect_error(load("dup.json", "{" + mesh + R"(, "objects": [{}], "frames": 2, "frames": 3})"),
+               {"dup.json", "key 'frames' appears twice"});
+  expect_error(load("dup2.json", "{" + mesh + R"(, "objects": [{}, {"position": [0, 0, 0], "position": [1, 1, 1]}]})"),
+               {"dup2.json", "objects[1]: key 'position' appears twice"});
+  expect_error(load("big.json", "{" + mesh + ",\n\"objects\": [{\"position\": [0, 1e400, 0]}]}"),
+               {"big.json:2", "objects[0].position[1]", "'1e400' is out of range"});
+  expect_error(load("syntax.json", "{\"frames\": 3,\n\n \"dt\": }"), {"syntax.json:3", "not valid JSON"});
+  expect_error(load("deep.json", std::string(100, '[') + std::string(100, ']')), {"deep.json", "nested deeper than"});
+  expect_error(load("zero.json", std::string(10, '\0')), {"zero.json:1", "not text"});
+  // Four 1e300s are a direction, but their norm is no double: normalized they would be the identity.
+  expect_error(load("quat.json", "{" + mesh + R"(, "objects": [{"quaternion": [1e300, 1e300, 1e300, 1e300]}]})"),
+               {"quat.json", "objects[0].quaternion", "overflows"});
+  expect_error(load("axis.json", "{" + mesh + R"(, "objects": [{"axis_angle": [1e300, 1e300, 0, 1]}]})"),
+               {"axis.json", "objects[0].axis_angle", "overflows"});
+  expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 1000000000000000000})"),
+               {"frames.json", "frames: 1000000000000000000 is more than"});
+  // A huge value is quoted in a few dozen characters.
+  std::string numbers;
+  for (int k = 0; k < 100000; ++k) numbers += std::to_string(k) + ",";
+  try {
+    load("long.json", "{" + mesh + R"(, "objects": [{"position": [)" + numbers + "0]}]}")();
+    ADD_FAILURE() << "no error for a long position";
+  } catch (const InputError& e) {
+    EXPECT_LT(std::strlen(e.what()), 200u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("objects[0].position: expected an array of 3 numbers, got [0, 1, 2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Memory running out while a scene is parsed is an error naming the file and the stage, not an
+// abort from a destructor that allocates while the exception unwinds.
+TEST_F(Files, SceneJsonOutOfMemoryIsAnError) {
+  std::string text = R"({"meshes": [{"generator": "sphere"}], "objects": [{}], "pad": [)";
+  for (int k = 0; k < (1 << 24); ++k) text += "0,";  // 16M values: some 512 MB as a document
+  const std::string path = write("huge.json", text + "0]}");
+  text.clear();
+  text.shrink_to_fit();
+  // The address space in use, and 256 MB more: enough for the text, not for its document.
+  auto read_capped = [&] {
+    long pages = 0;
+    std::ifstream("/proc/self/statm") >> pages;
+    const rlim_t limit = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE)) + (rlim_t(256) << 20);
+    const rlimit cap{limit, limit};
+    ::setrlimit(RLIMIT_AS, &cap);
+    try {
+      read_scene_json(path, mesh_from_spec);
+    } catch (const ResourceError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      std::_Exit(3);
+    } catch (...) {
+      std::_Exit(4);
+    }
+    std::_Exit(0);
+  };
+  EXPECT_EXIT(read_capped(), ::testing::ExitedWithCode(3), "huge.json: out of memory parsing its JSON");
 }
 
 }  // namespace

@@ -39,7 +39,13 @@ struct SceneDescription {
 using MeshResolver =
     std::function<Mesh(const nlohmann::json& spec, const std::string& where, const std::string& base_dir)>;
 
-/// Reads a JSON scene; every error names the file and the JSON path of the offending value.
+/// The most frames a scene may declare: more runs for days, and a recorded replay would not fit.
+inline constexpr std::size_t kMaxSceneFrames = 10'000'000;
+
+/// Reads a JSON scene; every error names the file and the JSON path of the offending value (and
+/// the line, where the text itself is wrong). A key given twice, a number beyond a double and
+/// nesting deeper than any scene are errors. Running out of memory throws ResourceError naming
+/// the file and the stage, the partial document freed without allocating.
 SceneDescription read_scene_json(const std::string& path, const MeshResolver& resolve);
 SceneDescription parse_scene_json(const nlohmann::json& doc, const std::string& source, const std::string& base_dir,
                                   const MeshResolver& resolve);
@@ -50,6 +56,10 @@ void write_scene_json(const std::string& path, const SceneDescription& scene);
 /// exact sphere of radius r about the origin; no "shape" (or "mesh") is a Mesh. Throws InputError
 /// naming `where` for another value, or "shape": "sphere" on another generator.
 AnalyticShape analytic_shape_of_spec(const nlohmann::json& spec, const std::string& where);
+
+/// A value as an error message quotes it: its JSON text, cut after a few dozen characters without
+/// serializing the rest.
+std::string json_excerpt(const nlohmann::json& j);
 
 /// JSON reading helpers that throw InputError naming `where`.
 double json_number(const nlohmann::json& j, const std::string& where);
