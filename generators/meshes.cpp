@@ -81,7 +81,7 @@ struct SpecReader {
     auto it = spec.find(key);
     if (it == spec.end()) return fallback;
     if (!it->is_number_integer() || (!it->is_number_unsigned() && it->get<int64_t>() < 0))
-      throw InputError(where + "." + key + ": expected a non-negative integer, got " + it->dump());
+      throw InputError(where + "." + key + ": expected a non-negative integer, got " + json_excerpt(*it));
     return it->get<uint64_t>();
   }
   std::size_t triangles(double fallback) const {
@@ -292,7 +292,8 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
     return make_blob(triangles(200), r, rough, uint64_t(number_or("seed", 1)));
   }
   if (kind == "terrain") return make_terrain(height_field_from_spec(spec, where));
-  throw InputError(where + ".generator: '" + kind + "' is not a mesh generator (sphere, cube, torus, blob, terrain)");
+  throw InputError(where + ".generator: '" + excerpt(kind) +
+                   "' is not a mesh generator (sphere, cube, torus, blob, terrain)");
 }
 
 }  // namespace collide

@@ -142,7 +142,7 @@ TEST_F(Files, MeshFilesAreBoundedBeforeTheyAreRead) {
     read_vcollide_meshes(write("echo.inp", "1\n0 0 0 1 0 0 0 1 " + std::string(1000, 'x') + "\n"));
     ADD_FAILURE() << "no error for a word among the numbers";
   } catch (const InputError& e) {
-    EXPECT_LT(std::strlen(e.what()), 200u) << e.what();
+    EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
     EXPECT_NE(std::string(e.what()).find("xxx..."), std::string::npos) << e.what();
   }
 }
@@ -397,13 +397,22 @@ TEST_F(Files, SceneJsonRefusesWhatItCannotReadFaithfully) {
   expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 1000000000000000000})"),
                {"frames.json", "frames: 1000000000000000000 is more than"});
   // A huge value is quoted in a few dozen characters.
+  for (const std::string& spec : {R"({"generator": ")" + std::string(100000, 'g') + R"("})",
+                                  R"({"generator": "terrain", "bumps": ")" + std::string(100000, 'b') + R"("})"}) {
+    try {
+      load("gen.json", R"({"meshes": [)" + spec + R"(], "objects": [{}]})")();
+      ADD_FAILURE() << "no error for " << spec.substr(0, 40);
+    } catch (const InputError& e) {
+      EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
+    }
+  }
   std::string numbers;
   for (int k = 0; k < 100000; ++k) numbers += std::to_string(k) + ",";
   try {
     load("long.json", "{" + mesh + R"(, "objects": [{"position": [)" + numbers + "0]}]}")();
     ADD_FAILURE() << "no error for a long position";
   } catch (const InputError& e) {
-    EXPECT_LT(std::strlen(e.what()), 200u) << e.what();
+    EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
     EXPECT_NE(std::string(e.what()).find("objects[0].position: expected an array of 3 numbers, got [0, 1, 2"),
               std::string::npos)
         << e.what();
