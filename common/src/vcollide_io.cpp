@@ -98,8 +98,10 @@ class Tokens {
 // A pose in text is 16 numbers.
 constexpr std::size_t kMinPoseBytes = 16 * kMinNumberBytes;
 // The motion of a layout is continuous where its objects move less than this part of the scene's
-// extent a frame; a stated count is refused where its step is this many times the layout's.
-constexpr double kContinuousStep = 0.25, kWorseStep = 1.25;
+// extent a frame; a stated count is refused where its step is this many times the layout's. A
+// stated count of one frame has no step: it is refused only where the layout's is far smaller
+// (objects placed in a row would otherwise read as one object moving).
+constexpr double kContinuousStep = 0.25, kWorseStep = 1.25, kContinuousAgainstOneFrame = 0.02;
 
 // A text transform file too small for one frame of `objects` (or `frames` of them) fails before
 // their poses are allocated. A pipe or a device has no size, and is checked as it is read.
@@ -173,7 +175,7 @@ double frame_step(const std::vector<Pose>& poses, std::size_t n) {
 // None where no count makes the motion continuous: still objects, or no motion to speak of.
 struct Layout {
   std::size_t objects = 0;
-  double step = 0;
+  double step = 0, spread = 0;  ///< its frame step; the mean distance of an origin from their mean
 };
 std::optional<Layout> continuous_layout(const std::vector<Pose>& poses) {
   const std::size_t count = poses.size();
@@ -201,7 +203,7 @@ std::optional<Layout> continuous_layout(const std::vector<Pose>& poses) {
     if (count / n < 2) break;
     const double step = frame_step(poses, n);
     // A multiple of the true count steps several frames at once: the smaller count wins a tie.
-    if (!best || step < 0.95 * best->step) best = Layout{n, step};
+    if (!best || step < 0.95 * best->step) best = Layout{n, step, spread};
   }
   // Continuous: objects move a small part of the scene's extent a frame.
   if (!best || !(best->step < kContinuousStep * spread)) return std::nullopt;
@@ -262,7 +264,8 @@ std::vector<Pose> read_poses(const std::string& path, std::size_t objects, std::
   // frames, read as other objects' poses, and the pairs would be wrong without a word.
   if (const auto layout = continuous_layout(poses); layout && layout->objects != objects) {
     const std::size_t stated_frames = poses.size() / objects;
-    const bool worse = stated_frames < 2 || frame_step(poses, objects) > kWorseStep * layout->step;
+    const bool worse = stated_frames < 2 ? layout->step < kContinuousAgainstOneFrame * layout->spread
+                                         : frame_step(poses, objects) > kWorseStep * layout->step;
     if (worse)
       throw InputError(path + ": " + std::to_string(poses.size()) + " poses move continuously as " +
                        frames_of(poses.size() / layout->objects, layout->objects) + ", not as " +

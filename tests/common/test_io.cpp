@@ -2,6 +2,7 @@
 // the line, object or frame.
 #include <gtest/gtest.h>
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -36,6 +37,18 @@ class Files : public ::testing::Test {
     return path;
   }
 
+  // A large file written a piece at a time, so that this process keeps no large heap that a
+  // memory cap below would not count.
+  std::string write_repeated(const std::string& name, const std::string& head, const std::string& piece,
+                             std::size_t times, const std::string& tail) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream out(path);
+    out << head;
+    for (std::size_t k = 0; k < times; ++k) out << piece;
+    out << tail;
+    return path;
+  }
+
   // Runs `load` and requires an InputError whose one-line message contains every fragment.
   template <class F>
   void expect_error(F load, std::initializer_list<std::string> fragments) {
@@ -52,6 +65,27 @@ class Files : public ::testing::Test {
 
   fs::path dir_;
 };
+
+// Runs `read` in a death test's child with its address space capped at what is in use plus
+// `headroom`: exit 3 on a ResourceError (its message on stderr), 4 on any other exception.
+template <class F>
+[[noreturn]] void read_under_memory_cap(F read, rlim_t headroom) {
+  ::malloc_trim(0);  // what the heap holds free is not counted as in use
+  long pages = 0;
+  std::ifstream("/proc/self/statm") >> pages;
+  const rlim_t limit = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE)) + headroom;
+  const rlimit cap{limit, limit};
+  ::setrlimit(RLIMIT_AS, &cap);
+  try {
+    read();
+  } catch (const ResourceError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(3);
+  } catch (...) {
+    std::_Exit(4);
+  }
+  std::_Exit(0);
+}
 
 const std::string kTriangle = "1\n0 0 0  1 0 0  0 1 0\n";
 const std::string kIdentity = "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
@@ -163,6 +197,10 @@ TEST_F(Files, TransformFilesReadAsTheirMotionShows) {
   expect_error([&] { read_vcollide_poses(path, 24); }, {"moving", "not as 1 frame of 24"});
   EXPECT_EQ(read_vcollide_poses(path, 6, 4).size(), 24u);  // as stated
   expect_error([&] { read_vcollide_poses(path, 6, 5); }, {"moving", "24 poses is 4 frames of 6 objects, not 5"});
+  // One frame of objects placed in a row is no object moving along it.
+  std::string row;
+  for (int i = 0; i < 100; ++i) row += "1 0 0 " + std::to_string(i) + " 0 1 0 0 0 0 1 0 0 0 0 1\n";
+  EXPECT_EQ(read_vcollide_poses(write("row", row), 100).size(), 100u);
   // Still objects show no layout: any count that divides the poses is taken.
   std::string still;
   for (int k = 0; k < 12; ++k) still += kIdentity;
@@ -422,29 +460,18 @@ TEST_F(Files, SceneJsonRefusesWhatItCannotReadFaithfully) {
 // Memory running out while a scene is parsed is an error naming the file and the stage, not an
 // abort from a destructor that allocates while the exception unwinds.
 TEST_F(Files, SceneJsonOutOfMemoryIsAnError) {
-  std::string text = R"({"meshes": [{"generator": "sphere"}], "objects": [{}], "pad": [)";
-  for (int k = 0; k < (1 << 24); ++k) text += "0,";  // 16M values: some 512 MB as a document
-  const std::string path = write("huge.json", text + "0]}");
-  text.clear();
-  text.shrink_to_fit();
-  // The address space in use, and 256 MB more: enough for the text, not for its document.
-  auto read_capped = [&] {
-    long pages = 0;
-    std::ifstream("/proc/self/statm") >> pages;
-    const rlim_t limit = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE)) + (rlim_t(256) << 20);
-    const rlimit cap{limit, limit};
-    ::setrlimit(RLIMIT_AS, &cap);
-    try {
-      read_scene_json(path, mesh_from_spec);
-    } catch (const ResourceError& e) {
-      std::fprintf(stderr, "%s\n", e.what());
-      std::_Exit(3);
-    } catch (...) {
-      std::_Exit(4);
-    }
-    std::_Exit(0);
-  };
-  EXPECT_EXIT(read_capped(), ::testing::ExitedWithCode(3), "huge.json: out of memory parsing its JSON");
+  // 16M values: some 512 MB as a document.
+  const std::string path = write_repeated(
+      "huge.json", R"({"meshes": [{"generator": "sphere"}], "objects": [{}], "pad": [)", "0,", 1 << 24, "0]}");
+  // 256 MB more than in use: enough for the text, not for its document.
+  EXPECT_EXIT(read_under_memory_cap([&] { read_scene_json(path, mesh_from_spec); }, rlim_t(256) << 20),
+              ::testing::ExitedWithCode(3), "huge.json: out of memory parsing its JSON");
+}
+
+TEST_F(Files, VCollideOutOfMemoryIsAnError) {
+  const std::string path = write_repeated("big.inp", "1000000\n", "0 ", 9000000, "");  // 18 MB: a 72 MB mesh
+  EXPECT_EXIT(read_under_memory_cap([&] { read_vcollide_meshes(path); }, rlim_t(48) << 20),
+              ::testing::ExitedWithCode(3), "big.inp: out of memory reading its mesh blocks");
 }
 
 }  // namespace

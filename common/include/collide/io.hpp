@@ -1,6 +1,9 @@
 #pragma once
 // Scene files: V-Collide's nbody text format and OBJ meshes. Readers throw InputError with one line
-// naming the file, the line and what was wrong.
+// naming the file, the line and what was wrong, quoting at most a few dozen characters of it; a
+// declared count is checked against the file's size before anything is allocated for it, and
+// binary data stops the read at its first bytes. Where memory runs out all the same, they throw
+// ResourceError naming the file and what was being read.
 #include <fstream>
 #include <span>
 #include <string>
