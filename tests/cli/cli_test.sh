@@ -44,6 +44,9 @@ expect_error "missing mesh" "nowhere.inp" "cannot open" -- run "$work/nowhere.in
 expect_error "missing trans" "nowhere.trans" "cannot open" -- run "$work/tri.inp" "$work/nowhere.trans" 1
 expect_error "non-numeric token" "word.inp:2" "'x'" -- run "$work/word.inp" "$work/id" 1
 expect_error "short mesh" "short.inp" "ends early" -- run "$work/short.inp" "$work/id" 1
+expect_error "endless binary mesh" "/dev/zero:1" "not text" -- run /dev/zero "$work/id" 1
+printf '100000000\n0 0 0\n' >"$work/declared.inp"
+expect_error "count beyond the file" "declared.inp:1" "declares 100000000 triangles" -- run "$work/declared.inp" "$work/id" 1
 expect_error "count mismatch" "three" "not a whole number of frames" -- run "$work/tri.inp" "$work/three" 2
 expect_error "projective matrix" "proj:5" "frame 1 object 0" "last row" -- run "$work/tri.inp" "$work/proj" 1
 expect_error "shear for obb-tree" "shear: frame 0 object 0" "all-triangles" -- run "$work/tri.inp" "$work/shear" 1
@@ -59,6 +62,9 @@ expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --s
 printf '{"meshes": [{"generator": "sphere"}],\n "objects": [{"position": [1e400, 0, 0]}]}' >"$work/huge.json"
 expect_error "number beyond a double" "huge.json:2" "objects[0].position[0]" "out of range" -- \
   "$collide" simulate --scene "$work/huge.json"
+printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 1431655767\n' >"$work/far.obj"
+printf '{"meshes": [{"file": "far.obj"}], "objects": [{}]}' >"$work/far.json"
+expect_error "OBJ index beyond its vertices" "far.obj:5" "vertex 1431655767" -- "$collide" simulate --scene "$work/far.json"
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{}], "frames": 2, "frames": 3}' >"$work/twice.json"
 expect_error "duplicate key" "twice.json" "key 'frames' appears twice" -- "$collide" simulate --scene "$work/twice.json"
 expect_error "bench output flag" "--benchmark_out" "--out-dir" -- "$collide" bench --suite quick --benchmark=--benchmark_out=x.json
