@@ -282,6 +282,11 @@ TEST_F(Files, BinaryPoseFilesRoundTripAndCheckTheirHeader) {
   const double zero = 0;
   for (int k = 0; k < 12; ++k) std::memcpy(singular.data() + 32 + 96 * 4 + 8 * k, &zero, 8);
   expect_error([&] { load_vcollide(mesh, write("flat.poses", singular), 3); }, {"flat.poses", "frame 1 object 1"});
+  std::string nan = bytes;
+  const double not_a_number = std::nan("");
+  std::memcpy(nan.data() + 32 + 96 * 5 + 8 * 3, &not_a_number, 8);
+  expect_error([&] { load_vcollide(mesh, write("nan.poses", nan), 3); },
+               {"nan.poses", "frame 1 object 2", "NaN or Inf"});
 }
 
 TEST_F(Files, ShearIsReadAsAGeneralAffinePose) {
