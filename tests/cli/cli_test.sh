@@ -37,13 +37,16 @@ cat "$work/id" "$work/id" "$work/id" >"$work/three"
 printf '1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 2\n' >"$work/proj"
 printf '1 2 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n' >"$work/shear"
 printf '1\n0 0 0 1 0 0 0 x 0\n' >"$work/word.inp"
-printf '2\n0 0 0 1 0 0 0 1 0\n' >"$work/short.inp"
+printf '2\n0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0 0.0\n' >"$work/short.inp"
 
 run() { "$collide" run --mesh "$1" --trans "$2" --objects "$3" "${@:4}"; }
 expect_error "missing mesh" "nowhere.inp" "cannot open" -- run "$work/nowhere.inp" "$work/id" 1
 expect_error "missing trans" "nowhere.trans" "cannot open" -- run "$work/tri.inp" "$work/nowhere.trans" 1
 expect_error "non-numeric token" "word.inp:2" "'x'" -- run "$work/word.inp" "$work/id" 1
 expect_error "short mesh" "short.inp" "ends early" -- run "$work/short.inp" "$work/id" 1
+expect_error "endless binary mesh" "/dev/zero:1" "not text" -- run /dev/zero "$work/id" 1
+printf '100000000\n0 0 0\n' >"$work/declared.inp"
+expect_error "count beyond the file" "declared.inp:1" "declares 100000000 triangles" -- run "$work/declared.inp" "$work/id" 1
 expect_error "count mismatch" "three" "not a whole number of frames" -- run "$work/tri.inp" "$work/three" 2
 expect_error "projective matrix" "proj:5" "frame 1 object 0" "last row" -- run "$work/tri.inp" "$work/proj" 1
 expect_error "shear for obb-tree" "shear: frame 0 object 0" "all-triangles" -- run "$work/tri.inp" "$work/shear" 1
@@ -56,6 +59,14 @@ expect_error "bad one-block choice" "one-block" -- run "$work/tri.inp" "$work/id
 expect_error "world frame without its strategy" "obb-tree" "first object's frame only" -- run "$work/tri.inp" "$work/id" 1 --frame world
 printf '{"meshes": [{"generator": "sphere"}], "objects": [{"mesh": 3}]}' >"$work/bad.json"
 expect_error "bad scene" "bad.json" "objects[0].mesh" -- "$collide" simulate --scene "$work/bad.json"
+printf '{"meshes": [{"generator": "sphere"}],\n "objects": [{"position": [1e400, 0, 0]}]}' >"$work/huge.json"
+expect_error "number beyond a double" "huge.json:2" "objects[0].position[0]" "out of range" -- \
+  "$collide" simulate --scene "$work/huge.json"
+printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 1431655767\n' >"$work/far.obj"
+printf '{"meshes": [{"file": "far.obj"}], "objects": [{}]}' >"$work/far.json"
+expect_error "OBJ index beyond its vertices" "far.obj:5" "vertex 1431655767" -- "$collide" simulate --scene "$work/far.json"
+printf '{"meshes": [{"generator": "sphere"}], "objects": [{}], "frames": 2, "frames": 3}' >"$work/twice.json"
+expect_error "duplicate key" "twice.json" "key 'frames' appears twice" -- "$collide" simulate --scene "$work/twice.json"
 expect_error "bench output flag" "--benchmark_out" "--out-dir" -- "$collide" bench --suite quick --benchmark=--benchmark_out=x.json
 # Listing a suite's cases runs nothing and writes no result file.
 mkdir -p "$work/listed"
@@ -107,6 +118,17 @@ assert [tuple(p) for p in doc['pairs']] == text and doc['frames'] == 100 and doc
       if cmp -s "$work/pairs" "$work/other"; then pass; else fail "peer $peer differs on the sample"; fi
     fi
   done
+  # An object count that divides the sample's poses but not its layout (20 objects, 100 frames):
+  # refused, the error naming the layout, unless the frame count is stated too. A count the file
+  # cannot hold is refused before it is allocated.
+  expect_error "objects, not the layout" "trans" "100 frames of 20 objects, not as 50 frames of 40" "--frames 50" -- \
+    run "$data/obj20.inp" "$data/trans" 40
+  expect_error "objects, not the layout" "trans" "not as 200 frames of 10" -- run "$data/obj20.inp" "$data/trans" 10
+  if run "$data/obj20.inp" "$data/trans" 40 --frames 50 -q >/dev/null; then pass; else fail "--objects 40 --frames 50"; fi
+  expect_error "frames, not the file's" "trans" "50 frames of 40 objects, not 51" -- \
+    run "$data/obj20.inp" "$data/trans" 40 --frames 51
+  expect_error "objects beyond the file" "trans" "a frame of 1000000000 objects" "hold at most" -- \
+    run "$data/obj20.inp" "$data/trans" 1000000000
   for broad in brute-force sort-sweep; do
     run "$data/obj20.inp" "$data/trans" 20 -q --broad $broad --narrow all-triangles >"$work/other"
     if cmp -s "$work/pairs" "$work/other"; then pass; else fail "$broad x all-triangles differs on the sample"; fi

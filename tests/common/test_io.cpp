@@ -2,8 +2,11 @@
 // the line, object or frame.
 #include <gtest/gtest.h>
 
-#include <cstring>
+#include <malloc.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -34,6 +37,18 @@ class Files : public ::testing::Test {
     return path;
   }
 
+  // A large file written a piece at a time, so that this process keeps no large heap that a
+  // memory cap below would not count.
+  std::string write_repeated(const std::string& name, const std::string& head, const std::string& piece,
+                             std::size_t times, const std::string& tail) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream out(path);
+    out << head;
+    for (std::size_t k = 0; k < times; ++k) out << piece;
+    out << tail;
+    return path;
+  }
+
   // Runs `load` and requires an InputError whose one-line message contains every fragment.
   template <class F>
   void expect_error(F load, std::initializer_list<std::string> fragments) {
@@ -50,6 +65,27 @@ class Files : public ::testing::Test {
 
   fs::path dir_;
 };
+
+// Runs `read` in a death test's child with its address space capped at what is in use plus
+// `headroom`: exit 3 on a ResourceError (its message on stderr), 4 on any other exception.
+template <class F>
+[[noreturn]] void read_under_memory_cap(F read, rlim_t headroom) {
+  ::malloc_trim(0);  // what the heap holds free is not counted as in use
+  long pages = 0;
+  std::ifstream("/proc/self/statm") >> pages;
+  const rlim_t limit = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE)) + headroom;
+  const rlimit cap{limit, limit};
+  ::setrlimit(RLIMIT_AS, &cap);
+  try {
+    read();
+  } catch (const ResourceError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(3);
+  } catch (...) {
+    std::_Exit(4);
+  }
+  std::_Exit(0);
+}
 
 const std::string kTriangle = "1\n0 0 0  1 0 0  0 1 0\n";
 const std::string kIdentity = "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
@@ -115,10 +151,65 @@ TEST_F(Files, BadMeshFiles) {
   expect_error([&] { read_vcollide_meshes(write("zero.inp", "0\n")); }, {"zero.inp:1", "triangle count 0"});
   expect_error([&] { read_vcollide_meshes(write("neg.inp", "-3\n")); }, {"neg.inp:1", "triangle count -3"});
   expect_error([&] { read_vcollide_meshes(write("frac.inp", "2.5\n")); }, {"frac.inp:1", "integer", "'2.5'"});
-  expect_error([&] { read_vcollide_meshes(write("short.inp", "2\n0 0 0 1 0 0 0 1 0\n0 0 1\n")); },
-               {"short.inp:3", "ends early"});
+  expect_error(
+      [&] { read_vcollide_meshes(write("short.inp", "2\n0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0 0.0\n0.0 0.0 1.0\n")); },
+      {"short.inp:3", "ends early"});
   expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "x\n")); },
                {"second.inp:3", "triangle count", "'x'"});
+}
+
+// Input that would take unbounded memory or time fails at once, and an error echoes at most a few
+// dozen characters of the text it quotes.
+TEST_F(Files, MeshFilesAreBoundedBeforeTheyAreRead) {
+  // 1e8 triangles declared in a few bytes: refused before 7 GB are allocated for them.
+  expect_error([&] { read_vcollide_meshes(write("declared.inp", "100000000\n" + kTriangle.substr(2))); },
+               {"declared.inp:1", "declares 100000000 triangles", "hold at most 1"});
+  expect_error([&] { read_vcollide_meshes(write("second.inp", kTriangle + "2000000000\n0 0 0\n")); },
+               {"second.inp:3", "mesh block 1 declares 2000000000 triangles"});
+  // A device that never ends, and binary data: the first bytes that are no text stop the read.
+  expect_error([&] { read_vcollide_meshes("/dev/zero"); }, {"/dev/zero:1", "byte 0x00 is not text"});
+  expect_error([&] { read_vcollide_meshes(write("bin.inp", "1\n0 0 0 1 0\x01 0 0 1 0\n")); },
+               {"bin.inp:2", "byte 0x01"});
+  expect_error([&] { read_vcollide_meshes(write("long.inp", "1\n" + std::string(5000, '7') + "\n")); },
+               {"long.inp:2", "longer than 1024 characters"});
+  try {
+    read_vcollide_meshes(write("echo.inp", "1\n0 0 0 1 0 0 0 1 " + std::string(1000, 'x') + "\n"));
+    ADD_FAILURE() << "no error for a word among the numbers";
+  } catch (const InputError& e) {
+    EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("xxx..."), std::string::npos) << e.what();
+  }
+}
+
+// A text transform file holds no object count: a count that divides its poses but makes every
+// object jump between frames is refused, the error naming the count its motion shows, unless the
+// frame count is stated too.
+TEST_F(Files, TransformFilesReadAsTheirMotionShows) {
+  std::string text;
+  for (int f = 0; f < 8; ++f)
+    for (int i = 0; i < 3; ++i)
+      text += "1 0 0 " + std::to_string(10 * i + 0.1 * f) + " 0 1 0 0 0 0 1 " + std::to_string(5 * i) + " 0 0 0 1\n";
+  const std::string path = write("moving", text);
+  EXPECT_EQ(read_vcollide_poses(path, 3).size(), 24u);
+  expect_error([&] { read_vcollide_poses(path, 6); },
+               {"moving", "24 poses move continuously as 8 frames of 3 objects, not as 4 frames of 6", "--frames 4"});
+  expect_error([&] { read_vcollide_poses(path, 12); }, {"moving", "not as 2 frames of 12"});
+  expect_error([&] { read_vcollide_poses(path, 24); }, {"moving", "not as 1 frame of 24"});
+  EXPECT_EQ(read_vcollide_poses(path, 6, 4).size(), 24u);  // as stated
+  expect_error([&] { read_vcollide_poses(path, 6, 5); }, {"moving", "24 poses is 4 frames of 6 objects, not 5"});
+  // One frame of objects placed in a row is no object moving along it.
+  std::string row;
+  for (int i = 0; i < 100; ++i) row += "1 0 0 " + std::to_string(i) + " 0 1 0 0 0 0 1 0 0 0 0 1\n";
+  EXPECT_EQ(read_vcollide_poses(write("row", row), 100).size(), 100u);
+  // Still objects show no layout: any count that divides the poses is taken.
+  std::string still;
+  for (int k = 0; k < 12; ++k) still += kIdentity;
+  EXPECT_EQ(read_vcollide_poses(write("still", still), 4).size(), 12u);
+  // A count the file cannot hold fails before a pose is allocated.
+  const std::string mesh = write("m.inp", kTriangle);
+  expect_error([&] { load_vcollide(mesh, path, 1000000000); },
+               {"moving", "a frame of 1000000000 objects", "hold at most"});
+  expect_error([&] { load_vcollide(mesh, path, 3, 1000000); }, {"moving", "1000000 frames of 3 objects"});
 }
 
 TEST_F(Files, BadTransformFiles) {
@@ -136,6 +227,9 @@ TEST_F(Files, BadTransformFiles) {
                {"nan:1", "not a finite number"});
   expect_error([&] { load_vcollide(mesh, write("proj", kIdentity + "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0.5 1\n"), 1); },
                {"proj:5", "frame 1 object 0", "last row"});
+  // Nearly 0 0 0 1 is said as it is, not rounded to what was expected.
+  expect_error([&] { load_vcollide(mesh, write("near", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1e-300 1.0000001\n"), 1); },
+               {"near:1", "last row is 0 0 1e-300 1.0000001, expected 0 0 0 1"});
   expect_error([&] { load_vcollide(mesh, write("flat", "1 0 0 0\n0 1 0 0\n0 0 0 0\n0 0 0 1\n"), 1); },
                {"flat:1", "frame 0 object 0", "singular"});
   // Two mesh blocks for three objects.
@@ -188,6 +282,11 @@ TEST_F(Files, BinaryPoseFilesRoundTripAndCheckTheirHeader) {
   const double zero = 0;
   for (int k = 0; k < 12; ++k) std::memcpy(singular.data() + 32 + 96 * 4 + 8 * k, &zero, 8);
   expect_error([&] { load_vcollide(mesh, write("flat.poses", singular), 3); }, {"flat.poses", "frame 1 object 1"});
+  std::string nan = bytes;
+  const double not_a_number = std::nan("");
+  std::memcpy(nan.data() + 32 + 96 * 5 + 8 * 3, &not_a_number, 8);
+  expect_error([&] { load_vcollide(mesh, write("nan.poses", nan), 3); },
+               {"nan.poses", "frame 1 object 2", "NaN or Inf"});
 }
 
 TEST_F(Files, ShearIsReadAsAGeneralAffinePose) {
@@ -213,6 +312,31 @@ TEST_F(Files, ObjRoundTripAndErrors) {
   expect_error([&] { read_obj((dir_ / "no.obj").string()); }, {"no.obj", "cannot open"});
   expect_error([&] { read_obj(write("points.obj", "v 0 0 0\nv 1 0 0\n")); }, {"points.obj", "no faces"});
   expect_error([&] { read_obj(write("bad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n")); }, {"bad.obj"});
+}
+
+// Each bad OBJ line is named: indices out of range (one that would overflow 3 * index among
+// them), coordinates that are no finite numbers, binary data and runaway lines.
+TEST_F(Files, BadObjFilesNameTheLine) {
+  const std::string square = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+  expect_error([&] { read_obj(write("far.obj", square + "f 1 2 1431655767\n")); },
+               {"far.obj:5", "vertex 1431655767", "has 4"});
+  expect_error([&] { read_obj(write("later.obj", square + "f 1 2 5\nf 1 2 3\n")); }, {"later.obj:5", "vertex 5"});
+  expect_error([&] { read_obj(write("back.obj", square + "f -1 -2 -5\n")); }, {"back.obj:5", "vertex -5"});
+  expect_error([&] { read_obj(write("zero.obj", square + "f 0 1 2\n")); }, {"zero.obj:5", "vertex index", "'0'"});
+  expect_error([&] { read_obj(write("word.obj", square + "f 1 two 3\n")); }, {"word.obj:5", "'two'"});
+  expect_error([&] { read_obj(write("nan.obj", "v 0 0 0\nv 1 nan 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"nan.obj:2", "'nan'", "not a finite number"});
+  expect_error([&] { read_obj(write("abc.obj", "v 0 0 0\nv 1 0 0\nv abc 1 0\nf 1 2 3\n")); }, {"abc.obj:3", "'abc'"});
+  expect_error([&] { read_obj(write("huge.obj", "v 0 0 1e999\nv 1 0 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"huge.obj:1", "out of range"});
+  expect_error([&] { read_obj(write("two.obj", "v 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n")); },
+               {"two.obj:1", "3 coordinates"});
+  expect_error([&] { read_obj("/dev/zero"); }, {"/dev/zero:1", "not text"});
+  expect_error([&] { read_obj(write("line.obj", "# " + std::string(5 << 20, 'x') + "\n")); },
+               {"line.obj:1", "a line longer than"});
+  // Comments, texture and normal indices, and the extra w or colour are no vertices' business.
+  EXPECT_EQ(read_obj(write("fine.obj", square + "v 0 0 1 1\n# a face\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 -3\n")).size(),
+            1u);
 }
 
 TEST_F(Files, SceneJsonRoundTrip) {
@@ -290,6 +414,69 @@ TEST_F(Files, BadSceneJson) {
                {"terrain.json", "meshes[0].size"});
   expect_error(load("bumps.json", R"({"meshes": [{"generator": "terrain", "bumps": -2}], "objects": [{}]})"),
                {"bumps.json", "meshes[0].bumps"});
+}
+
+// What nlohmann's parser lets pass or reports without the file: duplicate keys (the last would
+// win), numbers beyond a double, nesting without bound; and values that overflow once read.
+TEST_F(Files, SceneJsonRefusesWhatItCannotReadFaithfully) {
+  auto load = [&](const std::string& name, const std::string& text) {
+    return [this, name, text] { read_scene_json(write(name, text), mesh_from_spec); };
+  };
+  const std::string mesh = R"("meshes": [{"generator": "sphere", "triangles": 24}])";
+  expect_error(load("dup.json", "{" + mesh + R"(, "objects": [{}], "frames": 2, "frames": 3})"),
+               {"dup.json", "key 'frames' appears twice"});
+  expect_error(load("dup2.json", "{" + mesh + R"(, "objects": [{}, {"position": [0, 0, 0], "position": [1, 1, 1]}]})"),
+               {"dup2.json", "objects[1]: key 'position' appears twice"});
+  expect_error(load("big.json", "{" + mesh + ",\n\"objects\": [{\"position\": [0, 1e400, 0]}]}"),
+               {"big.json:2", "objects[0].position[1]", "'1e400' is out of range"});
+  expect_error(load("syntax.json", "{\"frames\": 3,\n\n \"dt\": }"), {"syntax.json:3", "not valid JSON"});
+  expect_error(load("deep.json", std::string(100, '[') + std::string(100, ']')), {"deep.json", "nested deeper than"});
+  expect_error(load("zero.json", std::string(10, '\0')), {"zero.json:1", "not text"});
+  // Four 1e300s are a direction, but their norm is no double: normalized they would be the identity.
+  expect_error(load("quat.json", "{" + mesh + R"(, "objects": [{"quaternion": [1e300, 1e300, 1e300, 1e300]}]})"),
+               {"quat.json", "objects[0].quaternion", "overflows"});
+  expect_error(load("axis.json", "{" + mesh + R"(, "objects": [{"axis_angle": [1e300, 1e300, 0, 1]}]})"),
+               {"axis.json", "objects[0].axis_angle", "overflows"});
+  expect_error(load("frames.json", "{" + mesh + R"(, "objects": [{}], "frames": 1000000000000000000})"),
+               {"frames.json", "frames: 1000000000000000000 is more than"});
+  // A huge value is quoted in a few dozen characters.
+  for (const std::string& spec : {R"({"generator": ")" + std::string(100000, 'g') + R"("})",
+                                  R"({"generator": "terrain", "bumps": ")" + std::string(100000, 'b') + R"("})"}) {
+    try {
+      load("gen.json", R"({"meshes": [)" + spec + R"(], "objects": [{}]})")();
+      ADD_FAILURE() << "no error for " << spec.substr(0, 40);
+    } catch (const InputError& e) {
+      EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
+    }
+  }
+  std::string numbers;
+  for (int k = 0; k < 100000; ++k) numbers += std::to_string(k) + ",";
+  try {
+    load("long.json", "{" + mesh + R"(, "objects": [{"position": [)" + numbers + "0]}]}")();
+    ADD_FAILURE() << "no error for a long position";
+  } catch (const InputError& e) {
+    EXPECT_LT(std::strlen(e.what()), 300u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("objects[0].position: expected an array of 3 numbers, got [0, 1, 2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Memory running out while a scene is parsed is an error naming the file and the stage, not an
+// abort from a destructor that allocates while the exception unwinds.
+TEST_F(Files, SceneJsonOutOfMemoryIsAnError) {
+  // 16M values: some 512 MB as a document.
+  const std::string path = write_repeated(
+      "huge.json", R"({"meshes": [{"generator": "sphere"}], "objects": [{}], "pad": [)", "0,", 1 << 24, "0]}");
+  // 256 MB more than in use: enough for the text, not for its document.
+  EXPECT_EXIT(read_under_memory_cap([&] { read_scene_json(path, mesh_from_spec); }, rlim_t(256) << 20),
+              ::testing::ExitedWithCode(3), "huge.json: out of memory parsing its JSON");
+}
+
+TEST_F(Files, VCollideOutOfMemoryIsAnError) {
+  const std::string path = write_repeated("big.inp", "1000000\n", "0 ", 9000000, "");  // 18 MB: a 72 MB mesh
+  EXPECT_EXIT(read_under_memory_cap([&] { read_vcollide_meshes(path); }, rlim_t(48) << 20),
+              ::testing::ExitedWithCode(3), "big.inp: out of memory reading its mesh blocks");
 }
 
 }  // namespace
