@@ -1,6 +1,6 @@
 // --static in the CPU box broad phases: an object whose pose is bit-identical to last frame's keeps
-// its box. The boxes are a fresh build's bit for bit, an object moved by one ulp gets a new one, and
-// every CPU broad phase finds the same candidates with it as without.
+// its box. The boxes are a fresh build's bit for bit, an object moved by the fewest ulps that move its box gets a new
+// one, and every CPU broad phase finds the same candidates with it as without.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -37,8 +37,9 @@ std::size_t unmoved_count(const Replay& replay, std::size_t f) {
   return count;
 }
 
-// A random scene's mostly frozen run, then its last frame again with one frozen object moved by one
-// ulp of its position's x: the one farthest along x, whose box the ulp moves.
+// A random scene's mostly frozen run, then its last frame again with one frozen object moved along
+// x by the fewest ulps of its position that move its box in both kinds (one ulp may round away in
+// the box's sum): the one farthest along x.
 Replay frozen_then_one_ulp(uint64_t seed, std::size_t& nudged) {
   Replay r = test::mostly_frozen(test::record(test::random_scene(seed, 60, 3, 2.0)));
   const auto last = r.frame(r.frame_count() - 1);
@@ -47,8 +48,14 @@ Replay frozen_then_one_ulp(uint64_t seed, std::size_t& nudged) {
   for (std::size_t i = 1; i < moved.size(); ++i)
     if (i % 3 != 0 && std::abs(moved[i].affine.translation.x) > std::abs(moved[nudged].affine.translation.x))
       nudged = i;
+  const BoxBuilder cube(r.geometry, BoundsKind::Cube), tight(r.geometry, BoundsKind::Tight);
+  const auto box_moved = [&](const BoxBuilder& b) {
+    const Aabb before = b.box_of(nudged, last[nudged]), after = b.box_of(nudged, moved[nudged]);
+    return std::memcmp(&before, &after, sizeof(Aabb)) != 0;
+  };
   double& x = moved[nudged].affine.translation.x;
-  x = std::nextafter(x, HUGE_VAL);
+  for (int ulps = 0; ulps < 64 && (ulps == 0 || !box_moved(cube) || !box_moved(tight)); ++ulps)
+    x = std::nextafter(x, HUGE_VAL);
   r.poses.insert(r.poses.end(), moved.begin(), moved.end());
   return r;
 }
@@ -75,7 +82,7 @@ TEST(UnmovedBoxes, KeptBoxesAreAFreshBuildsBitForBit) {
       EXPECT_EQ(off.kept_boxes(), 0u);
     }
     EXPECT_GT(unmoved_count(replay, 1), 0u);
-    // The ulp moved the nudged object's box: one kept by an approximate comparison would be stale.
+    // The ulps moved the nudged object's box: one kept by an approximate comparison would be stale.
     EXPECT_EQ(on.kept_boxes(), replay.geometry.object_count() - 1);
     EXPECT_NE(std::memcmp(&before_last[nudged], &off.boxes[nudged], sizeof(Aabb)), 0);
     // prepare() starts afresh: its first frame keeps nothing.
