@@ -58,6 +58,9 @@ find_package(tinyobjloader REQUIRED)
 find_package(absl REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(CGAL 5 REQUIRED)  # the exact oracle (header-only, with GMP and MPFR)
+# The CPU strategies' frames on every core (--threads), the host's motion and the poses' staging;
+# without it they run on one thread, with the same pairs.
+find_package(OpenMP COMPONENTS CXX)
 if(COLLIDE_HAVE_CUDA)
   find_package(CUDAToolkit REQUIRED)
 endif()
@@ -70,10 +73,14 @@ add_library(collide_common STATIC
   common/src/obj_io.cpp
   common/src/scene_json.cpp
   common/src/exact.cpp
-  common/src/precision_choice.cpp)
+  common/src/precision_choice.cpp
+  common/src/unmoved.cpp)
 target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(collide_common PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 # strategies/: the phase interfaces, the option schema and the registry; strategies/broad/<family>/ and
 # strategies/narrow/<family>/ hold each algorithm family's CPU and GPU strategies side by side; gpu/ is the
@@ -82,6 +89,7 @@ add_library(collide_strategies STATIC
   strategies/registry.cpp
   strategies/options.cpp
   strategies/auto_choice.cpp
+  strategies/broad/box_broad_phase.cpp
   strategies/broad/brute_force/brute_force.cpp
   strategies/broad/sweep/linked_list.cpp
   strategies/broad/sweep/sort_sweep.cpp
@@ -109,11 +117,12 @@ if(COLLIDE_HAVE_CUDA)
     strategies/narrow/obb_tree/gpu_warp.cu
     strategies/narrow/all_triangles/gpu_all_triangles.cu)
   target_link_libraries(collide_strategies PUBLIC CUDA::cudart_static)
-  # Staging a large frame's poses for the device on every core (gpu/device_pose.cpp).
-  find_package(OpenMP COMPONENTS CXX)
-  if(OpenMP_CXX_FOUND)
-    target_link_libraries(collide_strategies PRIVATE OpenMP::OpenMP_CXX)
-  endif()
+endif()
+# The CPU strategies' threads (strategies/parallel.hpp) and the poses' staging (gpu/device_pose.cpp).
+# Public: every C++ file that includes strategies/parallel.hpp compiles its templates alike (one
+# definition). FindOpenMP gives its flags to C++ sources only: no .cu file is compiled with them.
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(collide_strategies PUBLIC OpenMP::OpenMP_CXX)
 endif()
 # The peers, built where their Debian packages are: FCL, and Bullet's double-precision build.
 find_package(fcl 0.7 CONFIG QUIET)
@@ -151,8 +160,7 @@ if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_pipeline PRIVATE CUDA::cudart_static)
 endif()
 target_compile_definitions(collide_pipeline PRIVATE COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
-# The host's motion of large scenes on every core (pipeline/simulation.cpp).
-find_package(OpenMP COMPONENTS CXX)
+# The host's motion of large scenes on every core (pipeline/simulation.cpp), the static cache's sort.
 if(OpenMP_CXX_FOUND)
   target_link_libraries(collide_pipeline PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -6,6 +6,7 @@
 
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
+#include "strategies/parallel.hpp"
 
 namespace collide {
 
@@ -29,6 +30,8 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
         "narrow phase '" + config.narrow +
         "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
   handoff_ = handoff_between(*broad_info_, *narrow_info_, config.options);
+  threads_ = pair_threads(*broad_info_, narrow_info_, config.options.values);
+  static_pairs_.set_threads(threads_);
   broad_ = broad_info_->make(config.options);
   narrow_ = narrow_info_->make(config.options);
   broad_->prepare(geometry);
@@ -83,7 +86,7 @@ std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const 
   to_test.clear();
   kept_colliding.clear();
   // A pair needs two unmoved objects, and an answer from last frame.
-  if (unmoved_.update(poses, marks_) < 2 || candidates_.empty()) return 0;
+  if (unmoved_.update(poses, marks_, threads_) < 2 || candidates_.empty()) return 0;
   std::size_t answered = 0;
   for (const Pair& p : candidates) {
     if (marks_[p.i] && marks_[p.j] && std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p))) {
@@ -99,7 +102,7 @@ std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const 
 void StaticPairCache::record(std::span<const Pair> candidates, std::span<const Pair> colliding) {
   candidates_.resize(candidates.size());
   std::transform(candidates.begin(), candidates.end(), candidates_.begin(), pair_key);
-  if (!std::is_sorted(candidates_.begin(), candidates_.end())) std::sort(candidates_.begin(), candidates_.end());
+  if (!std::is_sorted(candidates_.begin(), candidates_.end())) parallel::sort(candidates_, scratch_, threads_);
   colliding_.assign(colliding.begin(), colliding.end());
 }
 
@@ -165,7 +168,7 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   // device), which their tests hold them to; the others' are checked (O(N)) and sorted where not.
   const auto result_start = std::chrono::steady_clock::now();
   if (narrow_info_->sorts_its_pairs) assert(std::is_sorted(colliding.begin(), colliding.end()));
-  else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
+  else if (!std::is_sorted(colliding.begin(), colliding.end())) parallel::sort(colliding, sort_scratch_, threads_);
   if (!kept_colliding_.empty()) {  // disjoint from the narrow phase's: each candidate went one way
     std::sort(kept_colliding_.begin(), kept_colliding_.end());
     const auto tested_end = colliding.insert(colliding.end(), kept_colliding_.begin(), kept_colliding_.end());

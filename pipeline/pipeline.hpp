@@ -60,6 +60,8 @@ class StaticPairCache {
   /// the candidates go to the narrow phase as they came.
   std::size_t split(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& to_test,
                     std::vector<Pair>& kept_colliding);
+  /// The threads its comparisons and sorts may take (the same answers for any count).
+  void set_threads(int threads) { threads_ = threads; }
   /// Keeps this frame's candidates and its colliding pairs (sorted) for the next frame's split.
   void record(std::span<const Pair> candidates, std::span<const Pair> colliding);
   /// A frame split but never recorded (its detection threw): its poses stand, its answers do not,
@@ -70,7 +72,9 @@ class StaticPairCache {
   UnmovedObjects unmoved_;
   std::vector<uint8_t> marks_;        ///< this frame's: 1 where the pose is last frame's
   std::vector<uint64_t> candidates_;  ///< last frame's, as sorted (i, j) keys
+  std::vector<uint64_t> scratch_;     ///< the sort's room
   std::vector<Pair> colliding_;       ///< last frame's, sorted
+  int threads_ = 1;
 };
 
 class Pipeline {
@@ -110,6 +114,8 @@ class Pipeline {
   FrameStats last_stats_;  ///< without the phases' profiles (last_frame_stats() adds them)
   StaticPairCache static_pairs_;
   std::vector<Pair> to_test_, kept_colliding_;  ///< the cache's split of a frame's candidates
+  int threads_ = 1;                             ///< the CPU phases' (pair_threads), for the result's sort
+  std::vector<Pair> sort_scratch_;
 };
 
 struct RunResult {

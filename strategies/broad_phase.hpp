@@ -125,7 +125,10 @@ class BoxBroadPhase : public HostBroadPhase {
  public:
   /// `keep_unmoved` (--static): an object whose pose is bit-identical to the previous frame's keeps
   /// its box, which is the box build() would give (the same pose and mesh through the same function).
-  BoxBroadPhase(BoundsKind kind, bool keep_unmoved) : kind_(kind), keep_unmoved_(keep_unmoved) {}
+  /// `threads`: the boxes computed on up to that many (strategies/parallel.hpp), which the strategy's
+  /// own work may take too.
+  BoxBroadPhase(BoundsKind kind, bool keep_unmoved, int threads = 1)
+      : kind_(kind), keep_unmoved_(keep_unmoved), threads_(threads) {}
   void prepare(const SceneGeometry& geometry) final {
     builder_.emplace(geometry, kind_);
     unmoved_.restart();
@@ -134,28 +137,19 @@ class BoxBroadPhase : public HostBroadPhase {
   }
 
  protected:
-  void find_host(std::span<const Pose> poses, std::vector<Pair>& out) final {
-    kept_boxes_ = keep_unmoved_ ? unmoved_.update(poses, unmoved_marks_) : 0;
-    if (kept_boxes_ && boxes_.size() == poses.size()) {
-      for (std::size_t i = 0; i < poses.size(); ++i)
-        if (!unmoved_marks_[i]) boxes_[i] = builder_->box_of(i, poses[i]);
-    } else {
-      kept_boxes_ = 0;
-      builder_->build(poses, boxes_);
-    }
-    out.clear();
-    pairs_from_boxes(boxes_, out);
-  }
+  void find_host(std::span<const Pose> poses, std::vector<Pair>& out) final;
   /// Forgets any state kept between frames.
   virtual void restart(std::size_t objects) = 0;
   /// Appends the overlapping pairs of these boxes.
   virtual void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) = 0;
   /// How many of the last frame's boxes were kept from the frame before (--static).
   std::size_t kept_boxes() const { return kept_boxes_; }
+  int threads() const { return threads_; }
 
  private:
   BoundsKind kind_;
   bool keep_unmoved_;
+  int threads_;
   std::optional<BoxBuilder> builder_;
   std::vector<Aabb> boxes_;  ///< the last frame's, one an object
   UnmovedObjects unmoved_;

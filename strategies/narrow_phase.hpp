@@ -25,6 +25,15 @@ struct NarrowCounters {
                ? double(max_pair_tests) * double(pairs_tested) / double(box_tests + triangle_tests)
                : 0.0;
   }
+  /// Another share of the same work (a thread's): the sums added, the most kept.
+  void add(const NarrowCounters& o) {
+    box_tests += o.box_tests;
+    triangle_tests += o.triangle_tests;
+    pairs_tested += o.pairs_tested;
+    max_pair_tests = o.max_pair_tests > max_pair_tests ? o.max_pair_tests : max_pair_tests;
+    escalated_tests += o.escalated_tests;
+    refined_tests += o.refined_tests;
+  }
   void add_pair(uint64_t boxes, uint64_t triangles) {
     box_tests += boxes;
     triangle_tests += triangles;

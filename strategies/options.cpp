@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <thread>
 
 #include "collide/error.hpp"
 
@@ -77,5 +78,33 @@ const OptionSpec& large_boxes_option() {
 }
 
 bool large_boxes_apart(const OptionValues& values) { return values.text("large-boxes") == "apart"; }
+
+const OptionSpec& threads_option() {
+  static const OptionSpec spec{"threads",
+                               "CPU strategies: the threads a frame runs on, 0 for every hardware thread (the same "
+                               "pairs for any count)",
+                               "0",
+                               {},
+                               0,
+                               1024};
+  return spec;
+}
+
+int hardware_threads() { return int(std::max(1u, std::thread::hardware_concurrency())); }
+
+namespace {
+
+int resolved_threads(long long given) { return given > 0 ? int(given) : hardware_threads(); }
+
+}  // namespace
+
+int threads_of(const OptionValues& values) { return resolved_threads(values.integer("threads")); }
+
+int threads_given(const GivenOptions& given) {
+  const auto it = given.find(threads_option().name);
+  const std::string& text = it == given.end() ? threads_option().default_value : it->second;
+  long long v = 0;
+  return resolved_threads(parse_integer(text, v) ? v : 0);
+}
 
 }  // namespace collide

@@ -61,4 +61,18 @@ int sweep_axis_of(const OptionValues& values);
 const OptionSpec& large_boxes_option();
 bool large_boxes_apart(const OptionValues& values);
 
+/// `threads`, declared alike by the CPU strategies that run on several cores: how many, 0 (the
+/// default) for every hardware thread. Their pairs are the same for any count.
+const OptionSpec& threads_option();
+
+/// The threads a strategy's resolved options give, 0 resolved to hardware_threads().
+int threads_of(const OptionValues& values);
+
+/// The threads `given` asks of a strategy that declares `threads` (its default where not given),
+/// resolved as threads_of does: for work around the strategies (the pipeline's own).
+int threads_given(const GivenOptions& given);
+
+/// This machine's hardware threads (at least 1).
+int hardware_threads();
+
 }  // namespace collide

@@ -117,20 +117,23 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .summary = "RAPID's OBB trees, 15-axis box test, first contact",
      .handles_general_affine = false,
      .precisions = every,
-     .factory = make_obb_tree},
+     .factory = make_obb_tree,
+     .options = {threads_option()}},
     {.name = "all-triangles",
      .device = Device::Cpu,
      .summary = "every triangle pair (the reference)",
      .handles_general_affine = true,
      .precisions = every,
      .factory = make_all_triangles,
+     .options = {threads_option()},
      .world_frame = true},
     {.name = "spheres",
      .device = Device::Cpu,
      .summary = "analytic spheres: surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for meshes",
      .handles_general_affine = false,
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
-     .factory = make_spheres},
+     .factory = make_spheres,
+     .options = {threads_option()}},
 #if COLLIDE_HAVE_CUDA
     {.name = "gpu-bfs",
      .device = Device::Gpu,
@@ -295,6 +298,14 @@ std::vector<DeclaredOption> declared_options() {
   collect_options(broad_strategies(), out);
   collect_options(narrow_strategies(), out);
   return out;
+}
+
+int pair_threads(const BroadStrategy& broad, const NarrowStrategy* narrow, const GivenOptions& values) {
+  const std::string& name = threads_option().name;
+  // Both phases declare it alike (declared_options), so either one's resolution is the pair's.
+  if (declares(broad.options, name)) return threads_of(OptionValues(broad.options, values, broad.name));
+  if (narrow && declares(narrow->options, name)) return threads_of(OptionValues(narrow->options, values, narrow->name));
+  return 1;
 }
 
 void check_options_known(const GivenOptions& values, const BroadStrategy& broad, const NarrowStrategy* narrow) {

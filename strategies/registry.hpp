@@ -105,6 +105,10 @@ std::vector<DeclaredOption> declared_options();
 /// Throws UnsupportedError for a given option that neither strategy declares, naming both.
 void check_options_known(const GivenOptions& values, const BroadStrategy& broad, const NarrowStrategy* narrow);
 
+/// The threads a pair of phases runs its CPU work on: the `threads` either declares (threads_option),
+/// resolved by threads_of; 1 where neither declares it (the peers, linked-list, brute-force, GPU phases).
+int pair_threads(const BroadStrategy& broad, const NarrowStrategy* narrow, const GivenOptions& values);
+
 /// The references every other strategy is compared with.
 inline constexpr const char* kReferenceBroad = "brute-force";
 inline constexpr const char* kReferenceNarrow = "all-triangles";

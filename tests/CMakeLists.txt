@@ -16,6 +16,7 @@ add_executable(collide_tests
   strategies/test_family_strategies.cpp
   strategies/test_unmoved_boxes.cpp
   strategies/test_spheres.cpp
+  strategies/test_threads.cpp
   pipeline/test_simulation.cpp
   pipeline/test_model.cpp
   pipeline/test_scene_families.cpp

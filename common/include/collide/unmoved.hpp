@@ -27,22 +27,8 @@ class UnmovedObjects {
   /// Sets `unmoved[i]` to 1 where object i's pose is bit-identical to the previous call's (else 0),
   /// and keeps these poses for the next call; returns how many are. The first frame, or one with
   /// another object count, has none.
-  std::size_t update(std::span<const Pose> poses, std::vector<uint8_t>& unmoved) {
-    unmoved.assign(poses.size(), 0);
-    if (last_.size() != poses.size()) {
-      last_.assign(poses.begin(), poses.end());
-      return 0;
-    }
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < poses.size(); ++i)
-      if (same_pose_bits(last_[i], poses[i])) {
-        unmoved[i] = 1;
-        ++count;
-      } else {
-        last_[i] = poses[i];
-      }
-    return count;
-  }
+  /// `threads`: the comparison spread over up to that many (the same marks for any count).
+  std::size_t update(std::span<const Pose> poses, std::vector<uint8_t>& unmoved, int threads = 1);
 
  private:
   std::vector<Pose> last_;

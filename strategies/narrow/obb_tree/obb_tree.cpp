@@ -2,7 +2,8 @@
 // object's model frame: box pairs are tested with the 15-axis test, the larger box is split first,
 // and leaf pairs go to the triangle test; a pair stops at its first contact. The walk is the one
 // the GPU's per-thread strategy runs (collide/obb_walk.hpp), on a stack that grows, so deep,
-// unbalanced trees cannot overflow it.
+// unbalanced trees cannot overflow it. The candidates are spread over threads (--threads), each
+// with its own stack; the hits come in candidate order for any thread count.
 //
 // Precisions: float and double; and in double, with every box widened by the pair's error bound
 // (collide/error_bound.hpp) so that no box pair holding a contact the oracle sees is pruned, the
@@ -18,6 +19,7 @@
 #include "collide/exact.hpp"
 #include "strategies/cpu_strategies.hpp"
 #include "strategies/narrow/obb_tree/tree.hpp"
+#include "strategies/parallel.hpp"
 
 namespace collide {
 namespace {
@@ -68,66 +70,81 @@ struct ExactLeaves : RapidTests<double> {
 template <class T>
 class ObbTreeNarrow final : public HostNarrowPhase {
  public:
-  explicit ObbTreeNarrow(TriTest test, Precision mode = Precision::Double) : test_(test), mode_(mode) {}
+  ObbTreeNarrow(TriTest test, Precision mode, int threads) : test_(test), mode_(mode), threads_(threads) {}
 
   void prepare(const SceneGeometry& geometry) override {
     geometry_ = &geometry;
     forest_ = build_forest<T>(geometry.meshes);
     radius_ = mesh_radii(geometry.meshes);
-    counters_ = {};
+    threads_state_.assign(std::size_t(threads_), {});
   }
 
   void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
-    out.clear();
     const ObbForestView<T> forest = view_of(forest_);
-    for (const Pair& pair : candidates) {
-      const Pose& pa = poses[pair.i];
-      const Pose& pb = poses[pair.j];
-      if (!pa.similarity || !pb.similarity)
-        throw UnsupportedError("narrow phase 'obb-tree' needs rigid poses with uniform scale");
-      const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
-      const bool bounded = mode_ != Precision::Double && mode_ != Precision::Float;
-      const TreePairFrame<T> frame = bounded ? bounded_tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale,
-                                                                          radius_[ma], radius_[mb])
-                                             : tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
-      WalkCounts counts;
-      WalkResult r;
-      if constexpr (std::is_same_v<T, double>) {
-        if (mode_ == Precision::Filtered || mode_ == Precision::Exact) {
-          ExactLeaves leaves;
-          leaves.filtered = mode_ == Precision::Filtered;
-          leaves.a_pose = &pa.affine;
-          leaves.b_pose = &pb.affine;
-          leaves.escalated = &counters_.escalated_tests;
-          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts, leaves);
-        } else {
-          r = walk_trees(forest, ma, mb, frame, test_, stack_, counts);
-        }
-      } else {
-        r = walk_trees(forest, ma, mb, frame, test_, stack_, counts);
-      }
-      counters_.add_pair(counts.box_tests, counts.triangle_tests);
-      if (r == WalkResult::Contact) out.push_back(pair);
-    }
+    parallel::decide_pairs(candidates, threads_state_, hits_, out,
+                           [&](ThreadState& state, const Pair& pair) { return decide(forest, poses, pair, state); });
   }
 
-  NarrowCounters counters() const override { return counters_; }
+  NarrowCounters counters() const override {
+    NarrowCounters sum;
+    for (const ThreadState& state : threads_state_) sum.add(state.counters);
+    return sum;
+  }
 
  private:
+  /// A thread's own: its walk's stack and its share of the counters, on cache lines of its own.
+  struct alignas(64) ThreadState {
+    GrowingStack stack;
+    NarrowCounters counters;
+  };
+
+  bool decide(const ObbForestView<T>& forest, std::span<const Pose> poses, const Pair& pair, ThreadState& state) const {
+    const Pose& pa = poses[pair.i];
+    const Pose& pb = poses[pair.j];
+    if (!pa.similarity || !pb.similarity)
+      throw UnsupportedError("narrow phase 'obb-tree' needs rigid poses with uniform scale");
+    const uint32_t ma = geometry_->object_mesh[pair.i], mb = geometry_->object_mesh[pair.j];
+    const bool bounded = mode_ != Precision::Double && mode_ != Precision::Float;
+    const TreePairFrame<T> frame = bounded ? bounded_tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale,
+                                                                        radius_[ma], radius_[mb])
+                                           : tree_pair_frame<T>(pa.affine, pa.scale, pb.affine, pb.scale);
+    WalkCounts counts;
+    WalkResult r;
+    if constexpr (std::is_same_v<T, double>) {
+      if (mode_ == Precision::Filtered || mode_ == Precision::Exact) {
+        ExactLeaves leaves;
+        leaves.filtered = mode_ == Precision::Filtered;
+        leaves.a_pose = &pa.affine;
+        leaves.b_pose = &pb.affine;
+        leaves.escalated = &state.counters.escalated_tests;
+        r = walk_trees(forest, ma, mb, frame, test_, state.stack, counts, leaves);
+      } else {
+        r = walk_trees(forest, ma, mb, frame, test_, state.stack, counts);
+      }
+    } else {
+      r = walk_trees(forest, ma, mb, frame, test_, state.stack, counts);
+    }
+    state.counters.add_pair(counts.box_tests, counts.triangle_tests);
+    return r == WalkResult::Contact;
+  }
+
   TriTest test_;
   Precision mode_;  // Float, Double, or a bounded mode (Conservative, Filtered, Exact) in double
+  int threads_;
   const SceneGeometry* geometry_ = nullptr;
   ObbForest<T> forest_;
   std::vector<double> radius_;  // largest absolute coordinate of each mesh
-  GrowingStack stack_;
-  NarrowCounters counters_;
+  std::vector<ThreadState> threads_state_;
+  std::vector<uint8_t> hits_;
 };
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues&) {
-  if (options.precision == Precision::Float) return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test);
-  return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test, options.precision);
+std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues& values) {
+  const int threads = threads_of(values);
+  if (options.precision == Precision::Float)
+    return std::make_unique<ObbTreeNarrow<float>>(options.triangle_test, Precision::Float, threads);
+  return std::make_unique<ObbTreeNarrow<double>>(options.triangle_test, options.precision, threads);
 }
 
 }  // namespace collide
