@@ -84,6 +84,11 @@ void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std:
   state.counters["triangles"] = triangles;
   state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
+  // The threads of the case's CPU phases (1 for the peers): every row with a CPU phase says it.
+  const BroadStrategy& broad = find_broad(c.config.broad);
+  const NarrowStrategy* narrow = c.config.narrow.empty() ? nullptr : &find_narrow(c.config.narrow);
+  if (broad.device == Device::Cpu || (narrow && narrow->device == Device::Cpu))
+    state.counters["threads"] = pair_threads(broad, narrow, c.config.options.values);
 }
 void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
   scene_counters(state, replay.geometry, replay.frame_count(), c);
@@ -643,6 +648,7 @@ std::string run_bench(const BenchOptions& options) {
       {"cpu_model", context.cpu_model},
       {"build_type", context.build_type},
       {"commit", context.commit},
+      {"hardware_threads", std::to_string(hardware_threads())},  // what --threads 0 (the default) takes
       {"skipped", skipped},
       {"filter", options.filter},  // a filtered run holds only part of its suite
       {"tag", options.tag}};

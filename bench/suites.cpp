@@ -618,11 +618,37 @@ Suite model() {
   return s;
 }
 
+// The CPU pipeline on one thread and on every hardware thread (--threads, default 0: all), its broad
+// phases alone too, beside FCL and Bullet, which run on one thread as they come: Brownian scenes of
+// 64K and 256K objects of 24 triangles. The rows' `threads` counter says how many each ran on.
+Suite threads() {
+  Suite s{"threads",
+          "the CPU pipeline on one thread and on every hardware thread (cell-sweep + obb-tree, and the broad "
+          "phases alone), beside FCL and Bullet (one thread): 64K and 256K objects of 24 triangles",
+          0.2,
+          {},
+          {},
+          {}};
+  for (std::size_t n : {std::size_t(1) << 16, std::size_t(1) << 18}) {
+    const BrownianOptions scene = brownian(n, 24, Speed::Slow, frames_for(n));
+    for (const char* threads : {"1", "0"})
+      for (const auto& [broad, narrow] :
+           {std::pair{"cell-sweep", "obb-tree"}, std::pair{"cell-sweep", ""}, std::pair{"sort-sweep", ""}}) {
+        PipelineConfig c = pair_of(broad, narrow);
+        c.options.values[threads_option().name] = threads;
+        add(s, {scene, c});
+      }
+    for (const auto& n : narrow_strategies())
+      if (n.peer) add(s, {scene, pair_of(n.name == "fcl-obb" ? "fcl" : n.name, n.name)});
+  }
+  return s;
+}
+
 const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
   static const std::vector<std::pair<std::string, std::function<Suite()>>> t = {
       {"quick", quick},       {"cuda-port", cuda_port}, {"movement", movement}, {"blocksize", blocksize},
       {"launches", launches}, {"narrow", narrow},       {"scaling", scaling},   {"accuracy", accuracy},
-      {"peers", peers},       {"scenes", scenes},       {"model", model}};
+      {"peers", peers},       {"scenes", scenes},       {"model", model},       {"threads", threads}};
   return t;
 }
 
@@ -667,13 +693,17 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
   if (!config.options.keep_unmoved) name += "/static:off";
   // Each strategy option whose value is not its default, under its case key: the narrow phase's
-  // before the GPU settings, the broad phase's after them, as the names always read.
+  // before the GPU settings, the broad phase's after them, as the names always read. An option both
+  // phases declare (--threads) is named once, where it first comes.
+  std::vector<std::string> named;
   const auto own_options = [&](const OptionSchema& schema) {
     std::string part;
     for (const OptionSpec& spec : schema) {
       const auto it = config.options.values.find(spec.name);
-      if (it != config.options.values.end() && it->second != spec.default_value)
-        part += "/" + spec.key() + ":" + it->second;
+      if (it == config.options.values.end() || it->second == spec.default_value) continue;
+      if (std::find(named.begin(), named.end(), spec.name) != named.end()) continue;
+      named.push_back(spec.name);
+      part += "/" + spec.key() + ":" + it->second;
     }
     return part;
   };

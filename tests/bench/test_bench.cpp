@@ -96,6 +96,31 @@ TEST(Suites, StaticOffShowsInTheNameAndParams) {
   EXPECT_EQ(c.params(suite.name).value("static", ""), "off");
 }
 
+// The threads suite: the CPU pipeline on one thread (named /threads:1 once, though both phases
+// declare it) and on every hardware thread (the default, unnamed), the peers without the option.
+TEST(Suites, ThreadsSuiteNamesOneThreadOnceAndThePeersNone) {
+  const Suite suite = make_suite("threads");
+  std::size_t one = 0, all = 0;
+  for (const BenchCase& c : suite.cases) {
+    const std::string n = c.name(suite.name);
+    const nlohmann::json p = c.params(suite.name);
+    const std::size_t at = n.find("/threads:");
+    if (at != std::string::npos) {
+      EXPECT_EQ(n.find("/threads:", at + 1), std::string::npos) << "named twice: " << n;
+      EXPECT_EQ(n.substr(at), "/threads:1") << n;
+      EXPECT_EQ(p.value("threads", ""), "1") << n;
+      ++one;
+    } else if (p.contains("threads")) {
+      EXPECT_EQ(p.value("threads", ""), "0") << n;
+      ++all;
+    } else {
+      EXPECT_TRUE(find_broad(c.config.broad).peer) << n;
+    }
+  }
+  EXPECT_EQ(one, all);
+  EXPECT_GE(one, 6u) << "cell-sweep + obb-tree, cell-sweep and sort-sweep at 64K and 256K";
+}
+
 TEST(Suites, UnknownSuiteFailsClearly) {
   try {
     make_suite("fastest");
