@@ -96,6 +96,11 @@ def describe(name, value):
     return f" ({name} {value})"
 
 
+def threads_label(threads):
+    """A CPU row's threads in its label: ' (1 thread)', ' (16 threads)'."""
+    return " (1 thread)" if threads == 1 else f" ({threads} threads)"
+
+
 def label_order(option_names):
     known = [n for n in LABEL_ORDER if n in option_names]
     return known + sorted(n for n in option_names if n not in LABEL_ORDER)

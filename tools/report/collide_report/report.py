@@ -455,12 +455,16 @@ class Report:
             self.title(*sources),
         )
         cpu = self.newest("peers", gpu=False)
+        ours = sorted({r.threads or 1 for r in rows if r.has_cpu_phase and not tables.is_peer(r)})
         out = [
             "## Peers: FCL and Bullet",
             "",
             "FCL (DynamicAABBTreeCollisionManager with BVHModel OBBRSS or OBB meshes) and Bullet "
             "(btDbvtBroadphase, btGImpactMeshShape), both in double on the GPU machine's CPU, on the same scenes "
-            "in the same runs as ours (times in the headline). Their agreement with the exact oracle: missed, "
+            "in the same runs as ours (times in the headline). FCL and Bullet are single-threaded: their rows ran "
+            f"on one thread; our CPU phases here ran on {' or '.join(str(t) for t in ours) or '1'} "
+            f"thread{'' if ours in ([], [1]) else 's'} (the threads section below has them on every core). Their "
+            "agreement with the exact oracle: missed, "
             "contacts the oracle sees that the pipeline did not report; reported apart, pairs it reported that "
             "the oracle sees apart.",
             "",
@@ -474,6 +478,41 @@ class Report:
             + [""]
             + self.figure("peers", written, "Time per frame against N: ours and the peers, log-log", *sources)
         )
+
+    def threads(self):
+        """The CPU pipeline on one thread and on every hardware thread, beside FCL and Bullet on one:
+        each row's frame and phases, and its speedup over the same pipeline's row on one thread."""
+        res = self.newest("threads") or self.newest("threads", gpu=False)
+        if res is None:
+            return []
+        rows = [r for r in res.rows if not r.reference]
+        one = {(r.objects, r.pair): r for r in rows if r.threads == 1 and not tables.is_peer(r)}
+        hardware = res.context.get("hardware_threads", "?")
+        lines = [
+            "## The CPU pipeline on every core",
+            "",
+            f"`--threads N` (default 0: every hardware thread, {hardware} on this machine) spreads the CPU phases "
+            "over threads: the boxes, the sort and the sweep of `cell-sweep` and `sort-sweep`, the candidates of "
+            "`obb-tree`, with the same pairs for any N. FCL and Bullet are single-threaded as they come: their "
+            "rows ran on one thread.",
+            "",
+            "| N | pipeline | threads | frame ms | broad ms | narrow ms | over one thread |",
+            "|---:|---|---:|---:|---:|---:|---:|",
+        ]
+        for r in sorted(rows, key=lambda r: (r.objects, tables.is_peer(r), r.broad, r.narrow, r.threads or 0)):
+            c = r.counters
+            base = one.get((r.objects, r.pair))
+            speedup = f"{base.us_per_frame / r.us_per_frame:.2f}x" if base is not None and base is not r else ""
+
+            def ms(name, c=c):
+                return format(c[name], ".3f") if isinstance(c.get(name), (int, float)) else ""
+
+            lines.append(
+                f"| {size(r.objects)} | {r.label_without('threads')} | {r.threads or ''} | "
+                f"{r.us_per_frame / 1e3:.3f} | {ms('broad_ms')} | {ms('narrow_ms')} | {speedup} |"
+            )
+        lines += ["", self.source_line(res), ""]
+        return lines
 
     def launches(self):
         res = self.newest("launches")
@@ -622,6 +661,7 @@ class Report:
         if res is None:
             return []
         rows = [r for r in res.rows if not r.reference and "aggregate_name" not in r.counters]
+
         # A family's fast variant ("-fast") against the fast uniform scene.
         def speed(scene):
             return "fast" if scene.endswith("-fast") else "slow"
@@ -712,6 +752,7 @@ class Report:
             self.cuda_port,
             self.accuracy,
             self.peers,
+            self.threads,
             self.launches,
             self.block_size,
             self.motion,

@@ -99,13 +99,29 @@ class Row:
     def pair(self):
         return (self.broad, self.narrow)
 
+    @property
+    def has_cpu_phase(self):
+        return not self.reference and (
+            not self.broad.startswith("gpu-") or self.narrow not in ("", "none") and not self.narrow.startswith("gpu-")
+        )
+
+    @property
+    def threads(self):
+        """The threads the row's CPU phases ran on (the `threads` counter; the peers' rows say 1), or
+        None: no CPU phase, or a file from before the counter (whose CPU phases ran on one thread)."""
+        value = self.counters.get("threads")
+        return int(value) if isinstance(value, (int, float)) and self.has_cpu_phase else None
+
     def label_without(self, *option_names):
         if self.reference:
             return f"reference: {self.reference}"
         text = f"{self.broad} + {self.narrow}" + ("" if self.mode == "double" else f" ({self.mode})")
         for name, value in self.changed().items():
-            if name != "frame" and name not in option_names:
+            # The threads are said as the row ran them (below), not as given (0: every hardware thread).
+            if name not in ("frame", "threads") and name not in option_names:
                 text += names.describe(name, value)
+        if self.threads is not None and "threads" not in option_names:
+            text += names.threads_label(self.threads)
         return text + (f" ({self.ranks} ranks)" if self.ranks else "")
 
     @property

@@ -458,7 +458,8 @@ def targets_markdown(standings, link_of=None, numbers_only=False):
         else:
             threshold = _us(s.threshold_us, t.unit)
             if t.reference is not None:
-                threshold = f"{t.times:g} x {s.reference_us:.2f} us = {threshold}"
+                reference = f"{s.reference_us:.2f} us" if t.unit == "us" else _us(s.reference_us, t.unit)
+                threshold = f"{t.times:g} x {reference} = {threshold}"
             share = 100 * s.margin_us / s.threshold_us
             cells = [
                 t.text,

@@ -37,6 +37,16 @@ SCENE_1M = {
 UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
 SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json")
 SCENES_PENDING = "the scenes suite has not run on a GPU yet"
+# The CPU pipeline at 256K objects of the threads suite, on every hardware thread (the GPU machine's
+# 16 cores) against one thread, in the same run.
+CPU_PIPELINE_256K = {
+    "scene": "brownian-slow",
+    "objects": 262144,
+    "triangles": 24,
+    "broad": "cell-sweep",
+    "narrow": "obb-tree",
+    "precision": "double",
+}
 
 
 @dataclass(frozen=True)
@@ -125,11 +135,28 @@ TARGETS = (
         )
     ),
     Target(
+        key="cpu-threads-256k",
+        text="256K x 24, the CPU pipeline (cell-sweep + obb-tree) on every core of the 16-core GPU machine within "
+        "1/10 of its time on one thread in the same run",
+        case=dict(CPU_PIPELINE_256K, threads="0"),
+        counter="real_time",
+        reference=dict(CPU_PIPELINE_256K, threads="1"),
+        times=0.1,
+        unit="ms",
+        sources=("nvidia-h100-80gb-hbm3/threads.json", "nvidia-h200/threads.json"),
+        pending="the threads suite has not run on the 16-core GPU machine yet",
+    ),
+    Target(
         key="big-tori",
         text="two linked tori of 10^6 triangles each, near-touching: the narrow phase's device time (trees built "
         "before)",
-        case={"scene": "big-tori", "broad": "gpu-cell-sweep", "narrow": "gpu-dfs", "precision": "double",
-              "motion": "resident"},
+        case={
+            "scene": "big-tori",
+            "broad": "gpu-cell-sweep",
+            "narrow": "gpu-dfs",
+            "precision": "double",
+            "motion": "resident",
+        },
         counter="narrow_ms",
         threshold_us=1000.0,
         unit="ms",

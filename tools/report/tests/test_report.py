@@ -205,6 +205,67 @@ def test_params_give_the_labels_from_the_options_that_differ_from_their_defaults
     assert not loaded[1].matches({"objects": 4096})  # a changed option the case leaves out
 
 
+def _threads_doc(context=None):
+    """A threads suite's rows: cell-sweep + obb-tree on one thread and on every one (16), FCL on one."""
+    threads = {"name": "threads", "default": "0", "min": 0, "max": 1024}
+    context = dict(context or {}, hardware_threads="16", suite="threads", gpu_name="none")
+    context["strategies"] = {
+        "cell-sweep": {"phase": "broad", "device": "cpu", "options": [threads]},
+        "obb-tree": {"phase": "narrow", "device": "cpu", "options": [threads]},
+        "fcl": {"phase": "broad", "device": "cpu", "options": []},
+    }
+    base = {
+        "suite": "threads",
+        "scene": "brownian-slow",
+        "objects": 262144,
+        "triangles": 24,
+        "frames": 6,
+        "broad": "cell-sweep",
+        "narrow": "obb-tree",
+        "precision": "double",
+    }
+    rows = [
+        (dict(base, threads="1"), 800.0, 1),
+        (dict(base, threads="0"), 70.0, 16),
+        (dict(base, broad="fcl", narrow="fcl"), 1500.0, 1),
+    ]
+    return {
+        "context": context,
+        "benchmarks": [
+            {
+                "name": f"case{i}",
+                "real_time": ms,
+                "time_unit": "ms",
+                "params": p,
+                "threads": t,
+                "broad_ms": ms / 4,
+                "narrow_ms": ms * 3 / 4,
+            }
+            for i, (p, ms, t) in enumerate(rows)
+        ],
+    }
+
+
+def test_cpu_rows_say_their_threads_and_the_threads_section_their_speedup(tmp_path):
+    loaded = results.load_doc(_threads_doc()).rows
+    assert [r.label for r in loaded] == [
+        "cell-sweep + obb-tree (1 thread)",
+        "cell-sweep + obb-tree (16 threads)",
+        "fcl + fcl (1 thread)",
+    ]
+    assert loaded[1].matches(dict(targets.CPU_PIPELINE_256K, threads="0"))
+    assert not loaded[0].matches(dict(targets.CPU_PIPELINE_256K, threads="0"))
+    # A file from before the counter: no thread count, and the label as it was.
+    (old,) = results.load_doc(doc_of([("peers/scene:brownian-slow/N:1024/T:24/broad:fcl/narrow:fcl", 1.0)])).rows
+    assert old.threads is None and old.label == "fcl + fcl"
+    write(str(tmp_path / "cpu" / "threads.json"), _threads_doc({"date": "2026-12-24T00:00:00+00:00"}))
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).threads())
+    assert "## The CPU pipeline on every core" in text and "16 on this machine" in text
+    assert "FCL and Bullet are single-threaded" in text
+    assert "| 256K | cell-sweep + obb-tree | 16 | 70.000 | 17.500 | 52.500 | 11.43x |" in text
+    assert "| 256K | fcl + fcl | 1 | 1500.000 |" in text
+
+
 def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     doc = doc_of(
         [
