@@ -84,11 +84,12 @@ void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std:
   state.counters["triangles"] = triangles;
   state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
-  // The threads of the case's CPU phases (1 for the peers): every row with a CPU phase says it.
+  // The threads of the case's CPU phases (1 for the peers): every row with a CPU phase says it (not
+  // `threads`, which is Google Benchmark's own key in a row: its threads running the benchmark).
   const BroadStrategy& broad = find_broad(c.config.broad);
   const NarrowStrategy* narrow = c.config.narrow.empty() ? nullptr : &find_narrow(c.config.narrow);
   if (broad.device == Device::Cpu || (narrow && narrow->device == Device::Cpu))
-    state.counters["threads"] = pair_threads(broad, narrow, c.config.options.values);
+    state.counters["cpu_threads"] = pair_threads(broad, narrow, c.config.options.values);
 }
 void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
   scene_counters(state, replay.geometry, replay.frame_count(), c);

@@ -620,7 +620,7 @@ Suite model() {
 
 // The CPU pipeline on one thread and on every hardware thread (--threads, default 0: all), its broad
 // phases alone too, beside FCL and Bullet, which run on one thread as they come: Brownian scenes of
-// 64K and 256K objects of 24 triangles. The rows' `threads` counter says how many each ran on.
+// 64K and 256K objects of 24 triangles. The rows' `cpu_threads` counter says how many each ran on.
 Suite threads() {
   Suite s{"threads",
           "the CPU pipeline on one thread and on every hardware thread (cell-sweep + obb-tree, and the broad "

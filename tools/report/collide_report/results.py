@@ -107,9 +107,10 @@ class Row:
 
     @property
     def threads(self):
-        """The threads the row's CPU phases ran on (the `threads` counter; the peers' rows say 1), or
-        None: no CPU phase, or a file from before the counter (whose CPU phases ran on one thread)."""
-        value = self.counters.get("threads")
+        """The threads the row's CPU phases ran on (the `cpu_threads` counter; the peers' rows say 1),
+        or None: no CPU phase, or a file from before the counter (whose CPU phases ran on one thread).
+        Not the row's `threads`: Google Benchmark's threads running the benchmark, 1 in every file."""
+        value = self.counters.get("cpu_threads")
         return int(value) if isinstance(value, (int, float)) and self.has_cpu_phase else None
 
     def label_without(self, *option_names):

@@ -237,7 +237,8 @@ def _threads_doc(context=None):
                 "real_time": ms,
                 "time_unit": "ms",
                 "params": p,
-                "threads": t,
+                "threads": 1,  # Google Benchmark's own, in every row
+                "cpu_threads": t,
                 "broad_ms": ms / 4,
                 "narrow_ms": ms * 3 / 4,
             }
