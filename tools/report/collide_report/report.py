@@ -488,13 +488,16 @@ class Report:
         rows = [r for r in res.rows if not r.reference]
         one = {(r.objects, r.pair): r for r in rows if r.threads == 1 and not tables.is_peer(r)}
         hardware = res.context.get("hardware_threads", "?")
+        # Threads that share their cores with other work wait for them: the run's load says how much.
+        load_avg = res.context.get("load_avg") or []
+        load = f" The machine's load average as the run began: {load_avg[0]:.1f}." if load_avg else ""
         lines = [
             "## The CPU pipeline on every core",
             "",
             f"`--threads N` (default 0: every hardware thread, {hardware} on this machine) spreads the CPU phases "
             "over threads: the boxes, the sort and the sweep of `cell-sweep` and `sort-sweep`, the candidates of "
             "`obb-tree`, with the same pairs for any N. FCL and Bullet are single-threaded as they come: their "
-            "rows ran on one thread.",
+            "rows ran on one thread." + load,
             "",
             "| N | pipeline | threads | frame ms | broad ms | narrow ms | over one thread |",
             "|---:|---|---:|---:|---:|---:|---:|",
