@@ -230,6 +230,7 @@ struct Options {
   std::string precision = "double", bounds = "cube";
   int axis = 0;
   double tolerance = 0.1;
+  int threads = 1;  ///< each rank's CPU strategies': the ranks are the run's parallelism
   bool quiet = false;
   std::string json;              ///< where rank 0 writes the run as a Google Benchmark result file
   std::string scene = "replay";  ///< the scene's name in that file
@@ -279,6 +280,7 @@ int run(const Options& o, const Ranks& ranks) {
   config.options.bounds = o.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
   // The rank's broad phase restarts every frame (its objects change): it has no box to keep.
   config.options.keep_unmoved = false;
+  config.options.values[threads_option().name] = std::to_string(o.threads);
   const Replay replay = load_vcollide(o.mesh, o.trans, o.objects);
   // Poses are checked on every rank alike before any frame, so that no rank fails alone mid-run.
   check_replay_poses(replay, config.narrow, o.trans);
@@ -352,6 +354,11 @@ int main(int argc, char** argv) {
     app.add_option("--axis", o.axis, "the axis the slabs cut")->check(CLI::Range(0, 2))->capture_default_str();
     app.add_option("--rebalance", o.tolerance, "recompute the slabs when a rank holds this much over the mean")
         ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--threads", o.threads,
+                   "threads of each rank's CPU strategies (those that declare --threads), 0 for every hardware "
+                   "thread; 1 by default, where the ranks share a machine's cores")
+        ->check(CLI::Range(0, 1024))
         ->capture_default_str();
     app.add_flag("--quiet,-q", o.quiet, "no summary on stderr");
     app.add_option("--json", o.json, "rank 0 also writes the run's figures here (Google Benchmark's format)");
