@@ -87,14 +87,26 @@ std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const 
   kept_colliding.clear();
   // A pair needs two unmoved objects, and an answer from last frame.
   if (unmoved_.update(poses, marks_, threads_) < 2 || candidates_.empty()) return 0;
-  std::size_t answered = 0;
-  for (const Pair& p : candidates) {
-    if (marks_[p.i] && marks_[p.j] && std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p))) {
-      ++answered;
-      if (std::binary_search(colliding_.begin(), colliding_.end(), p)) kept_colliding.push_back(p);
-    } else {
-      to_test.push_back(p);
+  // Each candidate's lookups on the threads (each its own), then the split in candidate order.
+  const std::size_t n = candidates.size();
+  const int t = parallel::threads_for(n, threads_);
+  answers_.resize(n);
+  parallel::for_parts(n, std::size_t(t), t, false, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Pair& p = candidates[k];
+      const bool kept = marks_[p.i] && marks_[p.j] &&
+                        std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p));
+      answers_[k] = !kept ? kTest : std::binary_search(colliding_.begin(), colliding_.end(), p) ? kColliding : kApart;
     }
+  });
+  std::size_t answered = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (answers_[k] == kTest) {
+      to_test.push_back(candidates[k]);
+      continue;
+    }
+    ++answered;
+    if (answers_[k] == kColliding) kept_colliding.push_back(candidates[k]);
   }
   return answered;
 }

@@ -73,7 +73,10 @@ class StaticPairCache {
   std::vector<uint8_t> marks_;        ///< this frame's: 1 where the pose is last frame's
   std::vector<uint64_t> candidates_;  ///< last frame's, as sorted (i, j) keys
   std::vector<uint64_t> scratch_;     ///< the sort's room
-  std::vector<Pair> colliding_;       ///< last frame's, sorted
+  /// This frame's answer to each candidate: to test, or kept from last frame, apart or colliding.
+  enum Answer : uint8_t { kTest, kApart, kColliding };
+  std::vector<Answer> answers_;
+  std::vector<Pair> colliding_;  ///< last frame's, sorted
   int threads_ = 1;
 };
 
