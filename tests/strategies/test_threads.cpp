@@ -162,6 +162,28 @@ TEST(Threads, SpheresAsSpheresOnAnyThreads) {
   expect_narrow_phases_agree(record_motion(make_brownian(spheres)), Precision::Double, "spheres");
 }
 
+// A pair that a thread cannot decide (obb-tree takes no sheared pose) fails the frame as on one
+// thread: the error comes out of the threads, once.
+TEST(Threads, AnErrorOnAThreadFailsTheFrame) {
+  BrownianOptions brownian;
+  brownian.objects = 5000;
+  brownian.density = 0.15;
+  brownian.frames = 1;
+  Replay replay = record_motion(make_brownian(brownian));
+  auto broad = find_broad("cell-sweep").make(on_threads(1));
+  broad->prepare(replay.geometry);
+  std::vector<Pair> candidates;
+  broad->find_pairs(replay.frame(0), candidates);
+  ASSERT_GT(candidates.size(), 64u * 7);
+  replay.poses[candidates[candidates.size() / 2].j].similarity = false;  // the first frame's
+  for (int t : {1, 7}) {
+    auto narrow = find_narrow("obb-tree").make(on_threads(t));
+    narrow->prepare(replay.geometry);
+    std::vector<Pair> out;
+    EXPECT_THROW(narrow->collide(replay.frame(0), candidates, out), UnsupportedError) << t << " threads";
+  }
+}
+
 TEST(Threads, ParallelSortIsStdSort) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
