@@ -35,7 +35,7 @@ inline int thread_index() {
 
 /// Where the i-th of `parts` near-equal parts of [0, n) begins (i = parts gives n).
 inline std::size_t part_begin(std::size_t n, std::size_t parts, std::size_t i) {
-  return std::size_t((unsigned __int128)(n)*i / parts);
+  return n / parts * i + n % parts * i / parts;  // n * i / parts, without n * i's overflow
 }
 
 /// Positions a thread takes at the least: below this, threads cost more than they save.
