@@ -6,6 +6,7 @@
 
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
+#include "strategies/parallel.hpp"
 
 namespace collide {
 
@@ -29,6 +30,8 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
         "narrow phase '" + config.narrow +
         "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
   handoff_ = handoff_between(*broad_info_, *narrow_info_, config.options);
+  threads_ = pair_threads(*broad_info_, narrow_info_, config.options.values);
+  static_pairs_.set_threads(threads_);
   broad_ = broad_info_->make(config.options);
   narrow_ = narrow_info_->make(config.options);
   broad_->prepare(geometry);
@@ -83,15 +86,27 @@ std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const 
   to_test.clear();
   kept_colliding.clear();
   // A pair needs two unmoved objects, and an answer from last frame.
-  if (unmoved_.update(poses, marks_) < 2 || candidates_.empty()) return 0;
-  std::size_t answered = 0;
-  for (const Pair& p : candidates) {
-    if (marks_[p.i] && marks_[p.j] && std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p))) {
-      ++answered;
-      if (std::binary_search(colliding_.begin(), colliding_.end(), p)) kept_colliding.push_back(p);
-    } else {
-      to_test.push_back(p);
+  if (unmoved_.update(poses, marks_, threads_) < 2 || candidates_.empty()) return 0;
+  // Each candidate's lookups on the threads (each its own), then the split in candidate order.
+  const std::size_t n = candidates.size();
+  const int t = parallel::threads_for(n, threads_);
+  answers_.resize(n);
+  parallel::for_parts(n, std::size_t(t), t, false, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Pair& p = candidates[k];
+      const bool kept = marks_[p.i] && marks_[p.j] &&
+                        std::binary_search(candidates_.begin(), candidates_.end(), pair_key(p));
+      answers_[k] = !kept ? kTest : std::binary_search(colliding_.begin(), colliding_.end(), p) ? kColliding : kApart;
     }
+  });
+  std::size_t answered = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (answers_[k] == kTest) {
+      to_test.push_back(candidates[k]);
+      continue;
+    }
+    ++answered;
+    if (answers_[k] == kColliding) kept_colliding.push_back(candidates[k]);
   }
   return answered;
 }
@@ -99,7 +114,7 @@ std::size_t StaticPairCache::split(std::span<const Pose> poses, std::span<const 
 void StaticPairCache::record(std::span<const Pair> candidates, std::span<const Pair> colliding) {
   candidates_.resize(candidates.size());
   std::transform(candidates.begin(), candidates.end(), candidates_.begin(), pair_key);
-  if (!std::is_sorted(candidates_.begin(), candidates_.end())) std::sort(candidates_.begin(), candidates_.end());
+  if (!std::is_sorted(candidates_.begin(), candidates_.end())) parallel::sort(candidates_, scratch_, threads_);
   colliding_.assign(colliding.begin(), colliding.end());
 }
 
@@ -170,7 +185,7 @@ std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const Resi
   // device), which their tests hold them to; the others' are checked (O(N)) and sorted where not.
   const auto result_start = std::chrono::steady_clock::now();
   if (narrow_info_->sorts_its_pairs) assert(std::is_sorted(colliding.begin(), colliding.end()));
-  else if (!std::is_sorted(colliding.begin(), colliding.end())) std::sort(colliding.begin(), colliding.end());
+  else if (!std::is_sorted(colliding.begin(), colliding.end())) parallel::sort(colliding, sort_scratch_, threads_);
   if (!kept_colliding_.empty()) {  // disjoint from the narrow phase's: each candidate went one way
     std::sort(kept_colliding_.begin(), kept_colliding_.end());
     const auto tested_end = colliding.insert(colliding.end(), kept_colliding_.begin(), kept_colliding_.end());
