@@ -1,9 +1,11 @@
 #pragma once
 // --model: objects modelled by the simplest shape they are, or are within a tolerance of, with what
-// was replaced said to the user. A mesh within `tolerance` of a sphere (every point of its surface
-// between (1 - tolerance) r and r from the centre) is taken as that sphere (SceneGeometry::shapes),
-// which narrow `spheres` decides exactly; its misses and extra contacts against the mesh are the
-// tolerance's cost.
+// was replaced said to the user. A mesh that tiles an axis-aligned box exactly is taken as that box
+// (auto and every tolerance), which narrow `shapes` decides; a mesh within `tolerance` of a sphere
+// (every point of its surface between (1 - tolerance) r and r from the centre) is taken as that
+// sphere (SceneGeometry::shapes), which narrows `spheres` and `shapes` decide exactly; its misses
+// and extra contacts against the mesh are the tolerance's cost.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,8 +26,13 @@ ModelChoice parse_model(const std::string& text);
 /// by its plane). 0 would be the sphere itself; a tessellation is above 0.
 double sphere_deviation(const Mesh& mesh, Vec3<double> center, double& radius);
 
-/// Marks each mesh within the choice's tolerance of its bounding sphere as that sphere; returns
-/// one line a mesh replaced, saying what and why.
+/// The axis-aligned box (of the model frame) whose six faces the mesh's triangles tile exactly, if
+/// it is one: every triangle in a face's plane, each face's area covered.
+std::optional<AnalyticShape> box_of_mesh(const Mesh& mesh);
+
+/// Marks each mesh that is a box as that box, and (a tolerance above 0) each mesh within the
+/// tolerance of its bounding sphere as that sphere; returns one line a mesh replaced, saying what
+/// and why.
 std::vector<std::string> model_shapes(SceneGeometry& geometry, const ModelChoice& choice);
 
 }  // namespace collide

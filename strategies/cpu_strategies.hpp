@@ -19,5 +19,6 @@ Policy cell_sweep_policy();
 std::unique_ptr<NarrowPhase> make_all_triangles(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_spheres(const StrategyOptions& options, const OptionValues& values);
+std::unique_ptr<NarrowPhase> make_shapes(const StrategyOptions& options, const OptionValues& values);
 
 }  // namespace collide

@@ -134,6 +134,14 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
      .factory = make_spheres,
      .options = {threads_option()}},
+    {.name = "shapes",
+     .device = Device::Cpu,
+     .summary = "analytic spheres and boxes: surfaces meet (solids overlap, neither strictly inside the other); "
+                "obb-tree for meshes",
+     .handles_general_affine = false,
+     .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
+     .factory = make_shapes,
+     .options = {threads_option()}},
 #if COLLIDE_HAVE_CUDA
     {.name = "gpu-bfs",
      .device = Device::Gpu,

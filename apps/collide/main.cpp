@@ -376,9 +376,10 @@ int main(int argc, char** argv) {
   std::string model = "off";
   run->add_option(
          "--model", model,
-         "off; auto (each mesh by the simplest shape it is exactly: none yet, a tessellation is no sphere); or "
-         "tolerance=EPS (a mesh whose surface lies within EPS of its bounding sphere's radius from it is taken "
-         "as that sphere, which --narrow spheres decides; each replacement said on stderr)")
+         "off; auto (each mesh by the simplest shape it is exactly: a mesh tiling an axis-aligned box is that "
+         "box, which --narrow shapes decides; a tessellation is no sphere); or tolerance=EPS (also a mesh whose "
+         "surface lies within EPS of its bounding sphere's radius from it is taken as that sphere, which --narrow "
+         "spheres or shapes decides); each replacement said on stderr")
       ->capture_default_str();
   run_flags.add_to(run);
 

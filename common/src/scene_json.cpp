@@ -33,19 +33,31 @@ AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where)
   auto shape = spec.find("shape");
   if (shape == spec.end()) return {};
   if (!shape->is_string())
-    throw InputError(where + ".shape: expected \"sphere\" or \"mesh\", got " + json_excerpt(*shape));
+    throw InputError(where + ".shape: expected \"sphere\", \"box\" or \"mesh\", got " + json_excerpt(*shape));
   const std::string kind = shape->get<std::string>();
   if (kind == "mesh") return {};
-  if (kind != "sphere") throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, mesh)");
+  if (kind != "sphere" && kind != "box")
+    throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, box, mesh)");
+  // Each shape needs the generator whose mesh it is: the mesh stays the shape's tessellation.
+  const char* needs = kind == "sphere" ? "sphere" : "cube";
   auto generator = spec.find("generator");
-  if (generator == spec.end() || *generator != "sphere")
-    throw InputError(where + ".shape: \"sphere\" needs the sphere generator (\"generator\": \"sphere\")");
-  double radius = 1;
-  if (auto r = spec.find("radius"); r != spec.end()) radius = json_number(*r, where + ".radius");
-  if (!(radius > 0)) throw InputError(where + ".radius: must be a positive number");
+  if (generator == spec.end() || *generator != needs)
+    throw InputError(where + ".shape: \"" + kind + "\" needs the " + needs + " generator (\"generator\": \"" + needs +
+                     "\")");
   AnalyticShape out;
-  out.kind = AnalyticShape::Kind::Sphere;
-  out.radius = radius;
+  if (kind == "sphere") {
+    double radius = 1;
+    if (auto r = spec.find("radius"); r != spec.end()) radius = json_number(*r, where + ".radius");
+    if (!(radius > 0)) throw InputError(where + ".radius: must be a positive number");
+    out.kind = AnalyticShape::Kind::Sphere;
+    out.radius = radius;
+  } else {
+    double half = 1;
+    if (auto h = spec.find("half_side"); h != spec.end()) half = json_number(*h, where + ".half_side");
+    if (!(half > 0)) throw InputError(where + ".half_side: must be a positive number");
+    out.kind = AnalyticShape::Kind::Box;
+    out.half = {half, half, half};
+  }
   return out;
 }
 

@@ -35,7 +35,7 @@ TEST(Model, TheDeviationOfSpheresCubesAndTori) {
 
 TEST(Model, ATolerancePicksTheMeshesWithinItAndSaysSo) {
   SceneGeometry geometry;
-  geometry.meshes = {make_uv_sphere(1000, 1.0), make_uv_sphere(24, 1.0), make_cube(1.0)};
+  geometry.meshes = {make_uv_sphere(1000, 1.0), make_uv_sphere(24, 1.0), make_torus(400, 1.0, 0.3)};
   geometry.object_mesh = {0, 1, 2};
   SceneGeometry untouched = geometry;
   EXPECT_TRUE(model_shapes(untouched, parse_model("auto")).empty());

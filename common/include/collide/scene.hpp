@@ -27,13 +27,14 @@ struct Pose {
   double stretch = 1;      ///< largest singular value of the linear part
 };
 
-/// What a mesh is exactly, where its triangles only approximate it: a sphere (centre and radius
-/// in the mesh's model frame) that the mesh tessellates. Mesh: the triangles are the shape.
+/// What a mesh is exactly, in the mesh's model frame: a sphere that its triangles only approximate,
+/// or a box (axis-aligned in that frame) that they tile exactly. Mesh: the triangles are the shape.
 struct AnalyticShape {
-  enum class Kind : uint8_t { Mesh, Sphere };
+  enum class Kind : uint8_t { Mesh, Sphere, Box };
   Kind kind = Kind::Mesh;
   Vec3<double> center{0, 0, 0};
-  double radius = 0;
+  double radius = 0;           ///< Sphere
+  Vec3<double> half{0, 0, 0};  ///< Box: half extents along the model frame's axes, about `center`
 };
 
 struct SceneGeometry {

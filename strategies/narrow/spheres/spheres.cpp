@@ -4,19 +4,27 @@
 // compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. Float
 // and conservative are refused. Every other pair (a mesh on either side) goes to `obb-tree` in the
 // same precision, so the strategy runs on any scene. Both spread their pairs over threads (--threads).
+//
+// narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
+// (box_contact.hpp). In filtered and exact those go to `obb-tree`: a box's mesh is the box exactly,
+// so the exact answer on its triangles is the box's.
+#include <string>
+
 #include "collide/error.hpp"
 #include "collide/exact.hpp"
 #include "strategies/cpu_strategies.hpp"
+#include "strategies/narrow/spheres/box_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 #include "strategies/parallel.hpp"
 
 namespace collide {
 namespace {
 
-class SpheresNarrow final : public HostNarrowPhase {
+class ShapesNarrow final : public HostNarrowPhase {
  public:
-  SpheresNarrow(Precision mode, std::unique_ptr<NarrowPhase> fallback, int threads)
-      : mode_(mode), fallback_(std::move(fallback)), threads_(threads) {}
+  ShapesNarrow(std::string name, Precision mode, bool boxes, std::unique_ptr<NarrowPhase> fallback, int threads)
+      : name_(std::move(name)), mode_(mode), boxes_(boxes && mode == Precision::Double), fallback_(std::move(fallback)),
+        threads_(threads) {}
 
   // Copies what it reads of the scene: the geometry a caller prepares with need not outlive it.
   void prepare(const SceneGeometry& geometry) override {
@@ -30,10 +38,10 @@ class SpheresNarrow final : public HostNarrowPhase {
   void collide_host(std::span<const Pose> poses, std::span<const Pair> candidates, std::vector<Pair>& out) override {
     meshes_.clear();
     for (const Pair& pair : candidates)
-      if (!sphere_pair(pair)) meshes_.push_back(pair);
+      if (!analytic_pair(pair)) meshes_.push_back(pair);
     parallel::decide_pairs(candidates, threads_state_, hits_, out, [&](ThreadState& state, const Pair& pair) {
-      if (!sphere_pair(pair)) return false;  // the fallback's, below
-      ++state.sphere_pairs;
+      if (!analytic_pair(pair)) return false;  // the fallback's, below
+      ++state.shape_pairs;
       return decide(poses, pair);
     });
     if (meshes_.empty()) return;
@@ -44,33 +52,43 @@ class SpheresNarrow final : public HostNarrowPhase {
   NarrowCounters counters() const override {
     NarrowCounters c = fallback_->counters();
     for (const ThreadState& state : threads_state_)
-      c.pairs_tested += state.sphere_pairs;  // a sphere pair takes no box or triangle test
+      c.pairs_tested += state.shape_pairs;  // an analytic pair takes no box or triangle test
     return c;
   }
 
  private:
   struct alignas(64) ThreadState {
-    uint64_t sphere_pairs = 0;
+    uint64_t shape_pairs = 0;
   };
 
-  bool sphere_pair(const Pair& pair) const {
-    return shapes_[object_mesh_[pair.i]].kind == AnalyticShape::Kind::Sphere &&
-           shapes_[object_mesh_[pair.j]].kind == AnalyticShape::Kind::Sphere;
+  bool analytic_pair(const Pair& pair) const {
+    using Kind = AnalyticShape::Kind;
+    const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
+    if (a == Kind::Sphere && b == Kind::Sphere) return true;
+    return boxes_ && a != Kind::Mesh && b != Kind::Mesh;
   }
 
   bool decide(std::span<const Pose> poses, const Pair& pair) const {
+    using Kind = AnalyticShape::Kind;
     const AnalyticShape& a = shapes_[object_mesh_[pair.i]];
     const AnalyticShape& b = shapes_[object_mesh_[pair.j]];
     const Pose& pa = poses[pair.i];
     const Pose& pb = poses[pair.j];
     if (!pa.similarity || !pb.similarity)
-      throw UnsupportedError("narrow phase 'spheres' needs rigid poses with uniform scale");
+      throw UnsupportedError("narrow phase '" + name_ + "' needs rigid poses with uniform scale");
+    if (a.kind == Kind::Box && b.kind == Kind::Box) return boxes_meet_double(world_box(a, pa), world_box(b, pb));
+    if (a.kind == Kind::Box)
+      return sphere_meets_box_double(pb.affine.apply(b.center), pb.scale * b.radius, world_box(a, pa));
+    if (b.kind == Kind::Box)
+      return sphere_meets_box_double(pa.affine.apply(a.center), pa.scale * a.radius, world_box(b, pb));
     const Vec3<double> ca = pa.affine.apply(a.center), cb = pb.affine.apply(b.center);
     const double ra = pa.scale * a.radius, rb = pb.scale * b.radius;
     return mode_ == Precision::Double ? spheres_meet_double(ca, ra, cb, rb) : exact_spheres_meet(ca, ra, cb, rb);
   }
 
+  std::string name_;
   Precision mode_;  // Double, Filtered or Exact
+  bool boxes_;      // box pairs decided here (double only)
   std::unique_ptr<NarrowPhase> fallback_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
@@ -82,12 +100,26 @@ class SpheresNarrow final : public HostNarrowPhase {
 
 }  // namespace
 
-std::unique_ptr<NarrowPhase> make_spheres(const StrategyOptions& options, const OptionValues& values) {
+namespace {
+
+std::unique_ptr<NarrowPhase> make_shapes_named(const std::string& name, bool boxes, const StrategyOptions& options,
+                                               const OptionValues& values) {
   if (options.precision != Precision::Double && options.precision != Precision::Filtered &&
       options.precision != Precision::Exact)
-    throw UnsupportedError("narrow phase 'spheres' computes in double, filtered and exact, not " +
+    throw UnsupportedError("narrow phase '" + name + "' computes in double, filtered and exact, not " +
                            std::string(to_string(options.precision)));
-  return std::make_unique<SpheresNarrow>(options.precision, make_obb_tree(options, values), threads_of(values));
+  return std::make_unique<ShapesNarrow>(name, options.precision, boxes, make_obb_tree(options, values),
+                                        threads_of(values));
+}
+
+}  // namespace
+
+std::unique_ptr<NarrowPhase> make_spheres(const StrategyOptions& options, const OptionValues& values) {
+  return make_shapes_named("spheres", false, options, values);
+}
+
+std::unique_ptr<NarrowPhase> make_shapes(const StrategyOptions& options, const OptionValues& values) {
+  return make_shapes_named("shapes", true, options, values);
 }
 
 }  // namespace collide
