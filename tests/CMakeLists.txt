@@ -15,6 +15,7 @@ add_executable(collide_tests
   strategies/test_peers.cpp
   strategies/test_family_strategies.cpp
   strategies/test_unmoved_boxes.cpp
+  strategies/test_linked_list.cpp
   strategies/test_spheres.cpp
   pipeline/test_simulation.cpp
   pipeline/test_model.cpp

@@ -1,13 +1,16 @@
 // broad `linked-list`: V-Collide's incremental sweep and prune. Each axis keeps a doubly linked list
 // of box endpoints, sorted by insertion from the previous frame's order: with coherent motion few
 // endpoints move and the sort is nearly linear. Every swap of one object's minimum with another's
-// maximum starts or ends their overlap on that axis; a pair is a candidate while it overlaps on all
-// three. Overlap counts live in a sparse map keyed by pair, never an N x N matrix; an open-addressing
-// map (Abseil's), since a node-based one spends most of the baseline's time allocating.
-#include <absl/container/flat_hash_map.h>
+// maximum starts or ends their overlap on that axis. Where one starts, the two boxes are tested on
+// all three axes (their current values) and a pair that overlaps becomes a candidate; where one ends,
+// the pair is a candidate no more. Only the candidates are kept, in an open-addressing set (Abseil's:
+// a node-based one spends most of the baseline's time allocating): memory is O(N + candidates).
+// V-Collide instead counted, for every pair overlapping on any axis, on how many: on a grid the
+// objects of one slab all overlap on its axis, about N^(5/3)/2 pairs an axis for a few candidates.
 #include <absl/container/flat_hash_set.h>
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <numeric>
 
 #include "strategies/cpu_strategies.hpp"
@@ -25,11 +28,12 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
   void restart(std::size_t objects) override {
     objects_ = objects;
     initialized_ = false;
-    axis_overlaps_.clear();
     candidates_.clear();
   }
 
   void pairs_from_boxes(std::span<const Aabb> boxes, std::vector<Pair>& out) override {
+    boxes_ = boxes;
+    std::array<std::vector<int32_t>, 3> orders;
     for (int axis = 0; axis < 3; ++axis) {
       auto& list = lists_[axis];
       if (!initialized_) list.nodes.assign(2 * objects_, {});
@@ -37,12 +41,10 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
         list.nodes[2 * i].value = boxes[i].lo[axis];
         list.nodes[2 * i + 1].value = boxes[i].hi[axis];
       }
-      if (initialized_) {
-        insertion_sort(list);
-      } else {
-        build(list);
-      }
+      if (initialized_) insertion_sort(list);
+      else orders[axis] = link_sorted(list);
     }
+    if (!initialized_) sweep_first_frame(orders);
     initialized_ = true;
     out.reserve(candidates_.size());
     for (uint64_t key : candidates_) out.push_back({uint32_t(key >> 32), uint32_t(key)});
@@ -73,20 +75,16 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
     return va < vb || (va == vb && !is_max(a) && is_max(b));
   }
 
-  void add_overlap(uint32_t a, uint32_t b) {
-    const uint64_t k = key(a, b);
-    if (++axis_overlaps_[k] == 3) candidates_.insert(k);
+  // A minimum passed a maximum on one axis: the two may now overlap on all three. Each pair's two
+  // endpoints swap at most once a frame on each axis, so a pair that overlaps at the end of the
+  // frame ends none of its axis overlaps in it: what is inserted here stays.
+  void overlap_started(uint32_t a, uint32_t b) {
+    if (overlaps(boxes_[a], boxes_[b])) candidates_.insert(key(a, b));
   }
+  void overlap_ended(uint32_t a, uint32_t b) { candidates_.erase(key(a, b)); }
 
-  void remove_overlap(uint32_t a, uint32_t b) {
-    const uint64_t k = key(a, b);
-    auto it = axis_overlaps_.find(k);
-    if (it->second-- == 3) candidates_.erase(k);
-    if (it->second == 0) axis_overlaps_.erase(it);
-  }
-
-  // First frame: sort once, link, and count overlaps by sweeping with the set of open intervals.
-  void build(List& list) {
+  // First frame: sort once and link; returns the order.
+  std::vector<int32_t> link_sorted(List& list) {
     std::vector<int32_t> order(list.nodes.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return before(list, a, b); });
@@ -95,12 +93,29 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
       list.nodes[order[k]].prev = k ? order[k - 1] : kNone;
       list.nodes[order[k]].next = k + 1 < order.size() ? order[k + 1] : kNone;
     }
+    return order;
+  }
+
+  // First frame: the candidates by one sweep with the set of open intervals, along the axis where
+  // the fewest pairs overlap (each minimum meets as many as are open), every such pair tested whole.
+  void sweep_first_frame(const std::array<std::vector<int32_t>, 3>& orders) {
+    int best = 0;
+    uint64_t fewest = UINT64_MAX;
+    for (int axis = 0; axis < 3; ++axis) {
+      uint64_t met = 0, open = 0;
+      for (int32_t node : orders[axis]) {
+        if (is_max(node)) --open;
+        else met += open++;
+      }
+      if (met < fewest) fewest = met, best = axis;
+    }
     std::vector<uint32_t> open;
     std::vector<std::size_t> slot(objects_);
-    for (int32_t node : order) {
+    for (int32_t node : orders[best]) {
       const uint32_t object = object_of(node);
       if (!is_max(node)) {
-        for (uint32_t other : open) add_overlap(other, object);
+        for (uint32_t other : open)
+          if (overlaps(boxes_[other], boxes_[object])) candidates_.insert(key(other, object));
         slot[object] = open.size();
         open.push_back(object);
       } else {
@@ -122,8 +137,8 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
       if (place != kNone && before(list, node, place)) {
         while (place != kNone && before(list, node, place)) {
           if (object_of(place) != object_of(node) && is_max(place) != is_max(node)) {
-            if (is_max(node)) remove_overlap(object_of(node), object_of(place));
-            else add_overlap(object_of(node), object_of(place));
+            if (is_max(node)) overlap_ended(object_of(node), object_of(place));
+            else overlap_started(object_of(node), object_of(place));
           }
           place = nodes[place].prev;
         }
@@ -145,8 +160,8 @@ class LinkedListSweepAndPrune final : public BoxBroadPhase {
   std::size_t objects_ = 0;
   bool initialized_ = false;
   std::array<List, 3> lists_;
-  absl::flat_hash_map<uint64_t, uint8_t> axis_overlaps_;  ///< pairs overlapping on 1 to 3 axes
-  absl::flat_hash_set<uint64_t> candidates_;              ///< pairs overlapping on all three
+  std::span<const Aabb> boxes_;               ///< this frame's
+  absl::flat_hash_set<uint64_t> candidates_;  ///< pairs overlapping on all three axes
 };
 
 }  // namespace
