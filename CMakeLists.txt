@@ -70,7 +70,8 @@ add_library(collide_common STATIC
   common/src/obj_io.cpp
   common/src/scene_json.cpp
   common/src/exact.cpp
-  common/src/precision_choice.cpp)
+  common/src/precision_choice.cpp
+  common/src/stage.cpp)
 target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)

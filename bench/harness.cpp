@@ -20,6 +20,7 @@
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "collide/stage.hpp"
 #include "collide/timing.hpp"
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
@@ -341,6 +342,8 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 }
 
 void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
+  set_stage("benchmarking %s with %s and %s", c.scene_part().c_str(), c.config.broad.c_str(),
+            c.config.narrow.empty() ? "no narrow phase" : c.config.narrow.c_str());
   if (c.device_motion) return run_device_motion_case(state, c);
   const Replay& replay = cache.get(c);
   if (c.config.narrow.empty()) return run_broad_case(state, c, replay);

@@ -5,6 +5,7 @@
 #include <iterator>
 
 #include "collide/error.hpp"
+#include "collide/stage.hpp"
 #include "collide/timing.hpp"
 
 namespace collide {
@@ -29,6 +30,8 @@ Pipeline::Pipeline(const SceneGeometry& geometry, const PipelineConfig& config)
         "narrow phase '" + config.narrow +
         "' computes in the first object's frame only; --frame world is all-triangles' and gpu-all-triangles'");
   handoff_ = handoff_between(*broad_info_, *narrow_info_, config.options);
+  set_stage("building the scene (%zu objects, %zu meshes: %s and %s)", geometry.object_count(), geometry.meshes.size(),
+            config.broad.c_str(), config.narrow.c_str());
   broad_ = broad_info_->make(config.options);
   narrow_ = narrow_info_->make(config.options);
   broad_->prepare(geometry);
@@ -201,6 +204,7 @@ RunResult run_replay(const Replay& replay, const PipelineConfig& config, const s
   RunResult result;
   result.frames.reserve(replay.frame_count());
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    set_stage("detecting frame %zu of %zu (%s)", f, replay.frame_count(), source.c_str());
     FrameStats stats;
     result.frames.push_back(pipeline.detect(replay.frame(f), &stats));
     result.stats.push_back(stats);

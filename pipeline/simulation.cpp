@@ -7,6 +7,7 @@
 #include "collide/error.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
+#include "collide/stage.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "device_motion.hpp"
 #endif
@@ -84,6 +85,7 @@ SimulationResult simulate_on_device(const SceneDescription& scene, const Pipelin
   std::vector<Pose> poses;
   if (options.record_poses) result.replay.poses.reserve(scene.frames * scene.objects.size());
   for (std::size_t f = 0; f < scene.frames; ++f) {
+    set_stage("simulating frame %zu of %zu", f, scene.frames);
     FrameStats stats;
     std::vector<Pair> colliding = pipeline.detect_resident(motion.poses(), &stats);
     // The detection waited for the poses it read: the motion's events are complete.
@@ -128,6 +130,7 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
   if (options.record_poses) result.replay.poses.reserve(scene.frames * objects.size());
   const auto n = static_cast<std::int64_t>(objects.size());
   for (std::size_t f = 0; f < scene.frames; ++f) {
+    set_stage("simulating frame %zu of %zu", f, scene.frames);
 #pragma omp parallel for schedule(static) if (n >= 4096)
     for (std::int64_t i = 0; i < n; ++i) poses[std::size_t(i)] = pose_of(objects[std::size_t(i)]);
     FrameStats stats;

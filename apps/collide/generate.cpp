@@ -7,6 +7,7 @@
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/stage.hpp"
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
 #include "generators/scenes.hpp"
@@ -222,6 +223,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
                        ", and every family's)");
     }
   resolve(nullptr);  // bad strategy flags fail before any work
+  set_stage("generating the %s scene", kind_.c_str());
   auto given = [&](const char* name) { return flags_.at(name)->count() > 0; };
   const Speed speed = speed_ == "fast" ? Speed::Fast : Speed::Slow;
   const auto response_or = [&](ResponseModel fallback) {
@@ -307,6 +309,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
 
   std::filesystem::create_directories(out_dir_);
   const std::string dir = out_dir_ + "/";
+  set_stage("writing %sscene.json", dir.c_str());
   write_scene_json(dir + "scene.json", scene);
   const bool responds = scene.response != ResponseModel::None;
   const bool binary = pose_format_ == "binary";
@@ -323,6 +326,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
 
   std::optional<PoseFileWriter> trans;
   if (replay) {
+    set_stage("writing %smesh.inp", dir.c_str());
     write_vcollide_meshes(dir + "mesh.inp", scene.geometry());
     trans.emplace(dir + trans_name, scene.objects.size());
   }
@@ -339,6 +343,7 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     std::optional<Pipeline> pipeline;
     if (count_) pipeline.emplace(geometry, config);
     record_motion(scene, [&](std::size_t f, std::span<const Pose> poses) {
+      set_stage("recording frame %zu of %zu", f, scene.frames);
       if (trans) trans->write(poses);
       if (pipeline) pairs += pipeline->detect(poses).size();
       progress.frame_done(f);

@@ -12,6 +12,7 @@
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/precision_choice.hpp"
+#include "collide/stage.hpp"
 #include "generate.hpp"
 #include "generators/meshes.hpp"
 #include "output.hpp"
@@ -204,10 +205,13 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
     if (!is_binary_pose_file(trans))
       throw InputError(trans + ": --objects is required with a text transform file (it holds no object count)");
     std::size_t declared = 0;
+    set_stage("reading %s (its header)", trans.c_str());
     read_binary_poses_header(trans, declared);
     objects = declared;
   }
+  set_stage("reading %s and %s", mesh.c_str(), trans.c_str());
   Replay replay = load_vcollide(mesh, trans, objects);
+  set_stage("modelling the meshes (--model %s)", model.c_str());
   for (const std::string& line : model_shapes(replay.geometry, modelled))
     if (!flags.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   const SceneExtent extent = extent_of(replay);
@@ -217,6 +221,7 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
   Progress progress(replay.frame_count(), flags.quiet);
   const RunResult run = run_replay(replay, config, trans, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();
+  set_stage("writing the pairs to standard output");
   std::cout << format_pairs(run, flags.output_format(), config, objects) << std::flush;
   if (!flags.quiet)
     print_summary(run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -224,13 +229,20 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
 }
 
 void write_replay_files(const Replay& replay, const std::string& mesh_path, const std::string& trans_path) {
-  if (!mesh_path.empty()) write_vcollide_meshes(mesh_path, vcollide_blocks(replay.geometry));
-  if (!trans_path.empty()) write_vcollide_poses(trans_path, replay.poses, replay.geometry.object_count());
+  if (!mesh_path.empty()) {
+    set_stage("writing %s", mesh_path.c_str());
+    write_vcollide_meshes(mesh_path, vcollide_blocks(replay.geometry));
+  }
+  if (!trans_path.empty()) {
+    set_stage("writing %s", trans_path.c_str());
+    write_vcollide_poses(trans_path, replay.poses, replay.geometry.object_count());
+  }
 }
 
 int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
                      const std::string& motion, const StrategyFlags& flags) {
   flags.resolved();
+  set_stage("reading %s", scene_path.c_str());
   const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
   const SceneExtent extent = extent_of(scene);
   const SceneShape shape = shape_of(scene.geometry());
@@ -243,6 +255,7 @@ int command_simulate(const std::string& scene_path, const std::string& write_mes
   const SimulationResult sim = simulate(scene, config, options, [&](std::size_t f) { progress.frame_done(f); });
   progress.finish();
   write_replay_files(sim.replay, write_mesh, write_trans);
+  set_stage("writing the pairs to standard output");
   std::cout << format_pairs(sim.run, flags.output_format(), config, scene.objects.size()) << std::flush;
   if (!flags.quiet)
     print_summary(sim.run, config, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -271,13 +284,16 @@ int command_census(const CensusFlags& c) {
   config.options.bounds = c.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
   const Precision precision = *parse_precision(c.precision);
   const TriTest test = c.tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+  set_stage("reading %s", c.scene_path.c_str());
   const SceneDescription scene = read_scene_json(c.scene_path, mesh_from_spec);
+  set_stage("recording the motion of %s", c.scene_path.c_str());
   const Replay replay = census_frames(scene, c, config);
   std::unique_ptr<BroadPhase> broad = find_broad(c.broad).make(config.options);
   broad->prepare(replay.geometry);
   CensusWalk walk(replay.geometry, precision, test);
   std::vector<Pair> candidates;
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    set_stage("counting frame %zu of %zu", f, replay.frame_count());
     broad->find_pairs(replay.frame(f), candidates);
     walk.add_frame(replay.frame(f), candidates);
   }
@@ -335,6 +351,31 @@ int command_list(bool with_options) {
   std::printf("\nGPU strategies: not in this build (configured without CUDA: no nvcc, or -DCOLLIDE_CUDA=OFF)\n");
 #endif
   return 0;
+}
+
+// Out of memory names no file and no frame: the stage record does. Both print with fprintf to
+// unbuffered stderr from fixed buffers, so that reporting allocates nothing.
+void print_error_while(const char* what, bool out_of_memory) {
+  const char* stage = current_stage();
+  if (!*stage) std::fprintf(stderr, "collide: error: %s\n", what);
+  else if (out_of_memory) std::fprintf(stderr, "collide: error: %s while %s\n", what, stage);
+  else std::fprintf(stderr, "collide: error: %s (while %s)\n", what, stage);
+}
+
+// An exception that escapes where none may (a parallel region, a destructor) ends the program
+// through here: still one line and exit 3, never an abort and its core dump.
+[[noreturn]] void on_terminate() {
+  try {
+    if (std::exception_ptr e = std::current_exception()) std::rethrow_exception(e);
+    print_error_while("terminated", false);
+  } catch (const std::bad_alloc&) {
+    print_error_while("out of memory", true);
+  } catch (const std::exception& e) {
+    print_error_while(e.what(), false);
+  } catch (...) {
+    print_error_while("terminated by an unknown exception", false);
+  }
+  std::_Exit(3);
 }
 
 }  // namespace
@@ -468,6 +509,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "collide: error: %s (see collide --help)\n", e.what());
     return 2;  // a usage error, as a bad value found later is
   }
+  std::set_terminate(on_terminate);
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, model, run_flags);
     if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
@@ -498,10 +540,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "collide: error: %s\n", e.what());
     return 2;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "collide: error: out of memory\n");
+    print_error_while("out of memory", true);
     return 3;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "collide: error: %s\n", e.what());
+    print_error_while(e.what(), false);
     return 3;
   }
   return 1;

@@ -125,6 +125,25 @@ else
   fail "two-spheres: generate, simulate and replay disagree or miss frame 46"
 fi
 
+# Out of memory: one line that names what ran out (the frame), exit 3, never an abort. 20,000
+# triangles in one place are 2e8 candidate pairs, more than a 1 GB address space holds. ASan reserves
+# terabytes of address space, so a sanitized build cannot run under a limit.
+if [ -n "${COLLIDE_SANITIZED:-}" ]; then
+  echo "SKIP: out of memory under ulimit -v: a sanitized build ($COLLIDE_SANITIZED) cannot run under an address space limit"
+else
+  limited() { (ulimit -v 1000000 && exec "$@"); }
+  yes '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1' | head -20000 >"$work/heap"
+  expect_error "out of memory in run" "out of memory while detecting frame 0 of 1" "heap" -- \
+    limited "$collide" run --mesh "$work/tri.inp" --trans "$work/heap" --objects 20000 --broad brute-force -q
+  awk 'BEGIN { printf "{\"frames\": 1, \"meshes\": [{\"generator\": \"cube\"}], \"objects\": [" }
+       { printf "%s{\"mesh\": 0, \"position\": [0, 0, 0]}", (NR > 1 ? ", " : "") } END { print "]}" }' "$work/heap" >"$work/heap.json"
+  expect_error "out of memory in simulate" "out of memory while simulating frame 0 of 1" -- \
+    limited "$collide" simulate --scene "$work/heap.json" --broad brute-force -q
+  limited "$collide" simulate --scene "$work/heap.json" --broad brute-force -q >/dev/null 2>&1
+  rc=$?
+  if [ $rc -eq 3 ]; then pass; else fail "out of memory: exit $rc, not 3"; fi
+fi
+
 # The census walks the same frames (a CPU simulation's, the scene having a response): of the
 # candidates, the one pair in contact in frame 46.
 if "$collide" census --scene "$work/ts/scene.json" >"$work/census" 2>"$work/census-err" &&
