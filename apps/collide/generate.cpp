@@ -1,9 +1,15 @@
 #include "generate.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <optional>
+#include <string_view>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
@@ -212,6 +218,39 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
           ->capture_default_str());
 }
 
+std::string shell_word(const std::string& word) {
+  const bool plain = !word.empty() && std::all_of(word.begin(), word.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || std::strchr("/._-+:,=@%", c);
+  });
+  if (plain) return word;
+  std::string quoted = "'";
+  for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+std::string invocable_program(const std::string& argv0) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  if (argv0.find('/') != std::string::npos) return argv0;
+  // A bare name: the shell ran the first executable of that name on PATH, unless the caller set
+  // argv[0] itself; pasted, the name runs this program only if that first one is this one.
+  const char* path = std::getenv("PATH");
+  std::string_view rest = path ? path : "";
+  while (path) {
+    const std::size_t colon = rest.find(':');
+    const std::string dir(rest.substr(0, colon));
+    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / argv0;
+    if (access(candidate.c_str(), X_OK) == 0 && fs::is_regular_file(candidate, error)) {
+      if (!self.empty() && fs::equivalent(candidate, self, error)) return argv0;
+      break;
+    }
+    if (colon == std::string_view::npos) break;
+    rest.remove_prefix(colon + 1);
+  }
+  return self.empty() ? argv0 : self.string();
+}
+
 int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>& resolve, bool quiet,
                          const std::string& program) {
   const Family& f = family(kind_);
@@ -363,14 +402,15 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
   if (count_) line += ", " + std::to_string(pairs) + " colliding pairs (" + config.broad + " x " + config.narrow + ")";
   std::fprintf(stderr, "%s\n", line.c_str());
   // The program as the user ran it, so that the lines run when pasted where they stand.
+  const std::string shell = shell_word(invocable_program(program));
   if (replay) {
-    std::fprintf(stderr, "replay: %s run --mesh %smesh.inp --trans %s%s --objects %zu\n", program.c_str(), dir.c_str(),
-                 dir.c_str(), trans_name.c_str(), scene.objects.size());
+    std::fprintf(stderr, "replay: %s run --mesh %s --trans %s --objects %zu\n", shell.c_str(),
+                 shell_word(dir + "mesh.inp").c_str(), shell_word(dir + trans_name).c_str(), scene.objects.size());
   } else {
     if (replay_ == "auto")
       std::fprintf(stderr, "mesh.inp and %s not written: about %s (--replay on writes them)\n", trans_name.c_str(),
                    megabytes(bytes).c_str());
-    std::fprintf(stderr, "simulate: %s simulate --scene %sscene.json\n", program.c_str(), dir.c_str());
+    std::fprintf(stderr, "simulate: %s simulate --scene %s\n", shell.c_str(), shell_word(dir + "scene.json").c_str());
   }
   return 0;
 }

@@ -10,6 +10,14 @@
 
 namespace collide::cli {
 
+/// A word as the shell reads it back: unchanged where it holds nothing the shell would split or
+/// expand, otherwise in single quotes.
+std::string shell_word(const std::string& word);
+/// The program as a command pasted where the user stands runs it: argv[0] where it names a path
+/// (relative to the working directory) or a program that PATH finds as this one; otherwise this
+/// program's own path (/proc/self/exe), as argv[0] then names nothing the shell would find.
+std::string invocable_program(const std::string& argv0);
+
 class GenerateCommand {
  public:
   /// Adds the subcommand and its flags to `app`; `positive` checks the counts.

@@ -125,6 +125,24 @@ else
   fail "two-spheres: generate, simulate and replay disagree or miss frame 46"
 fi
 
+# generate's replay line runs when pasted where the user stands: each path quoted where the shell
+# would split it, the program as invoked where that names it (a relative path), and the program's own
+# path where argv[0] names nothing the shell would find (exec -a, no such program on PATH).
+odd="$work/an odd folder's name"
+line=$( (exec -a collide "$collide" generate two-spheres --out "$odd") 2>&1 | sed -n 's/^replay: //p')
+if [ -n "$line" ] && [ "$(cd "$work" && PATH=/nowhere && eval "$line -q" 2>&1)" = "46 0 1" ]; then
+  pass
+else
+  fail "generate's replay line does not run when pasted: $line"
+fi
+bindir=$(dirname "$collide")
+line=$(cd "$bindir" && "./$(basename "$collide")" generate two-spheres --out "$work/relative" 2>&1 | sed -n 's/^replay: //p')
+if [[ $line == "./$(basename "$collide") run "* ]] && [ "$(cd "$bindir" && eval "$line -q" 2>&1)" = "46 0 1" ]; then
+  pass
+else
+  fail "generate's replay line, invoked by a relative path: $line"
+fi
+
 # Out of memory: one line that names what ran out (the frame), exit 3, never an abort. 20,000
 # triangles in one place are 2e8 candidate pairs, more than a 1 GB address space holds. ASan reserves
 # terabytes of address space, so a sanitized build cannot run under a limit.
