@@ -179,8 +179,9 @@ endif()
 add_dependencies(collide_bench collide_commit_header)
 target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
+# The project's build type as built (Google Benchmark's library_build_type is its own library's).
 target_compile_definitions(collide_bench PRIVATE
-  COLLIDE_BUILD_TYPE="${CMAKE_BUILD_TYPE}" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+  COLLIDE_BUILD_TYPE="$<CONFIG>" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
 endif()

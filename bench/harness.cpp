@@ -644,7 +644,9 @@ std::string run_bench(const BenchOptions& options) {
       {"gpu_driver", context.driver},
       {"cuda_runtime", context.cuda_runtime},
       {"cpu_model", context.cpu_model},
-      {"build_type", context.build_type},
+      // Google Benchmark's library_build_type is how its own library was built (Debian's reads
+      // "debug"); this is the project's.
+      {"collide_build_type", context.build_type},
       {"commit", context.commit},
       {"skipped", skipped},
       {"filter", options.filter},  // a filtered run holds only part of its suite

@@ -53,7 +53,8 @@ set_tests_properties(mpi_decomposition PROPERTIES SKIP_RETURN_CODE 77)
 # The quick benchmark suite once, and its JSON checked against the pipeline's own answer.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME bench_quick_json
-  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_quick_check.py)
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_BUILD_TYPE=$<CONFIG>
+          ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_quick_check.py)
 
 # The report scripts, on a small fixed JSON file.
 add_test(NAME scripts_pytest

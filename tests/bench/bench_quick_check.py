@@ -10,7 +10,9 @@ import tempfile
 import time
 
 COLLIDE = os.environ["COLLIDE"]
-CONTEXT_KEYS = ["suite", "gpu_name", "gpu_sms", "gpu_driver", "cuda_runtime", "cpu_model", "build_type", "commit", "skipped"]
+CONTEXT_KEYS = ["suite", "gpu_name", "gpu_sms", "gpu_driver", "cuda_runtime", "cpu_model", "collide_build_type",
+                "commit", "skipped"]
+BUILD_TYPE = os.environ.get("COLLIDE_BUILD_TYPE")  # the build's, as CMake built it
 COUNTERS = ["frames", "objects", "triangles", "candidate_pairs", "colliding_pairs", "broad_ms", "narrow_ms", "transfer_ms",
             "triangle_tests", "box_tests", "candidate_pairs_all_frames", "colliding_pairs_all_frames"]
 failures = []
@@ -34,6 +36,9 @@ with tempfile.TemporaryDirectory() as work:
     for key in CONTEXT_KEYS:
         check(key in doc["context"], f"context lacks {key}")
     check(doc["context"].get("suite") == "quick", "context.suite is not quick")
+    # The project's build type, whatever Google Benchmark's library_build_type says of its own library.
+    check(BUILD_TYPE is None or doc["context"].get("collide_build_type") == BUILD_TYPE,
+          f"context.collide_build_type is {doc['context'].get('collide_build_type')!r}, the build is {BUILD_TYPE!r}")
     benchmarks = doc["benchmarks"]
     check(len(benchmarks) >= 6, f"only {len(benchmarks)} benchmarks")
 

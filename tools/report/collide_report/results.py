@@ -201,6 +201,13 @@ class ResultFile:
     def description(self):
         return names.modern_text(self.context.get("suite_description", ""))
 
+    @property
+    def build_type(self):
+        """The project's build type: collide_build_type, or build_type in files written before it;
+        never Google Benchmark's library_build_type, which is how its own library was built."""
+        c = self.context
+        return c.get("collide_build_type") or c.get("build_type") or "?"
+
     def provenance(self):
         """Where every number of this file comes from: device, CPU, commit, date."""
         c = self.context
@@ -211,7 +218,7 @@ class ResultFile:
             else "no GPU"
         )
         return (
-            f"{device}; CPU {c.get('cpu_model', '?')}; {c.get('build_type', '?')} build; "
+            f"{device}; CPU {c.get('cpu_model', '?')}; {self.build_type} build; "
             f"commit {c.get('commit', '?')}; run {c.get('date', '?')}"
         )
 

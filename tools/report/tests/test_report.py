@@ -409,6 +409,17 @@ def _file(path, suite, date, gpu="NVIDIA H100 80GB HBM3", **context):
     return results.load_doc(doc, path)
 
 
+def test_the_build_type_is_the_projects_not_google_benchmarks():
+    # Debian's libbenchmark says "debug" of itself in a Release build of the project.
+    new = _file("a", "seed", "2026-12-01", library_build_type="debug", collide_build_type="Release")
+    assert new.build_type == "Release" and "; Release build;" in new.provenance()
+    old = _file("b", "seed", "2026-12-01", library_build_type="debug", build_type="RelWithDebInfo")
+    assert old.build_type == "RelWithDebInfo"
+    neither = _file("c", "seed", "2026-12-01", library_build_type="debug")
+    neither.context.pop("build_type", None)
+    assert neither.build_type == "?"
+
+
 def test_the_canonical_run_is_the_newest_whole_one_of_each_suite_and_device():
     files = [
         _file("a", "seed", "2026-12-01"),
