@@ -83,7 +83,7 @@ class Store:
         if parts[0] == ARCHIVE:
             parts = parts[1:]
         name = parts[-1][:-3] if parts[-1].endswith(".gz") else parts[-1]
-        # x.incomplete.json.gz -> x-incomplete; narrow.json.incomplete -> narrow-incomplete
+        # x.json.incomplete.gz -> x-incomplete; narrow.json.incomplete -> narrow-incomplete
         return "-".join(parts[:-1] + [name.replace(".json", "").replace(".", "-")])
 
     def archived(self):

@@ -17,7 +17,7 @@ MAX_LINES = 600
 
 # The questions' sources beyond the canonical files: the newest full scaling run on a GPU stopped
 # before the CUB references and the T sweep, but it holds every N of the GPU pipelines.
-SCALING_EXTRA = ("archive/scaling-nvidia-h100-80gb-hbm3-2026-12-21.incomplete.json.gz",)
+SCALING_EXTRA = ("archive/scaling-nvidia-h100-80gb-hbm3-2026-12-21.json.incomplete.gz",)
 PEERS_EXTRA = (
     "archive/peers-upto16k-nvidia-h100-80gb-hbm3-2026-12-14.json.gz",
     "archive/peers-65536-nvidia-h100-80gb-hbm3-2026-12-15.json.gz",

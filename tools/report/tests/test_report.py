@@ -638,3 +638,11 @@ def test_the_report_of_the_projects_results_is_short_opens_with_the_targets_and_
             assert target.endswith(".png") and os.path.exists(out / target), target
     assert not [f for f in os.listdir(out / "figures") if not f.endswith(".png")]
     assert len(os.listdir(out / "files")) == len(layout.Store(REPO_RESULTS).files) + 1  # and the index
+
+
+def test_no_cut_short_run_is_named_as_a_result():
+    # A glob for *.json or *.json.gz must not take a run cut short for a whole one.
+    store = layout.Store(REPO_RESULTS)
+    for rel, result in store.files.items():
+        if result.incomplete:
+            assert rel.endswith((".json.incomplete", ".json.incomplete.gz")), rel
