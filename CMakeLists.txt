@@ -214,6 +214,15 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 
+# The readers' fuzz targets (tests/fuzz/), off by default: libFuzzer comes with clang only.
+option(COLLIDE_FUZZ "Build the libFuzzer targets of the input readers (clang)" OFF)
+if(COLLIDE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "COLLIDE_FUZZ=ON needs clang (libFuzzer); the compiler is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_subdirectory(tests/fuzz)
+endif()
+
 # Installation and packaging: `cmake --install build --prefix DIR` or `cpack --config build/CPackConfig.cmake`
 # (cmake/packaging.cmake says what goes where).
 include(cmake/packaging.cmake)
