@@ -22,6 +22,7 @@
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
+#include "collide/stage.hpp"
 #include "collide/timing.hpp"
 #include "distributed/slabs.hpp"
 #include "pipeline/pipeline.hpp"
@@ -279,6 +280,7 @@ int run(const Options& o, const Ranks& ranks) {
   config.options.bounds = o.bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
   // The rank's broad phase restarts every frame (its objects change): it has no box to keep.
   config.options.keep_unmoved = false;
+  set_stage("reading %s and %s", o.mesh.c_str(), o.trans.c_str());
   const Replay replay = load_vcollide(o.mesh, o.trans, o.objects);
   // Poses are checked on every rank alike before any frame, so that no rank fails alone mid-run.
   check_replay_poses(replay, config.narrow, o.trans);
@@ -288,6 +290,7 @@ int run(const Options& o, const Ranks& ranks) {
   check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier");
   const auto start = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    set_stage("detecting frame %zu of %zu", f, replay.frame_count());
     const std::vector<Pair> mine = detector.frame(f, totals);
     std::vector<uint32_t> flat;
     for (const Pair& p : mine) flat.insert(flat.end(), {p.i, p.j});
@@ -366,6 +369,11 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
       if (ranks.rank() == 0) std::fprintf(stderr, "collide_mpi: error: %s (see collide_mpi --help)\n", e.what());
       status = 2;
+    } catch (const std::bad_alloc&) {
+      // Memory runs out on one rank, whose peers would wait for it in the next exchange: it says so
+      // (one line, from fixed buffers) and ends them all.
+      std::fprintf(stderr, "collide_mpi: error: rank %d: out of memory while %s\n", ranks.rank(), current_stage());
+      MPI_Abort(MPI_COMM_WORLD, 3);
     } catch (const std::exception& e) {
       // Input and strategy errors are the same on every rank (each reads the whole input): one line, from rank 0.
       if (ranks.rank() == 0) std::fprintf(stderr, "collide_mpi: error: %s\n", e.what());

@@ -71,5 +71,22 @@ else
   fail "missing mesh: rc $rc, $ours error lines: $(head -3 "$work/err")"
 fi
 
+# Out of memory on a rank: it names the rank and the frame, and every rank ends (none waits for it in
+# the next exchange). 20,000 triangles in one place are 2e8 candidate pairs, more than 1.5 GB holds.
+if [ -n "${COLLIDE_SANITIZED:-}" ]; then
+  echo "SKIP: out of memory under ulimit -v: a sanitized build ($COLLIDE_SANITIZED) cannot run under an address space limit"
+else
+  printf '1\n0 0 0 1 0 0 0 1 0\n' >"$work/tri.inp"
+  yes '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1' | head -20000 >"$work/heap"
+  (ulimit -v 1500000 && exec timeout 120 mpirun --oversubscribe --allow-run-as-root -np 2 "$mpi" --mesh "$work/tri.inp" \
+    --trans "$work/heap" --objects 20000 --broad brute-force -q) >"$work/out" 2>"$work/err"
+  rc=$?
+  if [ $rc -ne 0 ] && [ $rc -ne 124 ] && grep -qE "^collide_mpi: error: rank [01]: out of memory while detecting frame 0 of 1$" "$work/err"; then
+    pass
+  else
+    fail "out of memory on a rank: rc $rc: $(grep -m3 "collide_mpi" "$work/err")"
+  fi
+fi
+
 echo "mpi: $passed passed, $failed failed"
 [ $failed -eq 0 ]
