@@ -218,9 +218,21 @@ endif()
 option(COLLIDE_FUZZ "Build the libFuzzer targets of the input readers (clang)" OFF)
 if(COLLIDE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "COLLIDE_FUZZ=ON needs clang (libFuzzer); the compiler is ${CMAKE_CXX_COMPILER_ID}")
+    message(WARNING "COLLIDE_FUZZ: no fuzz targets: libFuzzer comes with clang, the compiler is ${CMAKE_CXX_COMPILER_ID}")
+  else()
+    include(CheckCXXSourceCompiles)
+    set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=fuzzer)
+    check_cxx_source_compiles([[
+      #include <cstddef>
+      #include <cstdint>
+      extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }]] COLLIDE_HAVE_LIBFUZZER)
+    unset(CMAKE_REQUIRED_LINK_OPTIONS)
+    if(COLLIDE_HAVE_LIBFUZZER)
+      add_subdirectory(tests/fuzz)
+    else()
+      message(WARNING "COLLIDE_FUZZ: no fuzz targets: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer (libclang_rt.fuzzer)")
+    endif()
   endif()
-  add_subdirectory(tests/fuzz)
 endif()
 
 # Installation and packaging: `cmake --install build --prefix DIR` or `cpack --config build/CPackConfig.cmake`
