@@ -130,6 +130,7 @@ fi
 # path where argv[0] names nothing the shell would find (exec -a, no such program on PATH).
 odd="$work/an odd folder's name"
 line=$( (exec -a collide "$collide" generate two-spheres --out "$odd") 2>&1 | sed -n 's/^replay: //p')
+# shellcheck disable=SC2123  # no PATH on purpose: the pasted line must not need it
 if [ -n "$line" ] && [ "$(cd "$work" && PATH=/nowhere && eval "$line -q" 2>&1)" = "46 0 1" ]; then
   pass
 else
