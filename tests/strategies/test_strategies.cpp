@@ -184,6 +184,41 @@ TEST(CellPlan, ColumnsStayWithinTheirBits) {
     }
 }
 
+// Finite coordinates whose squares overflow (1e200) make infinite boxes (their bounding sphere's
+// radius): an infinite spread and extent still plan columns within their bits, and cell-sweep
+// still finds brute force's pairs.
+TEST(CellPlan, InfiniteExtentsPlanColumnsWithinTheirBits) {
+  for (uint32_t n : {2u, 1000u, 1u << 20}) {
+    FrameExtent e{};
+    for (int k = 0; k < 3; ++k) {
+      e.lo[k] = -HUGE_VAL;
+      e.hi[k] = HUGE_VAL;
+      e.extent[k] = HUGE_VAL;
+    }
+    const CellPlan p = plan_cells(e, n, 0);
+    EXPECT_GE(p.cells[0], 1) << n << " boxes";
+    EXPECT_GE(p.cells[1], 1) << n << " boxes";
+    EXPECT_LE(cells::column_count(p), 1u << cells::column_bits(n)) << n << " boxes";
+    EXPECT_EQ(p.column_bits + p.x_bits, cells::key_bits(n)) << n << " boxes";
+  }
+  Replay replay;
+  replay.geometry.meshes = {{Triangle<double>{{{0, 0, 0}, {1e200, 0, 0}, {0, 1, 0}}}}, make_cube(0.5)};
+  replay.geometry.object_mesh = {0, 0, 1, 1};
+  for (const double x : {0.0, 0.5, 10.0, 10.5})
+    replay.poses.push_back(make_similarity_pose(Mat3<double>::identity(), 1.0, {x, 0, 0}));
+  std::vector<Pair> expected, found;
+  std::unique_ptr<BroadPhase> brute = find_broad("brute-force").make(StrategyOptions{});
+  std::unique_ptr<BroadPhase> cell = find_broad("cell-sweep").make(StrategyOptions{});
+  brute->prepare(replay.geometry);
+  cell->prepare(replay.geometry);
+  brute->find_pairs(replay.frame(0), expected);
+  cell->find_pairs(replay.frame(0), found);
+  std::sort(expected.begin(), expected.end());
+  std::sort(found.begin(), found.end());
+  EXPECT_EQ(found, expected);
+  EXPECT_EQ(expected.size(), 6u);  // the infinite boxes meet every box
+}
+
 // Every column's start is the first sorted position in it or a later column, whatever runs of
 // empty columns lie before, between and after the used ones (one column, all in one, sparse).
 TEST(CellPlan, ColumnStartsAreEachColumnsFirstPosition) {

@@ -238,8 +238,8 @@ COLLIDE_HD_INLINE CellPlan plan_cells(const FrameExtent& whole, uint32_t n, int 
     const double at_least = cells::least_width(e.extent[a]);
     if (width < at_least) width = at_least;
     if (!(width > 0)) width = 1;
-    const double fit = span / width;
-    p.cells[w] = fit >= double(target - 1) ? target : int(fit) + 1;
+    const double fit = span / width;  // NaN where span and width are infinite: as many cells as allowed
+    p.cells[w] = fit < double(target - 1) ? int(fit) + 1 : target;
     p.width[w] = width;
     p.inverse_cell[w] = 1 / width;
   }
