@@ -75,7 +75,8 @@ add_library(collide_common STATIC
   common/src/scene_json.cpp
   common/src/exact.cpp
   common/src/precision_choice.cpp
-  common/src/unmoved.cpp)
+  common/src/unmoved.cpp
+  common/src/stage.cpp)
 target_include_directories(collide_common PUBLIC common/include)
 target_link_libraries(collide_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tinyobjloader::tinyobjloader_double CGAL::CGAL)
@@ -187,8 +188,9 @@ endif()
 add_dependencies(collide_bench collide_commit_header)
 target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
+# The project's build type as built (Google Benchmark's library_build_type is its own library's).
 target_compile_definitions(collide_bench PRIVATE
-  COLLIDE_BUILD_TYPE="${CMAKE_BUILD_TYPE}" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+  COLLIDE_BUILD_TYPE="$<CONFIG>" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
 if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
 endif()
@@ -219,6 +221,27 @@ endif()
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+
+# The readers' fuzz targets (tests/fuzz/), off by default: libFuzzer comes with clang only.
+option(COLLIDE_FUZZ "Build the libFuzzer targets of the input readers (clang)" OFF)
+if(COLLIDE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(WARNING "COLLIDE_FUZZ: no fuzz targets: libFuzzer comes with clang, the compiler is ${CMAKE_CXX_COMPILER_ID}")
+  else()
+    include(CheckCXXSourceCompiles)
+    set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=fuzzer)
+    check_cxx_source_compiles([[
+      #include <cstddef>
+      #include <cstdint>
+      extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }]] COLLIDE_HAVE_LIBFUZZER)
+    unset(CMAKE_REQUIRED_LINK_OPTIONS)
+    if(COLLIDE_HAVE_LIBFUZZER)
+      add_subdirectory(tests/fuzz)
+    else()
+      message(WARNING "COLLIDE_FUZZ: no fuzz targets: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer (libclang_rt.fuzzer)")
+    endif()
+  endif()
 endif()
 
 # Installation and packaging: `cmake --install build --prefix DIR` or `cpack --config build/CPackConfig.cmake`

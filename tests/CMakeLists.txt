@@ -15,6 +15,7 @@ add_executable(collide_tests
   strategies/test_peers.cpp
   strategies/test_family_strategies.cpp
   strategies/test_unmoved_boxes.cpp
+  strategies/test_linked_list.cpp
   strategies/test_shapes.cpp
   strategies/test_spheres.cpp
   strategies/test_threads.cpp
@@ -54,7 +55,8 @@ set_tests_properties(mpi_decomposition PROPERTIES SKIP_RETURN_CODE 77)
 # The quick benchmark suite once, and its JSON checked against the pipeline's own answer.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME bench_quick_json
-  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_quick_check.py)
+  COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_BUILD_TYPE=$<CONFIG>
+          ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_quick_check.py)
 
 # The report scripts, on a small fixed JSON file.
 add_test(NAME scripts_pytest

@@ -147,6 +147,44 @@ else
   fail "two-spheres: generate, simulate and replay disagree or miss frame 46"
 fi
 
+# generate's replay line runs when pasted where the user stands: each path quoted where the shell
+# would split it, the program as invoked where that names it (a relative path), and the program's own
+# path where argv[0] names nothing the shell would find (exec -a, no such program on PATH).
+odd="$work/an odd folder's name"
+line=$( (exec -a collide "$collide" generate two-spheres --out "$odd") 2>&1 | sed -n 's/^replay: //p')
+# shellcheck disable=SC2123  # no PATH on purpose: the pasted line must not need it
+if [ -n "$line" ] && [ "$(cd "$work" && PATH=/nowhere && eval "$line -q" 2>&1)" = "46 0 1" ]; then
+  pass
+else
+  fail "generate's replay line does not run when pasted: $line"
+fi
+bindir=$(dirname "$collide")
+line=$(cd "$bindir" && "./$(basename "$collide")" generate two-spheres --out "$work/relative" 2>&1 | sed -n 's/^replay: //p')
+if [[ $line == "./$(basename "$collide") run "* ]] && [ "$(cd "$bindir" && eval "$line -q" 2>&1)" = "46 0 1" ]; then
+  pass
+else
+  fail "generate's replay line, invoked by a relative path: $line"
+fi
+
+# Out of memory: one line that names what ran out (the frame), exit 3, never an abort. 20,000
+# triangles in one place are 2e8 candidate pairs, more than a 1 GB address space holds. ASan reserves
+# terabytes of address space, so a sanitized build cannot run under a limit.
+if [ -n "${COLLIDE_SANITIZED:-}" ]; then
+  echo "SKIP: out of memory under ulimit -v: a sanitized build ($COLLIDE_SANITIZED) cannot run under an address space limit"
+else
+  limited() { (ulimit -v 1000000 && exec "$@"); }
+  yes '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1' | head -20000 >"$work/heap"
+  expect_error "out of memory in run" "out of memory while detecting frame 0 of 1" "heap" -- \
+    limited "$collide" run --mesh "$work/tri.inp" --trans "$work/heap" --objects 20000 --broad brute-force -q
+  awk 'BEGIN { printf "{\"frames\": 1, \"meshes\": [{\"generator\": \"cube\"}], \"objects\": [" }
+       { printf "%s{\"mesh\": 0, \"position\": [0, 0, 0]}", (NR > 1 ? ", " : "") } END { print "]}" }' "$work/heap" >"$work/heap.json"
+  expect_error "out of memory in simulate" "out of memory while simulating frame 0 of 1" -- \
+    limited "$collide" simulate --scene "$work/heap.json" --broad brute-force -q
+  limited "$collide" simulate --scene "$work/heap.json" --broad brute-force -q >/dev/null 2>&1
+  rc=$?
+  if [ $rc -eq 3 ]; then pass; else fail "out of memory: exit $rc, not 3"; fi
+fi
+
 # The census walks the same frames (a CPU simulation's, the scene having a response): of the
 # candidates, the one pair in contact in frame 46.
 if "$collide" census --scene "$work/ts/scene.json" >"$work/census" 2>"$work/census-err" &&

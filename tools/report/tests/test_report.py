@@ -471,6 +471,17 @@ def _file(path, suite, date, gpu="NVIDIA H100 80GB HBM3", **context):
     return results.load_doc(doc, path)
 
 
+def test_the_build_type_is_the_projects_not_google_benchmarks():
+    # Debian's libbenchmark says "debug" of itself in a Release build of the project.
+    new = _file("a", "seed", "2026-12-01", library_build_type="debug", collide_build_type="Release")
+    assert new.build_type == "Release" and "; Release build;" in new.provenance()
+    old = _file("b", "seed", "2026-12-01", library_build_type="debug", build_type="RelWithDebInfo")
+    assert old.build_type == "RelWithDebInfo"
+    neither = _file("c", "seed", "2026-12-01", library_build_type="debug")
+    neither.context.pop("build_type", None)
+    assert neither.build_type == "?"
+
+
 def test_the_canonical_run_is_the_newest_whole_one_of_each_suite_and_device():
     files = [
         _file("a", "seed", "2026-12-01"),
@@ -689,3 +700,11 @@ def test_the_report_of_the_projects_results_is_short_opens_with_the_targets_and_
             assert target.endswith(".png") and os.path.exists(out / target), target
     assert not [f for f in os.listdir(out / "figures") if not f.endswith(".png")]
     assert len(os.listdir(out / "files")) == len(layout.Store(REPO_RESULTS).files) + 1  # and the index
+
+
+def test_no_cut_short_run_is_named_as_a_result():
+    # A glob for *.json or *.json.gz must not take a run cut short for a whole one.
+    store = layout.Store(REPO_RESULTS)
+    for rel, result in store.files.items():
+        if result.incomplete:
+            assert rel.endswith((".json.incomplete", ".json.incomplete.gz")), rel
