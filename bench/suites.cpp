@@ -578,11 +578,12 @@ Suite scenes() {
 // objects keep their answers, their boxes are kept), at 64K and 1M objects: the pipeline's cache
 // where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
 // the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
-// their 24-triangle meshes.
+// their 24-triangle meshes; boxes as boxes beside their 12 triangles.
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
-          "rest; analytic spheres as spheres and as their meshes; 64K and 1M objects; errors against the oracle",
+          "rest; analytic spheres and boxes as themselves and as their meshes; 64K and 1M objects; errors against the "
+          "oracle",
           0.2,
           {},
           {},
@@ -617,6 +618,15 @@ Suite model() {
                     {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "obb-tree"),
                      pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
                      pair_of("gpu-cell-sweep", "gpu-warp")},
+                    true);
+    // Boxes as boxes: unit cubes declared analytic boxes, decided as boxes (`shapes`) and as their
+    // 12 triangles (`obb-tree`, the oracle's answer, which for a box is the box's exactly).
+    BrownianOptions boxes = brownian(n, 12, Speed::Slow, frames_for(n));
+    boxes.mesh_spec = nlohmann::json{{"generator", "cube"}, {"half_side", 1.0}, {"shape", "box"}};
+    const Source box_source = [boxes] { return std::make_shared<const SceneDescription>(make_brownian(boxes)); };
+    add_scene_cases(s, {box_source, "brownian-analytic-boxes", n, 12, 12},
+                    {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
+                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
   }
   return s;
