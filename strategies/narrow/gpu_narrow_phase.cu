@@ -331,6 +331,17 @@ NarrowFrame GpuNarrowPhase::predecide(const NarrowFrame& frame, PairSink hits, N
          hits, PairSink{rest_.data(), frame.count, &tally->rest}, tally);
   NarrowFrame rest = frame;
   rest.pairs = rest_.data();
+  if (!takes_pending_count()) {
+    rest_count_.reserve(1);
+    COLLIDE_CUDA_CHECK(
+        cudaMemcpyAsync(rest_count_.data(), &tally->rest, sizeof(unsigned long long), cudaMemcpyDeviceToHost, stream_));
+    launches_.add();
+    launches_.wait(stream_);
+    rest.count = uint32_t(std::min<unsigned long long>(rest_count_[0], frame.count));
+    rest.pending_count = nullptr;
+    rest.launch_count = rest.count;
+    return rest;
+  }
   rest.pending_count = &tally->rest;
   rest.launch_count =
       uint32_t(std::min<std::size_t>(frame.count, std::max<std::size_t>(last_rest_ + last_rest_ / 4, 1024)));
@@ -408,7 +419,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
            moved_.data(), tally);
   if (frame.count) {
     if (unmoved_plan_.compare || analytic_spheres_) frame = predecide(frame, hits, tally);
-    detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
+    if (frame.count) detect(frame, hits, tally, {deferred_.data(), &tally->deferred});
   }
   compute_.end(stream_);
   // A frame of many hits (the last one had) sorts them before its wait.

@@ -158,6 +158,10 @@ class GpuNarrowPhase : public NarrowPhase {
   /// looping over frame.candidates()): hits into `hits`, work into `tally`, undecided pairs into
   /// `deferred`.
   virtual void detect(const NarrowFrame& frame, PairSink hits, NarrowTally* tally, DeferSink deferred) = 0;
+  /// Whether detect() takes a frame whose candidate count is pending on the device (every strategy
+  /// but the breadth-first walk, whose host reads each level's count): where not, the
+  /// pre-decision's count of the pairs left comes to the host first (a wait).
+  virtual bool takes_pending_count() const { return true; }
   /// Queues the decision of `count` deferred pairs (indices into frame.pairs); called only where
   /// detect deferred some, after its kernels finished.
   virtual void settle_deferred(const NarrowFrame& frame, const uint32_t* deferred, uint32_t count, PairSink hits,
@@ -216,6 +220,7 @@ class GpuNarrowPhase : public NarrowPhase {
   bool analytic_spheres_ = false;
   DeviceBuffer<DeviceSphere> spheres_;  // one a mesh, where analytic_spheres_
   DeviceBuffer<Pair> rest_;
+  PinnedBuffer<unsigned long long> rest_count_;  // for strategies that take no pending count
   std::size_t last_rest_ = 0;
   // --static on the device (the pipeline's cache answers where the candidates come to the host).
   UnmovedPolicy unmoved_policy_;

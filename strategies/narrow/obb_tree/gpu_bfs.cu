@@ -22,6 +22,7 @@ class GpuBfs final : public gpu::GpuTreeNarrow<T> {
     this->bfs_.run(frame, this->forest_.view(), this->options_.triangle_test, nullptr, frame.count, hits, tally,
                    unsigned(this->options_.block_size), this->stream_, this->launches_);
   }
+  bool takes_pending_count() const override { return false; }
 };
 
 }  // namespace
