@@ -161,9 +161,10 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
                        "the objects' mesh: sphere (default), cube, torus, blob, or an .obj / .inp file (big-meshes: "
                        "torus (default), blob, sphere or a file)"));
   own(app_->add_option("--shape", shape_,
-                       "brownian: mesh, or sphere: the sphere mesh's spec says \"shape\": \"sphere\", analytic "
-                       "spheres (their tessellation kept) that --narrow spheres decides exactly")
-          ->check(CLI::IsMember({"mesh", "sphere"}))
+                       "brownian: mesh; sphere: the sphere mesh's spec says \"shape\": \"sphere\", analytic "
+                       "spheres (their tessellation kept) that --narrow spheres decides exactly; or box (with --mesh "
+                       "cube): analytic boxes that --narrow shapes decides")
+          ->check(CLI::IsMember({"mesh", "sphere", "box"}))
           ->capture_default_str());
   own(app_->add_option("--speed", speed_, "slow, or fast: Brownian steps of 0.5 radius a frame and spin")
           ->check(CLI::IsMember({"slow", "fast"}))
@@ -293,6 +294,10 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     o.response = response_or(ResponseModel::None);
     o.mesh_spec = mesh_spec();
     o.analytic_spheres = shape_ == "sphere";
+    if (shape_ == "box") {
+      if (mesh_ != "cube") throw InputError("generate brownian: --shape box needs --mesh cube (a box's own mesh)");
+      (*o.mesh_spec)["shape"] = "box";
+    }
     scene = make_brownian(o);
   } else if (kind_ == "mixed-sizes") {
     MixedSizesOptions o;

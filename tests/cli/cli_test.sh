@@ -336,6 +336,28 @@ expect_error "analytic spheres of a cube" "analytic spheres need the sphere mesh
 expect_error "spheres in float" "'spheres'" "float" -- \
   "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision float
 
+# Analytic boxes: generate brownian --shape box --mesh cube marks the cube, --narrow shapes gives the
+# meshes' pairs; --model auto finds a plain cube mesh to be that box, and says so.
+"$collide" generate brownian --shape box --mesh cube --objects 64 --frames 3 --density 0.3 --out "$work/box" \
+  --replay on 2>/dev/null
+if grep -q '"shape": "box"' "$work/box/scene.json" &&
+   "$collide" simulate --scene "$work/box/scene.json" --narrow shapes -q >"$work/box-shapes" &&
+   "$collide" simulate --scene "$work/box/scene.json" --narrow obb-tree -q >"$work/box-meshes" &&
+   cmp -s "$work/box-shapes" "$work/box-meshes" && [ -s "$work/box-shapes" ]; then
+  pass
+else
+  fail "analytic boxes"
+fi
+expect_error "analytic boxes of a sphere" "--shape box needs --mesh cube" -- \
+  "$collide" generate brownian --shape box --out "$work/box-sphere"
+"$collide" generate brownian --mesh cube --objects 64 --frames 3 --replay on --out "$work/cubes" 2>/dev/null
+if "$collide" run --mesh "$work/cubes/mesh.inp" --trans "$work/cubes/trans" --objects 64 --narrow shapes \
+     --model auto >/dev/null 2>"$work/cubes.err" && grep -q "^model: mesh 0 (12 triangles) as the box" "$work/cubes.err"; then
+  pass
+else
+  fail "--model auto on cubes: $(head -3 "$work/cubes.err")"
+fi
+
 # --model tolerance=EPS: the 200-triangle spheres taken as spheres, said on stderr; a bad value, one line.
 "$collide" generate brownian --objects 64 --frames 3 --triangles 200 --replay on --out "$work/model" 2>/dev/null
 if "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --narrow spheres \
