@@ -9,7 +9,10 @@ namespace collide {
 SceneShape shape_of(const SceneGeometry& geometry) {
   SceneShape shape;
   shape.objects = geometry.object_count();
-  for (uint32_t m : geometry.object_mesh) shape.largest_mesh = std::max(shape.largest_mesh, geometry.meshes[m].size());
+  for (uint32_t m : geometry.object_mesh) {
+    shape.largest_mesh = std::max(shape.largest_mesh, geometry.meshes[m].size());
+    shape.analytic_shapes = shape.analytic_shapes || geometry.shape_of_mesh(m).kind != AnalyticShape::Kind::Mesh;
+  }
   return shape;
 }
 
@@ -48,6 +51,11 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
     if (all_pairs) {
       c.narrow = use_gpu ? "gpu-all-triangles" : "all-triangles";
       reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
+    } else if (shape.analytic_shapes && shape.shape_precision) {
+      // The scene says what its shapes are: the strategy that decides them as such (on the GPU
+      // spheres as spheres, boxes on their own triangles, which are the boxes exactly).
+      c.narrow = use_gpu ? "gpu-spheres" : "shapes";
+      reason = "the scene declares analytic shapes";
     } else if (!use_gpu) {
       c.narrow = "obb-tree";
       reason = "no GPU here";

@@ -78,6 +78,25 @@ TEST(AutoChoice, ShearedPosesAndTheWorldFrameTakeEveryTrianglePair) {
   }
 }
 
+// A scene that declares analytic shapes gets the strategy that decides them as declared, in the
+// precisions it takes; float and conservative keep the meshes' rule.
+TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
+  SceneShape declared{4096, 24};
+  declared.analytic_shapes = true;
+  const StrategyChoice cpu = choose_strategies("auto", "auto", declared, false);
+  EXPECT_EQ(cpu.narrow, "shapes");
+  EXPECT_NE(cpu.why.find("analytic shapes"), std::string::npos) << cpu.why;
+  if (gpu_strategies_built()) EXPECT_EQ(choose_strategies("auto", "auto", declared, true).narrow, "gpu-spheres");
+  declared.shape_precision = false;
+  EXPECT_EQ(choose_strategies("auto", "auto", declared, false).narrow, "obb-tree");
+  SceneGeometry geometry;
+  geometry.meshes = {Mesh(12), Mesh(24)};
+  geometry.object_mesh = {0, 1};
+  EXPECT_FALSE(shape_of(geometry).analytic_shapes);
+  geometry.shapes = {AnalyticShape{}, AnalyticShape{AnalyticShape::Kind::Sphere, {0, 0, 0}, 1.0}};
+  EXPECT_TRUE(shape_of(geometry).analytic_shapes);
+}
+
 TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {
   SceneGeometry geometry;
   geometry.meshes = {make_cube(1.0), make_uv_sphere(400, 1.0), make_uv_sphere(5000, 1.0)};
