@@ -2,6 +2,8 @@
 // the line, object or frame.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -464,7 +466,16 @@ TEST_F(Files, SceneJsonRefusesWhatItCannotReadFaithfully) {
 
 // Memory running out while a scene is parsed is an error naming the file and the stage, not an
 // abort from a destructor that allocates while the exception unwinds.
+// ASan and UBSan reserve terabytes of address space: a sanitized build (scripts/sanitize) cannot
+// run under a memory cap, and its allocator reports the failure itself.
+#define SKIP_UNDER_SANITIZERS()                                                                          \
+  do {                                                                                                   \
+    if (const char* sanitized = std::getenv("COLLIDE_SANITIZED"))                                        \
+      GTEST_SKIP() << "a sanitized build (" << sanitized << ") cannot run under an address space limit"; \
+  } while (0)
+
 TEST_F(Files, SceneJsonOutOfMemoryIsAnError) {
+  SKIP_UNDER_SANITIZERS();
   // 16M values: some 512 MB as a document.
   const std::string path = write_repeated(
       "huge.json", R"({"meshes": [{"generator": "sphere"}], "objects": [{}], "pad": [)", "0,", 1 << 24, "0]}");
@@ -474,6 +485,7 @@ TEST_F(Files, SceneJsonOutOfMemoryIsAnError) {
 }
 
 TEST_F(Files, VCollideOutOfMemoryIsAnError) {
+  SKIP_UNDER_SANITIZERS();
   const std::string path = write_repeated("big.inp", "1000000\n", "0 ", 9000000, "");  // 18 MB: a 72 MB mesh
   EXPECT_EXIT(read_under_memory_cap([&] { read_vcollide_meshes(path); }, rlim_t(48) << 20),
               ::testing::ExitedWithCode(3), "big.inp: out of memory reading its mesh blocks");
