@@ -1,3 +1,5 @@
+#include <thrust/binary_search.h>
+#include <thrust/execution_policy.h>
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -227,16 +229,6 @@ __global__ void keys_of_published(const Pair* published, uint32_t n, uint32_t ob
     keys[k] = hit_key(published[k], object_bits);
 }
 
-__device__ __forceinline__ bool sorted_keys_hold(const unsigned long long* keys, uint32_t n, unsigned long long key) {
-  uint32_t low = 0, high = n;
-  while (low < high) {
-    const uint32_t mid = low + (high - low) / 2;
-    if (keys[mid] < key) low = mid + 1;
-    else high = mid;
-  }
-  return low < n && keys[low] == key;
-}
-
 // Two analytic spheres, their centres and radii in double from similarity poses. Bounded modes
 // (the host decides every pair the device reports) drop only pairs proved apart: the distance
 // past the touching range by more than the rounding of centres of that magnitude.
@@ -261,7 +253,7 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
   for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     if (moved && !moved[p.i] && !moved[p.j]) {
       ++kept;
-      if (sorted_keys_hold(last_keys, last_count, hit_key(p, object_bits))) hit(p);
+      if (thrust::binary_search(thrust::seq, last_keys, last_keys + last_count, hit_key(p, object_bits))) hit(p);
       return;
     }
     if (spheres) {
