@@ -183,7 +183,7 @@ add_custom_target(collide_commit_header
 add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp)
 if(COLLIDE_HAVE_CUDA)
   # The yardstick of the broad phases: a bare CUB radix sort, timed in the same run.
-  target_sources(collide_bench PRIVATE bench/cub_sort_reference.cu)
+  target_sources(collide_bench PRIVATE bench/references.cu)
 endif()
 add_dependencies(collide_bench collide_commit_header)
 target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)

@@ -55,6 +55,8 @@ struct Suite {
   std::vector<BenchCase> cases;
   std::vector<std::string> skipped;       ///< combinations not run, each with its reason
   std::vector<uint32_t> sort_references;  ///< sizes at which a bare CUB radix sort is timed too
+  /// Sizes at which a bare upload of as many poses from pinned memory is timed too (the bus).
+  std::vector<uint32_t> upload_references;
   std::size_t cpu_object_cap = 1u << 18;  ///< CPU strategies run up to this many objects
 };
 

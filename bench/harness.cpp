@@ -25,7 +25,7 @@
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #if COLLIDE_HAVE_CUDA
-#include "bench/cub_sort_reference.hpp"
+#include "bench/references.hpp"
 #include "pipeline/device_motion.hpp"
 #endif
 
@@ -151,15 +151,20 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0;
   const auto setup_start = std::chrono::steady_clock::now();
-  for (std::size_t f = 0; f < frames; ++f)
-    candidates_total += double(broad->find({replay.frame(f)}, Handoff::Host).host_pairs.size());
+  std::size_t step = frames;  // as run_case: each frame told the next
+  for (std::size_t f = 0; f < frames; ++f) {
+    const std::span<const Pose> next = replay.frame(f + 1 < frames ? f + 1 : pingpong(step, frames));
+    candidates_total += double(broad->find({replay.frame(f), nullptr, next}, Handoff::Host).host_pairs.size());
+  }
   const double warmup_seconds = seconds_since(setup_start);
   double candidates = 0, seconds = 0;
   ProfileSums profile;
-  std::size_t step = frames;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    const std::size_t pairs = broad->find({replay.frame(pingpong(step++, frames))}, Handoff::Host).host_pairs.size();
+    const std::span<const Pose> poses = replay.frame(pingpong(step, frames));
+    ++step;
+    const std::size_t pairs =
+        broad->find({poses, nullptr, replay.frame(pingpong(step, frames))}, Handoff::Host).host_pairs.size();
     const double t = seconds_since(start);
     state.SetIterationTime(t);
     seconds += t;
@@ -364,18 +369,23 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   const std::size_t frames = replay.frame_count();
   FrameStats stats;
   Warmup warmup;
+  std::size_t step = frames;  // the timed frames continue backwards from the last frame
+  // Each frame is told the next (a replay knows it): the answers checked are those of the frames
+  // whose poses went up ahead (--upload-ahead), as the timed ones.
   for (std::size_t f = 0; f < frames; ++f) {
-    warmup.answer.push_back(pipeline.detect(replay.frame(f), &stats));
+    const std::span<const Pose> next = replay.frame(f + 1 < frames ? f + 1 : pingpong(step, frames));
+    warmup.answer.push_back(pipeline.detect(replay.frame(f), &stats, next));
     warmup.colliding += double(warmup.answer.back().size());
     warmup.candidates += double(stats.candidates);
   }
   warmup.seconds = seconds_since(setup_start);
   const NarrowCounters before = pipeline.counters();
   FrameSums sums;
-  std::size_t step = frames;  // continue backwards from the last frame
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    const std::size_t pairs = pipeline.detect(replay.frame(pingpong(step++, frames))).size();
+    const std::span<const Pose> poses = replay.frame(pingpong(step, frames));
+    ++step;
+    const std::size_t pairs = pipeline.detect(poses, nullptr, replay.frame(pingpong(step, frames))).size();
     state.SetIterationTime(seconds_since(start));
     // Outside the frame's time: the phases' profiles read their timing events.
     stats = pipeline.last_frame_stats();
@@ -576,6 +586,9 @@ bool lists_only(const std::vector<std::string>& flags) {
 [[maybe_unused]] std::string sort_reference_name(const std::string& suite, uint32_t n) {  // CUDA builds only
   return suite + "/reference:cub-radix-sort-pairs/N:" + std::to_string(n);
 }
+[[maybe_unused]] std::string upload_reference_name(const std::string& suite, uint32_t n) {  // CUDA builds only
+  return suite + "/reference:pose-upload/N:" + std::to_string(n);
+}
 
 std::string today() {
   const std::time_t now = std::time(nullptr);
@@ -698,6 +711,30 @@ std::string run_bench(const BenchOptions& options) {
         ->Unit(benchmark::kMicrosecond);
     ++registered;
   }
+  for (uint32_t n : suite.upload_references) {
+    const std::string name = upload_reference_name(suite.name, n);
+    if (!selects(filter, name, name + "/manual_time")) continue;
+    benchmark::RegisterBenchmark(name.c_str(),
+                                 [n](benchmark::State& state) {
+                                   PoseUploadReference upload(n);
+                                   upload.run();  // warm-up
+                                   double seconds = 0;
+                                   for (auto _ : state) {
+                                     const double t = upload.run();
+                                     state.SetIterationTime(t);
+                                     seconds += t;
+                                   }
+                                   state.counters["objects"] = n;
+                                   state.counters["bytes"] = double(upload.bytes());
+                                   state.counters["bus_gb_per_s"] = seconds > 0
+                                                                        ? 1e-9 * double(upload.bytes()) *
+                                                                              double(state.iterations()) / seconds
+                                                                        : 0;
+                                 })
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond);
+    ++registered;
+  }
 #endif
   if (registered == 0)
     throw UnsupportedError("no benchmark of suite '" + suite.name + "' matches '" + options.filter +
@@ -709,6 +746,9 @@ std::string run_bench(const BenchOptions& options) {
     annotations.params[name + "/manual_time"] = {
         {"suite", suite.name}, {"reference", "cub-radix-sort-pairs"}, {"objects", n}};
   }
+  for (uint32_t n : suite.upload_references)
+    annotations.params[upload_reference_name(suite.name, n) + "/manual_time"] = {
+        {"suite", suite.name}, {"reference", "pose-upload"}, {"objects", n}};
 #endif
   ProgressReporter progress(registered, out);
   CheckpointingJsonReporter writer(partial, checkpoint, registered, annotations);

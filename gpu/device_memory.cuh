@@ -164,6 +164,21 @@ class Stream {
   cudaStream_t stream_ = nullptr;
 };
 
+/// An event that orders work between streams (no timing).
+class Event {
+ public:
+  Event() { COLLIDE_CUDA_CHECK(cudaEventCreateWithFlags(&event_, cudaEventDisableTiming)); }
+  Event(const Event&) = delete;
+  Event& operator=(const Event&) = delete;
+  ~Event() { cudaEventDestroy(event_); }
+  void record(cudaStream_t stream) { COLLIDE_CUDA_CHECK(cudaEventRecord(event_, stream)); }
+  /// Work queued on `stream` after this waits for the work recorded before it (none: no wait).
+  void make_wait(cudaStream_t stream) const { COLLIDE_CUDA_CHECK(cudaStreamWaitEvent(stream, event_, 0)); }
+
+ private:
+  cudaEvent_t event_ = nullptr;
+};
+
 /// Strategy factories refuse to build without a device, naming the strategy and the reason.
 inline void require_device(const char* strategy) {
   std::string why;

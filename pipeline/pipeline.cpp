@@ -121,8 +121,8 @@ void StaticPairCache::record(std::span<const Pair> candidates, std::span<const P
   colliding_.assign(colliding.begin(), colliding.end());
 }
 
-std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats) {
-  return detect_frame(poses, nullptr, stats);
+std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stats, std::span<const Pose> next) {
+  return detect_frame({poses, nullptr, next}, stats);
 }
 
 bool Pipeline::takes_resident_poses() const { return handoff_ == Handoff::Queued && broad_info_->offers.resident; }
@@ -138,15 +138,16 @@ void Pipeline::require_resident_poses() const {
 
 std::vector<Pair> Pipeline::detect_resident(const ResidentPoses& poses, FrameStats* stats) {
   require_resident_poses();
-  return detect_frame({}, &poses, stats);
+  return detect_frame({{}, &poses}, stats);
 }
 
-std::vector<Pair> Pipeline::detect_frame(std::span<const Pose> poses, const ResidentPoses* resident,
-                                         FrameStats* stats) {
+std::vector<Pair> Pipeline::detect_frame(const FramePoses& frame, FrameStats* stats) {
+  const std::span<const Pose> poses = frame.host;
+  const ResidentPoses* resident = frame.resident;
   // One path for every pair of phases: the broad phase hands its candidates over as this pipeline's
   // hand-off says (host, device, or queued behind its work so that the frame waits once).
   auto start = std::chrono::steady_clock::now();
-  Candidates candidates = broad_->find({poses, resident}, handoff_);
+  Candidates candidates = broad_->find(frame, handoff_);
   double broad_seconds = seconds_since(start);
   start = std::chrono::steady_clock::now();
   // --static, where the candidates are on the host: those of two unmoved objects keep last frame's
@@ -226,7 +227,8 @@ RunResult run_replay(const Replay& replay, const PipelineConfig& config, const s
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
     set_stage("detecting frame %zu of %zu (%s)", f, replay.frame_count(), source.c_str());
     FrameStats stats;
-    result.frames.push_back(pipeline.detect(replay.frame(f), &stats));
+    const std::span<const Pose> next = f + 1 < replay.frame_count() ? replay.frame(f + 1) : std::span<const Pose>{};
+    result.frames.push_back(pipeline.detect(replay.frame(f), &stats, next));
     result.stats.push_back(stats);
     if (on_frame) on_frame(f);
   }

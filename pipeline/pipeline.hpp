@@ -84,8 +84,10 @@ class Pipeline {
  public:
   /// Creates and prepares both strategies; throws UnsupportedError for unknown names.
   Pipeline(const SceneGeometry& geometry, const PipelineConfig& config);
-  /// Detects one frame: the colliding pairs, sorted. Frames must come in order.
-  std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr);
+  /// Detects one frame: the colliding pairs, sorted. Frames must come in order. `next`: the next
+  /// frame's poses where the caller knows them (a replay), kept unchanged until that frame, which
+  /// a GPU broad phase uploads while this frame is detected.
+  std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr, std::span<const Pose> next = {});
   /// Whether detect_resident works: a broad phase that takes resident poses, chained to a narrow
   /// phase that takes queued candidates.
   bool takes_resident_poses() const;
@@ -106,7 +108,7 @@ class Pipeline {
 
  private:
   /// One frame from host poses, or from resident ones where `resident` is set.
-  std::vector<Pair> detect_frame(std::span<const Pose> poses, const ResidentPoses* resident, FrameStats* stats);
+  std::vector<Pair> detect_frame(const FramePoses& poses, FrameStats* stats);
 
   PipelineConfig config_;
   const BroadStrategy* broad_info_;

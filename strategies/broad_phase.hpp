@@ -55,6 +55,9 @@ struct ResidentPoses {
 struct FramePoses {
   std::span<const Pose> host;
   const ResidentPoses* resident = nullptr;
+  /// The next frame's poses, where the caller knows them already (a replay), unchanged until that
+  /// frame: a GPU broad phase may upload them while this frame is detected (--upload-ahead).
+  std::span<const Pose> next = {};
 };
 
 /// How a broad phase hands its candidates over. Host: pairs in host memory. Device: pairs left in

@@ -84,7 +84,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on",
-              frame = "object", static_objects = "on";
+              frame = "object", static_objects = "on", upload_ahead = "on";
   /// The strategies' own options, one flag each, made from their declarations (declared_options).
   std::vector<std::pair<std::string, CLI::Option*>> own_flags;
   GivenOptions own_values;
@@ -122,8 +122,13 @@ struct StrategyFlags {
         ->capture_default_str();
     app->add_option("--static", static_objects,
                     "an object whose pose is bit-identical to the previous frame's keeps its box (CPU broad "
-                    "phases), and a candidate of two such objects keeps last frame's answer, exactly (except where "
-                    "GPU phases keep the candidates on the device); off: everything afresh, for comparison")
+                    "phases), and a candidate of two such objects keeps last frame's answer, exactly (GPU narrow "
+                    "phases too, where the candidates stay on the device); off: everything afresh, for comparison")
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
+    app->add_option("--upload-ahead", upload_ahead,
+                    "GPU broad phases replaying recorded poses: the next frame's poses staged and uploaded while this "
+                    "frame is detected; off: each frame's in its own time, for comparison")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
@@ -172,6 +177,7 @@ struct StrategyFlags {
     c.options.graphs = graphs == "on";
     c.options.chain_phases = chain == "on";
     c.options.keep_unmoved = static_objects == "on";
+    c.options.upload_ahead = upload_ahead == "on";
     // Only the flags given: each strategy resolves its own defaults.
     for (const auto& [name, flag] : own_flags)
       if (flag->count()) c.options.values[name] = own_values.at(name);

@@ -42,10 +42,10 @@ class GpuBroadPhase : public BroadPhase {
       return pending_candidates();
     }
     if (handoff == Handoff::Queued) {
-      queue_frame(poses.host);
+      queue_frame(poses.host, poses.next);
       return pending_candidates();
     }
-    const std::size_t count = run_frame(poses.host);
+    const std::size_t count = run_frame(poses.host, poses.next);
     if (handoff == Handoff::Host) output_.download(count, stream_, tally_, download_, host_pairs_);
     finish_profile();
     if (handoff == Handoff::Host) {
@@ -68,7 +68,7 @@ class GpuBroadPhase : public BroadPhase {
   /// (a frame timed without its profile) does not wait on the queries.
   std::optional<DeviceProfile> last_profile() const final {
     DeviceProfile p = profile_;
-    p.transfer_seconds = upload_.seconds() + download_.seconds();
+    p.transfer_seconds = scene_->poses().upload_seconds() + download_.seconds();
     p.device_seconds = compute_.seconds();
     p.started = compute_.begin_event();
     return p;
@@ -109,8 +109,8 @@ class GpuBroadPhase : public BroadPhase {
 
  private:
   /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
-  std::size_t run_frame(std::span<const Pose> poses) {
-    queue_frame(poses);
+  std::size_t run_frame(std::span<const Pose> poses, std::span<const Pose> next) {
+    queue_frame(poses, next);
     return settle(/*completed=*/false);
   }
   /// The pair count once the frame's work is queued (`completed`: and done, waited for by another
@@ -135,17 +135,17 @@ class GpuBroadPhase : public BroadPhase {
     c.stream = stream_;
     return c;
   }
-  /// Queues the frame's device work from host poses: staged, then uploaded.
-  void queue_frame(std::span<const Pose> poses) {
+  /// Queues the frame's device work from host poses: uploaded ahead (the last frame's `next`), or
+  /// staged and uploaded now; then, with --upload-ahead, the next frame's poses where the caller
+  /// knows them, while this frame's work runs.
+  void queue_frame(std::span<const Pose> poses, std::span<const Pose> next) {
     stream_ = own_stream_;
     tally_ = {};
-    const auto stage_start = std::chrono::steady_clock::now();
-    scene_->poses().stage(poses);
-    stage_seconds_ = seconds_since(stage_start);
-    upload_.begin(stream_);
-    scene_->poses().upload(stream_, tally_);
-    upload_.end(stream_);
-    queue_device_frame(scene_->poses().data());
+    DevicePoses& device_poses = scene_->poses();
+    if (!device_poses.take_prefetched(poses, stream_, tally_)) device_poses.stage_and_upload(poses, stream_, tally_);
+    stage_seconds_ = device_poses.stage_seconds();
+    queue_device_frame(device_poses.data());
+    if (options_.upload_ahead && !next.empty()) device_poses.prefetch(next);
   }
   /// Queues the frame's device work from poses written on the device, after their writing: on
   /// the stream that wrote them (the phases of a frame run one after another anyway, and one
@@ -154,7 +154,7 @@ class GpuBroadPhase : public BroadPhase {
     tally_ = {};
     stage_seconds_ = 0;
     stream_ = poses.stream;
-    upload_.skip();  // nothing crosses the bus: no events to record, the transfer is zero
+    scene_->poses().skip_upload();  // nothing crosses the bus: the transfer is zero
     queue_device_frame(poses.poses);
   }
   /// Queues the frame's device work on `poses`, up to the copy of its pair count to the host.
@@ -196,7 +196,7 @@ class GpuBroadPhase : public BroadPhase {
   PairOutput output_;
   LaunchTally tally_;  ///< every launch site of the frame adds to it
   FrameGraph graph_;
-  EventPair upload_, compute_, download_;
+  EventPair compute_, download_;
   DeviceProfile profile_;
   const DevicePose* frame_poses_ = nullptr;  ///< the poses of the frame queued last
   std::span<const Pose> host_poses_;         ///< the same on the host, where they came from there

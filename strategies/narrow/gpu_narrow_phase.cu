@@ -72,13 +72,13 @@ void GpuNarrowPhase::collide_from_host(std::span<const Pose> poses, std::span<co
   stream_ = own_stream_;
   launches_ = {};
   const auto stage_start = std::chrono::steady_clock::now();
-  poses_->stage(poses);
   staged_pairs_.reserve(std::max<std::size_t>(candidates.size(), 1));
   std::copy(candidates.begin(), candidates.end(), staged_pairs_.data());
   stage_seconds_ = seconds_since(stage_start);
   plan_unmoved(/*on_device=*/false, /*repeats_frame=*/false);
   upload_.begin(stream_);
-  poses_->upload(stream_, launches_);
+  poses_->stage_and_upload(poses, stream_, launches_);  // its slices staged as the earlier ones go up
+  stage_seconds_ += poses_->stage_seconds();
   uploaded_pairs_.upload(staged_pairs_.data(), candidates.size(), stream_);
   if (!candidates.empty()) launches_.add();
   upload_.end(stream_);

@@ -252,6 +252,20 @@ if run "$pile/mesh.inp" "$pile/trans" "$n" --static off >"$work/static-off" 2>"$
 else
   fail "--static on and off: $(cat "$work/static-on.err" "$work/static-off.err")"
 fi
+# --upload-ahead: a GPU broad phase replaying the pile uploads each next frame while this one is
+# detected; the pairs are the CPU's either way. Without a GPU, skipped.
+expect_error "a bad --upload-ahead" "--upload-ahead" -- run "$pile/mesh.inp" "$pile/trans" "$n" --upload-ahead maybe
+if run "$pile/mesh.inp" "$pile/trans" "$n" --broad gpu-cell-sweep --narrow gpu-all-triangles --upload-ahead on \
+     >"$work/ahead-on" 2>"$work/ahead.err" &&
+   run "$pile/mesh.inp" "$pile/trans" "$n" --broad gpu-cell-sweep --narrow gpu-all-triangles --upload-ahead off \
+     >"$work/ahead-off" 2>>"$work/ahead.err"; then
+  if cmp -s "$work/ahead-on" "$work/static-off" && cmp -s "$work/ahead-off" "$work/static-off"; then pass
+  else fail "--upload-ahead on and off: not the CPU's pairs"; fi
+elif grep -q "needs a GPU\|needs a build with CUDA\|unknown broad strategy 'gpu-cell-sweep'" "$work/ahead.err"; then
+  echo "SKIP: --upload-ahead: $(head -1 "$work/ahead.err")"
+else
+  fail "--upload-ahead: $(cat "$work/ahead.err")"
+fi
 # A mesh file for the big meshes: two copies of it, a gap apart.
 printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nf 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 3 4 8 7\nf 2 3 7 6\nf 1 5 8 4\n' >"$work/box.obj"
 if "$collide" generate big-meshes --mesh "$work/box.obj" --frames 8 --out "$work/gen-box" -q &&

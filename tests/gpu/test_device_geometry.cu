@@ -157,9 +157,8 @@ TEST(DeviceGeometry, BoxKernelsFoldTheHostsExtent) {
     }
     for (BoundsKind kind : {BoundsKind::Cube, BoundsKind::Tight}) {
       gpu::DeviceScene scene(geometry, kind);
-      scene.poses().stage(poses);
       gpu::LaunchTally tally;
-      scene.poses().upload(nullptr, tally);
+      scene.poses().stage_and_upload(poses, nullptr, tally);
       gpu::DeviceBuffer<gpu::ReducedExtent> extent(1), planned(1);
       gpu::DeviceBuffer<CellPlan> plan(1);
       gpu::DeviceBuffer<unsigned long long> count(1);
@@ -275,8 +274,7 @@ TEST(DeviceGeometry, BoxKernelsKeyByTheLastFramesPlan) {
         COLLIDE_CUDA_CHECK(cudaMemset(keys.data(), 0xff, n * sizeof(uint32_t)));
         COLLIDE_CUDA_CHECK(cudaMemset(ids.data(), 0xff, n * sizeof(uint32_t)));
         gpu::LaunchTally tally;
-        scene.poses().stage(frames[frame]);
-        scene.poses().upload(nullptr, tally);
+        scene.poses().stage_and_upload(frames[frame], nullptr, tally);
         scene.compute_boxes(nullptr, block, tally, scene.poses().data(),
                             {extent.data(), plan.data(), -1, key_plan.data(), keys.data(), ids.data()});
         COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());

@@ -204,6 +204,43 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
     if (s->name != "gpu-brute") expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
 }
 
+// A replay tells each frame the next (--upload-ahead): the next frame's poses go up, in slices,
+// while this frame is detected. The candidates are those of frames uploaded in their own time, also
+// where the frame that comes is not the one announced (the upload ahead is then dropped) and where
+// several slices go up (more than 64K objects).
+TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
+  SKIP_WITHOUT_GPU_STRATEGIES();
+  BrownianOptions o;
+  o.objects = test::sanitizing() ? 70000 : 140000;
+  o.triangles = 8;
+  o.frames = 4;
+  o.seed = test::test_seed();
+  COLLIDE_SEED_TRACE(o.seed);
+  const Replay replay = record_motion(make_brownian(o));
+  // Frames in order, announced truly, except that frame 1 announces frame 0 and frame 3 comes after
+  // frame 2 announced it twice over (2, then 3 again).
+  const std::vector<std::pair<std::size_t, std::size_t>> order = {{0, 1}, {1, 0}, {2, 3}, {3, 3}, {3, 2}, {2, 1}};
+  StrategyOptions in_turn;
+  in_turn.upload_ahead = false;
+  for (const char* name : {"gpu-cell-sweep", "gpu-radix"}) {
+    auto ahead = find_broad(name).make({});
+    auto reference = find_broad(name).make(in_turn);
+    ahead->prepare(replay.geometry);
+    reference->prepare(replay.geometry);
+    std::vector<Pair> expected;
+    for (const auto& [frame, next] : order) {
+      SCOPED_TRACE(std::string(name) + ", frame " + std::to_string(frame) + ", announcing " + std::to_string(next));
+      reference->find_pairs(replay.frame(frame), expected);
+      const Candidates got = ahead->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
+      ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), sorted(expected));
+      ASSERT_FALSE(expected.empty()) << "a scene whose frames have candidates";
+      const auto profile = ahead->last_profile();
+      ASSERT_TRUE(profile.has_value());
+      EXPECT_GT(profile->transfer_seconds, 0) << "the poses' upload is timed wherever it ran";
+    }
+  }
+}
+
 TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const uint64_t seed = test::test_seed();

@@ -86,7 +86,9 @@ TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
   const StrategyChoice cpu = choose_strategies("auto", "auto", declared, false);
   EXPECT_EQ(cpu.narrow, "shapes");
   EXPECT_NE(cpu.why.find("analytic shapes"), std::string::npos) << cpu.why;
-  if (gpu_strategies_built()) EXPECT_EQ(choose_strategies("auto", "auto", declared, true).narrow, "gpu-spheres");
+  if (gpu_strategies_built()) {
+    EXPECT_EQ(choose_strategies("auto", "auto", declared, true).narrow, "gpu-spheres");
+  }
   declared.shape_precision = false;
   EXPECT_EQ(choose_strategies("auto", "auto", declared, false).narrow, "obb-tree");
   SceneGeometry geometry;

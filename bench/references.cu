@@ -1,12 +1,15 @@
-// A bare CUB radix sort of N (uint32 key, uint32 value) pairs, timed with CUDA events: the yardstick
+// Timed with CUDA events: a bare CUB radix sort of N (uint32 key, uint32 value) pairs, the yardstick
 // the broad phase is measured against in the same run (the whole broad phase of a frame should
-// stay within a small multiple of it).
+// stay within a small multiple of it); and a bare upload of N poses, the replayed frame's.
+#include <algorithm>
 #include <cub/device/device_radix_sort.cuh>
 #include <vector>
 
-#include "bench/cub_sort_reference.hpp"
+#include "bench/references.hpp"
 #include "collide/random.hpp"
 #include "gpu/device_memory.cuh"
+#include "gpu/device_pose.hpp"
+#include "gpu/frame_graph.cuh"
 
 namespace collide {
 
@@ -53,6 +56,34 @@ double CubSortReference::run() {
   float ms = 0;
   COLLIDE_CUDA_CHECK(cudaEventElapsedTime(&ms, s.start, s.stop));
   return ms * 1e-3;
+}
+
+struct PoseUploadReference::State {
+  uint32_t n;
+  gpu::Stream stream;
+  gpu::PinnedBuffer<gpu::DevicePose> staged;
+  gpu::DeviceBuffer<gpu::DevicePose> poses;
+  gpu::EventPair timing;
+};
+
+PoseUploadReference::PoseUploadReference(uint32_t n) : state_(new State{n, {}, {}, {}, {}}) {
+  State& s = *state_;
+  s.staged.reserve(n);
+  s.poses.reserve(n);
+  std::fill_n(s.staged.data(), n, gpu::DevicePose{});  // touched once, as staging would
+}
+
+PoseUploadReference::~PoseUploadReference() = default;
+
+std::size_t PoseUploadReference::bytes() const { return std::size_t(state_->n) * sizeof(gpu::DevicePose); }
+
+double PoseUploadReference::run() {
+  State& s = *state_;
+  s.timing.begin(s.stream);
+  s.poses.upload(s.staged.data(), s.n, s.stream);
+  s.timing.end(s.stream);
+  s.stream.synchronize();
+  return s.timing.seconds();
 }
 
 }  // namespace collide
