@@ -168,7 +168,7 @@ void DevicePoses::prefetch(std::span<const Pose> next) {
   ahead_staged_[slot].reserve(objects_);
   ahead_.reserve(objects_);
   ahead_poses_ = next.first(objects_);
-  ahead_work_ = std::async(std::launch::async, [this, slot, poses = ahead_poses_] {
+  ahead_work_ = ahead_thread_.run([this, slot, poses = ahead_poses_] {
     // The slot's last upload (two prefetches ago) has finished reading it, and the frame that took
     // the last prefetch has copied it out of the device buffer.
     COLLIDE_CUDA_CHECK(cudaEventSynchronize(ahead_upload_[slot].end_event()));

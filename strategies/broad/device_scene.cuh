@@ -58,7 +58,7 @@ class DevicePoses {
   double stage_seconds_ = 0;
   // The prefetch: two pinned slots taken in turn (a slot is staged again only once its last upload
   // has finished), one device buffer that each taken frame copies out of before the next upload
-  // overwrites it, and their own stream and thread.
+  // overwrites it, and their own stream and host thread.
   PinnedBuffer<DevicePose> ahead_staged_[2];
   EventPair ahead_upload_[2];
   DeviceBuffer<DevicePose> ahead_;
@@ -68,7 +68,8 @@ class DevicePoses {
   int ahead_upload_slot_ = 0;          ///< the slot the pending prefetch staged into
   std::span<const Pose> ahead_poses_;  ///< what the pending prefetch stages (empty: none pending)
   double ahead_stage_seconds_ = 0;
-  std::future<void> ahead_work_;  ///< last: waited for before the buffers it uses go
+  HostThread ahead_thread_;
+  std::future<void> ahead_work_;  ///< waited for before the buffers it uses go
 };
 
 class DeviceScene {
