@@ -180,7 +180,7 @@ add_custom_target(collide_commit_header
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_BINARY_DIR}/generated/collide_commit.hpp
           -P ${PROJECT_SOURCE_DIR}/cmake/commit.cmake
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/collide_commit.hpp)
-add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp)
+add_library(collide_bench STATIC bench/suites.cpp bench/harness.cpp bench/context.cpp bench/python_peers.cpp)
 if(COLLIDE_HAVE_CUDA)
   # The yardstick of the broad phases: a bare CUB radix sort, timed in the same run.
   target_sources(collide_bench PRIVATE bench/cub_sort_reference.cu)
@@ -189,8 +189,10 @@ add_dependencies(collide_bench collide_commit_header)
 target_include_directories(collide_bench PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(collide_bench PUBLIC collide_generators PRIVATE benchmark::benchmark)
 # The project's build type as built (Google Benchmark's library_build_type is its own library's).
+# Where the Python peers are found beside a build (an installed one finds share/collide-lab/peers).
 target_compile_definitions(collide_bench PRIVATE
-  COLLIDE_BUILD_TYPE="$<CONFIG>" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>)
+  COLLIDE_BUILD_TYPE="$<CONFIG>" COLLIDE_HAVE_CUDA=$<BOOL:${COLLIDE_HAVE_CUDA}>
+  COLLIDE_SOURCE_PEER_DIR="${PROJECT_SOURCE_DIR}/bench/peers")
 if(COLLIDE_HAVE_CUDA)
   target_link_libraries(collide_bench PRIVATE CUDA::cudart_static)
 endif()

@@ -29,6 +29,11 @@ struct BenchCase {
   /// device to the pairs on the host (boxes, broad phase, narrow phase, the pairs' return).
   bool time_motion = true;
   int iterations = 0;  ///< timed frames; 0 lets Google Benchmark decide from the minimum time
+  /// A Python peer (bench/python_peers.hpp) instead of a pipeline: config.broad and config.narrow
+  /// both name it, config.options.precision is its precision; its version and device as its probe
+  /// found them. It times its own frames (iterations of them).
+  std::string python_peer = {};
+  std::string peer_version = {}, peer_device = {};
   /// A scene of another family, or the user's own scene file, instead of the Brownian one, made
   /// when the case runs (a suite lists its cases without making their scenes): named `scene_label`
   /// in the case's name, with its size given here (T: the family's, or the largest mesh's).

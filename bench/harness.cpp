@@ -24,6 +24,7 @@
 #include "collide/timing.hpp"
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
+#include "python_peers.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "bench/cub_sort_reference.hpp"
 #include "pipeline/device_motion.hpp"
@@ -84,6 +85,7 @@ void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std:
   state.counters["objects"] = double(geometry.object_count());
   state.counters["triangles"] = triangles;
   state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
+  if (!c.python_peer.empty()) return;  // no strategy of the registry
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
   // The threads of the case's CPU phases (1 for the peers): every row with a CPU phase says it (not
   // `threads`, which is Google Benchmark's own key in a row: its threads running the benchmark).
@@ -347,7 +349,32 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 #endif
 }
 
+// A Python peer: its program detects every frame once (its answer, checked against the oracle),
+// then times the case's iterations, replaying the frames forth and back; each iteration takes one
+// of its times. Its pairs never reach the harness inside a timed frame.
+void run_python_peer_case(benchmark::State& state, const BenchCase& c, const Replay& replay) {
+  const auto setup_start = std::chrono::steady_clock::now();
+  const PeerAnswer answer = run_python_peer(find_python_peer(c.python_peer), peer_environment(), replay,
+                                            c.config.options.precision, std::size_t(c.iterations));
+  // The program's whole run: its start, the scene's upload, its kernels' compilation, the warm-up
+  // pass and the timed frames.
+  state.counters["setup_s"] = seconds_since(setup_start);
+  std::size_t timed = 0;
+  for (auto _ : state) state.SetIterationTime(answer.seconds[timed++ % answer.seconds.size()]);
+  double colliding = 0;
+  for (const auto& frame : answer.frames) colliding += double(frame.size());
+  scene_counters(state, replay.geometry, replay.frame_count(), c);
+  state.counters["colliding_pairs_all_frames"] = colliding;
+  state.counters["pairs_on_device"] = 1;
+  state.counters["motion_on_device"] = 0;
+  count_errors(state, c, replay, answer.frames);
+}
+
 void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
+  if (!c.python_peer.empty()) {
+    set_stage("benchmarking %s with the Python peer %s", c.scene_part().c_str(), c.python_peer.c_str());
+    return run_python_peer_case(state, c, cache.get(c));
+  }
   set_stage("benchmarking %s with %s and %s", c.scene_part().c_str(), c.config.broad.c_str(),
             c.config.narrow.empty() ? "no narrow phase" : c.config.narrow.c_str());
   if (c.device_motion) return run_device_motion_case(state, c);
@@ -473,6 +500,15 @@ Annotations annotations_of(const std::string& suite, const std::vector<BenchCase
   Annotations a;
   for (const BenchCase& c : cases) {
     a.params[c.reported_name(suite)] = c.params(suite);
+    if (!c.python_peer.empty()) {
+      a.strategies[c.python_peer] = {{"phase", "both"},
+                                     {"device", c.peer_device},
+                                     {"program", "bench/peers/" + find_python_peer(c.python_peer).program},
+                                     {"version", c.peer_version},
+                                     {"options", nlohmann::json::array()},
+                                     {"policy", nlohmann::json::object()}};
+      continue;
+    }
     a.strategies[c.config.broad] = strategy_json(find_broad(c.config.broad), "broad");
     if (!c.config.narrow.empty()) a.strategies[c.config.narrow] = strategy_json(find_narrow(c.config.narrow), "narrow");
   }

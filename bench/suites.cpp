@@ -11,6 +11,7 @@
 #include "generators/extreme.hpp"
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
+#include "python_peers.hpp"
 
 namespace collide::bench {
 namespace {
@@ -134,6 +135,21 @@ void add(Suite& suite, BenchCase c) {
   // milliseconds, and the first ones after the warm-up run slower: twenty
   // (docs/decisions/twenty-frames-at-1m.md).
   if (c.objects() >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
+  suite.cases.push_back(std::move(c));
+}
+
+// A Python peer's case where its program runs here (the library importable, its device present),
+// its frames timed by the program; otherwise skipped with the program's reason.
+void add_python_peer(Suite& suite, BenchCase c, const PythonPeer& peer) {
+  c.python_peer = peer.name;
+  const PeerProbe probe = probe_python_peer(peer, peer_environment());
+  if (!probe.runs) {
+    suite.skipped.push_back(c.name(suite.name) + ": " + probe.reason);
+    return;
+  }
+  c.peer_version = probe.version;
+  c.peer_device = probe.device;
+  c.iterations = c.objects() >= (1u << 18) ? 10 : 30;
   suite.cases.push_back(std::move(c));
 }
 
@@ -431,8 +447,8 @@ Suite accuracy() {
 // against the oracle's answers.
 Suite peers() {
   Suite s{"peers",
-          "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's scenes, N to "
-          "256K, T to 6144; false negatives and positives against the exact oracle",
+          "FCL, Bullet and NVIDIA Warp beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's "
+          "scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
           0.3,
           {},
           {},
@@ -455,6 +471,13 @@ Suite peers() {
         BenchCase c{scene, config};
         c.count_errors = true;
         add(s, c);
+      }
+    for (const PythonPeer& peer : python_peers())
+      for (Precision precision : {Precision::Float, Precision::Double}) {
+        BenchCase c{scene, pair_of(peer.name, peer.name)};
+        c.config.options.precision = precision;
+        c.count_errors = true;
+        add_python_peer(s, c, peer);
       }
   };
   for (std::size_t n : {1024u, 2048u, 4096u})
@@ -700,6 +723,9 @@ std::string BenchCase::scene_part() const {
 }
 
 std::string BenchCase::name(const std::string& suite) const {
+  if (!python_peer.empty())
+    return suite + "/" + scene_part() + "/broad:" + python_peer + "/narrow:" + python_peer +
+           "/precision:" + std::string(to_string(config.options.precision));
   std::string name = suite + "/" + scene_part() + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
@@ -743,6 +769,14 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
   // Only where off, so that default rows keep their params. Rows from before the switch ran without
   // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
+  if (!python_peer.empty()) {
+    // Its own program on poses it holds on its device: timed from the poses there to the pairs there.
+    p["motion"] = "resident";
+    p["peer"] = python_peer;
+    p["peer_version"] = peer_version;
+    p["peer_device"] = peer_device;
+    for (const char* shared : {"bounds", "tri-test", "frame"}) p.erase(shared);
+  }
   if (scene_source) {
     p["scene"] = scene_label;
     p["objects"] = objects();
@@ -760,6 +794,7 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
     p["triangles"] = r.geometry.meshes[0].size() + r.geometry.meshes[1].size();
     p["frames"] = r.frame_count();
   }
+  if (!python_peer.empty()) return p;
   const BroadStrategy& broad = find_broad(config.broad);
   const bool gpu = broad.device == Device::Gpu ||
                    (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);

@@ -5,7 +5,8 @@
 #                                            libstdc++ and the NVIDIA driver (found through the
 #                                            programs' RPATH $ORIGIN/../lib)
 #                                          DIR/share/collide-lab: data/vcollide-nbody, tests/*.sh,
-#                                            gpu-host, build-info (commit, compilers, CUDA)
+#                                            gpu-host, peers/ (the Python peers),
+#                                            build-info (commit, compilers, CUDA)
 #   cpack --config build/CPackConfig.cmake build/collide-lab-<version>-Linux.tar.gz, the same tree
 include_guard(GLOBAL)
 
@@ -41,6 +42,9 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/vcollide-nbody DESTINATION ${COLLID
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh ${PROJECT_SOURCE_DIR}/tests/cli/mpi_test.sh
         DESTINATION ${COLLIDE_SHARE_DIR}/tests)
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/gpu-host DESTINATION ${COLLIDE_SHARE_DIR})
+# The Python peers (bench/peers), which `collide bench` runs from here; their wheels travel apart.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/bench/peers/ DESTINATION ${COLLIDE_SHARE_DIR}/peers
+        FILES_MATCHING PATTERN "*.py" PATTERN "requirements.txt" PATTERN "__pycache__" EXCLUDE)
 
 # build-info: what the package was built from, read by gpu-host for its records. The commit is the
 # one the build's header names (written at every build), so it is read at install time.
