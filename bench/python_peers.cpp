@@ -89,8 +89,11 @@ class AnswerReader {
 
   std::vector<std::string> next(const std::string& expected) {
     std::string line;
-    if (!std::getline(in_, line)) fail("the file ends where '" + expected + "' was expected");
     ++number_;
+    if (!std::getline(in_, line)) {
+      at_eof_ = true;
+      fail("the file ends where '" + expected + "' was expected");
+    }
     line_ = line;
     return words_of(line);
   }
@@ -107,19 +110,22 @@ class AnswerReader {
   }
   [[noreturn]] void fail(const std::string& what) const {
     throw InputError(source_ + ": line " + std::to_string(number_) + ": " + what +
-                     (number_ > 0 ? ", got '" + excerpt(line_) + "'" : ""));
+                     (at_eof_ ? "" : ", got '" + excerpt(line_) + "'"));
   }
-  bool at_end() {
-    std::string rest;
-    while (std::getline(in_, rest))
-      if (rest.find_first_not_of(" \t\r") != std::string::npos) return false;
-    return true;
+  // Only blank lines may follow.
+  void expect_end() {
+    for (std::string rest; std::getline(in_, rest);) {
+      ++number_;
+      line_ = rest;
+      if (rest.find_first_not_of(" \t\r") != std::string::npos) fail("nothing may follow 'end'");
+    }
   }
 
  private:
   std::istream& in_;
   std::string source_, line_;
   std::size_t number_ = 0;
+  bool at_eof_ = false;
 };
 
 }  // namespace
@@ -205,7 +211,7 @@ PeerAnswer parse_peer_answer(std::istream& in, const std::string& source, std::s
     a.seconds.push_back(seconds);
   }
   r.record("end", 0, "end");
-  if (!r.at_end()) r.fail("nothing may follow 'end'");
+  r.expect_end();
   return a;
 }
 

@@ -24,7 +24,8 @@ add_executable(collide_tests
   pipeline/test_scene_families.cpp
   pipeline/test_static_pairs.cpp
   pipeline/test_distributed.cpp
-  bench/test_bench.cpp)
+  bench/test_bench.cpp
+  bench/test_python_peers.cpp)
 target_include_directories(collide_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(collide_tests PRIVATE collide_bench collide_distributed GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE
