@@ -73,6 +73,32 @@ mkdir -p "$work/listed"
 if "$collide" bench --suite quick --out-dir "$work/listed" --benchmark=--benchmark_list_tests=true 2>/dev/null | grep -q '^quick/' &&
   [ -z "$(ls -A "$work/listed")" ]; then pass; else fail "bench listing: no cases, or a file in $work/listed: $(ls "$work/listed")"; fi
 
+# A Python peer (bench/peers) whose answer breaks its format stops the run: one error line naming the
+# answer's line, a non-zero exit, no result file. One that cannot run is skipped with its reason.
+mkdir -p "$work/peer"
+cat >"$work/peer/warp_peer.py" <<'PEER'
+import sys
+out = sys.argv[sys.argv.index("--out") + 1]
+answer = "peer warp 0.0 cpu\n" if "--probe" in sys.argv else "collide-peer 1\npeer warp 0.0 cpu float\nframes 1\nframe 0 1\n5 2\n"
+open(out, "w").write(answer)
+PEER
+peer_case='N:1024/T:8/broad:warp/narrow:warp/precision:float'
+COLLIDE_PEER_DIR="$work/peer" "$collide" bench --suite peers --filter "$peer_case" --out-dir "$work/peer-out" \
+  >"$work/out" 2>"$work/err"
+rc=$?
+if [ $rc -ne 0 ] && [ "$(grep -c error "$work/err")" -eq 1 ] &&
+  grep -q "^collide: error: the warp peer's answer: line 5: .*'5 2'" "$work/err" &&
+  ! ls "$work/peer-out"/*/peers-filtered.json >/dev/null 2>&1; then pass; else
+  fail "malformed peer answer: exit $rc, $(cat "$work/err")"
+fi
+COLLIDE_PEER_PYTHON=/nonexistent/python3 "$collide" bench --suite peers --filter 'N:1024/T:8/broad:cell-sweep/' \
+  --out-dir "$work/peer-skip" >/dev/null 2>&1
+if grep -q "broad:warp/narrow:warp/precision:double: /nonexistent/python3" "$work/peer-skip"/*/peers-filtered.json; then
+  pass
+else
+  fail "a peer that cannot run is not listed as skipped with its reason"
+fi
+
 # A sheared pose is fine for all-triangles.
 if run "$work/tri.inp" "$work/shear" 1 --narrow all-triangles -q >/dev/null 2>&1; then pass; else fail "all-triangles rejected a shear"; fi
 
