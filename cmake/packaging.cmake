@@ -5,7 +5,7 @@
 #                                            libstdc++ and the NVIDIA driver (found through the
 #                                            programs' RPATH $ORIGIN/../lib)
 #                                          DIR/share/collide-lab: data/vcollide-nbody, tests/*.sh,
-#                                            gpu-host, peers/ (the Python peers),
+#                                            gpu-host, gpu-peers, peers/ (the Python peers),
 #                                            build-info (commit, compilers, CUDA)
 #   cpack --config build/CPackConfig.cmake build/collide-lab-<version>-Linux.tar.gz, the same tree
 include_guard(GLOBAL)
@@ -41,7 +41,8 @@ set(COLLIDE_SHARE_DIR share/collide-lab)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/vcollide-nbody DESTINATION ${COLLIDE_SHARE_DIR}/data)
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh ${PROJECT_SOURCE_DIR}/tests/cli/mpi_test.sh
         DESTINATION ${COLLIDE_SHARE_DIR}/tests)
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/gpu-host DESTINATION ${COLLIDE_SHARE_DIR})
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/gpu-host ${PROJECT_SOURCE_DIR}/scripts/gpu-peers
+        DESTINATION ${COLLIDE_SHARE_DIR})
 # The Python peers (bench/peers), which `collide bench` runs from here; their wheels travel apart.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/bench/peers/ DESTINATION ${COLLIDE_SHARE_DIR}/peers
         FILES_MATCHING PATTERN "*.py" PATTERN "requirements.txt" PATTERN "__pycache__" EXCLUDE)

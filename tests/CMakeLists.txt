@@ -46,6 +46,12 @@ add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_DATA=${COLLIDE_TEST_DATA}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
 
+# Packing the Python peers' libraries for a GPU host in parts, and joining them there (no network:
+# a stand-in tree).
+add_test(NAME gpu_peers_parts
+  COMMAND ${CMAKE_COMMAND} -E env GPU_PEERS=${PROJECT_SOURCE_DIR}/scripts/gpu-peers
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_peers_test.sh)
+
 # The slab decomposition over MPI ranks (mpirun -np 1 to 4) against the single-process run;
 # skipped (exit 77) where Open MPI was not found.
 add_test(NAME mpi_decomposition
