@@ -153,8 +153,8 @@ class Report:
     def peer_speedups(rows):
         out = []
         for key, group in tables.by_size(rows).items():
-            peers = [r for r in group if tables.is_peer(r)]
-            gpu = [r for r in group if r.device == "gpu"]
+            peers = [r for r in group if tables.is_cpu_peer(r)]
+            gpu = [r for r in group if tables.is_ours_on_gpu(r)]
             if peers and gpu and key[2] == 24:
                 out.append((key, min(p.us_per_frame for p in peers) / min(g.us_per_frame for g in gpu)))
         return sorted(out, key=lambda kv: kv[0][1])
@@ -444,7 +444,8 @@ class Report:
             if points:
                 series[name] = points
 
-        add("our best GPU pipeline", lambda r: r.device == "gpu")
+        add("our best GPU pipeline", tables.is_ours_on_gpu)
+        add("NVIDIA Warp (GPU, best of float and double)", tables.is_gpu_peer)
         add("our best CPU pipeline", lambda r: r.device == "cpu" and not tables.is_peer(r))
         add("linked-list + obb-tree (CPU baseline)", lambda r: r.pair == BASELINE)
         add("FCL (best of its BVHs)", lambda r: r.broad == "fcl")

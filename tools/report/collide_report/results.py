@@ -134,6 +134,8 @@ class Row:
     def device(self):
         if self.reference:
             return "gpu"
+        if "peer_device" in self.params:  # a Python peer: the device its library ran on
+            return "gpu" if str(self.params["peer_device"]).startswith("cuda") else "cpu"
         return "gpu" if self.broad.startswith("gpu-") or self.narrow.startswith("gpu-") else "cpu"
 
     @property

@@ -333,20 +333,34 @@ def accuracy_errors_markdown(rows):
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
-PEER_BROADS = ("fcl", "bullet")
+CPU_PEER_BROADS = ("fcl", "bullet")
+GPU_PEER_BROADS = ("warp",)  # the Python peers (bench/peers), on the same card as ours
+PEER_BROADS = CPU_PEER_BROADS + GPU_PEER_BROADS
 
 
 def is_peer(row):
     return row.broad in PEER_BROADS
 
 
+def is_cpu_peer(row):
+    return row.broad in CPU_PEER_BROADS
+
+
+def is_gpu_peer(row):
+    return row.broad in GPU_PEER_BROADS and row.device == "gpu"
+
+
+def is_ours_on_gpu(row):
+    return row.device == "gpu" and not is_peer(row)
+
+
 def peers_headline_markdown(rows):
-    """Per scene size: our best GPU pipeline against the best peer (FCL, Bullet), with our CPU
-    baseline and best CPU pipeline beside them."""
+    """Per scene size: our best GPU pipeline against the best CPU peer (FCL, Bullet) and the best GPU
+    peer (Warp), with our CPU baseline and best CPU pipeline beside them."""
     lines = [
         "| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
-        "GPU speedup over the best peer |",
-        "|---:|---:|---:|---|---:|---|---:|---|---:|---:|",
+        "GPU speedup over the best peer | best GPU peer | ms | GPU speedup over it |",
+        "|---:|---:|---:|---|---:|---|---:|---|---:|---:|---|---:|---:|",
     ]
 
     def best(group, pred):
@@ -359,12 +373,15 @@ def peers_headline_markdown(rows):
     for (_, n, t), group in by_size(rows).items():
         base = baseline_of(group)
         cpu = best(group, lambda r: r.device == "cpu" and not is_peer(r))
-        peer = best(group, is_peer)
-        gpu = best(group, lambda r: r.device == "gpu")
-        speedup = f"{peer.us_per_frame / gpu.us_per_frame:.1f}x" if peer and gpu else "—"
-        lines.append(
-            "| " + " | ".join([str(n), str(t), _fmt_ms(base)] + cell(cpu) + cell(peer) + cell(gpu) + [speedup]) + " |"
-        )
+        peer = best(group, is_cpu_peer)
+        gpu = best(group, is_ours_on_gpu)
+        gpu_peer = best(group, is_gpu_peer)
+
+        def speedup(them, ours):
+            return f"{them.us_per_frame / ours.us_per_frame:.1f}x" if them and ours else "—"
+
+        cells = [str(n), str(t), _fmt_ms(base)] + cell(cpu) + cell(peer) + cell(gpu) + [speedup(peer, gpu)]
+        lines.append("| " + " | ".join(cells + cell(gpu_peer) + [speedup(gpu_peer, gpu)]) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -420,6 +420,30 @@ def test_host_side_table_leaves_the_rest_after_staging_and_waits():
     assert tables.host_side_markdown([cpu]) == ""
 
 
+# Warp (a Python peer) on the card is a GPU peer: never "our best GPU pipeline" nor the CPU peers'
+# best; on Warp's CPU device it is a CPU peer's row, not ours.
+def test_the_gpu_peer_is_compared_apart_from_ours_and_the_cpu_peers():
+    def row(broad, narrow, us, **params):
+        return results.Row("peers", "brownian-slow", 4096, 24, broad, narrow, "float", us, {}, params=params)
+
+    ours = row("gpu-cell-sweep", "gpu-all-triangles", 100.0)
+    fcl = row("fcl", "fcl", 9000.0)
+    baseline = row("linked-list", "obb-tree", 8000.0)
+    warp = row("warp", "warp", 50.0, peer="warp", peer_device="cuda:0")
+    warp_cpu = row("warp", "warp", 20.0, peer="warp", peer_device="cpu")
+    assert warp.device == "gpu" and warp_cpu.device == "cpu"
+    assert tables.is_gpu_peer(warp) and not tables.is_gpu_peer(warp_cpu)
+    assert not tables.is_ours_on_gpu(warp) and tables.is_ours_on_gpu(ours)
+    line = tables.peers_headline_markdown([ours, fcl, baseline, warp, warp_cpu]).splitlines()[-1]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    # our best CPU, the best CPU peer, our best GPU and its speedup, the GPU peer and ours over it
+    assert cells[3].startswith("linked-list + obb-tree")
+    assert cells[5].startswith("fcl + fcl") and cells[9] == "90.0x"
+    assert cells[7].startswith("gpu-cell-sweep + gpu-all-triangles")
+    assert cells[10].startswith("warp + warp") and cells[12] == "0.5x"
+    assert [s for _, s in report.Report.peer_speedups([ours, fcl, warp])] == [90.0]
+
+
 def test_accuracy_tables_count_errors_against_the_oracle():
     def row(scene, narrow, precision, fn, fp, oracle):
         counters = {"false_negatives": fn, "false_positives": fp, "oracle_pairs": oracle}
