@@ -292,11 +292,12 @@ class WarpPeer:
             with wp.ScopedCapture(device=self.device) as capture:
                 self.launch_frame()
             self.graph = capture.graph
+        stream = self.device.stream
         begin = wp.Event(self.device, enable_timing=True)
         end = wp.Event(self.device, enable_timing=True)
-        wp.record_event(begin)
-        wp.capture_launch(self.graph)
-        wp.record_event(end)
+        stream.record_event(begin)
+        wp.capture_launch(self.graph, stream=stream)
+        stream.record_event(end)
         return 1e-3 * wp.get_event_elapsed_time(begin, end)
 
     def detect(self, frame):
@@ -339,6 +340,7 @@ def main():
         device = wp.get_device(args.device)
     except Exception as e:
         sys.exit(f"warp peer: no Warp device {args.device}: {e}")
+    wp.set_device(device)
     if args.probe:
         with open(args.out, "w") as f:
             f.write(f"peer warp {wp.config.version} {device.alias}\n")
