@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Newton (the Warp-based physics engine) as a peer of the harness: its collision pipeline's
+contacts, as pairs of objects, each frame.
+
+What a Newton user would build: a `ModelBuilder` body for each object holding its mesh as a mesh
+shape (`add_shape_mesh`, margin and gap 0; the object's uniform scale as the shape's), the poses as
+the state's `body_q` (float32 rigid transforms), and `CollisionPipeline` with its sweep-and-prune
+(`sap`) or all-pairs (`nxn`) broad phase. A pair is reported where Newton gives it a contact. Its
+contact semantics are its own (a mesh pair is decided by distances, not triangle tests): the harness
+counts its misses and extra pairs against the oracle, as for every peer.
+
+On a CUDA device a frame's `collide` is one CUDA graph, timed with CUDA events from the poses on the
+device to the contacts on the device; reading the pairs out of the contacts comes after the clock.
+
+Usage: newton_peer.py --mesh FILE --poses FILE --objects N --broad-phase sap|nxn --out FILE
+       newton_peer.py --probe --out FILE
+The answer file's format: peer_files.py.
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import peer_files  # noqa: E402
+
+wp = None
+newton = None
+
+
+def rigid_parts(poses):
+    """Each object's uniform scale (constant over the frames) and the poses without it; refuses
+    poses Newton's rigid bodies cannot hold."""
+    linear = poses[:, :, :, :3]
+    scale = np.cbrt(np.linalg.det(linear))
+    if np.any(scale <= 0):
+        raise peer_files.SceneError("a pose mirrors or flattens its object: Newton's bodies are rigid")
+    rotation = linear / scale[:, :, None, None]
+    gram = np.einsum("fnki,fnkj->fnij", rotation, rotation)
+    if np.abs(gram - np.eye(3)).max() > 1e-9:
+        raise peer_files.SceneError("a pose is no rotation times a uniform scale: Newton's bodies are rigid")
+    if np.abs(scale - scale[:1]).max() > 1e-12 * np.abs(scale).max():
+        raise peer_files.SceneError("an object's scale changes between frames: a Newton shape's scale is fixed")
+    rigid = poses.copy()
+    rigid[:, :, :, :3] = rotation
+    return scale[0], rigid
+
+
+def define_kernels():
+    mat34d = wp.types.matrix(shape=(3, 4), dtype=wp.float64)
+
+    @wp.kernel
+    def body_transforms(poses: wp.array(dtype=mat34d), body_q: wp.array(dtype=wp.transform)):
+        i = wp.tid()
+        p = poses[i]
+        r = wp.mat33(
+            wp.float32(p[0, 0]),
+            wp.float32(p[0, 1]),
+            wp.float32(p[0, 2]),
+            wp.float32(p[1, 0]),
+            wp.float32(p[1, 1]),
+            wp.float32(p[1, 2]),
+            wp.float32(p[2, 0]),
+            wp.float32(p[2, 1]),
+            wp.float32(p[2, 2]),
+        )
+        t = wp.vec3(wp.float32(p[0, 3]), wp.float32(p[1, 3]), wp.float32(p[2, 3]))
+        body_q[i] = wp.transform(t, wp.quat_from_matrix(r))
+
+    return mat34d, body_transforms
+
+
+class NewtonPeer:
+    def __init__(self, meshes, object_mesh, poses, device, broad_phase):
+        self.device = wp.get_device(device)
+        self.frames, self.objects = poses.shape[0], poses.shape[1]
+        scale, rigid = rigid_parts(poses)
+        self.mat34d, self.transforms_kernel = define_kernels()
+        builder = newton.ModelBuilder()
+        cfg = newton.ModelBuilder.ShapeConfig(margin=0.0, gap=0.0)
+        shared = [
+            newton.Mesh(m.reshape(-1, 3).astype(np.float32), np.arange(3 * len(m), dtype=np.int32)) for m in meshes
+        ]
+        for i in range(self.objects):
+            body = builder.add_body()
+            s = float(scale[i])
+            builder.add_shape_mesh(body, mesh=shared[object_mesh[i]], scale=(s, s, s), cfg=cfg)
+        self.model = builder.finalize(device=self.device)
+        n = self.objects
+        # Room for a few candidates and contacts an object, as the scenes here have; a frame that
+        # fills a buffer is refused, never counted short.
+        self.pipeline = newton.CollisionPipeline(
+            self.model,
+            broad_phase=broad_phase,
+            shape_pairs_max=16 * n + 1024,
+            rigid_contact_max=64 * n + 4096,
+            include_static_kinematic_pairs=True,
+            verify_buffers=False,
+        )
+        self.contacts = self.pipeline.contacts()
+        self.state = self.model.state()
+        self.all_poses = wp.array(rigid.reshape(-1, 3, 4), dtype=self.mat34d, device=self.device)
+        self.poses = wp.zeros(n, dtype=self.mat34d, device=self.device)
+        self.shape_body = self.model.shape_body.numpy()
+        self.graph = None
+
+    def launch_frame(self):
+        wp.launch(self.transforms_kernel, dim=self.objects, inputs=[self.poses, self.state.body_q], device=self.device)
+        self.pipeline.collide(self.state, self.contacts)
+
+    def timed_frame(self):
+        if not self.device.is_cuda:
+            start = time.perf_counter()
+            self.launch_frame()
+            wp.synchronize_device(self.device)
+            return time.perf_counter() - start
+        if self.graph is None:
+            self.launch_frame()
+            with wp.ScopedCapture(device=self.device) as capture:
+                self.launch_frame()
+            self.graph = capture.graph
+        stream = self.device.stream
+        begin = wp.Event(self.device, enable_timing=True)
+        end = wp.Event(self.device, enable_timing=True)
+        stream.record_event(begin)
+        wp.capture_launch(self.graph, stream=stream)
+        stream.record_event(end)
+        return 1e-3 * wp.get_event_elapsed_time(begin, end)
+
+    def detect(self, frame):
+        wp.copy(self.poses, self.all_poses, src_offset=frame * self.objects, count=self.objects)
+        seconds = self.timed_frame()
+        count = int(self.contacts.rigid_contact_count.numpy()[0])
+        if count >= self.contacts.rigid_contact_max:
+            raise peer_files.SceneError(f"frame {frame}: {count} contacts fill Newton's contact buffer")
+        if count == 0:
+            return peer_files.canonical([]), seconds
+        s0 = self.contacts.rigid_contact_shape0[:count].numpy()
+        s1 = self.contacts.rigid_contact_shape1[:count].numpy()
+        return peer_files.canonical(np.stack([self.shape_body[s0], self.shape_body[s1]], axis=1)), seconds
+
+
+def main():
+    global wp, newton
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mesh")
+    parser.add_argument("--poses")
+    parser.add_argument("--objects", type=int)
+    parser.add_argument("--precision", choices=["float"], default="float", help="Newton's bodies are float32")
+    parser.add_argument("--broad-phase", choices=["sap", "nxn"], default="sap")
+    parser.add_argument("--device", default="cuda", help="a Warp device: cuda (the default), cuda:N or cpu")
+    parser.add_argument("--timed", type=int, default=30, help="frames timed after the warm-up pass")
+    parser.add_argument("--out", required=True, help="the answer file")
+    parser.add_argument("--probe", action="store_true", help="only say whether Newton runs here, on which device")
+    args = parser.parse_args()
+    try:
+        import newton as newton_module
+        import warp
+
+        wp, newton = warp, newton_module
+        wp.init()
+    except Exception as e:  # an import that fails for any reason is the same answer: no Newton here
+        sys.exit(f"newton peer: Newton cannot be imported: {type(e).__name__}: {e}")
+    if args.device.startswith("cuda") and not wp.is_cuda_available():
+        sys.exit("newton peer: Warp finds no CUDA device")
+    try:
+        device = wp.get_device(args.device)
+    except Exception as e:
+        sys.exit(f"newton peer: no Warp device {args.device}: {e}")
+    wp.set_device(device)
+    if args.probe:
+        with open(args.out, "w") as f:
+            f.write(f"peer newton-{args.broad_phase} {newton.__version__} {device.alias}\n")
+        return
+    if not (args.mesh and args.poses and args.objects):
+        sys.exit("newton peer: --mesh, --poses and --objects are needed")
+    try:
+        blocks = peer_files.read_meshes(args.mesh)
+        poses = peer_files.read_poses(args.poses, args.objects)
+        meshes, object_mesh = peer_files.object_meshes(blocks, args.objects)
+        peer = NewtonPeer(meshes, object_mesh, poses, device.alias, args.broad_phase)
+        frames = [peer.detect(f)[0] for f in range(peer.frames)]
+        times = [peer.detect(peer_files.pingpong(peer.frames + s, peer.frames))[1] for s in range(args.timed)]
+    except peer_files.SceneError as e:
+        sys.exit(f"newton peer: {e}")
+    name = f"newton-{args.broad_phase}"
+    peer_files.write_answer(args.out, name, newton.__version__, device.alias, args.precision, frames, times)
+
+
+if __name__ == "__main__":
+    main()
