@@ -64,6 +64,10 @@ int run_program(const PythonPeer& peer, const PeerEnvironment& env, const std::v
   std::string command = quoted(env.python);
   command += ' ';
   command += quoted((fs::path(env.dir) / peer.program).string());
+  for (const std::string& a : peer.args) {
+    command += ' ';
+    command += quoted(a);
+  }
   for (const std::string& a : args) {
     command += ' ';
     command += quoted(a);
@@ -131,7 +135,16 @@ class AnswerReader {
 }  // namespace
 
 const std::vector<PythonPeer>& python_peers() {
-  static const std::vector<PythonPeer> peers = {{"warp", "warp_peer.py"}};
+  static const std::vector<PythonPeer> peers = {
+      {"warp", "warp_peer.py", {}, {Precision::Float, Precision::Double}},
+      {"newton-sap", "newton_peer.py", {"--broad-phase", "sap"}, {Precision::Float}},
+      // All pairs of boxes, as the "where it fits": N^2 / 2 box tests a frame.
+      {"newton-nxn",
+       "newton_peer.py",
+       {"--broad-phase", "nxn"},
+       {Precision::Float},
+       16384,
+       "Newton's all-pairs broad phase tests N^2/2 boxes a frame: run up to 16K objects"}};
   return peers;
 }
 
@@ -217,8 +230,8 @@ PeerAnswer parse_peer_answer(std::istream& in, const std::string& source, std::s
 
 PeerAnswer run_python_peer(const PythonPeer& peer, const PeerEnvironment& env, const Replay& replay,
                            Precision precision, std::size_t timed) {
-  if (precision != Precision::Float && precision != Precision::Double)
-    throw UnsupportedError(peer.name + " computes in float or double, not " + std::string(to_string(precision)));
+  if (std::find(peer.precisions.begin(), peer.precisions.end(), precision) == peer.precisions.end())
+    throw UnsupportedError(peer.name + " does not compute in " + std::string(to_string(precision)));
   const ScratchDir scratch;
   const std::size_t objects = replay.geometry.object_count();
   write_vcollide_meshes(scratch / "mesh.inp", replay.geometry);

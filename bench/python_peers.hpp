@@ -1,6 +1,6 @@
 #pragma once
 // The peers that are Python programs (bench/peers/): GPU libraries whose own language is Python
-// (NVIDIA Warp). The harness writes the scene as `collide generate` does, runs the program on it,
+// (NVIDIA Warp, Newton). The harness writes the scene as `collide generate` does, runs the program on it,
 // reads back its pairs a frame and its frame times, and checks the pairs against the oracle as for
 // every peer. Where the program cannot run here (no interpreter, the library not importable, no
 // device), its rows are skipped with the reason the program gave.
@@ -15,9 +15,15 @@
 
 namespace collide::bench {
 
-/// A Python peer: its name (the rows' broad and narrow phase), its program under the peers folder.
+/// A Python peer: its name (the rows' broad and narrow phase), its program under the peers folder
+/// and that program's own arguments, the precisions it computes in, and the most objects it is run
+/// on (0: any).
 struct PythonPeer {
   std::string name, program;
+  std::vector<std::string> args;
+  std::vector<Precision> precisions;
+  std::size_t max_objects = 0;
+  std::string why_max_objects = {};
 };
 const std::vector<PythonPeer>& python_peers();
 /// Throws UnsupportedError for an unknown name.

@@ -142,6 +142,10 @@ void add(Suite& suite, BenchCase c) {
 // its frames timed by the program; otherwise skipped with the program's reason.
 void add_python_peer(Suite& suite, BenchCase c, const PythonPeer& peer) {
   c.python_peer = peer.name;
+  if (peer.max_objects && c.objects() > peer.max_objects) {
+    suite.skipped.push_back(c.name(suite.name) + ": " + peer.why_max_objects);
+    return;
+  }
   const PeerProbe probe = probe_python_peer(peer, peer_environment());
   if (!probe.runs) {
     suite.skipped.push_back(c.name(suite.name) + ": " + probe.reason);
@@ -447,7 +451,8 @@ Suite accuracy() {
 // against the oracle's answers.
 Suite peers() {
   Suite s{"peers",
-          "FCL, Bullet and NVIDIA Warp beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's "
+          "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the earlier "
+          "CUDA port's "
           "scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
           0.3,
           {},
@@ -473,7 +478,7 @@ Suite peers() {
         add(s, c);
       }
     for (const PythonPeer& peer : python_peers())
-      for (Precision precision : {Precision::Float, Precision::Double}) {
+      for (Precision precision : peer.precisions) {
         BenchCase c{scene, pair_of(peer.name, peer.name)};
         c.config.options.precision = precision;
         c.count_errors = true;
