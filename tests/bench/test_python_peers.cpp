@@ -159,20 +159,25 @@ PeerEnvironment warp_on_cpu() {
   return env;
 }
 
-#define SKIP_WITHOUT_WARP(env)                                                               \
-  if (const PeerProbe probe = probe_python_peer(find_python_peer("warp"), env); !probe.runs) \
-  GTEST_SKIP() << "Warp does not run here: " << probe.reason
+#define SKIP_WITHOUT(peer, env)                                                            \
+  if (const PeerProbe probe = probe_python_peer(find_python_peer(peer), env); !probe.runs) \
+  GTEST_SKIP() << (peer) << " does not run here: " << probe.reason
+#define SKIP_WITHOUT_WARP(env) SKIP_WITHOUT("warp", env)
 
-void expect_oracle_pairs(const Replay& replay, std::size_t least_contacts) {
-  const PeerEnvironment env = warp_on_cpu();
-  SKIP_WITHOUT_WARP(env);
+RunResult oracle_of(const Replay& replay) {
   PipelineConfig oracle = test::reference_config(Precision::Exact);
   if (replay.geometry.object_count() > 64) {  // the harness's oracle for larger scenes (bench/harness.cpp)
     oracle.broad = "cell-sweep";
     oracle.narrow = "obb-tree";
     oracle.options.precision = Precision::Filtered;
   }
-  const RunResult truth = run_replay(replay, oracle);
+  return run_replay(replay, oracle);
+}
+
+void expect_oracle_pairs(const Replay& replay, std::size_t least_contacts) {
+  const PeerEnvironment env = warp_on_cpu();
+  SKIP_WITHOUT_WARP(env);
+  const RunResult truth = oracle_of(replay);
   std::size_t contacts = 0;
   for (const auto& f : truth.frames) contacts += f.size();
   ASSERT_GE(contacts, least_contacts) << "the scene must have contacts for the comparison to mean anything";
@@ -203,6 +208,41 @@ TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnABrownianScene) {
 // Several meshes, scales and orientations: the peer's meshes come from one block an object.
 TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnAMixedScene) {
   expect_oracle_pairs(test::record(test::random_scene(20261214, 120, 4, 2.0)), 10);
+}
+
+// Newton decides a mesh pair by its own contacts: exactly the oracle's pairs on the V-Collide
+// sample, and on a Brownian scene almost all of them and nothing the oracle sees apart.
+TEST(PythonPeers, NewtonOnTheCpuGivesTheOraclesPairsOnTheVCollideSample) {
+  const std::string dir = test::vcollide_sample_dir();
+  REQUIRE_VCOLLIDE_SAMPLE(dir);
+  const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
+  const RunResult truth = oracle_of(replay);
+  for (const char* name : {"newton-sap", "newton-nxn"}) {
+    const PeerEnvironment env = warp_on_cpu();
+    SKIP_WITHOUT(name, env);
+    const PeerAnswer answer = run_python_peer(find_python_peer(name), env, replay, Precision::Float, 2);
+    const Disagreement d = disagreement(truth.frames, answer.frames);
+    EXPECT_EQ(d.missed, 0u) << name;
+    EXPECT_EQ(d.extra, 0u) << name;
+  }
+}
+
+TEST(PythonPeers, NewtonOnTheCpuFindsAlmostEveryOraclePairOnABrownianScene) {
+  const PeerEnvironment env = warp_on_cpu();
+  SKIP_WITHOUT("newton-sap", env);
+  BrownianOptions o;
+  o.objects = 300;
+  o.triangles = 24;
+  o.frames = 6;
+  const Replay replay = record_motion(make_brownian(o));
+  const RunResult truth = oracle_of(replay);
+  std::size_t contacts = 0;
+  for (const auto& f : truth.frames) contacts += f.size();
+  ASSERT_GE(contacts, 50u);
+  const PeerAnswer answer = run_python_peer(find_python_peer("newton-sap"), env, replay, Precision::Float, 2);
+  const Disagreement d = disagreement(truth.frames, answer.frames);
+  EXPECT_LE(double(d.missed), 0.02 * double(contacts)) << d.missed << " of " << contacts << " missed";
+  EXPECT_EQ(d.extra, 0u);
 }
 
 }  // namespace
