@@ -89,22 +89,26 @@ class NewtonPeer:
             s = float(scale[i])
             builder.add_shape_mesh(body, mesh=shared[object_mesh[i]], scale=(s, s, s), cfg=cfg)
         self.model = builder.finalize(device=self.device)
-        n = self.objects
+        self.broad_phase = broad_phase
         # Room for a few candidates and contacts an object, as the scenes here have; a frame that
-        # fills a buffer is refused, never counted short.
+        # overflows a buffer runs again with twice the room.
+        self.build_pipeline(16 * self.objects + 1024, 64 * self.objects + 4096)
+        self.state = self.model.state()
+        self.all_poses = wp.array(rigid.reshape(-1, 3, 4), dtype=self.mat34d, device=self.device)
+        self.poses = wp.zeros(self.objects, dtype=self.mat34d, device=self.device)
+        self.shape_body = self.model.shape_body.numpy()
+
+    def build_pipeline(self, pairs_max, contacts_max):
+        self.pairs_max, self.contacts_max = pairs_max, contacts_max
         self.pipeline = newton.CollisionPipeline(
             self.model,
-            broad_phase=broad_phase,
-            shape_pairs_max=16 * n + 1024,
-            rigid_contact_max=64 * n + 4096,
+            broad_phase=self.broad_phase,
+            shape_pairs_max=pairs_max,
+            rigid_contact_max=contacts_max,
             include_static_kinematic_pairs=True,
             verify_buffers=False,
         )
         self.contacts = self.pipeline.contacts()
-        self.state = self.model.state()
-        self.all_poses = wp.array(rigid.reshape(-1, 3, 4), dtype=self.mat34d, device=self.device)
-        self.poses = wp.zeros(n, dtype=self.mat34d, device=self.device)
-        self.shape_body = self.model.shape_body.numpy()
         self.graph = None
 
     def launch_frame(self):
@@ -130,12 +134,37 @@ class NewtonPeer:
         stream.record_event(end)
         return 1e-3 * wp.get_event_elapsed_time(begin, end)
 
+    def overflowed(self):
+        """The first of Newton's buffers that this frame overflowed (it drops what does not fit)."""
+        narrow = self.pipeline.narrow_phase
+        buffers = [
+            ("candidate pair", self.pipeline.broad_phase_pair_count, self.pipeline.shape_pairs_max),
+            (
+                "mesh pair",
+                getattr(narrow, "shape_pairs_mesh_mesh_count", None),
+                getattr(narrow, "shape_pairs_mesh_mesh", None),
+            ),
+            ("triangle pair", getattr(narrow, "triangle_pairs_count", None), getattr(narrow, "triangle_pairs", None)),
+        ]
+        for what, count, room in buffers:
+            if count is None or room is None:
+                continue
+            used = int(count.numpy()[0])
+            capacity = room if isinstance(room, int) else room.shape[0]
+            if used > capacity:
+                return f"{used} {what}s for room for {capacity}"
+        return None
+
     def detect(self, frame):
         wp.copy(self.poses, self.all_poses, src_offset=frame * self.objects, count=self.objects)
-        seconds = self.timed_frame()
-        count = int(self.contacts.rigid_contact_count.numpy()[0])
-        if count >= self.contacts.rigid_contact_max:
-            raise peer_files.SceneError(f"frame {frame}: {count} contacts fill Newton's contact buffer")
+        while True:
+            seconds = self.timed_frame()
+            count = int(self.contacts.rigid_contact_count.numpy()[0])
+            if count < self.contacts.rigid_contact_max and not self.overflowed():
+                break
+            if self.pairs_max > 64 * self.objects * self.objects:
+                raise peer_files.SceneError(f"frame {frame}: Newton's buffers overflow at any size")
+            self.build_pipeline(2 * self.pairs_max, 2 * self.contacts_max)
         if count == 0:
             return peer_files.canonical([]), seconds
         s0 = self.contacts.rigid_contact_shape0[:count].numpy()
