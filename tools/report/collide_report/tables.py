@@ -334,7 +334,7 @@ def accuracy_errors_markdown(rows):
 
 
 CPU_PEER_BROADS = ("fcl", "bullet")
-GPU_PEER_BROADS = ("warp",)  # the Python peers (bench/peers), on the same card as ours
+GPU_PEER_BROADS = ("warp", "newton-sap", "newton-nxn")  # the Python peers (bench/peers), on our card
 PEER_BROADS = CPU_PEER_BROADS + GPU_PEER_BROADS
 
 
@@ -356,7 +356,7 @@ def is_ours_on_gpu(row):
 
 def peers_headline_markdown(rows):
     """Per scene size: our best GPU pipeline against the best CPU peer (FCL, Bullet) and the best GPU
-    peer (Warp), with our CPU baseline and best CPU pipeline beside them."""
+    peer (Warp, Newton), with our CPU baseline and best CPU pipeline beside them."""
     lines = [
         "| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
         "GPU speedup over the best peer | best GPU peer | ms | GPU speedup over it |",

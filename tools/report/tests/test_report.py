@@ -420,7 +420,7 @@ def test_host_side_table_leaves_the_rest_after_staging_and_waits():
     assert tables.host_side_markdown([cpu]) == ""
 
 
-# Warp (a Python peer) on the card is a GPU peer: never "our best GPU pipeline" nor the CPU peers'
+# Warp and Newton (Python peers) on the card are GPU peers: never "our best GPU pipeline" nor the CPU peers'
 # best; on Warp's CPU device it is a CPU peer's row, not ours.
 def test_the_gpu_peer_is_compared_apart_from_ours_and_the_cpu_peers():
     def row(broad, narrow, us, **params):
@@ -431,10 +431,12 @@ def test_the_gpu_peer_is_compared_apart_from_ours_and_the_cpu_peers():
     baseline = row("linked-list", "obb-tree", 8000.0)
     warp = row("warp", "warp", 50.0, peer="warp", peer_device="cuda:0")
     warp_cpu = row("warp", "warp", 20.0, peer="warp", peer_device="cpu")
+    newton = row("newton-sap", "newton-sap", 400.0, peer="newton-sap", peer_device="cuda:0")
+    assert tables.is_gpu_peer(newton) and not tables.is_ours_on_gpu(newton)
     assert warp.device == "gpu" and warp_cpu.device == "cpu"
     assert tables.is_gpu_peer(warp) and not tables.is_gpu_peer(warp_cpu)
     assert not tables.is_ours_on_gpu(warp) and tables.is_ours_on_gpu(ours)
-    line = tables.peers_headline_markdown([ours, fcl, baseline, warp, warp_cpu]).splitlines()[-1]
+    line = tables.peers_headline_markdown([ours, fcl, baseline, warp, warp_cpu, newton]).splitlines()[-1]
     cells = [c.strip() for c in line.strip("|").split("|")]
     # our best CPU, the best CPU peer, our best GPU and its speedup, the GPU peer and ours over it
     assert cells[3].startswith("linked-list + obb-tree")
