@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -246,6 +247,12 @@ PeerAnswer run_python_peer(const PythonPeer& peer, const PeerEnvironment& env, c
     throw std::runtime_error("the " + peer.name + " peer failed (" +
                              (status < 0 ? std::string("no exit") : "exit " + std::to_string(status)) +
                              "): " + last_line_of(log));
+  {
+    // What the program warns of (a frame it could not capture as a graph) reaches the user.
+    std::ifstream warnings(log);
+    for (std::string line; std::getline(warnings, line);)
+      if (line.find(" peer: warning: ") != std::string::npos) std::fprintf(stderr, "%s\n", line.c_str());
+  }
   std::ifstream in(answer);
   if (!in) throw InputError("the " + peer.name + " peer wrote no answer file");
   PeerAnswer a = parse_peer_answer(in, "the " + peer.name + " peer's answer", objects);

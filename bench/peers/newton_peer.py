@@ -20,12 +20,12 @@ The answer file's format: peer_files.py.
 import argparse
 import os
 import sys
-import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peer_files  # noqa: E402
+import warp_frames  # noqa: E402
 
 wp = None
 newton = None
@@ -76,6 +76,7 @@ def define_kernels():
 class NewtonPeer:
     def __init__(self, meshes, object_mesh, poses, device, broad_phase):
         self.device = wp.get_device(device)
+        self.timer = warp_frames.FrameTimer(wp, self.device, self.launch_frame, "newton")
         self.frames, self.objects = poses.shape[0], poses.shape[1]
         scale, rigid = rigid_parts(poses)
         self.mat34d, self.transforms_kernel = define_kernels()
@@ -109,30 +110,11 @@ class NewtonPeer:
             verify_buffers=False,
         )
         self.contacts = self.pipeline.contacts()
-        self.graph = None
+        self.timer.invalidate()  # the graph names the old pipeline's buffers
 
     def launch_frame(self):
         wp.launch(self.transforms_kernel, dim=self.objects, inputs=[self.poses, self.state.body_q], device=self.device)
         self.pipeline.collide(self.state, self.contacts)
-
-    def timed_frame(self):
-        if not self.device.is_cuda:
-            start = time.perf_counter()
-            self.launch_frame()
-            wp.synchronize_device(self.device)
-            return time.perf_counter() - start
-        if self.graph is None:
-            self.launch_frame()
-            with wp.ScopedCapture(device=self.device) as capture:
-                self.launch_frame()
-            self.graph = capture.graph
-        stream = self.device.stream
-        begin = wp.Event(self.device, enable_timing=True)
-        end = wp.Event(self.device, enable_timing=True)
-        stream.record_event(begin)
-        wp.capture_launch(self.graph, stream=stream)
-        stream.record_event(end)
-        return 1e-3 * wp.get_event_elapsed_time(begin, end)
 
     def overflowed(self):
         """The first of Newton's buffers that this frame overflowed (it drops what does not fit)."""
@@ -158,7 +140,7 @@ class NewtonPeer:
     def detect(self, frame):
         wp.copy(self.poses, self.all_poses, src_offset=frame * self.objects, count=self.objects)
         while True:
-            seconds = self.timed_frame()
+            seconds = self.timer.time()
             count = int(self.contacts.rigid_contact_count.numpy()[0])
             if count < self.contacts.rigid_contact_max and not self.overflowed():
                 break

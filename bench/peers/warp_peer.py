@@ -19,12 +19,12 @@ The answer file's format: peer_files.py.
 import argparse
 import os
 import sys
-import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peer_files  # noqa: E402
+import warp_frames  # noqa: E402
 
 wp = None  # imported in main(), so that a missing Warp is one clear line
 
@@ -199,6 +199,7 @@ def define_kernels():
 class WarpPeer:
     def __init__(self, meshes, object_mesh, poses, device, precision):
         self.device = wp.get_device(device)
+        self.timer = warp_frames.FrameTimer(wp, self.device, self.launch_frame, "warp")
         self.precision = precision
         self.mat34d, self.boxes_kernel, self.candidates_kernel, narrow = define_kernels()
         self.narrow_kernel = narrow[precision]
@@ -233,7 +234,6 @@ class WarpPeer:
         wp.launch(self.boxes_kernel, dim=self.objects, inputs=self.box_inputs(), device=d)
         self.bvh = wp.Bvh(self.lowers, self.uppers)
         self.allocate(4 * self.objects + 1024)
-        self.graph = None
 
     def box_inputs(self):
         return [self.poses, self.object_mesh, self.mesh_lo, self.mesh_hi, self.lowers, self.uppers, self.inverses]
@@ -242,7 +242,7 @@ class WarpPeer:
         self.capacity = capacity
         self.pairs = wp.zeros(capacity, dtype=wp.vec2i, device=self.device)
         self.hits = wp.zeros(capacity, dtype=wp.vec2i, device=self.device)
-        self.graph = None  # the graph names the old buffers
+        self.timer.invalidate()  # the graph names the old buffers
 
     def load(self, frame):
         """The frame's poses into the frame's pose buffer, on the device: before the clock starts."""
@@ -280,38 +280,18 @@ class WarpPeer:
             device=d,
         )
 
-    def timed_frame(self):
-        """One frame from the poses on the device to the pairs on the device; its seconds."""
-        if not self.device.is_cuda:
-            start = time.perf_counter()
-            self.launch_frame()
-            wp.synchronize_device(self.device)
-            return time.perf_counter() - start
-        if self.graph is None:
-            self.launch_frame()  # loads the modules before the capture
-            with wp.ScopedCapture(device=self.device) as capture:
-                self.launch_frame()
-            self.graph = capture.graph
-        stream = self.device.stream
-        begin = wp.Event(self.device, enable_timing=True)
-        end = wp.Event(self.device, enable_timing=True)
-        stream.record_event(begin)
-        wp.capture_launch(self.graph, stream=stream)
-        stream.record_event(end)
-        return 1e-3 * wp.get_event_elapsed_time(begin, end)
-
     def detect(self, frame):
         """The frame's sorted pairs and its time; a frame whose candidates overflowed their buffer
         runs again with a larger one, and that run is the one timed."""
         self.load(frame)
         while True:
-            seconds = self.timed_frame()
+            seconds = self.timer.time()
             count = int(self.count.numpy()[0])
             if count <= self.capacity:
                 break
             self.allocate(int(count * 1.25) + 1024)
-        hits = self.hits.numpy()[: int(self.hit_count.numpy()[0])]
-        return peer_files.canonical(hits), seconds
+        hits = int(self.hit_count.numpy()[0])
+        return peer_files.canonical(self.hits[:hits].numpy() if hits else []), seconds
 
 
 def main():
