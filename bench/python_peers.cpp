@@ -139,6 +139,8 @@ const std::vector<PythonPeer>& python_peers() {
   static const std::vector<PythonPeer> peers = {
       {"warp", "warp_peer.py", {}, {Precision::Float, Precision::Double}},
       {"newton-sap", "newton_peer.py", {"--broad-phase", "sap"}, {Precision::Float}},
+      // Newton's convex route: each object as its convex hull, GJK/MPR.
+      {"newton-sap-hull", "newton_peer.py", {"--broad-phase", "sap", "--shape", "hull"}, {Precision::Float}},
       // All pairs of boxes, as the "where it fits": N^2 / 2 box tests a frame.
       {"newton-nxn",
        "newton_peer.py",

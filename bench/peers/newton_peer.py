@@ -5,7 +5,8 @@ contacts, as pairs of objects, each frame.
 What a Newton user would build: a `ModelBuilder` body for each object holding its mesh as a mesh
 shape (`add_shape_mesh`, margin and gap 0; the object's uniform scale as the shape's), the poses as
 the state's `body_q` (float32 rigid transforms), and `CollisionPipeline` with its sweep-and-prune
-(`sap`) or all-pairs (`nxn`) broad phase. A pair is reported where Newton gives it a contact. Its
+(`sap`) or all-pairs (`nxn`) broad phase; or, `--shape hull`, each object's convex hull
+(`add_shape_convex_hull`, Newton's GJK/MPR route). A pair is reported where Newton gives it a contact. Its
 contact semantics are its own (a mesh pair is decided by distances, not triangle tests): the harness
 counts its misses and extra pairs against the oracle, as for every peer.
 
@@ -74,7 +75,7 @@ def define_kernels():
 
 
 class NewtonPeer:
-    def __init__(self, meshes, object_mesh, poses, device, broad_phase):
+    def __init__(self, meshes, object_mesh, poses, device, broad_phase, shape="mesh"):
         self.device = wp.get_device(device)
         self.timer = warp_frames.FrameTimer(wp, self.device, self.launch_frame, "newton")
         self.frames, self.objects = poses.shape[0], poses.shape[1]
@@ -88,7 +89,8 @@ class NewtonPeer:
         for i in range(self.objects):
             body = builder.add_body()
             s = float(scale[i])
-            builder.add_shape_mesh(body, mesh=shared[object_mesh[i]], scale=(s, s, s), cfg=cfg)
+            add = builder.add_shape_mesh if shape == "mesh" else builder.add_shape_convex_hull
+            add(body, mesh=shared[object_mesh[i]], scale=(s, s, s), cfg=cfg)
         self.model = builder.finalize(device=self.device)
         self.broad_phase = broad_phase
         # Room for a few candidates and contacts an object, as the scenes here have; a frame that
@@ -154,6 +156,11 @@ class NewtonPeer:
         return peer_files.canonical(np.stack([self.shape_body[s0], self.shape_body[s1]], axis=1)), seconds
 
 
+def peer_name(args):
+    """The rows' name: newton-sap, newton-nxn, newton-sap-hull, ..."""
+    return f"newton-{args.broad_phase}" + ("-hull" if args.shape == "hull" else "")
+
+
 def main():
     global wp, newton
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -162,6 +169,9 @@ def main():
     parser.add_argument("--objects", type=int)
     parser.add_argument("--precision", choices=["float"], default="float", help="Newton's bodies are float32")
     parser.add_argument("--broad-phase", choices=["sap", "nxn"], default="sap")
+    parser.add_argument(
+        "--shape", choices=["mesh", "hull"], default="mesh", help="each object a mesh shape, or its convex hull's"
+    )
     parser.add_argument("--device", default="cuda", help="a Warp device: cuda (the default), cuda:N or cpu")
     parser.add_argument("--timed", type=int, default=30, help="frames timed after the warm-up pass")
     parser.add_argument("--out", required=True, help="the answer file")
@@ -184,7 +194,7 @@ def main():
     wp.set_device(device)
     if args.probe:
         with open(args.out, "w") as f:
-            f.write(f"peer newton-{args.broad_phase} {newton.__version__} {device.alias}\n")
+            f.write(f"peer {peer_name(args)} {newton.__version__} {device.alias}\n")
         return
     if not (args.mesh and args.poses and args.objects):
         sys.exit("newton peer: --mesh, --poses and --objects are needed")
@@ -192,13 +202,12 @@ def main():
         blocks = peer_files.read_meshes(args.mesh)
         poses = peer_files.read_poses(args.poses, args.objects)
         meshes, object_mesh = peer_files.object_meshes(blocks, args.objects)
-        peer = NewtonPeer(meshes, object_mesh, poses, device.alias, args.broad_phase)
+        peer = NewtonPeer(meshes, object_mesh, poses, device.alias, args.broad_phase, args.shape)
         frames = [peer.detect(f)[0] for f in range(peer.frames)]
         times = [peer.detect(peer_files.pingpong(peer.frames + s, peer.frames))[1] for s in range(args.timed)]
     except peer_files.SceneError as e:
         sys.exit(f"newton peer: {e}")
-    name = f"newton-{args.broad_phase}"
-    peer_files.write_answer(args.out, name, newton.__version__, device.alias, args.precision, frames, times)
+    peer_files.write_answer(args.out, peer_name(args), newton.__version__, device.alias, args.precision, frames, times)
 
 
 if __name__ == "__main__":

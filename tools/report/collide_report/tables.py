@@ -334,7 +334,7 @@ def accuracy_errors_markdown(rows):
 
 
 CPU_PEER_BROADS = ("fcl", "bullet")
-GPU_PEER_BROADS = ("warp", "newton-sap", "newton-nxn")  # the Python peers (bench/peers), on our card
+GPU_PEER_BROADS = ("warp", "newton-sap", "newton-nxn", "newton-sap-hull")  # bench/peers, on our card
 PEER_BROADS = CPU_PEER_BROADS + GPU_PEER_BROADS
 
 
