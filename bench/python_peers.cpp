@@ -133,14 +133,21 @@ class AnswerReader {
   bool at_eof_ = false;
 };
 
+const char* const kNewtonBuild = "Newton's model is built in Python a body at a time: minutes a case above 64K objects";
+
 }  // namespace
 
 const std::vector<PythonPeer>& python_peers() {
   static const std::vector<PythonPeer> peers = {
       {"warp", "warp_peer.py", {}, {Precision::Float, Precision::Double}},
-      {"newton-sap", "newton_peer.py", {"--broad-phase", "sap"}, {Precision::Float}},
+      {"newton-sap", "newton_peer.py", {"--broad-phase", "sap"}, {Precision::Float}, 65536, kNewtonBuild},
       // Newton's convex route: each object as its convex hull, GJK/MPR.
-      {"newton-sap-hull", "newton_peer.py", {"--broad-phase", "sap", "--shape", "hull"}, {Precision::Float}},
+      {"newton-sap-hull",
+       "newton_peer.py",
+       {"--broad-phase", "sap", "--shape", "hull"},
+       {Precision::Float},
+       65536,
+       kNewtonBuild},
       // All pairs of boxes, as the "where it fits": N^2 / 2 box tests a frame.
       {"newton-nxn",
        "newton_peer.py",

@@ -93,21 +93,23 @@ class NewtonPeer:
             add(body, mesh=shared[object_mesh[i]], scale=(s, s, s), cfg=cfg)
         self.model = builder.finalize(device=self.device)
         self.broad_phase = broad_phase
-        # Room for a few candidates and contacts an object, as the scenes here have; a frame that
-        # overflows a buffer runs again with twice the room.
-        self.build_pipeline(16 * self.objects + 1024, 64 * self.objects + 4096)
+        # Room for a few candidates, contacts and triangle pairs an object, as the scenes here have
+        # (Newton's own estimate takes gigabytes at 256K objects); a frame that overflows a buffer
+        # runs again with twice the room.
+        self.build_pipeline(16 * self.objects + 1024, 64 * self.objects + 4096, 64 * self.objects + (1 << 20))
         self.state = self.model.state()
         self.all_poses = wp.array(rigid.reshape(-1, 3, 4), dtype=self.mat34d, device=self.device)
         self.poses = wp.zeros(self.objects, dtype=self.mat34d, device=self.device)
         self.shape_body = self.model.shape_body.numpy()
 
-    def build_pipeline(self, pairs_max, contacts_max):
-        self.pairs_max, self.contacts_max = pairs_max, contacts_max
+    def build_pipeline(self, pairs_max, contacts_max, triangle_pairs_max):
+        self.room = (pairs_max, contacts_max, triangle_pairs_max)
         self.pipeline = newton.CollisionPipeline(
             self.model,
             broad_phase=self.broad_phase,
             shape_pairs_max=pairs_max,
             rigid_contact_max=contacts_max,
+            max_triangle_pairs=triangle_pairs_max,
             include_static_kinematic_pairs=True,
             verify_buffers=False,
         )
@@ -146,9 +148,9 @@ class NewtonPeer:
             count = int(self.contacts.rigid_contact_count.numpy()[0])
             if count < self.contacts.rigid_contact_max and not self.overflowed():
                 break
-            if self.pairs_max > 64 * self.objects * self.objects:
+            if self.room[0] > 64 * self.objects * self.objects:
                 raise peer_files.SceneError(f"frame {frame}: Newton's buffers overflow at any size")
-            self.build_pipeline(2 * self.pairs_max, 2 * self.contacts_max)
+            self.build_pipeline(*(2 * r for r in self.room))
         if count == 0:
             return peer_files.canonical([]), seconds
         s0 = self.contacts.rigid_contact_shape0[:count].numpy()

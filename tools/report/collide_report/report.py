@@ -446,7 +446,7 @@ class Report:
 
         add("our best GPU pipeline", tables.is_ours_on_gpu)
         add("NVIDIA Warp (GPU, best of float and double)", lambda r: tables.is_gpu_peer(r) and r.broad == "warp")
-        add("Newton (GPU, best of its broad phases)", lambda r: tables.is_gpu_peer(r) and r.broad.startswith("newton"))
+        add("Newton (GPU, best of its routes)", lambda r: tables.is_gpu_peer(r) and r.broad.startswith("newton"))
         add("our best CPU pipeline", lambda r: r.device == "cpu" and not tables.is_peer(r))
         add("linked-list + obb-tree (CPU baseline)", lambda r: r.pair == BASELINE)
         add("FCL (best of its BVHs)", lambda r: r.broad == "fcl")
