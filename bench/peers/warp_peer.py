@@ -310,7 +310,6 @@ def main():
         import warp
 
         wp = warp
-        wp.config.quiet = True
         wp.init()
     except Exception as e:  # an import that fails for any reason is the same answer: no Warp here
         sys.exit(f"warp peer: Warp cannot be imported: {type(e).__name__}: {e}")
