@@ -189,6 +189,8 @@ def main():
         sys.exit(f"newton peer: Newton cannot be imported: {type(e).__name__}: {e}")
     if args.device.startswith("cuda") and not wp.is_cuda_available():
         sys.exit("newton peer: Warp finds no CUDA device")
+    if args.device == "cpu" and not wp.is_cpu_available():
+        sys.exit("newton peer: this Warp has no CPU backend (warp-clang)")
     try:
         device = wp.get_device(args.device)
     except Exception as e:

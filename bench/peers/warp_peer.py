@@ -315,6 +315,8 @@ def main():
         sys.exit(f"warp peer: Warp cannot be imported: {type(e).__name__}: {e}")
     if args.device.startswith("cuda") and not wp.is_cuda_available():
         sys.exit("warp peer: Warp finds no CUDA device")
+    if args.device == "cpu" and not wp.is_cpu_available():
+        sys.exit("warp peer: this Warp has no CPU backend (warp-clang)")
     try:
         device = wp.get_device(args.device)
     except Exception as e:

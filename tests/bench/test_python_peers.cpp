@@ -1,12 +1,14 @@
 // The Python peers (bench/python_peers.hpp): the harness refuses any answer file that departs from
-// the format with one line, and the Warp peer, on Warp's CPU device, gives the oracle's pairs. Where
-// Warp cannot be imported here, the Warp tests report skipped with the probe's reason.
+// the format with one line, and the Warp and Newton peers, on Warp's CPU device (or the GPU where
+// that is what their Warp has), give the oracle's pairs. Where they cannot run here, those tests
+// report skipped with the probes' reasons.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "bench/python_peers.hpp"
@@ -152,17 +154,25 @@ TEST(PythonPeers, AProgramThatFailsSaysWhy) {
   EXPECT_NE(probe.reason.find("/nonexistent/python3"), std::string::npos) << probe.reason;
 }
 
-// The Warp peer on Warp's CPU device: where Warp imports here, exactly the oracle's pairs.
-PeerEnvironment warp_on_cpu() {
-  PeerEnvironment env = peer_environment();
-  env.device = "cpu";
-  return env;
+// Where a peer runs here: on Warp's CPU device (the build machine, where scripts/test installs the
+// wheels), else on the GPU (a GPU host's packed Warp has no CPU backend); the reasons where neither.
+std::optional<PeerEnvironment> where_runs(const std::string& peer, std::string& why_not) {
+  for (const char* device : {"cpu", "cuda"}) {
+    PeerEnvironment env = peer_environment();
+    env.device = device;
+    const PeerProbe probe = probe_python_peer(find_python_peer(peer), env);
+    if (probe.runs) return env;
+    why_not += std::string(why_not.empty() ? "" : "; ") + device + ": " + probe.reason;
+  }
+  return std::nullopt;
 }
 
-#define SKIP_WITHOUT(peer, env)                                                            \
-  if (const PeerProbe probe = probe_python_peer(find_python_peer(peer), env); !probe.runs) \
-  GTEST_SKIP() << (peer) << " does not run here: " << probe.reason
-#define SKIP_WITHOUT_WARP(env) SKIP_WITHOUT("warp", env)
+#define PEER_OR_SKIP(env, peer)                                                        \
+  std::string why_not_##env;                                                           \
+  const std::optional<PeerEnvironment> found_##env = where_runs(peer, why_not_##env);  \
+  if (!found_##env) GTEST_SKIP() << (peer) << " does not run here: " << why_not_##env; \
+  const PeerEnvironment env = *found_##env;                                            \
+  SCOPED_TRACE(std::string(peer) + " on " + env.device)
 
 RunResult oracle_of(const Replay& replay) {
   PipelineConfig oracle = test::reference_config(Precision::Exact);
@@ -175,15 +185,14 @@ RunResult oracle_of(const Replay& replay) {
 }
 
 void expect_oracle_pairs(const Replay& replay, std::size_t least_contacts) {
-  const PeerEnvironment env = warp_on_cpu();
-  SKIP_WITHOUT_WARP(env);
+  PEER_OR_SKIP(env, "warp");
   const RunResult truth = oracle_of(replay);
   std::size_t contacts = 0;
   for (const auto& f : truth.frames) contacts += f.size();
   ASSERT_GE(contacts, least_contacts) << "the scene must have contacts for the comparison to mean anything";
   for (Precision precision : {Precision::Float, Precision::Double}) {
     const PeerAnswer answer = run_python_peer(find_python_peer("warp"), env, replay, precision, 2);
-    EXPECT_EQ(answer.device, "cpu");
+    EXPECT_EQ(answer.device.substr(0, 3), env.device.substr(0, 3));
     const Disagreement d = disagreement(truth.frames, answer.frames);
     EXPECT_EQ(d.missed, 0u) << to_string(precision) << ": pairs of the oracle's the peer missed";
     EXPECT_EQ(d.extra, 0u) << to_string(precision) << ": pairs the peer gave that the oracle does not";
@@ -191,13 +200,13 @@ void expect_oracle_pairs(const Replay& replay, std::size_t least_contacts) {
   }
 }
 
-TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnTheVCollideSample) {
+TEST(PythonPeers, WarpGivesTheOraclesPairsOnTheVCollideSample) {
   const std::string dir = test::vcollide_sample_dir();
   REQUIRE_VCOLLIDE_SAMPLE(dir);
   expect_oracle_pairs(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20), 10);
 }
 
-TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnABrownianScene) {
+TEST(PythonPeers, WarpGivesTheOraclesPairsOnABrownianScene) {
   BrownianOptions o;
   o.objects = 300;
   o.triangles = 24;
@@ -206,20 +215,19 @@ TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnABrownianScene) {
 }
 
 // Several meshes, scales and orientations: the peer's meshes come from one block an object.
-TEST(PythonPeers, WarpOnTheCpuGivesTheOraclesPairsOnAMixedScene) {
+TEST(PythonPeers, WarpGivesTheOraclesPairsOnAMixedScene) {
   expect_oracle_pairs(test::record(test::random_scene(20261214, 120, 4, 2.0)), 10);
 }
 
 // Newton decides a mesh pair by its own contacts: exactly the oracle's pairs on the V-Collide
 // sample, and on a Brownian scene almost all of them and nothing the oracle sees apart.
-TEST(PythonPeers, NewtonOnTheCpuGivesTheOraclesPairsOnTheVCollideSample) {
+TEST(PythonPeers, NewtonGivesTheOraclesPairsOnTheVCollideSample) {
   const std::string dir = test::vcollide_sample_dir();
   REQUIRE_VCOLLIDE_SAMPLE(dir);
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   const RunResult truth = oracle_of(replay);
   for (const char* name : {"newton-sap", "newton-nxn"}) {
-    const PeerEnvironment env = warp_on_cpu();
-    SKIP_WITHOUT(name, env);
+    PEER_OR_SKIP(env, name);
     const PeerAnswer answer = run_python_peer(find_python_peer(name), env, replay, Precision::Float, 2);
     const Disagreement d = disagreement(truth.frames, answer.frames);
     EXPECT_EQ(d.missed, 0u) << name;
@@ -227,9 +235,8 @@ TEST(PythonPeers, NewtonOnTheCpuGivesTheOraclesPairsOnTheVCollideSample) {
   }
 }
 
-TEST(PythonPeers, NewtonOnTheCpuFindsAlmostEveryOraclePairOnABrownianScene) {
-  const PeerEnvironment env = warp_on_cpu();
-  SKIP_WITHOUT("newton-sap", env);
+TEST(PythonPeers, NewtonFindsAlmostEveryOraclePairOnABrownianScene) {
+  PEER_OR_SKIP(env, "newton-sap");
   BrownianOptions o;
   o.objects = 300;
   o.triangles = 24;
