@@ -451,9 +451,8 @@ Suite accuracy() {
 // against the oracle's answers.
 Suite peers() {
   Suite s{"peers",
-          "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the earlier "
-          "CUDA port's "
-          "scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
+          "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the "
+          "earlier CUDA port's scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
           0.3,
           {},
           {},

@@ -26,6 +26,10 @@ PARAM_FIELDS = {
     "precision",
     "reference",
     "ranks",
+    # A Python peer's facts (bench/peers): what ran, not an option chosen.
+    "peer",
+    "peer_version",
+    "peer_device",
 }
 
 # Defaults of the options old files name without declaring them, and of the options every strategy
