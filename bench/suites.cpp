@@ -475,6 +475,13 @@ Suite peers() {
         BenchCase c{scene, config};
         c.count_errors = true;
         add(s, c);
+        // Our GPU pipelines also from poses resident on the device, as the GPU peers are timed.
+        if (list == &ours && registered(config.broad, true) && find_broad(config.broad).device == Device::Gpu) {
+          c.count_errors = false;
+          c.device_motion = true;
+          c.time_motion = false;
+          add(s, c);
+        }
       }
     for (const PythonPeer& peer : python_peers())
       for (Precision precision : peer.precisions) {

@@ -445,6 +445,7 @@ class Report:
                 series[name] = points
 
         add("our best GPU pipeline", tables.is_ours_on_gpu)
+        add("our best GPU pipeline, poses on the device", tables.is_ours_resident)
         add("NVIDIA Warp (GPU, best of float and double)", lambda r: tables.is_gpu_peer(r) and r.broad == "warp")
         add("Newton (GPU, best of its routes)", lambda r: tables.is_gpu_peer(r) and r.broad.startswith("newton"))
         add("our best CPU pipeline", lambda r: r.device == "cpu" and not tables.is_peer(r))

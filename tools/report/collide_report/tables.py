@@ -351,16 +351,24 @@ def is_gpu_peer(row):
 
 
 def is_ours_on_gpu(row):
-    return row.device == "gpu" and not is_peer(row)
+    """Ours on the GPU, its poses from the host, as the CPU peers take theirs."""
+    return row.device == "gpu" and not is_peer(row) and row.motion in ("replay", None)
+
+
+def is_ours_resident(row):
+    """Ours on the GPU from poses resident on the device, as the GPU peers are timed."""
+    return row.device == "gpu" and not is_peer(row) and row.motion == "resident"
 
 
 def peers_headline_markdown(rows):
-    """Per scene size: our best GPU pipeline against the best CPU peer (FCL, Bullet) and the best GPU
-    peer (Warp, Newton), with our CPU baseline and best CPU pipeline beside them."""
+    """Per scene size: our best GPU pipeline against the best CPU peer (FCL, Bullet), with our CPU
+    baseline and best CPU pipeline beside them; and from poses resident on the device (where the
+    file has such rows, else as replayed) against the best GPU peer (Warp, Newton)."""
     lines = [
         "| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
-        "GPU speedup over the best peer | best GPU peer | ms | GPU speedup over it |",
-        "|---:|---:|---:|---|---:|---|---:|---|---:|---:|---|---:|---:|",
+        "GPU speedup over the best peer | best GPU peer | ms | our best GPU, poses on the device | ms | "
+        "GPU speedup over it |",
+        "|---:|---:|---:|---|---:|---|---:|---|---:|---:|---|---:|---|---:|---:|",
     ]
 
     def best(group, pred):
@@ -376,12 +384,14 @@ def peers_headline_markdown(rows):
         peer = best(group, is_cpu_peer)
         gpu = best(group, is_ours_on_gpu)
         gpu_peer = best(group, is_gpu_peer)
+        resident = best(group, is_ours_resident) or gpu
 
         def speedup(them, ours):
             return f"{them.us_per_frame / ours.us_per_frame:.1f}x" if them and ours else "—"
 
         cells = [str(n), str(t), _fmt_ms(base)] + cell(cpu) + cell(peer) + cell(gpu) + [speedup(peer, gpu)]
-        lines.append("| " + " | ".join(cells + cell(gpu_peer) + [speedup(gpu_peer, gpu)]) + " |")
+        cells += cell(gpu_peer) + cell(resident) + [speedup(gpu_peer, resident)]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

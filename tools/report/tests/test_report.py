@@ -10,7 +10,7 @@ import sys
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from collide_report import layout, plots, readme, report, results, tables, targets  # noqa: E402
+from collide_report import layout, names, plots, readme, report, results, tables, targets  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIXTURE = os.path.join(HERE, "fixture-old-names.json")  # an old file: suite `seed`, no params
@@ -424,7 +424,10 @@ def test_host_side_table_leaves_the_rest_after_staging_and_waits():
 # best; on Warp's CPU device it is a CPU peer's row, not ours.
 def test_the_gpu_peer_is_compared_apart_from_ours_and_the_cpu_peers():
     def row(broad, narrow, us, **params):
-        return results.Row("peers", "brownian-slow", 4096, 24, broad, narrow, "float", us, {}, params=params)
+        options = {k: str(v) for k, v in params.items() if k not in names.PARAM_FIELDS}
+        return results.Row(
+            "peers", "brownian-slow", 4096, 24, broad, narrow, "float", us, {}, options=options, params=params
+        )
 
     ours = row("gpu-cell-sweep", "gpu-all-triangles", 100.0)
     fcl = row("fcl", "fcl", 9000.0)
@@ -432,18 +435,24 @@ def test_the_gpu_peer_is_compared_apart_from_ours_and_the_cpu_peers():
     warp = row("warp", "warp", 50.0, peer="warp", peer_device="cuda:0")
     warp_cpu = row("warp", "warp", 20.0, peer="warp", peer_device="cpu")
     newton = row("newton-sap", "newton-sap", 400.0, peer="newton-sap", peer_device="cuda:0")
+    resident = row("gpu-cell-sweep", "gpu-all-triangles", 25.0, motion="resident")
+    assert tables.is_ours_resident(resident) and not tables.is_ours_on_gpu(resident)
     assert tables.is_gpu_peer(newton) and not tables.is_ours_on_gpu(newton)
     assert warp.device == "gpu" and warp_cpu.device == "cpu"
     assert tables.is_gpu_peer(warp) and not tables.is_gpu_peer(warp_cpu)
     assert not tables.is_ours_on_gpu(warp) and tables.is_ours_on_gpu(ours)
-    line = tables.peers_headline_markdown([ours, fcl, baseline, warp, warp_cpu, newton]).splitlines()[-1]
+    line = tables.peers_headline_markdown([ours, fcl, baseline, warp, warp_cpu, newton, resident]).splitlines()[-1]
     cells = [c.strip() for c in line.strip("|").split("|")]
     # our best CPU, the best CPU peer, our best GPU and its speedup, the GPU peer and ours over it
     assert cells[3].startswith("linked-list + obb-tree")
     assert cells[5].startswith("fcl + fcl") and cells[9] == "90.0x"
     assert cells[7].startswith("gpu-cell-sweep + gpu-all-triangles")
-    assert cells[10].startswith("warp + warp") and cells[12] == "0.5x"
-    assert [s for _, s in report.Report.peer_speedups([ours, fcl, warp])] == [90.0]
+    # the GPU peer against ours from resident poses, as both are timed
+    assert cells[10].startswith("warp + warp") and cells[12].startswith("gpu-cell-sweep") and cells[14] == "2.0x"
+    assert [s for _, s in report.Report.peer_speedups([ours, fcl, warp, resident])] == [90.0]
+    # without resident rows, ours as replayed
+    line = tables.peers_headline_markdown([ours, fcl, warp]).splitlines()[-1]
+    assert [c.strip() for c in line.strip("|").split("|")][14] == "0.5x"
 
 
 def test_accuracy_tables_count_errors_against_the_oracle():
