@@ -9,8 +9,10 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <set>
 #include <sstream>
 
+#include "bench/bench.hpp"
 #include "bench/python_peers.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
@@ -144,6 +146,38 @@ TEST(PythonPeers, AnAnswerForAnotherRunIsRefused) {
   EXPECT_THROW(run_python_peer(warp, env, small_replay(2), Precision::Double, 2), InputError);
   EXPECT_THROW(run_python_peer(warp, env, small_replay(2), Precision::Float, 3), InputError);
   EXPECT_THROW(run_python_peer(warp, env, small_replay(2), Precision::Exact, 2), UnsupportedError);
+}
+
+// The peers suite holds a row for each peer, precision and scene where the peer's program runs, with
+// its version and device in `params`; a peer that cannot run, or whose scene is beyond its reach,
+// is skipped with the reason.
+TEST(PythonPeers, ThePeersSuiteRunsThemWhereTheyRunAndSaysWhyNotElsewhere) {
+  const FakePeer fake(kGood);  // a warp_peer.py that probes as Warp on the CPU; no newton_peer.py
+  const PeerEnvironment env = fake.environment();
+  ::setenv("COLLIDE_PEER_DIR", env.dir.c_str(), 1);
+  ::setenv("COLLIDE_PEER_DEVICE", "cpu", 1);
+  const Suite suite = make_suite("peers");
+  ::unsetenv("COLLIDE_PEER_DIR");
+  ::unsetenv("COLLIDE_PEER_DEVICE");
+  std::set<std::pair<std::size_t, std::string>> warp_rows;
+  for (const BenchCase& c : suite.cases) {
+    if (c.python_peer.empty()) continue;
+    EXPECT_EQ(c.python_peer, "warp") << c.name(suite.name);
+    const nlohmann::json params = c.params(suite.name);
+    EXPECT_EQ(params["peer_version"], "0.0");
+    EXPECT_EQ(params["peer_device"], "cpu");
+    EXPECT_GT(c.iterations, 0);
+    warp_rows.insert({c.objects(), params["precision"].get<std::string>()});
+  }
+  EXPECT_TRUE(warp_rows.count({262144, "float"}) && warp_rows.count({262144, "double"}));
+  EXPECT_TRUE(warp_rows.count({1024, "float"}) && warp_rows.count({1024, "double"}));
+  const auto skipped = [&](const std::string& fragment) {
+    return std::any_of(suite.skipped.begin(), suite.skipped.end(),
+                       [&](const std::string& s) { return s.find(fragment) != std::string::npos; });
+  };
+  EXPECT_TRUE(skipped("N:1024/T:8/broad:newton-sap/narrow:newton-sap/precision:float: python3 newton_peer.py: "));
+  EXPECT_TRUE(skipped("N:262144/T:24/broad:newton-sap/narrow:newton-sap/precision:float: Newton's model"));
+  EXPECT_TRUE(skipped("N:65536/T:24/broad:newton-nxn/narrow:newton-nxn/precision:float: Newton's all-pairs"));
 }
 
 TEST(PythonPeers, AProgramThatFailsSaysWhy) {
