@@ -11,6 +11,7 @@
 #include "generators/extreme.hpp"
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
+#include "python_peers.hpp"
 
 namespace collide::bench {
 namespace {
@@ -134,6 +135,25 @@ void add(Suite& suite, BenchCase c) {
   // milliseconds, and the first ones after the warm-up run slower: twenty
   // (docs/decisions/twenty-frames-at-1m.md).
   if (c.objects() >= (1u << 18)) c.iterations = c.device_motion ? 20 : 2;
+  suite.cases.push_back(std::move(c));
+}
+
+// A Python peer's case where its program runs here (the library importable, its device present),
+// its frames timed by the program; otherwise skipped with the program's reason.
+void add_python_peer(Suite& suite, BenchCase c, const PythonPeer& peer) {
+  c.python_peer = peer.name;
+  if (peer.max_objects && c.objects() > peer.max_objects) {
+    suite.skipped.push_back(c.name(suite.name) + ": " + peer.why_max_objects);
+    return;
+  }
+  const PeerProbe probe = probe_python_peer(peer, peer_environment());
+  if (!probe.runs) {
+    suite.skipped.push_back(c.name(suite.name) + ": " + probe.reason);
+    return;
+  }
+  c.peer_version = probe.version;
+  c.peer_device = probe.device;
+  c.iterations = c.objects() >= (1u << 18) ? 10 : 30;
   suite.cases.push_back(std::move(c));
 }
 
@@ -441,8 +461,8 @@ Suite accuracy() {
 // against the oracle's answers.
 Suite peers() {
   Suite s{"peers",
-          "FCL and Bullet beside our CPU baseline and best CPU and GPU pipelines: the earlier CUDA port's scenes, N to "
-          "256K, T to 6144; false negatives and positives against the exact oracle",
+          "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the "
+          "earlier CUDA port's scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
           0.3,
           {},
           {},
@@ -465,6 +485,20 @@ Suite peers() {
         BenchCase c{scene, config};
         c.count_errors = true;
         add(s, c);
+        // Our GPU pipelines also from poses resident on the device, as the GPU peers are timed.
+        if (list == &ours && registered(config.broad, true) && find_broad(config.broad).device == Device::Gpu) {
+          c.count_errors = false;
+          c.device_motion = true;
+          c.time_motion = false;
+          add(s, c);
+        }
+      }
+    for (const PythonPeer& peer : python_peers())
+      for (Precision precision : peer.precisions) {
+        BenchCase c{scene, pair_of(peer.name, peer.name)};
+        c.config.options.precision = precision;
+        c.count_errors = true;
+        add_python_peer(s, c, peer);
       }
   };
   for (std::size_t n : {1024u, 2048u, 4096u})
@@ -710,6 +744,9 @@ std::string BenchCase::scene_part() const {
 }
 
 std::string BenchCase::name(const std::string& suite) const {
+  if (!python_peer.empty())
+    return suite + "/" + scene_part() + "/broad:" + python_peer + "/narrow:" + python_peer +
+           "/precision:" + std::string(to_string(config.options.precision));
   std::string name = suite + "/" + scene_part() + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
@@ -755,8 +792,17 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
   // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
   // The same for --upload-ahead: rows from before it uploaded each frame's poses in its own time.
-  if (!config.options.upload_ahead && !device_motion && find_broad(config.broad).device == Device::Gpu)
+  if (!config.options.upload_ahead && !device_motion && python_peer.empty() &&
+      find_broad(config.broad).device == Device::Gpu)
     p["upload-ahead"] = "off";
+  if (!python_peer.empty()) {
+    // Its own program on poses it holds on its device: timed from the poses there to the pairs there.
+    p["motion"] = "resident";
+    p["peer"] = python_peer;
+    p["peer_version"] = peer_version;
+    p["peer_device"] = peer_device;
+    for (const char* shared : {"bounds", "tri-test", "frame"}) p.erase(shared);
+  }
   if (scene_source) {
     p["scene"] = scene_label;
     p["objects"] = objects();
@@ -774,6 +820,7 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
     p["triangles"] = r.geometry.meshes[0].size() + r.geometry.meshes[1].size();
     p["frames"] = r.frame_count();
   }
+  if (!python_peer.empty()) return p;
   const BroadStrategy& broad = find_broad(config.broad);
   const bool gpu = broad.device == Device::Gpu ||
                    (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);

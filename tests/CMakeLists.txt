@@ -24,7 +24,8 @@ add_executable(collide_tests
   pipeline/test_scene_families.cpp
   pipeline/test_static_pairs.cpp
   pipeline/test_distributed.cpp
-  bench/test_bench.cpp)
+  bench/test_bench.cpp
+  bench/test_python_peers.cpp)
 target_include_directories(collide_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(collide_tests PRIVATE collide_bench collide_distributed GTest::gtest_main)
 target_compile_definitions(collide_tests PRIVATE
@@ -44,6 +45,12 @@ gtest_discover_tests(collide_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_COMMAND} -E env COLLIDE=$<TARGET_FILE:collide> COLLIDE_DATA=${COLLIDE_TEST_DATA}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
+
+# Packing the Python peers' libraries for a GPU host in parts, and joining them there (no network:
+# a stand-in tree).
+add_test(NAME gpu_peers_parts
+  COMMAND ${CMAKE_COMMAND} -E env GPU_PEERS=${PROJECT_SOURCE_DIR}/scripts/gpu-peers
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_peers_test.sh)
 
 # The slab decomposition over MPI ranks (mpirun -np 1 to 4) against the single-process run;
 # skipped (exit 77) where Open MPI was not found.
