@@ -1,25 +1,8 @@
 #include "device_pose.hpp"
 
-#include <boost/asio/post.hpp>
-#include <boost/asio/thread_pool.hpp>
 #include <cstdint>
 
 namespace collide::gpu {
-
-struct HostThread::Pool {
-  boost::asio::thread_pool pool{1};
-};
-
-HostThread::HostThread() : pool_(std::make_unique<Pool>()) {}
-
-HostThread::~HostThread() { pool_->pool.join(); }
-
-std::future<void> HostThread::run(std::function<void()> job) {
-  std::packaged_task<void()> task(std::move(job));
-  std::future<void> done = task.get_future();
-  boost::asio::post(pool_->pool, std::move(task));
-  return done;
-}
 
 void stage_poses(std::span<const Pose> poses, DevicePose* out) {
   const auto n = static_cast<std::int64_t>(poses.size());

@@ -1,9 +1,6 @@
 #pragma once
 // A pose as the device reads it, and its staging from the scene's poses: plain C++, so that the
 // staging compiles with the host compiler and its OpenMP.
-#include <functional>
-#include <future>
-#include <memory>
 #include <span>
 
 #include "collide/scene.hpp"
@@ -14,22 +11,6 @@ struct DevicePose {
   Affine<double> affine;
   double stretch;  ///< largest singular value of the linear part (boxes)
   double scale;    ///< the uniform scale, or 0 where the pose is no similarity (narrow phases)
-};
-
-/// A host thread of its own that runs jobs one after another (the next frame's staging), kept for
-/// the object's life: a frame pays no thread start, and the thread keeps its OpenMP team.
-class HostThread {
- public:
-  HostThread();
-  ~HostThread();  ///< waits for the job under way
-  HostThread(const HostThread&) = delete;
-  HostThread& operator=(const HostThread&) = delete;
-  /// Queues `job`; the future gives its end, or what it threw.
-  std::future<void> run(std::function<void()> job);
-
- private:
-  struct Pool;
-  std::unique_ptr<Pool> pool_;
 };
 
 /// Writes poses[i] as out[i]. A million poses are 112 MB a frame, more than one core writes in a

@@ -8,6 +8,9 @@
 #include "collide/stage.hpp"
 #include "collide/timing.hpp"
 #include "strategies/parallel.hpp"
+#if COLLIDE_HAVE_CUDA
+#include <cuda_runtime_api.h>
+#endif
 
 namespace collide {
 
@@ -218,9 +221,29 @@ FrameStats Pipeline::last_frame_stats() const {
   return stats;
 }
 
+PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted) {
+#if COLLIDE_HAVE_CUDA
+  if (!wanted || poses.empty()) return;
+  // Registering reads nothing and writes nothing: the poses stay the caller's, unchanged.
+  void* data = const_cast<Pose*>(poses.data());
+  if (cudaHostRegister(data, poses.size_bytes(), cudaHostRegisterDefault) == cudaSuccess) pinned_ = data;
+  else (void)cudaGetLastError();  // too much to lock, or locked already: staged instead
+#else
+  (void)poses;
+  (void)wanted;
+#endif
+}
+
+PinnedPoses::~PinnedPoses() {
+#if COLLIDE_HAVE_CUDA
+  if (pinned_) cudaHostUnregister(pinned_);
+#endif
+}
+
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
                      const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses());
   check_replay_poses(replay, config.narrow, source);
   RunResult result;
   result.frames.reserve(replay.frame_count());

@@ -80,6 +80,23 @@ class StaticPairCache {
   int threads_ = 1;
 };
 
+/// Poses page-locked and registered with the device while this lives, where `wanted` (a pipeline
+/// that uploads host poses, Pipeline::uploads_host_poses): a GPU phase then uploads them as they are,
+/// without staging, and a replay's next frame while this one is detected (--upload-ahead). Where
+/// the build has no CUDA or the registration fails (the host locks only so much memory), nothing
+/// changes but the speed: the poses are staged as any.
+class PinnedPoses {
+ public:
+  PinnedPoses(std::span<const Pose> poses, bool wanted);
+  ~PinnedPoses();
+  PinnedPoses(const PinnedPoses&) = delete;
+  PinnedPoses& operator=(const PinnedPoses&) = delete;
+  bool pinned() const { return pinned_ != nullptr; }
+
+ private:
+  void* pinned_ = nullptr;
+};
+
 class Pipeline {
  public:
   /// Creates and prepares both strategies; throws UnsupportedError for unknown names.
@@ -88,6 +105,8 @@ class Pipeline {
   /// frame's poses where the caller knows them (a replay), kept unchanged until that frame, which
   /// a GPU broad phase uploads while this frame is detected.
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr, std::span<const Pose> next = {});
+  /// Whether a phase uploads the host's poses to a device each frame (a GPU phase given host poses).
+  bool uploads_host_poses() const { return broad_info_->device == Device::Gpu || narrow_info_->device == Device::Gpu; }
   /// Whether detect_resident works: a broad phase that takes resident poses, chained to a narrow
   /// phase that takes queued candidates.
   bool takes_resident_poses() const;

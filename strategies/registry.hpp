@@ -36,9 +36,9 @@ struct StrategyOptions {
   /// broad phases), and a candidate of two such objects keeps last frame's answer (the pipeline, where
   /// the candidates come to the host). Off: everything computed afresh, for comparison.
   bool keep_unmoved = true;
-  /// --upload-ahead: a GPU broad phase stages and uploads the next frame's poses, where the caller
-  /// passes them (FramePoses::next), while this frame is detected. Off: each frame's poses go up
-  /// in its own time, for comparison.
+  /// --upload-ahead: a GPU broad phase uploads the next frame's poses, where the caller passes them
+  /// (FramePoses::next) in memory registered with the device (PinnedPoses), while this frame is
+  /// detected. Off: each frame's poses go up in its own time, for comparison.
   bool upload_ahead = true;
   /// The strategies' own options by name, as given; each strategy resolves those its schema
   /// declares (defaults for the rest).

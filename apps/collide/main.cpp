@@ -127,8 +127,8 @@ struct StrategyFlags {
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--upload-ahead", upload_ahead,
-                    "GPU broad phases replaying recorded poses: the next frame's poses staged and uploaded while this "
-                    "frame is detected; off: each frame's in its own time, for comparison")
+                    "GPU broad phases replaying recorded poses: the next frame's poses uploaded while this frame is "
+                    "detected; off: each frame's in its own time, for comparison")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();

@@ -119,81 +119,101 @@ DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
   boxes_.reserve(objects_);
 }
 
-DevicePoses::DevicePoses(uint32_t objects) : objects_(objects) {
-  staged_.reserve(objects);
-  poses_.reserve(objects);
+namespace {
+
+// The poses as the device reads them, from the poses as the host holds them (stage_poses' rule).
+__global__ void rewrite_poses(const Pose* raw, uint32_t n, DevicePose* poses) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  const Pose& p = raw[i];
+  poses[i] = {p.affine, p.stretch, p.similarity ? p.scale : 0.0};
 }
 
+// Whether `poses` lie in page-locked memory registered with the device (or allocated by it).
+bool registered(std::span<const Pose> poses) {
+  if (poses.empty()) return false;
+  cudaPointerAttributes attributes{};
+  if (cudaPointerGetAttributes(&attributes, poses.data()) != cudaSuccess) {
+    (void)cudaGetLastError();  // an address the runtime does not know: plain host memory
+    return false;
+  }
+  return attributes.type == cudaMemoryTypeHost;
+}
+
+}  // namespace
+
+DevicePoses::DevicePoses(uint32_t objects) : objects_(objects) { poses_.reserve(objects); }
+
 DevicePoses::~DevicePoses() {
-  // No error may leave a destructor: what the thread or the copies failed with is moot now.
-  if (ahead_work_.valid()) ahead_work_.wait();
+  // No error may leave a destructor: what the copies failed with is moot now.
   cudaStreamSynchronize(ahead_stream_);
 }
 
-std::size_t DevicePoses::stage_in_slices(std::span<const Pose> poses, DevicePose* staged, DevicePose* device,
-                                         cudaStream_t stream) {
+std::size_t DevicePoses::stage_in_slices(std::span<const Pose> poses, cudaStream_t stream) {
   // Slices of 64K poses (7 MB): a million poses go in 16, and a frame of the earlier port's sizes
   // in one, as before.
   constexpr std::size_t kSlice = std::size_t(1) << 16;
+  staged_.reserve(objects_);
   std::size_t operations = 0;
   for (std::size_t first = 0; first < poses.size(); first += kSlice) {
     const std::size_t count = std::min(kSlice, poses.size() - first);
-    stage_poses(poses.subspan(first, count), staged + first);
-    COLLIDE_CUDA_CHECK(
-        cudaMemcpyAsync(device + first, staged + first, count * sizeof(DevicePose), cudaMemcpyHostToDevice, stream));
+    stage_poses(poses.subspan(first, count), staged_.data() + first);
+    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(poses_.data() + first, staged_.data() + first, count * sizeof(DevicePose),
+                                       cudaMemcpyHostToDevice, stream));
     ++operations;
   }
   return operations;
 }
 
+void DevicePoses::rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally) {
+  rewrite_poses<<<blocks_for(objects_, 256), 256, 0, stream>>>(raw, objects_, poses_.data());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+  tally.add();
+}
+
 void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally) {
+  poses = poses.first(objects_);
+  last_upload_ = &upload_;
+  if (registered(poses)) {
+    raw_.reserve(objects_);
+    upload_.begin(stream);
+    raw_.upload(poses.data(), objects_, stream);
+    upload_.end(stream);
+    tally.add();
+    rewrite(raw_.data(), stream, tally);
+    stage_seconds_ = 0;
+    return;
+  }
   const auto start = std::chrono::steady_clock::now();
   upload_.begin(stream);
-  tally.add(stage_in_slices(poses.first(objects_), staged_.data(), poses_.data(), stream));
+  tally.add(stage_in_slices(poses, stream));
   upload_.end(stream);
-  last_upload_ = &upload_;
   stage_seconds_ = seconds_since(start);
 }
 
-void DevicePoses::finish_prefetch() {
-  ahead_poses_ = {};
-  if (ahead_work_.valid()) ahead_work_.get();  // rethrows what the thread threw
-}
-
 void DevicePoses::prefetch(std::span<const Pose> next) {
-  finish_prefetch();  // one not taken: its thread is done with the buffers before they are reused
-  if (objects_ == 0 || next.size() < objects_) return;
-  const int slot = ahead_slot_;
+  ahead_poses_ = {};
+  if (objects_ == 0 || next.size() < objects_ || !registered(next.first(objects_))) return;
+  ahead_raw_.reserve(objects_);
+  // Behind the rewriting of the last upload ahead, which reads the buffer this one overwrites.
+  ahead_rewritten_.make_wait(ahead_stream_);
   ahead_slot_ ^= 1;
-  ahead_staged_[slot].reserve(objects_);
-  ahead_.reserve(objects_);
+  ahead_upload_[ahead_slot_].begin(ahead_stream_);
+  ahead_raw_.upload(next.data(), objects_, ahead_stream_);
+  ahead_upload_[ahead_slot_].end(ahead_stream_);
+  ahead_uploaded_.record(ahead_stream_);
   ahead_poses_ = next.first(objects_);
-  ahead_work_ = ahead_thread_.run([this, slot, poses = ahead_poses_] {
-    // The slot's last upload (two prefetches ago) has finished reading it, and the frame that took
-    // the last prefetch has copied it out of the device buffer.
-    COLLIDE_CUDA_CHECK(cudaEventSynchronize(ahead_upload_[slot].end_event()));
-    ahead_copied_.make_wait(ahead_stream_);
-    const auto start = std::chrono::steady_clock::now();
-    ahead_upload_[slot].begin(ahead_stream_);
-    stage_in_slices(poses, ahead_staged_[slot].data(), ahead_.data(), ahead_stream_);
-    ahead_upload_[slot].end(ahead_stream_);
-    ahead_uploaded_.record(ahead_stream_);
-    ahead_stage_seconds_ = seconds_since(start);
-  });
-  ahead_upload_slot_ = slot;
 }
 
 bool DevicePoses::take_prefetched(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally) {
   const bool same = !ahead_poses_.empty() && poses.data() == ahead_poses_.data() && poses.size() >= objects_;
-  finish_prefetch();
+  ahead_poses_ = {};
   if (!same) return false;
   ahead_uploaded_.make_wait(stream);
-  COLLIDE_CUDA_CHECK(cudaMemcpyAsync(poses_.data(), ahead_.data(), std::size_t(objects_) * sizeof(DevicePose),
-                                     cudaMemcpyDeviceToDevice, stream));
-  ahead_copied_.record(stream);
-  tally.add(2);
-  last_upload_ = &ahead_upload_[ahead_upload_slot_];
-  stage_seconds_ = ahead_stage_seconds_;
+  rewrite(ahead_raw_.data(), stream, tally);
+  ahead_rewritten_.record(stream);
+  last_upload_ = &ahead_upload_[ahead_slot_];
+  stage_seconds_ = 0;
   return true;
 }
 

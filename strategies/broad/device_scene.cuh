@@ -2,7 +2,6 @@
 // What GPU strategies keep on the device: per-object mesh ids and per-mesh bounding data, uploaded
 // once; each frame the poses go up through pinned memory and every box is computed on the device,
 // with the same host/device functions as the CPU, so the boxes are identical bit for bit.
-#include <future>
 #include <span>
 
 #include "collide/bounds.hpp"
@@ -13,63 +12,62 @@
 
 namespace collide::gpu {
 
-/// A frame's poses, staged in pinned memory and uploaded: the broad phase's, which a GPU narrow
-/// phase reads too, or a narrow phase's own when its candidates come from the host. A large frame
-/// goes in slices, each slice's upload under way while the next is staged, so that it costs about
-/// the slower of the two rather than their sum. A replay's next frame may go up ahead (prefetch),
-/// while this frame is detected.
+/// A frame's poses on the device: the broad phase's, which a GPU narrow phase reads too, or a
+/// narrow phase's own when its candidates come from the host. Poses in memory registered with the
+/// device (a replay's, PinnedPoses) go up as they are and are rewritten for the device there; a
+/// replay's next frame then goes up on a stream of its own while this frame is detected (prefetch).
+/// Other poses are staged into pinned memory in slices, each slice's upload under way while the
+/// next is staged, so that a large frame costs about the slower of the two, not their sum.
 class DevicePoses {
  public:
   explicit DevicePoses(uint32_t objects);
-  /// Waits for a prefetch under way: its thread and copies use this object's buffers.
+  /// Waits for an upload ahead under way (it writes this object's buffers).
   ~DevicePoses();
   DevicePoses(const DevicePoses&) = delete;
   DevicePoses& operator=(const DevicePoses&) = delete;
-  /// Stages the poses and queues their upload on `stream` (the previous frame's upload has
-  /// finished: every frame ends with a synchronization); the upload is timed on `stream`.
+  /// Queues the poses' upload on `stream`, staged first where they are not in registered memory (the
+  /// previous frame's upload has finished: every frame ends with a synchronization); timed there.
   void stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally);
-  /// Where `poses` are those the last prefetch() was given: queues on `stream` the wait for their
-  /// upload and their copy into data(), and returns true. Otherwise queues nothing and returns
-  /// false. Either way that prefetch is spent.
+  /// Where `poses` are those the last prefetch() took: queues on `stream` the wait for their upload
+  /// and their rewriting into data(), and returns true. Otherwise queues nothing and returns false.
+  /// Either way that prefetch is spent.
   bool take_prefetched(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally);
-  /// Starts staging and uploading `next` (the poses of the frame to come, which the caller keeps
-  /// unchanged until then) on a host thread and a stream of their own, while this frame is detected.
+  /// Where `next` (the poses of the frame to come, which the caller keeps unchanged until then) lies
+  /// in registered memory, queues its upload on a stream of its own, behind nothing of this frame;
+  /// else does nothing (staging it on another thread while this frame's host work runs was slower
+  /// than staging it in its own frame: docs/decisions/upload-ahead.md).
   void prefetch(std::span<const Pose> next);
   /// The frame's poses came from the device itself: no upload to time.
   void skip_upload() { last_upload_ = nullptr; }
   /// The bus seconds of the upload whose poses the last frame used, once that frame completed (0
   /// where none crossed).
   double upload_seconds() const { return last_upload_ ? last_upload_->seconds() : 0; }
-  /// Host seconds spent staging poses in the last stage_and_upload or prefetch.
+  /// Host seconds spent staging the last frame's poses (0 where they needed none).
   double stage_seconds() const { return stage_seconds_; }
   const DevicePose* data() const { return poses_.data(); }
 
  private:
-  /// Stages `poses` into `staged` and uploads them to `device` on `stream`, slice after slice.
-  /// Returns the operations queued.
-  std::size_t stage_in_slices(std::span<const Pose> poses, DevicePose* staged, DevicePose* device, cudaStream_t stream);
-  void finish_prefetch();
+  /// Stages `poses` into staged_ and uploads them to poses_ on `stream`, slice after slice. Returns
+  /// the operations queued.
+  std::size_t stage_in_slices(std::span<const Pose> poses, cudaStream_t stream);
+  /// Queues the rewriting of `raw` (poses as the host holds them) into poses_.
+  void rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally);
 
   uint32_t objects_;
   PinnedBuffer<DevicePose> staged_;
   DeviceBuffer<DevicePose> poses_;
+  DeviceBuffer<Pose> raw_;  ///< registered poses as they came up
   EventPair upload_;
   const EventPair* last_upload_ = nullptr;
   double stage_seconds_ = 0;
-  // The prefetch: two pinned slots taken in turn (a slot is staged again only once its last upload
-  // has finished), one device buffer that each taken frame copies out of before the next upload
-  // overwrites it, and their own stream and host thread.
-  PinnedBuffer<DevicePose> ahead_staged_[2];
-  EventPair ahead_upload_[2];
-  DeviceBuffer<DevicePose> ahead_;
+  // The upload ahead: its own buffer, which the frame that takes it rewrites into poses_ before the
+  // next upload ahead may overwrite it, and its own stream.
+  DeviceBuffer<Pose> ahead_raw_;
   Stream ahead_stream_;
-  Event ahead_uploaded_, ahead_copied_;
-  int ahead_slot_ = 0;                 ///< the slot the next prefetch stages into
-  int ahead_upload_slot_ = 0;          ///< the slot the pending prefetch staged into
-  std::span<const Pose> ahead_poses_;  ///< what the pending prefetch stages (empty: none pending)
-  double ahead_stage_seconds_ = 0;
-  HostThread ahead_thread_;
-  std::future<void> ahead_work_;  ///< waited for before the buffers it uses go
+  Event ahead_uploaded_, ahead_rewritten_;
+  EventPair ahead_upload_[2];          ///< in turn: the last frame's stays readable while the next one's goes up
+  int ahead_slot_ = 0;                 ///< the pending upload ahead's
+  std::span<const Pose> ahead_poses_;  ///< what the pending upload ahead carries (empty: none)
 };
 
 class DeviceScene {

@@ -136,8 +136,7 @@ class GpuBroadPhase : public BroadPhase {
     return c;
   }
   /// Queues the frame's device work from host poses: uploaded ahead (the last frame's `next`), or
-  /// staged and uploaded now; then, with --upload-ahead, the next frame's poses where the caller
-  /// knows them, while this frame's work runs.
+  /// uploaded now; then, with --upload-ahead, the next frame's upload where the caller knows it.
   void queue_frame(std::span<const Pose> poses, std::span<const Pose> next) {
     stream_ = own_stream_;
     tally_ = {};

@@ -4,6 +4,7 @@
 // Kernels push colliding pairs into a sink as large as the candidates, so it cannot overflow. A
 // strategy with a bounded stack defers the pairs that fill it, and the breadth-first walk, whose
 // buffers grow, settles them: no pair is ever decided wrongly for lack of room.
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <optional>
@@ -353,6 +354,9 @@ class DeviceThenHost final : public NarrowPhase {
   void collide(const Candidates& candidates, std::vector<Pair>& out) override {
     device_->collide(candidates, undecided_);
     host_->collide(candidates.host_poses, undecided_, out);
+    // A GPU strategy's pairs come sorted (its registry entry says so); the host's decide the
+    // undecided in the order its kinds of pair come (`spheres`: shapes, then meshes).
+    if (!std::is_sorted(out.begin(), out.end())) std::sort(out.begin(), out.end());
   }
   /// The device's work; escalated_tests are the host's exact predicate calls.
   NarrowCounters counters() const override {

@@ -78,13 +78,14 @@ if [ -n "${COLLIDE_SANITIZED:-}" ]; then
 else
   printf '1\n0 0 0 1 0 0 0 1 0\n' >"$work/tri.inp"
   yes '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1' | head -20000 >"$work/heap"
-  (ulimit -v 1500000 && exec timeout 120 mpirun --oversubscribe --allow-run-as-root -np 2 "$mpi" --mesh "$work/tri.inp" \
-    --trans "$work/heap" --objects 20000 --broad brute-force -q) >"$work/out" 2>"$work/err"
+  # The limit binds the ranks alone: mpirun itself may reserve more address space than that.
+  timeout 120 mpirun --oversubscribe --allow-run-as-root -np 2 sh -c 'ulimit -v 1500000 && exec "$0" "$@"' "$mpi" \
+    --mesh "$work/tri.inp" --trans "$work/heap" --objects 20000 --broad brute-force -q >"$work/out" 2>"$work/err"
   rc=$?
   if [ $rc -ne 0 ] && [ $rc -ne 124 ] && grep -qE "^collide_mpi: error: rank [01]: out of memory while detecting frame 0 of 1$" "$work/err"; then
     pass
   else
-    fail "out of memory on a rank: rc $rc: $(grep -m3 "collide_mpi" "$work/err")"
+    fail "out of memory on a rank: rc $rc: $(head -3 "$work/err")"
   fi
 fi
 

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "collide/error.hpp"
@@ -386,28 +385,6 @@ TEST(PoseStaging, EveryCoreWritesWhatOneWould) {
       ASSERT_EQ(staged[i].scale, poses[i].similarity ? poses[i].scale : 0.0) << i;
     }
   }
-}
-
-// The thread that stages the next frame (host only): jobs in the order given, on one thread that is
-// not the caller's, each one's exception handed to whoever waits for it, and the thread going on.
-TEST(PoseStaging, TheStagingThreadRunsJobsInTurnAndHandsBackTheirErrors) {
-  gpu::HostThread thread;
-  std::vector<int> ran;
-  std::thread::id where;
-  std::future<void> first = thread.run([&] {
-    ran.push_back(1);
-    where = std::this_thread::get_id();
-  });
-  std::future<void> failing = thread.run([&] {
-    ran.push_back(2);
-    throw InputError("a staging job that fails");
-  });
-  std::future<void> third = thread.run([&] { ran.push_back(3); });
-  first.get();
-  EXPECT_NE(where, std::this_thread::get_id());
-  EXPECT_THROW(failing.get(), InputError);
-  third.get();
-  EXPECT_EQ(ran, (std::vector<int>{1, 2, 3}));
 }
 
 // The hint names what a user can change; no device is needed to check it.

@@ -10,6 +10,7 @@
 #include "collide/pose.hpp"
 #include "family_scenes.hpp"
 #include "generators/scenes.hpp"
+#include "pipeline/pipeline.hpp"
 #include "strategies/registry.hpp"
 #include "test_support.hpp"
 
@@ -204,10 +205,11 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
     if (s->name != "gpu-brute") expect_brute_force_candidates(replay, *s, {}, "70K objects", "sort-sweep");
 }
 
-// A replay tells each frame the next (--upload-ahead): the next frame's poses go up, in slices,
-// while this frame is detected. The candidates are those of frames uploaded in their own time, also
-// where the frame that comes is not the one announced (the upload ahead is then dropped) and where
-// several slices go up (more than 64K objects).
+// A replay tells each frame the next (--upload-ahead): where its poses are registered with the
+// device, the next frame's go up while this frame is detected; where not, each frame's are staged
+// in slices. The candidates are those of frames uploaded in their own time either way, also where
+// the frame that comes is not the one announced (the upload ahead is then dropped), with several
+// slices (more than 64K objects).
 TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   BrownianOptions o;
@@ -222,23 +224,27 @@ TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
   const std::vector<std::pair<std::size_t, std::size_t>> order = {{0, 1}, {1, 0}, {2, 3}, {3, 3}, {3, 2}, {2, 1}};
   StrategyOptions in_turn;
   in_turn.upload_ahead = false;
-  for (const char* name : {"gpu-cell-sweep", "gpu-radix"}) {
-    auto ahead = find_broad(name).make({});
-    auto reference = find_broad(name).make(in_turn);
-    ahead->prepare(replay.geometry);
-    reference->prepare(replay.geometry);
-    std::vector<Pair> expected;
-    for (const auto& [frame, next] : order) {
-      SCOPED_TRACE(std::string(name) + ", frame " + std::to_string(frame) + ", announcing " + std::to_string(next));
-      reference->find_pairs(replay.frame(frame), expected);
-      const Candidates got = ahead->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
-      ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), sorted(expected));
-      ASSERT_FALSE(expected.empty()) << "a scene whose frames have candidates";
-      const auto profile = ahead->last_profile();
-      ASSERT_TRUE(profile.has_value());
-      EXPECT_GT(profile->transfer_seconds, 0) << "the poses' upload is timed wherever it ran";
+  for (bool pin : {true, false})
+    for (const char* name : {"gpu-cell-sweep", "gpu-radix"}) {
+      const PinnedPoses pinned(replay.poses, pin);
+      ASSERT_EQ(pinned.pinned(), pin) << "this machine locks the replay's poses";
+      auto ahead = find_broad(name).make({});
+      auto reference = find_broad(name).make(in_turn);
+      ahead->prepare(replay.geometry);
+      reference->prepare(replay.geometry);
+      std::vector<Pair> expected;
+      for (const auto& [frame, next] : order) {
+        SCOPED_TRACE(std::string(name) + (pin ? ", registered" : ", staged") + ", frame " + std::to_string(frame) +
+                     ", announcing " + std::to_string(next));
+        reference->find_pairs(replay.frame(frame), expected);
+        const Candidates got = ahead->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
+        ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), sorted(expected));
+        ASSERT_FALSE(expected.empty()) << "a scene whose frames have candidates";
+        const auto profile = ahead->last_profile();
+        ASSERT_TRUE(profile.has_value());
+        EXPECT_GT(profile->transfer_seconds, 0) << "the poses' upload is timed wherever it ran";
+      }
     }
-  }
 }
 
 TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {

@@ -2,11 +2,11 @@
 // whole slab of others on each axis and only its neighbours on all three, its memory stays linear in
 // the objects and candidates, and its pairs are brute force's frame after frame.
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
+#include <string>
 
 #include "collide/random.hpp"
 #include "generators/meshes.hpp"
@@ -22,10 +22,21 @@ std::size_t resident_bytes() {
   return resident * std::size_t(sysconf(_SC_PAGESIZE));
 }
 
+// The process's peak resident memory since the last reset_peak_resident() (VmHWM).
 std::size_t peak_resident_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return std::size_t(usage.ru_maxrss) * 1024;  // Linux: kilobytes
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::size_t(std::stoull(line.substr(6))) * 1024;  // in kB
+  return 0;
+}
+
+// Starts the peak afresh from what is resident now, so that what earlier tests in this process
+// allocated (a GPU context, a large scene) does not count. False where the kernel does not allow it.
+bool reset_peak_resident() {
+  std::ofstream clear("/proc/self/clear_refs");
+  clear << "5";
+  clear.flush();
+  return bool(clear) && peak_resident_bytes() > 0;
 }
 
 std::vector<Pair> sorted_pairs(BroadPhase& broad, std::span<const Pose> poses) {
@@ -60,6 +71,7 @@ TEST(LinkedList, MemoryStaysLinearOnALattice) {
   linked->prepare(geometry);
   brute->prepare(geometry);
   std::vector<std::vector<Pair>> found;
+  if (!reset_peak_resident()) GTEST_SKIP() << "the peak resident memory cannot be reset here (/proc/self/clear_refs)";
   const std::size_t before = resident_bytes();
   for (const auto& poses : frames) found.push_back(sorted_pairs(*linked, poses));
   const std::size_t grown = peak_resident_bytes() - std::min(peak_resident_bytes(), before);
