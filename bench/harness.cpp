@@ -150,7 +150,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   if (replay.frame_count() < 2) options.keep_unmoved = false;  // as run_case: each timed frame afresh
   auto broad = find_broad(c.config.broad).make(options);
   broad->prepare(replay.geometry);
-  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu);
+  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu && options.upload_ahead);
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0;
   const auto setup_start = std::chrono::steady_clock::now();
@@ -392,11 +392,12 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   PipelineConfig config = c.config;
   if (replay.frame_count() < 2) config.options.keep_unmoved = false;
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses());
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses() && config.options.upload_ahead);
   // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once)
   // and the poses' registration with the device.
   state.counters["setup_s"] = seconds_since(setup_start);
-  if (pipeline.uploads_host_poses()) state.counters["poses_pinned"] = pinned.pinned() ? 1 : 0;
+  if (pipeline.uploads_host_poses() && config.options.upload_ahead)
+    state.counters["poses_pinned"] = pinned.pinned() ? 1 : 0;
   const std::size_t frames = replay.frame_count();
   FrameStats stats;
   Warmup warmup;

@@ -331,14 +331,14 @@ Suite narrow() {
   add(s, {seed_largest, pair_of("linked-list", "obb-tree")});  // the CPU baseline
   const BrownianOptions million = brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20));
   for (const std::string& n : gpu) add(s, {million, pair_of("gpu-cell-sweep", n)});
-  // The replayed frames with each frame's poses uploaded in its own time, beside the bare upload of
-  // as many poses (the bus): what uploading the next frame ahead hides.
+  // The replayed frames with the next frame's poses uploaded while this one is detected, beside the
+  // bare upload of as many poses (the bus): what uploading ahead hides.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (const std::string& n : gpu)
       if (n == "gpu-all-triangles") {
-        PipelineConfig in_turn = pair_of("gpu-cell-sweep", n);
-        in_turn.options.upload_ahead = false;
-        add(s, {scene, in_turn});
+        PipelineConfig ahead = pair_of("gpu-cell-sweep", n);
+        ahead.options.upload_ahead = true;
+        add(s, {scene, ahead});
       }
   s.upload_references = {4096, 1u << 20};
   // The same scenes with the motion on the device: what the poses' staging and upload cost.
@@ -774,7 +774,7 @@ std::string BenchCase::name(const std::string& suite) const {
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") +
             (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "") +
-            (config.options.upload_ahead || device_motion ? "" : "/upload-ahead:off");
+            (config.options.upload_ahead && !device_motion ? "/upload-ahead:on" : "");
   name += own_options(broad.options);
   return name;
 }
@@ -791,10 +791,10 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
   // Only where off, so that default rows keep their params. Rows from before the switch ran without
   // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
-  // The same for --upload-ahead: rows from before it uploaded each frame's poses in its own time.
-  if (!config.options.upload_ahead && !device_motion && python_peer.empty() &&
+  // The same for --upload-ahead, off by default as it was before it came.
+  if (config.options.upload_ahead && !device_motion && python_peer.empty() &&
       find_broad(config.broad).device == Device::Gpu)
-    p["upload-ahead"] = "off";
+    p["upload-ahead"] = "on";
   if (!python_peer.empty()) {
     // Its own program on poses it holds on its device: timed from the poses there to the pairs there.
     p["motion"] = "resident";

@@ -236,14 +236,18 @@ PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted) {
 
 PinnedPoses::~PinnedPoses() {
 #if COLLIDE_HAVE_CUDA
-  if (pinned_) cudaHostUnregister(pinned_);
+  // An upload ahead may still read them (the last frame's next): every copy first.
+  if (pinned_) {
+    cudaDeviceSynchronize();
+    cudaHostUnregister(pinned_);
+  }
 #endif
 }
 
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
                      const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses());
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses() && config.options.upload_ahead);
   check_replay_poses(replay, config.narrow, source);
   RunResult result;
   result.frames.reserve(replay.frame_count());

@@ -81,7 +81,8 @@ class StaticPairCache {
 };
 
 /// Poses page-locked and registered with the device while this lives, where `wanted` (a pipeline
-/// that uploads host poses, Pipeline::uploads_host_poses): a GPU phase then uploads them as they are,
+/// that uploads host poses, Pipeline::uploads_host_poses, with --upload-ahead): a GPU phase then
+/// uploads them as they are,
 /// without staging, and a replay's next frame while this one is detected (--upload-ahead). Where
 /// the build has no CUDA or the registration fails (the host locks only so much memory), nothing
 /// changes but the speed: the poses are staged as any.

@@ -38,8 +38,9 @@ struct StrategyOptions {
   bool keep_unmoved = true;
   /// --upload-ahead: a GPU broad phase uploads the next frame's poses, where the caller passes them
   /// (FramePoses::next) in memory registered with the device (PinnedPoses), while this frame is
-  /// detected. Off: each frame's poses go up in its own time, for comparison.
-  bool upload_ahead = true;
+  /// detected. Off (the default until a GPU run has measured and validated it): each frame's poses
+  /// go up in its own time, staged in slices.
+  bool upload_ahead = false;
   /// The strategies' own options by name, as given; each strategy resolves those its schema
   /// declares (defaults for the rest).
   GivenOptions values;

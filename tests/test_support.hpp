@@ -18,6 +18,7 @@
 #include "collide/random.hpp"
 #include "generators/meshes.hpp"
 #include "pipeline/simulation.hpp"
+#include "strategies/registry.hpp"
 
 namespace collide::test {
 
@@ -29,6 +30,12 @@ inline uint64_t test_seed() {
 /// Under compute-sanitizer (scripts/gpu-host validate sets COLLIDE_SANITIZING) every kernel runs tens of times
 /// slower: the GPU tests keep their scenes and code paths but replay fewer frames.
 inline bool sanitizing() { return std::getenv("COLLIDE_SANITIZING") != nullptr; }
+/// Whether this build has the GPU strategies (built with CUDA), whether or not a GPU is here.
+inline bool gpu_strategies_built() {
+  for (const auto& s : broad_strategies())
+    if (s.name == "gpu-cell-sweep") return true;
+  return false;
+}
 inline std::size_t test_frames(std::size_t frames) { return sanitizing() ? std::min<std::size_t>(frames, 2) : frames; }
 
 #define COLLIDE_SEED_TRACE(seed) SCOPED_TRACE("replay with COLLIDE_TEST_SEED=" + std::to_string(seed))

@@ -84,7 +84,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on",
-              frame = "object", static_objects = "on", upload_ahead = "on";
+              frame = "object", static_objects = "on", upload_ahead = "off";
   /// The strategies' own options, one flag each, made from their declarations (declared_options).
   std::vector<std::pair<std::string, CLI::Option*>> own_flags;
   GivenOptions own_values;
@@ -127,8 +127,8 @@ struct StrategyFlags {
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--upload-ahead", upload_ahead,
-                    "GPU broad phases replaying recorded poses: the next frame's poses uploaded while this frame is "
-                    "detected; off: each frame's in its own time, for comparison")
+                    "GPU broad phases replaying recorded poses: the poses registered with the device and the next "
+                    "frame's uploaded while this frame is detected; off: each frame's staged in its own time")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();

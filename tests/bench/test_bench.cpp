@@ -6,6 +6,7 @@
 
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
+#include "test_support.hpp"
 
 namespace collide::bench {
 namespace {
@@ -94,6 +95,26 @@ TEST(Suites, StaticOffShowsInTheNameAndParams) {
   c.config.options.keep_unmoved = false;
   EXPECT_NE(c.name(suite.name).find("/static:off"), std::string::npos) << c.name(suite.name);
   EXPECT_EQ(c.params(suite.name).value("static", ""), "off");
+}
+
+// --upload-ahead on shows in the name and params of a case whose GPU broad phase replays host poses,
+// and nowhere else: off is the default, and resident poses take no upload.
+TEST(Suites, UploadAheadOnShowsWhereItApplies) {
+  BenchCase c{BrownianOptions{}, PipelineConfig{"cell-sweep", "obb-tree", {}}};
+  c.config.options.upload_ahead = true;
+  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << "a CPU broad phase uploads nothing";
+  EXPECT_FALSE(c.params("narrow").contains("upload-ahead"));
+  if (!test::gpu_strategies_built()) GTEST_SKIP() << "the GPU broad phases are not in this build";
+  c.config.broad = "gpu-cell-sweep";
+  c.config.narrow = "gpu-all-triangles";
+  EXPECT_NE(c.name("narrow").find("/upload-ahead:on"), std::string::npos) << c.name("narrow");
+  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on");
+  c.device_motion = true;
+  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << c.name("narrow");
+  c.config.options.upload_ahead = false;
+  c.device_motion = false;
+  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << c.name("narrow");
+  EXPECT_FALSE(c.params("narrow").contains("upload-ahead"));
 }
 
 // The threads suite: the CPU pipeline on one thread (named /threads:1 once, though both phases

@@ -228,7 +228,9 @@ TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
     for (const char* name : {"gpu-cell-sweep", "gpu-radix"}) {
       const PinnedPoses pinned(replay.poses, pin);
       ASSERT_EQ(pinned.pinned(), pin) << "this machine locks the replay's poses";
-      auto ahead = find_broad(name).make({});
+      StrategyOptions up_ahead;
+      up_ahead.upload_ahead = true;
+      auto ahead = find_broad(name).make(up_ahead);
       auto reference = find_broad(name).make(in_turn);
       ahead->prepare(replay.geometry);
       reference->prepare(replay.geometry);

@@ -5,15 +5,12 @@
 #include "generators/meshes.hpp"
 #include "strategies/auto_choice.hpp"
 #include "strategies/registry.hpp"
+#include "test_support.hpp"
 
 namespace collide {
 namespace {
 
-bool gpu_strategies_built() {
-  for (const auto& s : broad_strategies())
-    if (s.name == "gpu-cell-sweep") return true;
-  return false;
-}
+using test::gpu_strategies_built;
 
 TEST(AutoChoice, WithoutAGpuTheCellSweepAndTheTreeWalk) {
   const StrategyChoice c = choose_strategies("auto", "auto", {100000, 24}, /*gpu=*/false);
