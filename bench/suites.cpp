@@ -578,12 +578,13 @@ Suite scenes() {
 // objects keep their answers, their boxes are kept), at 64K and 1M objects: the pipeline's cache
 // where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
 // the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
-// their 24-triangle meshes; boxes as boxes beside their 12 triangles.
+// their 24-triangle meshes; boxes as boxes beside their 12 triangles; capsules as capsules beside
+// their 48 triangles.
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
-          "rest; analytic spheres and boxes as themselves and as their meshes; 64K and 1M objects; errors against the "
-          "oracle",
+          "rest; analytic spheres, boxes and capsules as themselves and as their meshes; 64K and 1M objects; errors "
+          "against the oracle",
           0.2,
           {},
           {},
@@ -625,6 +626,19 @@ Suite model() {
     boxes.mesh_spec = nlohmann::json{{"generator", "cube"}, {"half_side", 1.0}, {"shape", "box"}};
     const Source box_source = [boxes] { return std::make_shared<const SceneDescription>(make_brownian(boxes)); };
     add_scene_cases(s, {box_source, "brownian-analytic-boxes", n, 12, 12},
+                    {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
+                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                    true);
+    // Capsules as capsules: 48-triangle capsules (the cylinder as long as the radius) declared
+    // analytic, decided as capsules (`shapes`) and as their meshes (`obb-tree`, the oracle's answer):
+    // the rows' errors are what the tessellation misses of the true capsules.
+    BrownianOptions capsules = brownian(n, 48, Speed::Slow, frames_for(n));
+    capsules.mesh_spec = nlohmann::json{
+        {"generator", "capsule"}, {"triangles", 48}, {"radius", 0.5}, {"half_length", 0.5}, {"shape", "capsule"}};
+    const Source capsule_source = [capsules] {
+      return std::make_shared<const SceneDescription>(make_brownian(capsules));
+    };
+    add_scene_cases(s, {capsule_source, "brownian-analytic-capsules", n, 48, 48},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
                      pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);

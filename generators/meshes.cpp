@@ -98,6 +98,39 @@ Mesh make_uv_sphere(std::size_t triangles, double radius) {
   return radial_sphere(triangles, [radius](Vec3<double>) { return radius; });
 }
 
+Mesh make_capsule(std::size_t triangles, double radius, double half_length) {
+  // 4 * slices * bands triangles (bands latitude bands a hemisphere), slices about 4 * bands.
+  const std::size_t bands = std::max<std::size_t>(1, std::size_t(std::lround(std::sqrt(double(triangles) / 16.0))));
+  const std::size_t slices = std::max<std::size_t>(3,
+                                                   std::size_t(std::lround(double(triangles) / (4.0 * double(bands)))));
+  // Rows from the +y pole: the top hemisphere's (0 to bands, the last its equator at +h), then the
+  // bottom one's (its equator at -h to its pole); the band between the two equators is the cylinder.
+  const std::size_t rows = 2 * bands + 2;
+  auto vertex = [&](std::size_t row, std::size_t slice) {
+    const bool top = row <= bands;
+    const double theta = pi * double(top ? row : row - 1) / double(2 * bands);
+    const double phi = 2 * pi * double(slice % slices) / double(slices);
+    const double y = (top ? half_length : -half_length) + radius * std::cos(theta);
+    if (row == 0 || row + 1 == rows) return Vec3<double>{0, y, 0};
+    return Vec3<double>{radius * std::sin(theta) * std::cos(phi), y, radius * std::sin(theta) * std::sin(phi)};
+  };
+  Mesh mesh;
+  for (std::size_t row = 0; row + 1 < rows; ++row)
+    for (std::size_t slice = 0; slice < slices; ++slice) {
+      const Vec3<double> a = vertex(row, slice), b = vertex(row, slice + 1);
+      const Vec3<double> c = vertex(row + 1, slice), d = vertex(row + 1, slice + 1);
+      if (row == 0) {
+        mesh.push_back({{a, d, c}});  // a == b: the top pole
+      } else if (row + 2 == rows) {
+        mesh.push_back({{a, b, c}});  // c == d: the bottom pole
+      } else {
+        mesh.push_back({{a, b, d}});
+        mesh.push_back({{a, d, c}});
+      }
+    }
+  return mesh;
+}
+
 Mesh make_cube(double h) {
   const Vec3<double> v[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
                              {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
@@ -267,12 +300,16 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   }
   auto generator = spec.find("generator");
   if (generator == spec.end() || !generator->is_string())
-    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, cube, torus, blob, terrain)");
+    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, capsule, cube, torus, blob, terrain)");
   const std::string kind = generator->get<std::string>();
   if (kind == "sphere") {
     const double r = number_or("radius", 1);
     require_positive(r, where + ".radius");
     return make_uv_sphere(triangles(24), r);
+  }
+  if (kind == "capsule") {
+    const CapsuleSize size = capsule_size_of_spec(spec, where);
+    return make_capsule(triangles(48), size.radius, size.half_length);
   }
   if (kind == "cube") {
     const double h = number_or("half_side", 1);
@@ -293,7 +330,7 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   }
   if (kind == "terrain") return make_terrain(height_field_from_spec(spec, where));
   throw InputError(where + ".generator: '" + excerpt(kind) +
-                   "' is not a mesh generator (sphere, cube, torus, blob, terrain)");
+                   "' is not a mesh generator (sphere, capsule, cube, torus, blob, terrain)");
 }
 
 }  // namespace collide

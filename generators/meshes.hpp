@@ -10,6 +10,10 @@ namespace collide {
 
 /// A UV sphere with its poles on the y axis and about `triangles` triangles (8 gives an octahedron).
 Mesh make_uv_sphere(std::size_t triangles, double radius);
+/// A capsule about the y axis (the points within `radius` of (0, -half_length, 0) to (0,
+/// half_length, 0)) of about `triangles` triangles, its vertices on the surface: two UV hemispheres
+/// and the cylinder between them.
+Mesh make_capsule(std::size_t triangles, double radius, double half_length);
 /// An axis-aligned cube of 12 triangles.
 Mesh make_cube(double half_side);
 /// A torus about the y axis, with about `triangles` triangles.
@@ -35,7 +39,7 @@ HeightField make_height_field(std::size_t triangles, double size_x, double size_
 /// The height field's surface: two triangles a cell, in world coordinates (an object at the origin).
 Mesh make_terrain(const HeightField& field);
 
-/// {"generator": "sphere"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"}; a
+/// {"generator": "sphere"|"capsule"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"}; a
 /// sphere's optional "shape": "sphere" keeps its tessellation; throws InputError naming `where` on a
 /// bad spec.
 Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir);

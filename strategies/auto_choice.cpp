@@ -53,7 +53,8 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
       reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
     } else if (shape.analytic_shapes && shape.shape_precision) {
       // The scene says what its shapes are: the strategy that decides them as such (on the GPU
-      // spheres as spheres, boxes on their own triangles, which are the boxes exactly).
+      // spheres as spheres, boxes on their own triangles, which are the boxes exactly, capsules
+      // on their tessellations).
       c.narrow = use_gpu ? "gpu-spheres" : "shapes";
       reason = "the scene declares analytic shapes";
     } else if (!use_gpu) {

@@ -69,14 +69,19 @@ const Family& family(const std::string& name) {
 // --mesh takes a generator name or a mesh file; a file is kept by absolute path, so that the
 // scene file written elsewhere still finds it.
 nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangles) {
-  for (const char* generator : {"sphere", "cube", "torus", "blob"})
+  for (const char* generator : {"sphere", "capsule", "cube", "torus", "blob"})
     if (mesh == generator) {
       nlohmann::json spec{{"generator", mesh}};
       if (triangles && mesh != "cube") spec["triangles"] = triangles;
+      // A capsule's cylinder as long as its radius: it is neither sphere-like nor a needle.
+      if (mesh == "capsule") {
+        spec["radius"] = 0.5;
+        spec["half_length"] = 0.5;
+      }
       return spec;
     }
   if (!std::filesystem::exists(mesh))
-    throw InputError("--mesh " + mesh + ": neither sphere, cube, torus, blob nor a mesh file that exists");
+    throw InputError("--mesh " + mesh + ": neither sphere, capsule, cube, torus, blob nor a mesh file that exists");
   return {{"file", std::filesystem::absolute(mesh).string()}};
 }
 
@@ -158,13 +163,15 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
                        "100000 big-meshes, else 24)")
           ->check(positive));
   own(app_->add_option("--mesh", mesh_,
-                       "the objects' mesh: sphere (default), cube, torus, blob, or an .obj / .inp file (big-meshes: "
+                       "the objects' mesh: sphere (default), capsule, cube, torus, blob, or an .obj / .inp file "
+                       "(big-meshes: "
                        "torus (default), blob, sphere or a file)"));
   own(app_->add_option("--shape", shape_,
                        "brownian: mesh; sphere: the sphere mesh's spec says \"shape\": \"sphere\", analytic "
-                       "spheres (their tessellation kept) that --narrow spheres decides exactly; or box (with --mesh "
-                       "cube): analytic boxes that --narrow shapes decides")
-          ->check(CLI::IsMember({"mesh", "sphere", "box"}))
+                       "spheres (their tessellation kept) that --narrow spheres decides exactly; box (with --mesh "
+                       "cube): analytic boxes that --narrow shapes decides; capsule (with --mesh capsule): analytic "
+                       "capsules (their tessellation kept) that --narrow shapes decides")
+          ->check(CLI::IsMember({"mesh", "sphere", "box", "capsule"}))
           ->capture_default_str());
   own(app_->add_option("--speed", speed_, "slow, or fast: Brownian steps of 0.5 radius a frame and spin")
           ->check(CLI::IsMember({"slow", "fast"}))
@@ -297,6 +304,11 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     if (shape_ == "box") {
       if (mesh_ != "cube") throw InputError("generate brownian: --shape box needs --mesh cube (a box's own mesh)");
       (*o.mesh_spec)["shape"] = "box";
+    }
+    if (shape_ == "capsule") {
+      if (mesh_ != "capsule")
+        throw InputError("generate brownian: --shape capsule needs --mesh capsule (a capsule's own mesh)");
+      (*o.mesh_spec)["shape"] = "capsule";
     }
     scene = make_brownian(o);
   } else if (kind_ == "mixed-sizes") {

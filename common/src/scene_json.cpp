@@ -33,13 +33,14 @@ AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where)
   auto shape = spec.find("shape");
   if (shape == spec.end()) return {};
   if (!shape->is_string())
-    throw InputError(where + ".shape: expected \"sphere\", \"box\" or \"mesh\", got " + json_excerpt(*shape));
+    throw InputError(where + ".shape: expected \"sphere\", \"box\", \"capsule\" or \"mesh\", got " +
+                     json_excerpt(*shape));
   const std::string kind = shape->get<std::string>();
   if (kind == "mesh") return {};
-  if (kind != "sphere" && kind != "box")
-    throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, box, mesh)");
+  if (kind != "sphere" && kind != "box" && kind != "capsule")
+    throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, box, capsule, mesh)");
   // Each shape needs the generator whose mesh it is: the mesh stays the shape's tessellation.
-  const char* needs = kind == "sphere" ? "sphere" : "cube";
+  const char* needs = kind == "sphere" ? "sphere" : (kind == "box" ? "cube" : "capsule");
   auto generator = spec.find("generator");
   if (generator == spec.end() || *generator != needs)
     throw InputError(where + ".shape: \"" + kind + "\" needs the " + needs + " generator (\"generator\": \"" + needs +
@@ -51,14 +52,32 @@ AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where)
     if (!(radius > 0)) throw InputError(where + ".radius: must be a positive number");
     out.kind = AnalyticShape::Kind::Sphere;
     out.radius = radius;
-  } else {
+  } else if (kind == "box") {
     double half = 1;
     if (auto h = spec.find("half_side"); h != spec.end()) half = json_number(*h, where + ".half_side");
     if (!(half > 0)) throw InputError(where + ".half_side: must be a positive number");
     out.kind = AnalyticShape::Kind::Box;
     out.half = {half, half, half};
+  } else {
+    const CapsuleSize size = capsule_size_of_spec(spec, where);
+    out.kind = AnalyticShape::Kind::Capsule;
+    out.radius = size.radius;
+    out.half_length = size.half_length;
   }
   return out;
+}
+
+CapsuleSize capsule_size_of_spec(const json& spec, const std::string& where) {
+  CapsuleSize size;
+  auto radius = spec.find("radius");
+  if (radius == spec.end()) throw InputError(where + ": a capsule needs \"radius\"");
+  size.radius = json_number(*radius, where + ".radius");
+  if (!(size.radius > 0)) throw InputError(where + ".radius: must be a positive number");
+  auto half_length = spec.find("half_length");
+  if (half_length == spec.end()) throw InputError(where + ": a capsule needs \"half_length\" (0: a sphere)");
+  size.half_length = json_number(*half_length, where + ".half_length");
+  if (!(size.half_length >= 0)) throw InputError(where + ".half_length: must not be negative");
+  return size;
 }
 
 MotionStep SceneDescription::motion_step() const {

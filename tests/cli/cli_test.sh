@@ -358,6 +358,25 @@ else
   fail "--model auto on cubes: $(head -3 "$work/cubes.err")"
 fi
 
+# Analytic capsules: generate brownian --shape capsule --mesh capsule marks the capsule, --narrow
+# auto picks shapes for it, which finds contacts; a bad capsule in a scene file is one line naming
+# the file, the mesh and the member.
+"$collide" generate brownian --shape capsule --mesh capsule --triangles 80 --objects 96 --frames 3 --density 0.3 \
+  --out "$work/cap" 2>/dev/null
+if grep -q '"shape": "capsule"' "$work/cap/scene.json" &&
+   "$collide" simulate --scene "$work/cap/scene.json" --narrow auto >"$work/cap-shapes" 2>"$work/cap.err" &&
+   grep -q -- "^auto: --narrow shapes (the scene declares analytic shapes)" "$work/cap.err" &&
+   [ -s "$work/cap-shapes" ]; then
+  pass
+else
+  fail "analytic capsules: $(head -2 "$work/cap.err")"
+fi
+expect_error "analytic capsules of a sphere" "--shape capsule needs --mesh capsule" -- \
+  "$collide" generate brownian --shape capsule --out "$work/cap-sphere"
+sed 's/"radius": 0.5/"radius": -0.5/' "$work/cap/scene.json" >"$work/cap-bad.json"
+expect_error "a capsule of negative radius" "cap-bad.json: meshes[0].radius: must be a positive number" -- \
+  "$collide" simulate --scene "$work/cap-bad.json"
+
 # --model tolerance=EPS: the 200-triangle spheres taken as spheres, said on stderr; a bad value, one line.
 "$collide" generate brownian --objects 64 --frames 3 --triangles 200 --replay on --out "$work/model" 2>/dev/null
 if "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --narrow spheres \

@@ -95,6 +95,11 @@ TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
   EXPECT_FALSE(shape_of(geometry).analytic_shapes);
   geometry.shapes = {AnalyticShape{}, AnalyticShape{AnalyticShape::Kind::Sphere, {0, 0, 0}, 1.0}};
   EXPECT_TRUE(shape_of(geometry).analytic_shapes);
+  AnalyticShape capsule;
+  capsule.kind = AnalyticShape::Kind::Capsule;
+  capsule.radius = 0.5;
+  geometry.shapes = {AnalyticShape{}, capsule};
+  EXPECT_TRUE(shape_of(geometry).analytic_shapes) << "a capsule";
 }
 
 TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {

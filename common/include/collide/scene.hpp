@@ -27,14 +27,16 @@ struct Pose {
   double stretch = 1;      ///< largest singular value of the linear part
 };
 
-/// What a mesh is exactly, in the mesh's model frame: a sphere that its triangles only approximate,
-/// or a box (axis-aligned in that frame) that they tile exactly. Mesh: the triangles are the shape.
+/// What a mesh is exactly, in the mesh's model frame: a sphere or a capsule that its triangles only
+/// approximate, or a box (axis-aligned in that frame) that they tile exactly. Mesh: the triangles
+/// are the shape.
 struct AnalyticShape {
-  enum class Kind : uint8_t { Mesh, Sphere, Box };
+  enum class Kind : uint8_t { Mesh, Sphere, Box, Capsule };
   Kind kind = Kind::Mesh;
   Vec3<double> center{0, 0, 0};
-  double radius = 0;           ///< Sphere
+  double radius = 0;           ///< Sphere, Capsule
   Vec3<double> half{0, 0, 0};  ///< Box: half extents along the model frame's axes, about `center`
+  double half_length = 0;      ///< Capsule: the points within `radius` of center -+ (0, half_length, 0)
 };
 
 struct SceneGeometry {

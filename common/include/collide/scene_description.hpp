@@ -53,9 +53,18 @@ nlohmann::json scene_to_json(const SceneDescription& scene);
 void write_scene_json(const std::string& path, const SceneDescription& scene);
 
 /// A mesh spec's analytic shape: {"generator": "sphere", "radius": r, "shape": "sphere"} is an
-/// exact sphere of radius r about the origin; no "shape" (or "mesh") is a Mesh. Throws InputError
-/// naming `where` for another value, or "shape": "sphere" on another generator.
+/// exact sphere of radius r about the origin, {"generator": "cube", "half_side": h, "shape": "box"}
+/// a box, {"generator": "capsule", "radius": r, "half_length": h, "shape": "capsule"} a capsule
+/// about the y axis; no "shape" (or "mesh") is a Mesh. Throws InputError naming `where` for another
+/// value, a shape on another generator, or a bad size.
 AnalyticShape analytic_shape_of_spec(const nlohmann::json& spec, const std::string& where);
+
+/// A capsule's size as a capsule generator's spec gives it: "radius" (positive) and "half_length"
+/// (not negative; 0 is a sphere), both required; throws InputError naming `where` and the member.
+struct CapsuleSize {
+  double radius = 0, half_length = 0;
+};
+CapsuleSize capsule_size_of_spec(const nlohmann::json& spec, const std::string& where);
 
 /// A value as an error message quotes it: its JSON text, cut after a few dozen characters without
 /// serializing the rest.

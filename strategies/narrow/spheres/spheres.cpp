@@ -6,14 +6,18 @@
 // same precision, so the strategy runs on any scene. Both spread their pairs over threads (--threads).
 //
 // narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
-// (box_contact.hpp). In filtered and exact those go to `obb-tree`: a box's mesh is the box exactly,
-// so the exact answer on its triangles is the box's.
+// (box_contact.hpp), and of an analytic capsule with a capsule, a sphere, a box or a triangle mesh
+// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance). In filtered
+// and exact those go to `obb-tree`: a box's mesh is the box exactly, so the exact answer on its
+// triangles is the box's; a capsule has no exact predicates here, and gets its tessellation's
+// exact answer.
 #include <string>
 
 #include "collide/error.hpp"
 #include "collide/exact.hpp"
 #include "strategies/cpu_strategies.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
+#include "strategies/narrow/spheres/capsule_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 #include "strategies/parallel.hpp"
 
@@ -30,7 +34,16 @@ class ShapesNarrow final : public HostNarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     object_mesh_ = geometry.object_mesh;
     shapes_.resize(geometry.meshes.size());
-    for (std::size_t m = 0; m < shapes_.size(); ++m) shapes_[m] = geometry.shape_of_mesh(m);
+    bool capsules = false;
+    for (std::size_t m = 0; m < shapes_.size(); ++m) {
+      shapes_[m] = geometry.shape_of_mesh(m);
+      capsules = capsules || shapes_[m].kind == AnalyticShape::Kind::Capsule;
+    }
+    // A capsule meets a mesh's own triangles: those meshes are kept where capsules exist.
+    meshes_of_.assign(geometry.meshes.size(), {});
+    if (capsules && boxes_)
+      for (std::size_t m = 0; m < shapes_.size(); ++m)
+        if (shapes_[m].kind == AnalyticShape::Kind::Mesh) meshes_of_[m] = geometry.meshes[m];
     fallback_->prepare(geometry);
     threads_state_.assign(std::size_t(threads_), {});
   }
@@ -42,7 +55,7 @@ class ShapesNarrow final : public HostNarrowPhase {
     parallel::decide_pairs(candidates, threads_state_, hits_, out, [&](ThreadState& state, const Pair& pair) {
       if (!analytic_pair(pair)) return false;  // the fallback's, below
       ++state.shape_pairs;
-      return decide(poses, pair);
+      return decide(poses, pair, state);
     });
     if (meshes_.empty()) return;
     fallback_->collide(poses, meshes_, fallback_hits_);
@@ -51,24 +64,28 @@ class ShapesNarrow final : public HostNarrowPhase {
 
   NarrowCounters counters() const override {
     NarrowCounters c = fallback_->counters();
-    for (const ThreadState& state : threads_state_)
-      c.pairs_tested += state.shape_pairs;  // an analytic pair takes no box or triangle test
+    for (const ThreadState& state : threads_state_) {
+      c.pairs_tested += state.shape_pairs;  // a pair of two shapes takes no box or triangle test
+      c.triangle_tests += state.capsule_triangles;
+    }
     return c;
   }
 
  private:
   struct alignas(64) ThreadState {
     uint64_t shape_pairs = 0;
+    uint64_t capsule_triangles = 0;  ///< a capsule's distance tests against a mesh's triangles
   };
 
   bool analytic_pair(const Pair& pair) const {
     using Kind = AnalyticShape::Kind;
     const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
     if (a == Kind::Sphere && b == Kind::Sphere) return true;
-    return boxes_ && a != Kind::Mesh && b != Kind::Mesh;
+    if (!boxes_) return false;
+    return (a != Kind::Mesh && b != Kind::Mesh) || a == Kind::Capsule || b == Kind::Capsule;
   }
 
-  bool decide(std::span<const Pose> poses, const Pair& pair) const {
+  bool decide(std::span<const Pose> poses, const Pair& pair, ThreadState& state) const {
     using Kind = AnalyticShape::Kind;
     const AnalyticShape& a = shapes_[object_mesh_[pair.i]];
     const AnalyticShape& b = shapes_[object_mesh_[pair.j]];
@@ -76,6 +93,18 @@ class ShapesNarrow final : public HostNarrowPhase {
     const Pose& pb = poses[pair.j];
     if (!pa.similarity || !pb.similarity)
       throw UnsupportedError("narrow phase '" + name_ + "' needs rigid poses with uniform scale");
+    if (a.kind == Kind::Capsule || b.kind == Kind::Capsule) {
+      const bool a_capsule = a.kind == Kind::Capsule;
+      const AnalyticShape& other = a_capsule ? b : a;
+      const Pose& other_pose = a_capsule ? pb : pa;
+      const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
+      if (other.kind == Kind::Mesh)
+        return capsule_meets_mesh_double(capsule_in_model_frame(capsule, other_pose),
+                                         meshes_of_[object_mesh_[a_capsule ? pair.j : pair.i]],
+                                         state.capsule_triangles);
+      if (other.kind == Kind::Box) return capsule_meets_box_double(capsule, world_box(other, other_pose));
+      return capsules_meet_double(capsule, world_capsule(other, other_pose));
+    }
     if (a.kind == Kind::Box && b.kind == Kind::Box) return boxes_meet_double(world_box(a, pa), world_box(b, pb));
     if (a.kind == Kind::Box)
       return sphere_meets_box_double(pb.affine.apply(b.center), pb.scale * b.radius, world_box(a, pa));
@@ -93,6 +122,7 @@ class ShapesNarrow final : public HostNarrowPhase {
   int threads_;
   std::vector<uint32_t> object_mesh_;
   std::vector<AnalyticShape> shapes_;  ///< a mesh's
+  std::vector<Mesh> meshes_of_;        ///< a mesh's triangles, where capsules may meet them
   std::vector<ThreadState> threads_state_;
   std::vector<uint8_t> hits_;
   std::vector<Pair> meshes_, fallback_hits_;
