@@ -74,6 +74,7 @@ add_library(collide_common STATIC
   common/src/text_file.cpp
   common/src/scene_json.cpp
   common/src/exact.cpp
+  common/src/convex.cpp
   common/src/precision_choice.cpp
   common/src/unmoved.cpp
   common/src/stage.cpp)

@@ -579,12 +579,12 @@ Suite scenes() {
 // where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
 // the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
 // their 24-triangle meshes; boxes as boxes beside their 12 triangles; capsules as capsules beside
-// their 48 triangles.
+// their 48 triangles; convex polytopes of 24 to 100 faces as polytopes beside their triangles.
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
-          "rest; analytic spheres, boxes and capsules as themselves and as their meshes; 64K and 1M objects; errors "
-          "against the oracle",
+          "rest; analytic spheres, boxes, capsules and convex polytopes as themselves and as their meshes; 64K and 1M "
+          "objects; errors against the oracle",
           0.2,
           {},
           {},
@@ -639,6 +639,26 @@ Suite model() {
       return std::make_shared<const SceneDescription>(make_brownian(capsules));
     };
     add_scene_cases(s, {capsule_source, "brownian-analytic-capsules", n, 48, 48},
+                    {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
+                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                    true);
+    // Convex polytopes as polytopes: random hulls of 24, 48, 76 and 100 faces, a quarter of the
+    // objects each, declared convex, decided as polytopes (`shapes`) and as their triangles
+    // (`obb-tree`, the oracle's answer, which for a polytope is the polytope's exactly).
+    const BrownianOptions convex = brownian(n, 62, Speed::Slow, frames_for(n));
+    const Source convex_source = [convex] {
+      SceneDescription scene = make_brownian(convex);
+      scene.mesh_specs.clear();
+      scene.meshes.clear();
+      for (const int faces : {24, 48, 76, 100}) {
+        scene.mesh_specs.push_back(
+            {{"generator", "polytope"}, {"triangles", faces}, {"seed", faces}, {"shape", "convex"}});
+        scene.meshes.push_back(mesh_from_spec(scene.mesh_specs.back(), "model suite", ""));
+      }
+      for (std::size_t i = 0; i < scene.objects.size(); ++i) scene.objects[i].mesh = uint32_t(i % 4);
+      return std::make_shared<const SceneDescription>(std::move(scene));
+    };
+    add_scene_cases(s, {convex_source, "brownian-analytic-convex", n, 62, 100},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
                      pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);

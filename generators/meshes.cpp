@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <numbers>
 
+#include "collide/convex.hpp"
 #include "collide/error.hpp"
 #include "collide/io.hpp"
 #include "collide/random.hpp"
@@ -129,6 +130,17 @@ Mesh make_capsule(std::size_t triangles, double radius, double half_length) {
       }
     }
   return mesh;
+}
+
+Mesh make_polytope(std::size_t triangles, double radius, uint64_t seed) {
+  // A simplicial hull of V points has 2V - 4 triangles; points on a sphere are all on the hull.
+  const std::size_t points = std::max<std::size_t>(4, (triangles + 4) / 2);
+  std::vector<Vec3<double>> on_sphere;
+  for (std::size_t i = 0; i < points; ++i) {
+    const Vec3<double> d{normal(seed, 200 + i, 0), normal(seed, 200 + i, 2), normal(seed, 200 + i, 4)};
+    on_sphere.push_back((radius / std::sqrt(dot(d, d))) * d);
+  }
+  return convex_hull_mesh(on_sphere);
 }
 
 Mesh make_cube(double h) {
@@ -300,7 +312,8 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   }
   auto generator = spec.find("generator");
   if (generator == spec.end() || !generator->is_string())
-    throw InputError(where + ": expected \"file\" or \"generator\" (sphere, capsule, cube, torus, blob, terrain)");
+    throw InputError(where +
+                     ": expected \"file\" or \"generator\" (sphere, capsule, polytope, cube, torus, blob, terrain)");
   const std::string kind = generator->get<std::string>();
   if (kind == "sphere") {
     const double r = number_or("radius", 1);
@@ -310,6 +323,38 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   if (kind == "capsule") {
     const CapsuleSize size = capsule_size_of_spec(spec, where);
     return make_capsule(triangles(48), size.radius, size.half_length);
+  }
+  if (kind == "polytope") {
+    auto vertices = spec.find("vertices");
+    if (vertices == spec.end()) {
+      const double r = number_or("radius", 1);
+      require_positive(r, where + ".radius");
+      return make_polytope(triangles(24), r, read.count_or("seed", 1));
+    }
+    // Given: vertices, and faces as polygons of vertex indices (each a fan of triangles).
+    if (!vertices->is_array() || vertices->size() < 4)
+      throw InputError(where + ".vertices: expected at least 4 points [x, y, z]");
+    std::vector<Vec3<double>> points;
+    for (std::size_t i = 0; i < vertices->size(); ++i)
+      points.push_back(json_vec3((*vertices)[i], where + ".vertices[" + std::to_string(i) + "]"));
+    auto faces = spec.find("faces");
+    if (faces == spec.end() || !faces->is_array() || faces->empty())
+      throw InputError(where + ": a polytope of given vertices needs \"faces\", arrays of vertex indices");
+    Mesh mesh;
+    for (std::size_t f = 0; f < faces->size(); ++f) {
+      const std::string at = where + ".faces[" + std::to_string(f) + "]";
+      const nlohmann::json& face = (*faces)[f];
+      if (!face.is_array() || face.size() < 3) throw InputError(at + ": expected at least 3 vertex indices");
+      std::vector<Vec3<double>> corner;
+      for (const nlohmann::json& i : face) {
+        if (!i.is_number_integer() || i.get<int64_t>() < 0 || i.get<uint64_t>() >= points.size())
+          throw InputError(at + ": " + json_excerpt(i) + " is no vertex index (0 to " +
+                           std::to_string(points.size() - 1) + ")");
+        corner.push_back(points[i.get<std::size_t>()]);
+      }
+      for (std::size_t k = 1; k + 1 < corner.size(); ++k) mesh.push_back({{corner[0], corner[k], corner[k + 1]}});
+    }
+    return mesh;
   }
   if (kind == "cube") {
     const double h = number_or("half_side", 1);
@@ -330,7 +375,7 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   }
   if (kind == "terrain") return make_terrain(height_field_from_spec(spec, where));
   throw InputError(where + ".generator: '" + excerpt(kind) +
-                   "' is not a mesh generator (sphere, capsule, cube, torus, blob, terrain)");
+                   "' is not a mesh generator (sphere, capsule, polytope, cube, torus, blob, terrain)");
 }
 
 }  // namespace collide

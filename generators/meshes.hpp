@@ -14,6 +14,9 @@ Mesh make_uv_sphere(std::size_t triangles, double radius);
 /// half_length, 0)) of about `triangles` triangles, its vertices on the surface: two UV hemispheres
 /// and the cylinder between them.
 Mesh make_capsule(std::size_t triangles, double radius, double half_length);
+/// A random convex polytope of about `triangles` triangular faces: the convex hull of seeded points
+/// on the sphere of `radius` about the origin.
+Mesh make_polytope(std::size_t triangles, double radius, uint64_t seed);
 /// An axis-aligned cube of 12 triangles.
 Mesh make_cube(double half_side);
 /// A torus about the y axis, with about `triangles` triangles.
@@ -39,7 +42,7 @@ HeightField make_height_field(std::size_t triangles, double size_x, double size_
 /// The height field's surface: two triangles a cell, in world coordinates (an object at the origin).
 Mesh make_terrain(const HeightField& field);
 
-/// {"generator": "sphere"|"capsule"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"}; a
+/// {"generator": "sphere"|"capsule"|"polytope"|"cube"|"torus"|"blob"|"terrain", ...} or {"file": "x.obj"|"x.inp"}; a
 /// sphere's optional "shape": "sphere" keeps its tessellation; throws InputError naming `where` on a
 /// bad spec.
 Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const std::string& base_dir);

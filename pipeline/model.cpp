@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "collide/bounds.hpp"
+#include "collide/convex.hpp"
 #include "collide/error.hpp"
 
 namespace collide {
@@ -98,14 +99,31 @@ std::vector<std::string> model_shapes(SceneGeometry& geometry, const ModelChoice
     double radius = 0;
     const double deviation = sphere_deviation(geometry.meshes[m], center, radius);
     // A tessellation is never exactly its sphere: auto (tolerance 0) replaces none.
-    if (!(deviation <= choice.tolerance) || choice.tolerance == 0) continue;
-    geometry.shapes[m] = {AnalyticShape::Kind::Sphere, center, radius};
-    char line[256];
-    std::snprintf(line, sizeof line,
-                  "model: mesh %zu (%zu triangles) as the sphere of radius %.6g about (%.6g, %.6g, %.6g): its "
-                  "surface lies between %.4g and 1 times that radius from the centre, within the tolerance %.3g",
-                  m, geometry.meshes[m].size(), radius, center.x, center.y, center.z, 1 - deviation, choice.tolerance);
-    said.emplace_back(line);
+    if (deviation <= choice.tolerance && choice.tolerance > 0) {
+      geometry.shapes[m] = {AnalyticShape::Kind::Sphere, center, radius};
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "model: mesh %zu (%zu triangles) as the sphere of radius %.6g about (%.6g, %.6g, %.6g): its "
+                    "surface lies between %.4g and 1 times that radius from the centre, within the tolerance %.3g",
+                    m, geometry.meshes[m].size(), radius, center.x, center.y, center.z, 1 - deviation,
+                    choice.tolerance);
+      said.emplace_back(line);
+      continue;
+    }
+    if (geometry.meshes[m].size() > kConvexModelMost) continue;
+    std::string why;
+    if (std::optional<ConvexPolytope> polytope = convex_polytope_of_mesh(geometry.meshes[m], why)) {
+      AnalyticShape convex;
+      convex.kind = AnalyticShape::Kind::Convex;
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "model: mesh %zu (%zu triangles) as the convex polytope of %zu vertices and %zu faces: a closed "
+                    "surface with every vertex on the inner side of every face's plane",
+                    m, geometry.meshes[m].size(), polytope->vertices.size(), polytope->normals.size());
+      convex.polytope = std::make_shared<const ConvexPolytope>(std::move(*polytope));
+      geometry.shapes[m] = convex;
+      said.emplace_back(line);
+    }
   }
   return said;
 }

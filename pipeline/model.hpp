@@ -1,7 +1,8 @@
 #pragma once
 // --model: objects modelled by the simplest shape they are, or are within a tolerance of, with what
 // was replaced said to the user. A mesh that tiles an axis-aligned box exactly is taken as that box
-// (auto and every tolerance), which narrow `shapes` decides; a mesh within `tolerance` of a sphere
+// (auto and every tolerance), a small mesh that bounds a convex polytope as that polytope, both of
+// which narrow `shapes` decides; a mesh within `tolerance` of a sphere
 // (every point of its surface between (1 - tolerance) r and r from the centre) is taken as that
 // sphere (SceneGeometry::shapes), which narrows `spheres` and `shapes` decide exactly; its misses
 // and extra contacts against the mesh are the tolerance's cost.
@@ -30,9 +31,15 @@ double sphere_deviation(const Mesh& mesh, Vec3<double> center, double& radius);
 /// it is one: every triangle in a face's plane, each face's area covered.
 std::optional<AnalyticShape> box_of_mesh(const Mesh& mesh);
 
-/// Marks each mesh that is a box as that box, and (a tolerance above 0) each mesh within the
-/// tolerance of its bounding sphere as that sphere; returns one line a mesh replaced, saying what
-/// and why.
+/// The largest mesh that --model takes as a convex polytope: the polytope tests are built for the
+/// small polytopes the model suite measures (24 to 100 faces), and the exact convexity check costs
+/// triangles x vertices.
+inline constexpr std::size_t kConvexModelMost = 128;
+
+/// Marks each mesh that is a box as that box, (a tolerance above 0) each mesh within the tolerance
+/// of its bounding sphere as that sphere, and each other mesh of at most kConvexModelMost triangles
+/// that bounds a convex polytope (convex_polytope_of_mesh) as that polytope; returns one line a mesh
+/// replaced, saying what and why.
 std::vector<std::string> model_shapes(SceneGeometry& geometry, const ModelChoice& choice);
 
 }  // namespace collide

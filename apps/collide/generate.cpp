@@ -69,7 +69,7 @@ const Family& family(const std::string& name) {
 // --mesh takes a generator name or a mesh file; a file is kept by absolute path, so that the
 // scene file written elsewhere still finds it.
 nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangles) {
-  for (const char* generator : {"sphere", "capsule", "cube", "torus", "blob"})
+  for (const char* generator : {"sphere", "capsule", "polytope", "cube", "torus", "blob"})
     if (mesh == generator) {
       nlohmann::json spec{{"generator", mesh}};
       if (triangles && mesh != "cube") spec["triangles"] = triangles;
@@ -81,7 +81,8 @@ nlohmann::json mesh_spec_from_flag(const std::string& mesh, std::size_t triangle
       return spec;
     }
   if (!std::filesystem::exists(mesh))
-    throw InputError("--mesh " + mesh + ": neither sphere, capsule, cube, torus, blob nor a mesh file that exists");
+    throw InputError("--mesh " + mesh +
+                     ": neither sphere, capsule, polytope, cube, torus, blob nor a mesh file that exists");
   return {{"file", std::filesystem::absolute(mesh).string()}};
 }
 
@@ -163,15 +164,17 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
                        "100000 big-meshes, else 24)")
           ->check(positive));
   own(app_->add_option("--mesh", mesh_,
-                       "the objects' mesh: sphere (default), capsule, cube, torus, blob, or an .obj / .inp file "
+                       "the objects' mesh: sphere (default), capsule, polytope (a random convex one), cube, torus, "
+                       "blob, or an .obj / .inp file "
                        "(big-meshes: "
                        "torus (default), blob, sphere or a file)"));
   own(app_->add_option("--shape", shape_,
                        "brownian: mesh; sphere: the sphere mesh's spec says \"shape\": \"sphere\", analytic "
                        "spheres (their tessellation kept) that --narrow spheres decides exactly; box (with --mesh "
                        "cube): analytic boxes that --narrow shapes decides; capsule (with --mesh capsule): analytic "
-                       "capsules (their tessellation kept) that --narrow shapes decides")
-          ->check(CLI::IsMember({"mesh", "sphere", "box", "capsule"}))
+                       "capsules (their tessellation kept) that --narrow shapes decides; convex (with a --mesh that "
+                       "is convex, such as polytope): analytic convex polytopes that --narrow shapes decides")
+          ->check(CLI::IsMember({"mesh", "sphere", "box", "capsule", "convex"}))
           ->capture_default_str());
   own(app_->add_option("--speed", speed_, "slow, or fast: Brownian steps of 0.5 radius a frame and spin")
           ->check(CLI::IsMember({"slow", "fast"}))
@@ -309,6 +312,10 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
       if (mesh_ != "capsule")
         throw InputError("generate brownian: --shape capsule needs --mesh capsule (a capsule's own mesh)");
       (*o.mesh_spec)["shape"] = "capsule";
+    }
+    if (shape_ == "convex") {
+      if (!o.mesh_spec) throw InputError("generate brownian: --shape convex needs a convex --mesh (such as polytope)");
+      (*o.mesh_spec)["shape"] = "convex";
     }
     scene = make_brownian(o);
   } else if (kind_ == "mixed-sizes") {

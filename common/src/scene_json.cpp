@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "collide/convex.hpp"
 #include "collide/error.hpp"
 #include "collide/scene_description.hpp"
 #include "text_file.hpp"
@@ -19,8 +20,11 @@ SceneGeometry SceneDescription::geometry() const {
   g.meshes = meshes;
   for (const ObjectState& o : objects) g.object_mesh.push_back(o.mesh);
   if (mesh_specs.size() == meshes.size()) {
-    for (std::size_t m = 0; m < meshes.size(); ++m)
-      g.shapes.push_back(analytic_shape_of_spec(mesh_specs[m], "meshes[" + std::to_string(m) + "]"));
+    for (std::size_t m = 0; m < meshes.size(); ++m) {
+      const std::string where = "meshes[" + std::to_string(m) + "]";
+      g.shapes.push_back(analytic_shape_of_spec(mesh_specs[m], where));
+      complete_shape(g.shapes.back(), meshes[m], where);
+    }
     // Only meshes: no shapes, as before the shapes existed.
     if (std::all_of(g.shapes.begin(), g.shapes.end(),
                     [](const AnalyticShape& s) { return s.kind == AnalyticShape::Kind::Mesh; }))
@@ -33,12 +37,17 @@ AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where)
   auto shape = spec.find("shape");
   if (shape == spec.end()) return {};
   if (!shape->is_string())
-    throw InputError(where + ".shape: expected \"sphere\", \"box\", \"capsule\" or \"mesh\", got " +
+    throw InputError(where + ".shape: expected \"sphere\", \"box\", \"capsule\", \"convex\" or \"mesh\", got " +
                      json_excerpt(*shape));
   const std::string kind = shape->get<std::string>();
   if (kind == "mesh") return {};
+  if (kind == "convex") {
+    AnalyticShape out;  // any mesh that is convex; complete_shape checks it and builds the polytope
+    out.kind = AnalyticShape::Kind::Convex;
+    return out;
+  }
   if (kind != "sphere" && kind != "box" && kind != "capsule")
-    throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, box, capsule, mesh)");
+    throw InputError(where + ".shape: '" + excerpt(kind) + "' is not a shape (sphere, box, capsule, convex, mesh)");
   // Each shape needs the generator whose mesh it is: the mesh stays the shape's tessellation.
   const char* needs = kind == "sphere" ? "sphere" : (kind == "box" ? "cube" : "capsule");
   auto generator = spec.find("generator");
@@ -65,6 +74,14 @@ AnalyticShape analytic_shape_of_spec(const json& spec, const std::string& where)
     out.half_length = size.half_length;
   }
   return out;
+}
+
+void complete_shape(AnalyticShape& shape, const Mesh& mesh, const std::string& where) {
+  if (shape.kind != AnalyticShape::Kind::Convex || shape.polytope) return;
+  std::string why;
+  std::optional<ConvexPolytope> polytope = convex_polytope_of_mesh(mesh, why);
+  if (!polytope) throw InputError(where + ".shape: \"convex\", but the mesh is not a convex polytope: " + why);
+  shape.polytope = std::make_shared<const ConvexPolytope>(std::move(*polytope));
 }
 
 CapsuleSize capsule_size_of_spec(const json& spec, const std::string& where) {
@@ -252,7 +269,9 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     scene.mesh_specs.push_back((*meshes)[m]);
     scene.meshes.push_back(resolve((*meshes)[m], where, base_dir));
     if (scene.meshes.back().empty()) throw InputError(where + ": the mesh has no triangles");
-    analytic_shape_of_spec((*meshes)[m], where);  // a bad "shape" fails here, naming the file
+    // A bad "shape", or a "convex" mesh that is not, fails here, naming the file.
+    AnalyticShape shape = analytic_shape_of_spec((*meshes)[m], where);
+    complete_shape(shape, scene.meshes.back(), where);
   }
 
   const json* objects = member(doc, "objects");

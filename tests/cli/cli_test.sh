@@ -377,6 +377,29 @@ sed 's/"radius": 0.5/"radius": -0.5/' "$work/cap/scene.json" >"$work/cap-bad.jso
 expect_error "a capsule of negative radius" "cap-bad.json: meshes[0].radius: must be a positive number" -- \
   "$collide" simulate --scene "$work/cap-bad.json"
 
+# Analytic convex polytopes: generate brownian --shape convex --mesh polytope marks the polytope,
+# --narrow shapes gives the meshes' pairs (the polytope is its mesh); --model auto finds a polytope
+# in a mesh file; "convex" on a mesh that is not, one line naming the file and the mesh.
+"$collide" generate brownian --shape convex --mesh polytope --triangles 40 --objects 96 --frames 3 --density 0.3 \
+  --replay on --out "$work/cvx" 2>/dev/null
+if grep -q '"shape": "convex"' "$work/cvx/scene.json" &&
+   "$collide" simulate --scene "$work/cvx/scene.json" --narrow shapes -q >"$work/cvx-shapes" &&
+   "$collide" simulate --scene "$work/cvx/scene.json" --narrow obb-tree -q >"$work/cvx-meshes" &&
+   cmp -s "$work/cvx-shapes" "$work/cvx-meshes" && [ -s "$work/cvx-shapes" ]; then
+  pass
+else
+  fail "analytic convex polytopes"
+fi
+if "$collide" run --mesh "$work/cvx/mesh.inp" --trans "$work/cvx/trans" --objects 96 --narrow shapes --model auto \
+     >/dev/null 2>"$work/cvx.err" && grep -q "^model: mesh 0 (40 triangles) as the convex polytope" "$work/cvx.err"; then
+  pass
+else
+  fail "--model auto on polytopes: $(head -3 "$work/cvx.err")"
+fi
+sed 's/"generator": "polytope"/"generator": "torus"/' "$work/cvx/scene.json" >"$work/cvx-bad.json"
+expect_error "convex on a torus" "cvx-bad.json: meshes[0].shape: \"convex\", but the mesh is not a convex polytope" -- \
+  "$collide" simulate --scene "$work/cvx-bad.json"
+
 # --model tolerance=EPS: the 200-triangle spheres taken as spheres, said on stderr; a bad value, one line.
 "$collide" generate brownian --objects 64 --frames 3 --triangles 200 --replay on --out "$work/model" 2>/dev/null
 if "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --narrow spheres \

@@ -2,6 +2,7 @@
 // What every strategy sees of a scene: meshes, which mesh each object instances, and poses.
 #include <compare>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -27,16 +28,19 @@ struct Pose {
   double stretch = 1;      ///< largest singular value of the linear part
 };
 
+struct ConvexPolytope;  // collide/convex.hpp
+
 /// What a mesh is exactly, in the mesh's model frame: a sphere or a capsule that its triangles only
-/// approximate, or a box (axis-aligned in that frame) that they tile exactly. Mesh: the triangles
-/// are the shape.
+/// approximate, or a box (axis-aligned in that frame) or a convex polytope that they tile exactly.
+/// Mesh: the triangles are the shape.
 struct AnalyticShape {
-  enum class Kind : uint8_t { Mesh, Sphere, Box, Capsule };
+  enum class Kind : uint8_t { Mesh, Sphere, Box, Capsule, Convex };
   Kind kind = Kind::Mesh;
   Vec3<double> center{0, 0, 0};
   double radius = 0;           ///< Sphere, Capsule
   Vec3<double> half{0, 0, 0};  ///< Box: half extents along the model frame's axes, about `center`
   double half_length = 0;      ///< Capsule: the points within `radius` of center -+ (0, half_length, 0)
+  std::shared_ptr<const ConvexPolytope> polytope;  ///< Convex: its mesh's, shared by the copies
 };
 
 struct SceneGeometry {

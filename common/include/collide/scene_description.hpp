@@ -55,9 +55,14 @@ void write_scene_json(const std::string& path, const SceneDescription& scene);
 /// A mesh spec's analytic shape: {"generator": "sphere", "radius": r, "shape": "sphere"} is an
 /// exact sphere of radius r about the origin, {"generator": "cube", "half_side": h, "shape": "box"}
 /// a box, {"generator": "capsule", "radius": r, "half_length": h, "shape": "capsule"} a capsule
-/// about the y axis; no "shape" (or "mesh") is a Mesh. Throws InputError naming `where` for another
+/// about the y axis, "shape": "convex" on any mesh a convex polytope (its polytope left for
+/// complete_shape); no "shape" (or "mesh") is a Mesh. Throws InputError naming `where` for another
 /// value, a shape on another generator, or a bad size.
 AnalyticShape analytic_shape_of_spec(const nlohmann::json& spec, const std::string& where);
+
+/// A convex shape's polytope, built from its mesh; throws InputError naming `where` where the mesh
+/// is not convex (convex_polytope_of_mesh says why). Other kinds are left as they are.
+void complete_shape(AnalyticShape& shape, const Mesh& mesh, const std::string& where);
 
 /// A capsule's size as a capsule generator's spec gives it: "radius" (positive) and "half_length"
 /// (not negative; 0 is a sphere), both required; throws InputError naming `where` and the member.

@@ -7,10 +7,12 @@
 //
 // narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
 // (box_contact.hpp), and of an analytic capsule with a capsule, a sphere, a box or a triangle mesh
-// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance). In filtered
-// and exact those go to `obb-tree`: a box's mesh is the box exactly, so the exact answer on its
-// triangles is the box's; a capsule has no exact predicates here, and gets its tessellation's
-// exact answer.
+// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance), and of an
+// analytic convex polytope with a polytope, a box, a sphere or a capsule (convex_contact.hpp); a
+// polytope and a mesh go to `obb-tree`, the polytope's mesh being the polytope. In filtered and
+// exact those go to `obb-tree`: a box's or a polytope's mesh is the shape exactly, so the exact
+// answer on its triangles is the shape's; a capsule has no exact predicates here, and gets its
+// tessellation's exact answer.
 #include <string>
 
 #include "collide/error.hpp"
@@ -18,6 +20,7 @@
 #include "strategies/cpu_strategies.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
 #include "strategies/narrow/spheres/capsule_contact.hpp"
+#include "strategies/narrow/spheres/convex_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 #include "strategies/parallel.hpp"
 
@@ -34,11 +37,22 @@ class ShapesNarrow final : public HostNarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     object_mesh_ = geometry.object_mesh;
     shapes_.resize(geometry.meshes.size());
-    bool capsules = false;
+    bool capsules = false, polytopes = false;
     for (std::size_t m = 0; m < shapes_.size(); ++m) {
       shapes_[m] = geometry.shape_of_mesh(m);
       capsules = capsules || shapes_[m].kind == AnalyticShape::Kind::Capsule;
+      polytopes = polytopes || shapes_[m].kind == AnalyticShape::Kind::Convex;
     }
+    // A box meets a polytope as the polytope its mesh is (its triangles tile it).
+    box_polytopes_.assign(geometry.meshes.size(), {});
+    if (polytopes && boxes_)
+      for (std::size_t m = 0; m < shapes_.size(); ++m)
+        if (shapes_[m].kind == AnalyticShape::Kind::Box) {
+          std::string why;
+          std::optional<ConvexPolytope> p = convex_polytope_of_mesh(geometry.meshes[m], why);
+          if (!p) throw InputError("mesh " + std::to_string(m) + ": a box whose mesh is no convex polytope: " + why);
+          box_polytopes_[m] = std::move(*p);
+        }
     // A capsule meets a mesh's own triangles: those meshes are kept where capsules exist.
     meshes_of_.assign(geometry.meshes.size(), {});
     if (capsules && boxes_)
@@ -75,6 +89,7 @@ class ShapesNarrow final : public HostNarrowPhase {
   struct alignas(64) ThreadState {
     uint64_t shape_pairs = 0;
     uint64_t capsule_triangles = 0;  ///< a capsule's distance tests against a mesh's triangles
+    PlacedPolytope placed;           ///< room for the second polytope of a pair, in the first's frame
   };
 
   bool analytic_pair(const Pair& pair) const {
@@ -82,6 +97,7 @@ class ShapesNarrow final : public HostNarrowPhase {
     const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
     if (a == Kind::Sphere && b == Kind::Sphere) return true;
     if (!boxes_) return false;
+    // A polytope and a mesh: obb-tree on the polytope's own triangles, which are the polytope.
     return (a != Kind::Mesh && b != Kind::Mesh) || a == Kind::Capsule || b == Kind::Capsule;
   }
 
@@ -103,7 +119,23 @@ class ShapesNarrow final : public HostNarrowPhase {
                                          meshes_of_[object_mesh_[a_capsule ? pair.j : pair.i]],
                                          state.capsule_triangles);
       if (other.kind == Kind::Box) return capsule_meets_box_double(capsule, world_box(other, other_pose));
+      if (other.kind == Kind::Convex)
+        return polytope_meets_capsule_double(*other.polytope, capsule_in_model_frame(capsule, other_pose));
       return capsules_meet_double(capsule, world_capsule(other, other_pose));
+    }
+    if (a.kind == Kind::Convex || b.kind == Kind::Convex) {
+      // In the frame of a polytope: the other polytope (or box) placed there, or the sphere moved there.
+      const bool a_convex = a.kind == Kind::Convex;
+      const ConvexPolytope& polytope = *(a_convex ? a : b).polytope;
+      const Pose& pose = a_convex ? pa : pb;
+      const AnalyticShape& other = a_convex ? b : a;
+      const Pose& other_pose = a_convex ? pb : pa;
+      if (other.kind == Kind::Sphere)
+        return polytope_meets_capsule_double(polytope, capsule_in_model_frame(world_capsule(other, other_pose), pose));
+      const ConvexPolytope& second =
+          other.kind == Kind::Convex ? *other.polytope : box_polytopes_[object_mesh_[a_convex ? pair.j : pair.i]];
+      place(second, relative_map(pose, other_pose), state.placed);
+      return polytopes_meet_double(polytope, state.placed);
     }
     if (a.kind == Kind::Box && b.kind == Kind::Box) return boxes_meet_double(world_box(a, pa), world_box(b, pb));
     if (a.kind == Kind::Box)
@@ -121,8 +153,9 @@ class ShapesNarrow final : public HostNarrowPhase {
   std::unique_ptr<NarrowPhase> fallback_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
-  std::vector<AnalyticShape> shapes_;  ///< a mesh's
-  std::vector<Mesh> meshes_of_;        ///< a mesh's triangles, where capsules may meet them
+  std::vector<AnalyticShape> shapes_;          ///< a mesh's
+  std::vector<Mesh> meshes_of_;                ///< a mesh's triangles, where capsules may meet them
+  std::vector<ConvexPolytope> box_polytopes_;  ///< a box's, where polytopes may meet it
   std::vector<ThreadState> threads_state_;
   std::vector<uint8_t> hits_;
   std::vector<Pair> meshes_, fallback_hits_;
