@@ -136,8 +136,8 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .options = {threads_option()}},
     {.name = "shapes",
      .device = Device::Cpu,
-     .summary = "analytic spheres and boxes: surfaces meet (solids overlap, neither strictly inside the other); "
-                "obb-tree for meshes",
+     .summary = "analytic spheres, boxes, capsules and convex polytopes: surfaces meet (solids overlap, neither "
+                "strictly inside the other); obb-tree for meshes (capsules: their triangles)",
      .handles_general_affine = false,
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
      .factory = make_shapes,
