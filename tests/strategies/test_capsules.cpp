@@ -8,6 +8,7 @@
 #include <random>
 
 #include "collide/error.hpp"
+#include "collide/exact.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "collide/scene_description.hpp"
@@ -341,19 +342,67 @@ TEST(Capsules, CapsulesAgreeWithTheirTessellationAwayFromItsError) {
                               std::to_string(t.oracle_hits) + ", differing " + std::to_string(t.differ));
 }
 
-// In filtered and exact a capsule pair goes to obb-tree on the tessellation: its exact answer (the
-// spheres here are meshes, which `shapes` would otherwise decide as spheres).
-TEST(Capsules, FilteredAndExactGiveTheTessellationsExactAnswer) {
-  const Replay replay = record(capsule_crowd(3, 120, false));
-  const RunResult meshes = run_replay(replay, config(kReferenceBroad, "obb-tree", Precision::Exact));
-  std::size_t hits = 0;
-  for (const auto& f : meshes.frames) hits += f.size();
-  EXPECT_GT(hits, 30u);
-  for (Precision p : {Precision::Filtered, Precision::Exact}) {
-    const RunResult shapes = run_replay(replay, config(kReferenceBroad, "shapes", p));
-    EXPECT_TRUE(shapes.frames == meshes.frames) << to_string(p);
-    EXPECT_GT(shapes.counters.triangle_tests, 0u);
+// The capsule candidates on which two runs differ though the pair is farther than rounding from
+// every boundary of the rule (0 where they are the same rule in different arithmetic), and the
+// capsule candidates.
+std::pair<std::size_t, std::size_t> differences_past_rounding(const Replay& replay, const RunResult& x,
+                                                              const RunResult& y) {
+  const SceneGeometry& g = replay.geometry;
+  using Kind = AnalyticShape::Kind;
+  auto broad = find_broad(kReferenceBroad).make({});
+  broad->prepare(g);
+  std::size_t differ = 0, pairs = 0;
+  std::vector<Pair> candidates;
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    const std::span<const Pose> poses = replay.frame(f);
+    broad->find_pairs(poses, candidates);
+    for (const Pair& p : candidates) {
+      uint32_t i = p.i, j = p.j;
+      if (g.shape_of_mesh(g.object_mesh[i]).kind != Kind::Capsule) std::swap(i, j);
+      const AnalyticShape a = g.shape_of_mesh(g.object_mesh[i]), b = g.shape_of_mesh(g.object_mesh[j]);
+      if (a.kind != Kind::Capsule) continue;
+      ++pairs;
+      const bool in_x = std::binary_search(x.frames[f].begin(), x.frames[f].end(), p);
+      const bool in_y = std::binary_search(y.frames[f].begin(), y.frames[f].end(), p);
+      const WorldCapsule c = world_capsule(a, poses[i]);
+      const double margin = boundary_margin(c, b, poses[j], g.meshes[g.object_mesh[j]]);
+      if (in_x != in_y && margin > 1e-9 * (1 + max_abs(c.a) + c.radius)) ++differ;
+    }
   }
+  return {differ, pairs};
+}
+
+// Filtered and exact decide capsule pairs in exact rationals: the same answers in both, and
+// double's wherever a pair is not within rounding of touching or containment.
+TEST(Capsules, FilteredAndExactDecideTheCapsulesInExactRationals) {
+  const Replay replay = record(capsule_crowd(3, 160));
+  const RunResult exact = run_replay(replay, config(kReferenceBroad, "shapes", Precision::Exact));
+  const RunResult filtered = run_replay(replay, config(kReferenceBroad, "shapes", Precision::Filtered));
+  const RunResult in_double = run_replay(replay, config(kReferenceBroad, "shapes"));
+  std::size_t hits = 0;
+  for (const auto& f : exact.frames) hits += f.size();
+  EXPECT_GT(hits, 50u);
+  EXPECT_TRUE(filtered.frames == exact.frames);
+  EXPECT_GT(exact.counters.escalated_tests, 0u);
+  const auto [differ, pairs] = differences_past_rounding(replay, exact, in_double);
+  EXPECT_GT(pairs, 100u);
+  EXPECT_EQ(differ, 0u);
+}
+
+TEST(Capsules, TheExactRuleAtTouching) {
+  // Closest at a third of the first segment (no double), 1 apart: touching at radii summing to 1.
+  const Vec3<double> a0{0, 0, 0}, a1{3, 0, 0}, b0{1, 1, 1}, b1{1, 1, -1};
+  EXPECT_TRUE(exact_capsules_meet(a0, a1, 0.5, b0, b1, 0.5));
+  EXPECT_FALSE(exact_capsules_meet(a0, a1, 0.5, b0, b1, std::nextafter(0.5, 0.0)));
+  EXPECT_FALSE(exact_capsules_meet({0, -0.5, 0}, {0, 0.5, 0}, 0.25, {0, -3, 0}, {0, 3, 0}, 2)) << "strictly inside";
+  EXPECT_TRUE(exact_capsules_meet({0.25, -0.5, 0}, {0.25, 0.5, 0}, 0.25, {0, -3, 0}, {0, 3, 0}, 0.5))
+      << "inside, touching from within";
+  EXPECT_TRUE(exact_capsules_meet(a0, a0, 1, {2, 0, 0}, {2, 0, 0}, 1)) << "two spheres touching";
+  const Triangle<double> t{{{0, 0, 0}, {3, 0, 0}, {0, 3, 0}}};
+  EXPECT_TRUE(exact_capsule_meets_triangle({1, 1, 0.25}, {1, 1, 5}, 0.25, t)) << "an end's ball on the face";
+  EXPECT_FALSE(exact_capsule_meets_triangle({1, 1, 0.25}, {1, 1, 5}, std::nextafter(0.25, 0.0), t));
+  EXPECT_TRUE(exact_capsule_meets_triangle({-1, 1, 2}, {1, 1, -2}, 0.01, t)) << "through the face";
+  EXPECT_FALSE(exact_capsule_meets_triangle({1, 1, 0}, {1, 1, 0}, 10, t)) << "the triangle strictly inside";
 }
 
 // A capsule of zero length is decided as the sphere it is: the same pairs as the scene's spheres.

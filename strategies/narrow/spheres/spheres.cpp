@@ -10,9 +10,9 @@
 // (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance), and of an
 // analytic convex polytope with a polytope, a box, a sphere or a capsule (convex_contact.hpp); a
 // polytope and a mesh go to `obb-tree`, the polytope's mesh being the polytope. In filtered and
-// exact those go to `obb-tree`: a box's or a polytope's mesh is the shape exactly, so the exact
-// answer on its triangles is the shape's; a capsule has no exact predicates here, and gets its
-// tessellation's exact answer.
+// exact the box and polytope pairs go to `obb-tree`: a box's or a polytope's mesh is the shape
+// exactly, so the exact answer on its triangles is the shape's; a capsule's pairs are decided in
+// exact rationals (exact_capsules_meet, exact_capsule_meets_triangle), both modes alike.
 #include <string>
 
 #include "collide/error.hpp"
@@ -29,9 +29,9 @@ namespace {
 
 class ShapesNarrow final : public HostNarrowPhase {
  public:
-  ShapesNarrow(std::string name, Precision mode, bool boxes, std::unique_ptr<NarrowPhase> fallback, int threads)
-      : name_(std::move(name)), mode_(mode), boxes_(boxes && mode == Precision::Double), fallback_(std::move(fallback)),
-        threads_(threads) {}
+  ShapesNarrow(std::string name, Precision mode, bool shapes, std::unique_ptr<NarrowPhase> fallback, int threads)
+      : name_(std::move(name)), mode_(mode), shapes_strategy_(shapes), boxes_(shapes && mode == Precision::Double),
+        fallback_(std::move(fallback)), threads_(threads) {}
 
   // Copies what it reads of the scene: the geometry a caller prepares with need not outlive it.
   void prepare(const SceneGeometry& geometry) override {
@@ -53,11 +53,15 @@ class ShapesNarrow final : public HostNarrowPhase {
           if (!p) throw InputError("mesh " + std::to_string(m) + ": a box whose mesh is no convex polytope: " + why);
           box_polytopes_[m] = std::move(*p);
         }
-    // A capsule meets a mesh's own triangles: those meshes are kept where capsules exist.
+    // A capsule meets a mesh's own triangles (in filtered and exact a box's and a polytope's too):
+    // those meshes are kept where capsules exist.
     meshes_of_.assign(geometry.meshes.size(), {});
-    if (capsules && boxes_)
-      for (std::size_t m = 0; m < shapes_.size(); ++m)
-        if (shapes_[m].kind == AnalyticShape::Kind::Mesh) meshes_of_[m] = geometry.meshes[m];
+    if (capsules && shapes_strategy_)
+      for (std::size_t m = 0; m < shapes_.size(); ++m) {
+        const AnalyticShape::Kind kind = shapes_[m].kind;
+        if (kind == AnalyticShape::Kind::Mesh || (!boxes_ && kind != AnalyticShape::Kind::Sphere))
+          meshes_of_[m] = geometry.meshes[m];
+      }
     fallback_->prepare(geometry);
     threads_state_.assign(std::size_t(threads_), {});
   }
@@ -81,6 +85,7 @@ class ShapesNarrow final : public HostNarrowPhase {
     for (const ThreadState& state : threads_state_) {
       c.pairs_tested += state.shape_pairs;  // a pair of two shapes takes no box or triangle test
       c.triangle_tests += state.capsule_triangles;
+      c.escalated_tests += state.exact_tests;
     }
     return c;
   }
@@ -89,6 +94,7 @@ class ShapesNarrow final : public HostNarrowPhase {
   struct alignas(64) ThreadState {
     uint64_t shape_pairs = 0;
     uint64_t capsule_triangles = 0;  ///< a capsule's distance tests against a mesh's triangles
+    uint64_t exact_tests = 0;        ///< filtered, exact: capsule tests in exact rationals
     PlacedPolytope placed;           ///< room for the second polytope of a pair, in the first's frame
   };
 
@@ -96,9 +102,10 @@ class ShapesNarrow final : public HostNarrowPhase {
     using Kind = AnalyticShape::Kind;
     const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
     if (a == Kind::Sphere && b == Kind::Sphere) return true;
-    if (!boxes_) return false;
+    if (!shapes_strategy_) return false;
+    if (a == Kind::Capsule || b == Kind::Capsule) return true;  // every mode
     // A polytope and a mesh: obb-tree on the polytope's own triangles, which are the polytope.
-    return (a != Kind::Mesh && b != Kind::Mesh) || a == Kind::Capsule || b == Kind::Capsule;
+    return boxes_ && a != Kind::Mesh && b != Kind::Mesh;
   }
 
   bool decide(std::span<const Pose> poses, const Pair& pair, ThreadState& state) const {
@@ -114,6 +121,8 @@ class ShapesNarrow final : public HostNarrowPhase {
       const AnalyticShape& other = a_capsule ? b : a;
       const Pose& other_pose = a_capsule ? pb : pa;
       const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
+      if (!boxes_)
+        return capsule_meets_exactly(capsule, other, other_pose, object_mesh_[a_capsule ? pair.j : pair.i], state);
       if (other.kind == Kind::Mesh)
         return capsule_meets_mesh_double(capsule_in_model_frame(capsule, other_pose),
                                          meshes_of_[object_mesh_[a_capsule ? pair.j : pair.i]],
@@ -147,9 +156,42 @@ class ShapesNarrow final : public HostNarrowPhase {
     return mode_ == Precision::Double ? spheres_meet_double(ca, ra, cb, rb) : exact_spheres_meet(ca, ra, cb, rb);
   }
 
+  // Filtered and exact: a capsule against a capsule or a sphere, or against the other's triangles
+  // moved into world coordinates in double, as the oracle moves them, in exact rationals (no
+  // cheaper stage: filtered is exact). Triangles whose box is apart from the capsule's, widened by
+  // far more than the boxes' rounding, are skipped.
+  bool capsule_meets_exactly(const WorldCapsule& c, const AnalyticShape& other, const Pose& pose, uint32_t mesh,
+                             ThreadState& state) const {
+    using Kind = AnalyticShape::Kind;
+    ++state.exact_tests;
+    if (other.kind == Kind::Sphere || other.kind == Kind::Capsule) {
+      const WorldCapsule o = world_capsule(other, pose);
+      return exact_capsules_meet(c.a, c.b, c.radius, o.a, o.b, o.radius);
+    }
+    const double pad = c.radius + 1e-12 * (max_abs(c.a) + max_abs(c.b) + c.radius);
+    Vec3<double> lo, hi;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(c.a[k], c.b[k]) - pad;
+      hi[k] = std::max(c.a[k], c.b[k]) + pad;
+    }
+    for (const Triangle<double>& model : meshes_of_[mesh]) {
+      const Triangle<double> t{
+          {pose.affine.apply(model.v[0]), pose.affine.apply(model.v[1]), pose.affine.apply(model.v[2])}};
+      bool apart = false;
+      for (int k = 0; k < 3 && !apart; ++k)
+        apart = std::max({t.v[0][k], t.v[1][k], t.v[2][k]}) < lo[k] ||
+                std::min({t.v[0][k], t.v[1][k], t.v[2][k]}) > hi[k];
+      if (apart) continue;
+      ++state.capsule_triangles;
+      if (exact_capsule_meets_triangle(c.a, c.b, c.radius, t)) return true;
+    }
+    return false;
+  }
+
   std::string name_;
-  Precision mode_;  // Double, Filtered or Exact
-  bool boxes_;      // box pairs decided here (double only)
+  Precision mode_;        // Double, Filtered or Exact
+  bool shapes_strategy_;  // `shapes` (capsules, boxes, polytopes), not `spheres`
+  bool boxes_;            // box and polytope pairs decided here (double only)
   std::unique_ptr<NarrowPhase> fallback_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
