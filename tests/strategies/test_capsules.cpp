@@ -304,11 +304,14 @@ Tally compare_with_tessellation(const Replay& replay) {
   return out;
 }
 
-// Capsules of many sizes among analytic spheres and boxes and plain meshes (tori, blobs).
+// Capsules of many sizes among analytic spheres, boxes and convex polytopes and plain meshes (tori).
 SceneDescription capsule_crowd(uint64_t seed, std::size_t objects, bool analytic_spheres = true) {
   SceneDescription scene = test::random_scene(seed, objects, test::test_frames(4), 2.5);
   if (analytic_spheres) scene.mesh_specs[0]["shape"] = "sphere";
   scene.mesh_specs[1]["shape"] = "box";
+  // The blobs become convex polytopes (their mesh is the polytope: no tessellation error).
+  scene.mesh_specs[3] = {{"generator", "polytope"}, {"triangles", 48}, {"seed", seed % 100}, {"shape", "convex"}};
+  scene.meshes[3] = mesh_from_spec(scene.mesh_specs[3], "test", "");
   const nlohmann::json capsule_spec = {
       {"generator", "capsule"}, {"triangles", 200}, {"radius", 0.4}, {"half_length", 0.6}, {"shape", "capsule"}};
   const nlohmann::json short_spec = {
