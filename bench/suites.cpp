@@ -640,7 +640,8 @@ Suite model() {
     };
     add_scene_cases(s, {capsule_source, "brownian-analytic-capsules", n, 48, 48},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
-                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-warp"),
+                     pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
     // Convex polytopes as polytopes: random hulls of 24, 48, 76 and 100 faces, a quarter of the
     // objects each, declared convex, decided as polytopes (`shapes`) and as their triangles

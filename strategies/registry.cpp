@@ -129,7 +129,8 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .world_frame = true},
     {.name = "spheres",
      .device = Device::Cpu,
-     .summary = "analytic spheres: surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for meshes",
+     .summary = "analytic spheres (and capsules): surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for "
+                "meshes",
      .handles_general_affine = false,
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
      .factory = make_spheres,

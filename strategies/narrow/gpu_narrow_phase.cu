@@ -12,6 +12,7 @@
 #include "collide/error.hpp"
 #include "collide/timing.hpp"
 #include "gpu_narrow_phase.cuh"
+#include "strategies/narrow/spheres/capsule_rule.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 
 namespace collide::gpu {
@@ -37,10 +38,11 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   prepare_meshes(geometry);
   object_count_ = uint32_t(geometry.object_count());
   if (analytic_spheres_) {
-    std::vector<DeviceSphere> spheres(geometry.meshes.size(), DeviceSphere{{0, 0, 0}, 0});
+    std::vector<DeviceSphere> spheres(geometry.meshes.size(), DeviceSphere{{0, 0, 0}, 0, 0});
     for (std::size_t m = 0; m < spheres.size(); ++m) {
       const AnalyticShape shape = geometry.shape_of_mesh(m);
-      if (shape.kind == AnalyticShape::Kind::Sphere) spheres[m] = {shape.center, shape.radius};
+      if (shape.kind == AnalyticShape::Kind::Sphere) spheres[m] = {shape.center, shape.radius, 0};
+      if (shape.kind == AnalyticShape::Kind::Capsule) spheres[m] = {shape.center, shape.radius, shape.half_length};
     }
     spheres_.upload(spheres.data(), spheres.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `spheres` goes
@@ -242,9 +244,27 @@ __device__ __forceinline__ bool spheres_may_meet(Vec3<double> ca, double ra, Vec
   return distance <= ra + rb + slack && distance >= fabs(ra - rb) - slack;
 }
 
+// Two analytic capsules (or a capsule and a sphere) by capsule_rule.hpp, in double from similarity
+// poses. Bounded modes drop only pairs proved apart: the computed distances are between points of
+// the segments, so they exceed the true ones by no more than the rounding of coordinates of that
+// magnitude, which the slack covers.
+__device__ __forceinline__ bool capsules_may_meet(const WorldCapsule& p, const WorldCapsule& q, bool bounded) {
+  if (!bounded) return capsules_meet_double(p, q);
+  const double magnitude = fmax(fmax(max_abs(p.a), max_abs(p.b)), fmax(max_abs(q.a), max_abs(q.b))) + p.radius +
+                           q.radius;
+  const double slack = 1e-12 * magnitude;
+  if (sqrt(segment_segment_distance2(p.a, p.b, q.a, q.b)) > p.radius + q.radius + slack) return false;
+  const auto inside = [slack](const WorldCapsule& inner, const WorldCapsule& outer) {
+    const double far = sqrt(
+        fmax(point_segment_distance2(inner.a, outer.a, outer.b), point_segment_distance2(inner.b, outer.a, outer.b)));
+    return far < outer.radius - inner.radius - slack;
+  };
+  return !inside(p, q) && !inside(q, p);
+}
+
 // The pre-decision: a candidate of two unmoved objects keeps last frame's answer (moved non-null),
-// a pair of two analytic spheres is decided as spheres (spheres non-null); the others go on, in
-// `rest`, to the strategy's kernels.
+// a pair of two analytic spheres is decided as spheres, one of capsules (or a capsule and a sphere)
+// as capsules (spheres non-null); the others go on, in `rest`, to the strategy's kernels.
 __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsigned long long* last_keys,
                                 uint32_t last_count, uint32_t object_bits, const DeviceSphere* spheres, bool bounded,
                                 PairSink hits, PairSink rest, NarrowTally* tally) {
@@ -262,9 +282,17 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
       const DevicePose& pb = f.poses[p.j];
       if (a.radius > 0 && b.radius > 0 && pa.scale > 0 && pb.scale > 0) {
         ++sphere_pairs;
-        if (spheres_may_meet(pa.affine.apply(a.center), pa.scale * a.radius, pb.affine.apply(b.center),
-                             pb.scale * b.radius, bounded))
+        if (a.half_length > 0 || b.half_length > 0) {
+          const Vec3<double> axis_a{0, a.half_length, 0}, axis_b{0, b.half_length, 0};
+          const WorldCapsule ca{pa.affine.apply(a.center - axis_a), pa.affine.apply(a.center + axis_a),
+                                pa.scale * a.radius};
+          const WorldCapsule cb{pb.affine.apply(b.center - axis_b), pb.affine.apply(b.center + axis_b),
+                                pb.scale * b.radius};
+          if (capsules_may_meet(ca, cb, bounded)) hit(p);
+        } else if (spheres_may_meet(pa.affine.apply(a.center), pa.scale * a.radius, pb.affine.apply(b.center),
+                                    pb.scale * b.radius, bounded)) {
           hit(p);
+        }
         return;
       }
     }

@@ -51,10 +51,12 @@ struct NarrowTally {
   unsigned long long rest;         ///< candidates left to the strategy's kernels after the pre-decision
 };
 
-/// A mesh's analytic sphere on the device (gpu-spheres); radius 0 where the mesh is no sphere.
+/// A mesh's analytic sphere or capsule on the device (gpu-spheres); radius 0 where the mesh is
+/// neither, half_length 0 for a sphere (a capsule's segment runs center -+ (0, half_length, 0)).
 struct DeviceSphere {
   Vec3<double> center;
   double radius;
+  double half_length;
 };
 
 /// Indices of the candidates a bounded walk could not decide; as large as the candidates.

@@ -506,9 +506,10 @@ TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
     }
 }
 
-// gpu-spheres decides two analytic spheres as spheres and every other pair as gpu-warp: the CPU's
-// `spheres` answers, with every kind of candidate hand-off, on spheres of many sizes (small ones
-// inside large ones too) and on a scene where only one mesh of four is a sphere.
+// gpu-spheres decides two analytic spheres as spheres, a capsule and a capsule or a sphere as
+// capsules, and every other pair as gpu-warp: the CPU's `spheres` answers, with every kind of
+// candidate hand-off, on spheres of many sizes (small ones inside large ones too), on a scene where
+// only one mesh of four is a sphere, and on capsules of many sizes among spheres.
 TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();
@@ -524,8 +525,20 @@ TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
   for (std::size_t i = 0; i < sizes.objects.size(); ++i) sizes.objects[i].scale *= 0.2 + 1.6 * uniform(3, i, 0);
   SceneDescription some = test::random_scene(seed, 150, test::test_frames(4));
   some.mesh_specs[0]["shape"] = "sphere";
-  for (const auto& [name, replay] : std::vector<std::pair<std::string, Replay>>{{"many sizes", record(sizes)},
-                                                                                {"one mesh a sphere", record(some)}}) {
+  // Capsules of many sizes, a third of the objects spheres: capsule pairs decided as capsules.
+  BrownianOptions c = o;
+  c.analytic_spheres = false;
+  c.mesh_spec = nlohmann::json{
+      {"generator", "capsule"}, {"triangles", 80}, {"radius", 0.5}, {"half_length", 0.5}, {"shape", "capsule"}};
+  SceneDescription capsules = make_brownian(c);
+  capsules.mesh_specs.push_back(sphere_spec(80, 1.0, true));
+  capsules.meshes.push_back(mesh_from_spec(capsules.mesh_specs.back(), "test", ""));
+  for (std::size_t i = 0; i < capsules.objects.size(); ++i) {
+    capsules.objects[i].scale *= 0.2 + 1.6 * uniform(5, i, 0);
+    if (i % 3 == 0) capsules.objects[i].mesh = 1;
+  }
+  for (const auto& [name, replay] : std::vector<std::pair<std::string, Replay>>{
+           {"many sizes", record(sizes)}, {"one mesh a sphere", record(some)}, {"capsules", record(capsules)}}) {
     SCOPED_TRACE(name);
     ASSERT_FALSE(replay.geometry.shapes.empty());
     for (Precision p : {Precision::Double, Precision::Exact}) {
@@ -539,8 +552,8 @@ TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
     // Decided as spheres in double whatever the mode: float gives double's answers, conservative
     // at least them.
     const RunResult in_double = run_replay(replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Double));
-    if (name == "many sizes") {
-      EXPECT_EQ(in_double.counters.triangle_tests, 0u) << "a sphere pair takes no triangle test";
+    if (name != "one mesh a sphere") {
+      EXPECT_EQ(in_double.counters.triangle_tests, 0u) << "a sphere or capsule pair takes no triangle test";
       EXPECT_GT(in_double.counters.pairs_tested, 0u);
       EXPECT_EQ(run_replay(replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames, in_double.frames);
     }

@@ -408,6 +408,39 @@ TEST(Capsules, TheExactRuleAtTouching) {
   EXPECT_FALSE(exact_capsule_meets_triangle({1, 1, 0}, {1, 1, 0}, 10, t)) << "the triangle strictly inside";
 }
 
+// `spheres` decides the pairs of capsules and spheres as `shapes` does, and leaves every pair with a
+// box, a polytope or a mesh to obb-tree (gpu-spheres mirrors it on the device).
+TEST(Capsules, SpheresDecidesCapsulesAndSpheresAndLeavesTheRestToTheObbTree) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(capsule_crowd(seed, 160));
+  const SceneGeometry& g = replay.geometry;
+  using Kind = AnalyticShape::Kind;
+  for (Precision p : {Precision::Double, Precision::Exact}) {
+    const RunResult spheres = run_replay(replay, config(kReferenceBroad, "spheres", p));
+    const RunResult shapes = run_replay(replay, config(kReferenceBroad, "shapes", p));
+    const RunResult meshes = run_replay(replay, config(kReferenceBroad, "obb-tree", p));
+    auto broad = find_broad(kReferenceBroad).make({});
+    broad->prepare(g);
+    std::size_t round = 0, rest = 0;
+    std::vector<Pair> candidates;
+    for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+      broad->find_pairs(replay.frame(f), candidates);
+      for (const Pair& pair : candidates) {
+        const Kind a = g.shape_of_mesh(g.object_mesh[pair.i]).kind, b = g.shape_of_mesh(g.object_mesh[pair.j]).kind;
+        const bool both_round = (a == Kind::Sphere || a == Kind::Capsule) && (b == Kind::Sphere || b == Kind::Capsule);
+        const RunResult& expected = both_round ? shapes : meshes;
+        (both_round ? round : rest) += 1;
+        EXPECT_EQ(std::binary_search(spheres.frames[f].begin(), spheres.frames[f].end(), pair),
+                  std::binary_search(expected.frames[f].begin(), expected.frames[f].end(), pair))
+            << to_string(p) << " frame " << f << " pair " << pair.i << "," << pair.j;
+      }
+    }
+    EXPECT_GT(round, 50u);
+    EXPECT_GT(rest, 50u);
+  }
+}
+
 // A capsule of zero length is decided as the sphere it is: the same pairs as the scene's spheres.
 TEST(Capsules, ZeroLengthCapsulesGiveTheSpheresPairs) {
   BrownianOptions o;

@@ -6,9 +6,10 @@
 // go on; that pair is deferred to the breadth-first walk.
 //
 // narrow `gpu-spheres`: the same walk, after a pre-decision that decides each pair of two analytic
-// spheres as spheres (gpu_narrow_phase.cu). Sphere pairs are decided in double in float and double
-// (the test costs no more), widened by the rounding of their centres in conservative; filtered and
-// exact refine what the device reports on the host with `spheres`, in exact rationals.
+// spheres as spheres, and of a capsule and a capsule or a sphere as capsules (gpu_narrow_phase.cu).
+// Those pairs are decided in double in float and double (the test costs no more), widened by the
+// rounding of their coordinates in conservative; filtered and exact refine what the device reports
+// on the host with `spheres`, in exact rationals.
 #include "strategies/gpu_strategies.hpp"
 #include "strategies/narrow/gpu_narrow_phase.cuh"
 

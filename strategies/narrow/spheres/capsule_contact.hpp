@@ -10,34 +10,14 @@
 
 #include "collide/segment_distance.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
+#include "strategies/narrow/spheres/capsule_rule.hpp"
 
 namespace collide {
-
-/// A capsule (or a sphere: a == b) in some frame: its segment's ends and its radius.
-struct WorldCapsule {
-  Vec3<double> a, b;
-  double radius;
-};
 
 /// An analytic capsule or sphere under a similarity pose.
 inline WorldCapsule world_capsule(const AnalyticShape& shape, const Pose& pose) {
   const Vec3<double> axis{0, shape.kind == AnalyticShape::Kind::Capsule ? shape.half_length : 0.0, 0};
   return {pose.affine.apply(shape.center - axis), pose.affine.apply(shape.center + axis), pose.scale * shape.radius};
-}
-
-/// Whether every point of `inner` lies strictly inside `outer`: both ends of inner's segment nearer
-/// to outer's segment than the radii's difference.
-inline bool capsule_strictly_inside(const WorldCapsule& inner, const WorldCapsule& outer) {
-  const double room = outer.radius - inner.radius;
-  if (!(room > 0)) return false;
-  return point_segment_distance2(inner.a, outer.a, outer.b) < room * room &&
-         point_segment_distance2(inner.b, outer.a, outer.b) < room * room;
-}
-
-inline bool capsules_meet_double(const WorldCapsule& p, const WorldCapsule& q) {
-  const double sum = p.radius + q.radius;
-  return segment_segment_distance2(p.a, p.b, q.a, q.b) <= sum * sum && !capsule_strictly_inside(p, q) &&
-         !capsule_strictly_inside(q, p);
 }
 
 /// The least squared distance from segment [p0, p1] to the solid box of half extents `half` about

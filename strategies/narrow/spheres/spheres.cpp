@@ -1,9 +1,11 @@
 // narrow `spheres`: a pair of two analytic spheres (SceneGeometry::shapes) collides iff their
 // surfaces meet, |r1 - r2| <= |c1 - c2| <= r1 + r2, with world centres and scaled radii computed in
 // double from similarity poses. Double compares squared distances in double; filtered and exact
-// compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. Float
-// and conservative are refused. Every other pair (a mesh on either side) goes to `obb-tree` in the
-// same precision, so the strategy runs on any scene. Both spread their pairs over threads (--threads).
+// compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. A pair of
+// a capsule and a capsule or a sphere follows capsule_rule.hpp (in filtered and exact,
+// exact_capsules_meet). Float and conservative are refused. Every other pair (a mesh, a box or a
+// polytope on either side) goes to `obb-tree` in the same precision, so the strategy runs on any
+// scene. Both spread their pairs over threads (--threads).
 //
 // narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
 // (box_contact.hpp), and of an analytic capsule with a capsule, a sphere, a box or a triangle mesh
@@ -59,7 +61,8 @@ class ShapesNarrow final : public HostNarrowPhase {
     if (capsules && shapes_strategy_)
       for (std::size_t m = 0; m < shapes_.size(); ++m) {
         const AnalyticShape::Kind kind = shapes_[m].kind;
-        if (kind == AnalyticShape::Kind::Mesh || (!boxes_ && kind != AnalyticShape::Kind::Sphere))
+        if (kind == AnalyticShape::Kind::Mesh ||
+            (!boxes_ && kind != AnalyticShape::Kind::Sphere && kind != AnalyticShape::Kind::Capsule))
           meshes_of_[m] = geometry.meshes[m];
       }
     fallback_->prepare(geometry);
@@ -101,7 +104,8 @@ class ShapesNarrow final : public HostNarrowPhase {
   bool analytic_pair(const Pair& pair) const {
     using Kind = AnalyticShape::Kind;
     const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
-    if (a == Kind::Sphere && b == Kind::Sphere) return true;
+    const bool round_a = a == Kind::Sphere || a == Kind::Capsule, round_b = b == Kind::Sphere || b == Kind::Capsule;
+    if (round_a && round_b) return true;  // spheres and capsules, in both strategies
     if (!shapes_strategy_) return false;
     if (a == Kind::Capsule || b == Kind::Capsule) return true;  // every mode
     // A polytope and a mesh: obb-tree on the polytope's own triangles, which are the polytope.
@@ -121,7 +125,7 @@ class ShapesNarrow final : public HostNarrowPhase {
       const AnalyticShape& other = a_capsule ? b : a;
       const Pose& other_pose = a_capsule ? pb : pa;
       const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
-      if (!boxes_)
+      if (mode_ != Precision::Double)
         return capsule_meets_exactly(capsule, other, other_pose, object_mesh_[a_capsule ? pair.j : pair.i], state);
       if (other.kind == Kind::Mesh)
         return capsule_meets_mesh_double(capsule_in_model_frame(capsule, other_pose),
