@@ -129,15 +129,16 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .world_frame = true},
     {.name = "spheres",
      .device = Device::Cpu,
-     .summary = "analytic spheres: surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for meshes",
+     .summary = "analytic spheres (and capsules): surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for "
+                "meshes",
      .handles_general_affine = false,
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
      .factory = make_spheres,
      .options = {threads_option()}},
     {.name = "shapes",
      .device = Device::Cpu,
-     .summary = "analytic spheres and boxes: surfaces meet (solids overlap, neither strictly inside the other); "
-                "obb-tree for meshes",
+     .summary = "analytic spheres, boxes, capsules and convex polytopes: surfaces meet (solids overlap, neither "
+                "strictly inside the other); obb-tree for meshes (capsules: their triangles)",
      .handles_general_affine = false,
      .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
      .factory = make_shapes,

@@ -1,19 +1,28 @@
 // narrow `spheres`: a pair of two analytic spheres (SceneGeometry::shapes) collides iff their
 // surfaces meet, |r1 - r2| <= |c1 - c2| <= r1 + r2, with world centres and scaled radii computed in
 // double from similarity poses. Double compares squared distances in double; filtered and exact
-// compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. Float
-// and conservative are refused. Every other pair (a mesh on either side) goes to `obb-tree` in the
-// same precision, so the strategy runs on any scene. Both spread their pairs over threads (--threads).
+// compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. A pair of
+// a capsule and a capsule or a sphere follows capsule_rule.hpp (in filtered and exact,
+// exact_capsules_meet). Float and conservative are refused. Every other pair (a mesh, a box or a
+// polytope on either side) goes to `obb-tree` in the same precision, so the strategy runs on any
+// scene. Both spread their pairs over threads (--threads).
 //
 // narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
-// (box_contact.hpp). In filtered and exact those go to `obb-tree`: a box's mesh is the box exactly,
-// so the exact answer on its triangles is the box's.
+// (box_contact.hpp), and of an analytic capsule with a capsule, a sphere, a box or a triangle mesh
+// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance), and of an
+// analytic convex polytope with a polytope, a box, a sphere or a capsule (convex_contact.hpp); a
+// polytope and a mesh go to `obb-tree`, the polytope's mesh being the polytope. In filtered and
+// exact the box and polytope pairs go to `obb-tree`: a box's or a polytope's mesh is the shape
+// exactly, so the exact answer on its triangles is the shape's; a capsule's pairs are decided in
+// exact rationals (exact_capsules_meet, exact_capsule_meets_triangle), both modes alike.
 #include <string>
 
 #include "collide/error.hpp"
 #include "collide/exact.hpp"
 #include "strategies/cpu_strategies.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
+#include "strategies/narrow/spheres/capsule_contact.hpp"
+#include "strategies/narrow/spheres/convex_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 #include "strategies/parallel.hpp"
 
@@ -22,15 +31,40 @@ namespace {
 
 class ShapesNarrow final : public HostNarrowPhase {
  public:
-  ShapesNarrow(std::string name, Precision mode, bool boxes, std::unique_ptr<NarrowPhase> fallback, int threads)
-      : name_(std::move(name)), mode_(mode), boxes_(boxes && mode == Precision::Double), fallback_(std::move(fallback)),
-        threads_(threads) {}
+  ShapesNarrow(std::string name, Precision mode, bool shapes, std::unique_ptr<NarrowPhase> fallback, int threads)
+      : name_(std::move(name)), mode_(mode), shapes_strategy_(shapes), boxes_(shapes && mode == Precision::Double),
+        fallback_(std::move(fallback)), threads_(threads) {}
 
   // Copies what it reads of the scene: the geometry a caller prepares with need not outlive it.
   void prepare(const SceneGeometry& geometry) override {
     object_mesh_ = geometry.object_mesh;
     shapes_.resize(geometry.meshes.size());
-    for (std::size_t m = 0; m < shapes_.size(); ++m) shapes_[m] = geometry.shape_of_mesh(m);
+    bool capsules = false, polytopes = false;
+    for (std::size_t m = 0; m < shapes_.size(); ++m) {
+      shapes_[m] = geometry.shape_of_mesh(m);
+      capsules = capsules || shapes_[m].kind == AnalyticShape::Kind::Capsule;
+      polytopes = polytopes || shapes_[m].kind == AnalyticShape::Kind::Convex;
+    }
+    // A box meets a polytope as the polytope its mesh is (its triangles tile it).
+    box_polytopes_.assign(geometry.meshes.size(), {});
+    if (polytopes && boxes_)
+      for (std::size_t m = 0; m < shapes_.size(); ++m)
+        if (shapes_[m].kind == AnalyticShape::Kind::Box) {
+          std::string why;
+          std::optional<ConvexPolytope> p = convex_polytope_of_mesh(geometry.meshes[m], why);
+          if (!p) throw InputError("mesh " + std::to_string(m) + ": a box whose mesh is no convex polytope: " + why);
+          box_polytopes_[m] = std::move(*p);
+        }
+    // A capsule meets a mesh's own triangles (in filtered and exact a box's and a polytope's too):
+    // those meshes are kept where capsules exist.
+    meshes_of_.assign(geometry.meshes.size(), {});
+    if (capsules && shapes_strategy_)
+      for (std::size_t m = 0; m < shapes_.size(); ++m) {
+        const AnalyticShape::Kind kind = shapes_[m].kind;
+        if (kind == AnalyticShape::Kind::Mesh ||
+            (!boxes_ && kind != AnalyticShape::Kind::Sphere && kind != AnalyticShape::Kind::Capsule))
+          meshes_of_[m] = geometry.meshes[m];
+      }
     fallback_->prepare(geometry);
     threads_state_.assign(std::size_t(threads_), {});
   }
@@ -42,7 +76,7 @@ class ShapesNarrow final : public HostNarrowPhase {
     parallel::decide_pairs(candidates, threads_state_, hits_, out, [&](ThreadState& state, const Pair& pair) {
       if (!analytic_pair(pair)) return false;  // the fallback's, below
       ++state.shape_pairs;
-      return decide(poses, pair);
+      return decide(poses, pair, state);
     });
     if (meshes_.empty()) return;
     fallback_->collide(poses, meshes_, fallback_hits_);
@@ -51,24 +85,34 @@ class ShapesNarrow final : public HostNarrowPhase {
 
   NarrowCounters counters() const override {
     NarrowCounters c = fallback_->counters();
-    for (const ThreadState& state : threads_state_)
-      c.pairs_tested += state.shape_pairs;  // an analytic pair takes no box or triangle test
+    for (const ThreadState& state : threads_state_) {
+      c.pairs_tested += state.shape_pairs;  // a pair of two shapes takes no box or triangle test
+      c.triangle_tests += state.capsule_triangles;
+      c.escalated_tests += state.exact_tests;
+    }
     return c;
   }
 
  private:
   struct alignas(64) ThreadState {
     uint64_t shape_pairs = 0;
+    uint64_t capsule_triangles = 0;  ///< a capsule's distance tests against a mesh's triangles
+    uint64_t exact_tests = 0;        ///< filtered, exact: capsule tests in exact rationals
+    PlacedPolytope placed;           ///< room for the second polytope of a pair, in the first's frame
   };
 
   bool analytic_pair(const Pair& pair) const {
     using Kind = AnalyticShape::Kind;
     const Kind a = shapes_[object_mesh_[pair.i]].kind, b = shapes_[object_mesh_[pair.j]].kind;
-    if (a == Kind::Sphere && b == Kind::Sphere) return true;
+    const bool round_a = a == Kind::Sphere || a == Kind::Capsule, round_b = b == Kind::Sphere || b == Kind::Capsule;
+    if (round_a && round_b) return true;  // spheres and capsules, in both strategies
+    if (!shapes_strategy_) return false;
+    if (a == Kind::Capsule || b == Kind::Capsule) return true;  // every mode
+    // A polytope and a mesh: obb-tree on the polytope's own triangles, which are the polytope.
     return boxes_ && a != Kind::Mesh && b != Kind::Mesh;
   }
 
-  bool decide(std::span<const Pose> poses, const Pair& pair) const {
+  bool decide(std::span<const Pose> poses, const Pair& pair, ThreadState& state) const {
     using Kind = AnalyticShape::Kind;
     const AnalyticShape& a = shapes_[object_mesh_[pair.i]];
     const AnalyticShape& b = shapes_[object_mesh_[pair.j]];
@@ -76,6 +120,36 @@ class ShapesNarrow final : public HostNarrowPhase {
     const Pose& pb = poses[pair.j];
     if (!pa.similarity || !pb.similarity)
       throw UnsupportedError("narrow phase '" + name_ + "' needs rigid poses with uniform scale");
+    if (a.kind == Kind::Capsule || b.kind == Kind::Capsule) {
+      const bool a_capsule = a.kind == Kind::Capsule;
+      const AnalyticShape& other = a_capsule ? b : a;
+      const Pose& other_pose = a_capsule ? pb : pa;
+      const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
+      if (mode_ != Precision::Double)
+        return capsule_meets_exactly(capsule, other, other_pose, object_mesh_[a_capsule ? pair.j : pair.i], state);
+      if (other.kind == Kind::Mesh)
+        return capsule_meets_mesh_double(capsule_in_model_frame(capsule, other_pose),
+                                         meshes_of_[object_mesh_[a_capsule ? pair.j : pair.i]],
+                                         state.capsule_triangles);
+      if (other.kind == Kind::Box) return capsule_meets_box_double(capsule, world_box(other, other_pose));
+      if (other.kind == Kind::Convex)
+        return polytope_meets_capsule_double(*other.polytope, capsule_in_model_frame(capsule, other_pose));
+      return capsules_meet_double(capsule, world_capsule(other, other_pose));
+    }
+    if (a.kind == Kind::Convex || b.kind == Kind::Convex) {
+      // In the frame of a polytope: the other polytope (or box) placed there, or the sphere moved there.
+      const bool a_convex = a.kind == Kind::Convex;
+      const ConvexPolytope& polytope = *(a_convex ? a : b).polytope;
+      const Pose& pose = a_convex ? pa : pb;
+      const AnalyticShape& other = a_convex ? b : a;
+      const Pose& other_pose = a_convex ? pb : pa;
+      if (other.kind == Kind::Sphere)
+        return polytope_meets_capsule_double(polytope, capsule_in_model_frame(world_capsule(other, other_pose), pose));
+      const ConvexPolytope& second =
+          other.kind == Kind::Convex ? *other.polytope : box_polytopes_[object_mesh_[a_convex ? pair.j : pair.i]];
+      place(second, relative_map(pose, other_pose), state.placed);
+      return polytopes_meet_double(polytope, state.placed);
+    }
     if (a.kind == Kind::Box && b.kind == Kind::Box) return boxes_meet_double(world_box(a, pa), world_box(b, pb));
     if (a.kind == Kind::Box)
       return sphere_meets_box_double(pb.affine.apply(b.center), pb.scale * b.radius, world_box(a, pa));
@@ -86,13 +160,48 @@ class ShapesNarrow final : public HostNarrowPhase {
     return mode_ == Precision::Double ? spheres_meet_double(ca, ra, cb, rb) : exact_spheres_meet(ca, ra, cb, rb);
   }
 
+  // Filtered and exact: a capsule against a capsule or a sphere, or against the other's triangles
+  // moved into world coordinates in double, as the oracle moves them, in exact rationals (no
+  // cheaper stage: filtered is exact). Triangles whose box is apart from the capsule's, widened by
+  // far more than the boxes' rounding, are skipped.
+  bool capsule_meets_exactly(const WorldCapsule& c, const AnalyticShape& other, const Pose& pose, uint32_t mesh,
+                             ThreadState& state) const {
+    using Kind = AnalyticShape::Kind;
+    ++state.exact_tests;
+    if (other.kind == Kind::Sphere || other.kind == Kind::Capsule) {
+      const WorldCapsule o = world_capsule(other, pose);
+      return exact_capsules_meet(c.a, c.b, c.radius, o.a, o.b, o.radius);
+    }
+    const double pad = c.radius + 1e-12 * (max_abs(c.a) + max_abs(c.b) + c.radius);
+    Vec3<double> lo, hi;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(c.a[k], c.b[k]) - pad;
+      hi[k] = std::max(c.a[k], c.b[k]) + pad;
+    }
+    for (const Triangle<double>& model : meshes_of_[mesh]) {
+      const Triangle<double> t{
+          {pose.affine.apply(model.v[0]), pose.affine.apply(model.v[1]), pose.affine.apply(model.v[2])}};
+      bool apart = false;
+      for (int k = 0; k < 3 && !apart; ++k)
+        apart = std::max({t.v[0][k], t.v[1][k], t.v[2][k]}) < lo[k] ||
+                std::min({t.v[0][k], t.v[1][k], t.v[2][k]}) > hi[k];
+      if (apart) continue;
+      ++state.capsule_triangles;
+      if (exact_capsule_meets_triangle(c.a, c.b, c.radius, t)) return true;
+    }
+    return false;
+  }
+
   std::string name_;
-  Precision mode_;  // Double, Filtered or Exact
-  bool boxes_;      // box pairs decided here (double only)
+  Precision mode_;        // Double, Filtered or Exact
+  bool shapes_strategy_;  // `shapes` (capsules, boxes, polytopes), not `spheres`
+  bool boxes_;            // box and polytope pairs decided here (double only)
   std::unique_ptr<NarrowPhase> fallback_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
-  std::vector<AnalyticShape> shapes_;  ///< a mesh's
+  std::vector<AnalyticShape> shapes_;          ///< a mesh's
+  std::vector<Mesh> meshes_of_;                ///< a mesh's triangles, where capsules may meet them
+  std::vector<ConvexPolytope> box_polytopes_;  ///< a box's, where polytopes may meet it
   std::vector<ThreadState> threads_state_;
   std::vector<uint8_t> hits_;
   std::vector<Pair> meshes_, fallback_hits_;
