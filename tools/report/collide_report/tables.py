@@ -366,8 +366,8 @@ def peers_headline_markdown(rows):
     file has such rows, else as replayed) against the best GPU peer (Warp, Newton)."""
     lines = [
         "| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
-        "GPU speedup over the best peer | best GPU peer | ms | our best GPU, poses on the device | ms | "
-        "GPU speedup over it |",
+        "GPU speedup over the best peer | best GPU peer | ms | "
+        "our best GPU against it (resident poses where run) | ms | GPU speedup over it |",
         "|---:|---:|---:|---|---:|---|---:|---|---:|---:|---|---:|---|---:|---:|",
     ]
 
