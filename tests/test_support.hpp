@@ -14,8 +14,10 @@
 #include <vector>
 
 #include "collide/bounds.hpp"
+#include "collide/error.hpp"
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
+#include "collide/scene_description.hpp"
 #include "generators/meshes.hpp"
 #include "pipeline/simulation.hpp"
 #include "strategies/registry.hpp"
@@ -230,6 +232,21 @@ inline Replay mostly_frozen(const Replay& moving) {
     for (std::size_t i = 0; i < n; ++i)
       if (i % 3 != 0) r.poses[f * n + i] = moving.poses[i];
   return r;
+}
+
+/// A scene of one object of the mesh `mesh` is refused in one line that names the mesh and says
+/// `needle`.
+inline void expect_scene_mesh_error(const nlohmann::json& mesh, const std::string& needle) {
+  const nlohmann::json doc = {{"meshes", {mesh}}, {"objects", {{{"mesh", 0}}}}};
+  try {
+    parse_scene_json(doc, "bad.json", "", mesh_from_spec);
+    ADD_FAILURE() << "accepted " << mesh.dump();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.json: meshes[0]"), std::string::npos) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
 }
 
 }  // namespace collide::test

@@ -51,3 +51,17 @@ class FrameTimer:
             self.launch_frame()
         stream.record_event(end)
         return 1e-3 * wp.get_event_elapsed_time(begin, end)
+
+
+def select_device(wp, peer, name):
+    """Warp's device `name`, made the current one; where it is not here, exits with one line naming `peer`."""
+    if name.startswith("cuda") and not wp.is_cuda_available():
+        sys.exit(f"{peer} peer: Warp finds no CUDA device")
+    if name == "cpu" and not wp.is_cpu_available():
+        sys.exit(f"{peer} peer: this Warp has no CPU backend (warp-clang)")
+    try:
+        device = wp.get_device(name)
+    except Exception as e:
+        sys.exit(f"{peer} peer: no Warp device {name}: {e}")
+    wp.set_device(device)
+    return device

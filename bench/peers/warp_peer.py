@@ -313,15 +313,7 @@ def main():
         wp.init()
     except Exception as e:  # an import that fails for any reason is the same answer: no Warp here
         sys.exit(f"warp peer: Warp cannot be imported: {type(e).__name__}: {e}")
-    if args.device.startswith("cuda") and not wp.is_cuda_available():
-        sys.exit("warp peer: Warp finds no CUDA device")
-    if args.device == "cpu" and not wp.is_cpu_available():
-        sys.exit("warp peer: this Warp has no CPU backend (warp-clang)")
-    try:
-        device = wp.get_device(args.device)
-    except Exception as e:
-        sys.exit(f"warp peer: no Warp device {args.device}: {e}")
-    wp.set_device(device)
+    device = warp_frames.select_device(wp, "warp", args.device)
     if args.probe:
         with open(args.out, "w") as f:
             f.write(f"peer warp {wp.config.version} {device.alias}\n")

@@ -466,19 +466,6 @@ TEST(Capsules, ZeroLengthCapsulesGiveTheSpheresPairs) {
   EXPECT_EQ(as_capsules.counters.triangle_tests, 0u);
 }
 
-void expect_input_error(const nlohmann::json& mesh, const std::string& needle) {
-  const nlohmann::json doc = {{"meshes", {mesh}}, {"objects", {{{"mesh", 0}}}}};
-  try {
-    parse_scene_json(doc, "bad.json", "", mesh_from_spec);
-    ADD_FAILURE() << "accepted " << mesh.dump();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("bad.json: meshes[0]"), std::string::npos) << what;
-    EXPECT_NE(what.find(needle), std::string::npos) << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-  }
-}
-
 TEST(Capsules, SceneJsonReadsTheCapsuleAndNamesBadInput) {
   const nlohmann::json spec = {{"generator", "capsule"}, {"radius", 0.25}, {"half_length", 1.5}, {"shape", "capsule"}};
   const nlohmann::json doc = {{"meshes", {spec}}, {"objects", {{{"mesh", 0}}}}};
@@ -491,19 +478,19 @@ TEST(Capsules, SceneJsonReadsTheCapsuleAndNamesBadInput) {
   EXPECT_EQ(parse_scene_json(scene_to_json(scene), "again", "", mesh_from_spec).geometry().shapes[0].half_length, 1.5);
   nlohmann::json bad = spec;
   bad["radius"] = -1;
-  expect_input_error(bad, ".radius: must be a positive number");
+  test::expect_scene_mesh_error(bad, ".radius: must be a positive number");
   bad = spec;
   bad["half_length"] = -0.5;
-  expect_input_error(bad, ".half_length: must not be negative");
+  test::expect_scene_mesh_error(bad, ".half_length: must not be negative");
   bad = spec;
   bad.erase("half_length");
-  expect_input_error(bad, "a capsule needs \"half_length\"");
+  test::expect_scene_mesh_error(bad, "a capsule needs \"half_length\"");
   bad = spec;
   bad.erase("radius");
-  expect_input_error(bad, "a capsule needs \"radius\"");
+  test::expect_scene_mesh_error(bad, "a capsule needs \"radius\"");
   bad = spec;
   bad["generator"] = "sphere";
-  expect_input_error(bad, "needs the capsule generator");
+  test::expect_scene_mesh_error(bad, "needs the capsule generator");
 }
 
 }  // namespace

@@ -254,19 +254,6 @@ TEST(Convex, ModelAutoTakesASmallConvexMeshAsItsPolytope) {
   for (std::size_t m : {2u, 3u, 4u}) EXPECT_EQ(geometry.shape_of_mesh(m).kind, AnalyticShape::Kind::Mesh) << m;
 }
 
-void expect_input_error(const nlohmann::json& mesh, const std::string& needle) {
-  const nlohmann::json doc = {{"meshes", {mesh}}, {"objects", {{{"mesh", 0}}}}};
-  try {
-    parse_scene_json(doc, "bad.json", "", mesh_from_spec);
-    ADD_FAILURE() << "accepted " << mesh.dump();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("bad.json: meshes[0]"), std::string::npos) << what;
-    EXPECT_NE(what.find(needle), std::string::npos) << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-  }
-}
-
 TEST(Convex, SceneJsonReadsGivenPolytopesAndNamesBadInput) {
   // A cube of side 2 given by its corners and six quadrilaterals.
   const nlohmann::json cube = {
@@ -282,20 +269,20 @@ TEST(Convex, SceneJsonReadsGivenPolytopesAndNamesBadInput) {
   ASSERT_TRUE(g.shapes[0].polytope);
   EXPECT_EQ(g.shapes[0].polytope->normals.size(), 6u);
   EXPECT_EQ(g.meshes[0].size(), 12u);
-  expect_input_error({{"generator", "torus"}, {"shape", "convex"}},
-                     "\"convex\", but the mesh is not a convex polytope");
+  test::expect_scene_mesh_error({{"generator", "torus"}, {"shape", "convex"}},
+                                "\"convex\", but the mesh is not a convex polytope");
   nlohmann::json bad = cube;
   bad["vertices"][6] = {0.5, 0.5, 0.5};  // a corner pushed in
-  expect_input_error(bad, "outer side of a face's plane");
+  test::expect_scene_mesh_error(bad, "outer side of a face's plane");
   bad = cube;
   bad["faces"][1] = {4, 5, 6, 8};
-  expect_input_error(bad, "faces[1]: 8 is no vertex index (0 to 7)");
+  test::expect_scene_mesh_error(bad, "faces[1]: 8 is no vertex index (0 to 7)");
   bad = cube;
   bad.erase("faces");
-  expect_input_error(bad, "needs \"faces\"");
+  test::expect_scene_mesh_error(bad, "needs \"faces\"");
   bad = cube;
   bad["faces"].erase(5);
-  expect_input_error(bad, "an edge of 1 triangles");
+  test::expect_scene_mesh_error(bad, "an edge of 1 triangles");
 }
 
 }  // namespace
