@@ -207,7 +207,7 @@ TEST(GpuBroad, LargeScenesSortCorrectly) {
 
 // A replay tells each frame the next (--upload-ahead): where its poses are registered with the
 // device, the next frame's go up while this frame is detected; where not, each frame's are staged
-// in slices. The candidates are those of frames uploaded in their own time either way, also where
+// in slices. The candidates are the CPU's either way (sort-sweep's, from the same boxes), also where
 // the frame that comes is not the one announced (the upload ahead is then dropped), with several
 // slices (more than 64K objects).
 TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
@@ -222,8 +222,17 @@ TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
   // Frames in order, announced truly, except that frame 1 announces frame 0 and frame 3 comes after
   // frame 2 announced it twice over (2, then 3 again).
   const std::vector<std::pair<std::size_t, std::size_t>> order = {{0, 1}, {1, 0}, {2, 3}, {3, 3}, {3, 2}, {2, 1}};
-  StrategyOptions in_turn;
-  in_turn.upload_ahead = false;
+  // The CPU's candidates, frame by frame: the poses on the host, whether or not registered.
+  std::vector<std::vector<Pair>> cpu(replay.frame_count());
+  {
+    auto sweep = find_broad("sort-sweep").make({});
+    sweep->prepare(replay.geometry);
+    for (std::size_t f = 0; f < cpu.size(); ++f) {
+      sweep->find_pairs(replay.frame(f), cpu[f]);
+      cpu[f] = sorted(cpu[f]);
+      ASSERT_FALSE(cpu[f].empty()) << "a scene whose frames have candidates";
+    }
+  }
   for (bool pin : {true, false})
     for (const char* name : {"gpu-cell-sweep", "gpu-radix"}) {
       const PinnedPoses pinned(replay.poses, pin);
@@ -231,17 +240,12 @@ TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
       StrategyOptions up_ahead;
       up_ahead.upload_ahead = true;
       auto ahead = find_broad(name).make(up_ahead);
-      auto reference = find_broad(name).make(in_turn);
       ahead->prepare(replay.geometry);
-      reference->prepare(replay.geometry);
-      std::vector<Pair> expected;
       for (const auto& [frame, next] : order) {
         SCOPED_TRACE(std::string(name) + (pin ? ", registered" : ", staged") + ", frame " + std::to_string(frame) +
                      ", announcing " + std::to_string(next));
-        reference->find_pairs(replay.frame(frame), expected);
         const Candidates got = ahead->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
-        ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), sorted(expected));
-        ASSERT_FALSE(expected.empty()) << "a scene whose frames have candidates";
+        ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), cpu[frame]);
         const auto profile = ahead->last_profile();
         ASSERT_TRUE(profile.has_value());
         EXPECT_GT(profile->transfer_seconds, 0) << "the poses' upload is timed wherever it ran";
