@@ -142,6 +142,14 @@ void decide_pairs(std::span<const Pair> candidates, std::vector<State>& states, 
     if (hits[k]) out.push_back(candidates[k]);
 }
 
+/// The threads' counters of decide_pairs' states, summed (each state's `counters`, with add()).
+template <class State>
+auto summed_counters(const std::vector<State>& states) {
+  decltype(State::counters) sum{};
+  for (const State& state : states) sum.add(state.counters);
+  return sum;
+}
+
 /// Sorts `v` on up to `threads` threads. `less` must be a total order on the values (equal values
 /// identical), so that the result is the one sorted sequence. Each thread sorts a part; splitters
 /// sampled from the sorted parts deal each value range to one thread, which merges its share of

@@ -46,11 +46,7 @@ class AllTriangles final : public HostNarrowPhase {
     });
   }
 
-  NarrowCounters counters() const override {
-    NarrowCounters sum;
-    for (const ThreadState& state : threads_state_) sum.add(state.counters);
-    return sum;
-  }
+  NarrowCounters counters() const override { return parallel::summed_counters(threads_state_); }
 
  private:
   /// A thread's own: the world frame's moved meshes and its share of the counters.
@@ -126,11 +122,7 @@ class ExactAllTriangles final : public HostNarrowPhase {
                            [&](ThreadState& state, const Pair& pair) { return decide(poses, pair, state); });
   }
 
-  NarrowCounters counters() const override {
-    NarrowCounters sum;
-    for (const ThreadState& state : threads_state_) sum.add(state.counters);
-    return sum;
-  }
+  NarrowCounters counters() const override { return parallel::summed_counters(threads_state_); }
 
  private:
   /// A thread's own: the pair's moved meshes and its share of the counters.

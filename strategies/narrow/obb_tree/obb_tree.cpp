@@ -85,11 +85,7 @@ class ObbTreeNarrow final : public HostNarrowPhase {
                            [&](ThreadState& state, const Pair& pair) { return decide(forest, poses, pair, state); });
   }
 
-  NarrowCounters counters() const override {
-    NarrowCounters sum;
-    for (const ThreadState& state : threads_state_) sum.add(state.counters);
-    return sum;
-  }
+  NarrowCounters counters() const override { return parallel::summed_counters(threads_state_); }
 
  private:
   /// A thread's own: its walk's stack and its share of the counters, on cache lines of its own.
