@@ -380,14 +380,14 @@ expect_error "spheres in float" "'spheres'" "float" -- \
 # meshes' pairs; --model auto finds a plain cube mesh to be that box, and says so.
 "$collide" generate brownian --shape box --mesh cube --objects 64 --frames 3 --density 0.3 --out "$work/box" \
   --replay on 2>/dev/null
-if grep -q '"shape": "box"' "$work/box/scene.json" &&
-   "$collide" simulate --scene "$work/box/scene.json" --narrow shapes -q >"$work/box-shapes" &&
-   "$collide" simulate --scene "$work/box/scene.json" --narrow obb-tree -q >"$work/box-meshes" &&
-   cmp -s "$work/box-shapes" "$work/box-meshes" && [ -s "$work/box-shapes" ]; then
-  pass
-else
-  fail "analytic boxes"
-fi
+# A generated scene of analytic shapes: it declares them, and --narrow shapes gives its meshes' pairs, some.
+shapes_give_the_meshes_pairs() {  # scene folder, shape
+  grep -q "\"shape\": \"$2\"" "$1/scene.json" &&
+    "$collide" simulate --scene "$1/scene.json" --narrow shapes -q >"$1-shapes" &&
+    "$collide" simulate --scene "$1/scene.json" --narrow obb-tree -q >"$1-meshes" &&
+    cmp -s "$1-shapes" "$1-meshes" && [ -s "$1-shapes" ]
+}
+if shapes_give_the_meshes_pairs "$work/box" box; then pass; else fail "analytic boxes"; fi
 expect_error "analytic boxes of a sphere" "--shape box needs --mesh cube" -- \
   "$collide" generate brownian --shape box --out "$work/box-sphere"
 "$collide" generate brownian --mesh cube --objects 64 --frames 3 --replay on --out "$work/cubes" 2>/dev/null
@@ -422,14 +422,7 @@ expect_error "a capsule of negative radius" "cap-bad.json: meshes[0].radius: mus
 # in a mesh file; "convex" on a mesh that is not, one line naming the file and the mesh.
 "$collide" generate brownian --shape convex --mesh polytope --triangles 40 --objects 96 --frames 3 --density 0.3 \
   --replay on --out "$work/cvx" 2>/dev/null
-if grep -q '"shape": "convex"' "$work/cvx/scene.json" &&
-   "$collide" simulate --scene "$work/cvx/scene.json" --narrow shapes -q >"$work/cvx-shapes" &&
-   "$collide" simulate --scene "$work/cvx/scene.json" --narrow obb-tree -q >"$work/cvx-meshes" &&
-   cmp -s "$work/cvx-shapes" "$work/cvx-meshes" && [ -s "$work/cvx-shapes" ]; then
-  pass
-else
-  fail "analytic convex polytopes"
-fi
+if shapes_give_the_meshes_pairs "$work/cvx" convex; then pass; else fail "analytic convex polytopes"; fi
 if "$collide" run --mesh "$work/cvx/mesh.inp" --trans "$work/cvx/trans" --objects 96 --narrow shapes --model auto \
      >/dev/null 2>"$work/cvx.err" && grep -q "^model: mesh 0 (40 triangles) as the convex polytope" "$work/cvx.err"; then
   pass
