@@ -392,12 +392,11 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   PipelineConfig config = c.config;
   if (replay.frame_count() < 2) config.options.keep_unmoved = false;
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses() && config.options.upload_ahead);
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead());
   // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once)
   // and the poses' registration with the device.
   state.counters["setup_s"] = seconds_since(setup_start);
-  if (pipeline.uploads_host_poses() && config.options.upload_ahead)
-    state.counters["poses_pinned"] = pinned.pinned() ? 1 : 0;
+  if (pipeline.uploads_ahead()) state.counters["poses_pinned"] = pinned.pinned() ? 1 : 0;
   const std::size_t frames = replay.frame_count();
   FrameStats stats;
   Warmup warmup;

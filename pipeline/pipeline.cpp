@@ -247,7 +247,7 @@ PinnedPoses::~PinnedPoses() {
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
                      const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_host_poses() && config.options.upload_ahead);
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead());
   check_replay_poses(replay, config.narrow, source);
   RunResult result;
   result.frames.reserve(replay.frame_count());

@@ -81,7 +81,7 @@ class StaticPairCache {
 };
 
 /// Poses page-locked and registered with the device while this lives, where `wanted` (a pipeline
-/// that uploads host poses, Pipeline::uploads_host_poses, with --upload-ahead): a GPU phase then
+/// that uploads host poses with --upload-ahead, Pipeline::uploads_ahead): a GPU phase then
 /// uploads them as they are,
 /// without staging, and a replay's next frame while this one is detected (--upload-ahead). Where
 /// the build has no CUDA or the registration fails (the host locks only so much memory), nothing
@@ -106,8 +106,11 @@ class Pipeline {
   /// frame's poses where the caller knows them (a replay), kept unchanged until that frame, which
   /// a GPU broad phase uploads while this frame is detected.
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr, std::span<const Pose> next = {});
-  /// Whether a phase uploads the host's poses to a device each frame (a GPU phase given host poses).
-  bool uploads_host_poses() const { return broad_info_->device == Device::Gpu || narrow_info_->device == Device::Gpu; }
+  /// Whether a GPU phase uploads the host's poses each frame with --upload-ahead: a replay's poses
+  /// are then worth registering with the device (PinnedPoses).
+  bool uploads_ahead() const {
+    return config_.options.upload_ahead && (broad_info_->device == Device::Gpu || narrow_info_->device == Device::Gpu);
+  }
   /// Whether detect_resident works: a broad phase that takes resident poses, chained to a narrow
   /// phase that takes queued candidates.
   bool takes_resident_poses() const;

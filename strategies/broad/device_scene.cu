@@ -90,8 +90,8 @@ __global__ void __launch_bounds__(kMaxBlockSize)
 
 }  // namespace
 
-DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind)
-    : kind_(kind), objects_(uint32_t(geometry.object_count())), poses_(objects_) {
+DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path)
+    : kind_(kind), objects_(uint32_t(geometry.object_count())), poses_(objects_, registered_path) {
   std::vector<MeshSphere> spheres;
   std::vector<Triangle<double>> triangles;
   std::vector<uint32_t> first, count;
@@ -142,7 +142,14 @@ bool registered(std::span<const Pose> poses) {
 
 }  // namespace
 
-DevicePoses::DevicePoses(uint32_t objects) : objects_(objects) { poses_.reserve(objects); }
+DevicePoses::DevicePoses(uint32_t objects, bool registered_path)
+    : objects_(objects), registered_path_(registered_path) {
+  poses_.reserve(objects);
+}
+
+bool DevicePoses::uploads_as_they_are(std::span<const Pose> poses) const {
+  return registered_path_ && registered(poses);
+}
 
 DevicePoses::~DevicePoses() {
   // No error may leave a destructor: what the copies failed with is moot now.
@@ -174,7 +181,7 @@ void DevicePoses::rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tal
 void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally) {
   poses = poses.first(objects_);
   last_upload_ = &upload_;
-  if (registered(poses)) {
+  if (uploads_as_they_are(poses)) {
     raw_.reserve(objects_);
     upload_.begin(stream);
     raw_.upload(poses.data(), objects_, stream);
@@ -193,7 +200,7 @@ void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t str
 
 void DevicePoses::prefetch(std::span<const Pose> next) {
   ahead_poses_ = {};
-  if (objects_ == 0 || next.size() < objects_ || !registered(next.first(objects_))) return;
+  if (objects_ == 0 || next.size() < objects_ || !uploads_as_they_are(next.first(objects_))) return;
   ahead_raw_.reserve(objects_);
   // Behind the rewriting of the last upload ahead, which reads the buffer this one overwrites.
   ahead_rewritten_.make_wait(ahead_stream_);

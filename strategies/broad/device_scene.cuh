@@ -20,7 +20,9 @@ namespace collide::gpu {
 /// next is staged, so that a large frame costs about the slower of the two, not their sum.
 class DevicePoses {
  public:
-  explicit DevicePoses(uint32_t objects);
+  /// `registered_path`: poses in registered memory go up as they are (--upload-ahead); without it
+  /// every frame is staged, and no frame asks the runtime where its poses lie.
+  DevicePoses(uint32_t objects, bool registered_path);
   /// Waits for an upload ahead under way (it writes this object's buffers).
   ~DevicePoses();
   DevicePoses(const DevicePoses&) = delete;
@@ -53,7 +55,11 @@ class DevicePoses {
   /// Queues the rewriting of `raw` (poses as the host holds them) into poses_.
   void rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally);
 
+  /// Whether `poses` are to go up as they are: registered memory, where the registered path is on.
+  bool uploads_as_they_are(std::span<const Pose> poses) const;
+
   uint32_t objects_;
+  bool registered_path_;
   PinnedBuffer<DevicePose> staged_;
   DeviceBuffer<DevicePose> poses_;
   DeviceBuffer<Pose> raw_;  ///< registered poses as they came up
@@ -72,7 +78,8 @@ class DevicePoses {
 
 class DeviceScene {
  public:
-  DeviceScene(const SceneGeometry& geometry, BoundsKind kind);
+  /// `registered_path`: as DevicePoses'.
+  DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path = false);
   DevicePoses& poses() { return poses_; }
   const DevicePoses& poses() const { return poses_; }
   /// Queues the box computation from the frame's poses on the device: the uploaded ones

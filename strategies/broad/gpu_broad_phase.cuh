@@ -28,7 +28,7 @@ class GpuBroadPhase : public BroadPhase {
   }
   void prepare(const SceneGeometry& geometry) final {
     stream_ = own_stream_;
-    scene_.emplace(geometry, options_.bounds);
+    scene_.emplace(geometry, options_.bounds, options_.upload_ahead);
     graph_.reset();
     frames_ = 0;
     restart(scene_->objects());
