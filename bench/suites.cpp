@@ -11,6 +11,7 @@
 #include "generators/extreme.hpp"
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
+#include "pipeline/simulation.hpp"
 #include "python_peers.hpp"
 
 namespace collide::bench {
@@ -523,6 +524,44 @@ SceneDescription container_scene(std::size_t objects, std::size_t frames) {
   return scene;
 }
 
+// Candidate pairs an object in a scene's first frame, as the CPU cell sweep finds them (cube bounds).
+double candidates_per_object(const SceneDescription& scene) {
+  std::vector<Pose> poses;
+  poses.reserve(scene.objects.size());
+  for (const ObjectState& o : scene.objects) poses.push_back(pose_of(o));
+  const SceneGeometry geometry = scene.geometry();  // the broad phase keeps a view of it
+  auto broad = find_broad("cell-sweep").make(StrategyOptions{});
+  broad->prepare(geometry);
+  std::vector<Pair> pairs;
+  broad->find_pairs(poses, pairs);
+  return double(pairs.size()) / double(std::max<std::size_t>(scene.objects.size(), 1));
+}
+
+// The uniform Brownian scene of N 24-triangle spheres with about as many candidate pairs an object
+// as `family` has in its first frame (within 10%, from the density by up to four secant steps: the
+// count grows about linearly with the density), so that a family's frame is compared with uniform
+// work of its amount, not with the 5% scene whatever its crowding. A settled pile's neighbours
+// outnumber what a uniform scene reaches below a volume fraction of 0.95: there it is the nearest
+// (each row carries its candidate pairs, so the report shows how near).
+SceneDescription uniform_like(const SceneDescription& family, std::size_t objects, std::size_t frames) {
+  const double target = candidates_per_object(family);
+  BrownianOptions o = brownian(objects, 24, Speed::Slow, frames);
+  SceneDescription scene = make_brownian(o);
+  double density = o.density, count = candidates_per_object(scene);
+  double last_density = 0, last_count = 0;
+  for (int step = 0; step < 4 && std::abs(count - target) > 0.1 * target; ++step) {
+    const double slope = last_density > 0 && density != last_density ? (count - last_count) / (density - last_density)
+                                                                      : count / density;
+    last_density = density;
+    last_count = count;
+    density = std::clamp(density + (target - count) / std::max(slope, 1e-12), 1e-6, 0.95);
+    o.density = density;
+    scene = make_brownian(o);
+    count = candidates_per_object(scene);
+  }
+  return scene;
+}
+
 // Every scene family at 64K and 1M objects (big meshes at their own sizes): the GPU broad phases
 // with the narrow phase that suits the meshes, the CPU's best pipeline at 64K, every replayed case
 // checked against the oracle, and the GPU pipelines also from poses resident on the device.
@@ -562,9 +601,20 @@ Suite scenes() {
     std::vector<PipelineConfig> terrain_pairs = pairs_with({"gpu-warp"}, true);
     terrain_pairs.push_back(pair_of("gpu-cell-sweep", "gpu-dfs"));
     const std::vector<PipelineConfig> with_in_grid = pairs_with({"gpu-all-triangles"}, true);
+    // Beside each slow family, the uniform Brownian scene of its amount of work (its candidate pairs
+    // an object), with the default GPU pipeline and at 64K the CPU's best: the yardstick of the
+    // family's frame.
+    std::vector<PipelineConfig> yardstick{pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+    if (!large) yardstick.push_back(pair_of("cell-sweep", "obb-tree"));
+    const auto add_uniform_like = [&](const std::string& family, std::function<SceneDescription()> make) {
+      add_scene_cases(
+          s, {shared([=] { return uniform_like(make(), n, frames); }), "uniform-like-" + family, n, 24, 24},
+          yardstick, true);
+    };
     for (Speed speed : {Speed::Slow, Speed::Fast}) {
       if (speed == Speed::Fast && large) continue;  // fast motion at 64K: the coherence it breaks shows there
       const std::string suffix = speed == Speed::Fast ? "-fast" : "";
+      const bool slow = speed == Speed::Slow;
       add_scene_cases(s,
                       {shared([=] { return make_brownian(brownian(n, 24, speed, frames)); }),
                        "brownian-" + speed_name(speed), n, 24, 24},
@@ -575,6 +625,7 @@ Suite scenes() {
       mixed.frames = frames;
       add_scene_cases(s, {shared([=] { return make_mixed_sizes(mixed); }), "mixed-sizes" + suffix, n, 24, 24}, pairs,
                       true);
+      if (slow) add_uniform_like("mixed-sizes", [=] { return make_mixed_sizes(mixed); });
       GroundOptions ground;
       ground.objects = n;
       ground.terrain_triangles = large ? 200000 : 20000;
@@ -583,17 +634,20 @@ Suite scenes() {
       add_scene_cases(
           s, {shared([=] { return make_ground(ground); }), "ground" + suffix, n + 1, 24, ground.terrain_triangles},
           terrain_pairs, true);
+      if (slow) add_uniform_like("ground", [=] { return make_ground(ground); });
       ClustersOptions clusters;
       clusters.objects = n;
       clusters.speed = speed;
       clusters.frames = frames;
       add_scene_cases(s, {shared([=] { return make_clusters(clusters); }), "clusters" + suffix, n, 24, 24}, pairs,
                       true);
+      if (slow) add_uniform_like("clusters", [=] { return make_clusters(clusters); });
       PileOptions pile;
       pile.objects = n;
       pile.speed = speed;
       pile.frames = frames;
       add_scene_cases(s, {shared([=] { return make_pile(pile); }), "pile" + suffix, n, 24, 24}, pairs, true);
+      if (slow) add_uniform_like("pile", [=] { return make_pile(pile); });
     }
     add_scene_cases(s, {shared([=] { return container_scene(n, frames); }), "container", n + 1, 24, 24}, with_in_grid,
                     true);
