@@ -463,7 +463,7 @@ Suite accuracy() {
 Suite peers() {
   Suite s{"peers",
           "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the "
-          "earlier CUDA port's scenes, N to 256K, T to 6144; false negatives and positives against the exact oracle",
+          "earlier CUDA port's scenes, N to 256K (1M on the GPU), T to 6144; false negatives and positives against the exact oracle",
           0.3,
           {},
           {},
@@ -504,7 +504,8 @@ Suite peers() {
   };
   for (std::size_t n : {1024u, 2048u, 4096u})
     for (std::size_t t : {8u, 24u}) add_scene(brownian(n, t, Speed::Slow, 24));
-  for (std::size_t n : {16384u, 65536u, 262144u}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
+  // 1M: the GPU pipelines and GPU peers (the CPU's stop at 256K, skipped with the reason).
+  for (std::size_t n : {16384u, 65536u, 262144u, 1u << 20}) add_scene(brownian(n, 24, Speed::Slow, frames_for(n)));
   for (std::size_t t : {96u, 384u, 1536u, 6144u}) add_scene(brownian(1024, t, Speed::Slow, 12));
   return s;
 }
