@@ -25,7 +25,8 @@ BROAD_1M = {
 }
 CUB_SORT_1M = {"reference": "cub-radix-sort-pairs", "objects": 1048576}
 # The scenes suite's default GPU pipeline at 1M objects, from poses resident on the device; each
-# family against the uniform Brownian scene of the same run.
+# family against the uniform Brownian scene of its candidate pairs an object (uniform-like-<family>;
+# the container, whose one large box adds no work to the others, against the 5% scene) in the same run.
 SCENE_1M = {
     "triangles": 24,
     "broad": "gpu-cell-sweep",
@@ -116,22 +117,22 @@ TARGETS = (
         Target(
             key=f"scene-{family}-1m",
             text=f"{family}, 1M x 24 (gpu-cell-sweep + {extra.get('narrow', 'gpu-all-triangles')} from resident "
-            "poses) within 2x of the uniform scene's frame (gpu-all-triangles) in the same run",
+            f"poses) within 2x of the frame of {uniform} (gpu-all-triangles) in the same run",
             case=dict(SCENE_1M, scene=family, **extra),
             counter="real_time",
-            reference=UNIFORM_1M,
+            reference=dict(UNIFORM_1M, scene=uniform),
             times=2.0,
             unit="ms",
             sources=SCENE_SOURCES,
             pending=SCENES_PENDING,
         )
-        for family, extra in (
-            ("mixed-sizes", {}),
-            ("clusters", {}),
-            ("pile", {}),
+        for family, extra, uniform in (
+            ("mixed-sizes", {}, "uniform-like-mixed-sizes"),
+            ("clusters", {}, "uniform-like-clusters"),
+            ("pile", {}, "uniform-like-pile"),
             # A fixed terrain or container is one object more; the terrain's pairs take a tree walk.
-            ("ground", {"objects": 1048577, "narrow": "gpu-warp"}),
-            ("container", {"objects": 1048577}),
+            ("ground", {"objects": 1048577, "narrow": "gpu-warp"}, "uniform-like-ground"),
+            ("container", {"objects": 1048577}, "brownian-slow"),
         )
     ),
     Target(
