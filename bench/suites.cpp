@@ -678,7 +678,8 @@ Suite scenes() {
 // where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
 // the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
 // their 24-triangle meshes; boxes as boxes beside their 12 triangles; capsules as capsules beside
-// their 48 triangles; convex polytopes of 24 to 100 faces as polytopes beside their triangles.
+// their 48 triangles; convex polytopes of 24 to 100 faces as polytopes beside their triangles
+// (on the GPU, boxes and polytopes by gpu-spheres' polytope test).
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
@@ -726,7 +727,8 @@ Suite model() {
     const Source box_source = [boxes] { return std::make_shared<const SceneDescription>(make_brownian(boxes)); };
     add_scene_cases(s, {box_source, "brownian-analytic-boxes", n, 12, 12},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
-                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-warp"),
+                     pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
     // Capsules as capsules: 48-triangle capsules (the cylinder as long as the radius) declared
     // analytic, decided as capsules (`shapes`) and as their meshes (`obb-tree`, the oracle's answer):
@@ -760,7 +762,8 @@ Suite model() {
     };
     add_scene_cases(s, {convex_source, "brownian-analytic-convex", n, 62, 100},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
-                     pair_of("gpu-cell-sweep", "gpu-warp"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-warp"),
+                     pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
   }
   return s;

@@ -176,8 +176,8 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .sorts_its_pairs = true},
     {.name = "gpu-spheres",
      .device = Device::Gpu,
-     .summary = "analytic spheres as spheres on the device (|r1 - r2| <= |c1 - c2| <= r1 + r2, in double); gpu-warp "
-                "for meshes",
+     .summary = "analytic spheres, capsules and (in double and float) convex polytopes and boxes as themselves on "
+                "the device; gpu-warp for meshes",
      .handles_general_affine = false,
      .precisions = every,
      .factory = make_gpu_spheres,

@@ -89,6 +89,23 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
   return scene;
 }
 
+/// random_scene's crowd with analytic convex polytopes of 24 and 100 faces (a third of the objects
+/// on the larger) and analytic boxes among the tori and blobs, of scales from 0.3 to 2.3.
+inline SceneDescription polytope_crowd(uint64_t seed, std::size_t objects) {
+  SceneDescription scene = random_scene(seed, objects, test_frames(4), 2.5);
+  scene.mesh_specs[1]["shape"] = "box";
+  scene.mesh_specs[0] = {{"generator", "polytope"}, {"triangles", 24}, {"seed", seed % 100}, {"shape", "convex"}};
+  scene.mesh_specs.push_back(
+      {{"generator", "polytope"}, {"triangles", 100}, {"seed", 1 + seed % 100}, {"shape", "convex"}});
+  scene.meshes[0] = mesh_from_spec(scene.mesh_specs[0], "test", "");
+  scene.meshes.push_back(mesh_from_spec(scene.mesh_specs[4], "test", ""));
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    if (i % 3 == 0) scene.objects[i].mesh = 4;
+    scene.objects[i].scale = 0.3 + 2.0 * uniform(seed, i, 78);
+  }
+  return scene;
+}
+
 /// The V-Collide demo's folder: the repository's data/ (COLLIDE_DATA overrides it, as for `collide`).
 inline std::string vcollide_sample_dir() {
   const char* override_dir = std::getenv("COLLIDE_DATA");

@@ -13,6 +13,7 @@
 #include "collide/timing.hpp"
 #include "gpu_narrow_phase.cuh"
 #include "strategies/narrow/spheres/capsule_rule.hpp"
+#include "strategies/narrow/spheres/convex_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 
 namespace collide::gpu {
@@ -46,6 +47,9 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
     }
     spheres_.upload(spheres.data(), spheres.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `spheres` goes
+    prepare_polytopes(geometry);
+  } else {
+    any_polytope_ = false;
   }
   if (options_.keep_unmoved) {
     seen_poses_.reserve(std::max<uint32_t>(object_count_, 1));
@@ -62,6 +66,42 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   // Guesses from another scene's frames would only cost time: none.
   last_tally_ = {};
   last_candidates_ = 0;
+}
+
+void GpuNarrowPhase::prepare_polytopes(const SceneGeometry& geometry) {
+  std::vector<DevicePolytope> table(geometry.meshes.size(), DevicePolytope{0, 0, 0, 0, 0, 0, {0, 0, 0}, 0});
+  std::vector<Vec3<double>> vertices, normals;
+  std::vector<double> offsets;
+  std::vector<ConvexPolytope::Edge> edges;
+  any_polytope_ = false;
+  for (std::size_t m = 0; m < table.size(); ++m) {
+    const AnalyticShape shape = geometry.shape_of_mesh(m);
+    std::optional<ConvexPolytope> box;
+    const ConvexPolytope* polytope = nullptr;
+    if (shape.kind == AnalyticShape::Kind::Convex && shape.polytope) {
+      polytope = shape.polytope.get();
+    } else if (shape.kind == AnalyticShape::Kind::Box) {
+      std::string why;  // a box's mesh that is no polytope stays a mesh, decided on its triangles
+      box = convex_polytope_of_mesh(geometry.meshes[m], why);
+      if (box) polytope = &*box;
+    }
+    if (!polytope) continue;
+    any_polytope_ = true;
+    table[m] = {uint32_t(vertices.size()), uint32_t(polytope->vertices.size()), uint32_t(normals.size()),
+                uint32_t(polytope->normals.size()), uint32_t(edges.size()), uint32_t(polytope->edges.size()),
+                polytope->center, polytope->radius};
+    vertices.insert(vertices.end(), polytope->vertices.begin(), polytope->vertices.end());
+    normals.insert(normals.end(), polytope->normals.begin(), polytope->normals.end());
+    offsets.insert(offsets.end(), polytope->offsets.begin(), polytope->offsets.end());
+    edges.insert(edges.end(), polytope->edges.begin(), polytope->edges.end());
+  }
+  if (!any_polytope_) return;
+  polytopes_.upload(table.data(), table.size(), nullptr);
+  polytope_vertices_.upload(vertices.data(), vertices.size(), nullptr);
+  polytope_normals_.upload(normals.data(), normals.size(), nullptr);
+  polytope_offsets_.upload(offsets.data(), offsets.size(), nullptr);
+  polytope_edges_.upload(edges.data(), std::max<std::size_t>(edges.size(), 1), nullptr);
+  COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before the host arrays go
 }
 
 void GpuNarrowPhase::collide(const Candidates& candidates, std::vector<Pair>& out) {
@@ -262,14 +302,51 @@ __device__ __forceinline__ bool capsules_may_meet(const WorldCapsule& p, const W
   return !inside(p, q) && !inside(q, p);
 }
 
+// A polytope of the tables as polytopes_meet reads it: in its own model frame, or mapped into
+// another object's (each value as it is read, so that no thread needs room for a placed copy).
+struct TablePolytope {
+  const PolytopeTables& t;
+  DevicePolytope p;
+  __device__ uint32_t vertex_count() const { return p.vertex_count; }
+  __device__ Vec3<double> vertex(uint32_t i) const { return t.vertices[p.first_vertex + i]; }
+  __device__ uint32_t face_count() const { return p.face_count; }
+  __device__ Vec3<double> normal(uint32_t f) const { return t.normals[p.first_face + f]; }
+  __device__ double offset(uint32_t f) const { return t.offsets[p.first_face + f]; }
+  __device__ uint32_t edge_count() const { return p.edge_count; }
+  __device__ ConvexPolytope::Edge edge(uint32_t e) const { return t.edges[p.first_edge + e]; }
+  __device__ Vec3<double> center() const { return p.center; }
+  __device__ double radius() const { return p.radius; }
+};
+
+struct MappedTablePolytope {
+  TablePolytope own;
+  RelativeMap map;
+  __device__ uint32_t vertex_count() const { return own.vertex_count(); }
+  __device__ Vec3<double> vertex(uint32_t i) const { return map.apply(own.vertex(i)); }
+  __device__ uint32_t face_count() const { return own.face_count(); }
+  __device__ Vec3<double> normal(uint32_t f) const { return map.rotation * own.normal(f); }
+  __device__ double offset(uint32_t f) const { return map.scale * own.offset(f) + dot(normal(f), map.translation); }
+  __device__ uint32_t edge_count() const { return own.edge_count(); }
+  __device__ ConvexPolytope::Edge edge(uint32_t e) const {
+    const ConvexPolytope::Edge edge = own.edge(e);
+    return {edge.a, edge.b, map.rotation * edge.n0, map.rotation * edge.n1, map.rotation * edge.arc};
+  }
+  __device__ Vec3<double> center() const { return map.apply(own.center()); }
+  __device__ double radius() const { return map.scale * own.radius(); }
+};
+
 // The pre-decision: a candidate of two unmoved objects keeps last frame's answer (moved non-null),
 // a pair of two analytic spheres is decided as spheres, one of capsules (or a capsule and a sphere)
-// as capsules (spheres non-null); the others go on, in `rest`, to the strategy's kernels.
+// as capsules (spheres non-null), and in double and float one of two polytopes (analytic convex
+// polytopes or boxes) as polytopes, by the host's own test (polytopes.polytopes non-null); the
+// others go on, in `rest`, to the strategy's kernels. The bounded modes leave polytopes to the
+// kernels: the host's exact answer for them is on their triangles.
 __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsigned long long* last_keys,
-                                uint32_t last_count, uint32_t object_bits, const DeviceSphere* spheres, bool bounded,
-                                PairSink hits, PairSink rest, NarrowTally* tally) {
+                                uint32_t last_count, uint32_t object_bits, const DeviceSphere* spheres,
+                                PolytopeTables polytopes, bool bounded, PairSink hits, PairSink rest,
+                                NarrowTally* tally) {
   WarpBatchedPush<> hit(hits), later(rest);
-  unsigned long long kept = 0, sphere_pairs = 0;
+  unsigned long long kept = 0, shape_pairs = 0;
   for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     if (moved && !moved[p.i] && !moved[p.j]) {
       ++kept;
@@ -281,7 +358,7 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
       const DevicePose& pa = f.poses[p.i];
       const DevicePose& pb = f.poses[p.j];
       if (a.radius > 0 && b.radius > 0 && pa.scale > 0 && pb.scale > 0) {
-        ++sphere_pairs;
+        ++shape_pairs;
         if (a.half_length > 0 || b.half_length > 0) {
           const Vec3<double> axis_a{0, a.half_length, 0}, axis_b{0, b.half_length, 0};
           const WorldCapsule ca{pa.affine.apply(a.center - axis_a), pa.affine.apply(a.center + axis_a),
@@ -296,14 +373,26 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
         return;
       }
     }
+    if (polytopes.polytopes && !bounded) {
+      const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
+      const DevicePolytope a = polytopes.polytopes[ma], b = polytopes.polytopes[mb];
+      const DevicePose& pa = f.poses[p.i];
+      const DevicePose& pb = f.poses[p.j];
+      if (a.face_count > 0 && b.face_count > 0 && pa.scale > 0 && pb.scale > 0) {
+        ++shape_pairs;
+        if (polytopes_meet(TablePolytope{polytopes, a}, MappedTablePolytope{{polytopes, b}, relative_map(pa, pb)}))
+          hit(p);
+        return;
+      }
+    }
     later(p);
   });
   hit.flush();
   later.flush();
-  const unsigned long long kept_sum = warp_sum(kept), sphere_sum = warp_sum(sphere_pairs);
+  const unsigned long long kept_sum = warp_sum(kept), shape_sum = warp_sum(shape_pairs);
   if ((threadIdx.x & 31) == 0) {
     if (kept_sum) atomicAdd(&tally->kept, kept_sum);
-    if (sphere_sum) atomicAdd(&tally->pairs_tested, sphere_sum);  // a sphere pair takes no box or triangle test
+    if (shape_sum) atomicAdd(&tally->pairs_tested, shape_sum);  // a sphere pair takes no box or triangle test
   }
 }
 
@@ -347,8 +436,11 @@ void GpuNarrowPhase::review_unmoved(const NarrowTally& t, bool repeats_frame) {
 NarrowFrame GpuNarrowPhase::predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally) {
   rest_.reserve(std::max<uint32_t>(frame.count, 1));
   launch(frame.launch_count, 0, predecide_pairs, frame, unmoved_plan_.compare ? moved_.data() : nullptr,
-         last_keys_.data(), last_key_count_, object_bits_, analytic_spheres_ ? spheres_.data() : nullptr, bounded(),
-         hits, PairSink{rest_.data(), frame.count, &tally->rest}, tally);
+         last_keys_.data(), last_key_count_, object_bits_, analytic_spheres_ ? spheres_.data() : nullptr,
+         any_polytope_ ? PolytopeTables{polytopes_.data(), polytope_vertices_.data(), polytope_normals_.data(),
+                                        polytope_offsets_.data(), polytope_edges_.data()}
+                       : PolytopeTables{nullptr, nullptr, nullptr, nullptr, nullptr},
+         bounded(), hits, PairSink{rest_.data(), frame.count, &tally->rest}, tally);
   NarrowFrame rest = frame;
   rest.pairs = rest_.data();
   if (!takes_pending_count()) {

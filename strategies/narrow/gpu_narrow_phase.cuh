@@ -10,6 +10,7 @@
 #include <optional>
 #include <type_traits>
 
+#include "collide/convex.hpp"
 #include "gpu/pair_output.cuh"
 #include "strategies/broad/device_scene.cuh"
 #include "strategies/narrow/obb_tree/tree.hpp"
@@ -58,6 +59,23 @@ struct DeviceSphere {
   Vec3<double> center;
   double radius;
   double half_length;
+};
+
+/// A mesh's convex polytope on the device (gpu-spheres: analytic polytopes, and boxes as the
+/// polytopes they are): its spans in the PolytopeTables' arrays; face_count 0 where the mesh is none.
+struct DevicePolytope {
+  uint32_t first_vertex, vertex_count, first_face, face_count, first_edge, edge_count;
+  Vec3<double> center;
+  double radius;
+};
+
+/// Every polytope's arrays, one after another; polytopes null where the scene has none.
+struct PolytopeTables {
+  const DevicePolytope* polytopes;  ///< one a mesh
+  const Vec3<double>* vertices;
+  const Vec3<double>* normals;
+  const double* offsets;
+  const ConvexPolytope::Edge* edges;
 };
 
 /// Indices of the candidates a bounded walk could not decide; as large as the candidates.
@@ -220,8 +238,16 @@ class GpuNarrowPhase : public NarrowPhase {
   /// strategy's kernels then see.
   NarrowFrame predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally);
 
+  /// Uploads the polytopes of the meshes that are analytic convex polytopes or boxes, where any is.
+  void prepare_polytopes(const SceneGeometry& geometry);
+
   bool analytic_spheres_ = false;
   DeviceBuffer<DeviceSphere> spheres_;  // one a mesh, where analytic_spheres_
+  bool any_polytope_ = false;
+  DeviceBuffer<DevicePolytope> polytopes_;  // one a mesh, where any_polytope_
+  DeviceBuffer<Vec3<double>> polytope_vertices_, polytope_normals_;
+  DeviceBuffer<double> polytope_offsets_;
+  DeviceBuffer<ConvexPolytope::Edge> polytope_edges_;
   DeviceBuffer<Pair> rest_;
   PinnedBuffer<unsigned long long> rest_count_;  // for strategies that take no pending count
   std::size_t last_rest_ = 0;

@@ -565,6 +565,38 @@ TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
   }
 }
 
+// gpu-spheres decides a pair of two analytic convex polytopes (or boxes, as the polytopes they are)
+// in double and float as the CPU's `shapes` does, by the same test: the CPU's answers, with every
+// kind of candidate hand-off, no triangle test where every object is a polytope or a box, and in
+// the bounded modes (which leave polytopes to the tree walk and the host) the exact answer.
+TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay crowd = record(test::polytope_crowd(seed, 240));
+  SceneDescription only = test::polytope_crowd(seed, 240);
+  for (ObjectState& o : only.objects)
+    if (o.mesh == 2 || o.mesh == 3) o.mesh = 0;  // the tori and blobs become polytopes
+  const Replay shapes_only = record(only);
+  for (const auto& [name, replay] :
+       std::vector<std::pair<std::string, const Replay*>>{{"among meshes", &crowd}, {"shapes only", &shapes_only}}) {
+    SCOPED_TRACE(name);
+    const RunResult expected = run_replay(*replay, config(kReferenceBroad, "shapes"));
+    ASSERT_GT(hits(expected), 50u);
+    for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
+      const RunResult got = run_replay(*replay, config(broad, "gpu-spheres"));
+      EXPECT_EQ(got.frames, expected.frames) << broad;
+    }
+    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames,
+              expected.frames);
+    const RunResult exact = run_replay(*replay, config(kReferenceBroad, "shapes", Precision::Exact));
+    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Exact)).frames, exact.frames);
+  }
+  const RunResult decided = run_replay(shapes_only, config("gpu-cell-sweep", "gpu-spheres"));
+  EXPECT_EQ(decided.counters.triangle_tests, 0u) << "a pair of two polytopes takes no triangle test";
+  EXPECT_GT(decided.counters.pairs_tested, 100u);
+}
+
 // A lattice of overlapping cubes (each meets its neighbours); from frame 1 on, the cubes of
 // `moving` (by index) get a new jitter each frame and the others stay at their frame-0 pose.
 Replay lattice_in_part_frozen(int side, std::size_t frames,

@@ -296,9 +296,10 @@ Tally compare_with_tessellation(const Replay& replay) {
       const bool in_band = margin <= e + rounding;
       out.in_bands += in_band;
       out.differ += hit != oracle_hit;
-      if (!in_band)
+      if (!in_band) {
         EXPECT_EQ(hit, oracle_hit) << "frame " << f << " pair " << p.i << "," << p.j << " margin " << margin << " e "
                                    << e;
+      }
     }
   }
   return out;

@@ -152,25 +152,10 @@ TEST(Convex, CapsulesAndSpheresMeetAPolytopeWhereTheyMeetItsTriangles) {
 // Polytopes of 24 and 100 faces, of many sizes, among boxes and plain meshes (tori, blobs): `shapes`
 // gives obb-tree's pairs (a polytope's and a box's mesh are themselves), and in filtered and exact
 // the oracle's; it decides the polytope and box pairs without a triangle test.
-SceneDescription polytope_crowd(uint64_t seed, std::size_t objects) {
-  SceneDescription scene = test::random_scene(seed, objects, test::test_frames(4), 2.5);
-  scene.mesh_specs[1]["shape"] = "box";
-  scene.mesh_specs[0] = {{"generator", "polytope"}, {"triangles", 24}, {"seed", seed % 100}, {"shape", "convex"}};
-  scene.mesh_specs.push_back(
-      {{"generator", "polytope"}, {"triangles", 100}, {"seed", 1 + seed % 100}, {"shape", "convex"}});
-  scene.meshes[0] = mesh_from_spec(scene.mesh_specs[0], "test", "");
-  scene.meshes.push_back(mesh_from_spec(scene.mesh_specs[4], "test", ""));
-  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
-    if (i % 3 == 0) scene.objects[i].mesh = 4;
-    scene.objects[i].scale = 0.3 + 2.0 * uniform(seed, i, 78);
-  }
-  return scene;
-}
-
 TEST(Convex, PolytopesGiveTheirMeshesAnswers) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  const Replay replay = record(polytope_crowd(seed, 240));
+  const Replay replay = record(test::polytope_crowd(seed, 240));
   ASSERT_EQ(replay.geometry.shape_of_mesh(4).kind, AnalyticShape::Kind::Convex);
   const RunResult meshes = run_replay(replay, config(kReferenceBroad, "obb-tree"));
   const RunResult polytopes = run_replay(replay, config(kReferenceBroad, "shapes"));
@@ -183,7 +168,7 @@ TEST(Convex, PolytopesGiveTheirMeshesAnswers) {
               run_replay(replay, config(kReferenceBroad, "obb-tree", Precision::Exact)).frames);
 
   // Polytopes and boxes only: every pair decided on the shapes, none by triangles.
-  SceneDescription only = polytope_crowd(seed, 240);
+  SceneDescription only = test::polytope_crowd(seed, 240);
   for (ObjectState& o : only.objects)
     if (o.mesh == 2 || o.mesh == 3) o.mesh = 0;
   const Replay shapes_only = record(only);
@@ -199,7 +184,7 @@ TEST(Convex, PolytopesGiveTheirMeshesAnswers) {
 TEST(Convex, PolytopesAmongCapsulesAndSpheresFollowTheTrianglesRule) {
   const uint64_t seed = test::test_seed();
   COLLIDE_SEED_TRACE(seed);
-  SceneDescription scene = polytope_crowd(seed, 240);
+  SceneDescription scene = test::polytope_crowd(seed, 240);
   scene.mesh_specs[2] = {
       {"generator", "capsule"}, {"triangles", 48}, {"radius", 0.4}, {"half_length", 0.5}, {"shape", "capsule"}};
   scene.mesh_specs[3] = sphere_spec(60, 1.0, true);

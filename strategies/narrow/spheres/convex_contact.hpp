@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "collide/convex.hpp"
+#include "collide/hd.hpp"
 #include "strategies/narrow/spheres/capsule_contact.hpp"
 
 namespace collide {
@@ -22,11 +23,13 @@ struct RelativeMap {
   Mat3<double> linear, rotation;
   Vec3<double> translation;
   double scale;
-  Vec3<double> apply(Vec3<double> x) const { return linear * x + translation; }
+  COLLIDE_HD_INLINE Vec3<double> apply(Vec3<double> x) const { return linear * x + translation; }
 };
 
-/// Object b's model frame into object a's, for similarity poses (a's inverse is L^T / s^2).
-inline RelativeMap relative_map(const Pose& a, const Pose& b) {
+/// Object b's model frame into object a's, for similarity poses (a's inverse is L^T / s^2); a Pose
+/// on the host, a DevicePose on the device.
+template <class PoseType>
+COLLIDE_HD_INLINE RelativeMap relative_map(const PoseType& a, const PoseType& b) {
   const double inv = 1.0 / (a.scale * a.scale);
   const Mat3<double> at = transpose(a.affine.linear);
   RelativeMap m;
@@ -68,14 +71,32 @@ inline void place(const ConvexPolytope& p, const RelativeMap& m, PlacedPolytope&
   out.radius = m.scale * p.radius;
 }
 
-/// Whether some face plane of (normals, offsets) has every point of `other` beyond it by more than
-/// the slack.
-inline bool a_face_separates(const std::vector<Vec3<double>>& normals, const std::vector<double>& offsets,
-                             const std::vector<Vec3<double>>& other, double slack) {
-  for (std::size_t f = 0; f < normals.size(); ++f) {
+/// What the polytope tests read of a polytope, by index, on the host or the device: a reader has
+/// vertex_count(), vertex(i), face_count(), normal(f), offset(f) (the face's plane: inside below),
+/// edge_count(), edge(e), center() and radius(). HostPolytope reads a ConvexPolytope or a
+/// PlacedPolytope; the device reads its own arrays, mapped into the other's frame as it goes.
+template <class P>
+struct HostPolytope {
+  const P& p;
+  uint32_t vertex_count() const { return uint32_t(p.vertices.size()); }
+  Vec3<double> vertex(uint32_t i) const { return p.vertices[i]; }
+  uint32_t face_count() const { return uint32_t(p.normals.size()); }
+  Vec3<double> normal(uint32_t f) const { return p.normals[f]; }
+  double offset(uint32_t f) const { return p.offsets[f]; }
+  uint32_t edge_count() const { return uint32_t(p.edges.size()); }
+  ConvexPolytope::Edge edge(uint32_t e) const { return p.edges[e]; }
+  Vec3<double> center() const { return p.center; }
+  double radius() const { return p.radius; }
+};
+
+/// Whether some face plane of `faces` has every vertex of `other` beyond it by more than the slack.
+template <class F, class V>
+COLLIDE_HD bool a_face_separates(const F& faces, const V& other, double slack) {
+  for (uint32_t f = 0; f < faces.face_count(); ++f) {
+    const Vec3<double> n = faces.normal(f);
     double nearest = 1e300;
-    for (const Vec3<double>& v : other) nearest = std::min(nearest, dot(normals[f], v));
-    if (nearest - offsets[f] > slack) return true;
+    for (uint32_t i = 0; i < other.vertex_count(); ++i) nearest = fmin(nearest, dot(n, other.vertex(i)));
+    if (nearest - faces.offset(f) > slack) return true;
   }
   return false;
 }
@@ -84,10 +105,10 @@ inline bool a_face_separates(const std::vector<Vec3<double>>& normals, const std
 enum class Side { Inside, On, Outside };  // Inside: strictly, below every plane
 
 template <class P>
-Side side_of(const P& p, Vec3<double> v) {
+COLLIDE_HD Side side_of(const P& p, Vec3<double> v) {
   Side side = Side::Inside;
-  for (std::size_t f = 0; f < p.normals.size(); ++f) {
-    const double s = dot(p.normals[f], v) - p.offsets[f];
+  for (uint32_t f = 0; f < p.face_count(); ++f) {
+    const double s = dot(p.normal(f), v) - p.offset(f);
     if (s > 0) return Side::Outside;
     if (s == 0) side = Side::On;
   }
@@ -97,26 +118,27 @@ Side side_of(const P& p, Vec3<double> v) {
 /// How the vertices of `inner` lie against `outer`: 1 if all strictly inside, -1 if all outside,
 /// 0 if some inside and some outside, or one on its surface (then the two surfaces meet).
 template <class A, class B>
-int vertices_against(const A& inner, const B& outer) {
+COLLIDE_HD int vertices_against(const A& inner, const B& outer) {
   bool inside = false, outside = false;
-  for (const Vec3<double>& v : inner.vertices) {
-    const Side s = side_of(outer, v);
+  for (uint32_t i = 0; i < inner.vertex_count(); ++i) {
+    const Side s = side_of(outer, inner.vertex(i));
     if (s == Side::On) return 0;
-    (s == Side::Inside ? inside : outside) = true;
+    if (s == Side::Inside) inside = true;
+    else outside = true;
     if (inside && outside) return 0;
   }
   return inside ? 1 : -1;
 }
 
-/// Two polytopes in one frame (each a ConvexPolytope in its own frame or a PlacedPolytope): their
-/// solids overlap, and neither is strictly inside the other. A polytope with vertices both inside
-/// and outside the other has a connected surface that crosses the other's: they meet, without a
-/// separating axis to look for. Only where every vertex of each lies outside the other (edges that
-/// cross, or apart) does the separating-axis test decide.
+/// Two polytopes in one frame, as readers: their solids overlap, and neither is strictly inside
+/// the other. A polytope with vertices both inside and outside the other has a connected surface
+/// that crosses the other's: they meet, without a separating axis to look for. Only where every
+/// vertex of each lies outside the other (edges that cross, or apart) does the separating-axis test
+/// decide. The host and the device run this same code.
 template <class A, class B>
-bool polytopes_meet_double(const A& a, const B& b) {
-  const double reach = a.radius + b.radius;
-  if (distance2(a.center, b.center) > reach * reach * (1 + 1e-12)) return false;
+COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
+  const double reach = a.radius() + b.radius();
+  if (distance2(a.center(), b.center()) > reach * reach * (1 + 1e-12)) return false;
   const int b_in_a = vertices_against(b, a);
   if (b_in_a == 0) return true;
   if (b_in_a == 1) return false;  // b strictly inside a
@@ -124,25 +146,34 @@ bool polytopes_meet_double(const A& a, const B& b) {
   if (a_in_b == 0) return true;
   if (a_in_b == 1) return false;  // a strictly inside b
   const double slack = 1e-12 * reach;
-  if (a_face_separates(a.normals, a.offsets, b.vertices, slack)) return false;
-  if (a_face_separates(b.normals, b.offsets, a.vertices, slack)) return false;
-  for (const ConvexPolytope::Edge& ea : a.edges) {
-    const Vec3<double> pa = a.vertices[ea.a], da = a.vertices[ea.b] - pa;
-    for (const ConvexPolytope::Edge& eb : b.edges) {
+  if (a_face_separates(a, b, slack)) return false;
+  if (a_face_separates(b, a, slack)) return false;
+  const Vec3<double> a_center = a.center();
+  for (uint32_t i = 0; i < a.edge_count(); ++i) {
+    const ConvexPolytope::Edge ea = a.edge(i);
+    const Vec3<double> pa = a.vertex(ea.a), da = a.vertex(ea.b) - pa;
+    for (uint32_t j = 0; j < b.edge_count(); ++j) {
+      const ConvexPolytope::Edge eb = b.edge(j);
       // The arcs of the two edges on the Gauss map (b's negated) cross: a face of the Minkowski
       // difference, and so an axis to test.
       const double cba = -dot(eb.n0, ea.arc), dba = -dot(eb.n1, ea.arc), adc = dot(ea.n0, eb.arc),
                    bdc = dot(ea.n1, eb.arc);
       if (!(cba * dba < 0 && adc * bdc < 0 && cba * bdc > 0)) continue;
-      const Vec3<double> pb = b.vertices[eb.a], db = b.vertices[eb.b] - pb;
+      const Vec3<double> pb = b.vertex(eb.a), db = b.vertex(eb.b) - pb;
       Vec3<double> axis = cross(da, db);
       const double length2 = dot(axis, axis);
       if (!(length2 > 1e-24 * dot(da, da) * dot(db, db))) continue;  // parallel: the faces' axes cover it
-      if (dot(axis, pa - a.center) < 0) axis = -axis;                // outward from a at its edge
-      if (dot(axis, pb - pa) > slack * std::sqrt(length2)) return false;
+      if (dot(axis, pa - a_center) < 0) axis = -axis;                 // outward from a at its edge
+      if (dot(axis, pb - pa) > slack * sqrt(length2)) return false;
     }
   }
   return true;  // overlapping, and neither inside the other (each has a vertex outside)
+}
+
+/// polytopes_meet on two ConvexPolytopes or PlacedPolytopes in one frame.
+template <class A, class B>
+bool polytopes_meet_double(const A& a, const B& b) {
+  return polytopes_meet(HostPolytope<A>{a}, HostPolytope<B>{b});
 }
 
 /// A polytope (in its model frame) and a capsule or a sphere (a == b) in the same frame: the
