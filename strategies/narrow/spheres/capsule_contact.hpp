@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "collide/exact.hpp"
 #include "collide/segment_distance.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
 #include "strategies/narrow/spheres/capsule_rule.hpp"
@@ -89,23 +90,67 @@ inline bool capsule_meets_triangle_double(const WorldCapsule& c, const Triangle<
   return false;  // the triangle strictly inside the capsule
 }
 
-/// A capsule, given in a mesh's model frame, against the mesh's triangles: the first that its
-/// surface meets, after a box test on each; `tested` counts the triangles tested in full.
-inline bool capsule_meets_mesh_double(const WorldCapsule& c, const Mesh& mesh, uint64_t& tested) {
+/// The box about segment [a, b] grown by `pad` on every side: a triangle whose own box is apart
+/// from it is farther than `pad` from the segment, so no test of its own is needed.
+struct SegmentBox {
   Vec3<double> lo, hi;
-  for (int k = 0; k < 3; ++k) {
-    lo[k] = std::min(c.a[k], c.b[k]) - c.radius;
-    hi[k] = std::max(c.a[k], c.b[k]) + c.radius;
+  SegmentBox(Vec3<double> a, Vec3<double> b, double pad) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(a[k], b[k]) - pad;
+      hi[k] = std::max(a[k], b[k]) + pad;
+    }
   }
-  for (const Triangle<double>& t : mesh) {
-    bool apart = false;
-    for (int k = 0; k < 3 && !apart; ++k)
-      apart = std::max({t.v[0][k], t.v[1][k], t.v[2][k]}) < lo[k] ||
-              std::min({t.v[0][k], t.v[1][k], t.v[2][k]}) > hi[k];
-    if (apart) continue;
-    ++tested;
-    if (capsule_meets_triangle_double(c, t)) return true;
+  bool apart(const Triangle<double>& t) const {
+    for (int k = 0; k < 3; ++k)
+      if (std::max({t.v[0][k], t.v[1][k], t.v[2][k]}) < lo[k] || std::min({t.v[0][k], t.v[1][k], t.v[2][k]}) > hi[k])
+        return true;
+    return false;
   }
+};
+
+/// Double: a capsule in a mesh's model frame against one of the mesh's triangles, after the test
+/// of its box against `box` (the capsule's, SegmentBox(c.a, c.b, c.radius)); `tested` counts the
+/// triangles tested in full. The loop over a mesh and the walk of its tree (capsule_tree.hpp)
+/// decide each triangle by it.
+inline bool capsule_meets_mesh_triangle_double(const WorldCapsule& c, const SegmentBox& box, const Triangle<double>& t,
+                                               uint64_t& tested) {
+  if (box.apart(t)) return false;
+  ++tested;
+  return capsule_meets_triangle_double(c, t);
+}
+
+/// A capsule, given in a mesh's model frame, against every triangle of the mesh: whether its
+/// surface meets one. The reference the tree walk is held to.
+inline bool capsule_meets_mesh_double(const WorldCapsule& c, const Mesh& mesh, uint64_t& tested) {
+  const SegmentBox box(c.a, c.b, c.radius);
+  for (const Triangle<double>& t : mesh)
+    if (capsule_meets_mesh_triangle_double(c, box, t, tested)) return true;
+  return false;
+}
+
+/// Filtered and exact: the box about a world capsule, widened by far more than the boxes' rounding.
+inline SegmentBox exact_capsule_box(const WorldCapsule& c) {
+  return {c.a, c.b, c.radius + 1e-12 * (max_abs(c.a) + max_abs(c.b) + c.radius)};
+}
+
+/// Filtered and exact: a world capsule against a mesh triangle moved into world coordinates in
+/// double, as the oracle moves it, in exact rationals, after the test of its box against `box`
+/// (exact_capsule_box); `tested` counts the triangles tested in full.
+inline bool capsule_meets_mesh_triangle_exactly(const WorldCapsule& c, const SegmentBox& box,
+                                                const Affine<double>& pose, const Triangle<double>& model,
+                                                uint64_t& tested) {
+  const Triangle<double> t = pose.apply(model);
+  if (box.apart(t)) return false;
+  ++tested;
+  return exact_capsule_meets_triangle(c.a, c.b, c.radius, t);
+}
+
+/// A world capsule against every triangle of a mesh under `pose`, in exact rationals.
+inline bool capsule_meets_mesh_exactly(const WorldCapsule& c, const Mesh& mesh, const Affine<double>& pose,
+                                       uint64_t& tested) {
+  const SegmentBox box = exact_capsule_box(c);
+  for (const Triangle<double>& t : mesh)
+    if (capsule_meets_mesh_triangle_exactly(c, box, pose, t, tested)) return true;
   return false;
 }
 

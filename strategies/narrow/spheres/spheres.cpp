@@ -162,8 +162,7 @@ class ShapesNarrow final : public HostNarrowPhase {
 
   // Filtered and exact: a capsule against a capsule or a sphere, or against the other's triangles
   // moved into world coordinates in double, as the oracle moves them, in exact rationals (no
-  // cheaper stage: filtered is exact). Triangles whose box is apart from the capsule's, widened by
-  // far more than the boxes' rounding, are skipped.
+  // cheaper stage: filtered is exact).
   bool capsule_meets_exactly(const WorldCapsule& c, const AnalyticShape& other, const Pose& pose, uint32_t mesh,
                              ThreadState& state) const {
     using Kind = AnalyticShape::Kind;
@@ -172,24 +171,7 @@ class ShapesNarrow final : public HostNarrowPhase {
       const WorldCapsule o = world_capsule(other, pose);
       return exact_capsules_meet(c.a, c.b, c.radius, o.a, o.b, o.radius);
     }
-    const double pad = c.radius + 1e-12 * (max_abs(c.a) + max_abs(c.b) + c.radius);
-    Vec3<double> lo, hi;
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(c.a[k], c.b[k]) - pad;
-      hi[k] = std::max(c.a[k], c.b[k]) + pad;
-    }
-    for (const Triangle<double>& model : meshes_of_[mesh]) {
-      const Triangle<double> t{
-          {pose.affine.apply(model.v[0]), pose.affine.apply(model.v[1]), pose.affine.apply(model.v[2])}};
-      bool apart = false;
-      for (int k = 0; k < 3 && !apart; ++k)
-        apart = std::max({t.v[0][k], t.v[1][k], t.v[2][k]}) < lo[k] ||
-                std::min({t.v[0][k], t.v[1][k], t.v[2][k]}) > hi[k];
-      if (apart) continue;
-      ++state.capsule_triangles;
-      if (exact_capsule_meets_triangle(c.a, c.b, c.radius, t)) return true;
-    }
-    return false;
+    return capsule_meets_mesh_exactly(c, meshes_of_[mesh], pose.affine, state.capsule_triangles);
   }
 
   std::string name_;
