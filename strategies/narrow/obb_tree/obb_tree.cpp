@@ -87,6 +87,8 @@ class ObbTreeNarrow final : public HostNarrowPhase {
 
   NarrowCounters counters() const override { return parallel::summed_counters(threads_state_); }
 
+  const ObbForest<T>& forest() const { return forest_; }
+
  private:
   /// A thread's own: its walk's stack and its share of the counters, on cache lines of its own.
   struct alignas(64) ThreadState {
@@ -135,6 +137,10 @@ class ObbTreeNarrow final : public HostNarrowPhase {
 };
 
 }  // namespace
+
+const ObbForest<double>& obb_tree_forest(const NarrowPhase& obb_tree) {
+  return dynamic_cast<const ObbTreeNarrow<double>&>(obb_tree).forest();
+}
 
 std::unique_ptr<NarrowPhase> make_obb_tree(const StrategyOptions& options, const OptionValues& values) {
   const int threads = threads_of(values);

@@ -9,19 +9,24 @@
 //
 // narrow `shapes`: the same, and in double also the pairs of an analytic box with a box or a sphere
 // (box_contact.hpp), and of an analytic capsule with a capsule, a sphere, a box or a triangle mesh
-// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance), and of an
-// analytic convex polytope with a polytope, a box, a sphere or a capsule (convex_contact.hpp); a
-// polytope and a mesh go to `obb-tree`, the polytope's mesh being the polytope. In filtered and
-// exact the box and polytope pairs go to `obb-tree`: a box's or a polytope's mesh is the shape
-// exactly, so the exact answer on its triangles is the shape's; a capsule's pairs are decided in
-// exact rationals (exact_capsules_meet, exact_capsule_meets_triangle), both modes alike.
+// (capsule_contact.hpp; the mesh's own triangles, each a segment-triangle distance, those of the
+// leaves of its OBB tree that the capsule can reach: capsule_tree.hpp, on obb-tree's trees), and
+// of an analytic convex polytope with a polytope, a box, a sphere or a capsule
+// (convex_contact.hpp); a polytope and a mesh go to `obb-tree`, the polytope's mesh being the
+// polytope. In filtered and exact the box and polytope pairs go to `obb-tree`: a box's or a
+// polytope's mesh is the shape exactly, so the exact answer on its triangles is the shape's; a
+// capsule's pairs are decided in exact rationals (exact_capsules_meet,
+// exact_capsule_meets_triangle), both modes alike, down the same trees.
 #include <string>
 
+#include "collide/bounds.hpp"
 #include "collide/error.hpp"
 #include "collide/exact.hpp"
 #include "strategies/cpu_strategies.hpp"
+#include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
 #include "strategies/narrow/spheres/capsule_contact.hpp"
+#include "strategies/narrow/spheres/capsule_tree.hpp"
 #include "strategies/narrow/spheres/convex_contact.hpp"
 #include "strategies/narrow/spheres/sphere_contact.hpp"
 #include "strategies/parallel.hpp"
@@ -55,17 +60,14 @@ class ShapesNarrow final : public HostNarrowPhase {
           if (!p) throw InputError("mesh " + std::to_string(m) + ": a box whose mesh is no convex polytope: " + why);
           box_polytopes_[m] = std::move(*p);
         }
-    // A capsule meets a mesh's own triangles (in filtered and exact a box's and a polytope's too):
-    // those meshes are kept where capsules exist.
-    meshes_of_.assign(geometry.meshes.size(), {});
-    if (capsules && shapes_strategy_)
-      for (std::size_t m = 0; m < shapes_.size(); ++m) {
-        const AnalyticShape::Kind kind = shapes_[m].kind;
-        if (kind == AnalyticShape::Kind::Mesh ||
-            (!boxes_ && kind != AnalyticShape::Kind::Sphere && kind != AnalyticShape::Kind::Capsule))
-          meshes_of_[m] = geometry.meshes[m];
-      }
     fallback_->prepare(geometry);
+    // A capsule meets a mesh's own triangles (in filtered and exact a box's and a polytope's too)
+    // down the mesh's tree: the fallback's, which has one for every mesh.
+    mesh_radius_.clear();
+    if (capsules && shapes_strategy_) {
+      forest_ = view_of(obb_tree_forest(*fallback_));
+      mesh_radius_ = mesh_radii(geometry.meshes);
+    }
     threads_state_.assign(std::size_t(threads_), {});
   }
 
@@ -87,7 +89,8 @@ class ShapesNarrow final : public HostNarrowPhase {
     NarrowCounters c = fallback_->counters();
     for (const ThreadState& state : threads_state_) {
       c.pairs_tested += state.shape_pairs;  // a pair of two shapes takes no box or triangle test
-      c.triangle_tests += state.capsule_triangles;
+      c.box_tests += state.walk.box_tests;
+      c.triangle_tests += state.walk.triangle_tests;
       c.escalated_tests += state.exact_tests;
     }
     return c;
@@ -96,9 +99,9 @@ class ShapesNarrow final : public HostNarrowPhase {
  private:
   struct alignas(64) ThreadState {
     uint64_t shape_pairs = 0;
-    uint64_t capsule_triangles = 0;  ///< a capsule's distance tests against a mesh's triangles
-    uint64_t exact_tests = 0;        ///< filtered, exact: capsule tests in exact rationals
-    PlacedPolytope placed;           ///< room for the second polytope of a pair, in the first's frame
+    CapsuleWalk walk;          ///< a capsule down a mesh's tree: its node and triangle tests
+    uint64_t exact_tests = 0;  ///< filtered, exact: capsule tests in exact rationals
+    PlacedPolytope placed;     ///< room for the second polytope of a pair, in the first's frame
   };
 
   bool analytic_pair(const Pair& pair) const {
@@ -127,10 +130,11 @@ class ShapesNarrow final : public HostNarrowPhase {
       const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
       if (mode_ != Precision::Double)
         return capsule_meets_exactly(capsule, other, other_pose, object_mesh_[a_capsule ? pair.j : pair.i], state);
-      if (other.kind == Kind::Mesh)
-        return capsule_meets_mesh_double(capsule_in_model_frame(capsule, other_pose),
-                                         meshes_of_[object_mesh_[a_capsule ? pair.j : pair.i]],
-                                         state.capsule_triangles);
+      if (other.kind == Kind::Mesh) {
+        const uint32_t mesh = object_mesh_[a_capsule ? pair.j : pair.i];
+        return capsule_meets_tree_double(capsule_in_model_frame(capsule, other_pose), forest_, forest_.mesh_root[mesh],
+                                         mesh_radius_[mesh], state.walk);
+      }
       if (other.kind == Kind::Box) return capsule_meets_box_double(capsule, world_box(other, other_pose));
       if (other.kind == Kind::Convex)
         return polytope_meets_capsule_double(*other.polytope, capsule_in_model_frame(capsule, other_pose));
@@ -162,7 +166,7 @@ class ShapesNarrow final : public HostNarrowPhase {
 
   // Filtered and exact: a capsule against a capsule or a sphere, or against the other's triangles
   // moved into world coordinates in double, as the oracle moves them, in exact rationals (no
-  // cheaper stage: filtered is exact).
+  // cheaper stage: filtered is exact), down the other's tree.
   bool capsule_meets_exactly(const WorldCapsule& c, const AnalyticShape& other, const Pose& pose, uint32_t mesh,
                              ThreadState& state) const {
     using Kind = AnalyticShape::Kind;
@@ -171,7 +175,7 @@ class ShapesNarrow final : public HostNarrowPhase {
       const WorldCapsule o = world_capsule(other, pose);
       return exact_capsules_meet(c.a, c.b, c.radius, o.a, o.b, o.radius);
     }
-    return capsule_meets_mesh_exactly(c, meshes_of_[mesh], pose.affine, state.capsule_triangles);
+    return capsule_meets_tree_exactly(c, forest_, forest_.mesh_root[mesh], pose.affine, mesh_radius_[mesh], state.walk);
   }
 
   std::string name_;
@@ -182,7 +186,8 @@ class ShapesNarrow final : public HostNarrowPhase {
   int threads_;
   std::vector<uint32_t> object_mesh_;
   std::vector<AnalyticShape> shapes_;          ///< a mesh's
-  std::vector<Mesh> meshes_of_;                ///< a mesh's triangles, where capsules may meet them
+  ObbForestView<double> forest_{};             ///< the fallback's trees, where capsules exist
+  std::vector<double> mesh_radius_;            ///< a mesh's largest absolute coordinate, where capsules exist
   std::vector<ConvexPolytope> box_polytopes_;  ///< a box's, where polytopes may meet it
   std::vector<ThreadState> threads_state_;
   std::vector<uint8_t> hits_;
