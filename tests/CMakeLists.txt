@@ -18,6 +18,7 @@ add_executable(collide_tests
   strategies/test_linked_list.cpp
   strategies/test_shapes.cpp
   strategies/test_capsules.cpp
+  strategies/test_capsule_tree.cpp
   strategies/test_convex.cpp
   strategies/test_spheres.cpp
   strategies/test_threads.cpp
