@@ -677,6 +677,12 @@ class Report:
             for r in rows
             if r.scene.startswith("brownian-")
         }
+        # A slow family's own yardstick: the uniform scene of its candidate pairs an object.
+        like = {
+            (r.scene[len("uniform-like-"):], r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r
+            for r in rows
+            if r.scene.startswith("uniform-like-")
+        }
         lines = [
             "## Scenes users have",
             "",
@@ -684,11 +690,14 @@ class Report:
             "mixed sizes over two decades, a fixed terrain under the objects (`ground`), a pile under gravity, "
             "dense clusters, a container (one fixed cube whose box holds every object), and big meshes. "
             "`vs uniform`: the frame over the uniform scene's with the same pipeline, motion and speed. "
+            "`vs uniform-like`: over the frame of `uniform-like-<family>`, the uniform scene of the family's "
+            "candidate pairs an object, with the same pipeline (a pile's crowding is beyond a uniform scene's "
+            "reach: its yardstick is the nearest, whose candidates the table shows). "
             "Errors: missed and extra pairs against the oracle over the replayed frames.",
             "",
             "| scene | N | broad | narrow | options | motion | frame ms | broad ms | narrow ms | candidates / object "
-            "| missed | extra | vs uniform |",
-            "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+            "| missed | extra | vs uniform | vs uniform-like |",
+            "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for r in sorted(rows, key=lambda r: (r.objects, r.scene, r.broad, r.narrow, r.motion)):
             c = r.counters
@@ -698,7 +707,20 @@ class Report:
                 for n in (r.objects, r.objects - 1)
             ]
             uniform = next((base[k] for k in keys if k in base), None)
-            ratio = "" if r.scene.startswith("brownian-") or uniform is None else f"{r.us_per_frame / uniform:.2f}x"
+            ratio = (
+                ""
+                if r.scene.startswith(("brownian-", "uniform-like-")) or uniform is None
+                else f"{r.us_per_frame / uniform:.2f}x"
+            )
+            yardstick = next(
+                (
+                    like[(r.scene, n, r.broad, r.narrow, r.motion, tuple(r.changed().items()))]
+                    for n in (r.objects, r.objects - 1)
+                    if (r.scene, n, r.broad, r.narrow, r.motion, tuple(r.changed().items())) in like
+                ),
+                None,
+            )
+            like_ratio = "" if yardstick is None else f"{r.us_per_frame / yardstick.us_per_frame:.2f}x"
             options = ", ".join(f"{k} {v}" for k, v in r.changed().items() if k != "motion")
             per_object = c.get("candidate_pairs", 0) / max(r.objects, 1)
 
@@ -711,7 +733,7 @@ class Report:
             lines.append(
                 f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {options} | {r.motion} | "
                 f"{r.us_per_frame / 1e3:.3f} | {ms('broad_ms')} | {ms('narrow_ms')} | {per_object:.2f} | "
-                f"{count('false_negatives')} | {count('false_positives')} | {ratio} |"
+                f"{count('false_negatives')} | {count('false_positives')} | {ratio} | {like_ratio} |"
             )
         lines += ["", self.source_line(res), ""]
         return lines
