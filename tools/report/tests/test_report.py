@@ -267,6 +267,29 @@ def test_cpu_rows_say_their_threads_and_the_threads_section_their_speedup(tmp_pa
     assert "| 256K | fcl + fcl | 1 | 1500.000 |" in text
 
 
+def test_a_family_is_held_to_its_uniform_like_scene_and_to_the_uniform_one(tmp_path):
+    pair = "N:{}/T:24/broad:cell-sweep/narrow:obb-tree/precision:double"
+    doc = doc_of(
+        [
+            ("scenes/scene:brownian-slow/" + pair.format(65536), 40.0),
+            ("scenes/scene:clusters/" + pair.format(65536), 200.0),
+            ("scenes/scene:uniform-like-clusters/" + pair.format(65536), 160.0),
+            ("scenes/scene:ground/" + pair.format(65537), 90.0),
+            ("scenes/scene:uniform-like-ground/" + pair.format(65536), 100.0),
+            ("scenes/scene:clusters-fast/" + pair.format(65536), 220.0),
+        ],
+        {"date": "2026-12-24T00:00:00+00:00", "suite": "scenes"},
+    )
+    write(str(tmp_path / "cpu" / "scenes.json"), doc)
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).scenes())
+    lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
+    assert lines["| clusters"].endswith("| 5.00x | 1.25x |")
+    # A terrain is one object more than its yardstick; a fast family has none of its own.
+    assert lines["| ground"].endswith("| 2.25x | 0.90x |")
+    assert lines["| clusters-fast"].endswith("|  |  |")
+    assert lines["| uniform-like-clusters"].endswith("|  |  |")
+
+
 def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     doc = doc_of(
         [
