@@ -68,6 +68,12 @@ struct Suite {
 const std::vector<std::string>& suite_names();
 /// Throws UnsupportedError for an unknown suite.
 Suite make_suite(const std::string& name);
+/// Candidate pairs an object in a scene's first frame, as the CPU cell sweep finds them (cube bounds).
+double candidates_per_object(const SceneDescription& scene);
+/// The uniform Brownian scene of `objects` 24-triangle spheres with about as many candidate pairs an
+/// object as `family`'s first frame (within 10%, where a volume fraction up to 0.95 reaches it; else
+/// the nearest): the scenes suite's yardstick of a family's frame (`uniform-like-<family>`).
+SceneDescription uniform_like(const SceneDescription& family, std::size_t objects, std::size_t frames);
 /// The suite of a user's scene file (BenchOptions::scene_file); throws InputError on a bad file.
 Suite make_scene_file_suite(const std::string& path, const std::vector<std::string>& broad,
                             const std::vector<std::string>& narrow);

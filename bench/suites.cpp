@@ -525,44 +525,6 @@ SceneDescription container_scene(std::size_t objects, std::size_t frames) {
   return scene;
 }
 
-// Candidate pairs an object in a scene's first frame, as the CPU cell sweep finds them (cube bounds).
-double candidates_per_object(const SceneDescription& scene) {
-  std::vector<Pose> poses;
-  poses.reserve(scene.objects.size());
-  for (const ObjectState& o : scene.objects) poses.push_back(pose_of(o));
-  const SceneGeometry geometry = scene.geometry();  // the broad phase keeps a view of it
-  auto broad = find_broad("cell-sweep").make(StrategyOptions{});
-  broad->prepare(geometry);
-  std::vector<Pair> pairs;
-  broad->find_pairs(poses, pairs);
-  return double(pairs.size()) / double(std::max<std::size_t>(scene.objects.size(), 1));
-}
-
-// The uniform Brownian scene of N 24-triangle spheres with about as many candidate pairs an object
-// as `family` has in its first frame (within 10%, from the density by up to four secant steps: the
-// count grows about linearly with the density), so that a family's frame is compared with uniform
-// work of its amount, not with the 5% scene whatever its crowding. A settled pile's neighbours
-// outnumber what a uniform scene reaches below a volume fraction of 0.95: there it is the nearest
-// (each row carries its candidate pairs, so the report shows how near).
-SceneDescription uniform_like(const SceneDescription& family, std::size_t objects, std::size_t frames) {
-  const double target = candidates_per_object(family);
-  BrownianOptions o = brownian(objects, 24, Speed::Slow, frames);
-  SceneDescription scene = make_brownian(o);
-  double density = o.density, count = candidates_per_object(scene);
-  double last_density = 0, last_count = 0;
-  for (int step = 0; step < 4 && std::abs(count - target) > 0.1 * target; ++step) {
-    const double slope = last_density > 0 && density != last_density ? (count - last_count) / (density - last_density)
-                                                                      : count / density;
-    last_density = density;
-    last_count = count;
-    density = std::clamp(density + (target - count) / std::max(slope, 1e-12), 1e-6, 0.95);
-    o.density = density;
-    scene = make_brownian(o);
-    count = candidates_per_object(scene);
-  }
-  return scene;
-}
-
 // Every scene family at 64K and 1M objects (big meshes at their own sizes): the GPU broad phases
 // with the narrow phase that suits the meshes, the CPU's best pipeline at 64K, every replayed case
 // checked against the oracle, and the GPU pipelines also from poses resident on the device.
@@ -945,6 +907,41 @@ const std::vector<std::string>& suite_names() {
     return v;
   }();
   return names;
+}
+
+double candidates_per_object(const SceneDescription& scene) {
+  std::vector<Pose> poses;
+  poses.reserve(scene.objects.size());
+  for (const ObjectState& o : scene.objects) poses.push_back(pose_of(o));
+  const SceneGeometry geometry = scene.geometry();  // the broad phase keeps a view of it
+  auto broad = find_broad("cell-sweep").make(StrategyOptions{});
+  broad->prepare(geometry);
+  std::vector<Pair> pairs;
+  broad->find_pairs(poses, pairs);
+  return double(pairs.size()) / double(std::max<std::size_t>(scene.objects.size(), 1));
+}
+
+// The density by up to four secant steps (the count grows about linearly with it), so that a family's
+// frame is compared with uniform work of its amount, not with the 5% scene whatever its crowding. A
+// settled pile's neighbours outnumber what a uniform scene reaches below a volume fraction of 0.95:
+// there it is the nearest (each row carries its candidate pairs, so the report shows how near).
+SceneDescription uniform_like(const SceneDescription& family, std::size_t objects, std::size_t frames) {
+  const double target = candidates_per_object(family);
+  BrownianOptions o = brownian(objects, 24, Speed::Slow, frames);
+  SceneDescription scene = make_brownian(o);
+  double density = o.density, count = candidates_per_object(scene);
+  double last_density = 0, last_count = 0;
+  for (int step = 0; step < 4 && std::abs(count - target) > 0.1 * target; ++step) {
+    const double slope = last_density > 0 && density != last_density ? (count - last_count) / (density - last_density)
+                                                                      : count / density;
+    last_density = density;
+    last_count = count;
+    density = std::clamp(density + (target - count) / std::max(slope, 1e-12), 1e-6, 0.95);
+    o.density = density;
+    scene = make_brownian(o);
+    count = candidates_per_object(scene);
+  }
+  return scene;
 }
 
 Suite make_suite(const std::string& name) {

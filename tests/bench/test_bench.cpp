@@ -6,6 +6,7 @@
 
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
+#include "generators/families.hpp"
 #include "test_support.hpp"
 
 namespace collide::bench {
@@ -140,6 +141,39 @@ TEST(Suites, ThreadsSuiteNamesOneThreadOnceAndThePeersNone) {
   }
   EXPECT_EQ(one, all);
   EXPECT_GE(one, 6u) << "cell-sweep + obb-tree, cell-sweep and sort-sweep at 64K and 256K";
+}
+
+// The scenes suite's yardstick: the uniform scene of a family's candidate pairs an object, within
+// 10% where a uniform scene can be that crowded (sparse mixed sizes, dense clusters), and nearer
+// than the 5% scene where it cannot (a settled pile).
+TEST(Suites, UniformLikeScenesMatchTheirFamilysCandidates) {
+  const std::size_t n = 8192;
+  MixedSizesOptions mixed;
+  mixed.objects = n;
+  mixed.frames = 2;
+  ClustersOptions clusters;
+  clusters.objects = n;
+  clusters.frames = 2;
+  BrownianOptions five_percent;
+  five_percent.objects = n;
+  five_percent.frames = 2;
+  const double uniform = candidates_per_object(make_brownian(five_percent));
+  for (const auto& [name, family] : std::vector<std::pair<std::string, SceneDescription>>{
+           {"mixed-sizes", make_mixed_sizes(mixed)}, {"clusters", make_clusters(clusters)}}) {
+    const double target = candidates_per_object(family);
+    ASSERT_GT(std::abs(target - uniform), 0.3 * uniform) << name << ": the family should differ from the 5% scene";
+    const SceneDescription like = uniform_like(family, n, 2);
+    EXPECT_EQ(like.objects.size(), n);
+    EXPECT_NEAR(candidates_per_object(like), target, 0.1 * target) << name;
+  }
+  PileOptions pile;
+  pile.objects = 2000;
+  pile.frames = 2;
+  const SceneDescription settled = make_pile(pile);
+  const double target = candidates_per_object(settled);
+  const double nearest = candidates_per_object(uniform_like(settled, 2000, 2));
+  five_percent.objects = 2000;
+  EXPECT_LT(std::abs(nearest - target), std::abs(candidates_per_object(make_brownian(five_percent)) - target));
 }
 
 TEST(Suites, UnknownSuiteFailsClearly) {
