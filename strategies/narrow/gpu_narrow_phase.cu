@@ -69,7 +69,7 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
 }
 
 void GpuNarrowPhase::prepare_polytopes(const SceneGeometry& geometry) {
-  std::vector<DevicePolytope> table(geometry.meshes.size(), DevicePolytope{0, 0, 0, 0, 0, 0, {0, 0, 0}, 0});
+  std::vector<DevicePolytope> table(geometry.meshes.size(), DevicePolytope{0, 0, 0, 0, 0, 0, {0, 0, 0}, 0, 0});
   std::vector<Vec3<double>> vertices, normals;
   std::vector<double> offsets;
   std::vector<ConvexPolytope::Edge> edges;
@@ -89,7 +89,7 @@ void GpuNarrowPhase::prepare_polytopes(const SceneGeometry& geometry) {
     any_polytope_ = true;
     table[m] = {uint32_t(vertices.size()), uint32_t(polytope->vertices.size()), uint32_t(normals.size()),
                 uint32_t(polytope->normals.size()), uint32_t(edges.size()), uint32_t(polytope->edges.size()),
-                polytope->center, polytope->radius};
+                polytope->center, polytope->radius, uint32_t(shape.kind == AnalyticShape::Kind::Box)};
     vertices.insert(vertices.end(), polytope->vertices.begin(), polytope->vertices.end());
     normals.insert(normals.end(), polytope->normals.begin(), polytope->normals.end());
     offsets.insert(offsets.end(), polytope->offsets.begin(), polytope->offsets.end());
@@ -375,12 +375,20 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
     }
     if (polytopes.polytopes && !bounded) {
       const uint32_t ma = f.object_mesh[p.i], mb = f.object_mesh[p.j];
-      const DevicePolytope a = polytopes.polytopes[ma], b = polytopes.polytopes[mb];
-      const DevicePose& pa = f.poses[p.i];
-      const DevicePose& pb = f.poses[p.j];
-      if (a.face_count > 0 && b.face_count > 0 && pa.scale > 0 && pb.scale > 0) {
+      DevicePolytope a = polytopes.polytopes[ma], b = polytopes.polytopes[mb];
+      const DevicePose* pa = &f.poses[p.i];
+      const DevicePose* pb = &f.poses[p.j];
+      if (a.face_count > 0 && b.face_count > 0 && pa->scale > 0 && pb->scale > 0) {
         ++shape_pairs;
-        if (polytopes_meet(TablePolytope{polytopes, a}, MappedTablePolytope{{polytopes, b}, relative_map(pa, pb)}))
+        if (a.box && !b.box) {  // in the frame of the polytope that is no box, as `shapes`: the same rounding
+          const DevicePolytope t = a;
+          a = b;
+          b = t;
+          const DevicePose* u = pa;
+          pa = pb;
+          pb = u;
+        }
+        if (polytopes_meet(TablePolytope{polytopes, a}, MappedTablePolytope{{polytopes, b}, relative_map(*pa, *pb)}))
           hit(p);
         return;
       }
