@@ -50,6 +50,26 @@ CPU_PIPELINE_256K = {
 }
 
 
+# The model suite at 1M objects, from poses resident on the device: each simplification against the
+# same scene without it, in the same run.
+MODEL_1M = {"objects": 1048576, "broad": "gpu-cell-sweep", "precision": "double", "motion": "resident"}
+MODEL_SOURCES = ("nvidia-h100-80gb-hbm3/model.json", "nvidia-h200/model.json")
+MODEL_PENDING = "the model suite has not run on a GPU yet"
+# The peers suite: our default GPU pipeline from resident poses against Warp's frame (poses on the
+# device to pairs on the device) in the same run.
+OURS_RESIDENT = {
+    "scene": "brownian-slow",
+    "triangles": 24,
+    "broad": "gpu-cell-sweep",
+    "narrow": "gpu-all-triangles",
+    "precision": "double",
+    "motion": "resident",
+}
+WARP = {"scene": "brownian-slow", "triangles": 24, "broad": "warp", "narrow": "warp", "precision": "float"}
+PEER_SOURCES = ("nvidia-h100-80gb-hbm3/peers.json", "nvidia-h200/peers.json")
+PEERS_PENDING = "the GPU peers have not run on a GPU yet"
+
+
 @dataclass(frozen=True)
 class Target:
     key: str
@@ -146,6 +166,57 @@ TARGETS = (
         unit="ms",
         sources=("nvidia-h100-80gb-hbm3/threads.json", "nvidia-h200/threads.json"),
         pending="the threads suite has not run on the 16-core GPU machine yet",
+    ),
+    *(
+        Target(
+            key=f"peers-warp-{label}",
+            text=f"{label} x 24, our default GPU pipeline (resident poses) at least {1 / times:.0f}x faster than "
+            "Warp in float in the same run",
+            case=dict(OURS_RESIDENT, objects=objects),
+            counter="real_time",
+            reference=dict(WARP, objects=objects),
+            times=times,
+            unit="us",
+            sources=PEER_SOURCES,
+            pending=PEERS_PENDING,
+        )
+        for label, objects, times in (("4096", 4096, 0.5), ("64K", 65536, 0.2), ("1M", 1048576, 0.2))
+    ),
+    Target(
+        key="spheres-1m",
+        text="1M analytic spheres, gpu-spheres (resident poses) at least 10x faster than their 24-triangle meshes "
+        "with gpu-all-triangles in the same run",
+        case=dict(MODEL_1M, scene="brownian-analytic-spheres", triangles=24, narrow="gpu-spheres"),
+        counter="real_time",
+        reference=dict(MODEL_1M, scene="brownian-analytic-spheres", triangles=24, narrow="gpu-all-triangles"),
+        times=0.1,
+        unit="ms",
+        sources=MODEL_SOURCES,
+        pending=MODEL_PENDING,
+    ),
+    Target(
+        key="convex-1m",
+        text="1M convex polytopes of 24 to 100 faces, gpu-spheres (resident poses) at least 2x faster than their "
+        "triangles with gpu-warp in the same run",
+        case=dict(MODEL_1M, scene="brownian-analytic-convex", triangles=62, narrow="gpu-spheres"),
+        counter="real_time",
+        reference=dict(MODEL_1M, scene="brownian-analytic-convex", triangles=62, narrow="gpu-warp"),
+        times=0.5,
+        unit="ms",
+        sources=MODEL_SOURCES,
+        pending=MODEL_PENDING,
+    ),
+    Target(
+        key="resting-1m",
+        text="1M objects on a terrain, 90% at rest: gpu-cell-sweep + gpu-warp (resident poses) with --static at "
+        "least 4x faster than without in the same run",
+        case=dict(MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp"),
+        counter="real_time",
+        reference=dict(MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp", static="off"),
+        times=0.25,
+        unit="ms",
+        sources=MODEL_SOURCES,
+        pending=MODEL_PENDING,
     ),
     Target(
         key="big-tori",
