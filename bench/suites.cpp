@@ -463,7 +463,8 @@ Suite accuracy() {
 Suite peers() {
   Suite s{"peers",
           "FCL, Bullet, NVIDIA Warp and Newton beside our CPU baseline and best CPU and GPU pipelines: the "
-          "earlier CUDA port's scenes, N to 256K (1M on the GPU), T to 6144; false negatives and positives against the exact oracle",
+          "earlier CUDA port's scenes, N to 256K (1M on the GPU), T to 6144; false negatives and positives against the "
+          "exact oracle",
           0.3,
           {},
           {},
@@ -570,9 +571,8 @@ Suite scenes() {
     std::vector<PipelineConfig> yardstick{pair_of("gpu-cell-sweep", "gpu-all-triangles")};
     if (!large) yardstick.push_back(pair_of("cell-sweep", "obb-tree"));
     const auto add_uniform_like = [&](const std::string& family, std::function<SceneDescription()> make) {
-      add_scene_cases(
-          s, {shared([=] { return uniform_like(make(), n, frames); }), "uniform-like-" + family, n, 24, 24},
-          yardstick, true);
+      add_scene_cases(s, {shared([=] { return uniform_like(make(), n, frames); }), "uniform-like-" + family, n, 24, 24},
+                      yardstick, true);
     };
     for (Speed speed : {Speed::Slow, Speed::Fast}) {
       if (speed == Speed::Fast && large) continue;  // fast motion at 64K: the coherence it breaks shows there
@@ -933,7 +933,7 @@ SceneDescription uniform_like(const SceneDescription& family, std::size_t object
   double last_density = 0, last_count = 0;
   for (int step = 0; step < 4 && std::abs(count - target) > 0.1 * target; ++step) {
     const double slope = last_density > 0 && density != last_density ? (count - last_count) / (density - last_density)
-                                                                      : count / density;
+                                                                     : count / density;
     last_density = density;
     last_count = count;
     density = std::clamp(density + (target - count) / std::max(slope, 1e-12), 1e-6, 0.95);

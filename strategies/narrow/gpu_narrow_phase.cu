@@ -87,9 +87,15 @@ void GpuNarrowPhase::prepare_polytopes(const SceneGeometry& geometry) {
     }
     if (!polytope) continue;
     any_polytope_ = true;
-    table[m] = {uint32_t(vertices.size()), uint32_t(polytope->vertices.size()), uint32_t(normals.size()),
-                uint32_t(polytope->normals.size()), uint32_t(edges.size()), uint32_t(polytope->edges.size()),
-                polytope->center, polytope->radius, uint32_t(shape.kind == AnalyticShape::Kind::Box)};
+    table[m] = {uint32_t(vertices.size()),
+                uint32_t(polytope->vertices.size()),
+                uint32_t(normals.size()),
+                uint32_t(polytope->normals.size()),
+                uint32_t(edges.size()),
+                uint32_t(polytope->edges.size()),
+                polytope->center,
+                polytope->radius,
+                uint32_t(shape.kind == AnalyticShape::Kind::Box)};
     vertices.insert(vertices.end(), polytope->vertices.begin(), polytope->vertices.end());
     normals.insert(normals.end(), polytope->normals.begin(), polytope->normals.end());
     offsets.insert(offsets.end(), polytope->offsets.begin(), polytope->offsets.end());

@@ -67,7 +67,8 @@ struct DevicePolytope {
   uint32_t first_vertex, vertex_count, first_face, face_count, first_edge, edge_count;
   Vec3<double> center;
   double radius;
-  uint32_t box;  ///< a box's polytope: a pair of it and another polytope is decided in the other's frame, as `shapes` does
+  /// A box's polytope: a pair of it and another polytope is decided in the other's frame, as `shapes` does.
+  uint32_t box;
 };
 
 /// Every polytope's arrays, one after another; polytopes null where the scene has none.

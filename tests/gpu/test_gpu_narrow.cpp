@@ -587,8 +587,7 @@ TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
       const RunResult got = run_replay(*replay, config(broad, "gpu-spheres"));
       EXPECT_EQ(got.frames, expected.frames) << broad;
     }
-    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames,
-              expected.frames);
+    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames, expected.frames);
     const RunResult exact = run_replay(*replay, config(kReferenceBroad, "shapes", Precision::Exact));
     EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Exact)).frames, exact.frames);
   }

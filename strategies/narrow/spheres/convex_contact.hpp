@@ -163,7 +163,7 @@ COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
       Vec3<double> axis = cross(da, db);
       const double length2 = dot(axis, axis);
       if (!(length2 > 1e-24 * dot(da, da) * dot(db, db))) continue;  // parallel: the faces' axes cover it
-      if (dot(axis, pa - a_center) < 0) axis = -axis;                 // outward from a at its edge
+      if (dot(axis, pa - a_center) < 0) axis = -axis;                // outward from a at its edge
       if (dot(axis, pb - pa) > slack * sqrt(length2)) return false;
     }
   }

@@ -212,7 +212,9 @@ TARGETS = (
         "least 4x faster than without in the same run",
         case=dict(MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp"),
         counter="real_time",
-        reference=dict(MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp", static="off"),
+        reference=dict(
+            MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp", static="off"
+        ),
         times=0.25,
         unit="ms",
         sources=MODEL_SOURCES,
