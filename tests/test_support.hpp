@@ -89,6 +89,13 @@ inline SceneDescription random_scene(uint64_t seed, std::size_t objects, std::si
   return scene;
 }
 
+/// A run's colliding pairs over all its frames.
+inline std::size_t total_pairs(const RunResult& run) {
+  std::size_t n = 0;
+  for (const auto& frame : run.frames) n += frame.size();
+  return n;
+}
+
 /// random_scene's crowd with analytic convex polytopes of 24 and 100 faces (a third of the objects
 /// on the larger) and analytic boxes among the tori and blobs, of scales from 0.3 to 2.3.
 inline SceneDescription polytope_crowd(uint64_t seed, std::size_t objects) {

@@ -221,8 +221,7 @@ RunResult oracle_of(const Replay& replay) {
 void expect_oracle_pairs(const Replay& replay, std::size_t least_contacts) {
   PEER_OR_SKIP(env, "warp");
   const RunResult truth = oracle_of(replay);
-  std::size_t contacts = 0;
-  for (const auto& f : truth.frames) contacts += f.size();
+  const std::size_t contacts = test::total_pairs(truth);
   ASSERT_GE(contacts, least_contacts) << "the scene must have contacts for the comparison to mean anything";
   for (Precision precision : {Precision::Float, Precision::Double}) {
     const PeerAnswer answer = run_python_peer(find_python_peer("warp"), env, replay, precision, 2);
@@ -277,8 +276,7 @@ TEST(PythonPeers, NewtonFindsAlmostEveryOraclePairOnABrownianScene) {
   o.frames = 6;
   const Replay replay = record_motion(make_brownian(o));
   const RunResult truth = oracle_of(replay);
-  std::size_t contacts = 0;
-  for (const auto& f : truth.frames) contacts += f.size();
+  const std::size_t contacts = test::total_pairs(truth);
   ASSERT_GE(contacts, 50u);
   const PeerAnswer answer = run_python_peer(find_python_peer("newton-sap"), env, replay, Precision::Float, 2);
   const Disagreement d = disagreement(truth.frames, answer.frames);

@@ -81,8 +81,7 @@ TEST(GpuMotion, LinearMotionWallsAndResponseEqualTheHostsBitForBit) {
     SimulationResult device;
     expect_motions_agree(scene, gpu, device);
     if (::testing::Test::HasFatalFailure()) return;
-    std::size_t pairs = 0;
-    for (const auto& f : device.run.frames) pairs += f.size();
+    const std::size_t pairs = test::total_pairs(device.run);
     EXPECT_GT(pairs, 0u) << "a scene without contact tests no response";
     for (const FrameStats& s : device.run.stats) EXPECT_TRUE(s.phases_chained);
   }

@@ -53,12 +53,6 @@ RunResult cpu_answer(const Replay& replay, Precision p, const std::string& narro
   return run_replay(replay, config(kReferenceBroad, narrow, p));
 }
 
-std::size_t hits(const RunResult& run) {
-  std::size_t n = 0;
-  for (const auto& f : run.frames) n += f.size();
-  return n;
-}
-
 // GPU narrow phases return their hits sorted: up to 4,096 by the publishing kernel's block (up to
 // 1,024 in a quarter of its slots), above by CUB, after the frame's wait where the previous frame
 // had few hits, before it (in room guessed from the previous frame) where it had many. Lattices of
@@ -147,7 +141,7 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
                                                       {spacing * x, spacing * y, spacing * z + 0.01 * (x % 3)}));
         }
   const RunResult expected = cpu_answer(replay, Precision::Double);
-  ASSERT_GT(hits(expected), 2048u);
+  ASSERT_GT(test::total_pairs(expected), 2048u);
   // Under the sanitizers, two broad phases: chaining is their base class's, the same for all.
   std::vector<std::string> broads = gpu_broad();
   if (test::sanitizing()) broads = {"gpu-cell-sweep", "gpu-brute"};
@@ -188,7 +182,7 @@ TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {
   broads.push_back("sort-sweep");  // candidates from the host
   for (Precision p : {Precision::Double, Precision::Float}) {
     const RunResult expected = cpu_answer(replay, p);
-    ASSERT_GT(hits(expected), 0u);
+    ASSERT_GT(test::total_pairs(expected), 0u);
     for (const std::string& narrow : gpu_narrow())
       for (const std::string& broad : broads) {
         const RunResult got = run_replay(replay, config(broad, narrow, p));
@@ -298,7 +292,7 @@ TEST(GpuNarrow, LargeDeepAndUnbalancedMeshes) {
   ASSERT_GE(forest.mesh_depth[1], 14u);
   for (Precision p : {Precision::Double, Precision::Float}) {
     const RunResult expected = cpu_answer(replay, p);
-    ASSERT_GT(hits(expected), 0u);
+    ASSERT_GT(test::total_pairs(expected), 0u);
     for (const std::string& narrow : gpu_narrow())
       for (int stack_depth : {32, 4}) {
         if (narrow == "gpu-all-triangles") continue;  // 24M triangle tests a pair on one thread: for small meshes
@@ -396,7 +390,7 @@ TEST(GpuNarrow, EveryTriangleLayoutGivesTheCpusPairs) {
         PipelineConfig reference = config(kReferenceBroad, "all-triangles", p);
         reference.options.triangle_test = tri_test;
         const RunResult expected = run_replay(*replay, reference);
-        ASSERT_GT(hits(expected), 0u);
+        ASSERT_GT(test::total_pairs(expected), 0u);
         const std::string scene = std::string(moller ? " moller " : " sat ") + std::string(to_string(p)) +
                                   (replay == &twins ? " twins" : " crowd");
         if (moller)
@@ -498,7 +492,7 @@ TEST(GpuNarrow, VCollideSampleEqualsTheReference) {
   REQUIRE_VCOLLIDE_SAMPLE(dir);
   const Replay replay = test::vcollide_sample_for_gpu_tests(load_vcollide(dir + "/obj20.inp", dir + "/trans", 20));
   const RunResult reference = run_replay(replay, test::reference_config());
-  ASSERT_GT(hits(reference), 0u);
+  ASSERT_GT(test::total_pairs(reference), 0u);
   for (const std::string& narrow : gpu_narrow())
     for (const char* broad : {"gpu-cell-sweep", "linked-list"}) {
       const RunResult got = run_replay(replay, config(broad, narrow));
@@ -543,7 +537,7 @@ TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
     ASSERT_FALSE(replay.geometry.shapes.empty());
     for (Precision p : {Precision::Double, Precision::Exact}) {
       const RunResult expected = run_replay(replay, config(kReferenceBroad, "spheres", p));
-      ASSERT_GT(hits(expected), 0u);
+      ASSERT_GT(test::total_pairs(expected), 0u);
       for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
         const RunResult got = run_replay(replay, config(broad, "gpu-spheres", p));
         EXPECT_EQ(got.frames, expected.frames) << broad << " " << to_string(p);
@@ -582,7 +576,7 @@ TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
        std::vector<std::pair<std::string, const Replay*>>{{"among meshes", &crowd}, {"shapes only", &shapes_only}}) {
     SCOPED_TRACE(name);
     const RunResult expected = run_replay(*replay, config(kReferenceBroad, "shapes"));
-    ASSERT_GT(hits(expected), 50u);
+    ASSERT_GT(test::total_pairs(expected), 50u);
     for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
       const RunResult got = run_replay(*replay, config(broad, "gpu-spheres"));
       EXPECT_EQ(got.frames, expected.frames) << broad;

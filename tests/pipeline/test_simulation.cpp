@@ -234,8 +234,7 @@ TEST(Replay, SimulatedRunWrittenAsVCollideFilesReplaysTheSamePairs) {
   std::filesystem::remove_all(dir);
   const RunResult replayed = run_replay(back, PipelineConfig{});
   EXPECT_EQ(replayed.frames, sim.run.frames);
-  std::size_t pairs = 0;
-  for (const auto& f : sim.run.frames) pairs += f.size();
+  const std::size_t pairs = test::total_pairs(sim.run);
   EXPECT_GT(pairs, 0u);
 }
 
@@ -272,8 +271,7 @@ TEST(Replay, SimulationWithoutRecordingKeepsNoPosesAndTheSamePairs) {
   EXPECT_TRUE(unrecorded.replay.poses.empty());
   EXPECT_EQ(recorded.replay.poses.size(), scene.frames * scene.objects.size());
   EXPECT_EQ(recorded.run.frames, unrecorded.run.frames);
-  std::size_t pairs = 0;
-  for (const auto& f : recorded.run.frames) pairs += f.size();
+  const std::size_t pairs = test::total_pairs(recorded.run);
   EXPECT_GT(pairs, 0u);
 }
 

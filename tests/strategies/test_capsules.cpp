@@ -383,8 +383,7 @@ TEST(Capsules, FilteredAndExactDecideTheCapsulesInExactRationals) {
   const RunResult exact = run_replay(replay, config(kReferenceBroad, "shapes", Precision::Exact));
   const RunResult filtered = run_replay(replay, config(kReferenceBroad, "shapes", Precision::Filtered));
   const RunResult in_double = run_replay(replay, config(kReferenceBroad, "shapes"));
-  std::size_t hits = 0;
-  for (const auto& f : exact.frames) hits += f.size();
+  const std::size_t hits = test::total_pairs(exact);
   EXPECT_GT(hits, 50u);
   EXPECT_TRUE(filtered.frames == exact.frames);
   EXPECT_GT(exact.counters.escalated_tests, 0u);
@@ -460,8 +459,7 @@ TEST(Capsules, ZeroLengthCapsulesGiveTheSpheresPairs) {
   ASSERT_EQ(a.poses.size(), b.poses.size());
   const RunResult as_spheres = run_replay(a, config(kReferenceBroad, "shapes"));
   const RunResult as_capsules = run_replay(b, config(kReferenceBroad, "shapes"));
-  std::size_t hits = 0;
-  for (const auto& f : as_spheres.frames) hits += f.size();
+  const std::size_t hits = test::total_pairs(as_spheres);
   EXPECT_GT(hits, 30u);
   EXPECT_EQ(as_capsules.frames, as_spheres.frames);
   EXPECT_EQ(as_capsules.counters.triangle_tests, 0u);

@@ -159,8 +159,7 @@ TEST(Convex, PolytopesGiveTheirMeshesAnswers) {
   ASSERT_EQ(replay.geometry.shape_of_mesh(4).kind, AnalyticShape::Kind::Convex);
   const RunResult meshes = run_replay(replay, config(kReferenceBroad, "obb-tree"));
   const RunResult polytopes = run_replay(replay, config(kReferenceBroad, "shapes"));
-  std::size_t hits = 0;
-  for (const auto& f : meshes.frames) hits += f.size();
+  const std::size_t hits = test::total_pairs(meshes);
   ASSERT_GT(hits, 100u);
   EXPECT_TRUE(polytopes.frames == meshes.frames);
   EXPECT_TRUE(polytopes.frames == run_replay(replay, test::reference_config(Precision::Exact)).frames);

@@ -33,8 +33,7 @@ const Replay& random_replay() {
 // A peer's broad phase over its own boxes must keep every pair that touches.
 TEST(Peers, BroadPhasesKeepEveryContact) {
   const RunResult truth = run_replay(random_replay(), test::reference_config(Precision::Exact));
-  std::size_t contacts = 0;
-  for (const auto& f : truth.frames) contacts += f.size();
+  const std::size_t contacts = test::total_pairs(truth);
   ASSERT_GT(contacts, 10u);
   std::size_t peers = 0;
   for (const char* peer : {"fcl", "bullet"}) {
@@ -63,8 +62,7 @@ TEST(Peers, BulletMissesNoContactOnAMixedScene) {
   const RunResult truth = run_replay(random_replay(), test::reference_config(Precision::Exact));
   const Disagreement d = disagreement(truth.frames, run_replay(random_replay(), config("bullet", "bullet")).frames);
   EXPECT_EQ(d.missed, 0u);
-  std::size_t contacts = 0;
-  for (const auto& f : truth.frames) contacts += f.size();
+  const std::size_t contacts = test::total_pairs(truth);
   std::printf("bullet on %zu contacts: %zu missed, %zu extra\n", contacts, d.missed, d.extra);
 }
 

@@ -91,8 +91,7 @@ TEST(Shapes, BoxesGiveTheirMeshesAnswers) {
   ASSERT_EQ(replay.geometry.shape_of_mesh(0).kind, AnalyticShape::Kind::Box);
   const RunResult meshes = run_replay(replay, config(kReferenceBroad, "obb-tree"));
   const RunResult boxes = run_replay(replay, config(kReferenceBroad, "shapes"));
-  std::size_t hits = 0;
-  for (const auto& f : meshes.frames) hits += f.size();
+  const std::size_t hits = test::total_pairs(meshes);
   ASSERT_GT(hits, 50u);
   EXPECT_EQ(boxes.frames, meshes.frames);
   EXPECT_EQ(boxes.counters.triangle_tests, 0u);

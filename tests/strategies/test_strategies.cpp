@@ -401,8 +401,7 @@ TEST(VCollideSample, EveryStrategyAgreesWithTheReference) {
   const Replay replay = load_vcollide(dir + "/obj20.inp", dir + "/trans", 20);
   ASSERT_EQ(replay.frame_count(), 100u);
   const RunResult reference = run_replay(replay, reference_config());
-  std::size_t pairs = 0;
-  for (const auto& f : reference.frames) pairs += f.size();
+  const std::size_t pairs = test::total_pairs(reference);
   EXPECT_GT(pairs, 0u);
   for (Precision p : {Precision::Double, Precision::Float})
     for (const Combination& c : every_cpu_combination(true)) {
