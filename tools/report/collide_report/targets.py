@@ -87,6 +87,23 @@ class Target:
     pending: str = ""
 
 
+def _model_target(key, text, case, reference_change, times):
+    """A model suite target at 1M: the case against the same case with `reference_change` applied,
+    in the same run."""
+    case = dict(MODEL_1M, **case)
+    return Target(
+        key=key,
+        text=text,
+        case=case,
+        counter="real_time",
+        reference=dict(case, **reference_change),
+        times=times,
+        unit="ms",
+        sources=MODEL_SOURCES,
+        pending=MODEL_PENDING,
+    )
+
+
 TARGETS = (
     Target(
         key="frame-4096",
@@ -182,43 +199,29 @@ TARGETS = (
         )
         for label, objects, times in (("4096", 4096, 0.5), ("64K", 65536, 0.2), ("1M", 1048576, 0.2))
     ),
-    Target(
-        key="spheres-1m",
-        text="1M analytic spheres, gpu-spheres (resident poses) at least 10x faster than their 24-triangle meshes "
+    _model_target(
+        "spheres-1m",
+        "1M analytic spheres, gpu-spheres (resident poses) at least 10x faster than their 24-triangle meshes "
         "with gpu-all-triangles in the same run",
-        case=dict(MODEL_1M, scene="brownian-analytic-spheres", triangles=24, narrow="gpu-spheres"),
-        counter="real_time",
-        reference=dict(MODEL_1M, scene="brownian-analytic-spheres", triangles=24, narrow="gpu-all-triangles"),
-        times=0.1,
-        unit="ms",
-        sources=MODEL_SOURCES,
-        pending=MODEL_PENDING,
+        dict(scene="brownian-analytic-spheres", triangles=24, narrow="gpu-spheres"),
+        dict(narrow="gpu-all-triangles"),
+        0.1,
     ),
-    Target(
-        key="convex-1m",
-        text="1M convex polytopes of 24 to 100 faces, gpu-spheres (resident poses) at least 2x faster than their "
+    _model_target(
+        "convex-1m",
+        "1M convex polytopes of 24 to 100 faces, gpu-spheres (resident poses) at least 2x faster than their "
         "triangles with gpu-warp in the same run",
-        case=dict(MODEL_1M, scene="brownian-analytic-convex", triangles=62, narrow="gpu-spheres"),
-        counter="real_time",
-        reference=dict(MODEL_1M, scene="brownian-analytic-convex", triangles=62, narrow="gpu-warp"),
-        times=0.5,
-        unit="ms",
-        sources=MODEL_SOURCES,
-        pending=MODEL_PENDING,
+        dict(scene="brownian-analytic-convex", triangles=62, narrow="gpu-spheres"),
+        dict(narrow="gpu-warp"),
+        0.5,
     ),
-    Target(
-        key="resting-1m",
-        text="1M objects on a terrain, 90% at rest: gpu-cell-sweep + gpu-warp (resident poses) with --static at "
+    _model_target(
+        "resting-1m",
+        "1M objects on a terrain, 90% at rest: gpu-cell-sweep + gpu-warp (resident poses) with --static at "
         "least 4x faster than without in the same run",
-        case=dict(MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp"),
-        counter="real_time",
-        reference=dict(
-            MODEL_1M, scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp", static="off"
-        ),
-        times=0.25,
-        unit="ms",
-        sources=MODEL_SOURCES,
-        pending=MODEL_PENDING,
+        dict(scene="ground-resting", objects=1048577, triangles=24, narrow="gpu-warp"),
+        dict(static="off"),
+        0.25,
     ),
     Target(
         key="big-tori",
