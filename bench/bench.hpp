@@ -50,6 +50,10 @@ struct BenchCase {
   std::string name(const std::string& suite) const;
   /// The case's resolved parameters, defaults included (a result row's `params`).
   nlohmann::json params(const std::string& suite) const;
+  /// Whether a GPU phase of the case is given its poses by the host (a replay, not a peer).
+  bool gpu_takes_host_poses() const;
+  /// Whether those poses cross the bus in a form other than affine (--pose-upload).
+  bool uploads_in_form() const;
   /// The name as Google Benchmark reports it in the result file: name() and its suffixes.
   std::string reported_name(const std::string& suite) const;
 };

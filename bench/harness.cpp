@@ -150,7 +150,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   if (replay.frame_count() < 2) options.keep_unmoved = false;  // as run_case: each timed frame afresh
   auto broad = find_broad(c.config.broad).make(options);
   broad->prepare(replay.geometry);
-  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu && options.upload_ahead);
+  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu && options.uploads_ahead());
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0;
   const auto setup_start = std::chrono::steady_clock::now();
@@ -710,7 +710,9 @@ std::string run_bench(const BenchOptions& options) {
       {"hardware_threads", std::to_string(hardware_threads())},  // what --threads 0 (the default) takes
       {"skipped", skipped},
       {"filter", options.filter},  // a filtered run holds only part of its suite
-      {"tag", options.tag}};
+      {"tag", options.tag},
+      // What a row without the param ran with: files from before it was the default were staged.
+      {"upload_ahead_default", StrategyOptions{}.upload_ahead ? "on" : "off"}};
   for (const auto& [key, value] : facts) benchmark::AddCustomContext(key, value);
 
   if (suite.cases.empty()) {

@@ -190,9 +190,10 @@ void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<Pi
     c.count_errors = count_errors;
     add(suite, c);  // a strategy this build lacks: skipped, with the reason
     if (!registered(config.broad, true) || (!config.narrow.empty() && !registered(config.narrow, false))) continue;
-    // The GPU pipeline from poses resident on the device too, where both phases chain there.
+    // The GPU pipeline from poses resident on the device too, where both phases chain there (the
+    // narrow phase takes queued candidates).
     const bool chains = find_broad(config.broad).device == Device::Gpu && !config.narrow.empty() &&
-                        find_narrow(config.narrow).device == Device::Gpu;
+                        find_narrow(config.narrow).device == Device::Gpu && find_narrow(config.narrow).takes.queued;
     if (chains) {
       c.count_errors = false;
       c.device_motion = true;
@@ -332,14 +333,25 @@ Suite narrow() {
   add(s, {seed_largest, pair_of("linked-list", "obb-tree")});  // the CPU baseline
   const BrownianOptions million = brownian(1u << 20, 24, Speed::Slow, frames_for(1u << 20));
   for (const std::string& n : gpu) add(s, {million, pair_of("gpu-cell-sweep", n)});
-  // The replayed frames with the next frame's poses uploaded while this one is detected, beside the
-  // bare upload of as many poses (the bus): what uploading ahead hides.
+  // The replayed frames staged each in its own time, beside those whose next frame's poses go up
+  // while this one is detected (the default rows) and the bare upload of as many poses (the bus):
+  // what uploading ahead hides.
   for (const BrownianOptions& scene : {seed_largest, million})
     for (const std::string& n : gpu)
       if (n == "gpu-all-triangles") {
-        PipelineConfig ahead = pair_of("gpu-cell-sweep", n);
-        ahead.options.upload_ahead = true;
-        add(s, {scene, ahead});
+        PipelineConfig staged = pair_of("gpu-cell-sweep", n);
+        staged.options.upload_ahead = false;
+        add(s, {scene, staged});
+        // The poses staged as what they are (a quaternion, a translation and a scale), in double and
+        // in float: what a smaller pose saves of the bus beside the staged row, and what rounding it
+        // costs against the oracle.
+        for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat}) {
+          PipelineConfig rigid = pair_of("gpu-cell-sweep", n);
+          rigid.options.pose_upload = form;
+          BenchCase c{scene, rigid};
+          c.count_errors = true;
+          add(s, c);
+        }
       }
   s.upload_references = {4096, 1u << 20};
   // The same scenes with the motion on the device: what the poses' staging and upload cost.
@@ -828,10 +840,23 @@ std::string BenchCase::name(const std::string& suite) const {
   if (broad.device == Device::Gpu)
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") +
-            (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "") +
-            (config.options.upload_ahead && !device_motion ? "/upload-ahead:on" : "");
+            (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "");
+  // How host poses reach a GPU phase, where not the default (the upload ahead): a rigid form
+  // (staged), or staged as they are.
+  if (uploads_in_form()) name += "/pose-upload:" + std::string(to_string(config.options.pose_upload));
+  else if (gpu_takes_host_poses() && !config.options.upload_ahead) name += "/upload-ahead:off";
   name += own_options(broad.options);
   return name;
+}
+
+bool BenchCase::gpu_takes_host_poses() const {
+  if (device_motion || !python_peer.empty()) return false;
+  return find_broad(config.broad).device == Device::Gpu ||
+         (!config.narrow.empty() && find_narrow(config.narrow).device == Device::Gpu);
+}
+
+bool BenchCase::uploads_in_form() const {
+  return config.options.pose_upload != PoseUpload::Affine && gpu_takes_host_poses();
 }
 
 nlohmann::json BenchCase::params(const std::string& suite) const {
@@ -846,10 +871,10 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
   // Only where off, so that default rows keep their params. Rows from before the switch ran without
   // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
-  // The same for --upload-ahead, off by default as it was before it came.
-  if (config.options.upload_ahead && !device_motion && python_peer.empty() &&
-      find_broad(config.broad).device == Device::Gpu)
-    p["upload-ahead"] = "on";
+  // Wherever a GPU phase takes host poses, whether they went up ahead: rows from before it was the
+  // default have no such key, and were staged (off).
+  if (gpu_takes_host_poses()) p["upload-ahead"] = config.options.uploads_ahead() ? "on" : "off";
+  if (uploads_in_form()) p["pose-upload"] = std::string(to_string(config.options.pose_upload));
   if (!python_peer.empty()) {
     // Its own program on poses it holds on its device: timed from the poses there to the pairs there.
     p["motion"] = "resident";

@@ -109,7 +109,8 @@ class Pipeline {
   /// Whether a GPU phase uploads the host's poses each frame with --upload-ahead: a replay's poses
   /// are then worth registering with the device (PinnedPoses).
   bool uploads_ahead() const {
-    return config_.options.upload_ahead && (broad_info_->device == Device::Gpu || narrow_info_->device == Device::Gpu);
+    return config_.options.uploads_ahead() &&
+           (broad_info_->device == Device::Gpu || narrow_info_->device == Device::Gpu);
   }
   /// Whether detect_resident works: a broad phase that takes resident poses, chained to a narrow
   /// phase that takes queued candidates.

@@ -9,10 +9,15 @@ namespace collide {
 SceneShape shape_of(const SceneGeometry& geometry) {
   SceneShape shape;
   shape.objects = geometry.object_count();
+  bool round = false, convex = false;
   for (uint32_t m : geometry.object_mesh) {
     shape.largest_mesh = std::max(shape.largest_mesh, geometry.meshes[m].size());
-    shape.analytic_shapes = shape.analytic_shapes || geometry.shape_of_mesh(m).kind != AnalyticShape::Kind::Mesh;
+    const AnalyticShape::Kind kind = geometry.shape_of_mesh(m).kind;
+    shape.analytic_shapes = shape.analytic_shapes || kind != AnalyticShape::Kind::Mesh;
+    round = round || kind == AnalyticShape::Kind::Sphere || kind == AnalyticShape::Kind::Capsule;
+    convex = convex || kind == AnalyticShape::Kind::Convex;
   }
+  shape.only_tiled_shapes = convex && !round;
   return shape;
 }
 
@@ -51,12 +56,17 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
     if (all_pairs) {
       c.narrow = use_gpu ? "gpu-all-triangles" : "all-triangles";
       reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
-    } else if (shape.analytic_shapes && shape.shape_precision) {
-      // The scene says what its shapes are: the strategy that decides them as such (on the GPU
-      // spheres as spheres, boxes on their own triangles, which are the boxes exactly, capsules
-      // on their tessellations).
+    } else if (shape.analytic_shapes && shape.shape_precision && !(use_gpu && shape.only_tiled_shapes)) {
+      // The scene says what its shapes are: the strategy that decides them as such.
       c.narrow = use_gpu ? "gpu-spheres" : "shapes";
       reason = "the scene declares analytic shapes";
+    } else if (shape.analytic_shapes && shape.shape_precision) {
+      // Convex polytopes (and boxes) without a sphere or capsule on a GPU: their triangles are the
+      // shapes exactly, and the meshes' GPU phases decide them faster than gpu-spheres' test.
+      c.narrow = small ? "gpu-all-triangles" : "gpu-warp";
+      reason = "the scene's shapes are convex polytopes and boxes, whose triangles are the shapes; largest mesh " +
+               std::to_string(shape.largest_mesh) + " triangles, " + (small ? "at most " : "over ") +
+               std::to_string(policy.all_triangles_up_to);
     } else if (!use_gpu) {
       c.narrow = "obb-tree";
       reason = "no GPU here";

@@ -17,8 +17,11 @@ struct SceneShape {
   std::size_t largest_mesh = 0;  ///< triangles of the largest mesh an object instances
   bool general_affine = false;   ///< some pose has shear or a non-uniform scale
   bool world_frame = false;      ///< --frame world asked for
-  bool analytic_shapes = false;  ///< some object's mesh is declared (or modelled as) a sphere or a box
-  bool shape_precision = true;   ///< the precision asked for is one the shape strategies take (double, filtered, exact)
+  bool analytic_shapes = false;  ///< some object's mesh is declared (or modelled as) an analytic shape
+  /// Every declared shape is one whose triangles are the shape exactly (a box or a convex polytope)
+  /// and one is a convex polytope: the meshes' strategies give the shapes' answers.
+  bool only_tiled_shapes = false;
+  bool shape_precision = true;  ///< the precision asked for is one the shape strategies take (double, filtered, exact)
 };
 SceneShape shape_of(const SceneGeometry& geometry);
 /// With the poses too: whether some pose is a general affine map.

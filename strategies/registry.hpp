@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "collide/pose.hpp"
 #include "collide/precision.hpp"
 #include "collide/tri_tri.hpp"
 #include "strategies/broad_phase.hpp"
@@ -36,11 +37,16 @@ struct StrategyOptions {
   /// broad phases), and a candidate of two such objects keeps last frame's answer (the pipeline, where
   /// the candidates come to the host). Off: everything computed afresh, for comparison.
   bool keep_unmoved = true;
-  /// --upload-ahead: a GPU broad phase uploads the next frame's poses, where the caller passes them
-  /// (FramePoses::next) in memory registered with the device (PinnedPoses), while this frame is
-  /// detected. Off (the default until a GPU run has measured and validated it): each frame's poses
-  /// go up in its own time, staged in slices.
-  bool upload_ahead = false;
+  /// --upload-ahead: poses in memory registered with the device (a replay's, PinnedPoses) go up as
+  /// they are, and a GPU broad phase uploads the next frame's, where the caller passes them
+  /// (FramePoses::next), while this frame is detected. Off: each frame's poses go up in its own
+  /// time, staged in slices (docs/decisions/upload-ahead.md).
+  bool upload_ahead = true;
+  /// --pose-upload: the form in which a GPU phase's staged poses cross the bus (collide/pose.hpp).
+  /// A rigid form is staged, so it takes the place of the upload ahead.
+  PoseUpload pose_upload = PoseUpload::Affine;
+  /// Whether poses in registered memory go up as they are, and the next frame's ahead.
+  bool uploads_ahead() const { return upload_ahead && pose_upload == PoseUpload::Affine; }
   /// The strategies' own options by name, as given; each strategy resolves those its schema
   /// declares (defaults for the rest).
   GivenOptions values;

@@ -84,7 +84,7 @@ namespace {
 struct StrategyFlags {
   PipelineConfig config;
   std::string precision = "double", tri_test = "sat", bounds = "cube", format = "text", graphs = "on", chain = "on",
-              frame = "object", static_objects = "on", upload_ahead = "off";
+              frame = "object", static_objects = "on", upload_ahead = "on", pose_upload = "affine";
   /// The strategies' own options, one flag each, made from their declarations (declared_options).
   std::vector<std::pair<std::string, CLI::Option*>> own_flags;
   GivenOptions own_values;
@@ -127,9 +127,17 @@ struct StrategyFlags {
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--upload-ahead", upload_ahead,
-                    "GPU broad phases replaying recorded poses: the poses registered with the device and the next "
-                    "frame's uploaded while this frame is detected; off: each frame's staged in its own time")
+                    "GPU phases replaying recorded poses: the poses registered with the device, each frame's "
+                    "uploaded as they are and the next frame's while this frame is detected; off: each frame's "
+                    "staged in its own time")
         ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
+    app->add_option("--pose-upload", pose_upload,
+                    "GPU phases given poses by the host: how they cross the bus; affine (as the device reads them), "
+                    "rigid (a quaternion, a translation and a scale in double: 64 of 112 bytes) or rigid-float (the "
+                    "same in float: 32 bytes, the poses rounded to float); a frame with a pose that is no turning "
+                    "similarity goes up affine")
+        ->check(CLI::IsMember({"affine", "rigid", "rigid-float"}))
         ->capture_default_str();
     app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
     app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
@@ -178,6 +186,7 @@ struct StrategyFlags {
     c.options.chain_phases = chain == "on";
     c.options.keep_unmoved = static_objects == "on";
     c.options.upload_ahead = upload_ahead == "on";
+    c.options.pose_upload = *parse_pose_upload(pose_upload);
     // Only the flags given: each strategy resolves its own defaults.
     for (const auto& [name, flag] : own_flags)
       if (flag->count()) c.options.values[name] = own_values.at(name);

@@ -90,8 +90,8 @@ __global__ void __launch_bounds__(kMaxBlockSize)
 
 }  // namespace
 
-DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path)
-    : kind_(kind), objects_(uint32_t(geometry.object_count())), poses_(objects_, registered_path) {
+DeviceScene::DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path, PoseUpload upload)
+    : kind_(kind), objects_(uint32_t(geometry.object_count())), poses_(objects_, registered_path, upload) {
   std::vector<MeshSphere> spheres;
   std::vector<Triangle<double>> triangles;
   std::vector<uint32_t> first, count;
@@ -129,6 +129,14 @@ __global__ void rewrite_poses(const Pose* raw, uint32_t n, DevicePose* poses) {
   poses[i] = {p.affine, p.stretch, p.similarity ? p.scale : 0.0};
 }
 
+// The device's poses of the first n, rigid, as the host's device_pose_of would write them.
+template <class T>
+__global__ void rebuild_rigid_poses(const RigidPose<T>* rigid, uint32_t n, DevicePose* poses) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  poses[i] = device_pose_of(rigid[i]);
+}
+
 // Whether `poses` lie in page-locked memory registered with the device (or allocated by it).
 bool registered(std::span<const Pose> poses) {
   if (poses.empty()) return false;
@@ -142,8 +150,8 @@ bool registered(std::span<const Pose> poses) {
 
 }  // namespace
 
-DevicePoses::DevicePoses(uint32_t objects, bool registered_path)
-    : objects_(objects), registered_path_(registered_path) {
+DevicePoses::DevicePoses(uint32_t objects, bool registered_path, PoseUpload upload)
+    : objects_(objects), registered_path_(registered_path), upload_form_(upload) {
   poses_.reserve(objects);
 }
 
@@ -159,17 +167,52 @@ DevicePoses::~DevicePoses() {
 std::size_t DevicePoses::stage_in_slices(std::span<const Pose> poses, cudaStream_t stream) {
   // Slices of 64K poses (7 MB): a million poses go in 16, and a frame of the earlier port's sizes
   // in one, as before.
-  constexpr std::size_t kSlice = std::size_t(1) << 16;
+  constexpr std::size_t kSlice = kPoseSlice;
   staged_.reserve(objects_);
+  // A slice in its rigid form where every pose of it, and of the slices before it, has one.
+  const auto staged_rigid = [&](std::size_t first, std::size_t count) -> bool {
+    const std::span<const Pose> slice = poses.subspan(first, count);
+    if (upload_form_ == PoseUpload::Rigid) {
+      staged_rigid_.reserve(objects_);
+      rigid_.reserve(objects_);
+      if (!stage_rigid_poses(slice, staged_rigid_.data() + first)) return false;
+      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(rigid_.data() + first, staged_rigid_.data() + first,
+                                         count * sizeof(RigidPose<double>), cudaMemcpyHostToDevice, stream));
+    } else {
+      staged_rigid_float_.reserve(objects_);
+      rigid_float_.reserve(objects_);
+      if (!stage_rigid_poses(slice, staged_rigid_float_.data() + first)) return false;
+      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(rigid_float_.data() + first, staged_rigid_float_.data() + first,
+                                         count * sizeof(RigidPose<float>), cudaMemcpyHostToDevice, stream));
+    }
+    return true;
+  };
+  bool rigid = upload_form_ != PoseUpload::Affine;
+  rigid_objects_ = 0;
   std::size_t operations = 0;
   for (std::size_t first = 0; first < poses.size(); first += kSlice) {
     const std::size_t count = std::min(kSlice, poses.size() - first);
-    stage_poses(poses.subspan(first, count), staged_.data() + first);
-    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(poses_.data() + first, staged_.data() + first, count * sizeof(DevicePose),
-                                       cudaMemcpyHostToDevice, stream));
+    rigid = rigid && staged_rigid(first, count);
+    if (rigid) {
+      rigid_objects_ = first + count;
+    } else {
+      stage_poses(poses.subspan(first, count), staged_.data() + first);
+      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(poses_.data() + first, staged_.data() + first, count * sizeof(DevicePose),
+                                         cudaMemcpyHostToDevice, stream));
+    }
     ++operations;
   }
   return operations;
+}
+
+void DevicePoses::rebuild_rigid(cudaStream_t stream, LaunchTally& tally) {
+  if (rigid_objects_ == 0) return;
+  const auto n = uint32_t(rigid_objects_);
+  if (upload_form_ == PoseUpload::Rigid)
+    rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(rigid_.data(), n, poses_.data());
+  else rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(rigid_float_.data(), n, poses_.data());
+  COLLIDE_CUDA_CHECK_LAUNCH();
+  tally.add();
 }
 
 void DevicePoses::rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally) {
@@ -196,6 +239,7 @@ void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t str
   tally.add(stage_in_slices(poses, stream));
   upload_.end(stream);
   stage_seconds_ = seconds_since(start);
+  rebuild_rigid(stream, tally);  // after the upload's timing: device work, not the bus
 }
 
 void DevicePoses::prefetch(std::span<const Pose> next) {

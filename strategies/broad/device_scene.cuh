@@ -5,6 +5,7 @@
 #include <span>
 
 #include "collide/bounds.hpp"
+#include "collide/pose.hpp"
 #include "frame_extent.cuh"
 #include "gpu/device_memory.cuh"
 #include "gpu/device_pose.hpp"
@@ -17,12 +18,13 @@ namespace collide::gpu {
 /// device (a replay's, PinnedPoses) go up as they are and are rewritten for the device there; a
 /// replay's next frame then goes up on a stream of its own while this frame is detected (prefetch).
 /// Other poses are staged into pinned memory in slices, each slice's upload under way while the
-/// next is staged, so that a large frame costs about the slower of the two, not their sum.
+/// next is staged, so that a large frame costs about the slower of the two, not their sum; staged
+/// in the form `upload` says (--pose-upload), a rigid one rebuilt into data() on the device.
 class DevicePoses {
  public:
   /// `registered_path`: poses in registered memory go up as they are (--upload-ahead); without it
   /// every frame is staged, and no frame asks the runtime where its poses lie.
-  DevicePoses(uint32_t objects, bool registered_path);
+  DevicePoses(uint32_t objects, bool registered_path, PoseUpload upload = PoseUpload::Affine);
   /// Waits for an upload ahead under way (it writes this object's buffers).
   ~DevicePoses();
   DevicePoses(const DevicePoses&) = delete;
@@ -49,9 +51,13 @@ class DevicePoses {
   const DevicePose* data() const { return poses_.data(); }
 
  private:
-  /// Stages `poses` into staged_ and uploads them to poses_ on `stream`, slice after slice. Returns
-  /// the operations queued.
+  /// Stages `poses` into staged_ (or, in a rigid form, into the rigid buffers) and uploads them on
+  /// `stream`, slice after slice. Returns the operations queued and sets rigid_objects_: how many
+  /// poses, from the first, went up rigid (a slice with a pose no rigid form carries goes up affine,
+  /// and so do the slices after it).
   std::size_t stage_in_slices(std::span<const Pose> poses, cudaStream_t stream);
+  /// Where the last staging sent rigid poses: queues their rebuilding into poses_.
+  void rebuild_rigid(cudaStream_t stream, LaunchTally& tally);
   /// Queues the rewriting of `raw` (poses as the host holds them) into poses_.
   void rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally);
 
@@ -60,7 +66,13 @@ class DevicePoses {
 
   uint32_t objects_;
   bool registered_path_;
+  PoseUpload upload_form_;
   PinnedBuffer<DevicePose> staged_;
+  PinnedBuffer<RigidPose<double>> staged_rigid_;
+  PinnedBuffer<RigidPose<float>> staged_rigid_float_;
+  DeviceBuffer<RigidPose<double>> rigid_;
+  DeviceBuffer<RigidPose<float>> rigid_float_;
+  std::size_t rigid_objects_ = 0;
   DeviceBuffer<DevicePose> poses_;
   DeviceBuffer<Pose> raw_;  ///< registered poses as they came up
   EventPair upload_;
@@ -78,8 +90,9 @@ class DevicePoses {
 
 class DeviceScene {
  public:
-  /// `registered_path`: as DevicePoses'.
-  DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path = false);
+  /// `registered_path`, `upload`: as DevicePoses'.
+  DeviceScene(const SceneGeometry& geometry, BoundsKind kind, bool registered_path = false,
+              PoseUpload upload = PoseUpload::Affine);
   DevicePoses& poses() { return poses_; }
   const DevicePoses& poses() const { return poses_; }
   /// Queues the box computation from the frame's poses on the device: the uploaded ones

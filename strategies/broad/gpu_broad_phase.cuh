@@ -28,7 +28,7 @@ class GpuBroadPhase : public BroadPhase {
   }
   void prepare(const SceneGeometry& geometry) final {
     stream_ = own_stream_;
-    scene_.emplace(geometry, options_.bounds, options_.upload_ahead);
+    scene_.emplace(geometry, options_.bounds, options_.uploads_ahead(), options_.pose_upload);
     graph_.reset();
     frames_ = 0;
     restart(scene_->objects());
@@ -144,7 +144,7 @@ class GpuBroadPhase : public BroadPhase {
     if (!device_poses.take_prefetched(poses, stream_, tally_)) device_poses.stage_and_upload(poses, stream_, tally_);
     stage_seconds_ = device_poses.stage_seconds();
     queue_device_frame(device_poses.data());
-    if (options_.upload_ahead && !next.empty()) device_poses.prefetch(next);
+    if (options_.uploads_ahead() && !next.empty()) device_poses.prefetch(next);
   }
   /// Queues the frame's device work from poses written on the device, after their writing: on
   /// the stream that wrote them (the phases of a frame run one after another anyway, and one

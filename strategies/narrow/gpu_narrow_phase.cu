@@ -33,7 +33,7 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
     mesh_radius_.upload(radius.data(), radius.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `radius` goes
   }
-  poses_.emplace(uint32_t(geometry.object_count()), options_.upload_ahead);
+  poses_.emplace(uint32_t(geometry.object_count()), options_.uploads_ahead(), options_.pose_upload);
   object_bits_ =
       std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
   prepare_meshes(geometry);

@@ -98,24 +98,69 @@ TEST(Suites, StaticOffShowsInTheNameAndParams) {
   EXPECT_EQ(c.params(suite.name).value("static", ""), "off");
 }
 
-// --upload-ahead on shows in the name and params of a case whose GPU broad phase replays host poses,
-// and nowhere else: off is the default, and resident poses take no upload.
-TEST(Suites, UploadAheadOnShowsWhereItApplies) {
+// Where a GPU phase replays host poses, its params say whether they went up ahead (the default) and
+// its name says where not (/upload-ahead:off); nowhere else: the CPU's phases and resident poses take
+// no upload. A rigid form stages the poses: no upload ahead.
+TEST(Suites, UploadAheadShowsWhereItApplies) {
   BenchCase c{BrownianOptions{}, PipelineConfig{"cell-sweep", "obb-tree", {}}};
-  c.config.options.upload_ahead = true;
-  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << "a CPU broad phase uploads nothing";
+  c.config.options.upload_ahead = false;
+  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << "the CPU's phases upload nothing";
   EXPECT_FALSE(c.params("narrow").contains("upload-ahead"));
-  if (!test::gpu_strategies_built()) GTEST_SKIP() << "the GPU broad phases are not in this build";
+  if (!test::gpu_strategies_built()) GTEST_SKIP() << "the GPU strategies are not in this build";
   c.config.broad = "gpu-cell-sweep";
   c.config.narrow = "gpu-all-triangles";
-  EXPECT_NE(c.name("narrow").find("/upload-ahead:on"), std::string::npos) << c.name("narrow");
+  EXPECT_NE(c.name("narrow").find("/upload-ahead:off"), std::string::npos) << c.name("narrow");
+  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "off");
+  c.config.options.upload_ahead = true;
+  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << "the default is unnamed: " << c.name("narrow");
   EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on");
+  c.config.options.pose_upload = PoseUpload::Rigid;
+  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "off") << "a rigid form is staged";
+  c.config.options.pose_upload = PoseUpload::Affine;
+  c.config.broad = "cell-sweep";  // the GPU narrow phase uploads the poses itself
+  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on");
+  c.config.broad = "gpu-cell-sweep";
   c.device_motion = true;
   EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << c.name("narrow");
-  c.config.options.upload_ahead = false;
-  c.device_motion = false;
-  EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << c.name("narrow");
   EXPECT_FALSE(c.params("narrow").contains("upload-ahead"));
+}
+
+// A case from poses resident on the device needs both phases chained there: a GPU broad phase and a
+// narrow phase that takes queued candidates (gpu-bfs does not). Every suite's such cases have them,
+// so that no run stops at a case the pipeline refuses.
+TEST(Suites, ResidentCasesChainBothPhasesOnTheDevice) {
+  if (!test::gpu_strategies_built()) GTEST_SKIP() << "the GPU strategies are not in this build";
+  std::string why;
+  if (!device_available(Device::Gpu, &why)) GTEST_SKIP() << "the suites list GPU cases only where a GPU runs: " << why;
+  std::size_t resident = 0;
+  for (const std::string& name : suite_names())
+    for (const BenchCase& c : make_suite(name).cases) {
+      if (!c.device_motion) continue;
+      ++resident;
+      EXPECT_EQ(find_broad(c.config.broad).device, Device::Gpu) << c.name(name);
+      EXPECT_TRUE(!c.config.narrow.empty() && find_narrow(c.config.narrow).takes.queued) << c.name(name);
+    }
+  EXPECT_GT(resident, 0u);
+}
+
+// --pose-upload shows in the name and params of a case where a GPU phase is given host poses: after
+// a GPU broad phase or a CPU one; not where both phases are the CPU's, nor from resident poses.
+TEST(Suites, PoseUploadShowsWhereAGpuPhaseTakesHostPoses) {
+  BenchCase c{BrownianOptions{}, PipelineConfig{"cell-sweep", "obb-tree", {}}};
+  c.config.options.pose_upload = PoseUpload::RigidFloat;
+  EXPECT_EQ(c.name("narrow").find("pose-upload"), std::string::npos) << "the CPU's phases upload nothing";
+  EXPECT_FALSE(c.params("narrow").contains("pose-upload"));
+  if (!test::gpu_strategies_built()) GTEST_SKIP() << "the GPU strategies are not in this build";
+  c.config.narrow = "gpu-warp";
+  EXPECT_NE(c.name("narrow").find("/pose-upload:rigid-float"), std::string::npos) << c.name("narrow");
+  EXPECT_EQ(c.params("narrow").value("pose-upload", ""), "rigid-float");
+  c.config.broad = "gpu-cell-sweep";
+  c.config.options.pose_upload = PoseUpload::Rigid;
+  EXPECT_NE(c.name("narrow").find("/pose-upload:rigid"), std::string::npos) << c.name("narrow");
+  EXPECT_EQ(c.params("narrow").value("pose-upload", ""), "rigid");
+  c.device_motion = true;
+  EXPECT_EQ(c.name("narrow").find("pose-upload"), std::string::npos) << c.name("narrow");
+  EXPECT_FALSE(c.params("narrow").contains("pose-upload"));
 }
 
 // The threads suite: the CPU pipeline on one thread (named /threads:1 once, though both phases

@@ -279,14 +279,19 @@ else
   fail "--static on and off: $(cat "$work/static-on.err" "$work/static-off.err")"
 fi
 # --upload-ahead: a GPU broad phase replaying the pile uploads each next frame while this one is
-# detected; the pairs are the CPU's either way. Without a GPU, skipped.
+# detected; the pairs are the CPU's either way, and with the poses sent rigid in double
+# (--pose-upload rigid, staged). Without a GPU, skipped.
 expect_error "a bad --upload-ahead" "--upload-ahead" -- run "$pile/mesh.inp" "$pile/trans" "$n" --upload-ahead maybe
+expect_error "a bad --pose-upload" "--pose-upload" -- run "$pile/mesh.inp" "$pile/trans" "$n" --pose-upload quaternion
 if run "$pile/mesh.inp" "$pile/trans" "$n" --broad gpu-cell-sweep --narrow gpu-all-triangles --upload-ahead on \
      >"$work/ahead-on" 2>"$work/ahead.err" &&
    run "$pile/mesh.inp" "$pile/trans" "$n" --broad gpu-cell-sweep --narrow gpu-all-triangles --upload-ahead off \
-     >"$work/ahead-off" 2>>"$work/ahead.err"; then
-  if cmp -s "$work/ahead-on" "$work/static-off" && cmp -s "$work/ahead-off" "$work/static-off"; then pass
-  else fail "--upload-ahead on and off: not the CPU's pairs"; fi
+     >"$work/ahead-off" 2>>"$work/ahead.err" &&
+   run "$pile/mesh.inp" "$pile/trans" "$n" --broad gpu-cell-sweep --narrow gpu-all-triangles --pose-upload rigid \
+     >"$work/rigid" 2>>"$work/ahead.err"; then
+  if cmp -s "$work/ahead-on" "$work/static-off" && cmp -s "$work/ahead-off" "$work/static-off" &&
+     cmp -s "$work/rigid" "$work/static-off"; then pass
+  else fail "--upload-ahead on and off, --pose-upload rigid: not the CPU's pairs"; fi
 elif grep -q "needs a GPU\|needs a build with CUDA\|unknown broad strategy 'gpu-cell-sweep'" "$work/ahead.err"; then
   echo "SKIP: --upload-ahead: $(head -1 "$work/ahead.err")"
 else
@@ -399,13 +404,15 @@ else
 fi
 
 # Analytic capsules: generate brownian --shape capsule --mesh capsule marks the capsule, --narrow
-# auto picks shapes for it, which finds contacts; a bad capsule in a scene file is one line naming
-# the file, the mesh and the member.
+# auto picks shapes for it (gpu-spheres where a GPU runs it), which finds contacts; a bad capsule in
+# a scene file is one line naming the file, the mesh and the member.
 "$collide" generate brownian --shape capsule --mesh capsule --triangles 80 --objects 96 --frames 3 --density 0.3 \
   --out "$work/cap" 2>/dev/null
+shapes_here=shapes
+"$collide" list | grep -qE '^gpu-spheres +narrow +gpu +yes' && shapes_here=gpu-spheres
 if grep -q '"shape": "capsule"' "$work/cap/scene.json" &&
    "$collide" simulate --scene "$work/cap/scene.json" --narrow auto >"$work/cap-shapes" 2>"$work/cap.err" &&
-   grep -q -- "^auto: --narrow shapes (the scene declares analytic shapes)" "$work/cap.err" &&
+   grep -q -- "^auto: --narrow $shapes_here (the scene declares analytic shapes)" "$work/cap.err" &&
    [ -s "$work/cap-shapes" ]; then
   pass
 else

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "collide/random.hpp"
 #include "collide/tri_tri.hpp"
 #include "generators/meshes.hpp"
+#include "generators/scenes.hpp"
 #include "gpu/cuda_check.hpp"
 #include "gpu/device_pose.hpp"
 #include "strategies/broad/device_scene.cuh"
@@ -385,6 +387,69 @@ TEST(PoseStaging, EveryCoreWritesWhatOneWould) {
       ASSERT_EQ(staged[i].scale, poses[i].similarity ? poses[i].scale : 0.0) << i;
     }
   }
+}
+
+// The rigid forms of a pose (host only): a quaternion, a translation and a scale, rebuilt into the
+// device's pose within the rounding of the form (double: a few ulps of the scale; float: float's
+// precision of the rotation and of the translation), the same on every core as on one; a mirror
+// image or a pose that is no similarity is refused, and with it its slice and the slices after.
+TEST(PoseStaging, RigidFormsRebuildTheirPosesWithinTheirRounding) {
+  const std::size_t n = 3 * gpu::kPoseSlice + 1000;
+  std::vector<Pose> poses(n);
+  for (std::size_t i = 0; i < n; ++i)
+    poses[i] = make_similarity_pose(random_rotation(5, i), 0.25 + 4 * uniform(5, i, 0),
+                                    {1000 * uniform(5, i, 1) - 500, uniform(5, i, 2), -3e4 * uniform(5, i, 3)});
+  for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat}) {
+    SCOPED_TRACE(std::string(to_string(form)));
+    const double rotation_error = form == PoseUpload::Rigid ? 1e-15 : 2e-7;
+    const std::vector<gpu::DevicePose> rebuilt = gpu::device_poses_of(poses, form);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Pose& p = poses[i];
+      const gpu::DevicePose& d = rebuilt[i];
+      ASSERT_EQ(d.scale, d.stretch) << i;
+      ASSERT_NEAR(d.scale, p.scale, rotation_error * p.scale) << i;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c)
+          ASSERT_NEAR(d.affine.linear(r, c), p.affine.linear(r, c), 4 * rotation_error * p.scale) << i;
+        ASSERT_NEAR(d.affine.translation[r], p.affine.translation[r],
+                    form == PoseUpload::Rigid ? 0.0 : 6e-8 * std::fabs(p.affine.translation[r]))
+            << i;
+      }
+    }
+    // Every core writes what one would.
+    std::vector<gpu::RigidPose<double>> all(n), one(1);
+    ASSERT_TRUE(gpu::stage_rigid_poses(std::span<const Pose>(poses), all.data()));
+    for (std::size_t i = 0; i < n; i += 997) {
+      ASSERT_TRUE(gpu::stage_rigid_poses(std::span<const Pose>(&poses[i], 1), one.data()));
+      ASSERT_EQ(std::memcmp(&one[0], &all[i], sizeof one[0]), 0) << i;
+    }
+    // A mirror image in the second slice, a shear in the third: the first slice goes up rigid, the
+    // rest as they are.
+    for (const bool shear : {false, true}) {
+      std::vector<Pose> mixed = poses;
+      const std::size_t odd = (shear ? 2 : 1) * gpu::kPoseSlice + 17;
+      if (shear) {
+        mixed[odd].affine.linear.row[0].y += 0.5;
+        mixed[odd].similarity = false;
+        mixed[odd].scale = 0;
+      } else {
+        mixed[odd].affine.linear = -1.0 * mixed[odd].affine.linear;
+      }
+      const std::vector<gpu::DevicePose> got = gpu::device_poses_of(mixed, form);
+      std::vector<gpu::DevicePose> as_they_are(n);
+      gpu::stage_poses(mixed, as_they_are.data());
+      for (std::size_t i : {std::size_t(0), gpu::kPoseSlice - 1, gpu::kPoseSlice, odd, n - 1}) {
+        const bool rigid = i < (odd / gpu::kPoseSlice) * gpu::kPoseSlice;
+        const gpu::DevicePose& expected = rigid ? rebuilt[i] : as_they_are[i];
+        EXPECT_EQ(std::memcmp(&got[i], &expected, sizeof got[i]), 0) << (shear ? "shear, " : "mirror, ") << i;
+      }
+    }
+  }
+  // Affine: the poses as they are.
+  const std::vector<gpu::DevicePose> affine = gpu::device_poses_of(poses, PoseUpload::Affine);
+  std::vector<gpu::DevicePose> staged(n);
+  gpu::stage_poses(poses, staged.data());
+  EXPECT_EQ(std::memcmp(affine.data(), staged.data(), n * sizeof staged[0]), 0);
 }
 
 // The hint names what a user can change; no device is needed to check it.

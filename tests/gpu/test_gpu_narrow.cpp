@@ -16,6 +16,7 @@
 #include "generators/families.hpp"
 #include "generators/meshes.hpp"
 #include "generators/scenes.hpp"
+#include "gpu/device_pose.hpp"
 #include "strategies/narrow/obb_tree/tree.hpp"
 #include "strategies/narrow/unmoved_policy.hpp"
 #include "strategies/registry.hpp"
@@ -171,6 +172,41 @@ TEST(GpuNarrow, ChainedFramesGiveTheCpusPairs) {
               }
             }
           }
+}
+
+// Poses sent rigid (--pose-upload rigid, rigid-float) are the poses the device rebuilds from them,
+// and nothing else: a pipeline given them gives, bit for bit, the pairs it gives from those rebuilt
+// poses sent as they are (gpu::device_poses_of, the host's account of the rebuilding). Two slices
+// of poses; in the second frame a mirror image in the second slice, which goes up affine from
+// there. Chained (the broad phase's poses) and after a CPU broad phase (the narrow phase's own).
+TEST(GpuNarrow, RigidPosesGiveThePairsOfThePosesTheyRebuild) {
+  SKIP_WITHOUT_GPU_NARROW();
+  BrownianOptions o;
+  o.objects = gpu::kPoseSlice + 4000;
+  o.triangles = 8;
+  o.frames = 2;
+  o.seed = test::test_seed();
+  COLLIDE_SEED_TRACE(o.seed);
+  Replay replay = record_motion(make_brownian(o));
+  Pose& mirrored = replay.poses[o.objects + gpu::kPoseSlice + 10];
+  mirrored.affine.linear = -1.0 * mirrored.affine.linear;
+  for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat}) {
+    Replay rebuilt = replay;
+    for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+      const std::vector<gpu::DevicePose> device = gpu::device_poses_of(replay.frame(f), form);
+      for (std::size_t i = 0; i < device.size(); ++i)
+        rebuilt.poses[f * o.objects + i] = {device[i].affine, device[i].scale != 0, device[i].scale, device[i].stretch};
+    }
+    for (const auto& [broad, narrow] :
+         {std::pair{"gpu-cell-sweep", "gpu-all-triangles"}, std::pair{"cell-sweep", "gpu-warp"}}) {
+      const std::string what = std::string(to_string(form)) + ", " + broad + " + " + narrow;
+      PipelineConfig sent_rigid = config(broad, narrow);
+      sent_rigid.options.pose_upload = form;
+      const RunResult expected = run_replay(rebuilt, config(broad, narrow));
+      ASSERT_GT(test::total_pairs(expected), 0u) << what;
+      EXPECT_EQ(run_replay(replay, sent_rigid).frames, expected.frames) << what;
+    }
+  }
 }
 
 TEST(GpuNarrow, EveryBroadAndNarrowPairEqualsTheCpuAtEachPrecision) {

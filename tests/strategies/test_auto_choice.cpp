@@ -99,6 +99,40 @@ TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
   capsule.radius = 0.5;
   geometry.shapes = {AnalyticShape{}, capsule};
   EXPECT_TRUE(shape_of(geometry).analytic_shapes) << "a capsule";
+  EXPECT_FALSE(shape_of(geometry).only_tiled_shapes);
+}
+
+// Convex polytopes (with boxes) and no round shape: on the CPU `shapes`; on a GPU the meshes' rule,
+// their triangles being the shapes exactly (gpu-spheres' polytope test is the slower there). A
+// sphere or a capsule among them keeps gpu-spheres, which decides it as declared.
+TEST(AutoChoice, ConvexPolytopesOnAGpuTakeTheMeshesRule) {
+  SceneGeometry geometry;
+  geometry.meshes = {Mesh(12), Mesh(60)};
+  geometry.object_mesh = {0, 1};
+  AnalyticShape box, convex, sphere;
+  box.kind = AnalyticShape::Kind::Box;
+  convex.kind = AnalyticShape::Kind::Convex;
+  sphere.kind = AnalyticShape::Kind::Sphere;
+  sphere.radius = 1;
+  geometry.shapes = {box, convex};
+  const SceneShape polytopes = shape_of(geometry);
+  EXPECT_TRUE(polytopes.analytic_shapes);
+  EXPECT_TRUE(polytopes.only_tiled_shapes);
+  EXPECT_EQ(choose_strategies("auto", "auto", polytopes, false).narrow, "shapes");
+  geometry.shapes = {box, AnalyticShape{}};
+  EXPECT_FALSE(shape_of(geometry).only_tiled_shapes) << "boxes alone: gpu-spheres decides them";
+  geometry.shapes = {sphere, convex};
+  const SceneShape with_a_sphere = shape_of(geometry);
+  EXPECT_FALSE(with_a_sphere.only_tiled_shapes);
+  if (gpu_strategies_built()) {
+    const StrategyChoice gpu = choose_strategies("auto", "auto", polytopes, true);
+    EXPECT_EQ(gpu.narrow, "gpu-all-triangles");
+    EXPECT_NE(gpu.why.find("convex polytopes"), std::string::npos) << gpu.why;
+    SceneShape large = polytopes;
+    large.largest_mesh = AutoPolicy{}.all_triangles_up_to + 1;
+    EXPECT_EQ(choose_strategies("auto", "auto", large, true).narrow, "gpu-warp");
+    EXPECT_EQ(choose_strategies("auto", "auto", with_a_sphere, true).narrow, "gpu-spheres");
+  }
 }
 
 TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {

@@ -1,10 +1,28 @@
 #pragma once
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "collide/scene.hpp"
 
 namespace collide {
+
+/// How the poses of a frame replayed from the host cross the bus to a GPU phase (--pose-upload): as
+/// the device reads them (affine, 112 bytes a pose), or, where every pose of the frame is a turning
+/// similarity, as what it is, a quaternion, a translation and a scale, rebuilt on the device: in
+/// double (rigid, 64 bytes: the rotation rounded once more) or in float (rigid-float, 32 bytes: the
+/// rotation and the translation rounded to float). A frame with another pose goes up affine.
+enum class PoseUpload : uint8_t { Affine, Rigid, RigidFloat };
+
+inline std::string_view to_string(PoseUpload upload) {
+  return upload == PoseUpload::Affine ? "affine" : upload == PoseUpload::Rigid ? "rigid" : "rigid-float";
+}
+inline std::optional<PoseUpload> parse_pose_upload(std::string_view name) {
+  for (PoseUpload u : {PoseUpload::Affine, PoseUpload::Rigid, PoseUpload::RigidFloat})
+    if (to_string(u) == name) return u;
+  return std::nullopt;
+}
 
 /// Builds a pose from a row-major 4x4 matrix applied to column vectors. On a matrix that is no
 /// invertible affine map, returns nothing and says why in `why`.

@@ -679,7 +679,7 @@ class Report:
         }
         # A slow family's own yardstick: the uniform scene of its candidate pairs an object.
         like = {
-            (r.scene[len("uniform-like-"):], r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r
+            (r.scene[len("uniform-like-") :], r.objects, r.broad, r.narrow, r.motion, tuple(r.changed().items())): r
             for r in rows
             if r.scene.startswith("uniform-like-")
         }

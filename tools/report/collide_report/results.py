@@ -313,7 +313,11 @@ def _row_from_params(b, params, context, us, counters):
         us_per_frame=us,
         counters=counters,
         options=options,
-        defaults=strategy_defaults(context, broad, narrow),
+        defaults=dict(
+            strategy_defaults(context, broad, narrow),
+            # Files from before the upload ahead was the default ran without it.
+            **{"upload-ahead": str(context.get("upload_ahead_default", "off"))},
+        ),
         reference=str(params.get("reference", "")),
         ranks=int(params.get("ranks", 0)),
         params=dict(params),

@@ -37,6 +37,8 @@ SCENE_1M = {
 }
 UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
 SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json")
+# The big meshes' rows of a run that stopped at the next case (a resident case gpu-bfs cannot chain).
+BIG_SCENE_SOURCES = (*SCENE_SOURCES, "nvidia-h200/scenes-big.json.incomplete")
 SCENES_PENDING = "the scenes suite has not run on a GPU yet"
 # The CPU pipeline at 256K objects of the threads suite, on every hardware thread (the GPU machine's
 # 16 cores) against one thread, in the same run.
@@ -65,8 +67,16 @@ OURS_RESIDENT = {
     "precision": "double",
     "motion": "resident",
 }
-WARP = {"scene": "brownian-slow", "triangles": 24, "broad": "warp", "narrow": "warp", "precision": "float"}
-PEER_SOURCES = ("nvidia-h100-80gb-hbm3/peers.json", "nvidia-h200/peers.json")
+# Its frame from poses on its device to pairs there: resident, as the peers' rows say.
+WARP = {
+    "scene": "brownian-slow",
+    "triangles": 24,
+    "broad": "warp",
+    "narrow": "warp",
+    "precision": "float",
+    "motion": "resident",
+}
+PEER_SOURCES = ("nvidia-h100-80gb-hbm3/peers.json", "nvidia-h200/peers.json", "nvidia-h200/peers-gpu.json")
 PEERS_PENDING = "the GPU peers have not run on a GPU yet"
 
 
@@ -117,6 +127,7 @@ TARGETS = (
             "nvidia-h200/narrow.json",
             "archive/narrow-cell-records-nvidia-h100-80gb-hbm3-2026-12-21.json.gz",
             "archive/narrow-spread-cap-rerun-nvidia-h200-2026-12-21.json.gz",
+            "nvidia-h200/narrow-targets.json",
         ),
     ),
     Target(
@@ -132,6 +143,7 @@ TARGETS = (
             "archive/narrow-cell-records-nvidia-h100-80gb-hbm3-2026-12-21.json.gz",
             # That run measured a change that was reverted: its base's rows, from the same run, stand.
             "archive/base/narrow-object-table-cd10a9f-nvidia-h200-2026-12-21.json.gz",
+            "nvidia-h200/narrow-targets.json",
         ),
     ),
     Target(
@@ -148,6 +160,7 @@ TARGETS = (
             "nvidia-h200/scaling.json",
             "archive/scaling-dependent-launch-rerun-nvidia-h100-80gb-hbm3-2026-12-22.json.gz",
             "archive/scaling-dependent-launch-nvidia-h200-2026-12-22.json.gz",
+            "nvidia-h200/scaling-targets.json",
         ),
     ),
     *(
@@ -199,6 +212,18 @@ TARGETS = (
         )
         for label, objects, times in (("4096", 4096, 0.5), ("64K", 65536, 0.2), ("1M", 1048576, 0.2))
     ),
+    Target(
+        key="replay-1m",
+        text="1M x 24 replayed from the host (gpu-cell-sweep + gpu-all-triangles, the next frame's poses uploaded "
+        "while this one is detected) within 1.3x of a bare upload of as many poses in the same run (the upload "
+        "is the larger of it and the resident frame)",
+        case=dict(FRAME, objects=1048576, motion="replay", **{"upload-ahead": "on"}),
+        counter="real_time",
+        reference={"reference": "pose-upload", "objects": 1048576},
+        times=1.3,
+        unit="ms",
+        sources=("nvidia-h200/narrow.json", "nvidia-h200/narrow-ahead.json"),
+    ),
     _model_target(
         "spheres-1m",
         "1M analytic spheres, gpu-spheres (resident poses) at least 10x faster than their 24-triangle meshes "
@@ -237,7 +262,7 @@ TARGETS = (
         counter="narrow_ms",
         threshold_us=1000.0,
         unit="ms",
-        sources=SCENE_SOURCES,
+        sources=BIG_SCENE_SOURCES,
         pending=SCENES_PENDING,
     ),
 )
