@@ -11,6 +11,7 @@
 #include "collide/pose.hpp"
 #include "collide/random.hpp"
 #include "meshes.hpp"
+#include "strategies/parallel.hpp"
 #include "strategies/registry.hpp"
 
 namespace collide {
@@ -78,7 +79,10 @@ class ContactProbe {
   ContactProbe(std::vector<Mesh> meshes, uint32_t mesh_a, uint32_t mesh_b) {
     geometry_.meshes = std::move(meshes);
     geometry_.object_mesh = {mesh_a, mesh_b};
-    narrow_ = find_narrow("obb-tree").make(StrategyOptions{});
+    // One pair a call: on one thread, so that probes may run side by side, each on its own.
+    StrategyOptions one_thread;
+    one_thread.values[threads_option().name] = "1";
+    narrow_ = find_narrow("obb-tree").make(one_thread);
     narrow_->prepare(geometry_);
   }
   bool touch(const Pose& a, const Pose& b) {
@@ -183,31 +187,41 @@ SceneDescription make_ground(const GroundOptions& o) {
   const MeshSphere small = bounding_sphere(scene.meshes[0]);
   const double lift = unit_scale * std::sqrt(dot(small.center, small.center)) + 1;  // origin to the sphere's far side
   const auto resting = std::size_t(std::llround(o.resting * double(o.objects)));
-  std::unique_ptr<ContactProbe> probe;
-  if (resting) probe = std::make_unique<ContactProbe>(scene.meshes, 0, 1);
+  // Each object from its own seed streams: placed on every core, the same scene as on one. A
+  // resting object takes some 70 contact tests on its way down, so a million of them take minutes
+  // on one core.
+  const int threads = resting >= 1024 ? hardware_threads() : 1;
+  std::vector<std::unique_ptr<ContactProbe>> probes(static_cast<std::size_t>(threads));
   const Pose terrain_pose = make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0});
   scene.objects.resize(o.objects);
-  for (std::size_t i = 0; i < o.objects; ++i) {
-    ObjectState& s = scene.objects[i];
-    s.scale = unit_scale;
-    s.rotation = random_rotation(o.seed, kRotationStream + i);
-    set_spin(s, o.seed, i, spin);
-    s.position.x = side * uniform(o.seed, kPlacementStream + i, 0);
-    s.position.z = side * uniform(o.seed, kPlacementStream + i, 2);
-    // With its origin this high, the object's bounding sphere clears every point of the terrain.
-    const double clear = field.highest_near(s.position.x, s.position.z, lift) + lift;
-    if (i >= resting) {
-      s.position.y = std::max(clear + o.gap, clear + (side - clear) * uniform(o.seed, kPlacementStream + i, 1));
-      continue;
-    }
-    // Resting: lowered from clear of the terrain to where its mesh first touches it, then raised by the gap.
-    auto at = [&](double y) { return make_similarity_pose(s.rotation, s.scale, {s.position.x, y, s.position.z}); };
-    const auto touch = first_touch_below([&](double y) { return probe->touch(at(y), terrain_pose); }, clear, -lift,
-                                         0.05, kTolerance);
-    // Touching: a tolerance deeper than the first contact found, so that every narrow phase agrees.
-    s.position.y = !touch ? clear + o.gap : o.gap > 0 ? touch->apart + o.gap : touch->touching - kTolerance;
-    s.fixed = o.resting_fixed;
-  }
+  parallel::for_parts(
+      o.objects, parallel::uneven_parts(o.objects, threads), threads, true, [&](std::size_t begin, std::size_t end) {
+        std::unique_ptr<ContactProbe>& probe = probes[std::size_t(parallel::thread_index())];
+        for (std::size_t i = begin; i < end; ++i) {
+          ObjectState& s = scene.objects[i];
+          s.scale = unit_scale;
+          s.rotation = random_rotation(o.seed, kRotationStream + i);
+          set_spin(s, o.seed, i, spin);
+          s.position.x = side * uniform(o.seed, kPlacementStream + i, 0);
+          s.position.z = side * uniform(o.seed, kPlacementStream + i, 2);
+          // With its origin this high, the object's bounding sphere clears every point of the terrain.
+          const double clear = field.highest_near(s.position.x, s.position.z, lift) + lift;
+          if (i >= resting) {
+            s.position.y = std::max(clear + o.gap, clear + (side - clear) * uniform(o.seed, kPlacementStream + i, 1));
+            continue;
+          }
+          if (!probe) probe = std::make_unique<ContactProbe>(scene.meshes, 0, 1);
+          // Resting: lowered from clear of the terrain to where its mesh first touches it, then raised by the gap.
+          auto at = [&](double y) {
+            return make_similarity_pose(s.rotation, s.scale, {s.position.x, y, s.position.z});
+          };
+          const auto touch = first_touch_below([&](double y) { return probe->touch(at(y), terrain_pose); }, clear,
+                                               -lift, 0.05, kTolerance);
+          // Touching: a tolerance deeper than the first contact found, so that every narrow phase agrees.
+          s.position.y = !touch ? clear + o.gap : o.gap > 0 ? touch->apart + o.gap : touch->touching - kTolerance;
+          s.fixed = o.resting_fixed;
+        }
+      });
   ObjectState ground;
   ground.mesh = 1;
   ground.fixed = true;
