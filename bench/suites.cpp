@@ -734,9 +734,12 @@ Suite model() {
       for (std::size_t i = 0; i < scene.objects.size(); ++i) scene.objects[i].mesh = uint32_t(i % 4);
       return std::make_shared<const SceneDescription>(std::move(scene));
     };
+    // gpu-spheres with every polytope decided as one, beside its default (boxes alone; the rest walked).
+    PipelineConfig every_polytope = pair_of("gpu-cell-sweep", "gpu-spheres");
+    every_polytope.options.values["polytopes"] = "all";
     add_scene_cases(s, {convex_source, "brownian-analytic-convex", n, 62, 100},
                     {pair_of("cell-sweep", "shapes"), pair_of("cell-sweep", "obb-tree"),
-                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-warp"),
+                     pair_of("gpu-cell-sweep", "gpu-spheres"), every_polytope, pair_of("gpu-cell-sweep", "gpu-warp"),
                      pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
   }

@@ -176,12 +176,12 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .sorts_its_pairs = true},
     {.name = "gpu-spheres",
      .device = Device::Gpu,
-     .summary = "analytic spheres, capsules and (in double and float) convex polytopes and boxes as themselves on "
-                "the device; gpu-warp for meshes",
+     .summary = "analytic spheres, capsules and boxes (with --polytopes all, in double and float, every convex "
+                "polytope) as themselves on the device; gpu-warp for meshes",
      .handles_general_affine = false,
      .precisions = every,
      .factory = make_gpu_spheres,
-     .options = gpu_stack_options(),
+     .options = gpu_spheres_options(),
      .takes = kGpuNarrow,
      .refines_on_host = kRefinedOnHost,
      .sorts_its_pairs = true},

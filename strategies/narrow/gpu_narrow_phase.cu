@@ -78,7 +78,7 @@ void GpuNarrowPhase::prepare_polytopes(const SceneGeometry& geometry) {
     const AnalyticShape shape = geometry.shape_of_mesh(m);
     std::optional<ConvexPolytope> box;
     const ConvexPolytope* polytope = nullptr;
-    if (shape.kind == AnalyticShape::Kind::Convex && shape.polytope) {
+    if (shape.kind == AnalyticShape::Kind::Convex && shape.polytope && every_polytope_) {
       polytope = shape.polytope.get();
     } else if (shape.kind == AnalyticShape::Kind::Box) {
       std::string why;  // a box's mesh that is no polytope stays a mesh, decided on its triangles

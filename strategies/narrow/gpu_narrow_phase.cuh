@@ -173,6 +173,10 @@ class GpuNarrowPhase : public NarrowPhase {
   /// Decides pairs of two analytic spheres (SceneGeometry::shapes) as spheres, before the
   /// strategy's kernels see the rest (gpu-spheres); call before prepare().
   void decide_analytic_spheres() { analytic_spheres_ = true; }
+  /// With decide_analytic_spheres: which convex polytopes gpu-spheres decides as polytopes, boxes
+  /// alone or every one (the others go to the strategy's kernels on their triangles, which are the
+  /// polytopes exactly); call before prepare().
+  void decide_polytopes(bool every_polytope) { every_polytope_ = every_polytope; }
 
  protected:
   /// Uploads what the strategy needs of the meshes, once.
@@ -244,6 +248,7 @@ class GpuNarrowPhase : public NarrowPhase {
   void prepare_polytopes(const SceneGeometry& geometry);
 
   bool analytic_spheres_ = false;
+  bool every_polytope_ = false;
   DeviceBuffer<DeviceSphere> spheres_;  // one a mesh, where analytic_spheres_
   bool any_polytope_ = false;
   DeviceBuffer<DevicePolytope> polytopes_;  // one a mesh, where any_polytope_

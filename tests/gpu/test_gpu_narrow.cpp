@@ -596,9 +596,11 @@ TEST(GpuNarrow, AnalyticSpheresGiveTheCpusSpheres) {
 }
 
 // gpu-spheres decides a pair of two analytic convex polytopes (or boxes, as the polytopes they are)
-// in double and float as the CPU's `shapes` does, by the same test: the CPU's answers, with every
-// kind of candidate hand-off, no triangle test where every object is a polytope or a box, and in
-// the bounded modes (which leave polytopes to the tree walk and the host) the exact answer.
+// in double and float as the CPU's `shapes` does, by the same test (--polytopes all): the CPU's
+// answers, with every kind of candidate hand-off, no triangle test where every object is a polytope
+// or a box, and in the bounded modes (which leave polytopes to the tree walk and the host) the exact
+// answer. By default it decides boxes so and walks the other polytopes' triangles, which are the
+// polytopes exactly: the same answers in double and exact, with triangle tests.
 TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();
@@ -608,22 +610,34 @@ TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
   for (ObjectState& o : only.objects)
     if (o.mesh == 2 || o.mesh == 3) o.mesh = 0;  // the tori and blobs become polytopes
   const Replay shapes_only = record(only);
-  for (const auto& [name, replay] :
-       std::vector<std::pair<std::string, const Replay*>>{{"among meshes", &crowd}, {"shapes only", &shapes_only}}) {
-    SCOPED_TRACE(name);
-    const RunResult expected = run_replay(*replay, config(kReferenceBroad, "shapes"));
-    ASSERT_GT(test::total_pairs(expected), 50u);
-    for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
-      const RunResult got = run_replay(*replay, config(broad, "gpu-spheres"));
-      EXPECT_EQ(got.frames, expected.frames) << broad;
+  const auto spheres = [](const char* polytopes, const std::string& broad, Precision p = Precision::Double) {
+    PipelineConfig c = config(broad, "gpu-spheres", p);
+    c.options.values["polytopes"] = polytopes;
+    return c;
+  };
+  for (const char* polytopes : {"all", "boxes"}) {
+    SCOPED_TRACE(std::string("--polytopes ") + polytopes);
+    const bool all = std::string(polytopes) == "all";
+    for (const auto& [name, replay] :
+         std::vector<std::pair<std::string, const Replay*>>{{"among meshes", &crowd}, {"shapes only", &shapes_only}}) {
+      SCOPED_TRACE(name);
+      const RunResult expected = run_replay(*replay, config(kReferenceBroad, "shapes"));
+      ASSERT_GT(test::total_pairs(expected), 50u);
+      for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
+        if (!all && std::string(broad) == "gpu-brute") continue;  // the hand-off is the polytopes' own test's
+        EXPECT_EQ(run_replay(*replay, spheres(polytopes, broad)).frames, expected.frames) << broad;
+      }
+      if (all) {
+        EXPECT_EQ(run_replay(*replay, spheres(polytopes, "gpu-cell-sweep", Precision::Float)).frames, expected.frames);
+      }
+      const RunResult exact = run_replay(*replay, config(kReferenceBroad, "shapes", Precision::Exact));
+      EXPECT_EQ(run_replay(*replay, spheres(polytopes, "gpu-cell-sweep", Precision::Exact)).frames, exact.frames);
     }
-    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Float)).frames, expected.frames);
-    const RunResult exact = run_replay(*replay, config(kReferenceBroad, "shapes", Precision::Exact));
-    EXPECT_EQ(run_replay(*replay, config("gpu-cell-sweep", "gpu-spheres", Precision::Exact)).frames, exact.frames);
+    const RunResult decided = run_replay(shapes_only, spheres(polytopes, "gpu-cell-sweep"));
+    if (all) EXPECT_EQ(decided.counters.triangle_tests, 0u) << "a pair of two polytopes takes no triangle test";
+    else EXPECT_GT(decided.counters.triangle_tests, 0u) << "polytopes that are no boxes are walked";
+    EXPECT_GT(decided.counters.pairs_tested, 100u);
   }
-  const RunResult decided = run_replay(shapes_only, config("gpu-cell-sweep", "gpu-spheres"));
-  EXPECT_EQ(decided.counters.triangle_tests, 0u) << "a pair of two polytopes takes no triangle test";
-  EXPECT_GT(decided.counters.pairs_tested, 100u);
 }
 
 // A lattice of overlapping cubes (each meets its neighbours); from frame 1 on, the cubes of

@@ -79,9 +79,10 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
 template <class T>
 class GpuWarp final : public gpu::GpuTreeNarrow<T> {
  public:
-  GpuWarp(const StrategyOptions& options, int stack_depth, bool analytic_spheres)
+  GpuWarp(const StrategyOptions& options, int stack_depth, bool analytic_spheres, bool every_polytope = false)
       : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {
     if (analytic_spheres) this->decide_analytic_spheres();
+    this->decide_polytopes(every_polytope);
     const std::size_t bytes = shared_bytes();
     // Above 48 KB a block's dynamic shared memory must be asked for; the device says if it has it.
     if (bytes > 48 * 1024)
@@ -114,7 +115,19 @@ std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const
 std::unique_ptr<NarrowPhase> make_gpu_spheres(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-spheres");
   return gpu::make_in_precision<GpuWarp>(options, "spheres", /*float_stage=*/false, int(values.integer("stack-depth")),
-                                         /*analytic_spheres=*/true);
+                                         /*analytic_spheres=*/true, values.text("polytopes") == "all");
+}
+
+OptionSchema gpu_spheres_options() {
+  OptionSchema schema = gpu_stack_options();
+  // A thread a pair tries every face and edge pair: cheap for boxes, slower than the warp's walk
+  // over the triangles for polytopes of tens of faces (docs/decisions/device-polytopes.md).
+  schema.push_back({.name = "polytopes",
+                    .help = "gpu-spheres: the convex polytopes it decides as polytopes on the device, boxes alone or "
+                            "all (in double and float); the others go to the warp's walk over their triangles",
+                    .default_value = "boxes",
+                    .choices = {"boxes", "all"}});
+  return schema;
 }
 
 }  // namespace collide
