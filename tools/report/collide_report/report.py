@@ -114,21 +114,80 @@ class Report:
             tables.targets_markdown(standings, link_of=lambda s: self.page(s.result)),
         ]
 
-    def peers_rows(self):
-        """Every size of the peers suite run on a GPU machine, each from the newest file that measured it."""
+    def peers_groups(self, peer):
+        """Each size of the peers suite run on a GPU machine with a peer that `peer` picks (a row
+        predicate), from the newest file that measured one there: {size: (file, its rows there)}."""
         newest = {}
         files = [r for r in self.store.benchmark_files() if r.suite == "peers" and r.device_slug != "cpu"]
         for result in files:
             for key, group in tables.by_size(result.rows).items():
-                if key not in newest or result.date > newest[key][0].date:
+                if any(peer(r) for r in group) and (key not in newest or result.date > newest[key][0].date):
                     newest[key] = (result, group)
-        rows = [r for key in sorted(newest, key=lambda k: (k[1], k[2])) for r in newest[key][1]]
-        sources = sorted({res.path: res for res, _ in newest.values()}.values(), key=lambda r: r.date)
+        return newest
+
+    def peers_rows(self):
+        """Every size of the peers suite run on a GPU machine: the newest file's rows that measured the
+        CPU peers there, and the newest's that measured the GPU peers (the same file, or two)."""
+        chosen = {}
+        for peer in (tables.is_cpu_peer, tables.is_gpu_peer):
+            for key, (result, group) in self.peers_groups(peer).items():
+                chosen.setdefault(key, {})[result.path] = (result, group)
+        rows = [
+            r for key in sorted(chosen, key=lambda k: (k[1], k[2])) for _, group in chosen[key].values() for r in group
+        ]
+        sources = sorted(
+            {p: res for files in chosen.values() for p, (res, _) in files.items()}.values(), key=lambda r: r.date
+        )
         return rows, sources
 
+    def gpu_peer_speedups(self):
+        """Per size (24 triangles), our default GPU pipeline from resident poses against the fastest GPU
+        peer that gave the oracle's pairs, in the same run: [((scene, N, T), speedup, peer row, file)]."""
+        out = []
+        for key, (result, group) in sorted(self.peers_groups(tables.is_gpu_peer).items(), key=lambda kv: kv[0][1]):
+            ours = [
+                r for r in group if tables.is_ours_resident(r) and r.pair == ("gpu-cell-sweep", "gpu-all-triangles")
+            ]
+            exact = [
+                r
+                for r in group
+                if tables.is_gpu_peer(r)
+                and not r.counters.get("false_negatives")
+                and not r.counters.get("false_positives")
+            ]
+            if ours and exact and key[2] == 24:
+                peer = min(exact, key=lambda r: r.us_per_frame)
+                out.append((key, peer.us_per_frame / min(o.us_per_frame for o in ours), peer, result))
+        return out
+
+    def cpu_peer_rows(self):
+        """The sizes where the CPU peers ran on a GPU machine, each from the newest such file."""
+        groups = self.peers_groups(tables.is_cpu_peer)
+        rows = [r for key in sorted(groups, key=lambda k: (k[1], k[2])) for r in groups[key][1]]
+        return rows, sorted({res.path: res for res, _ in groups.values()}.values(), key=lambda r: r.date)
+
+    @staticmethod
+    def gpu_peer_sentence(speedups):
+        """Our default GPU pipeline against the fastest exact GPU peer: one sentence, or ""."""
+        if not speedups:
+            return ""
+        parts = [f"{s:.1f}x at {size(key[1])}" for key, s, _, _ in speedups]
+        listed = ", ".join(parts[:-1]) + (" and " if len(parts) > 1 else "") + parts[-1]
+        peers = sorted({"NVIDIA Warp" if p.broad == "warp" else "Newton" for _, _, p, _ in speedups})
+        cards = sorted({res.card for _, _, _, res in speedups})
+        commits = list(dict.fromkeys(res.commit for _, _, _, res in speedups))
+        return (
+            f"Against the fastest GPU peer that gave the oracle's pairs ({' or '.join(peers)}), on the same "
+            f"{' and '.join(cards)} in the same run, our default GPU pipeline from resident poses is faster a frame "
+            f"by {listed} objects of 24 triangles (commits {', '.join(commits)})."
+        )
+
     def headline(self, standings):
-        rows, sources = self.peers_rows()
+        rows, sources = self.cpu_peer_rows()
         out = ["## Headline: our best GPU pipeline against the best peer", ""]
+        gpu_sentence = self.gpu_peer_sentence(self.gpu_peer_speedups())
+        if gpu_sentence:
+            out += [gpu_sentence, ""]
         if rows:
             speedups = self.peer_speedups(rows)
             if speedups:
@@ -145,7 +204,7 @@ class Report:
         for s in big:
             out.append(
                 f"- 1M objects of 24 triangles: {s.measured_us / 1e3:.2f} ms a frame on the "
-                f"{s.result.card} (commit {s.result.commit}; {self.src(s.result)}); no peer was run at 1M."
+                f"{s.result.card} (commit {s.result.commit}; {self.src(s.result)})."
             )
         return out + [""]
 
@@ -793,10 +852,11 @@ class Report:
 
 
 def headline_block(report, standings):
-    """The README's headline: 2 to 4 lines."""
-    rows, sources = report.peers_rows()
+    """The README's headline: 2 to 5 lines."""
+    rows, sources = report.cpu_peer_rows()
     speedups = report.peer_speedups(rows)
     lines = []
+    gpu_sentence = report.gpu_peer_sentence(report.gpu_peer_speedups())
     if speedups:
         lo, hi = min(s for _, s in speedups), max(s for _, s in speedups)
         cards = sorted({r.card for r in sources})
@@ -806,6 +866,8 @@ def headline_block(report, standings):
             f"than the best peer (FCL or Bullet) for {size(speedups[0][0][1])} to "
             f"{size(speedups[-1][0][1])} objects of 24 triangles (commits {', '.join(commits)})."
         )
+    if gpu_sentence:
+        lines.append(gpu_sentence)
     for s in standings:
         if s.target.key == "frame-1m" and s.measured_us is not None:
             lines.append(

@@ -299,7 +299,7 @@ def strategy_defaults(context, *strategies):
     return defaults
 
 
-def _row_from_params(b, params, context, us, counters):
+def _row_from_params(b, params, context, us, counters, upload_ahead_default):
     broad, narrow = params.get("broad", "?"), params.get("narrow", "?")
     options = {k: str(v) for k, v in params.items() if k not in names.PARAM_FIELDS}
     return Row(
@@ -313,11 +313,7 @@ def _row_from_params(b, params, context, us, counters):
         us_per_frame=us,
         counters=counters,
         options=options,
-        defaults=dict(
-            strategy_defaults(context, broad, narrow),
-            # Files from before the upload ahead was the default ran without it.
-            **{"upload-ahead": str(context.get("upload_ahead_default", "off"))},
-        ),
+        defaults=dict(strategy_defaults(context, broad, narrow), **{"upload-ahead": upload_ahead_default}),
         reference=str(params.get("reference", "")),
         ranks=int(params.get("ranks", 0)),
         params=dict(params),
@@ -343,16 +339,27 @@ def _row_from_name(b, us, counters):
     )
 
 
+def _upload_ahead_default(context, benchmarks):
+    """What a row without an `upload-ahead` param ran with: the file's context says; a file from
+    before it does not, and then its rows that name the option name what was not the default."""
+    if "upload_ahead_default" in context:
+        return str(context["upload_ahead_default"])
+    names_off = any(isinstance(b.get("params"), dict) and b["params"].get("upload-ahead") == "off" for b in benchmarks)
+    return "on" if names_off else "off"
+
+
 def load_doc(doc, path=""):
     """A result file's parsed JSON as rows."""
     context = doc.get("context", {}) if isinstance(doc, dict) else {}
+    benchmarks = doc.get("benchmarks", []) if isinstance(doc, dict) else []
+    upload_ahead_default = _upload_ahead_default(context, benchmarks)
     rows = []
-    for b in measured_runs(doc.get("benchmarks", []) if isinstance(doc, dict) else []):
+    for b in measured_runs(benchmarks):
         counters = {k: v for k, v in b.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
         us = b["real_time"] * UNIT_TO_US[b.get("time_unit", "ns")]
         params = b.get("params")
         if isinstance(params, dict) and params:
-            rows.append(_row_from_params(b, params, context, us, counters))
+            rows.append(_row_from_params(b, params, context, us, counters, upload_ahead_default))
         else:
             rows.append(_row_from_name(b, us, counters))
     return ResultFile(path=path, context=context, rows=rows, doc=doc if isinstance(doc, dict) else {})

@@ -290,6 +290,32 @@ def test_a_family_is_held_to_its_uniform_like_scene_and_to_the_uniform_one(tmp_p
     assert lines["| uniform-like-clusters"].endswith("|  |  |")
 
 
+def test_the_upload_ahead_reads_as_the_default_its_file_had():
+    def doc(rows, **context):
+        benchmarks = [
+            {
+                "name": f"narrow/case{i}/manual_time",
+                "run_type": "iteration",
+                "real_time": 1.0,
+                "time_unit": "us",
+                "params": {"suite": "narrow", "broad": "gpu-cell-sweep", "narrow": "gpu-all-triangles", **extra},
+            }
+            for i, extra in enumerate(rows)
+        ]
+        return results.load_doc({"context": context, "benchmarks": benchmarks})
+
+    # Files that say their default: a row that names it reads as the default, the other apart.
+    new = doc([{"upload-ahead": "on"}, {"upload-ahead": "off"}], upload_ahead_default="on")
+    assert [r.changed() for r in new.rows] == [{}, {"upload-ahead": "off"}]
+    # Files from before the switch were staged: a row without the param ran without it.
+    old = doc([{}, {"upload-ahead": "on"}])
+    assert [r.option("upload-ahead") for r in old.rows] == ["off", "on"]
+    assert old.rows[1].changed() == {"upload-ahead": "on"}
+    # A file from the time it was briefly on by default names its staged rows off.
+    brief = doc([{}, {"upload-ahead": "off"}])
+    assert [r.option("upload-ahead") for r in brief.rows] == ["on", "off"]
+
+
 def test_a_thread_a_sweep_column_is_labelled_and_kept_out_of_the_motion_table():
     doc = doc_of(
         [
@@ -521,6 +547,54 @@ def test_a_pivot_puts_each_value_in_its_row_and_column():
 
 
 # The results folder ---------------------------------------------------------------------------------
+
+
+# The headline's GPU peer: our default pipeline from resident poses against the fastest GPU peer
+# whose pairs were the oracle's, in the same run (a faster peer that missed pairs does not count).
+def test_the_headline_holds_ours_to_the_fastest_exact_gpu_peer(tmp_path):
+    ctx = {"suite": "peers", "gpu_name": "NVIDIA H200", "commit": "abcdef0123", "date": "2026-12-24"}
+    common = {"suite": "peers", "scene": "brownian-slow", "triangles": 24, "precision": "float"}
+
+    def case(name, us, errors, **params):
+        return {
+            "name": f"peers/{name}/manual_time",
+            "run_type": "iteration",
+            "real_time": us,
+            "time_unit": "us",
+            "false_negatives": errors,
+            "false_positives": 0,
+            "params": dict(common, **params),
+        }
+
+    benchmarks = []
+    for n, ours_us in ((4096, 80.0), (65536, 300.0)):
+        benchmarks += [
+            case(
+                f"ours{n}", ours_us, 0, objects=n, broad="gpu-cell-sweep", narrow="gpu-all-triangles", motion="resident"
+            ),
+            case(f"warp{n}", 4 * ours_us, 0, objects=n, broad="warp", narrow="warp", peer="warp", peer_device="cuda:0"),
+            case(
+                f"newton{n}",
+                ours_us / 2,
+                7,
+                objects=n,
+                broad="newton-sap",
+                narrow="newton-sap",
+                peer="newton-sap",
+                peer_device="cuda:0",
+                motion="resident",
+            ),
+        ]
+    write(str(tmp_path / "nvidia-h200" / "peers.json"), {"context": ctx, "benchmarks": benchmarks})
+    r = report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report"))
+    speedups = r.gpu_peer_speedups()
+    assert [(key[1], round(s, 3), peer.broad) for key, s, peer, _ in speedups] == [
+        (4096, 4.0, "warp"),
+        (65536, 4.0, "warp"),
+    ]
+    sentence = report.Report.gpu_peer_sentence(speedups)
+    assert "(NVIDIA Warp)" in sentence and "by 4.0x at 4K and 4.0x at 64K objects" in sentence, sentence
+    assert "NVIDIA H200" in sentence and "(commits abcdef0)" in sentence
 
 
 def _file(path, suite, date, gpu="NVIDIA H100 80GB HBM3", **context):
