@@ -39,7 +39,7 @@ UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
 SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json")
 # The big meshes' rows of a run that stopped at the next case (a resident case gpu-bfs cannot chain).
 BIG_SCENE_SOURCES = (*SCENE_SOURCES, "nvidia-h200/scenes-big.json.incomplete")
-SCENES_PENDING = "the scenes suite has not run on a GPU yet"
+SCENES_PENDING = "the scenes suite's 1M rows have not run on a GPU yet (64K: part of a run)"
 # The CPU pipeline at 256K objects of the threads suite, on every hardware thread (the GPU machine's
 # 16 cores) against one thread, in the same run.
 CPU_PIPELINE_256K = {
@@ -56,7 +56,7 @@ CPU_PIPELINE_256K = {
 # same scene without it, in the same run.
 MODEL_1M = {"objects": 1048576, "broad": "gpu-cell-sweep", "precision": "double", "motion": "resident"}
 MODEL_SOURCES = ("nvidia-h100-80gb-hbm3/model.json", "nvidia-h200/model.json")
-MODEL_PENDING = "the model suite has not run on a GPU yet"
+MODEL_PENDING = "the model suite's 1M rows have not run on a GPU yet (64K: nvidia-h200/model-model64k.json)"
 # The peers suite: our default GPU pipeline from resident poses against Warp's frame (poses on the
 # device to pairs on the device) in the same run.
 OURS_RESIDENT = {
