@@ -624,7 +624,8 @@ TEST(GpuNarrow, AnalyticPolytopesGiveTheCpusShapes) {
       const RunResult expected = run_replay(*replay, config(kReferenceBroad, "shapes"));
       ASSERT_GT(test::total_pairs(expected), 50u);
       for (const char* broad : {"gpu-cell-sweep", "gpu-brute", "sort-sweep"}) {
-        if (!all && std::string(broad) == "gpu-brute") continue;  // the hand-off is the polytopes' own test's
+        // The walk takes gpu-brute's candidates as it takes gpu-cell-sweep's: one device broad phase will do.
+        if (!all && std::string(broad) == "gpu-brute") continue;
         EXPECT_EQ(run_replay(*replay, spheres(polytopes, broad)).frames, expected.frames) << broad;
       }
       if (all) {
