@@ -188,8 +188,8 @@ SceneDescription make_ground(const GroundOptions& o) {
   const double lift = unit_scale * std::sqrt(dot(small.center, small.center)) + 1;  // origin to the sphere's far side
   const auto resting = std::size_t(std::llround(o.resting * double(o.objects)));
   // Each object from its own seed streams: placed on every core, the same scene as on one. A
-  // resting object takes some 70 contact tests on its way down, so a million of them take minutes
-  // on one core.
+  // resting object takes tens of contact tests on its way down: a million of them are worth every
+  // core.
   const int threads = resting >= 1024 ? hardware_threads() : 1;
   std::vector<std::unique_ptr<ContactProbe>> probes(static_cast<std::size_t>(threads));
   const Pose terrain_pose = make_similarity_pose(Mat3<double>::identity(), 1.0, {0, 0, 0});
