@@ -185,9 +185,12 @@ class Report:
     def headline(self, standings):
         rows, sources = self.cpu_peer_rows()
         out = ["## Headline: our best GPU pipeline against the best peer", ""]
-        gpu_sentence = self.gpu_peer_sentence(self.gpu_peer_speedups())
+        gpu_speedups = self.gpu_peer_speedups()
+        gpu_sentence = self.gpu_peer_sentence(gpu_speedups)
         if gpu_sentence:
-            out += [gpu_sentence, ""]
+            gpu_files = sorted({res.path: res for _, _, _, res in gpu_speedups}.values(), key=lambda r: r.date)
+            gpu_rows = [r for _, (res, group) in sorted(self.peers_groups(tables.is_gpu_peer).items()) for r in group]
+            out += [gpu_sentence, "", tables.peers_headline_markdown(gpu_rows), self.source_line(*gpu_files), ""]
         if rows:
             speedups = self.peer_speedups(rows)
             if speedups:
