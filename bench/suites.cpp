@@ -389,6 +389,18 @@ Suite narrow() {
         }
       }
   }
+  // Between the two, at 64K objects (where auto picks spread and the GPU peers come closest): the
+  // frame from resident poses with auto, spread and pooled, to place auto's switch.
+  if (all_triangles) {
+    const BrownianOptions between = brownian(1u << 16, 24, Speed::Slow, frames_for(1u << 16));
+    for (const char* layout : {"auto", "spread", "pooled"}) {
+      BenchCase c{between, pair_of("gpu-cell-sweep", "gpu-all-triangles")};
+      if (std::string(layout) != "auto") c.config.options.values["triangle-layout"] = layout;
+      c.device_motion = true;
+      c.time_motion = false;
+      add(s, c);
+    }
+  }
   // What float saves at 1M objects, where the narrow phase is most of the frame; and there what
   // the pooled layout's cap does in float, whose kernel needs fewer registers.
   if (all_triangles)
