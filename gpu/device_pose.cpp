@@ -24,11 +24,15 @@ bool stage_rigid_poses(std::span<const Pose> poses, RigidPose<T>* out) {
 #pragma omp parallel for schedule(static) if (n >= 2048) reduction(&& : all_rigid)
   for (std::int64_t i = 0; i < n; ++i) {
     const Pose& p = poses[std::size_t(i)];
+    if (!p.similarity || !(p.scale > 0)) {
+      all_rigid = false;
+      continue;
+    }
     Eigen::Matrix3d rotation;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) rotation(r, c) = p.affine.linear.row[r][c] / p.scale;
     // A mirror image is a similarity too, but no quaternion turns it.
-    if (!p.similarity || !(p.scale > 0) || !(rotation.determinant() > 0)) {
+    if (!(rotation.determinant() > 0)) {
       all_rigid = false;
       continue;
     }
