@@ -11,7 +11,7 @@ import time
 
 COLLIDE = os.environ["COLLIDE"]
 CONTEXT_KEYS = ["suite", "gpu_name", "gpu_sms", "gpu_driver", "cuda_runtime", "cpu_model", "collide_build_type",
-                "commit", "skipped"]
+                "commit", "skipped", "upload_ahead_default"]
 BUILD_TYPE = os.environ.get("COLLIDE_BUILD_TYPE")  # the build's, as CMake built it
 COUNTERS = ["frames", "objects", "triangles", "candidate_pairs", "colliding_pairs", "broad_ms", "narrow_ms", "transfer_ms",
             "triangle_tests", "box_tests", "candidate_pairs_all_frames", "colliding_pairs_all_frames"]
@@ -36,6 +36,8 @@ with tempfile.TemporaryDirectory() as work:
     for key in CONTEXT_KEYS:
         check(key in doc["context"], f"context lacks {key}")
     check(doc["context"].get("suite") == "quick", "context.suite is not quick")
+    # What a row without an upload-ahead param ran with (the report reads older files as staged).
+    check(doc["context"].get("upload_ahead_default") == "on", "context.upload_ahead_default is not on")
     # The project's build type, whatever Google Benchmark's library_build_type says of its own library.
     check(BUILD_TYPE is None or doc["context"].get("collide_build_type") == BUILD_TYPE,
           f"context.collide_build_type is {doc['context'].get('collide_build_type')!r}, the build is {BUILD_TYPE!r}")
