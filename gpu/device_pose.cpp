@@ -47,20 +47,27 @@ bool stage_rigid_poses(std::span<const Pose> poses, RigidPose<T>* out) {
 template bool stage_rigid_poses(std::span<const Pose>, RigidPose<double>*);
 template bool stage_rigid_poses(std::span<const Pose>, RigidPose<float>*);
 
+namespace {
+
+// The device's poses of `slice` sent in the rigid form T, into `out`; false where one has none.
+template <class T>
+bool rebuilt_rigid(std::span<const Pose> slice, DevicePose* out) {
+  std::vector<RigidPose<T>> rigid(slice.size());
+  if (!stage_rigid_poses(slice, rigid.data())) return false;
+  for (std::size_t i = 0; i < slice.size(); ++i) out[i] = device_pose_of(rigid[i]);
+  return true;
+}
+
+}  // namespace
+
 std::vector<DevicePose> device_poses_of(std::span<const Pose> poses, PoseUpload upload) {
   std::vector<DevicePose> out(poses.size());
-  std::vector<RigidPose<double>> rigid(upload == PoseUpload::Rigid ? kPoseSlice : 0);
-  std::vector<RigidPose<float>> rigid_float(upload == PoseUpload::RigidFloat ? kPoseSlice : 0);
   bool still_rigid = upload != PoseUpload::Affine;
   for (std::size_t first = 0; first < poses.size(); first += kPoseSlice) {
     const auto slice = poses.subspan(first, std::min(kPoseSlice, poses.size() - first));
-    if (still_rigid && upload == PoseUpload::Rigid) {
-      still_rigid = stage_rigid_poses(slice, rigid.data());
-      for (std::size_t i = 0; still_rigid && i < slice.size(); ++i) out[first + i] = device_pose_of(rigid[i]);
-    } else if (still_rigid) {
-      still_rigid = stage_rigid_poses(slice, rigid_float.data());
-      for (std::size_t i = 0; still_rigid && i < slice.size(); ++i) out[first + i] = device_pose_of(rigid_float[i]);
-    }
+    if (still_rigid)
+      still_rigid = upload == PoseUpload::Rigid ? rebuilt_rigid<double>(slice, out.data() + first)
+                                                : rebuilt_rigid<float>(slice, out.data() + first);
     if (!still_rigid) stage_poses(slice, out.data() + first);
   }
   return out;

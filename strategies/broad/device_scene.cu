@@ -137,6 +137,19 @@ __global__ void rebuild_rigid_poses(const RigidPose<T>* rigid, uint32_t n, Devic
   poses[i] = device_pose_of(rigid[i]);
 }
 
+// Stages `slice` (poses first.. of the frame) rigid into `staged` and queues its upload to `device`
+// on `stream`; false, nothing queued, where a pose of it has no rigid form.
+template <class T>
+bool stage_and_upload_rigid(std::span<const Pose> slice, std::size_t first, PinnedBuffer<RigidPose<T>>& staged,
+                            DeviceBuffer<RigidPose<T>>& device, uint32_t objects, cudaStream_t stream) {
+  staged.reserve(objects);
+  device.reserve(objects);
+  if (!stage_rigid_poses(slice, staged.data() + first)) return false;
+  COLLIDE_CUDA_CHECK(cudaMemcpyAsync(device.data() + first, staged.data() + first, slice.size() * sizeof(RigidPose<T>),
+                                     cudaMemcpyHostToDevice, stream));
+  return true;
+}
+
 // Whether `poses` lie in page-locked memory registered with the device (or allocated by it).
 bool registered(std::span<const Pose> poses) {
   if (poses.empty()) return false;
@@ -172,20 +185,9 @@ std::size_t DevicePoses::stage_in_slices(std::span<const Pose> poses, cudaStream
   // A slice in its rigid form where every pose of it, and of the slices before it, has one.
   const auto staged_rigid = [&](std::size_t first, std::size_t count) -> bool {
     const std::span<const Pose> slice = poses.subspan(first, count);
-    if (upload_form_ == PoseUpload::Rigid) {
-      staged_rigid_.reserve(objects_);
-      rigid_.reserve(objects_);
-      if (!stage_rigid_poses(slice, staged_rigid_.data() + first)) return false;
-      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(rigid_.data() + first, staged_rigid_.data() + first,
-                                         count * sizeof(RigidPose<double>), cudaMemcpyHostToDevice, stream));
-    } else {
-      staged_rigid_float_.reserve(objects_);
-      rigid_float_.reserve(objects_);
-      if (!stage_rigid_poses(slice, staged_rigid_float_.data() + first)) return false;
-      COLLIDE_CUDA_CHECK(cudaMemcpyAsync(rigid_float_.data() + first, staged_rigid_float_.data() + first,
-                                         count * sizeof(RigidPose<float>), cudaMemcpyHostToDevice, stream));
-    }
-    return true;
+    return upload_form_ == PoseUpload::Rigid
+               ? stage_and_upload_rigid(slice, first, staged_rigid_, rigid_, objects_, stream)
+               : stage_and_upload_rigid(slice, first, staged_rigid_float_, rigid_float_, objects_, stream);
   };
   bool rigid = upload_form_ != PoseUpload::Affine;
   rigid_objects_ = 0;
