@@ -36,7 +36,7 @@ SCENE_1M = {
     "objects": 1048576,
 }
 UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
-SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json")
+SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json", "nvidia-h200/scenes-1m.json")
 # The big meshes' rows of a run that stopped at the next case (a resident case gpu-bfs cannot chain).
 BIG_SCENE_SOURCES = (*SCENE_SOURCES, "nvidia-h200/scenes-big.json.incomplete")
 SCENES_PENDING = "the scenes suite's 1M rows have not run on a GPU yet (64K: part of a run)"
@@ -55,7 +55,7 @@ CPU_PIPELINE_256K = {
 # The model suite at 1M objects, from poses resident on the device: each simplification against the
 # same scene without it, in the same run.
 MODEL_1M = {"objects": 1048576, "broad": "gpu-cell-sweep", "precision": "double", "motion": "resident"}
-MODEL_SOURCES = ("nvidia-h100-80gb-hbm3/model.json", "nvidia-h200/model.json")
+MODEL_SOURCES = ("nvidia-h100-80gb-hbm3/model.json", "nvidia-h200/model.json", "nvidia-h200/model-1m.json")
 MODEL_PENDING = "the model suite's 1M rows have not run on a GPU yet (64K: nvidia-h200/model-model64k.json)"
 # The peers suite: our default GPU pipeline from resident poses against Warp's frame (poses on the
 # device to pairs on the device) in the same run.
@@ -194,7 +194,7 @@ TARGETS = (
         reference=dict(CPU_PIPELINE_256K, threads="1"),
         times=0.1,
         unit="ms",
-        sources=("nvidia-h100-80gb-hbm3/threads.json", "nvidia-h200/threads.json"),
+        sources=("nvidia-h100-80gb-hbm3/threads.json", "nvidia-h200/threads.json", "nvidia-h200/threads-256k.json"),
         pending="the threads suite has not run on the 16-core GPU machine yet",
     ),
     *(
@@ -222,7 +222,7 @@ TARGETS = (
         reference={"reference": "pose-upload", "objects": 1048576},
         times=1.3,
         unit="ms",
-        sources=("nvidia-h200/narrow.json", "nvidia-h200/narrow-ahead.json"),
+        sources=("nvidia-h200/narrow.json", "nvidia-h200/narrow-ahead.json", "nvidia-h200/narrow-replay.json"),
     ),
     _model_target(
         "spheres-1m",
