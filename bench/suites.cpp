@@ -570,14 +570,16 @@ Suite scenes() {
     const bool large = n >= (1u << 20);
     const std::size_t frames = frames_for(n);
     // The GPU broad phases with `narrow`; the CPU's best at 64K; with `in_grid`, the cell sweep's
-    // grid as wide as the largest box too, for comparison where one box outgrows the rest.
+    // grid as wide as the largest box too, and at 64K gpu-lbvh walking it with the rest, for
+    // comparison where one box outgrows the rest (at 1M such a walk takes about a second a frame).
     const auto pairs_with = [&](const std::vector<std::string>& narrows, bool in_grid) {
       std::vector<PipelineConfig> out;
       for (const std::string& narrow : narrows)
         for (const auto& b : broad_strategies())
           if (!b.peer && b.device == Device::Gpu) out.push_back(pair_of(b.name, narrow));
-      if (in_grid) {
-        PipelineConfig c = pair_of("gpu-cell-sweep", narrows.front());
+      for (const char* broad : {"gpu-cell-sweep", "gpu-lbvh"}) {
+        if (!in_grid || (large && std::string(broad) == "gpu-lbvh")) continue;
+        PipelineConfig c = pair_of(broad, narrows.front());
         c.options.values["large-boxes"] = "in-grid";
         out.push_back(c);
       }

@@ -18,6 +18,7 @@ std::unique_ptr<BroadPhase> make_gpu_cell_sweep(const StrategyOptions& options, 
 OptionSchema gpu_cell_sweep_options();
 Policy gpu_cell_sweep_policy();
 std::unique_ptr<BroadPhase> make_gpu_lbvh(const StrategyOptions& options, const OptionValues& values);
+Policy gpu_lbvh_policy();
 
 std::unique_ptr<NarrowPhase> make_gpu_bfs(const StrategyOptions& options, const OptionValues& values);
 std::unique_ptr<NarrowPhase> make_gpu_dfs(const StrategyOptions& options, const OptionValues& values);

@@ -69,9 +69,10 @@ int sweep_axis_of(const OptionValues& values) { return int(values.integer("sweep
 
 const OptionSpec& large_boxes_option() {
   static const OptionSpec spec{"large-boxes",
-                               "cell sweeps: apart (the few largest boxes left out of the grid and tested against "
-                               "every box directly, so that a floor or container does not widen every column) or "
-                               "in-grid (the columns as wide as the largest box)",
+                               "cell sweeps and gpu-lbvh: apart (the few largest boxes left out of the grid or the "
+                               "tree's walks and tested against every box directly, so that a floor or container "
+                               "neither widens every column nor walks most of the tree from one thread) or in-grid "
+                               "(kept with the rest: the columns as wide as the largest box, its leaf walked)",
                                "apart",
                                {"apart", "in-grid"}};
   return spec;

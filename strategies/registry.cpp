@@ -88,7 +88,9 @@ const std::vector<BroadStrategy>& broad_strategies() {
      .device = Device::Gpu,
      .summary = "linear BVH built each frame (Karras: Morton codes, CUB radix sort), a stackless walk a box",
      .factory = make_gpu_lbvh,
-     .offers = kGpuBroad},
+     .options = {large_boxes_option()},
+     .offers = kGpuBroad,
+     .policy = gpu_lbvh_policy},
 #endif
 #if COLLIDE_HAVE_FCL
     {.name = "fcl",

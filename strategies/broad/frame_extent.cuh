@@ -40,7 +40,7 @@ struct ReducedExtent {
 /// keys then take no pass of their own over the boxes in frames whose boxes fit the last frame's grid: all of them in a
 /// scene whose boxes keep their size.
 ///
-/// With `large_apart` (and a plan), the box kernels also count the boxes of each size class, and the
+/// With `large_apart`, the box kernels also count the boxes of each size class (`size_bins`), and a
 /// plan leaves the few largest out of the grid (cell_sweep.hpp's large_boxes, under `large`).
 struct ExtentTarget {
   ReducedExtent* extent = nullptr;
@@ -52,7 +52,7 @@ struct ExtentTarget {
   bool large_apart = false;
   LargeBoxPolicy large{};
   /// Whether the box kernels count size classes (SizeCount) for this target.
-  __host__ __device__ bool counts_sizes() const { return plan && large_apart; }
+  __host__ __device__ bool counts_sizes() const { return large_apart; }
 };
 
 /// A block's count of its boxes' size classes, in shared memory: each warp's lanes of one class

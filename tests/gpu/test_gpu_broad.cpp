@@ -272,7 +272,8 @@ TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
 // Layouts that collapse a Morton grid (gpu-lbvh's codes), two frames of cubes each: many boxes on
 // three codes; a cluster beside a far outlier, which puts the whole cluster in one cell, so that
 // its tree is shaped by the objects' places in sorted order alone; and every count from 3 to 9 (the
-// smallest trees of each shape) at one point and in a row of boxes that touch, then overlap.
+// smallest trees of each shape) at one point and in a row of boxes that touch, then overlap; and a
+// few large boxes over a crowd. Each also with the large boxes walked and swept with the rest.
 TEST(GpuBroad, CollapsedMortonGridsGiveBruteForceCandidates) {
   SKIP_WITHOUT_GPU_STRATEGIES();
   const uint64_t seed = test::test_seed();
@@ -304,8 +305,30 @@ TEST(GpuBroad, CollapsedMortonGridsGiveBruteForceCandidates) {
                            return Vec3<double>{(f == 0 ? 2 * r : 1.5 * r) * double(i), 0, 0};
                          }));
   }
-  for (const auto& [name, replay] : layouts)
+  // Three large boxes among small ones, two of them overlapping, and a small box at the frame's far
+  // corner: the boxes a sweep or a walk leaves out meet each other once and the rest directly, and
+  // the corner's own code stays below theirs.
+  {
+    Replay big = layout(1500, [&](std::size_t i, std::size_t f) {
+      const auto u = [&](int k) { return 60 * uniform(seed, i, 100 * f + k); };
+      return Vec3<double>{u(0), u(1), u(2)};
+    });
+    for (std::size_t frame = 0; frame < 2; ++frame) {
+      Pose* poses = big.poses.data() + frame * 1500;
+      poses[0] = make_similarity_pose(Mat3<double>::identity(), 30.0, {20, 20, 20});
+      poses[1] = make_similarity_pose(Mat3<double>::identity(), 30.0, {45, 30, 25 + double(frame)});
+      poses[2] = make_similarity_pose(Mat3<double>::identity(), 20.0, {-40, -40, -40});
+      poses[3] = make_similarity_pose(Mat3<double>::identity(), 1.0, {90, 90, 90});
+    }
+    layouts.emplace_back("large boxes over a crowd", std::move(big));
+  }
+  for (const auto& [name, replay] : layouts) {
     for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
+    StrategyOptions in_grid;
+    in_grid.values["large-boxes"] = "in-grid";
+    for (const char* s : {"gpu-cell-sweep", "gpu-lbvh"})
+      expect_brute_force_candidates(replay, find_broad(s), in_grid, name + ", large boxes with the rest");
+  }
 }
 
 // The scene families (a terrain and a pile's floor far larger than the objects, sizes over decades,
@@ -320,7 +343,8 @@ TEST(GpuBroad, FamilyScenesGiveBruteForceCandidates) {
     for (const BroadStrategy* s : gpu_broad()) expect_brute_force_candidates(replay, *s, {}, name);
     StrategyOptions in_grid;
     in_grid.values["large-boxes"] = "in-grid";
-    expect_brute_force_candidates(replay, find_broad("gpu-cell-sweep"), in_grid, name + ", large boxes in the grid");
+    for (const char* s : {"gpu-cell-sweep", "gpu-lbvh"})
+      expect_brute_force_candidates(replay, find_broad(s), in_grid, name + ", large boxes with the rest");
   }
 }
 

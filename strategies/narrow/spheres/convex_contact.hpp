@@ -101,6 +101,20 @@ COLLIDE_HD bool a_face_separates(const F& faces, const V& other, double slack) {
   return false;
 }
 
+/// Whether every vertex of `b` lies beyond every vertex of `a` along `axis` by more than the slack
+/// (of a unit axis): a separating axis, which proves the solids apart.
+template <class A, class B>
+COLLIDE_HD bool apart_along(const A& a, const B& b, Vec3<double> axis, double slack) {
+  const double length = sqrt(dot(axis, axis));
+  if (!(length > 0)) return false;
+  double a_most = -1e300;
+  for (uint32_t i = 0; i < a.vertex_count(); ++i) a_most = fmax(a_most, dot(axis, a.vertex(i)));
+  const double b_least_apart = a_most + slack * length;
+  for (uint32_t i = 0; i < b.vertex_count(); ++i)
+    if (!(dot(axis, b.vertex(i)) > b_least_apart)) return false;
+  return true;
+}
+
 /// Where a point lies against a polytope's face planes.
 enum class Side { Inside, On, Outside };  // Inside: strictly, below every plane
 
@@ -139,13 +153,17 @@ template <class A, class B>
 COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
   const double reach = a.radius() + b.radius();
   if (distance2(a.center(), b.center()) > reach * reach * (1 + 1e-12)) return false;
+  const double slack = 1e-12 * reach;
+  // The axis between the centres first: most candidates that are apart are apart along it, for one
+  // projection of each's vertices. Apart by more than the slack along any axis, they are apart by
+  // more than it along one of the faces' or edges' axes below too: the same answer, sooner.
+  if (apart_along(a, b, b.center() - a.center(), slack)) return false;
   const int b_in_a = vertices_against(b, a);
   if (b_in_a == 0) return true;
   if (b_in_a == 1) return false;  // b strictly inside a
   const int a_in_b = vertices_against(a, b);
   if (a_in_b == 0) return true;
   if (a_in_b == 1) return false;  // a strictly inside b
-  const double slack = 1e-12 * reach;
   if (a_face_separates(a, b, slack)) return false;
   if (a_face_separates(b, a, slack)) return false;
   const Vec3<double> a_center = a.center();
