@@ -203,6 +203,24 @@ void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<Pi
   }
 }
 
+// The Python peers (python_peers.hpp) on a scene, in each precision they offer, their pairs
+// checked against the oracle: skipped with the reason where a peer does not run here.
+void add_scene_peers(Suite& suite, const SceneCases& scene) {
+  for (const PythonPeer& peer : python_peers())
+    for (Precision precision : peer.precisions) {
+      BenchCase c;
+      c.scene_source = scene.source;
+      c.scene_label = scene.label;
+      c.scene_objects = scene.objects;
+      c.scene_triangles = scene.triangles;
+      c.scene_largest_mesh = scene.largest_mesh;
+      c.config = pair_of(peer.name, peer.name);
+      c.config.options.precision = precision;
+      c.count_errors = true;
+      add_python_peer(suite, c, peer);
+    }
+}
+
 Suite quick() {
   Suite s{"quick", "a few seconds: every strategy pair on one small Brownian scene (CI, Quick start)", 0.05, {}, {},
           {}};
@@ -556,7 +574,8 @@ SceneDescription container_scene(std::size_t objects, std::size_t frames) {
 Suite scenes() {
   Suite s{"scenes",
           "the scene families users have (mixed sizes, a terrain, a pile, clusters, a container, big meshes) beside "
-          "the uniform Brownian scene: GPU broad phases, the best GPU and CPU pipelines, errors against the oracle",
+          "the uniform Brownian scene: GPU broad phases, the best GPU and CPU pipelines, the GPU peers on mixed sizes, "
+          "the terrain and big meshes, errors against the oracle",
           0.2,
           {},
           {},
@@ -612,17 +631,21 @@ Suite scenes() {
       mixed.objects = n;
       mixed.speed = speed;
       mixed.frames = frames;
-      add_scene_cases(s, {shared([=] { return make_mixed_sizes(mixed); }), "mixed-sizes" + suffix, n, 24, 24}, pairs,
-                      true);
+      const SceneCases mixed_cases{shared([=] { return make_mixed_sizes(mixed); }), "mixed-sizes" + suffix, n, 24, 24};
+      add_scene_cases(s, mixed_cases, pairs, true);
+      // The GPU peers on the families users bring, at 64K (a scene of many meshes travels to them
+      // as text, one mesh an object).
+      if (slow && !large) add_scene_peers(s, mixed_cases);
       if (slow) add_uniform_like("mixed-sizes", [=] { return make_mixed_sizes(mixed); });
       GroundOptions ground;
       ground.objects = n;
       ground.terrain_triangles = large ? 200000 : 20000;
       ground.speed = speed;
       ground.frames = frames;
-      add_scene_cases(
-          s, {shared([=] { return make_ground(ground); }), "ground" + suffix, n + 1, 24, ground.terrain_triangles},
-          terrain_pairs, true);
+      const SceneCases ground_cases{shared([=] { return make_ground(ground); }), "ground" + suffix, n + 1, 24,
+                                    ground.terrain_triangles};
+      add_scene_cases(s, ground_cases, terrain_pairs, true);
+      if (slow && !large) add_scene_peers(s, ground_cases);
       if (slow) add_uniform_like("ground", [=] { return make_ground(ground); });
       ClustersOptions clusters;
       clusters.objects = n;
@@ -640,6 +663,8 @@ Suite scenes() {
     }
     add_scene_cases(s, {shared([=] { return container_scene(n, frames); }), "container", n + 1, 24, 24}, with_in_grid,
                     true);
+    // The container's box meets every other: its yardstick has as many candidates an object.
+    add_uniform_like("container", [=] { return container_scene(n, frames); });
   }
   // Big meshes: two linked tori of a million triangles each, and sixteen blobs of 100,000, with
   // the tree walks (all-triangles is O(T^2) a pair).
@@ -654,8 +679,9 @@ Suite scenes() {
     big.triangles = triangles;
     big.shape = shape;
     big.frames = 24;
-    add_scene_cases(s, {shared([=] { return make_big_meshes(big); }), label, objects, triangles, triangles}, walks,
-                    true);
+    const SceneCases big_cases{shared([=] { return make_big_meshes(big); }), label, objects, triangles, triangles};
+    add_scene_cases(s, big_cases, walks, true);
+    add_scene_peers(s, big_cases);
   }
   return s;
 }

@@ -25,8 +25,8 @@ BROAD_1M = {
 }
 CUB_SORT_1M = {"reference": "cub-radix-sort-pairs", "objects": 1048576}
 # The scenes suite's default GPU pipeline at 1M objects, from poses resident on the device; each
-# family against the uniform Brownian scene of its candidate pairs an object (uniform-like-<family>;
-# the container, whose one large box adds no work to the others, against the 5% scene) in the same run.
+# family against the uniform Brownian scene of its candidate pairs an object (uniform-like-<family>)
+# in the same run.
 SCENE_1M = {
     "triangles": 24,
     "broad": "gpu-cell-sweep",
@@ -40,6 +40,10 @@ SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json",
 # The big meshes' rows of a run that stopped at the next case (a resident case gpu-bfs cannot chain).
 BIG_SCENE_SOURCES = (*SCENE_SOURCES, "nvidia-h200/scenes-big.json.incomplete")
 SCENES_PENDING = "the scenes suite's 1M rows have not run on a GPU yet (64K: part of a run)"
+CONTAINER_PENDING = (
+    "its yardstick (uniform-like-container, as many candidates an object) has not run on a GPU yet; the "
+    "container's frame is in nvidia-h200/scenes-1m.json"
+)
 # The CPU pipeline at 256K objects of the threads suite, on every hardware thread (the GPU machine's
 # 16 cores) against one thread, in the same run.
 CPU_PIPELINE_256K = {
@@ -173,16 +177,24 @@ TARGETS = (
             reference=dict(UNIFORM_1M, scene=uniform),
             times=2.0,
             unit="ms",
-            sources=SCENE_SOURCES,
-            pending=SCENES_PENDING,
+            sources=sources,
+            pending=pending,
         )
-        for family, extra, uniform in (
-            ("mixed-sizes", {}, "uniform-like-mixed-sizes"),
-            ("clusters", {}, "uniform-like-clusters"),
-            ("pile", {}, "uniform-like-pile"),
+        for family, extra, uniform, sources, pending in (
+            ("mixed-sizes", {}, "uniform-like-mixed-sizes", SCENE_SOURCES, SCENES_PENDING),
+            ("clusters", {}, "uniform-like-clusters", SCENE_SOURCES, SCENES_PENDING),
+            ("pile", {}, "uniform-like-pile", SCENE_SOURCES, SCENES_PENDING),
             # A fixed terrain or container is one object more; the terrain's pairs take a tree walk.
-            ("ground", {"objects": 1048577, "narrow": "gpu-warp"}, "uniform-like-ground"),
-            ("container", {"objects": 1048577}, "brownian-slow"),
+            (
+                "ground",
+                {"objects": 1048577, "narrow": "gpu-warp"},
+                "uniform-like-ground",
+                SCENE_SOURCES,
+                SCENES_PENDING,
+            ),
+            # The container's box meets every object's: its yardstick has as many candidates an object,
+            # a case the suite's canonical run holds, not the 1M run before it.
+            ("container", {"objects": 1048577}, "uniform-like-container", SCENE_SOURCES[:2], CONTAINER_PENDING),
         )
     ),
     Target(
