@@ -16,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 
 #include "bench.hpp"
@@ -293,7 +294,10 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
 
 // The scene simulated with its motion on the device: each timed frame moves the objects (one
 // kernel, ahead of the broad phase on the device) and detects; the frames go on from the scene's
-// last, the walls keeping the Brownian scene as crowded as it started.
+// last, the walls keeping the Brownian scene as crowded as it started. A scene under gravity (a
+// pile) starts again from its first frame after each of its scene.frames: objects pressed down frame
+// after frame sink into each other deeper than the elastic response pushes them back (fast ones
+// until the pile is one heap), and its frames stay those its replay holds.
 void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 #if COLLIDE_HAVE_CUDA
   const SceneDescription scene = c.scene_source ? *c.scene_source() : make_brownian(c.scene);
@@ -302,27 +306,34 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
   Pipeline pipeline(geometry, c.config);
   state.counters["setup_s"] = seconds_since(setup_start);
   pipeline.require_resident_poses();
-  DeviceMotion motion(scene);
+  std::optional<DeviceMotion> motion;
+  motion.emplace(scene);
+  const bool restarts = scene.gravity.x != 0 || scene.gravity.y != 0 || scene.gravity.z != 0;
   FrameStats stats;
-  std::size_t frame = 0;  // the frame about to be detected
+  std::size_t frame = 0;  // the frame about to be detected, counted from the motion's last start
   // A frame: the step, the detection and the response (or, motion:resident, the detection alone:
   // the step has finished when its clock starts). Its time leaves out the reading of its stats
-  // (the phases' and the motion's timing events), between the detection and the response.
+  // (the phases' and the motion's timing events), between the detection and the response, and
+  // the motion's restart.
   auto detect_next = [&] {
+    if (restarts && frame == scene.frames) {
+      motion.emplace(scene);
+      frame = 0;
+    }
     auto start = std::chrono::steady_clock::now();
-    if (frame > 0) motion.advance(frame - 1);
+    if (frame > 0) motion->advance(frame - 1);
     if (!c.time_motion) {
-      motion.wait();
+      motion->wait();
       start = std::chrono::steady_clock::now();
     }
-    std::vector<Pair> pairs = pipeline.detect_resident(motion.poses());
+    std::vector<Pair> pairs = pipeline.detect_resident(motion->poses());
     double seconds = seconds_since(start);
     stats = pipeline.last_frame_stats();
     // Complete: the frame waited for its poses. Read before a response starts the next step's timing.
-    motion.time_frame(stats, c.time_motion);
+    motion->time_frame(stats, c.time_motion);
     if (scene.response == ResponseModel::Elastic) {
       const auto respond_start = std::chrono::steady_clock::now();
-      motion.respond(pairs);
+      motion->respond(pairs);
       if (c.time_motion) seconds += seconds_since(respond_start);
     }
     ++frame;
