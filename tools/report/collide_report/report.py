@@ -9,7 +9,7 @@ import sys
 import time
 
 from . import pages, plots, readme, tables, targets
-from .layout import Store
+from .layout import ARCHIVE, Store
 from .results import BASELINE, duplicate_labels
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
@@ -45,6 +45,16 @@ GPU_BROADS = [
 
 def size(n):
     return plots.size_label(n)
+
+
+def phase_ms(counters, phase):
+    """A phase's ms a frame: its device time where it ran on a GPU (`device_ms` is the broad
+    phase's, `narrow_device_ms` the narrow phase's), else its host time."""
+    device = counters.get("device_ms" if phase == "broad" else "narrow_device_ms")
+    if isinstance(device, (int, float)) and device > 0:
+        return f"{device:.3f}"
+    host = counters.get(f"{phase}_ms")
+    return f"{host:.3f}" if isinstance(host, (int, float)) else ""
 
 
 def plain(r, *allowed):
@@ -100,6 +110,23 @@ class Report:
         found += [self.store.get(x) for x in extra if self.store.get(x)]
         found = [r for r in found if having is None or having(r)]
         return max(found, key=lambda r: r.date) if found else None
+
+    def gpu_runs(self, suite):
+        """Every run of `suite` in a GPU device's folder (canonical, tagged or cut short) at the newest
+        commit that device's folder holds for the suite: the parts of one suite's measurement, each
+        its own run (compare timings within a file). Sorted by device, then by file."""
+        by_device = {}
+        for rel, r in sorted(self.store.files.items()):
+            parts = rel.split(os.sep)
+            if len(parts) != 2 or parts[0] in (ARCHIVE, "cpu") or not r.is_benchmark or r.suite != suite:
+                continue
+            by_device.setdefault(parts[0], []).append(r)
+        out = []
+        for device in sorted(by_device):
+            runs = by_device[device]
+            newest = max(runs, key=lambda r: r.date)
+            out += [r for r in runs if r.commit == newest.commit and r.rows]
+        return out
 
     # The sections ----------------------------------------------------------------------------
     def targets(self, standings):
@@ -688,46 +715,105 @@ class Report:
 
     def model(self):
         """What a scene lets the pipeline leave out, on and off: each row's frame, the candidates kept
-        from the frame before, and the errors against the oracle."""
-        res = self.newest("model") or self.newest("model", gpu=False)
-        if res is None:
+        from the frame before, and the errors against the oracle; a table a run (the GPU runs of the
+        newest commit, then the CPU's canonical one), and a figure of time against the errors."""
+        runs = self.gpu_runs("model")
+        cpu = self.newest("model", gpu=False)
+        runs += [cpu] if cpu else []
+        if not runs:
             return []
-        rows = [r for r in res.rows if not r.reference]
         lines = [
             "## What a scene lets the pipeline leave out",
             "",
             "`--static on`: a pair of two objects whose poses are bit-identical to the frame before keeps that "
             "frame's answer, and their boxes are kept (where the candidates come to the host), on a terrain with "
-            "90% of its objects resting on it, fixed. Analytic spheres: the Brownian scene's 24-triangle spheres "
-            "decided as spheres (`spheres`) and as their meshes (`obb-tree`); the oracle decides the meshes, so the "
-            "spheres' extra pairs are the contacts of the true spheres that the tessellation misses.",
+            "90% of its objects resting on it, fixed. Analytic spheres, capsules, boxes and convex polytopes decided "
+            "as themselves (`spheres`, `shapes`, `gpu-spheres`) and as their meshes; the oracle decides the meshes, "
+            "so the spheres' and capsules' extra pairs are the contacts of the true shapes that the tessellation "
+            "misses (boxes' and polytopes' triangles are the shapes exactly). Errors are counted on replayed frames; "
+            "rows from resident poses time the same scene. Broad and narrow ms: a GPU phase's device time, a CPU "
+            "phase's host time.",
             "",
-            "| scene | N | broad | narrow | static | motion | frame ms | broad ms | narrow ms | kept from the frame "
-            "before | missed | extra |",
-            "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|",
         ]
-        for r in sorted(rows, key=lambda r: (r.objects, r.broad, r.narrow, r.motion, r.option("static"))):
-            c = r.counters
+        figure_rows = {}
+        # The figure's run: the first whose rows count their errors (replayed frames).
+        counted = next((res for res in runs if any("false_negatives" in r.counters for r in res.rows)), None)
+        for res in runs:
+            rows = [r for r in res.rows if not r.reference and "aggregate_name" not in r.counters]
+            lines += [
+                f"### {res.card}: `results/{self.store.rel(res).replace(os.sep, '/')}`",
+                "",
+                "| scene | N | broad | narrow | options | motion | frame ms | broad ms | narrow ms | kept from the "
+                "frame before | missed | extra |",
+                "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|",
+            ]
+            for r in sorted(rows, key=lambda r: (r.objects, r.scene, r.broad, r.narrow, r.motion, r.option("static"))):
+                c = r.counters
 
-            def num(name, fmt, c=c):
-                return format(c[name], fmt) if isinstance(c.get(name), (int, float)) else ""
+                def num(name, fmt, c=c):
+                    return format(c[name], fmt) if isinstance(c.get(name), (int, float)) else ""
 
-            lines.append(
-                f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {r.option('static')} | {r.motion} | "
-                f"{r.us_per_frame / 1e3:.3f} | {num('broad_ms', '.3f')} | {num('narrow_ms', '.3f')} | "
-                f"{num('static_pairs', '.0f')} of {num('candidate_pairs', '.0f')} | {num('false_negatives', '.0f')} | "
-                f"{num('false_positives', '.0f')} |"
-            )
-        lines += ["", self.source_line(res), ""]
-        return lines
+                options = ", ".join(f"{k} {v}" for k, v in r.changed().items() if k != "motion")
+                lines.append(
+                    f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {options} | {r.motion} | "
+                    f"{r.us_per_frame / 1e3:.3f} | {phase_ms(c, 'broad')} | {phase_ms(c, 'narrow')} | "
+                    f"{num('static_pairs', '.0f')} of {num('candidate_pairs', '.0f')} | "
+                    f"{num('false_negatives', '.0f')} | {num('false_positives', '.0f')} |"
+                )
+                if res is counted and "false_negatives" in c:
+                    fn, fp = c["false_negatives"], c.get("false_positives", 0)
+                    key = (r.objects, r.scene, fn, fp)
+                    label = f"{r.broad} + {r.narrow}" + (f" ({options})" if options else "")
+                    figure_rows.setdefault(key, {})[label] = r.us_per_frame / 1e3
+            lines += ["", self.source_line(res), ""]
+        written = plots.dots(
+            self.figure_path("model"),
+            [
+                (f"{scene} {size(n)}: {fn:.0f} missed, {fp:.0f} extra", points)
+                for (n, scene, fn, fp), points in sorted(figure_rows.items())
+            ],
+            "ms per frame (replayed, errors against the oracle)",
+            self.title(counted),
+        )
+        return lines + self.figure(
+            "model",
+            written,
+            "Time a frame of each simplification and of the mesh it stands for, a row for each scene and the errors",
+            counted,
+        )
 
     def scenes(self):
         """The scene families beside the uniform Brownian scene: each pipeline's frame, its phases,
         its candidates per object, its errors against the oracle, and its frame over the uniform
         scene's (same N, pipeline and motion)."""
-        res = self.newest("scenes") or self.newest("scenes", gpu=False)
-        if res is None:
+        runs = self.gpu_runs("scenes")
+        cpu = self.newest("scenes", gpu=False)
+        runs += [cpu] if cpu else []
+        if not runs:
             return []
+
+        lines = [
+            "## Scenes users have",
+            "",
+            "The scene families of `collide generate` beside the uniform Brownian scene of the same size: "
+            "mixed sizes over two decades, a fixed terrain under the objects (`ground`), a pile under gravity, "
+            "dense clusters, a container (one fixed cube whose box holds every object), and big meshes. "
+            "`vs uniform`: the frame over the uniform scene's with the same pipeline, motion and speed. "
+            "`vs uniform-like`: over the frame of `uniform-like-<family>`, the uniform scene of the family's "
+            "candidate pairs an object, with the same pipeline (a pile's crowding is beyond a uniform scene's "
+            "reach: its yardstick is the nearest, whose candidates the table shows). "
+            "Errors: missed and extra pairs against the oracle over the replayed frames. Broad and narrow ms: a GPU "
+            "phase's device time, a CPU phase's host time.",
+            "",
+        ]
+        for res in runs:
+            lines += [f"### {res.card}: `results/{self.store.rel(res).replace(os.sep, '/')}`", ""] + self.scenes_table(
+                res
+            )
+        return lines
+
+    def scenes_table(self, res):
+        """One run's table of the scenes section: its rows beside its own uniform rows."""
         rows = [r for r in res.rows if not r.reference and "aggregate_name" not in r.counters]
 
         # A family's fast variant ("-fast") against the fast uniform scene.
@@ -746,17 +832,6 @@ class Report:
             if r.scene.startswith("uniform-like-")
         }
         lines = [
-            "## Scenes users have",
-            "",
-            "The scene families of `collide generate` beside the uniform Brownian scene of the same size: "
-            "mixed sizes over two decades, a fixed terrain under the objects (`ground`), a pile under gravity, "
-            "dense clusters, a container (one fixed cube whose box holds every object), and big meshes. "
-            "`vs uniform`: the frame over the uniform scene's with the same pipeline, motion and speed. "
-            "`vs uniform-like`: over the frame of `uniform-like-<family>`, the uniform scene of the family's "
-            "candidate pairs an object, with the same pipeline (a pile's crowding is beyond a uniform scene's "
-            "reach: its yardstick is the nearest, whose candidates the table shows). "
-            "Errors: missed and extra pairs against the oracle over the replayed frames.",
-            "",
             "| scene | N | broad | narrow | options | motion | frame ms | broad ms | narrow ms | candidates / object "
             "| missed | extra | vs uniform | vs uniform-like |",
             "|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
@@ -786,15 +861,12 @@ class Report:
             options = ", ".join(f"{k} {v}" for k, v in r.changed().items() if k != "motion")
             per_object = c.get("candidate_pairs", 0) / max(r.objects, 1)
 
-            def ms(name, c=c):
-                return f"{c[name]:.3f}" if isinstance(c.get(name), (int, float)) else ""
-
             def count(name, c=c):
                 return f"{c[name]:.0f}" if isinstance(c.get(name), (int, float)) else ""
 
             lines.append(
                 f"| {r.scene} | {size(r.objects)} | {r.broad} | {r.narrow} | {options} | {r.motion} | "
-                f"{r.us_per_frame / 1e3:.3f} | {ms('broad_ms')} | {ms('narrow_ms')} | {per_object:.2f} | "
+                f"{r.us_per_frame / 1e3:.3f} | {phase_ms(c, 'broad')} | {phase_ms(c, 'narrow')} | {per_object:.2f} | "
                 f"{count('false_negatives')} | {count('false_positives')} | {ratio} | {like_ratio} |"
             )
         lines += ["", self.source_line(res), ""]

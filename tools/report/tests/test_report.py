@@ -597,6 +597,44 @@ def test_the_headline_holds_ours_to_the_fastest_exact_gpu_peer(tmp_path):
     assert "NVIDIA H200" in sentence and "(commits abcdef0)" in sentence
 
 
+def test_every_gpu_run_of_the_newest_commit_has_its_table_with_device_times(tmp_path):
+    pair = "N:65536/T:24/broad:gpu-cell-sweep/narrow:gpu-all-triangles/precision:double/block:256"
+
+    def doc(ms, commit, date, tag, counters=None):
+        d = doc_of(
+            [("scenes/scene:brownian-slow/" + pair, ms)],
+            {"date": date, "suite": "scenes", "gpu_name": "NVIDIA H200", "commit": commit, "tag": tag},
+        )
+        d["benchmarks"][0].update(counters or {})
+        return d
+
+    gpu = tmp_path / "nvidia-h200"
+    # The device time where there is one; the host's where there is not.
+    write(
+        str(gpu / "scenes-64k.json"),
+        doc(0.5, "bbbbbbb", "2026-12-24T02:00:00+00:00", "64k", {"broad_ms": 0.01, "device_ms": 0.2, "narrow_ms": 0.3}),
+    )
+    write(str(gpu / "scenes-1m.json"), doc(2.0, "bbbbbbb", "2026-12-24T03:00:00+00:00", "1m"))
+    write(str(gpu / "scenes-old.json"), doc(9.0, "aaaaaaa", "2026-12-23T00:00:00+00:00", "old"))
+    write(
+        str(tmp_path / "cpu" / "scenes.json"),
+        doc_of(
+            [("scenes/scene:brownian-slow/N:65536/T:24/broad:cell-sweep/narrow:obb-tree/precision:double", 40.0)],
+            {"date": "2026-12-24T00:00:00+00:00", "suite": "scenes"},
+        ),
+    )
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).scenes())
+    headings = [line for line in text.splitlines() if line.startswith("### ")]
+    assert headings[:2] == [
+        "### NVIDIA H200: `results/nvidia-h200/scenes-1m.json`",
+        "### NVIDIA H200: `results/nvidia-h200/scenes-64k.json`",
+    ]
+    assert len(headings) == 3 and headings[2].endswith("`results/cpu/scenes.json`")
+    assert "scenes-old" not in text  # an older commit's run
+    rows = [line for line in text.splitlines() if line.startswith("| brownian-slow | 64K | gpu-cell-sweep")]
+    assert len(rows) == 2 and "| 0.500 | 0.200 | 0.300 |" in rows[1]
+
+
 def _file(path, suite, date, gpu="NVIDIA H100 80GB HBM3", **context):
     doc = fixture_doc()
     doc["context"].update(suite=suite, date=date, gpu_name=gpu, **context)
