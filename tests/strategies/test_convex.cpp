@@ -118,6 +118,58 @@ TEST(Convex, CubesAsPolytopesMeetWhereTheBoxesDo) {
       << "inside, touching the face from within";
 }
 
+// GJK's search only shortens the test: on random polytopes of 24 to 100 faces at every distance
+// from apart through touching (gaps down to 1e-9 of the radii) to nested, the search's answer is the
+// vertices' and axes' alone, pair by pair; and the search proves most of the apart pairs itself.
+TEST(Convex, TheSearchGivesTheAxesAnswers) {
+  std::vector<ConvexPolytope> polytopes;
+  for (int faces : {24, 48, 76, 100})
+    polytopes.push_back(
+        polytope_of(mesh_from_spec({{"generator", "polytope"}, {"triangles", faces}, {"seed", faces}}, "test", "")));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  PlacedPolytope placed;
+  int met = 0, apart = 0, proved_apart = 0;
+  constexpr int kTrials = 3000;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const ConvexPolytope& a = polytopes[trial % 4];
+    const ConvexPolytope& b = polytopes[(trial / 4) % 4];
+    RelativeMap m;
+    m.rotation = random_rotation(6, uint64_t(trial));
+    m.scale = trial % 7 == 0 ? 0.3 : 1.0;  // some small enough to lie inside
+    m.linear = m.scale * m.rotation;
+    Vec3<double> direction = m.rotation * Vec3<double>{1, 0, 0};
+    // Along the direction, the distance at which b's solid first touches a's (bisected on the axes'
+    // test), then a gap or an overlap from it: relative 10^-9 to 1, either side.
+    const double reach = a.radius + m.scale * b.radius;
+    const auto at = [&](double t) {
+      m.translation = a.center + t * direction - m.linear * b.center;
+      place(b, m, placed);
+      return polytopes_meet_by_axes(HostPolytope<ConvexPolytope>{a}, HostPolytope<PlacedPolytope>{placed},
+                                    1e-12 * reach, false);
+    };
+    double near = 0, far = reach;
+    for (int k = 0; k < 44; ++k) (at(0.5 * (near + far)) ? near : far) = 0.5 * (near + far);
+    const double offset = std::pow(10.0, -9 * unit(rng)) * reach * (trial % 2 ? 1 : -1);
+    const double t = trial % 11 == 0 ? reach * unit(rng) * 0.2 : far + offset;
+    const bool by_axes = at(t);
+    const bool with_search = polytopes_meet(HostPolytope<ConvexPolytope>{a}, HostPolytope<PlacedPolytope>{placed});
+    ASSERT_EQ(with_search, by_axes) << "trial " << trial << " at " << t << " of the touching " << far;
+    met += by_axes;
+    if (!by_axes) {
+      ++apart;
+      const SeparationSearch found = search_separation(HostPolytope<ConvexPolytope>{a},
+                                                       HostPolytope<PlacedPolytope>{placed}, kSeparatingSteps,
+                                                       kOverlapMargin * reach);
+      proved_apart += found.apart && apart_along(HostPolytope<ConvexPolytope>{a}, HostPolytope<PlacedPolytope>{placed},
+                                                 found.axis, 1e-12 * reach);
+    }
+  }
+  EXPECT_GT(met, kTrials / 5);
+  EXPECT_GT(apart, kTrials / 5);
+  EXPECT_GT(proved_apart, apart / 2) << "the search proved " << proved_apart << " of " << apart << " apart pairs";
+}
+
 // A polytope against a sphere or a capsule by the solid rule, and the same capsule against the
 // polytope's triangles by the surface rule: two routes, the same answer wherever the pair is not
 // within rounding of the surface rule's boundaries (a triangle at the radius, a vertex at it).

@@ -115,6 +115,130 @@ COLLIDE_HD bool apart_along(const A& a, const B& b, Vec3<double> axis, double sl
   return true;
 }
 
+/// The vertex of `p` farthest along d.
+template <class P>
+COLLIDE_HD Vec3<double> farthest_vertex(const P& p, Vec3<double> d) {
+  Vec3<double> best = p.vertex(0);
+  double most = dot(d, best);
+  for (uint32_t i = 1; i < p.vertex_count(); ++i) {
+    const Vec3<double> v = p.vertex(i);
+    const double x = dot(d, v);
+    if (x > most) {
+      most = x;
+      best = v;
+    }
+  }
+  return best;
+}
+
+/// A face of a GJK simplex with vertex `newest` (the last point added) and `u`, `v`, its normal
+/// turned away from `opposite` (the simplex's other vertex): whether the origin lies beyond it.
+COLLIDE_HD_INLINE bool origin_beyond(Vec3<double> newest, Vec3<double> u, Vec3<double> v, Vec3<double> opposite,
+                                     Vec3<double>& normal) {
+  normal = cross(u - newest, v - newest);
+  if (dot(normal, opposite - newest) > 0) normal = -normal;
+  return dot(normal, -newest) > 0;
+}
+
+/// How far inside a face the origin lies, where `normal` is the face's, outward, and `on` a point
+/// of it (negative: outside).
+COLLIDE_HD_INLINE double origin_depth(Vec3<double> normal, Vec3<double> on) {
+  const double length = sqrt(dot(normal, normal));
+  return length > 0 ? dot(normal, on) / length : 0.0;
+}
+
+/// What the search of a - b found: an axis along which b may lie apart from a (`apart`: a support
+/// point of a - b fell short of the origin along it, so every vertex of b lies beyond every vertex
+/// of a there, up to rounding); or a tetrahedron of a - b holding the origin deeper than the margin
+/// below each face (`overlap`: the solids overlap along every axis by more than it); or neither
+/// (degenerate, or out of steps).
+struct SeparationSearch {
+  Vec3<double> axis{0, 0, 0};
+  bool apart = false, overlap = false;
+};
+
+/// The search of Gilbert, Johnson and Keerthi over the Minkowski difference a - b, from the
+/// centres' axis, for at most `steps` support points. Only evidence: apart_along proves an axis,
+/// and `overlap` needs the origin `margin` inside, far beyond the rounding of the support points
+/// and of the separating-axis tests that it spares; rounding in the search itself can only make
+/// it find neither.
+template <class A, class B>
+COLLIDE_HD SeparationSearch search_separation(const A& a, const B& b, int steps, double margin) {
+  const auto support = [&](Vec3<double> d) { return farthest_vertex(a, d) - farthest_vertex(b, -d); };
+  SeparationSearch found;
+  Vec3<double> d = b.center() - a.center();
+  if (!(dot(d, d) > 0)) d = Vec3<double>{1, 0, 0};
+  Vec3<double> s[4];  // the simplex, s[n - 1] the newest point
+  int n = 0;
+  for (int step = 0; step < steps; ++step) {
+    const Vec3<double> p = support(d);
+    if (dot(p, d) < 0) {  // the whole of a - b on the far side of the origin
+      found.axis = d;
+      found.apart = true;
+      return found;
+    }
+    s[n++] = p;
+    // The simplex's feature nearest the origin, the next direction from it towards the origin.
+    if (n == 1) {
+      d = -p;
+    } else if (n == 2) {
+      const Vec3<double> ab = s[0] - p;
+      d = cross(cross(ab, -p), ab);
+      if (dot(ab, -p) <= 0) {
+        s[0] = p;
+        n = 1;
+        d = -p;
+      }
+    } else if (n == 3) {
+      // The origin beyond an edge from the newest point: that edge (or the point alone); else above
+      // or below the face.
+      const Vec3<double> ab = s[1] - p, ac = s[0] - p, abc = cross(ab, ac);
+      const bool beyond_ac = dot(cross(abc, ac), -p) > 0, beyond_ab = dot(cross(ab, abc), -p) > 0;
+      if (beyond_ac && dot(ac, -p) > 0) {
+        s[1] = p;
+        n = 2;
+        d = cross(cross(ac, -p), ac);
+      } else if ((beyond_ac || beyond_ab) && dot(ab, -p) > 0) {
+        s[0] = s[1];
+        s[1] = p;
+        n = 2;
+        d = cross(cross(ab, -p), ab);
+      } else if (beyond_ac || beyond_ab) {
+        s[0] = p;
+        n = 1;
+        d = -p;
+      } else {
+        d = dot(abc, -p) > 0 ? abc : -abc;
+      }
+    } else {
+      // A tetrahedron: the origin beyond one of the three faces through the newest point keeps
+      // that face; beyond none, the tetrahedron holds it (the face opposite the newest point held
+      // it below when that point was sought).
+      Vec3<double> n0, n1, n2;
+      if (origin_beyond(p, s[2], s[1], s[0], n0)) {
+        s[0] = s[1];
+        s[1] = s[2];
+        d = n0;
+      } else if (origin_beyond(p, s[1], s[0], s[2], n1)) {
+        d = n1;  // s[0] and s[1] stay
+      } else if (origin_beyond(p, s[0], s[2], s[1], n2)) {
+        s[1] = s[2];
+        d = n2;
+      } else {
+        Vec3<double> base = cross(s[1] - s[0], s[2] - s[0]);
+        if (dot(base, p - s[0]) > 0) base = -base;
+        found.overlap = origin_depth(n0, p) > margin && origin_depth(n1, p) > margin && origin_depth(n2, p) > margin &&
+                        origin_depth(base, s[0]) > margin;
+        return found;
+      }
+      s[2] = p;
+      n = 3;
+    }
+    if (!(dot(d, d) > 0)) return found;  // the origin on the simplex: touching, or rounding
+  }
+  return found;
+}
+
 /// Where a point lies against a polytope's face planes.
 enum class Side { Inside, On, Outside };  // Inside: strictly, below every plane
 
@@ -144,26 +268,20 @@ COLLIDE_HD int vertices_against(const A& inner, const B& outer) {
   return inside ? 1 : -1;
 }
 
-/// Two polytopes in one frame, as readers: their solids overlap, and neither is strictly inside
-/// the other. A polytope with vertices both inside and outside the other has a connected surface
-/// that crosses the other's: they meet, without a separating axis to look for. Only where every
-/// vertex of each lies outside the other (edges that cross, or apart) does the separating-axis test
-/// decide. The host and the device run this same code.
+/// The decision of polytopes_meet after its search (`overlap`: the search's), by the vertices and
+/// the separating axes alone. A polytope with vertices both inside and outside the other has a
+/// connected surface that crosses the other's: they meet, without a separating axis to look for.
+/// Only where every vertex of each lies outside the other (edges that cross, or apart) do the axes
+/// decide.
 template <class A, class B>
-COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
-  const double reach = a.radius() + b.radius();
-  if (distance2(a.center(), b.center()) > reach * reach * (1 + 1e-12)) return false;
-  const double slack = 1e-12 * reach;
-  // The axis between the centres first: most candidates that are apart are apart along it, for one
-  // projection of each's vertices. Apart by more than the slack along any axis, they are apart by
-  // more than it along one of the faces' or edges' axes below too: the same answer, sooner.
-  if (apart_along(a, b, b.center() - a.center(), slack)) return false;
+COLLIDE_HD bool polytopes_meet_by_axes(const A& a, const B& b, double slack, bool overlap) {
   const int b_in_a = vertices_against(b, a);
   if (b_in_a == 0) return true;
   if (b_in_a == 1) return false;  // b strictly inside a
   const int a_in_b = vertices_against(a, b);
   if (a_in_b == 0) return true;
   if (a_in_b == 1) return false;  // a strictly inside b
+  if (overlap) return true;
   if (a_face_separates(a, b, slack)) return false;
   if (a_face_separates(b, a, slack)) return false;
   const Vec3<double> a_center = a.center();
@@ -186,6 +304,28 @@ COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
     }
   }
   return true;  // overlapping, and neither inside the other (each has a vertex outside)
+}
+
+/// The support points polytopes_meet's search takes at most, and how deep inside a - b (relative to
+/// the two radii's sum) the origin must lie for the search's overlap to stand for the axes'.
+inline constexpr int kSeparatingSteps = 16;
+inline constexpr double kOverlapMargin = 1e-9;
+
+/// Two polytopes in one frame, as readers: their solids overlap, and neither is strictly inside
+/// the other. GJK's search first, from the centres' axis: most candidates that are apart are proved
+/// so in a few projections of each's vertices. Apart by more than the slack along any axis, they
+/// are apart by more than it along one of the faces' or edges' axes too; overlapping by more than
+/// the margin along every axis, no axis separates them: the answer of the vertices and the axes
+/// alone (polytopes_meet_by_axes without the search's overlap), sooner. The host and the device
+/// run this same code.
+template <class A, class B>
+COLLIDE_HD bool polytopes_meet(const A& a, const B& b) {
+  const double reach = a.radius() + b.radius();
+  if (distance2(a.center(), b.center()) > reach * reach * (1 + 1e-12)) return false;
+  const double slack = 1e-12 * reach;
+  const SeparationSearch found = search_separation(a, b, kSeparatingSteps, kOverlapMargin * reach);
+  if (found.apart && apart_along(a, b, found.axis, slack)) return false;
+  return polytopes_meet_by_axes(a, b, slack, found.overlap);
 }
 
 /// polytopes_meet on two ConvexPolytopes or PlacedPolytopes in one frame.
