@@ -151,14 +151,15 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
   if (replay.frame_count() < 2) options.keep_unmoved = false;  // as run_case: each timed frame afresh
   auto broad = find_broad(c.config.broad).make(options);
   broad->prepare(replay.geometry);
-  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu && options.uploads_ahead());
+  const PinnedPoses pinned(replay.poses, find_broad(c.config.broad).device == Device::Gpu && options.uploads_ahead(),
+                           options.pose_upload);
   const std::size_t frames = replay.frame_count();
   double candidates_total = 0;
   const auto setup_start = std::chrono::steady_clock::now();
   std::size_t step = frames;  // as run_case: each frame told the next
   for (std::size_t f = 0; f < frames; ++f) {
     const std::span<const Pose> next = replay.frame(f + 1 < frames ? f + 1 : pingpong(step, frames));
-    candidates_total += double(broad->find({replay.frame(f), nullptr, next}, Handoff::Host).host_pairs.size());
+    candidates_total += double(broad->find(pinned.frame(replay.frame(f), next), Handoff::Host).host_pairs.size());
   }
   const double warmup_seconds = seconds_since(setup_start);
   double candidates = 0, seconds = 0;
@@ -168,7 +169,7 @@ void run_broad_case(benchmark::State& state, const BenchCase& c, const Replay& r
     const std::span<const Pose> poses = replay.frame(pingpong(step, frames));
     ++step;
     const std::size_t pairs =
-        broad->find({poses, nullptr, replay.frame(pingpong(step, frames))}, Handoff::Host).host_pairs.size();
+        broad->find(pinned.frame(poses, replay.frame(pingpong(step, frames))), Handoff::Host).host_pairs.size();
     const double t = seconds_since(start);
     state.SetIterationTime(t);
     seconds += t;
@@ -403,7 +404,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   PipelineConfig config = c.config;
   if (replay.frame_count() < 2) config.options.keep_unmoved = false;
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead());
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead(), config.options.pose_upload);
   // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once)
   // and the poses' registration with the device.
   state.counters["setup_s"] = seconds_since(setup_start);
@@ -416,7 +417,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   // whose poses went up ahead (--upload-ahead), as the timed ones.
   for (std::size_t f = 0; f < frames; ++f) {
     const std::span<const Pose> next = replay.frame(f + 1 < frames ? f + 1 : pingpong(step, frames));
-    warmup.answer.push_back(pipeline.detect(replay.frame(f), &stats, next));
+    warmup.answer.push_back(pipeline.detect(pinned.frame(replay.frame(f), next), &stats));
     warmup.colliding += double(warmup.answer.back().size());
     warmup.candidates += double(stats.candidates);
   }
@@ -427,7 +428,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
     const auto start = std::chrono::steady_clock::now();
     const std::span<const Pose> poses = replay.frame(pingpong(step, frames));
     ++step;
-    const std::size_t pairs = pipeline.detect(poses, nullptr, replay.frame(pingpong(step, frames))).size();
+    const std::size_t pairs = pipeline.detect(pinned.frame(poses, replay.frame(pingpong(step, frames)))).size();
     state.SetIterationTime(seconds_since(start));
     // Outside the frame's time: the phases' profiles read their timing events.
     stats = pipeline.last_frame_stats();

@@ -360,16 +360,19 @@ Suite narrow() {
         PipelineConfig staged = pair_of("gpu-cell-sweep", n);
         staged.options.upload_ahead = false;
         add(s, {scene, staged});
-        // The poses staged as what they are (a quaternion, a translation and a scale), in double and
-        // in float: what a smaller pose saves of the bus beside the staged row, and what rounding it
-        // costs against the oracle.
-        for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat}) {
-          PipelineConfig rigid = pair_of("gpu-cell-sweep", n);
-          rigid.options.pose_upload = form;
-          BenchCase c{scene, rigid};
-          c.count_errors = true;
-          add(s, c);
-        }
+        // The poses sent as what they are (a quaternion, a translation and a scale), in double and in
+        // float: the replay held in that form and uploaded ahead, and staged frame by frame; what a
+        // smaller pose saves of the bus beside the affine rows, and what rounding it costs against
+        // the oracle.
+        for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat})
+          for (bool ahead : {true, false}) {
+            PipelineConfig rigid = pair_of("gpu-cell-sweep", n);
+            rigid.options.pose_upload = form;
+            rigid.options.upload_ahead = ahead;
+            BenchCase c{scene, rigid};
+            c.count_errors = true;
+            add(s, c);
+          }
       }
   s.upload_references = {4096, 1u << 20};
   // The same scenes with the motion on the device: what the poses' staging and upload cost.
@@ -884,10 +887,10 @@ std::string BenchCase::name(const std::string& suite) const {
     name += "/block:" + std::to_string(config.options.block_size) + (config.options.graphs ? "" : "/graphs:off") +
             (config.options.chain_phases ? "" : "/chain:off") +
             (device_motion ? (time_motion ? "/motion:device" : "/motion:resident") : "");
-  // How host poses reach a GPU phase, where not the default (the upload ahead): a rigid form
-  // (staged), or staged as they are.
+  // How host poses reach a GPU phase, where not the default (affine, uploaded ahead): a rigid form,
+  // staged frame by frame.
   if (uploads_in_form()) name += "/pose-upload:" + std::string(to_string(config.options.pose_upload));
-  else if (gpu_takes_host_poses() && !config.options.upload_ahead) name += "/upload-ahead:off";
+  if (gpu_takes_host_poses() && !config.options.upload_ahead) name += "/upload-ahead:off";
   name += own_options(broad.options);
   return name;
 }

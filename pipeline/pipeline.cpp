@@ -7,6 +7,7 @@
 #include "collide/error.hpp"
 #include "collide/stage.hpp"
 #include "collide/timing.hpp"
+#include "gpu/device_pose.hpp"
 #include "strategies/parallel.hpp"
 #if COLLIDE_HAVE_CUDA
 #include <cuda_runtime_api.h>
@@ -128,6 +129,11 @@ std::vector<Pair> Pipeline::detect(std::span<const Pose> poses, FrameStats* stat
   return detect_frame({poses, nullptr, next}, stats);
 }
 
+std::vector<Pair> Pipeline::detect(const FramePoses& frame, FrameStats* stats) {
+  if (frame.resident) throw UnsupportedError("Pipeline::detect takes host poses; resident ones go to detect_resident");
+  return detect_frame(frame, stats);
+}
+
 bool Pipeline::takes_resident_poses() const { return handoff_ == Handoff::Queued && broad_info_->offers.resident; }
 
 void Pipeline::require_resident_poses() const {
@@ -221,15 +227,31 @@ FrameStats Pipeline::last_frame_stats() const {
   return stats;
 }
 
-PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted) {
+PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted, PoseUpload form) : poses_(poses), form_(form) {
 #if COLLIDE_HAVE_CUDA
   if (!wanted || poses.empty()) return;
-  // Registering reads nothing and writes nothing: the poses stay the caller's, unchanged.
-  void* data = const_cast<Pose*>(poses.data());
-  if (cudaHostRegister(data, poses.size_bytes(), cudaHostRegisterDefault) == cudaSuccess) pinned_ = data;
-  else (void)cudaGetLastError();  // too much to lock, or locked already: staged instead
+  if (form == PoseUpload::Affine) {
+    // Registering reads nothing and writes nothing: the poses stay the caller's, unchanged.
+    void* data = const_cast<Pose*>(poses.data());
+    if (cudaHostRegister(data, poses.size_bytes(), cudaHostRegisterDefault) == cudaSuccess) pinned_ = data;
+    else (void)cudaGetLastError();  // too much to lock, or locked already: staged instead
+    return;
+  }
+  // Every frame in the rigid form once, as the staging would make it frame by frame.
+  const bool doubles = form == PoseUpload::Rigid;
+  const std::size_t bytes = poses.size() * (doubles ? sizeof(gpu::RigidPose<double>) : sizeof(gpu::RigidPose<float>));
+  if (cudaMallocHost(&rigid_, bytes) != cudaSuccess) {
+    (void)cudaGetLastError();  // too much to lock: staged instead
+    rigid_ = nullptr;
+    return;
+  }
+  const bool rigid = doubles ? gpu::stage_rigid_poses(poses, static_cast<gpu::RigidPose<double>*>(rigid_))
+                             : gpu::stage_rigid_poses(poses, static_cast<gpu::RigidPose<float>*>(rigid_));
+  if (!rigid) {  // a pose no rigid form carries: every frame staged, and sent affine where it must
+    cudaFreeHost(rigid_);
+    rigid_ = nullptr;
+  }
 #else
-  (void)poses;
   (void)wanted;
 #endif
 }
@@ -237,17 +259,33 @@ PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted) {
 PinnedPoses::~PinnedPoses() {
 #if COLLIDE_HAVE_CUDA
   // An upload ahead may still read them (the last frame's next): every copy first.
-  if (pinned_) {
-    cudaDeviceSynchronize();
-    cudaHostUnregister(pinned_);
-  }
+  if (pinned_ || rigid_) cudaDeviceSynchronize();
+  if (pinned_) cudaHostUnregister(pinned_);
+  if (rigid_) cudaFreeHost(rigid_);
 #endif
+}
+
+const void* PinnedPoses::rigid_of(std::span<const Pose> frame) const {
+  if (!rigid_ || frame.empty() || frame.data() < poses_.data() ||
+      frame.data() + frame.size() > poses_.data() + poses_.size())
+    return nullptr;
+  const std::size_t first = std::size_t(frame.data() - poses_.data());
+  const std::size_t size = form_ == PoseUpload::Rigid ? sizeof(gpu::RigidPose<double>) : sizeof(gpu::RigidPose<float>);
+  return static_cast<const unsigned char*>(rigid_) + first * size;
+}
+
+FramePoses PinnedPoses::frame(std::span<const Pose> poses, std::span<const Pose> next) const {
+  FramePoses f{poses, nullptr, next};
+  f.rigid = rigid_of(poses);
+  f.next_rigid = rigid_of(next);
+  if (f.rigid || f.next_rigid) f.rigid_form = form_;
+  return f;
 }
 
 RunResult run_replay(const Replay& replay, const PipelineConfig& config, const std::string& source,
                      const std::function<void(std::size_t)>& on_frame) {
   Pipeline pipeline(replay.geometry, config);
-  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead());
+  const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead(), config.options.pose_upload);
   check_replay_poses(replay, config.narrow, source);
   RunResult result;
   result.frames.reserve(replay.frame_count());
@@ -255,7 +293,7 @@ RunResult run_replay(const Replay& replay, const PipelineConfig& config, const s
     set_stage("detecting frame %zu of %zu (%s)", f, replay.frame_count(), source.c_str());
     FrameStats stats;
     const std::span<const Pose> next = f + 1 < replay.frame_count() ? replay.frame(f + 1) : std::span<const Pose>{};
-    result.frames.push_back(pipeline.detect(replay.frame(f), &stats, next));
+    result.frames.push_back(pipeline.detect(pinned.frame(replay.frame(f), next), &stats));
     result.stats.push_back(stats);
     if (on_frame) on_frame(f);
   }

@@ -80,22 +80,32 @@ class StaticPairCache {
   int threads_ = 1;
 };
 
-/// Poses page-locked and registered with the device while this lives, where `wanted` (a pipeline
-/// that uploads host poses with --upload-ahead, Pipeline::uploads_ahead): a GPU phase then
-/// uploads them as they are,
-/// without staging, and a replay's next frame while this one is detected (--upload-ahead). Where
-/// the build has no CUDA or the registration fails (the host locks only so much memory), nothing
-/// changes but the speed: the poses are staged as any.
+/// A replay's poses held for the device while this lives, where `wanted` (a pipeline that uploads
+/// host poses with --upload-ahead, Pipeline::uploads_ahead): in the affine form, the poses
+/// page-locked and registered with the device; in a rigid form (`form`, --pose-upload), every
+/// frame converted once into that form in page-locked memory. A GPU phase then uploads each frame
+/// as it is, without staging, and a replay's next frame while this one is detected (frame() says
+/// where). Where the build has no CUDA, the registration or the allocation fails (the host locks
+/// only so much memory), or a pose has no rigid form, nothing changes but the speed: the poses are
+/// staged as any.
 class PinnedPoses {
  public:
-  PinnedPoses(std::span<const Pose> poses, bool wanted);
+  PinnedPoses(std::span<const Pose> poses, bool wanted, PoseUpload form = PoseUpload::Affine);
   ~PinnedPoses();
   PinnedPoses(const PinnedPoses&) = delete;
   PinnedPoses& operator=(const PinnedPoses&) = delete;
-  bool pinned() const { return pinned_ != nullptr; }
+  bool pinned() const { return pinned_ != nullptr || rigid_ != nullptr; }
+  /// A frame of these poses and the next, with their rigid form where this holds one.
+  FramePoses frame(std::span<const Pose> poses, std::span<const Pose> next) const;
 
  private:
-  void* pinned_ = nullptr;
+  /// The rigid form of `frame` (within the held poses), or null.
+  const void* rigid_of(std::span<const Pose> frame) const;
+
+  std::span<const Pose> poses_;
+  PoseUpload form_;
+  void* pinned_ = nullptr;  ///< the registered poses
+  void* rigid_ = nullptr;   ///< every pose in form_, page-locked
 };
 
 class Pipeline {
@@ -106,6 +116,8 @@ class Pipeline {
   /// frame's poses where the caller knows them (a replay), kept unchanged until that frame, which
   /// a GPU broad phase uploads while this frame is detected.
   std::vector<Pair> detect(std::span<const Pose> poses, FrameStats* stats = nullptr, std::span<const Pose> next = {});
+  /// The same, for host poses as PinnedPoses::frame gives them (their rigid form too, where held).
+  std::vector<Pair> detect(const FramePoses& frame, FrameStats* stats = nullptr);
   /// Whether a GPU phase uploads the host's poses each frame with --upload-ahead: a replay's poses
   /// are then worth registering with the device (PinnedPoses).
   bool uploads_ahead() const {

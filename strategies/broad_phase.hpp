@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "collide/bounds.hpp"
+#include "collide/pose.hpp"
 #include "collide/scene.hpp"
 #include "collide/unmoved.hpp"
 
@@ -58,6 +59,12 @@ struct FramePoses {
   /// The next frame's poses, where the caller knows them already (a replay), unchanged until that
   /// frame: a GPU broad phase may upload them while this frame is detected (--upload-ahead).
   std::span<const Pose> next = {};
+  /// This frame's and the next one's poses in the rigid form `rigid_form` (collide/pose.hpp), in
+  /// page-locked memory, where the caller holds the replay so as well (PinnedPoses; null where
+  /// not): a GPU broad phase uploading in that form (--pose-upload) sends them as they are.
+  const void* rigid = nullptr;
+  const void* next_rigid = nullptr;
+  PoseUpload rigid_form = PoseUpload::Affine;
 };
 
 /// How a broad phase hands its candidates over. Host: pairs in host memory. Device: pairs left in

@@ -37,16 +37,16 @@ struct StrategyOptions {
   /// broad phases), and a candidate of two such objects keeps last frame's answer (the pipeline, where
   /// the candidates come to the host). Off: everything computed afresh, for comparison.
   bool keep_unmoved = true;
-  /// --upload-ahead: poses in memory registered with the device (a replay's, PinnedPoses) go up as
-  /// they are, and a GPU broad phase uploads the next frame's, where the caller passes them
-  /// (FramePoses::next), while this frame is detected. Off: each frame's poses go up in its own
-  /// time, staged in slices (docs/decisions/upload-ahead.md).
+  /// --upload-ahead: a replay's poses held for the device (PinnedPoses: registered with it, or in
+  /// the rigid form of --pose-upload in page-locked memory) go up as they are, and a GPU broad phase
+  /// uploads the next frame's, where the caller passes them (FramePoses::next), while this frame is
+  /// detected. Off: each frame's poses go up in its own time, staged in slices
+  /// (docs/decisions/upload-ahead.md).
   bool upload_ahead = true;
-  /// --pose-upload: the form in which a GPU phase's staged poses cross the bus (collide/pose.hpp).
-  /// A rigid form is staged, so it takes the place of the upload ahead.
+  /// --pose-upload: the form in which a GPU phase's poses cross the bus (collide/pose.hpp).
   PoseUpload pose_upload = PoseUpload::Affine;
-  /// Whether poses in registered memory go up as they are, and the next frame's ahead.
-  bool uploads_ahead() const { return upload_ahead && pose_upload == PoseUpload::Affine; }
+  /// Whether a replay's held poses go up as they are, and the next frame's ahead.
+  bool uploads_ahead() const { return upload_ahead; }
   /// The strategies' own options by name, as given; each strategy resolves those its schema
   /// declares (defaults for the rest).
   GivenOptions values;

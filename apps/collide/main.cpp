@@ -127,9 +127,9 @@ struct StrategyFlags {
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--upload-ahead", upload_ahead,
-                    "GPU phases replaying recorded poses: the poses registered with the device, each frame's "
-                    "uploaded as they are and the next frame's while this frame is detected; off: each frame's "
-                    "staged in its own time")
+                    "GPU phases replaying recorded poses: the poses registered with the device (or held in the "
+                    "rigid form of --pose-upload), each frame's uploaded as it is and the next frame's while this "
+                    "frame is detected; off: each frame's staged in its own time")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
     app->add_option("--pose-upload", pose_upload,

@@ -169,7 +169,7 @@ DevicePoses::DevicePoses(uint32_t objects, bool registered_path, PoseUpload uplo
 }
 
 bool DevicePoses::uploads_as_they_are(std::span<const Pose> poses) const {
-  return registered_path_ && registered(poses);
+  return registered_path_ && upload_form_ == PoseUpload::Affine && registered(poses);
 }
 
 DevicePoses::~DevicePoses() {
@@ -209,12 +209,32 @@ std::size_t DevicePoses::stage_in_slices(std::span<const Pose> poses, cudaStream
 
 void DevicePoses::rebuild_rigid(cudaStream_t stream, LaunchTally& tally) {
   if (rigid_objects_ == 0) return;
-  const auto n = uint32_t(rigid_objects_);
+  rebuild_from(upload_form_ == PoseUpload::Rigid ? static_cast<const void*>(rigid_.data()) : rigid_float_.data(),
+               uint32_t(rigid_objects_), stream, tally);
+}
+
+void DevicePoses::rebuild_from(const void* rigid, uint32_t n, cudaStream_t stream, LaunchTally& tally) {
+  if (n == 0) return;
   if (upload_form_ == PoseUpload::Rigid)
-    rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(rigid_.data(), n, poses_.data());
-  else rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(rigid_float_.data(), n, poses_.data());
+    rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(static_cast<const RigidPose<double>*>(rigid), n,
+                                                                poses_.data());
+  else
+    rebuild_rigid_poses<<<blocks_for(n, 256), 256, 0, stream>>>(static_cast<const RigidPose<float>*>(rigid), n,
+                                                                poses_.data());
   COLLIDE_CUDA_CHECK_LAUNCH();
   tally.add();
+}
+
+void* DevicePoses::rigid_buffer(bool ahead) {
+  const std::size_t n = std::max<uint32_t>(objects_, 1);
+  if (upload_form_ == PoseUpload::Rigid) {
+    DeviceBuffer<RigidPose<double>>& b = ahead ? ahead_rigid_ : rigid_;
+    b.reserve(n);
+    return b.data();
+  }
+  DeviceBuffer<RigidPose<float>>& b = ahead ? ahead_rigid_float_ : rigid_float_;
+  b.reserve(n);
+  return b.data();
 }
 
 void DevicePoses::rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally) {
@@ -223,9 +243,21 @@ void DevicePoses::rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tal
   tally.add();
 }
 
-void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally) {
+void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally,
+                                   const void* rigid) {
   poses = poses.first(objects_);
   last_upload_ = &upload_;
+  if (rigid && upload_form_ != PoseUpload::Affine) {
+    void* device = rigid_buffer(false);
+    upload_.begin(stream);
+    COLLIDE_CUDA_CHECK(cudaMemcpyAsync(device, rigid, objects_ * rigid_bytes(), cudaMemcpyHostToDevice, stream));
+    upload_.end(stream);
+    tally.add();
+    rigid_objects_ = objects_;
+    rebuild_rigid(stream, tally);
+    stage_seconds_ = 0;
+    return;
+  }
   if (uploads_as_they_are(poses)) {
     raw_.reserve(objects_);
     upload_.begin(stream);
@@ -244,18 +276,25 @@ void DevicePoses::stage_and_upload(std::span<const Pose> poses, cudaStream_t str
   rebuild_rigid(stream, tally);  // after the upload's timing: device work, not the bus
 }
 
-void DevicePoses::prefetch(std::span<const Pose> next) {
+void DevicePoses::prefetch(std::span<const Pose> next, const void* next_rigid) {
   ahead_poses_ = {};
-  if (objects_ == 0 || next.size() < objects_ || !uploads_as_they_are(next.first(objects_))) return;
-  ahead_raw_.reserve(objects_);
+  if (objects_ == 0 || next.size() < objects_) return;
+  const bool rigid = next_rigid && upload_form_ != PoseUpload::Affine;
+  if (!rigid && !uploads_as_they_are(next.first(objects_))) return;
+  void* device = rigid ? rigid_buffer(true) : nullptr;
+  if (!rigid) ahead_raw_.reserve(objects_);
   // Behind the rewriting of the last upload ahead, which reads the buffer this one overwrites.
   ahead_rewritten_.make_wait(ahead_stream_);
   ahead_slot_ ^= 1;
   ahead_upload_[ahead_slot_].begin(ahead_stream_);
-  ahead_raw_.upload(next.data(), objects_, ahead_stream_);
+  if (rigid)
+    COLLIDE_CUDA_CHECK(
+        cudaMemcpyAsync(device, next_rigid, objects_ * rigid_bytes(), cudaMemcpyHostToDevice, ahead_stream_));
+  else ahead_raw_.upload(next.data(), objects_, ahead_stream_);
   ahead_upload_[ahead_slot_].end(ahead_stream_);
   ahead_uploaded_.record(ahead_stream_);
   ahead_poses_ = next.first(objects_);
+  ahead_is_rigid_ = rigid;
 }
 
 bool DevicePoses::take_prefetched(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally) {
@@ -263,7 +302,8 @@ bool DevicePoses::take_prefetched(std::span<const Pose> poses, cudaStream_t stre
   ahead_poses_ = {};
   if (!same) return false;
   ahead_uploaded_.make_wait(stream);
-  rewrite(ahead_raw_.data(), stream, tally);
+  if (ahead_is_rigid_) rebuild_from(rigid_buffer(true), objects_, stream, tally);
+  else rewrite(ahead_raw_.data(), stream, tally);
   ahead_rewritten_.record(stream);
   last_upload_ = &ahead_upload_[ahead_slot_];
   stage_seconds_ = 0;

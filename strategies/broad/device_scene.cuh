@@ -19,7 +19,9 @@ namespace collide::gpu {
 /// replay's next frame then goes up on a stream of its own while this frame is detected (prefetch).
 /// Other poses are staged into pinned memory in slices, each slice's upload under way while the
 /// next is staged, so that a large frame costs about the slower of the two, not their sum; staged
-/// in the form `upload` says (--pose-upload), a rigid one rebuilt into data() on the device.
+/// in the form `upload` says (--pose-upload), a rigid one rebuilt into data() on the device. A
+/// replay held in that rigid form as well (PinnedPoses) goes up in it as it is, and its next frame
+/// ahead, as registered poses do.
 class DevicePoses {
  public:
   /// `registered_path`: poses in registered memory go up as they are (--upload-ahead); without it
@@ -29,18 +31,22 @@ class DevicePoses {
   ~DevicePoses();
   DevicePoses(const DevicePoses&) = delete;
   DevicePoses& operator=(const DevicePoses&) = delete;
-  /// Queues the poses' upload on `stream`, staged first where they are not in registered memory (the
-  /// previous frame's upload has finished: every frame ends with a synchronization); timed there.
-  void stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally);
+  /// Queues the poses' upload on `stream`, timed there: `rigid`, where not null, is the same frame in
+  /// this object's rigid form, in page-locked memory, and goes up as it is; else the poses are staged
+  /// first where they are not in registered memory (the previous frame's upload has finished: every
+  /// frame ends with a synchronization).
+  void stage_and_upload(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally,
+                        const void* rigid = nullptr);
   /// Where `poses` are those the last prefetch() took: queues on `stream` the wait for their upload
   /// and their rewriting into data(), and returns true. Otherwise queues nothing and returns false.
   /// Either way that prefetch is spent.
   bool take_prefetched(std::span<const Pose> poses, cudaStream_t stream, LaunchTally& tally);
   /// Where `next` (the poses of the frame to come, which the caller keeps unchanged until then) lies
-  /// in registered memory, queues its upload on a stream of its own, behind nothing of this frame;
-  /// else does nothing (staging it on another thread while this frame's host work runs was slower
-  /// than staging it in its own frame: docs/decisions/upload-ahead.md).
-  void prefetch(std::span<const Pose> next);
+  /// in registered memory, or `next_rigid` holds it in this object's rigid form (as
+  /// stage_and_upload's `rigid`), queues its upload on a stream of its own, behind nothing of this
+  /// frame; else does nothing (staging it on another thread while this frame's host work runs was
+  /// slower than staging it in its own frame: docs/decisions/upload-ahead.md).
+  void prefetch(std::span<const Pose> next, const void* next_rigid = nullptr);
   /// The frame's poses came from the device itself: no upload to time.
   void skip_upload() { last_upload_ = nullptr; }
   /// The bus seconds of the upload whose poses the last frame used, once that frame completed (0
@@ -58,6 +64,15 @@ class DevicePoses {
   std::size_t stage_in_slices(std::span<const Pose> poses, cudaStream_t stream);
   /// Where the last staging sent rigid poses: queues their rebuilding into poses_.
   void rebuild_rigid(cudaStream_t stream, LaunchTally& tally);
+  /// Queues the rebuilding into poses_ of the first n rigid poses (this object's form) at `rigid`,
+  /// on the device.
+  void rebuild_from(const void* rigid, uint32_t n, cudaStream_t stream, LaunchTally& tally);
+  /// The device buffer of this object's rigid form, sized for every object: the frame's own, or
+  /// the upload ahead's.
+  void* rigid_buffer(bool ahead);
+  std::size_t rigid_bytes() const {
+    return upload_form_ == PoseUpload::Rigid ? sizeof(RigidPose<double>) : sizeof(RigidPose<float>);
+  }
   /// Queues the rewriting of `raw` (poses as the host holds them) into poses_.
   void rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally);
 
@@ -81,6 +96,9 @@ class DevicePoses {
   // The upload ahead: its own buffer, which the frame that takes it rewrites into poses_ before the
   // next upload ahead may overwrite it, and its own stream.
   DeviceBuffer<Pose> ahead_raw_;
+  DeviceBuffer<RigidPose<double>> ahead_rigid_;
+  DeviceBuffer<RigidPose<float>> ahead_rigid_float_;
+  bool ahead_is_rigid_ = false;  ///< the pending upload ahead carries the rigid form
   Stream ahead_stream_;
   Event ahead_uploaded_, ahead_rewritten_;
   EventPair ahead_upload_[2];          ///< in turn: the last frame's stays readable while the next one's goes up

@@ -42,10 +42,10 @@ class GpuBroadPhase : public BroadPhase {
       return pending_candidates();
     }
     if (handoff == Handoff::Queued) {
-      queue_frame(poses.host, poses.next);
+      queue_frame(poses);
       return pending_candidates();
     }
-    const std::size_t count = run_frame(poses.host, poses.next);
+    const std::size_t count = run_frame(poses);
     if (handoff == Handoff::Host) output_.download(count, stream_, tally_, download_, host_pairs_);
     finish_profile();
     if (handoff == Handoff::Host) {
@@ -109,8 +109,8 @@ class GpuBroadPhase : public BroadPhase {
 
  private:
   /// Queues the frame's device work and waits for its pair count (the pairs stay on the device).
-  std::size_t run_frame(std::span<const Pose> poses, std::span<const Pose> next) {
-    queue_frame(poses, next);
+  std::size_t run_frame(const FramePoses& poses) {
+    queue_frame(poses);
     return settle(/*completed=*/false);
   }
   /// The pair count once the frame's work is queued (`completed`: and done, waited for by another
@@ -136,15 +136,19 @@ class GpuBroadPhase : public BroadPhase {
     return c;
   }
   /// Queues the frame's device work from host poses: uploaded ahead (the last frame's `next`), or
-  /// uploaded now; then, with --upload-ahead, the next frame's upload where the caller knows it.
-  void queue_frame(std::span<const Pose> poses, std::span<const Pose> next) {
+  /// uploaded now (in the rigid form as the caller holds it, where it holds this phase's); then, with
+  /// --upload-ahead, the next frame's upload where the caller knows it.
+  void queue_frame(const FramePoses& poses) {
     stream_ = own_stream_;
     tally_ = {};
     DevicePoses& device_poses = scene_->poses();
-    if (!device_poses.take_prefetched(poses, stream_, tally_)) device_poses.stage_and_upload(poses, stream_, tally_);
+    const bool held_rigid = poses.rigid_form == options_.pose_upload && poses.rigid_form != PoseUpload::Affine;
+    if (!device_poses.take_prefetched(poses.host, stream_, tally_))
+      device_poses.stage_and_upload(poses.host, stream_, tally_, held_rigid ? poses.rigid : nullptr);
     stage_seconds_ = device_poses.stage_seconds();
     queue_device_frame(device_poses.data());
-    if (options_.uploads_ahead() && !next.empty()) device_poses.prefetch(next);
+    if (options_.uploads_ahead() && !poses.next.empty())
+      device_poses.prefetch(poses.next, held_rigid ? poses.next_rigid : nullptr);
   }
   /// Queues the frame's device work from poses written on the device, after their writing: on
   /// the stream that wrote them (the phases of a frame run one after another anyway, and one

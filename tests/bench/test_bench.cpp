@@ -100,7 +100,7 @@ TEST(Suites, StaticOffShowsInTheNameAndParams) {
 
 // Where a GPU phase replays host poses, its params say whether they went up ahead (the default) and
 // its name says where not (/upload-ahead:off); nowhere else: the CPU's phases and resident poses take
-// no upload. A rigid form stages the poses: no upload ahead.
+// no upload. A rigid form goes up ahead too, the replay held in it.
 TEST(Suites, UploadAheadShowsWhereItApplies) {
   BenchCase c{BrownianOptions{}, PipelineConfig{"cell-sweep", "obb-tree", {}}};
   c.config.options.upload_ahead = false;
@@ -115,7 +115,10 @@ TEST(Suites, UploadAheadShowsWhereItApplies) {
   EXPECT_EQ(c.name("narrow").find("upload-ahead"), std::string::npos) << "the default is unnamed: " << c.name("narrow");
   EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on");
   c.config.options.pose_upload = PoseUpload::Rigid;
-  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "off") << "a rigid form is staged";
+  EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on") << "a rigid form, the replay held in it";
+  c.config.options.upload_ahead = false;
+  EXPECT_NE(c.name("narrow").find("/upload-ahead:off"), std::string::npos) << c.name("narrow");
+  c.config.options.upload_ahead = true;
   c.config.options.pose_upload = PoseUpload::Affine;
   c.config.broad = "cell-sweep";  // the GPU narrow phase uploads the poses itself
   EXPECT_EQ(c.params("narrow").value("upload-ahead", ""), "on");

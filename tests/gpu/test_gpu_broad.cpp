@@ -244,13 +244,38 @@ TEST(GpuBroad, PosesUploadedAheadGiveTheSameCandidates) {
       for (const auto& [frame, next] : order) {
         SCOPED_TRACE(std::string(name) + (pin ? ", registered" : ", staged") + ", frame " + std::to_string(frame) +
                      ", announcing " + std::to_string(next));
-        const Candidates got = ahead->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
+        const Candidates got = ahead->find(pinned.frame(replay.frame(frame), replay.frame(next)), Handoff::Host);
         ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), cpu[frame]);
         const auto profile = ahead->last_profile();
         ASSERT_TRUE(profile.has_value());
         EXPECT_GT(profile->transfer_seconds, 0) << "the poses' upload is timed wherever it ran";
       }
     }
+  // A replay held in a rigid form goes up in it as it is, this frame's and the next one's ahead: the
+  // same candidates as the same form staged frame by frame (the same device poses, bit for bit).
+  for (PoseUpload form : {PoseUpload::Rigid, PoseUpload::RigidFloat}) {
+    StrategyOptions options;
+    options.pose_upload = form;
+    const PinnedPoses pinned(replay.poses, true, form);
+    ASSERT_TRUE(pinned.pinned()) << "this machine locks the replay's rigid form";
+    ASSERT_NE(pinned.frame(replay.frame(1), replay.frame(2)).next_rigid, nullptr);
+    auto staged = find_broad("gpu-cell-sweep").make(options);
+    auto held = find_broad("gpu-cell-sweep").make(options);
+    staged->prepare(replay.geometry);
+    held->prepare(replay.geometry);
+    for (const auto& [frame, next] : order) {
+      SCOPED_TRACE(std::string(to_string(form)) + ", frame " + std::to_string(frame) + ", announcing " +
+                   std::to_string(next));
+      const Candidates want = staged->find({replay.frame(frame), nullptr, replay.frame(next)}, Handoff::Host);
+      const std::vector<Pair> expected = sorted({want.host_pairs.begin(), want.host_pairs.end()});
+      const Candidates got = held->find(pinned.frame(replay.frame(frame), replay.frame(next)), Handoff::Host);
+      ASSERT_EQ(sorted({got.host_pairs.begin(), got.host_pairs.end()}), expected);
+      const auto profile = held->last_profile();
+      ASSERT_TRUE(profile.has_value());
+      EXPECT_GT(profile->transfer_seconds, 0) << "the held form's upload is timed";
+      EXPECT_EQ(profile->host_stage_seconds, 0) << "nothing staged: the form was held";
+    }
+  }
 }
 
 TEST(GpuBroad, AwkwardLayoutsGiveBruteForceCandidates) {
