@@ -177,16 +177,22 @@ struct SceneCases {
   std::size_t objects = 0, triangles = 0, largest_mesh = 0;
 };
 
+// A case of the scene with `config`: made when the case runs.
+BenchCase scene_case(const SceneCases& scene, const PipelineConfig& config) {
+  BenchCase c;
+  c.scene_source = scene.source;
+  c.scene_label = scene.label;
+  c.scene_objects = scene.objects;
+  c.scene_triangles = scene.triangles;
+  c.scene_largest_mesh = scene.largest_mesh;
+  c.config = config;
+  return c;
+}
+
 void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<PipelineConfig>& pairs,
                      bool count_errors) {
   for (const PipelineConfig& config : pairs) {
-    BenchCase c;
-    c.scene_source = scene.source;
-    c.scene_label = scene.label;
-    c.scene_objects = scene.objects;
-    c.scene_triangles = scene.triangles;
-    c.scene_largest_mesh = scene.largest_mesh;
-    c.config = config;
+    BenchCase c = scene_case(scene, config);
     c.count_errors = count_errors;
     add(suite, c);  // a strategy this build lacks: skipped, with the reason
     if (!registered(config.broad, true) || (!config.narrow.empty() && !registered(config.narrow, false))) continue;
@@ -208,13 +214,7 @@ void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<Pi
 void add_scene_peers(Suite& suite, const SceneCases& scene) {
   for (const PythonPeer& peer : python_peers())
     for (Precision precision : peer.precisions) {
-      BenchCase c;
-      c.scene_source = scene.source;
-      c.scene_label = scene.label;
-      c.scene_objects = scene.objects;
-      c.scene_triangles = scene.triangles;
-      c.scene_largest_mesh = scene.largest_mesh;
-      c.config = pair_of(peer.name, peer.name);
+      BenchCase c = scene_case(scene, pair_of(peer.name, peer.name));
       c.config.options.precision = precision;
       c.count_errors = true;
       add_python_peer(suite, c, peer);
