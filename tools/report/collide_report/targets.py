@@ -36,10 +36,25 @@ SCENE_1M = {
     "objects": 1048576,
 }
 UNIFORM_1M = dict(SCENE_1M, scene="brownian-slow")
-SCENE_SOURCES = ("nvidia-h100-80gb-hbm3/scenes.json", "nvidia-h200/scenes.json", "nvidia-h200/scenes-1m.json")
+SCENE_SOURCES = (
+    "nvidia-h100-80gb-hbm3/scenes.json",
+    "nvidia-h200/scenes.json",
+    "nvidia-h200/scenes-1m.json",
+    "nvidia-h200/scenes-1m-broad.json",
+)
 # The big meshes' rows of a run that stopped at the next case (a resident case gpu-bfs cannot chain).
 BIG_SCENE_SOURCES = (*SCENE_SOURCES, "nvidia-h200/scenes-big.json.incomplete")
 SCENES_PENDING = "the scenes suite's 1M rows have not run on a GPU yet (64K: part of a run)"
+# gpu-lbvh against the cell sweep on each family at 1M, both in one run.
+BROAD_SCENE_SOURCES = (
+    "nvidia-h100-80gb-hbm3/scenes.json",
+    "nvidia-h200/scenes.json",
+    "nvidia-h200/scenes-1m-broad.json",
+)
+BROAD_SCENES_PENDING = (
+    "gpu-lbvh with its large boxes kept out of its walks has not run beside the cell sweep at 1M yet (the walks "
+    "before took 1,033 ms on the container and 474 ms on the terrain: nvidia-h200/scenes-1mlbvh.json)"
+)
 CONTAINER_PENDING = (
     "its yardstick (uniform-like-container, as many candidates an object) has not run on a GPU yet; the "
     "container's frame is in nvidia-h200/scenes-1m.json"
@@ -193,8 +208,30 @@ TARGETS = (
                 SCENES_PENDING,
             ),
             # The container's box meets every object's: its yardstick has as many candidates an object,
-            # a case the suite's canonical run holds, not the 1M run before it.
-            ("container", {"objects": 1048577}, "uniform-like-container", SCENE_SOURCES[:2], CONTAINER_PENDING),
+            # a case the 1M run before it does not hold.
+            ("container", {"objects": 1048577}, "uniform-like-container", BROAD_SCENE_SOURCES, CONTAINER_PENDING),
+        )
+    ),
+    *(
+        Target(
+            key=f"lbvh-{family}-1m",
+            text=f"{family}, 1M x 24: gpu-lbvh + {narrow} (resident poses) within 1.5x of gpu-cell-sweep's frame "
+            "in the same run",
+            case=dict(SCENE_1M, scene=family, objects=objects, narrow=narrow, broad="gpu-lbvh"),
+            counter="real_time",
+            reference=dict(SCENE_1M, scene=family, objects=objects, narrow=narrow),
+            times=1.5,
+            unit="ms",
+            sources=BROAD_SCENE_SOURCES,
+            pending=BROAD_SCENES_PENDING,
+        )
+        for family, objects, narrow in (
+            ("brownian-slow", 1048576, "gpu-all-triangles"),
+            ("mixed-sizes", 1048576, "gpu-all-triangles"),
+            ("clusters", 1048576, "gpu-all-triangles"),
+            ("pile", 1048576, "gpu-all-triangles"),
+            ("ground", 1048577, "gpu-warp"),
+            ("container", 1048577, "gpu-all-triangles"),
         )
     ),
     Target(
