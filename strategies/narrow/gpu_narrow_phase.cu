@@ -60,7 +60,7 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
   poses_recorded_ = false;
   last_hits_ = LastHits::None;
   last_rest_ = 0;
-  last_polytope_pairs_ = 0;
+  last_shapes_left_ = 0;
   // Set-up is not part of any frame.
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());
   counters_ = {};
@@ -343,16 +343,16 @@ struct MappedTablePolytope {
 };
 
 // The pre-decision: a candidate of two unmoved objects keeps last frame's answer (moved non-null),
-// a pair of two analytic spheres is decided as spheres, one of capsules (or a capsule and a sphere)
-// as capsules (spheres non-null), and in double and float one of two polytopes (analytic convex
-// polytopes or boxes) goes to `polytope_pairs`, for decide_polytope_pairs (polytopes non-null); the
-// others go on, in `rest`, to the strategy's kernels. The bounded modes leave polytopes to the
+// a pair of two analytic spheres is decided as spheres (spheres non-null); one of capsules (or a
+// capsule and a sphere), and in double and float one of two polytopes (analytic convex polytopes or
+// boxes; polytopes non-null), goes to `shapes_left`, for decide_shape_pairs; the others go on, in
+// `rest`, to the strategy's kernels. The bounded modes leave polytopes to the
 // kernels: the host's exact answer for them is on their triangles.
 __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsigned long long* last_keys,
                                 uint32_t last_count, uint32_t object_bits, const DeviceSphere* spheres,
                                 const DevicePolytope* polytopes, bool bounded, PairSink hits, PairSink rest,
-                                PairSink polytope_pairs, NarrowTally* tally) {
-  WarpBatchedPush<> hit(hits), later(rest), polytope_pair(polytope_pairs);
+                                PairSink shapes_left, NarrowTally* tally) {
+  WarpBatchedPush<> hit(hits), later(rest), shape_pair(shapes_left);
   unsigned long long kept = 0, shape_pairs = 0;
   for_each_candidate<1>(f, [&](uint32_t, Pair p) {
     if (moved && !moved[p.i] && !moved[p.j]) {
@@ -366,31 +366,24 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
       const DevicePose& pb = f.poses[p.j];
       if (a.radius > 0 && b.radius > 0 && pa.scale > 0 && pb.scale > 0) {
         ++shape_pairs;
-        if (a.half_length > 0 || b.half_length > 0) {
-          const Vec3<double> axis_a{0, a.half_length, 0}, axis_b{0, b.half_length, 0};
-          const WorldCapsule ca{pa.affine.apply(a.center - axis_a), pa.affine.apply(a.center + axis_a),
-                                pa.scale * a.radius};
-          const WorldCapsule cb{pb.affine.apply(b.center - axis_b), pb.affine.apply(b.center + axis_b),
-                                pb.scale * b.radius};
-          if (capsules_may_meet(ca, cb, bounded)) hit(p);
-        } else if (spheres_may_meet(pa.affine.apply(a.center), pa.scale * a.radius, pb.affine.apply(b.center),
-                                    pb.scale * b.radius, bounded)) {
+        if (a.half_length > 0 || b.half_length > 0) shape_pair(p);  // decide_shape_pairs
+        else if (spheres_may_meet(pa.affine.apply(a.center), pa.scale * a.radius, pb.affine.apply(b.center),
+                                  pb.scale * b.radius, bounded))
           hit(p);
-        }
         return;
       }
     }
     if (polytopes && !bounded && polytopes[f.object_mesh[p.i]].face_count > 0 &&
         polytopes[f.object_mesh[p.j]].face_count > 0 && f.poses[p.i].scale > 0 && f.poses[p.j].scale > 0) {
       ++shape_pairs;
-      polytope_pair(p);  // decide_polytope_pairs: its registers stay out of this kernel
+      shape_pair(p);  // decide_shape_pairs
       return;
     }
     later(p);
   });
   hit.flush();
   later.flush();
-  polytope_pair.flush();
+  shape_pair.flush();
   const unsigned long long kept_sum = warp_sum(kept), shape_sum = warp_sum(shape_pairs);
   if ((threadIdx.x & 31) == 0) {
     if (kept_sum) atomicAdd(&tally->kept, kept_sum);
@@ -398,14 +391,29 @@ __global__ void predecide_pairs(NarrowFrame f, const uint8_t* moved, const unsig
   }
 }
 
-// The pre-decision's pairs of two polytopes, by the host's own test (polytopes_meet), each in the
-// frame of the polytope that is no box where one is a box, as `shapes` decides them: the same rounding.
-__global__ void decide_polytope_pairs(NarrowFrame f, PolytopeTables polytopes, PairSink hits) {
+// The pre-decision's pairs of capsules (or a capsule and a sphere), by capsule_rule.hpp in double
+// from similarity poses, and of two polytopes, by the host's own test (polytopes_meet), each in the
+// frame of the polytope that is no box where one is a box, as `shapes` decides them: the same
+// rounding. A kernel apart from the pre-decision, whose registers then serve its spheres' tests.
+__global__ void decide_shape_pairs(NarrowFrame f, const DeviceSphere* spheres, PolytopeTables polytopes, bool bounded,
+                                   PairSink hits) {
   WarpBatchedPush<> hit(hits);
   for_each_candidate<1>(f, [&](uint32_t, Pair p) {
-    DevicePolytope a = polytopes.polytopes[f.object_mesh[p.i]], b = polytopes.polytopes[f.object_mesh[p.j]];
     const DevicePose* pa = &f.poses[p.i];
     const DevicePose* pb = &f.poses[p.j];
+    if (spheres) {
+      const DeviceSphere a = spheres[f.object_mesh[p.i]], b = spheres[f.object_mesh[p.j]];
+      if (a.radius > 0 && b.radius > 0) {
+        const Vec3<double> axis_a{0, a.half_length, 0}, axis_b{0, b.half_length, 0};
+        const WorldCapsule ca{pa->affine.apply(a.center - axis_a), pa->affine.apply(a.center + axis_a),
+                              pa->scale * a.radius};
+        const WorldCapsule cb{pb->affine.apply(b.center - axis_b), pb->affine.apply(b.center + axis_b),
+                              pb->scale * b.radius};
+        if (capsules_may_meet(ca, cb, bounded)) hit(p);
+        return;
+      }
+    }
+    DevicePolytope a = polytopes.polytopes[f.object_mesh[p.i]], b = polytopes.polytopes[f.object_mesh[p.j]];
     if (a.box && !b.box) {
       const DevicePolytope t = a;
       a = b;
@@ -459,25 +467,26 @@ void GpuNarrowPhase::review_unmoved(const NarrowTally& t, bool repeats_frame) {
 
 NarrowFrame GpuNarrowPhase::predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally) {
   rest_.reserve(std::max<uint32_t>(frame.count, 1));
-  const bool polytopes = any_polytope_ && !bounded();
-  if (polytopes) polytope_pairs_.reserve(std::max<uint32_t>(frame.count, 1));
+  // Capsules, or polytopes outside the bounded modes: a kernel of their own after the pre-decision.
+  const bool shapes = analytic_spheres_ || (any_polytope_ && !bounded());
+  if (shapes) shape_pairs_.reserve(std::max<uint32_t>(frame.count, 1));
   launch(frame.launch_count, 0, predecide_pairs, frame, unmoved_plan_.compare ? moved_.data() : nullptr,
          last_keys_.data(), last_key_count_, object_bits_, analytic_spheres_ ? spheres_.data() : nullptr,
          any_polytope_ ? polytopes_.data() : nullptr, bounded(), hits,
          PairSink{rest_.data(), frame.count, &tally->rest},
-         PairSink{polytopes ? polytope_pairs_.data() : nullptr, polytopes ? frame.count : 0, &tally->polytope_pairs},
-         tally);
-  if (polytopes) {
+         PairSink{shapes ? shape_pairs_.data() : nullptr, shapes ? frame.count : 0, &tally->shapes_left}, tally);
+  if (shapes) {
     // Launched for about last frame's count of them; the kernel loops over any beyond it.
     NarrowFrame pairs = frame;
-    pairs.pairs = polytope_pairs_.data();
-    pairs.pending_count = &tally->polytope_pairs;
-    pairs.launch_count = uint32_t(std::min<std::size_t>(
-        frame.count, std::max<std::size_t>(last_polytope_pairs_ + last_polytope_pairs_ / 4, 1024)));
-    launch(pairs.launch_count, 0, decide_polytope_pairs, pairs,
-           PolytopeTables{polytopes_.data(), polytope_vertices_.data(), polytope_normals_.data(),
-                          polytope_offsets_.data(), polytope_edges_.data()},
-           hits);
+    pairs.pairs = shape_pairs_.data();
+    pairs.pending_count = &tally->shapes_left;
+    pairs.launch_count = uint32_t(
+        std::min<std::size_t>(frame.count, std::max<std::size_t>(last_shapes_left_ + last_shapes_left_ / 4, 1024)));
+    launch(pairs.launch_count, 0, decide_shape_pairs, pairs, analytic_spheres_ ? spheres_.data() : nullptr,
+           any_polytope_ ? PolytopeTables{polytopes_.data(), polytope_vertices_.data(), polytope_normals_.data(),
+                                          polytope_offsets_.data(), polytope_edges_.data()}
+                         : PolytopeTables{nullptr, nullptr, nullptr, nullptr, nullptr},
+           bounded(), hits);
   }
   NarrowFrame rest = frame;
   rest.pairs = rest_.data();
@@ -604,7 +613,7 @@ void GpuNarrowPhase::run(NarrowFrame frame, std::vector<Pair>& out) {
   pass_kept_ = t.kept;
   counters_.kept_pairs += t.kept;
   last_rest_ = t.rest;
-  last_polytope_pairs_ = t.polytope_pairs;
+  last_shapes_left_ = t.shapes_left;
   last_candidates_ = t.pairs_tested + t.kept;
   counters_.box_tests += t.box_tests;
   counters_.triangle_tests += t.triangle_tests;

@@ -47,11 +47,11 @@ struct NarrowTally {
   unsigned long long hits;      ///< colliding pairs pushed into the sink
   unsigned long long deferred;  ///< pairs left to the breadth-first walk
   unsigned long long box_tests, triangle_tests, pairs_tested, max_pair_tests;
-  unsigned long long listed_work;     ///< gpu-all-triangles, listed: the triangle pairs the frame wanted listed
-  unsigned long long unmoved;         ///< --static: objects whose poses are bit-identical to the last frame's
-  unsigned long long kept;            ///< --static: candidates of two unmoved objects answered as last frame
-  unsigned long long rest;            ///< candidates left to the strategy's kernels after the pre-decision
-  unsigned long long polytope_pairs;  ///< gpu-spheres: pairs of two polytopes the pre-decision left to their own test
+  unsigned long long listed_work;  ///< gpu-all-triangles, listed: the triangle pairs the frame wanted listed
+  unsigned long long unmoved;      ///< --static: objects whose poses are bit-identical to the last frame's
+  unsigned long long kept;         ///< --static: candidates of two unmoved objects answered as last frame
+  unsigned long long rest;         ///< candidates left to the strategy's kernels after the pre-decision
+  unsigned long long shapes_left;  ///< gpu-spheres: capsule and polytope pairs the pre-decision left to their kernel
 };
 
 /// A mesh's analytic sphere or capsule on the device (gpu-spheres); radius 0 where the mesh is
@@ -241,8 +241,8 @@ class GpuNarrowPhase : public NarrowPhase {
   /// After a frame's pass: whether the next frame watches, from what this one found.
   void review_unmoved(const NarrowTally& t, bool repeats_frame);
   /// Queues the pre-decision: pairs of two unmoved objects answered from last frame's hits,
-  /// pairs of two analytic spheres decided as spheres, pairs of two polytopes by the polytopes'
-  /// test (a kernel of its own); the others into rest_, the frame the strategy's kernels then see.
+  /// pairs of two analytic spheres decided as spheres, pairs of capsules and of polytopes as such
+  /// (a kernel of their own); the others into rest_, the frame the strategy's kernels then see.
   NarrowFrame predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally);
 
   /// Uploads the polytopes of the meshes that are analytic convex polytopes or boxes, where any is.
@@ -259,8 +259,8 @@ class GpuNarrowPhase : public NarrowPhase {
   DeviceBuffer<Pair> rest_;
   PinnedBuffer<unsigned long long> rest_count_;  // for strategies that take no pending count
   std::size_t last_rest_ = 0;
-  DeviceBuffer<Pair> polytope_pairs_;  // the pre-decision's pairs of two polytopes
-  std::size_t last_polytope_pairs_ = 0;
+  DeviceBuffer<Pair> shape_pairs_;  // the pre-decision's pairs of capsules and of polytopes
+  std::size_t last_shapes_left_ = 0;
   // --static on the device (the pipeline's cache answers where the candidates come to the host).
   UnmovedPolicy unmoved_policy_;
   uint32_t object_count_ = 0;
