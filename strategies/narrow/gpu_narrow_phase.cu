@@ -38,12 +38,14 @@ void GpuNarrowPhase::prepare(const SceneGeometry& geometry) {
       std::max<uint32_t>(1, uint32_t(std::bit_width(uint64_t(std::max<std::size_t>(geometry.object_count(), 1) - 1))));
   prepare_meshes(geometry);
   object_count_ = uint32_t(geometry.object_count());
+  any_capsule_ = false;
   if (analytic_spheres_) {
     std::vector<DeviceSphere> spheres(geometry.meshes.size(), DeviceSphere{{0, 0, 0}, 0, 0});
     for (std::size_t m = 0; m < spheres.size(); ++m) {
       const AnalyticShape shape = geometry.shape_of_mesh(m);
       if (shape.kind == AnalyticShape::Kind::Sphere) spheres[m] = {shape.center, shape.radius, 0};
       if (shape.kind == AnalyticShape::Kind::Capsule) spheres[m] = {shape.center, shape.radius, shape.half_length};
+      any_capsule_ = any_capsule_ || shape.kind == AnalyticShape::Kind::Capsule;
     }
     spheres_.upload(spheres.data(), spheres.size(), nullptr);
     COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before `spheres` goes
@@ -468,7 +470,7 @@ void GpuNarrowPhase::review_unmoved(const NarrowTally& t, bool repeats_frame) {
 NarrowFrame GpuNarrowPhase::predecide(const NarrowFrame& frame, PairSink hits, NarrowTally* tally) {
   rest_.reserve(std::max<uint32_t>(frame.count, 1));
   // Capsules, or polytopes outside the bounded modes: a kernel of their own after the pre-decision.
-  const bool shapes = analytic_spheres_ || (any_polytope_ && !bounded());
+  const bool shapes = any_capsule_ || (any_polytope_ && !bounded());
   if (shapes) shape_pairs_.reserve(std::max<uint32_t>(frame.count, 1));
   launch(frame.launch_count, 0, predecide_pairs, frame, unmoved_plan_.compare ? moved_.data() : nullptr,
          last_keys_.data(), last_key_count_, object_bits_, analytic_spheres_ ? spheres_.data() : nullptr,

@@ -251,6 +251,7 @@ class GpuNarrowPhase : public NarrowPhase {
   bool analytic_spheres_ = false;
   bool every_polytope_ = false;
   DeviceBuffer<DeviceSphere> spheres_;  // one a mesh, where analytic_spheres_
+  bool any_capsule_ = false;            // a mesh among them is a capsule
   bool any_polytope_ = false;
   DeviceBuffer<DevicePolytope> polytopes_;  // one a mesh, where any_polytope_
   DeviceBuffer<Vec3<double>> polytope_vertices_, polytope_normals_;
