@@ -612,6 +612,11 @@ Suite scenes() {
     // A terrain of many triangles under small objects: the tree walks (all-triangles is O(T^2) a pair).
     std::vector<PipelineConfig> terrain_pairs = pairs_with({"gpu-warp"}, true);
     terrain_pairs.push_back(pair_of("gpu-cell-sweep", "gpu-dfs"));
+    // The objects' own pairs walked too, as the terrain's (gpu-warp decides pairs of two small meshes
+    // by every triangle pair): what that saves.
+    PipelineConfig walked = pair_of("gpu-cell-sweep", "gpu-warp");
+    walked.options.values["small-meshes"] = "walk";
+    terrain_pairs.push_back(walked);
     const std::vector<PipelineConfig> with_in_grid = pairs_with({"gpu-all-triangles"}, true);
     // Beside each slow family, the uniform Brownian scene of its amount of work (its candidate pairs
     // an object), with the default GPU pipeline and at 64K the CPU's best: the yardstick of the

@@ -26,7 +26,10 @@ std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const
 std::unique_ptr<NarrowPhase> make_gpu_spheres(const StrategyOptions& options, const OptionValues& values);
 /// gpu-dfs's and gpu-warp's options: the depth of their bounded stacks.
 OptionSchema gpu_stack_options();
-/// gpu_stack_options and which convex polytopes gpu-spheres decides as such.
+/// gpu-warp's: gpu_stack_options and how it decides pairs of small meshes.
+OptionSchema gpu_warp_options();
+Policy gpu_warp_policy();
+/// gpu_warp_options and which convex polytopes gpu-spheres decides as such.
 OptionSchema gpu_spheres_options();
 std::unique_ptr<NarrowPhase> make_gpu_all_triangles(const StrategyOptions& options, const OptionValues& values);
 OptionSchema gpu_all_triangles_options();

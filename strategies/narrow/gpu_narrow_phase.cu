@@ -645,6 +645,8 @@ void DeviceForest<T>::upload(const ObbForest<T>& f) {
   count_.upload(f.count.data(), f.count.size(), nullptr);
   triangles_.upload(f.triangles.data(), f.triangles.size(), nullptr);
   mesh_root_.upload(f.mesh_root.data(), f.mesh_root.size(), nullptr);
+  mesh_first_.upload(f.mesh_first.data(), f.mesh_first.size(), nullptr);
+  mesh_count_.upload(f.mesh_count.data(), f.mesh_count.size(), nullptr);
   COLLIDE_CUDA_CHECK(cudaDeviceSynchronize());  // before the caller's forest goes
 }
 

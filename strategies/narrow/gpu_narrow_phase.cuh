@@ -316,8 +316,8 @@ class DeviceForest {
  public:
   void upload(const ObbForest<T>& forest);
   ObbForestView<T> view() const {
-    return {axes_.data(),  center_.data(), half_.data(),      left_.data(),     right_.data(),
-            first_.data(), count_.data(),  triangles_.data(), mesh_root_.data()};
+    return {axes_.data(),  center_.data(),    half_.data(),      left_.data(),       right_.data(),     first_.data(),
+            count_.data(), triangles_.data(), mesh_root_.data(), mesh_first_.data(), mesh_count_.data()};
   }
 
  private:
@@ -327,6 +327,7 @@ class DeviceForest {
   DeviceBuffer<uint32_t> first_, count_;
   DeviceBuffer<Triangle<T>> triangles_;
   DeviceBuffer<int32_t> mesh_root_;
+  DeviceBuffer<uint32_t> mesh_first_, mesh_count_;
 };
 
 /// The breadth-first walk (gpu-bfs, and the fallback of the bounded walks): a buffer of

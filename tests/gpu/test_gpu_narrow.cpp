@@ -256,6 +256,29 @@ TEST(GpuNarrow, DepthFirstDoesExactlyTheCpuWalksWork) {
   }
 }
 
+// gpu-warp's pairs of small meshes by every triangle pair (the default) or walked: the CPU's
+// answers either way, in float and double, on a scene of meshes below the threshold (spheres of 60
+// triangles, cubes of 12) and above it (tori of 120, blobs of 100); the walk tests boxes where the
+// every-pair path tests none, so the two differ in their box tests.
+TEST(GpuNarrow, SmallMeshesByEveryPairOrWalkedGiveTheCpusPairs) {
+  SKIP_WITHOUT_GPU_NARROW();
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  const Replay replay = record(test::random_scene(seed, 150, 3, 1.5));
+  for (Precision p : {Precision::Double, Precision::Float}) {
+    const RunResult expected = cpu_answer(replay, p);
+    ASSERT_GT(test::total_pairs(expected), 0u);
+    for (const char* narrow : {"gpu-warp", "gpu-spheres"}) {
+      PipelineConfig every = config("gpu-cell-sweep", narrow, p), walked = every;
+      walked.options.values["small-meshes"] = "walk";
+      const RunResult by_pairs = run_replay(replay, every), by_walk = run_replay(replay, walked);
+      EXPECT_EQ(by_pairs.frames, expected.frames) << narrow << " " << to_string(p);
+      EXPECT_EQ(by_walk.frames, expected.frames) << narrow << " walked " << to_string(p);
+      EXPECT_LT(by_pairs.counters.box_tests, by_walk.counters.box_tests) << narrow << " " << to_string(p);
+    }
+  }
+}
+
 TEST(GpuNarrow, StacksTooShallowFallBackToTheBreadthFirstWalk) {
   SKIP_WITHOUT_GPU_NARROW();
   const uint64_t seed = test::test_seed();

@@ -5,6 +5,13 @@
 // than the stack has room for their children, so the stack fills only when one lane alone cannot
 // go on; that pair is deferred to the breadth-first walk.
 //
+// A pair of two meshes of at most `every_pair_up_to` triangles each (--small-meshes every-pair, in
+// float and double) is no walk: its lanes share b's triangles and test each against all of a's,
+// the leaf test of two leaves holding the whole meshes. A walk of such small trees keeps few lanes
+// busy, while gpu-all-triangles' layouts decide the same pairs several times faster. The tests are
+// the walk's own leaf tests over every pair: all-triangles' answers, which the walks give too
+// (their boxes padded against rounding) on every scene the tests hold them to, extreme ones included.
+//
 // narrow `gpu-spheres`: the same walk, after a pre-decision that decides each pair of two analytic
 // spheres as spheres, and of a capsule and a capsule or a sphere as capsules (gpu_narrow_phase.cu).
 // Those pairs are decided in double in float and double (the test costs no more), widened by the
@@ -20,9 +27,17 @@ using gpu::NarrowFrame;
 
 constexpr unsigned kFullWarp = 0xffffffffu;
 
+/// gpu-warp's tuning: the meshes small enough for every triangle pair, as --narrow auto's choice
+/// between gpu-all-triangles and gpu-warp (docs/decisions/auto-strategies.md).
+struct GpuWarpPolicy {
+  uint32_t every_pair_up_to = 96;
+};
+constexpr GpuWarpPolicy kGpuWarpPolicy{};
+
 template <class T>
 __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, uint32_t stack_entries,
-                          gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) {
+                          uint32_t every_pair_up_to, gpu::PairSink hits, gpu::NarrowTally* tally,
+                          gpu::DeferSink deferred) {
   extern __shared__ NodePair stacks[];
   const uint32_t lane = threadIdx.x & 31;
   NodePair* stack = stacks + (threadIdx.x >> 5) * stack_entries;
@@ -31,7 +46,18 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
     const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
     WalkCounts counts;
     bool contact = false, full = false;
-    if (root_a >= 0 && root_b >= 0) {
+    const uint32_t mesh_a = f.object_mesh[p.i], mesh_b = f.object_mesh[p.j];
+    const uint32_t count_a = forest.mesh_count[mesh_a], count_b = forest.mesh_count[mesh_b];
+    if (root_a >= 0 && root_b >= 0 && count_a <= every_pair_up_to && count_b <= every_pair_up_to) {
+      const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
+      const uint32_t run = (count_b + 31) / 32, from = lane * run;
+      bool mine = false;
+      if (from < count_b)
+        mine = first_contact(forest.triangles + forest.mesh_first[mesh_a], count_a,
+                             forest.triangles + forest.mesh_first[mesh_b] + from, min(run, count_b - from),
+                             frame.b_in_a, test, counts.triangle_tests, frame.triangle_slack);
+      contact = __any_sync(kFullWarp, mine);
+    } else if (root_a >= 0 && root_b >= 0) {
       const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
       if (lane == 0) stack[0] = {root_a, root_b};
       __syncwarp();
@@ -79,8 +105,9 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
 template <class T>
 class GpuWarp final : public gpu::GpuTreeNarrow<T> {
  public:
-  GpuWarp(const StrategyOptions& options, int stack_depth, bool analytic_spheres, bool every_polytope = false)
-      : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth) {
+  GpuWarp(const StrategyOptions& options, int stack_depth, bool every_pair, bool analytic_spheres,
+          bool every_polytope = false)
+      : gpu::GpuTreeNarrow<T>(options), stack_depth_(stack_depth), every_pair_(every_pair) {
     if (analytic_spheres) this->decide_analytic_spheres();
     this->decide_polytopes(every_polytope);
     const std::size_t bytes = shared_bytes();
@@ -92,16 +119,23 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
  protected:
   void detect(const NarrowFrame& frame, gpu::PairSink hits, gpu::NarrowTally* tally, gpu::DeferSink deferred) override {
     this->launch(std::size_t(frame.launch_count) * 32, shared_bytes(), warp_walk<T>, frame, this->forest_.view(),
-                 this->options_.triangle_test, stack_entries(), hits, tally, deferred);
+                 this->options_.triangle_test, stack_entries(), every_pair_up_to(), hits, tally, deferred);
   }
 
  private:
   uint32_t stack_entries() const { return 16 * uint32_t(stack_depth_); }
+  /// Every triangle pair of meshes this small (0: none) where the walk's tests are not widened
+  /// (float and double): the bounded modes' widened boxes and triangles keep obb-tree's answers.
+  uint32_t every_pair_up_to() const {
+    const Precision p = this->options_.precision;
+    return every_pair_ && (p == Precision::Float || p == Precision::Double) ? kGpuWarpPolicy.every_pair_up_to : 0;
+  }
   std::size_t shared_bytes() const {
     return std::size_t(this->options_.block_size / 32) * stack_entries() * sizeof(NodePair);
   }
 
   int stack_depth_;
+  bool every_pair_;
 };
 
 }  // namespace
@@ -109,17 +143,32 @@ class GpuWarp final : public gpu::GpuTreeNarrow<T> {
 std::unique_ptr<NarrowPhase> make_gpu_warp(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-warp");
   return gpu::make_in_precision<GpuWarp>(options, "obb-tree", /*float_stage=*/false, int(values.integer("stack-depth")),
-                                         /*analytic_spheres=*/false);
+                                         values.text("small-meshes") == "every-pair", /*analytic_spheres=*/false);
 }
 
 std::unique_ptr<NarrowPhase> make_gpu_spheres(const StrategyOptions& options, const OptionValues& values) {
   gpu::require_device("gpu-spheres");
   return gpu::make_in_precision<GpuWarp>(options, "spheres", /*float_stage=*/false, int(values.integer("stack-depth")),
-                                         /*analytic_spheres=*/true, values.text("polytopes") == "all");
+                                         values.text("small-meshes") == "every-pair", /*analytic_spheres=*/true,
+                                         values.text("polytopes") == "all");
 }
 
-OptionSchema gpu_spheres_options() {
+OptionSchema gpu_warp_options() {
   OptionSchema schema = gpu_stack_options();
+  schema.push_back({.name = "small-meshes",
+                    .help = "gpu-warp and gpu-spheres: a pair of two meshes of at most " +
+                            std::to_string(kGpuWarpPolicy.every_pair_up_to) +
+                            " triangles each, every-pair (its lanes test every triangle pair, in float and double) "
+                            "or walk (the trees, as any pair)",
+                    .default_value = "every-pair",
+                    .choices = {"every-pair", "walk"}});
+  return schema;
+}
+
+Policy gpu_warp_policy() { return {{"every_pair_up_to", kGpuWarpPolicy.every_pair_up_to}}; }
+
+OptionSchema gpu_spheres_options() {
+  OptionSchema schema = gpu_warp_options();
   // A thread a pair tries every face and edge pair: cheap for boxes, slower than the warp's walk
   // over the triangles for polytopes of tens of faces (docs/decisions/device-polytopes.md).
   schema.push_back({.name = "polytopes",

@@ -173,6 +173,8 @@ ObbForest<T> flatten(const std::vector<ObbTree<T>>& trees) {
     const uint32_t triangle_base = uint32_t(f.triangles.size());
     f.mesh_root.push_back(tree.nodes.empty() ? -1 : node_base);
     f.mesh_depth.push_back(tree.depth);
+    f.mesh_first.push_back(triangle_base);
+    f.mesh_count.push_back(uint32_t(tree.triangles.size()));
     for (const ObbNode<T>& n : tree.nodes) {
       f.axes.push_back(n.box.axes);
       f.center.push_back(n.box.center);

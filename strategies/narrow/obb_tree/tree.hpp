@@ -54,13 +54,15 @@ struct ObbForest {
   std::vector<uint32_t> first, count;
   std::vector<Triangle<T>> triangles;  ///< in leaf order, mesh after mesh
   std::vector<int32_t> mesh_root;
-  std::vector<std::size_t> mesh_depth;  ///< levels of each mesh's tree
+  std::vector<uint32_t> mesh_first, mesh_count;  ///< each mesh's triangles
+  std::vector<std::size_t> mesh_depth;           ///< levels of each mesh's tree
 };
 
 template <class T>
 ObbForestView<T> view_of(const ObbForest<T>& f) {
-  return {f.axes.data(),  f.center.data(), f.half.data(),      f.left.data(),     f.right.data(),
-          f.first.data(), f.count.data(),  f.triangles.data(), f.mesh_root.data()};
+  return {f.axes.data(),      f.center.data(),     f.half.data(),      f.left.data(),
+          f.right.data(),     f.first.data(),      f.count.data(),     f.triangles.data(),
+          f.mesh_root.data(), f.mesh_first.data(), f.mesh_count.data()};
 }
 
 template <class T>

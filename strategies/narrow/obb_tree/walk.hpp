@@ -24,6 +24,8 @@ struct ObbForestView {
   const uint32_t* count;
   const Triangle<T>* triangles;
   const int32_t* mesh_root;
+  const uint32_t* mesh_first;  ///< mesh m's triangles: triangles [mesh_first[m], + mesh_count[m])
+  const uint32_t* mesh_count;
 
   COLLIDE_HD_INLINE bool leaf(int32_t n) const { return left[n] < 0; }
   COLLIDE_HD_INLINE T size(int32_t n) const { return max_component(half[n]); }
