@@ -43,11 +43,11 @@ __global__ void warp_walk(NarrowFrame f, ObbForestView<T> forest, TriTest test, 
   NodePair* stack = stacks + (threadIdx.x >> 5) * stack_entries;
   gpu::ThreadWork work;  // the warp's, on lane 0
   gpu::for_each_candidate<32>(f, [&](uint32_t k, Pair p) {
-    const int32_t root_a = forest.mesh_root[f.object_mesh[p.i]], root_b = forest.mesh_root[f.object_mesh[p.j]];
+    const uint32_t mesh_a = f.object_mesh[p.i], mesh_b = f.object_mesh[p.j];
+    const int32_t root_a = forest.mesh_root[mesh_a], root_b = forest.mesh_root[mesh_b];
+    const uint32_t count_a = forest.mesh_count[mesh_a], count_b = forest.mesh_count[mesh_b];
     WalkCounts counts;
     bool contact = false, full = false;
-    const uint32_t mesh_a = f.object_mesh[p.i], mesh_b = f.object_mesh[p.j];
-    const uint32_t count_a = forest.mesh_count[mesh_a], count_b = forest.mesh_count[mesh_b];
     if (root_a >= 0 && root_b >= 0 && count_a <= every_pair_up_to && count_b <= every_pair_up_to) {
       const TreePairFrame<T> frame = gpu::pair_tree_frame<T>(f, p);
       const uint32_t run = (count_b + 31) / 32, from = lane * run;
