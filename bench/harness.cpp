@@ -298,7 +298,7 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
 // last, the walls keeping the Brownian scene as crowded as it started. A scene under gravity (a
 // pile) starts again from its first frame after each of its scene.frames: objects pressed down frame
 // after frame sink into each other deeper than the elastic response pushes them back (fast ones
-// until the pile is one heap), and its frames stay those its replay holds.
+// until the pile is one heap), so its frames stay the scene's first ones, as its replay's.
 void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 #if COLLIDE_HAVE_CUDA
   const SceneDescription scene = c.scene_source ? *c.scene_source() : make_brownian(c.scene);
