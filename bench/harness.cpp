@@ -26,6 +26,7 @@
 #include "generators/extreme.hpp"
 #include "pipeline/simulation.hpp"
 #include "python_peers.hpp"
+#include "strategies/auto_choice.hpp"
 #if COLLIDE_HAVE_CUDA
 #include "bench/references.hpp"
 #include "pipeline/device_motion.hpp"
@@ -79,7 +80,24 @@ std::size_t pingpong(std::size_t step, std::size_t frames) {
 }
 
 // Counters every benchmark carries: the scene's size, and the block size where a GPU strategy has one.
-void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std::size_t frames, const BenchCase& c) {
+// Whether the case is what `--broad auto --narrow auto` runs on its scene on this machine: the
+// rule's pair, every option its default but the precision. The report holds such a row to the best
+// pair measured on its scene in the same run.
+bool is_auto_pick(const BenchCase& c, SceneShape shape) {
+  if (!c.python_peer.empty() || c.config.narrow.empty() || c.extreme.size()) return false;
+  const Precision p = c.config.options.precision;
+  shape.shape_precision = p == Precision::Double || p == Precision::Filtered || p == Precision::Exact;
+  const StrategyChoice pick = choose_strategies(kAutoStrategy, kAutoStrategy, shape, device_available(Device::Gpu));
+  BenchCase d = c;
+  d.config.broad = pick.broad;
+  d.config.narrow = pick.narrow;
+  d.config.options = StrategyOptions{};
+  d.config.options.precision = p;
+  return d.name("auto") == c.name("auto");
+}
+
+void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std::size_t frames, const BenchCase& c,
+                    const SceneShape& shape) {
   double triangles = 0;
   for (uint32_t m : geometry.object_mesh) triangles += double(geometry.meshes[m].size());
   state.counters["frames"] = double(frames);
@@ -87,6 +105,7 @@ void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std:
   state.counters["triangles"] = triangles;
   state.counters["triangles_per_object"] = triangles / double(geometry.object_count());
   if (!c.python_peer.empty()) return;  // no strategy of the registry
+  state.counters["auto_pick"] = is_auto_pick(c, shape) ? 1 : 0;
   if (find_broad(c.config.broad).device == Device::Gpu) state.counters["block_size"] = c.config.options.block_size;
   // The threads of the case's CPU phases (1 for the peers): every row with a CPU phase says it (not
   // `threads`, which is Google Benchmark's own key in a row: its threads running the benchmark).
@@ -96,7 +115,7 @@ void scene_counters(benchmark::State& state, const SceneGeometry& geometry, std:
     state.counters["cpu_threads"] = pair_threads(broad, narrow, c.config.options.values);
 }
 void scene_counters(benchmark::State& state, const Replay& replay, const BenchCase& c) {
-  scene_counters(state, replay.geometry, replay.frame_count(), c);
+  scene_counters(state, replay.geometry, replay.frame_count(), c, shape_of(replay));
 }
 
 // Device profile of a GPU phase, summed over the timed frames.
@@ -353,7 +372,7 @@ void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
     state.SetIterationTime(seconds);
     sums.add(stats, pairs);
   }
-  scene_counters(state, geometry, scene.frames, c);
+  scene_counters(state, geometry, scene.frames, c, shape_of(geometry));
   state.counters["motion_device_ms"] = benchmark::Counter(1e3 * sums.motion, benchmark::Counter::kAvgIterations);
   // The frame's span on the device: where it falls short of the frame, the device sat idle (the
   // host's launches before it, its wake-up and work after it); where it passes the phases' device
@@ -381,7 +400,7 @@ void run_python_peer_case(benchmark::State& state, const BenchCase& c, const Rep
   for (auto _ : state) state.SetIterationTime(answer.seconds[timed++ % answer.seconds.size()]);
   double colliding = 0;
   for (const auto& frame : answer.frames) colliding += double(frame.size());
-  scene_counters(state, replay.geometry, replay.frame_count(), c);
+  scene_counters(state, replay, c);
   state.counters["colliding_pairs_all_frames"] = colliding;
   state.counters["pairs_on_device"] = 1;
   state.counters["motion_on_device"] = 0;

@@ -53,6 +53,19 @@ with tempfile.TemporaryDirectory() as work:
     expected_pairs = len(run.stdout.splitlines())
     check(expected_pairs > 0, "the quick scene has no collisions")
 
+    # Exactly one row is what `--broad auto --narrow auto` runs on this scene here, and it is the pair
+    # `collide run --broad auto --narrow auto` says it picked.
+    picked = [b["name"] for b in benchmarks if b.get("auto_pick") == 1]
+    check(all("auto_pick" in b for b in benchmarks), "a row lacks auto_pick")
+    check(len(picked) == 1, f"auto_pick marks {picked}")
+    told = subprocess.run([COLLIDE, "run", "--mesh", f"{scene}/mesh.inp", "--trans", f"{scene}/trans",
+                           "--objects", "256", "--broad", "auto", "--narrow", "auto"], capture_output=True, text=True)
+    line = next((x for x in told.stderr.splitlines() if x.startswith("auto:")), "")
+    for name in picked:
+        broad, narrow = name.split("/broad:")[1].split("/")[0], name.split("/narrow:")[1].split("/")[0]
+        check(f"--broad {broad}" in line and f"--narrow {narrow}" in line,
+              f"auto_pick marks {name}, auto said {line!r}")
+
     candidates = set()
     for b in benchmarks:
         name = b["name"]

@@ -872,6 +872,54 @@ class Report:
         lines += ["", self.source_line(res), ""]
         return lines
 
+    # The suites whose scenes `--broad auto --narrow auto` is held to (issue 53's target).
+    AUTO_SUITES = ("cuda-port", "scaling", "scenes", "model")
+
+    def auto(self):
+        """`--broad auto --narrow auto` against the best pair measured on each scene in the same run:
+        the row each run marks as auto's pick (its `auto_pick` counter) over the fastest of ours on
+        the same scene, size, motion and precision; the worst cases first."""
+        runs = []
+        for suite in self.AUTO_SUITES:
+            runs += self.gpu_runs(suite)
+            cpu = self.newest(suite, gpu=False)
+            runs += [cpu] if cpu else []
+        found = []
+        for res in runs:
+            groups = {}
+            for r in res.rows:
+                if r.reference or tables.is_peer(r) or r.narrow in ("", "none") or "aggregate_name" in r.counters:
+                    continue
+                groups.setdefault((r.scene, r.objects, r.triangles, r.motion, r.mode), []).append(r)
+            for rows in groups.values():
+                picked = [r for r in rows if r.counters.get("auto_pick") == 1]
+                if len(picked) != 1 or len(rows) < 2:
+                    continue
+                best = min(rows, key=lambda r: r.us_per_frame)
+                found.append((picked[0].us_per_frame / best.us_per_frame, res, picked[0], best))
+        lines = ["## `--broad auto --narrow auto` against the best pair", ""]
+        if not found:
+            return lines + [
+                "No run marks auto's pick yet: result files from this version on say, in each row's `auto_pick`, "
+                "whether it is the pair `--broad auto --narrow auto` runs on its scene there.",
+                "",
+            ]
+        within = sum(1 for ratio, *_ in found if ratio <= 1.1)
+        lines += [
+            f"On {len(found)} scenes (size, motion and precision), the pair auto picks was within 10% of the fastest "
+            f"pair measured on the scene in the same run on {within}. The worst cases:",
+            "",
+            "| file | scene | N | T | motion | auto's pair | ms | fastest pair | ms | auto over fastest |",
+            "|---|---|---:|---:|---|---|---:|---|---:|---:|",
+        ]
+        for ratio, res, picked, best in sorted(found, key=lambda x: -x[0])[:12]:
+            lines.append(
+                f"| {self.src(res)} | {picked.scene} | {size(picked.objects)} | {picked.triangles} | {picked.motion} | "
+                f"{picked.label} | {picked.us_per_frame / 1e3:.3f} | {best.label} | {best.us_per_frame / 1e3:.3f} | "
+                f"{ratio:.2f}x |"
+            )
+        return lines + [""]
+
     @staticmethod
     def method():
         return [
@@ -920,6 +968,7 @@ class Report:
             self.motion,
             self.scenes,
             self.model,
+            self.auto,
         ):
             parts += section()
         parts += self.method()

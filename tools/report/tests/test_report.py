@@ -635,6 +635,37 @@ def test_every_gpu_run_of_the_newest_commit_has_its_table_with_device_times(tmp_
     assert len(rows) == 2 and "| 0.500 | 0.200 | 0.300 |" in rows[1]
 
 
+def test_auto_is_held_to_the_fastest_pair_of_its_scene(tmp_path):
+    def row(broad, narrow, ms, picked, n=65536):
+        return {
+            "name": f"scenes/scene:brownian-slow/N:{n}/T:24/broad:{broad}/narrow:{narrow}/precision:double",
+            "real_time": ms,
+            "time_unit": "ms",
+            "auto_pick": picked,
+        }
+
+    doc = {
+        "context": {"date": "2026-12-24T00:00:00+00:00", "suite": "scenes"},
+        "benchmarks": [
+            row("cell-sweep", "obb-tree", 40.0, 1),
+            row("sort-sweep", "obb-tree", 32.0, 0),
+            row("cell-sweep", "obb-tree", 8.0, 1, n=4096),
+            row("sort-sweep", "obb-tree", 8.4, 0, n=4096),
+        ],
+    }
+    write(str(tmp_path / "cpu" / "scenes.json"), doc)
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).auto())
+    assert "On 2 scenes" in text and "within 10% of the fastest pair measured on the scene in the same run on 1" in text
+    rows = [line for line in text.splitlines() if line.startswith("| [")]
+    assert len(rows) == 2 and rows[0].endswith("| 1.25x |") and rows[1].endswith("| 1.00x |")
+    # Files from before the counter: nothing marked, and the section says so.
+    for b in doc["benchmarks"]:
+        del b["auto_pick"]
+    write(str(tmp_path / "cpu" / "scenes.json"), doc)
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).auto())
+    assert "No run marks auto's pick yet" in text
+
+
 def _file(path, suite, date, gpu="NVIDIA H100 80GB HBM3", **context):
     doc = fixture_doc()
     doc["context"].update(suite=suite, date=date, gpu_name=gpu, **context)
