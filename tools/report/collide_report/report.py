@@ -230,6 +230,7 @@ class Report:
                     "",
                 ]
             out += [tables.peers_headline_markdown(rows), self.source_line(*sources), ""]
+        out += self.cpu_headline()
         big = [s for s in standings if s.target.key == "frame-1m" and s.measured_us is not None]
         for s in big:
             out.append(
@@ -237,6 +238,42 @@ class Report:
                 f"{s.result.card} (commit {s.result.commit}; {self.src(s.result)})."
             )
         return out + [""]
+
+    def cpu_headline(self):
+        """Our CPU pipeline on every core against the fastest CPU peer (FCL and Bullet run on one
+        thread, as they come) in the newest threads run that has both: a sentence, or nothing."""
+        runs = [r for (suite, device), r in self.store.canonical.items() if suite == "threads"]
+        runs += [
+            r
+            for rel, r in self.store.files.items()
+            if r.suite == "threads" and rel.split(os.sep)[0] != ARCHIVE and not self.store.is_canonical(r)
+        ]
+        found = []
+        for res in sorted(runs, key=lambda r: r.date, reverse=True):
+            for n in sorted({r.objects for r in res.rows}):
+                at = [r for r in res.rows if r.objects == n and r.narrow not in ("", "none") and not r.reference]
+                ours = [r for r in at if not tables.is_peer(r) and (r.threads or 0) > 1]
+                peers = [r for r in at if tables.is_peer(r)]
+                if ours and peers:
+                    best, peer = min(ours, key=lambda r: r.us_per_frame), min(peers, key=lambda r: r.us_per_frame)
+                    found.append((n, best, peer, res))
+            if found:
+                break
+        if not found:
+            return []
+        res = found[0][3]
+        parts = [
+            f"{size(n)} objects {peer.us_per_frame / best.us_per_frame:.0f}x ({best.label}, "
+            f"{best.us_per_frame / 1e3:.1f} ms, against {peer.label}, {peer.us_per_frame / 1e3:.1f} ms)"
+            for n, best, peer, _ in found
+        ]
+        return [
+            f"On the CPU, our pipeline on every core of the {res.context.get('hardware_threads', '?')}-thread "
+            f"machine against the fastest CPU peer on one thread (as FCL and Bullet run), in the same run: "
+            + "; ".join(parts)
+            + f". {self.source_line(res)}",
+            "",
+        ]
 
     @staticmethod
     def peer_speedups(rows):

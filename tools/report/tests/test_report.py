@@ -267,6 +267,14 @@ def test_cpu_rows_say_their_threads_and_the_threads_section_their_speedup(tmp_pa
     assert "| 256K | fcl + fcl | 1 | 1500.000 |" in text
 
 
+def test_the_headline_holds_our_cpu_pipeline_on_every_core_to_the_fastest_cpu_peer(tmp_path):
+    write(str(tmp_path / "nvidia-h200" / "threads-256k.json"), _threads_doc({"date": "2026-12-24T00:00:00+00:00"}))
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).cpu_headline())
+    assert "every core of the 16-thread machine" in text
+    assert "256K objects 21x (cell-sweep + obb-tree (16 threads), 70.0 ms, against fcl + fcl" in text
+    assert "1500.0 ms" in text
+
+
 def test_a_family_is_held_to_its_uniform_like_scene_and_to_the_uniform_one(tmp_path):
     pair = "N:{}/T:24/broad:cell-sweep/narrow:obb-tree/precision:double"
     doc = doc_of(
