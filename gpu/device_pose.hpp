@@ -1,6 +1,7 @@
 #pragma once
 // A pose as the device reads it, and its staging from the scene's poses: plain C++, so that the
 // staging compiles with the host compiler and its OpenMP.
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -49,6 +50,11 @@ template <class T>
 bool stage_rigid_poses(std::span<const Pose> poses, RigidPose<T>* out);
 extern template bool stage_rigid_poses(std::span<const Pose>, RigidPose<double>*);
 extern template bool stage_rigid_poses(std::span<const Pose>, RigidPose<float>*);
+
+/// The bytes of one pose in a rigid form (PoseUpload::Rigid or RigidFloat).
+constexpr std::size_t rigid_pose_bytes(PoseUpload form) {
+  return form == PoseUpload::Rigid ? sizeof(RigidPose<double>) : sizeof(RigidPose<float>);
+}
 
 /// A large frame's poses are staged and uploaded in slices of this many (DevicePoses).
 inline constexpr std::size_t kPoseSlice = std::size_t(1) << 16;

@@ -239,8 +239,7 @@ PinnedPoses::PinnedPoses(std::span<const Pose> poses, bool wanted, PoseUpload fo
   }
   // Every frame in the rigid form once, as the staging would make it frame by frame.
   const bool doubles = form == PoseUpload::Rigid;
-  const std::size_t bytes = poses.size() * (doubles ? sizeof(gpu::RigidPose<double>) : sizeof(gpu::RigidPose<float>));
-  if (cudaMallocHost(&rigid_, bytes) != cudaSuccess) {
+  if (cudaMallocHost(&rigid_, poses.size() * gpu::rigid_pose_bytes(form)) != cudaSuccess) {
     (void)cudaGetLastError();  // too much to lock: staged instead
     rigid_ = nullptr;
     return;
@@ -270,8 +269,7 @@ const void* PinnedPoses::rigid_of(std::span<const Pose> frame) const {
       frame.data() + frame.size() > poses_.data() + poses_.size())
     return nullptr;
   const std::size_t first = std::size_t(frame.data() - poses_.data());
-  const std::size_t size = form_ == PoseUpload::Rigid ? sizeof(gpu::RigidPose<double>) : sizeof(gpu::RigidPose<float>);
-  return static_cast<const unsigned char*>(rigid_) + first * size;
+  return static_cast<const unsigned char*>(rigid_) + first * gpu::rigid_pose_bytes(form_);
 }
 
 FramePoses PinnedPoses::frame(std::span<const Pose> poses, std::span<const Pose> next) const {

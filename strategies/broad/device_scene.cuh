@@ -70,9 +70,7 @@ class DevicePoses {
   /// The device buffer of this object's rigid form, sized for every object: the frame's own, or
   /// the upload ahead's.
   void* rigid_buffer(bool ahead);
-  std::size_t rigid_bytes() const {
-    return upload_form_ == PoseUpload::Rigid ? sizeof(RigidPose<double>) : sizeof(RigidPose<float>);
-  }
+  std::size_t rigid_bytes() const { return rigid_pose_bytes(upload_form_); }
   /// Queues the rewriting of `raw` (poses as the host holds them) into poses_.
   void rewrite(const Pose* raw, cudaStream_t stream, LaunchTally& tally);
 

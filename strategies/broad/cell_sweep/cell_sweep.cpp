@@ -13,8 +13,6 @@
 namespace collide {
 namespace {
 
-constexpr LargeBoxPolicy kLargeBoxPolicy{};
-
 class CellSweep final : public BoxBroadPhase {
  public:
   CellSweep(BoundsKind bounds, bool keep_unmoved, int fixed_axis, bool large_apart, int threads)

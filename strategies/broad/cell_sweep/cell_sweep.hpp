@@ -185,6 +185,8 @@ struct LargeBoxPolicy {
   uint32_t most = 32;
   double least_narrowing = 4;  ///< the largest box's size over the rest's bound
 };
+/// The policy of every strategy that keeps large boxes apart (both cell sweeps, gpu-lbvh).
+inline constexpr LargeBoxPolicy kLargeBoxPolicy{};
 
 COLLIDE_HD_INLINE LargeBoxes large_boxes(const uint32_t* bins, uint32_t n, const FrameExtent& e,
                                          const LargeBoxPolicy& policy) {

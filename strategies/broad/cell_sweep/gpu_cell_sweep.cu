@@ -286,7 +286,6 @@ struct CellSweepPolicy {
   std::size_t column_while_objects_times = 8;  ///< else a thread a column while objects x this <= resident threads
 };                                             ///< else a thread an object
 constexpr CellSweepPolicy kCellSweepPolicy{};
-constexpr LargeBoxPolicy kLargeBoxPolicy{};
 
 /// gpu-cell-sweep's own options, resolved.
 struct CellSweepOptions {

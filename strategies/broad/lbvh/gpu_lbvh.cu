@@ -207,8 +207,6 @@ __global__ void walk_tree(const NodeRecord* nodes, const Aabb* boxes, uint32_t n
   push.flush();
 }
 
-constexpr LargeBoxPolicy kLargeBoxPolicy{};
-
 class GpuLbvh final : public gpu::GpuBroadPhase {
  public:
   GpuLbvh(const StrategyOptions& options, bool large_apart)
