@@ -37,8 +37,11 @@ if [ $rc -eq 0 ] && [ "$(tail -1 "$work/log")" = "export PYTHONPATH=$work/site-b
   fail "unpack: exit $rc: $(cat "$work/log")"
 fi
 
-# A damaged part: refused by its checksum, nothing unpacked.
-printf 'x' | dd of="$work/stage/$(basename "${parts[1]}")" bs=1 seek=100 conv=notrunc 2>/dev/null
+# A damaged part: refused by its checksum, nothing unpacked. The byte is flipped, not overwritten
+# with a constant, which random bytes would already hold once in 256 runs.
+damaged="$work/stage/$(basename "${parts[1]}")"
+byte=$(od -An -tu1 -j100 -N1 "$damaged" | tr -d ' ')
+printf "\\$(printf '%03o' $((byte ^ 255)))" | dd of="$damaged" bs=1 seek=100 conv=notrunc 2>/dev/null
 "$peers" unpack "$work/stage" "$work/site-bad" >"$work/log" 2>&1
 rc=$?
 if [ $rc -eq 2 ] && grep -q "does not match" "$work/log" && [ ! -e "$work/site-bad" ]; then pass; else
