@@ -1063,7 +1063,7 @@ def build_report(results_dir, report_dir, readme_path=None):
             readme_path,
             {
                 "headline": headline_block(report, standings),
-                "targets": tables.targets_markdown(standings, numbers_only=True),
+                "targets": tables.readme_targets_markdown(standings),
             },
         )
     return path

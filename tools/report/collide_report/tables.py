@@ -465,6 +465,25 @@ def _us(value, unit):
     return f"{value / 1e3:.3f} ms" if unit == "ms" else f"{value:.1f} us"
 
 
+def readme_targets_markdown(standings):
+    """The README's targets: each target once, from its newest measurement on any card (the report
+    keeps every card's), then how many are not measured yet; the report says why for each."""
+    newest = {}
+    for s in standings:
+        if s.measured_us is None:
+            continue
+        kept = newest.get(s.target.key)
+        if kept is None or s.result.date > kept.result.date:
+            newest[s.target.key] = s
+    keys = list(dict.fromkeys(s.target.key for s in standings))
+    measured = [newest[k] for k in keys if k in newest]
+    text = targets_markdown(measured, numbers_only=True) if measured else ""
+    pending = [k for k in keys if k not in newest]
+    if pending:
+        text += f"\nNot measured yet: {len(pending)} target{'s' if len(pending) > 1 else ''} (the report says why).\n"
+    return text
+
+
 def targets_markdown(standings, link_of=None, numbers_only=False):
     """The targets, one row a target and card: measured, threshold, met or not, the margin (how far
     under the threshold), the card, the commit and (unless numbers_only) the source file."""

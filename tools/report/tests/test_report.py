@@ -2,10 +2,12 @@
 come from params (or old names), the results folder's layout picks the canonical runs, the targets
 read their files, the report stays short and says where every number comes from."""
 
+import dataclasses
 import gzip
 import json
 import os
 import sys
+import types
 
 import pytest
 
@@ -917,3 +919,16 @@ def test_no_cut_short_run_is_named_as_a_result():
     for rel, result in store.files.items():
         if result.incomplete:
             assert rel.endswith((".json.incomplete", ".json.incomplete.gz")), rel
+
+
+def test_the_readme_keeps_each_targets_newest_measurement_and_counts_the_rest(tmp_path):
+    store = _targets_store(tmp_path, frame_ms=0.085, broad_ms=0.2698, sort_us=90.6)
+    frame, broad = targets.standings(store, _test_targets())
+    older = dataclasses.replace(
+        frame, measured_us=120.0, result=types.SimpleNamespace(date="2026-12-01", card="Older card", commit="0ld")
+    )
+    missing = dataclasses.replace(broad, target=dataclasses.replace(broad.target, key="m"), measured_us=None)
+    text = tables.readme_targets_markdown([older, frame, broad, missing])
+    assert "| 4096 frame | 85.0 us |" in text and "Older card" not in text
+    assert text.count("| 1M broad |") == 1
+    assert text.rstrip().endswith("Not measured yet: 1 target (the report says why).")
