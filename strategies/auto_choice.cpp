@@ -9,15 +9,17 @@ namespace collide {
 SceneShape shape_of(const SceneGeometry& geometry) {
   SceneShape shape;
   shape.objects = geometry.object_count();
-  bool round = false, convex = false;
+  bool round = false, convex = false, box = false;
   for (uint32_t m : geometry.object_mesh) {
     shape.largest_mesh = std::max(shape.largest_mesh, geometry.meshes[m].size());
     const AnalyticShape::Kind kind = geometry.shape_of_mesh(m).kind;
     shape.analytic_shapes = shape.analytic_shapes || kind != AnalyticShape::Kind::Mesh;
     round = round || kind == AnalyticShape::Kind::Sphere || kind == AnalyticShape::Kind::Capsule;
     convex = convex || kind == AnalyticShape::Kind::Convex;
+    box = box || kind == AnalyticShape::Kind::Box;
   }
   shape.only_tiled_shapes = convex && !round;
+  shape.only_boxes = box && !convex && !round;
   return shape;
 }
 
@@ -52,21 +54,26 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
     // uploaded). Only every triangle pair takes sheared poses and the world frame.
     const bool all_pairs = shape.general_affine || shape.world_frame;
     const bool small = shape.largest_mesh <= policy.all_triangles_up_to;
+    // Polytopes, or many boxes, without a round shape: on a GPU the meshes' phases on their
+    // triangles (which are the shapes exactly) are the faster.
+    const bool many_boxes = shape.only_boxes && shape.objects > policy.boxes_as_shapes_up_to;
+    const bool tiled_on_gpu = use_gpu && (shape.only_tiled_shapes || many_boxes);
     std::string reason;
     if (all_pairs) {
       c.narrow = use_gpu ? "gpu-all-triangles" : "all-triangles";
       reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
-    } else if (shape.analytic_shapes && shape.shape_precision && !(use_gpu && shape.only_tiled_shapes)) {
+    } else if (shape.analytic_shapes && shape.shape_precision && !tiled_on_gpu) {
       // The scene says what its shapes are: the strategy that decides them as such.
       c.narrow = use_gpu ? "gpu-spheres" : "shapes";
       reason = "the scene declares analytic shapes";
     } else if (shape.analytic_shapes && shape.shape_precision) {
-      // Convex polytopes (and boxes) without a sphere or capsule on a GPU: their triangles are the
-      // shapes exactly, and the meshes' GPU phases decide them faster than gpu-spheres' test.
       c.narrow = small ? "gpu-all-triangles" : "gpu-warp";
-      reason = "the scene's shapes are convex polytopes and boxes, whose triangles are the shapes; largest mesh " +
-               std::to_string(shape.largest_mesh) + " triangles, " + (small ? "at most " : "over ") +
-               std::to_string(policy.all_triangles_up_to);
+      reason = (many_boxes ? "the scene's shapes are boxes, over " + std::to_string(policy.boxes_as_shapes_up_to) +
+                                 " objects, whose triangles are the shapes"
+                           : std::string("the scene's shapes are convex polytopes and boxes, whose triangles are the "
+                                         "shapes")) +
+               "; largest mesh " + std::to_string(shape.largest_mesh) + " triangles, " +
+               (small ? "at most " : "over ") + std::to_string(policy.all_triangles_up_to);
     } else if (!use_gpu) {
       c.narrow = "obb-tree";
       reason = "no GPU here";

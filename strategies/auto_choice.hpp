@@ -21,6 +21,8 @@ struct SceneShape {
   /// Every declared shape is one whose triangles are the shape exactly (a box or a convex polytope)
   /// and one is a convex polytope: the meshes' strategies give the shapes' answers.
   bool only_tiled_shapes = false;
+  /// Every declared shape is a box (no sphere, capsule or convex polytope).
+  bool only_boxes = false;
   bool shape_precision = true;  ///< the precision asked for is one the shape strategies take (double, filtered, exact)
 };
 SceneShape shape_of(const SceneGeometry& geometry);
@@ -32,6 +34,9 @@ struct AutoPolicy {
   /// GPU narrow phase: every triangle pair (gpu-all-triangles) while the largest mesh has at most
   /// this many triangles, else the warp's tree walk (gpu-warp).
   std::size_t all_triangles_up_to = 96;
+  /// A GPU scene whose declared shapes are all boxes: gpu-spheres' box test up to this many objects,
+  /// beyond it the meshes' rule on the boxes' 12 triangles (the two cross over between 64K and 1M).
+  std::size_t boxes_as_shapes_up_to = 262144;
 };
 
 struct StrategyChoice {

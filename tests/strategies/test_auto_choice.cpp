@@ -120,7 +120,9 @@ TEST(AutoChoice, ConvexPolytopesOnAGpuTakeTheMeshesRule) {
   EXPECT_TRUE(polytopes.only_tiled_shapes);
   EXPECT_EQ(choose_strategies("auto", "auto", polytopes, false).narrow, "shapes");
   geometry.shapes = {box, AnalyticShape{}};
-  EXPECT_FALSE(shape_of(geometry).only_tiled_shapes) << "boxes alone: gpu-spheres decides them";
+  SceneShape boxes = shape_of(geometry);
+  EXPECT_FALSE(boxes.only_tiled_shapes) << "boxes alone: gpu-spheres decides them";
+  EXPECT_TRUE(boxes.only_boxes);
   geometry.shapes = {sphere, convex};
   const SceneShape with_a_sphere = shape_of(geometry);
   EXPECT_FALSE(with_a_sphere.only_tiled_shapes);
@@ -132,7 +134,16 @@ TEST(AutoChoice, ConvexPolytopesOnAGpuTakeTheMeshesRule) {
     large.largest_mesh = AutoPolicy{}.all_triangles_up_to + 1;
     EXPECT_EQ(choose_strategies("auto", "auto", large, true).narrow, "gpu-warp");
     EXPECT_EQ(choose_strategies("auto", "auto", with_a_sphere, true).narrow, "gpu-spheres");
+    // Boxes: gpu-spheres' box test up to the policy's object count, the meshes' rule beyond it.
+    boxes.objects = AutoPolicy{}.boxes_as_shapes_up_to;
+    EXPECT_EQ(choose_strategies("auto", "auto", boxes, true).narrow, "gpu-spheres");
+    boxes.objects += 1;
+    const StrategyChoice many = choose_strategies("auto", "auto", boxes, true);
+    EXPECT_EQ(many.narrow, "gpu-all-triangles");
+    EXPECT_NE(many.why.find("boxes, over"), std::string::npos) << many.why;
   }
+  boxes.objects = 10 * AutoPolicy{}.boxes_as_shapes_up_to;
+  EXPECT_EQ(choose_strategies("auto", "auto", boxes, false).narrow, "shapes") << "the CPU's shapes at any count";
 }
 
 TEST(AutoChoice, TheShapeIsTheLargestMeshAnObjectInstances) {
