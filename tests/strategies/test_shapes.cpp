@@ -13,6 +13,7 @@
 #include "generators/scenes.hpp"
 #include "pipeline/model.hpp"
 #include "strategies/narrow/spheres/box_contact.hpp"
+#include "strategies/narrow/spheres/capsule_contact.hpp"
 #include "test_support.hpp"
 
 namespace collide {
@@ -123,7 +124,7 @@ TEST(Shapes, SpheresAndBoxesTogetherFollowEachRule) {
   const RunResult sphere_only = run_replay(replay, config(kReferenceBroad, "spheres"));
   auto candidates = find_broad(kReferenceBroad).make(StrategyOptions{});
   candidates->prepare(replay.geometry);
-  std::size_t box_pairs = 0, box_hits = 0;
+  std::size_t box_pairs = 0, box_hits = 0, sphere_mesh_pairs = 0, sphere_mesh_hits = 0;
   std::vector<Pair> pairs;
   for (std::size_t f = 0; f < replay.frame_count(); ++f) {
     candidates->find_pairs(replay.frame(f), pairs);
@@ -134,6 +135,20 @@ TEST(Shapes, SpheresAndBoxesTogetherFollowEachRule) {
       const bool hit = std::binary_search(got.frames[f].begin(), got.frames[f].end(), p);
       const Pose& pa = replay.frame(f)[p.i];
       const Pose& pb = replay.frame(f)[p.j];
+      if ((a.kind == Kind::Sphere) != (b.kind == Kind::Sphere) && (a.kind == Kind::Mesh || b.kind == Kind::Mesh)) {
+        // A sphere and a mesh: the sphere, as a capsule of zero length, against every triangle.
+        const bool a_sphere = a.kind == Kind::Sphere;
+        const Pose& mesh_pose = a_sphere ? pb : pa;
+        const WorldCapsule sphere = capsule_in_model_frame(world_capsule(a_sphere ? a : b, a_sphere ? pa : pb),
+                                                           mesh_pose);
+        bool expected = false;
+        for (const Triangle<double>& t : replay.geometry.mesh_of(a_sphere ? p.j : p.i))
+          expected = expected || capsule_meets_triangle_double(sphere, t);
+        EXPECT_EQ(hit, expected) << "sphere and mesh, frame " << f << " pair " << p.i << "," << p.j;
+        ++sphere_mesh_pairs;
+        sphere_mesh_hits += expected;
+        continue;
+      }
       if (a.kind == Kind::Mesh || b.kind == Kind::Mesh || (a.kind == Kind::Sphere && b.kind == Kind::Sphere)) {
         // As `spheres` decides them: two spheres by their rule, a mesh by obb-tree.
         EXPECT_EQ(hit, std::binary_search(sphere_only.frames[f].begin(), sphere_only.frames[f].end(), p));
@@ -151,6 +166,79 @@ TEST(Shapes, SpheresAndBoxesTogetherFollowEachRule) {
   }
   EXPECT_GT(box_pairs, 0u);
   EXPECT_GT(box_hits, 0u);
+  EXPECT_GT(sphere_mesh_pairs, 0u);
+  EXPECT_GT(sphere_mesh_hits, 0u);
+}
+
+// A sphere against a mesh is the sphere, not its tessellation: a plane between the tessellation's
+// face and the sphere touches the sphere alone, in every mode `shapes` takes; a closed mesh around
+// the sphere, clear of it, does not collide (no surface contact); beyond the radius nothing does.
+TEST(Shapes, ASphereMeetsAMeshAsTheSphereNotItsTessellation) {
+  const Mesh sphere_mesh = make_uv_sphere(24, 1.0);
+  // The first triangle's plane: the tessellation lies wholly on its inner side, h from the centre.
+  const Triangle<double>& face = sphere_mesh.front();
+  Vec3<double> n = cross(face.v[1] - face.v[0], face.v[2] - face.v[0]);
+  n = (1.0 / std::sqrt(dot(n, n))) * n;
+  if (dot(n, face.v[0]) < 0) n = -1.0 * n;
+  const double h = dot(n, face.v[0]);
+  ASSERT_LT(h, 0.99);
+  // A square of side 20 through the origin, normal n.
+  Vec3<double> u = cross(n, std::fabs(n.x) < 0.9 ? Vec3<double>{1, 0, 0} : Vec3<double>{0, 1, 0});
+  u = (10.0 / std::sqrt(dot(u, u))) * u;
+  const Vec3<double> w = cross(n, u);
+  const Mesh square = {{{u + w, -1.0 * u + w, -1.0 * u - w}}, {{u + w, -1.0 * u - w, u - w}}};
+  AnalyticShape sphere;
+  sphere.kind = AnalyticShape::Kind::Sphere;
+  sphere.radius = 1.0;
+  Replay replay;
+  replay.geometry.meshes = {sphere_mesh, square, make_cube(5.0)};
+  replay.geometry.shapes = {sphere, AnalyticShape{}, AnalyticShape{}};
+  replay.geometry.object_mesh = {0, 1, 2};
+  const Mat3<double> still = Mat3<double>::identity();
+  const Vec3<double> away{100, 0, 0};  // the cube's place while the square is tried
+  // Frame 0: the square between the face and the sphere; 1: inside the face; 2: past the radius;
+  // 3: the cube around the sphere, the square away.
+  for (const auto& [square_at, cube_at] : std::vector<std::pair<Vec3<double>, Vec3<double>>>{
+           {0.5 * (h + 1) * n, away}, {(h - 0.01) * n, away}, {1.001 * n, away}, {away, {0, 0, 0}}}) {
+    replay.poses.push_back(make_similarity_pose(still, 1.0, {0, 0, 0}));
+    replay.poses.push_back(make_similarity_pose(still, 1.0, square_at));
+    replay.poses.push_back(make_similarity_pose(still, 1.0, cube_at));
+  }
+  const std::vector<std::vector<Pair>> wanted = {{{0, 1}}, {{0, 1}}, {}, {}};
+  for (Precision p : {Precision::Double, Precision::Filtered, Precision::Exact}) {
+    EXPECT_EQ(run_replay(replay, config(kReferenceBroad, "shapes", p)).frames, wanted) << to_string(p);
+  }
+  // On the tessellation (obb-tree) the square between the face and the sphere is missed.
+  const RunResult tessellated = run_replay(replay, config(kReferenceBroad, "obb-tree"));
+  EXPECT_TRUE(tessellated.frames[0].empty());
+  EXPECT_EQ(tessellated.frames[1], wanted[1]);
+}
+
+// In filtered and exact, a sphere against a box is decided in exact rationals as the sphere, not on
+// its tessellation: the answers of double's own sphere and box test, away from touching.
+TEST(Shapes, ASphereMeetsABoxAsTheSphereInEveryMode) {
+  AnalyticShape sphere;
+  sphere.kind = AnalyticShape::Kind::Sphere;
+  sphere.radius = 1.0;
+  Replay replay;
+  replay.geometry.meshes = {make_uv_sphere(24, 1.0), make_cube(1.0)};
+  replay.geometry.shapes = {sphere, box_shape(1.0)};
+  replay.geometry.object_mesh = {0, 1};
+  const Mat3<double> still = Mat3<double>::identity();
+  // Along a diagonal, where the tessellation falls short of the sphere: the corner at (1, 1, 1).
+  const Vec3<double> diagonal = (1.0 / std::sqrt(3.0)) * Vec3<double>{1, 1, 1};
+  std::vector<std::vector<Pair>> wanted;
+  for (double gap : {0.999, 0.99, 0.95, 1.01}) {
+    const Vec3<double> centre = (std::sqrt(3.0) + gap) * diagonal;
+    replay.poses.push_back(make_similarity_pose(still, 1.0, centre));
+    replay.poses.push_back(make_similarity_pose(still, 1.0, {0, 0, 0}));
+    const bool meets = sphere_meets_box_double(centre, 1.0, box_at(1.0, {0, 0, 0}));
+    EXPECT_EQ(meets, gap < 1.0);
+    wanted.push_back(meets ? std::vector<Pair>{{0, 1}} : std::vector<Pair>{});
+  }
+  for (Precision p : {Precision::Double, Precision::Filtered, Precision::Exact}) {
+    EXPECT_EQ(run_replay(replay, config(kReferenceBroad, "shapes", p)).frames, wanted) << to_string(p);
+  }
 }
 
 TEST(Shapes, ModelAutoTakesAMeshThatTilesABoxAsThatBox) {

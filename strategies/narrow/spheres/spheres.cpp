@@ -13,10 +13,11 @@
 // leaves of its OBB tree that the capsule can reach: capsule_tree.hpp, on obb-tree's trees), and
 // of an analytic convex polytope with a polytope, a box, a sphere or a capsule
 // (convex_contact.hpp); a polytope and a mesh go to `obb-tree`, the polytope's mesh being the
-// polytope. In filtered and exact the box and polytope pairs go to `obb-tree`: a box's or a
+// polytope. A sphere is a capsule of zero length: against a mesh it is decided as one, not on its
+// tessellation. In filtered and exact the box and polytope pairs go to `obb-tree`: a box's or a
 // polytope's mesh is the shape exactly, so the exact answer on its triangles is the shape's; a
-// capsule's pairs are decided in exact rationals (exact_capsules_meet,
-// exact_capsule_meets_triangle), both modes alike, down the same trees.
+// capsule's pairs, and a sphere's with a box or a polytope, are decided in exact rationals
+// (exact_capsules_meet, exact_capsule_meets_triangle), both modes alike, down the same trees.
 #include <string>
 
 #include "collide/bounds.hpp"
@@ -44,10 +45,11 @@ class ShapesNarrow final : public HostNarrowPhase {
   void prepare(const SceneGeometry& geometry) override {
     object_mesh_ = geometry.object_mesh;
     shapes_.resize(geometry.meshes.size());
-    bool capsules = false, polytopes = false;
+    bool round = false, polytopes = false;
     for (std::size_t m = 0; m < shapes_.size(); ++m) {
       shapes_[m] = geometry.shape_of_mesh(m);
-      capsules = capsules || shapes_[m].kind == AnalyticShape::Kind::Capsule;
+      round = round || shapes_[m].kind == AnalyticShape::Kind::Capsule ||
+              shapes_[m].kind == AnalyticShape::Kind::Sphere;
       polytopes = polytopes || shapes_[m].kind == AnalyticShape::Kind::Convex;
     }
     // A box meets a polytope as the polytope its mesh is (its triangles tile it).
@@ -61,10 +63,10 @@ class ShapesNarrow final : public HostNarrowPhase {
           box_polytopes_[m] = std::move(*p);
         }
     fallback_->prepare(geometry);
-    // A capsule meets a mesh's own triangles (in filtered and exact a box's and a polytope's too)
-    // down the mesh's tree: the fallback's, which has one for every mesh.
+    // A capsule or a sphere meets a mesh's own triangles (in filtered and exact a box's and a
+    // polytope's too) down the mesh's tree: the fallback's, which has one for every mesh.
     mesh_radius_.clear();
-    if (capsules && shapes_strategy_) {
+    if (round && shapes_strategy_) {
       forest_ = view_of(obb_tree_forest(*fallback_));
       mesh_radius_ = mesh_radii(geometry.meshes);
     }
@@ -110,7 +112,7 @@ class ShapesNarrow final : public HostNarrowPhase {
     const bool round_a = a == Kind::Sphere || a == Kind::Capsule, round_b = b == Kind::Sphere || b == Kind::Capsule;
     if (round_a && round_b) return true;  // spheres and capsules, in both strategies
     if (!shapes_strategy_) return false;
-    if (a == Kind::Capsule || b == Kind::Capsule) return true;  // every mode
+    if (round_a || round_b) return true;  // every mode: a sphere with anything else as a capsule
     // A polytope and a mesh: obb-tree on the polytope's own triangles, which are the polytope.
     return boxes_ && a != Kind::Mesh && b != Kind::Mesh;
   }
@@ -123,8 +125,14 @@ class ShapesNarrow final : public HostNarrowPhase {
     const Pose& pb = poses[pair.j];
     if (!pa.similarity || !pb.similarity)
       throw UnsupportedError("narrow phase '" + name_ + "' needs rigid poses with uniform scale");
-    if (a.kind == Kind::Capsule || b.kind == Kind::Capsule) {
-      const bool a_capsule = a.kind == Kind::Capsule;
+    // A sphere as a capsule of zero length: against a mesh in every mode, against a box or a
+    // polytope in filtered and exact (double has their own tests, below).
+    const bool sphere_a = a.kind == Kind::Sphere, sphere_b = b.kind == Kind::Sphere;
+    const Kind beside_sphere = sphere_a ? b.kind : a.kind;
+    const bool sphere_as_capsule = shapes_strategy_ && sphere_a != sphere_b && beside_sphere != Kind::Capsule &&
+                                   (beside_sphere == Kind::Mesh || mode_ != Precision::Double);
+    if (a.kind == Kind::Capsule || b.kind == Kind::Capsule || sphere_as_capsule) {
+      const bool a_capsule = a.kind == Kind::Capsule || (sphere_as_capsule && sphere_a);
       const AnalyticShape& other = a_capsule ? b : a;
       const Pose& other_pose = a_capsule ? pb : pa;
       const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
