@@ -300,6 +300,7 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
   auto number_or = [&](const char* key, double fallback) { return read.number_or(key, fallback); };
   auto triangles = [&](double fallback) { return read.triangles(fallback); };
   if (auto file = spec.find("file"); file != spec.end()) {
+    require_known_keys(spec, {"file", "shape"}, where);
     if (!file->is_string()) throw InputError(where + ".file: expected a file name");
     std::filesystem::path path = file->get<std::string>();
     if (path.is_relative() && !base_dir.empty()) path = std::filesystem::path(base_dir) / path;
@@ -315,6 +316,18 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
     throw InputError(where +
                      ": expected \"file\" or \"generator\" (sphere, capsule, polytope, cube, torus, blob, terrain)");
   const std::string kind = generator->get<std::string>();
+  // Each generator's own keys, beside "generator" and "shape".
+  if (kind == "sphere") require_known_keys(spec, {"generator", "shape", "triangles", "radius"}, where);
+  if (kind == "capsule") require_known_keys(spec, {"generator", "shape", "triangles", "radius", "half_length"}, where);
+  if (kind == "polytope")
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "seed", "vertices", "faces"}, where);
+  if (kind == "cube") require_known_keys(spec, {"generator", "shape", "half_side"}, where);
+  if (kind == "torus")
+    require_known_keys(spec, {"generator", "shape", "triangles", "major_radius", "minor_radius"}, where);
+  if (kind == "blob")
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "roughness", "seed"}, where);
+  if (kind == "terrain")
+    require_known_keys(spec, {"generator", "shape", "triangles", "size", "height", "bumps", "seed"}, where);
   if (kind == "sphere") {
     const double r = number_or("radius", 1);
     require_positive(r, where + ".radius");

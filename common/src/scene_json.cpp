@@ -121,6 +121,15 @@ Vec3<double> json_vec3(const json& j, const std::string& where) {
   return {json_number(j[0], where + "[0]"), json_number(j[1], where + "[1]"), json_number(j[2], where + "[2]")};
 }
 
+void require_known_keys(const json& object, std::initializer_list<const char*> known, const std::string& where) {
+  for (auto it = object.begin(); it != object.end(); ++it) {
+    if (std::any_of(known.begin(), known.end(), [&](const char* k) { return it.key() == k; })) continue;
+    std::string names;
+    for (const char* k : known) names += std::string(names.empty() ? "" : ", ") + k;
+    throw InputError(where + ": unknown key '" + excerpt(it.key()) + "' (known here: " + names + ")");
+  }
+}
+
 namespace {
 
 // Serializes until about `most` characters are out, so that a huge value costs no more than that.
@@ -216,6 +225,13 @@ Mat3<double> json_rotation(const json& object, const std::string& where) {
 SceneDescription parse_scene_json(const json& doc, const std::string& source, const std::string& base_dir,
                                   const MeshResolver& resolve) {
   if (!doc.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  require_known_keys(
+      doc, {"format", "version", "frames", "dt", "seed", "motion", "response", "gravity", "walls", "meshes", "objects"},
+      source);
+  if (const json* format = member(doc, "format"); format && *format != "collide-scene")
+    throw InputError(source + ": format: expected \"collide-scene\", got " + json_excerpt(*format));
+  if (const json* version = member(doc, "version"); version && *version != 1)
+    throw InputError(source + ": version: this collide reads version 1, got " + json_excerpt(*version));
   SceneDescription scene;
   if (const json* f = member(doc, "frames")) scene.frames = json_count(*f, source + ": frames");
   if (scene.frames == 0) throw InputError(source + ": frames: must be at least 1");
@@ -229,6 +245,7 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   if (const json* motion = member(doc, "motion")) {
     const std::string where = source + ": motion";
     if (!motion->is_object()) throw InputError(where + ": expected an object like {\"model\": \"linear\"}");
+    require_known_keys(*motion, {"model", "sigma"}, where);
     const std::string model = json_string(motion->value("model", json("linear")), where + ".model");
     if (model == "linear") {
       scene.motion = MotionModel::Linear;
@@ -251,6 +268,7 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
   if (const json* g = member(doc, "gravity")) scene.gravity = json_vec3(*g, source + ": gravity");
   if (const json* walls = member(doc, "walls")) {
     if (!walls->is_object()) throw InputError(source + ": walls: expected {\"min\": [x,y,z], \"max\": [x,y,z]}");
+    require_known_keys(*walls, {"min", "max"}, source + ": walls");
     const json* lo = member(*walls, "min");
     const json* hi = member(*walls, "max");
     if (!lo || !hi) throw InputError(source + ": walls: needs both \"min\" and \"max\"");
@@ -282,6 +300,12 @@ SceneDescription parse_scene_json(const json& doc, const std::string& source, co
     const std::string where = source + ": objects[" + std::to_string(i) + "]";
     const json& o = (*objects)[i];
     if (!o.is_object()) throw InputError(where + ": expected an object");
+    require_known_keys(
+        o,
+        {"mesh", "position", "rotation", "quaternion", "axis_angle", "scale", "velocity", "angular_velocity", "fixed"},
+        where);
+    if (int(o.contains("rotation")) + int(o.contains("quaternion")) + int(o.contains("axis_angle")) > 1)
+      throw InputError(where + ": give one of \"rotation\", \"quaternion\" and \"axis_angle\", not several");
     ObjectState state;
     if (const json* mesh = member(o, "mesh")) {
       const uint64_t id = json_count(*mesh, where + ".mesh");

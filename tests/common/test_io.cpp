@@ -416,6 +416,27 @@ TEST_F(Files, BadSceneJson) {
                {"terrain.json", "meshes[0].size"});
   expect_error(load("bumps.json", R"({"meshes": [{"generator": "terrain", "bumps": -2}], "objects": [{}]})"),
                {"bumps.json", "meshes[0].bumps"});
+  // A misspelt key is refused, never read as its default: at the top, in an object, in a mesh spec.
+  expect_error(load("key.json", "{" + mesh + R"(, "objects": [{}], "frame": 2})"),
+               {"key.json", "unknown key 'frame'", "frames"});
+  expect_error(load("okey.json", "{" + mesh + R"(, "objects": [{"positon": [1, 2, 3]}]})"),
+               {"okey.json", "objects[0]: unknown key 'positon'", "position"});
+  expect_error(load("static.json", "{" + mesh + R"(, "objects": [{"static": true}]})"),
+               {"static.json", "objects[0]: unknown key 'static'", "fixed"});
+  expect_error(load("mkey.json", R"({"meshes": [{"generator": "sphere", "triangels": 80}], "objects": [{}]})"),
+               {"mkey.json", "meshes[0]: unknown key 'triangels'", "triangles"});
+  expect_error(load("fkey.json", R"({"meshes": [{"file": "a.obj", "scale": 2}], "objects": [{}]})"),
+               {"fkey.json", "meshes[0]: unknown key 'scale'"});
+  expect_error(load("sigma.json", "{" + mesh + R"(, "objects": [{}], "motion": {"model": "brownian", "sigmaa": 1}})"),
+               {"sigma.json", "motion: unknown key 'sigmaa'"});
+  expect_error(
+      load("walls.json", "{" + mesh + R"(, "objects": [{}], "walls": {"min": [0,0,0], "max": [1,1,1], "lo": 0}})"),
+      {"walls.json", "walls: unknown key 'lo'"});
+  expect_error(load("two.json", "{" + mesh + R"(, "objects": [{"quaternion": [1,0,0,0], "axis_angle": [0,0,1,1]}]})"),
+               {"two.json", "objects[0]", "not several"});
+  expect_error(load("format.json", "{" + mesh + R"(, "objects": [{}], "format": "other"})"), {"format.json", "format"});
+  expect_error(load("version.json", "{" + mesh + R"(, "objects": [{}], "version": 2})"),
+               {"version.json", "version 1, got 2"});
 }
 
 // What nlohmann's parser lets pass or reports without the file: duplicate keys (the last would

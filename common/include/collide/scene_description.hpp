@@ -2,6 +2,7 @@
 // A scene to simulate: meshes, objects with initial state, motion and response. Read from and
 // written to the JSON scene format (docs/usage.md, "File formats").
 #include <functional>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -78,5 +79,9 @@ std::string json_excerpt(const nlohmann::json& j);
 /// JSON reading helpers that throw InputError naming `where`.
 double json_number(const nlohmann::json& j, const std::string& where);
 Vec3<double> json_vec3(const nlohmann::json& j, const std::string& where);
+/// Refuses a key of `object` that is not among `known` (a misspelt key would else be ignored, its
+/// default taken in silence), naming it and the known ones.
+void require_known_keys(const nlohmann::json& object, std::initializer_list<const char*> known,
+                        const std::string& where);
 
 }  // namespace collide
