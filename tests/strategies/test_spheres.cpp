@@ -1,10 +1,12 @@
 // narrow `spheres`: analytic spheres against the rule computed independently in integers, and a
 // Brownian scene of analytic spheres against the exact oracle on their tessellations.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "collide/error.hpp"
 #include "collide/scene_description.hpp"
+#include "generators/meshes.hpp"
 #include "generators/scenes.hpp"
 #include "strategies/cpu_strategies.hpp"
 #include "test_support.hpp"
@@ -201,16 +203,35 @@ TEST(Spheres, EdgePairsFollowTheRuleExactly) {
   }
 }
 
-TEST(Spheres, RefusesFloatAndConservativeAndGeneralPoses) {
-  for (Precision p : {Precision::Float, Precision::Conservative}) {
-    StrategyOptions options;
-    options.precision = p;
-    try {
-      find_narrow("spheres").make(options);
-      ADD_FAILURE() << to_string(p);
-    } catch (const UnsupportedError& e) {
-      EXPECT_NE(std::string(e.what()).find("spheres"), std::string::npos) << e.what();
-    }
+// Float decides the shapes as double does (their tests cost no more in double on a CPU), and
+// conservative as exact does: on a scene of shapes alone (spheres, boxes, capsules), the same pairs.
+// A pose with shear is refused.
+TEST(Spheres, FloatGivesDoublesAnswersConservativeExactsAndGeneralPosesAreRefused) {
+  const uint64_t seed = test::test_seed();
+  COLLIDE_SEED_TRACE(seed);
+  SceneDescription scene = test::random_scene(seed, 200, test::test_frames(3), 2.5);
+  scene.mesh_specs[0] = sphere_spec(60, 1.0, true);
+  scene.mesh_specs[1] = {{"generator", "cube"}, {"half_side", 0.6}, {"shape", "box"}};
+  scene.mesh_specs[2] = {
+      {"generator", "capsule"}, {"triangles", 48}, {"radius", 0.4}, {"half_length", 0.5}, {"shape", "capsule"}};
+  scene.mesh_specs.resize(3);
+  scene.meshes.clear();
+  for (const auto& spec : scene.mesh_specs) scene.meshes.push_back(mesh_from_spec(spec, "test", ""));
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) scene.objects[i].mesh = uint32_t(i % 3);
+  const Replay replay = record(scene);
+  for (const char* narrow : {"spheres", "shapes"}) {
+    const RunResult in_double = run_replay(replay, config(kReferenceBroad, narrow));
+    const RunResult exact = run_replay(replay, config(kReferenceBroad, narrow, Precision::Exact));
+    EXPECT_GT(test::total_pairs(in_double), 30u) << narrow;
+    EXPECT_EQ(run_replay(replay, config(kReferenceBroad, narrow, Precision::Float)).frames, in_double.frames) << narrow;
+    // Conservative: the shapes' pairs exactly, the boxes' on their triangles by obb-tree's bound,
+    // which may add a pair within rounding of touching but never drop one.
+    const RunResult conservative = run_replay(replay, config(kReferenceBroad, narrow, Precision::Conservative));
+    for (std::size_t f = 0; f < exact.frames.size(); ++f)
+      EXPECT_TRUE(std::includes(conservative.frames[f].begin(), conservative.frames[f].end(), exact.frames[f].begin(),
+                                exact.frames[f].end()))
+          << narrow << " frame " << f;
+    EXPECT_LE(test::total_pairs(conservative), test::total_pairs(exact) + 2) << narrow;
   }
   std::mt19937_64 rng(1);
   SpherePairScene s = scene_of({IntPair{1 << 20, 1 << 20, {0, 0, 0}, {1 << 20, 0, 0}}}, rng);

@@ -3,7 +3,8 @@
 // double from similarity poses. Double compares squared distances in double; filtered and exact
 // compare them in exact rationals (exact_spheres_meet), the true answer for those doubles. A pair of
 // a capsule and a capsule or a sphere follows capsule_rule.hpp (in filtered and exact,
-// exact_capsules_meet). Float and conservative are refused. Every other pair (a mesh, a box or a
+// exact_capsules_meet). Float decides them as double does, conservative as exact does (so it
+// neither misses nor adds a pair). Every other pair (a mesh, a box or a
 // polytope on either side) goes to `obb-tree` in the same precision, so the strategy runs on any
 // scene. Both spread their pairs over threads (--threads).
 //
@@ -37,9 +38,13 @@ namespace {
 
 class ShapesNarrow final : public HostNarrowPhase {
  public:
-  ShapesNarrow(std::string name, Precision mode, bool shapes, std::unique_ptr<NarrowPhase> fallback, int threads)
-      : name_(std::move(name)), mode_(mode), shapes_strategy_(shapes), boxes_(shapes && mode == Precision::Double),
-        fallback_(std::move(fallback)), threads_(threads) {}
+  // `double_trees`: in float, where the fallback's trees are float, an obb-tree in double whose trees
+  // the capsules' and spheres' walks take (null: the fallback's own).
+  ShapesNarrow(std::string name, Precision mode, bool shapes, std::unique_ptr<NarrowPhase> fallback,
+               std::unique_ptr<NarrowPhase> double_trees, int threads)
+      : name_(std::move(name)), in_double_(mode == Precision::Double || mode == Precision::Float),
+        shapes_strategy_(shapes), boxes_(shapes && in_double_), fallback_(std::move(fallback)),
+        double_trees_(std::move(double_trees)), threads_(threads) {}
 
   // Copies what it reads of the scene: the geometry a caller prepares with need not outlive it.
   void prepare(const SceneGeometry& geometry) override {
@@ -67,7 +72,8 @@ class ShapesNarrow final : public HostNarrowPhase {
     // polytope's too) down the mesh's tree: the fallback's, which has one for every mesh.
     mesh_radius_.clear();
     if (round && shapes_strategy_) {
-      forest_ = view_of(obb_tree_forest(*fallback_));
+      if (double_trees_) double_trees_->prepare(geometry);
+      forest_ = view_of(obb_tree_forest(double_trees_ ? *double_trees_ : *fallback_));
       mesh_radius_ = mesh_radii(geometry.meshes);
     }
     threads_state_.assign(std::size_t(threads_), {});
@@ -130,13 +136,13 @@ class ShapesNarrow final : public HostNarrowPhase {
     const bool sphere_a = a.kind == Kind::Sphere, sphere_b = b.kind == Kind::Sphere;
     const Kind beside_sphere = sphere_a ? b.kind : a.kind;
     const bool sphere_as_capsule = shapes_strategy_ && sphere_a != sphere_b && beside_sphere != Kind::Capsule &&
-                                   (beside_sphere == Kind::Mesh || mode_ != Precision::Double);
+                                   (beside_sphere == Kind::Mesh || !in_double_);
     if (a.kind == Kind::Capsule || b.kind == Kind::Capsule || sphere_as_capsule) {
       const bool a_capsule = a.kind == Kind::Capsule || (sphere_as_capsule && sphere_a);
       const AnalyticShape& other = a_capsule ? b : a;
       const Pose& other_pose = a_capsule ? pb : pa;
       const WorldCapsule capsule = a_capsule ? world_capsule(a, pa) : world_capsule(b, pb);
-      if (mode_ != Precision::Double)
+      if (!in_double_)
         return capsule_meets_exactly(capsule, other, other_pose, object_mesh_[a_capsule ? pair.j : pair.i], state);
       if (other.kind == Kind::Mesh) {
         const uint32_t mesh = object_mesh_[a_capsule ? pair.j : pair.i];
@@ -169,7 +175,7 @@ class ShapesNarrow final : public HostNarrowPhase {
       return sphere_meets_box_double(pa.affine.apply(a.center), pa.scale * a.radius, world_box(b, pb));
     const Vec3<double> ca = pa.affine.apply(a.center), cb = pb.affine.apply(b.center);
     const double ra = pa.scale * a.radius, rb = pb.scale * b.radius;
-    return mode_ == Precision::Double ? spheres_meet_double(ca, ra, cb, rb) : exact_spheres_meet(ca, ra, cb, rb);
+    return in_double_ ? spheres_meet_double(ca, ra, cb, rb) : exact_spheres_meet(ca, ra, cb, rb);
   }
 
   // Filtered and exact: a capsule against a capsule or a sphere, or against the other's triangles
@@ -187,10 +193,13 @@ class ShapesNarrow final : public HostNarrowPhase {
   }
 
   std::string name_;
-  Precision mode_;        // Double, Filtered or Exact
+  // The shapes' own tests: in double (double, and float, whose answers they give: these tests cost
+  // no more in double on a CPU), or in exact rationals (filtered, exact, and conservative, which
+  // may then neither miss nor add a pair). Mesh pairs take the fallback's own precision.
+  bool in_double_;
   bool shapes_strategy_;  // `shapes` (capsules, boxes, polytopes), not `spheres`
   bool boxes_;            // box and polytope pairs decided here (double only)
-  std::unique_ptr<NarrowPhase> fallback_;
+  std::unique_ptr<NarrowPhase> fallback_, double_trees_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
   std::vector<AnalyticShape> shapes_;          ///< a mesh's
@@ -208,12 +217,14 @@ namespace {
 
 std::unique_ptr<NarrowPhase> make_shapes_named(const std::string& name, bool boxes, const StrategyOptions& options,
                                                const OptionValues& values) {
-  if (options.precision != Precision::Double && options.precision != Precision::Filtered &&
-      options.precision != Precision::Exact)
-    throw UnsupportedError("narrow phase '" + name + "' computes in double, filtered and exact, not " +
-                           std::string(to_string(options.precision)));
+  std::unique_ptr<NarrowPhase> double_trees;
+  if (boxes && options.precision == Precision::Float) {
+    StrategyOptions in_double = options;
+    in_double.precision = Precision::Double;
+    double_trees = make_obb_tree(in_double, values);
+  }
   return std::make_unique<ShapesNarrow>(name, options.precision, boxes, make_obb_tree(options, values),
-                                        threads_of(values));
+                                        std::move(double_trees), threads_of(values));
 }
 
 }  // namespace
