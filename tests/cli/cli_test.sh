@@ -378,8 +378,14 @@ else
 fi
 expect_error "analytic spheres of a cube" "analytic spheres need the sphere mesh" -- \
   "$collide" generate brownian --shape sphere --mesh cube --out "$work/sph-cube"
-expect_error "spheres in float" "'spheres'" "float" -- \
-  "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision float
+# Float decides the spheres as double does: the same pairs.
+"$collide" simulate --scene "$work/sph/scene.json" --narrow spheres -q >"$work/sph-double" 2>/dev/null
+if "$collide" simulate --scene "$work/sph/scene.json" --narrow spheres --precision float -q >"$work/sph-float" &&
+   [ -s "$work/sph-double" ] && cmp -s "$work/sph-double" "$work/sph-float"; then
+  pass
+else
+  fail "spheres in float: not double's pairs"
+fi
 
 # Analytic boxes: generate brownian --shape box --mesh cube marks the cube, --narrow shapes gives the
 # meshes' pairs; --model auto finds a plain cube mesh to be that box, and says so.
