@@ -360,10 +360,21 @@ def is_ours_resident(row):
     return row.device == "gpu" and not is_peer(row) and row.motion == "resident"
 
 
+def errors_of(row):
+    """A row's errors against the oracle, as a label's suffix: " [no error]", " [missed M, extra E]",
+    or "" where they were not counted."""
+    c = row.counters
+    if "false_negatives" not in c:
+        return ""
+    missed, extra = c.get("false_negatives", 0), c.get("false_positives", 0)
+    return " [no error]" if not missed and not extra else f" [missed {missed:.0f}, extra {extra:.0f}]"
+
+
 def peers_headline_markdown(rows):
     """Per scene size: our best GPU pipeline against the best CPU peer (FCL, Bullet), with our CPU
     baseline and best CPU pipeline beside them; and from poses resident on the device (where the
-    file has such rows, else as replayed) against the best GPU peer (Warp, Newton)."""
+    file has such rows, else as replayed) against the best GPU peer (Warp, Newton). Each pipeline
+    with its errors against the oracle where the run counted them."""
     lines = [
         "| N | T | CPU baseline ms | our best CPU | ms | best peer | ms | our best GPU | ms | "
         "GPU speedup over the best peer | best GPU peer | ms | "
@@ -376,7 +387,7 @@ def peers_headline_markdown(rows):
         return min(c, key=lambda r: r.us_per_frame) if c else None
 
     def cell(r):
-        return ["—", "—"] if r is None else [r.label, _fmt_ms(r)]
+        return ["—", "—"] if r is None else [r.label + errors_of(r), _fmt_ms(r)]
 
     for (_, n, t), group in by_size(rows).items():
         base = baseline_of(group)

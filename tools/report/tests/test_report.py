@@ -932,3 +932,21 @@ def test_the_readme_keeps_each_targets_newest_measurement_and_counts_the_rest(tm
     assert "| 4096 frame | 85.0 us |" in text and "Older card" not in text
     assert text.count("| 1M broad |") == 1
     assert text.rstrip().endswith("Not measured yet: 1 target (the report says why).")
+
+
+# The headline names each pipeline's errors against the oracle where the run counted them.
+def test_the_headline_names_each_pipelines_errors():
+    def row(broad, narrow, us, fn=None, fp=0, **params):
+        counters = {} if fn is None else {"false_negatives": fn, "false_positives": fp}
+        options = {k: str(v) for k, v in params.items() if k not in names.PARAM_FIELDS}
+        return results.Row(
+            "peers", "brownian-slow", 4096, 24, broad, narrow, "float", us, counters, options=options, params=params
+        )
+
+    ours = row("gpu-cell-sweep", "gpu-all-triangles", 25.0, fn=0, motion="resident")
+    newton = row("newton-sap", "newton-sap", 400.0, fn=3, fp=1, peer="newton-sap", peer_device="cuda:0")
+    fcl = row("fcl", "fcl", 9000.0)
+    line = tables.peers_headline_markdown([ours, newton, fcl]).splitlines()[-1]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[10].endswith("[missed 3, extra 1]") and cells[12].endswith("[no error]")
+    assert cells[5].startswith("fcl") and "[" not in cells[5]  # not counted: nothing said
