@@ -38,8 +38,13 @@ struct BenchCase {
   /// when the case runs (a suite lists its cases without making their scenes): named `scene_label`
   /// in the case's name, with its size given here (T: the family's, or the largest mesh's).
   std::function<std::shared_ptr<const SceneDescription>()> scene_source = {};
+  /// The user's recorded run (`collide bench --mesh --trans`) instead: its frames as recorded, named
+  /// `scene_label` as a scene_source is.
+  std::function<std::shared_ptr<const Replay>()> replay_source = {};
   std::string scene_label = {};
   std::size_t scene_objects = 0, scene_triangles = 0, scene_largest_mesh = 0;
+  /// Whether the scene is a scene_source's or a replay_source's, sized and named by its fields.
+  bool labelled_scene() const { return scene_source || replay_source; }
   std::size_t objects() const;
   /// The T of the case's name: the family's, or the largest mesh's.
   std::size_t triangles() const;
@@ -78,22 +83,34 @@ double candidates_per_object(const SceneDescription& scene);
 /// object as `family`'s first frame (within 10%, where a volume fraction up to 0.95 reaches it; else
 /// the nearest): the scenes suite's yardstick of a family's frame (`uniform-like-<family>`).
 SceneDescription uniform_like(const SceneDescription& family, std::size_t objects, std::size_t frames);
-/// The suite of a user's scene file (BenchOptions::scene_file); throws InputError on a bad file.
-Suite make_scene_file_suite(const std::string& path, const std::vector<std::string>& broad,
-                            const std::vector<std::string>& narrow);
 
 struct BenchOptions {
   std::string suite;
   /// The user's own scene (a scene.json) instead of a suite: every requested strategy pair on it,
   /// as the suite `scene-<file's stem>`.
   std::string scene_file;
-  std::vector<std::string> broad, narrow;  ///< with scene_file: the strategies (empty: the defaults)
+  /// Or the user's recorded V-Collide run, as `collide run` reads it: the suite `replay-<name>`.
+  std::string mesh_file, trans_file;
+  std::size_t objects = 0;                 ///< the run's objects; 0: a binary pose file's header gives them
+  std::vector<std::string> broad, narrow;  ///< with a scene or run: the strategies (empty: the defaults)
+  /// With a scene or run: what every case takes; of the strategies' own options (`values`, only
+  /// those given), each case takes those its phases declare.
+  StrategyOptions strategy_options = {};
   std::string out_dir = "results";
   std::string filter;              ///< a regex on case names (select_cases)
   std::string tag;                 ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)
   std::optional<double> min_time;  ///< overrides the suite's
   std::vector<std::string> extra;  ///< further --benchmark_* flags
+
+  /// Whether the run is of the user's own scene or recorded run rather than a suite.
+  bool user_scene() const { return !scene_file.empty() || !mesh_file.empty() || !trans_file.empty(); }
 };
+
+/// The suite of the user's scene file or recorded run (BenchOptions::user_scene): each requested
+/// strategy pair with the options given. Before any file is read, UnsupportedError for an unknown
+/// strategy, an option none of them declares or a value outside its domain; then InputError for a
+/// bad file, and UnsupportedError where no case is left to run here (each reason named).
+Suite make_user_scene_suite(const BenchOptions& options);
 
 /// The suite's cases whose name() or reported_name() matches the regular expression `filter`
 /// (empty: all). Throws UnsupportedError where it is not one.

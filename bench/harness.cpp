@@ -39,7 +39,7 @@ namespace {
 // their own).
 std::string scene_key(const BenchCase& c) {
   if (!c.extreme.empty()) return c.extreme;
-  if (c.scene_source) return c.scene_part();
+  if (c.labelled_scene()) return c.scene_part();
   return BenchCase{c.scene, {}}.name("");
 }
 
@@ -59,6 +59,10 @@ class SceneCache {
  public:
   const Replay& get(const BenchCase& c) {
     if (!c.extreme.empty()) return find_extreme_scene(c.extreme).replay;
+    if (c.replay_source) {  // a recorded run, replayed as it is
+      recorded_ = c.replay_source();
+      return *recorded_;
+    }
     const std::string key = scene_key(c);
     if (key != key_) {
       replay_.reset();  // free the previous scene first: large scenes take gigabytes
@@ -71,6 +75,7 @@ class SceneCache {
  private:
   std::string key_;
   std::unique_ptr<Replay> replay_;
+  std::shared_ptr<const Replay> recorded_;
 };
 
 std::size_t pingpong(std::size_t step, std::size_t frames) {
@@ -217,12 +222,15 @@ const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const 
     // same answers cheaper: cell-sweep gives brute force's candidates (tests/test_strategies.cpp)
     // without its N^2, and obb-tree's filtered mode the exact predicates' answers
     // (tests/test_accuracy.cpp) at a tree walk's cost, for the similarity poses they have.
-    // So do big meshes, where every triangle pair of the reference is O(T^2) a pair.
+    // So do big meshes, where every triangle pair of the reference is O(T^2) a pair. A recorded run
+    // with a pose of non-uniform scale or shear keeps the reference's narrow phase, which takes it.
     std::size_t largest_mesh = 0;
     for (const Mesh& m : replay.geometry.meshes) largest_mesh = std::max(largest_mesh, m.size());
     const bool large = replay.geometry.object_count() > 64 || largest_mesh > 2048;
+    const bool similar = std::all_of(replay.poses.begin(), replay.poses.end(),
+                                     [](const Pose& p) { return p.similarity; });
     oracle.broad = large ? "cell-sweep" : kReferenceBroad;
-    oracle.narrow = large ? "obb-tree" : kReferenceNarrow;
+    oracle.narrow = large && similar ? "obb-tree" : kReferenceNarrow;
     oracle.options.precision = large ? Precision::Filtered : Precision::Exact;
     frames = run_replay(replay, oracle).frames;
     key = scene;
@@ -695,9 +703,7 @@ std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filte
 }
 
 std::string run_bench(const BenchOptions& options) {
-  const Suite suite = options.scene_file.empty()
-                          ? make_suite(options.suite)
-                          : make_scene_file_suite(options.scene_file, options.broad, options.narrow);
+  const Suite suite = options.user_scene() ? make_user_scene_suite(options) : make_suite(options.suite);
   const Context context = machine_context();
   // The canonical run of a suite on a device is <out>/<device>/<suite>.json; a tagged or filtered
   // run, part of a suite or an experiment, goes beside it under a name of its own.

@@ -7,6 +7,7 @@
 
 #include "bench.hpp"
 #include "collide/error.hpp"
+#include "collide/io.hpp"
 #include "collide/scene_description.hpp"
 #include "generators/extreme.hpp"
 #include "generators/families.hpp"
@@ -158,29 +159,21 @@ void add_python_peer(Suite& suite, BenchCase c, const PythonPeer& peer) {
   suite.cases.push_back(std::move(c));
 }
 
-// The strategy pairs a scene is measured with where the user names none: every GPU broad phase with
-// the GPU narrow phases that suit small and large meshes, and the CPU's best pipeline.
-std::vector<PipelineConfig> default_scene_pairs() {
-  std::vector<PipelineConfig> out;
-  for (const auto& b : broad_strategies())
-    if (!b.peer && b.device == Device::Gpu)
-      for (const char* narrow : {"gpu-all-triangles", "gpu-dfs"}) out.push_back(pair_of(b.name, narrow));
-  out.push_back(pair_of("cell-sweep", "obb-tree"));
-  return out;
-}
-
 // A scene's cases: each strategy pair replayed (with its errors against the oracle where asked),
 // and where both phases are on the GPU, also from poses resident on the device.
 struct SceneCases {
   std::function<std::shared_ptr<const SceneDescription>()> source;
   std::string label;
   std::size_t objects = 0, triangles = 0, largest_mesh = 0;
+  /// A recorded run instead of `source`: replayed only, having no motion to run on the device.
+  std::function<std::shared_ptr<const Replay>()> replay = {};
 };
 
 // A case of the scene with `config`: made when the case runs.
 BenchCase scene_case(const SceneCases& scene, const PipelineConfig& config) {
   BenchCase c;
   c.scene_source = scene.source;
+  c.replay_source = scene.replay;
   c.scene_label = scene.label;
   c.scene_objects = scene.objects;
   c.scene_triangles = scene.triangles;
@@ -196,10 +189,16 @@ void add_scene_cases(Suite& suite, const SceneCases& scene, const std::vector<Pi
     c.count_errors = count_errors;
     add(suite, c);  // a strategy this build lacks: skipped, with the reason
     if (!registered(config.broad, true) || (!config.narrow.empty() && !registered(config.narrow, false))) continue;
-    // The GPU pipeline from poses resident on the device too, where both phases chain there (the
-    // narrow phase takes queued candidates).
-    const bool chains = find_broad(config.broad).device == Device::Gpu && !config.narrow.empty() &&
-                        find_narrow(config.narrow).device == Device::Gpu && find_narrow(config.narrow).takes.queued;
+    // The GPU pipeline from poses resident on the device too, where the scene has a motion to run
+    // there and both phases chain there (the narrow phase takes queued candidates, in a precision
+    // it does not refine on the host).
+    if (!scene.source || config.narrow.empty()) continue;
+    const BroadStrategy& broad = find_broad(config.broad);
+    const NarrowStrategy& narrow = find_narrow(config.narrow);
+    const auto& refined = narrow.refines_on_host;
+    const bool chains = broad.device == Device::Gpu && broad.offers.resident && narrow.device == Device::Gpu &&
+                        narrow.takes.queued && config.options.chain_phases &&
+                        std::find(refined.begin(), refined.end(), config.options.precision) == refined.end();
     if (chains) {
       c.count_errors = false;
       c.device_motion = true;
@@ -831,13 +830,13 @@ const std::vector<std::pair<std::string, std::function<Suite()>>>& table() {
 }  // namespace
 
 std::size_t BenchCase::objects() const {
-  if (scene_source) return scene_objects;
+  if (labelled_scene()) return scene_objects;
   if (!extreme.empty()) return find_extreme_scene(extreme).replay.geometry.object_count();
   return scene.objects;
 }
 
 std::size_t BenchCase::largest_mesh() const {
-  if (scene_source) return scene_largest_mesh;
+  if (labelled_scene()) return scene_largest_mesh;
   std::size_t most = 0;
   if (!extreme.empty())
     for (const Mesh& m : find_extreme_scene(extreme).replay.geometry.meshes) most = std::max(most, m.size());
@@ -846,7 +845,7 @@ std::size_t BenchCase::largest_mesh() const {
 }
 
 std::size_t BenchCase::triangles() const {
-  if (scene_source) return scene_triangles;
+  if (labelled_scene()) return scene_triangles;
   if (!extreme.empty()) {
     const Replay& r = find_extreme_scene(extreme).replay;
     return r.geometry.meshes[0].size() + r.geometry.meshes[1].size();
@@ -855,7 +854,7 @@ std::size_t BenchCase::triangles() const {
 }
 
 std::string BenchCase::scene_part() const {
-  const std::string label = scene_source       ? scene_label
+  const std::string label = labelled_scene()   ? scene_label
                             : !extreme.empty() ? extreme
                                                : "brownian-" + speed_name(scene.speed);
   return "scene:" + label + "/N:" + std::to_string(objects()) + "/T:" + std::to_string(triangles());
@@ -868,6 +867,7 @@ std::string BenchCase::name(const std::string& suite) const {
   std::string name = suite + "/" + scene_part() + "/broad:" + config.broad +
                      "/narrow:" + (config.narrow.empty() ? "none" : config.narrow) +
                      "/precision:" + std::string(to_string(config.options.precision));
+  if (config.options.bounds == BoundsKind::Tight) name += "/bounds:tight";
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
   if (!config.options.keep_unmoved) name += "/static:off";
@@ -934,7 +934,7 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
     p["peer_device"] = peer_device;
     for (const char* shared : {"bounds", "tri-test", "frame"}) p.erase(shared);
   }
-  if (scene_source) {
+  if (labelled_scene()) {
     p["scene"] = scene_label;
     p["objects"] = objects();
     p["triangles"] = triangles();
@@ -1028,40 +1028,178 @@ Suite make_suite(const std::string& name) {
   throw UnsupportedError("unknown suite '" + name + "' (known: " + known + ")");
 }
 
-Suite make_scene_file_suite(const std::string& path, const std::vector<std::string>& broad,
-                            const std::vector<std::string>& narrow) {
-  auto scene = std::make_shared<SceneDescription>(read_scene_json(path, mesh_from_spec));
-  if (scene->objects.size() < 2) throw InputError(path + ": a benchmark needs at least two objects");
-  // Replays keep every frame's poses: a large scene replays a few frames.
-  scene->frames = std::min(scene->frames, frames_for(scene->objects.size()));
-  std::vector<PipelineConfig> pairs;
-  if (broad.empty() && narrow.empty()) {
-    pairs = default_scene_pairs();
-  } else {
-    const std::vector<std::string> broads = broad.empty() ? std::vector<std::string>{"gpu-cell-sweep"} : broad;
-    const std::vector<std::string> narrows = narrow.empty() ? std::vector<std::string>{"gpu-all-triangles"} : narrow;
-    for (const auto& b : broads)
-      for (const auto& n : narrows) pairs.push_back(pair_of(b, n == "none" ? "" : n));
+namespace {
+
+bool declares(const OptionSchema& schema, const std::string& option) {
+  return std::any_of(schema.begin(), schema.end(), [&](const OptionSpec& s) { return s.name == option; });
+}
+
+bool pair_declares(const PipelineConfig& pair, const std::string& option) {
+  return declares(find_broad(pair.broad).options, option) ||
+         (!pair.narrow.empty() && declares(find_narrow(pair.narrow).options, option));
+}
+
+// The strategy pairs measured on the user's scene: the cross product of --broad and --narrow. Without
+// --narrow, each broad phase takes the narrow phases that suit it: after a GPU one those for small
+// and large meshes, after a CPU one obb-tree; without --broad, every GPU broad phase and cell-sweep.
+// A name no strategy has is an error naming the known ones.
+std::vector<PipelineConfig> requested_pairs(const std::vector<std::string>& broad,
+                                            const std::vector<std::string>& narrow) {
+  for (const std::string& name : broad) find_broad(name);
+  for (const std::string& name : narrow)
+    if (name != "none") find_narrow(name);
+  std::vector<std::string> broads = broad;
+  if (broads.empty()) {
+    for (const auto& b : broad_strategies())
+      if (!b.peer && b.device == Device::Gpu) broads.push_back(b.name);
+    broads.push_back("cell-sweep");
   }
-  // Named for the file, or for its folder where the file is a generated scene.json.
-  const std::filesystem::path file(path);
-  const std::string stem = file.stem() == "scene" && !file.parent_path().filename().empty()
-                               ? file.parent_path().filename().string()
-                               : file.stem().string();
+  std::vector<PipelineConfig> out;
+  for (const std::string& b : broads) {
+    std::vector<std::string> narrows = narrow;
+    if (narrows.empty())
+      narrows = find_broad(b).device == Device::Gpu ? std::vector<std::string>{"gpu-all-triangles", "gpu-dfs"}
+                                                    : std::vector<std::string>{"obb-tree"};
+    for (const std::string& n : narrows) out.push_back(pair_of(b, n == "none" ? "" : n));
+  }
+  return out;
+}
+
+// Every strategy option given is within its domain and declared by a phase of some pair: each case
+// takes those its phases declare (with_options).
+void check_given_options(const StrategyOptions& given, const std::vector<PipelineConfig>& pairs) {
+  require_block_size(given);
+  for (const auto& [name, value] : given.values) {
+    for (const DeclaredOption& d : declared_options())
+      if (d.spec.name == name && !d.spec.accepts(value))
+        throw UnsupportedError("--" + name + " is " + d.spec.domain() + ", not '" + value + "'");
+    if (std::any_of(pairs.begin(), pairs.end(), [&](const PipelineConfig& p) { return pair_declares(p, name); }))
+      continue;
+    std::vector<std::string> measured;
+    for (const PipelineConfig& p : pairs)
+      for (const std::string& strategy : {p.broad, p.narrow})
+        if (!strategy.empty() && std::find(measured.begin(), measured.end(), strategy) == measured.end())
+          measured.push_back(strategy);
+    std::string list;
+    for (const std::string& strategy : measured) list += (list.empty() ? "" : ", ") + strategy;
+    throw UnsupportedError("--" + name + " is an option of none of the strategies benchmarked (" + list + ")");
+  }
+}
+
+// A case of `pair` with the options given: the shared ones, and of the strategies' own those either
+// phase declares, so that its name and params carry only what it ran with.
+PipelineConfig with_options(PipelineConfig pair, const StrategyOptions& given) {
+  pair.options = given;
+  pair.options.values.clear();
+  for (const auto& [name, value] : given.values)
+    if (pair_declares(pair, name)) pair.options.values[name] = value;
+  return pair;
+}
+
+// Why the narrow phase of `pair` cannot run it, where it cannot: a precision it lacks, the world
+// frame, or (`sheared`: where a recorded run's poses first are no similarity) a shear.
+std::optional<std::string> refused(const PipelineConfig& pair, const std::string& sheared) {
+  if (pair.narrow.empty()) return std::nullopt;
+  const NarrowStrategy& narrow = find_narrow(pair.narrow);
+  const Precision p = pair.options.precision;
+  const std::vector<Precision>& modes = narrow.precisions;
+  if (std::find(modes.begin(), modes.end(), p) == modes.end()) {
+    std::string list;
+    for (std::size_t i = 0; i < modes.size(); ++i)
+      list += (i == 0 ? "" : i + 1 == modes.size() ? " and " : ", ") + std::string(to_string(modes[i]));
+    return pair.narrow + " computes in " + list + ", not " + std::string(to_string(p));
+  }
+  if (pair.options.frame == Frame::World && !narrow.world_frame) {
+    std::string world;
+    for (const NarrowStrategy& n : narrow_strategies())
+      if (n.world_frame) world += (world.empty() ? "" : ", ") + n.name;
+    return pair.narrow + " computes in the first object's frame only (--frame world: " + world + ")";
+  }
+  if (pair.options.frame == Frame::World && p != Precision::Float && p != Precision::Double)
+    return "--frame world is for float and double, not " + std::string(to_string(p));
+  if (!sheared.empty() && !narrow.handles_general_affine)
+    return pair.narrow + " takes no pose with non-uniform scale or shear, which the run holds (" + sheared + ")";
+  return std::nullopt;
+}
+
+// A user's file named for itself, or for its folder where its stem is the one collide generate
+// writes (`generated`).
+std::string input_name(const std::string& path, const std::string& generated) {
+  const std::filesystem::path file = std::filesystem::absolute(path).lexically_normal();
+  const std::string folder = file.parent_path().filename().string();
+  return file.stem() == generated && !folder.empty() ? folder : file.stem().string();
+}
+
+// Where a recorded run's poses first are no similarity (non-uniform scale, shear); empty if nowhere.
+std::string first_shear(const Replay& replay) {
+  for (std::size_t f = 0; f < replay.frame_count(); ++f) {
+    const std::span<const Pose> poses = replay.frame(f);
+    for (std::size_t i = 0; i < poses.size(); ++i)
+      if (!poses[i].similarity) return "frame " + std::to_string(f) + " object " + std::to_string(i);
+  }
+  return "";
+}
+
+}  // namespace
+
+Suite make_user_scene_suite(const BenchOptions& options) {
+  std::vector<PipelineConfig> pairs = requested_pairs(options.broad, options.narrow);
+  check_given_options(options.strategy_options, pairs);
+  for (PipelineConfig& pair : pairs) pair = with_options(pair, options.strategy_options);
   Suite suite;
-  suite.name = "scene-" + stem;
-  suite.description = "the strategies on the scene file " + path;
   suite.min_time = 0.2;
+  SceneCases scene;
+  std::size_t largest = 0;
+  std::string sheared;
+  if (!options.scene_file.empty()) {
+    const std::string& path = options.scene_file;
+    auto read = std::make_shared<SceneDescription>(read_scene_json(path, mesh_from_spec));
+    if (read->objects.size() < 2) throw InputError(path + ": a benchmark needs at least two objects");
+    // Replays keep every frame's poses: a large scene replays a few frames.
+    read->frames = std::min(read->frames, frames_for(read->objects.size()));
+    for (const Mesh& m : read->meshes) largest = std::max(largest, m.size());
+    scene.label = input_name(path, "scene");
+    scene.objects = read->objects.size();
+    const std::shared_ptr<const SceneDescription> held = read;
+    scene.source = [held] { return held; };
+    suite.name = "scene-" + scene.label;
+    suite.description = "the strategies on the scene file " + path;
+  } else {
+    const std::string &mesh = options.mesh_file, &trans = options.trans_file;
+    const std::size_t objects = recorded_object_count(trans, options.objects);
+    if (objects < 2) throw InputError(trans + ": a benchmark needs at least two objects");
+    auto read = std::make_shared<Replay>(load_vcollide(mesh, trans, objects));
+    // As a scene's: a large run replays its first frames.
+    const std::size_t recorded = read->frame_count(), kept = std::min(recorded, frames_for(objects));
+    read->poses.resize(kept * objects);
+    for (const Mesh& m : read->geometry.meshes) largest = std::max(largest, m.size());
+    sheared = first_shear(*read);
+    scene.label = input_name(trans, "trans");
+    scene.objects = objects;
+    const std::shared_ptr<const Replay> held = read;
+    scene.replay = [held] { return held; };
+    suite.name = "replay-" + scene.label;
+    suite.description =
+        "the strategies on the recorded run " + mesh + " and " + trans +
+        (kept < recorded ? " (its first " + std::to_string(kept) + " of " + std::to_string(recorded) + " frames)" : "");
+  }
+  scene.triangles = scene.largest_mesh = largest;
+  std::vector<PipelineConfig> runnable;
+  for (const PipelineConfig& pair : pairs)
+    if (const auto why = refused(pair, sheared))
+      suite.skipped.push_back(scene_case(scene, pair).name(suite.name) + ": " + *why);
+    else runnable.push_back(pair);
   // The oracle (cell-sweep + obb-tree, filtered) on the CPU: affordable up to a few hundred thousand objects.
-  const bool errors = scene->objects.size() <= (1u << 18);
+  const bool errors = scene.objects <= (1u << 18);
+  add_scene_cases(suite, scene, runnable, errors);
+  if (suite.cases.empty()) {
+    std::string why;
+    for (const std::string& s : suite.skipped) why += (why.empty() ? "" : "; ") + s;
+    throw UnsupportedError("collide bench: no case of " + suite.name + " can run here: " + why);
+  }
   if (!errors)
     suite.skipped.push_back(suite.name +
-                            ": errors against the oracle not counted above 262,144 objects (its CPU "
-                            "cost)");
-  std::size_t largest = 0;
-  for (const Mesh& m : scene->meshes) largest = std::max(largest, m.size());
-  const std::shared_ptr<const SceneDescription> read = scene;
-  add_scene_cases(suite, {[read] { return read; }, stem, scene->objects.size(), largest, largest}, pairs, errors);
+                            ": errors against the oracle not counted above 262,144 objects (its CPU cost)");
   return suite;
 }
 

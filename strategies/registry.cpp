@@ -287,6 +287,9 @@ const auto& find_in(const Table& table, const std::string& name, const char* pha
     if (s.name == name) return s;
   std::string known;
   for (const auto& s : table) known += (known.empty() ? "" : ", ") + s.name;
+#if !COLLIDE_HAVE_CUDA
+  known += "; the GPU strategies are not in this build: configured without CUDA";
+#endif
   throw UnsupportedError("unknown " + std::string(phase) + " strategy '" + name + "' (known: " + known + ")");
 }
 

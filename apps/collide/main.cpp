@@ -87,28 +87,44 @@ struct StrategyFlags {
               frame = "object", static_objects = "on", upload_ahead = "on", pose_upload = "affine";
   /// The strategies' own options, one flag each, made from their declarations (declared_options).
   std::vector<std::pair<std::string, CLI::Option*>> own_flags;
+  std::vector<CLI::Option*> case_flags;  ///< the flags add_shared_to added
   GivenOptions own_values;
   double tolerance = 1e-3;
   bool quiet = false;
 
+  /// The flags of every command that detects (run, simulate, generate).
   void add_to(CLI::App* app) {
     app->add_option("--broad", config.broad, "broad-phase strategy (collide list), or auto: picked for the scene")
         ->capture_default_str();
     app->add_option("--narrow", config.narrow, "narrow-phase strategy (collide list), or auto: picked for the scene")
         ->capture_default_str();
+    add_shared_to(app, false);
+    app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+    app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
+  }
+
+  /// The options the strategies share and their own; `bench`: those a benchmark case takes and
+  /// names (no auto precision, no pair buffer).
+  void add_shared_to(CLI::App* app, bool bench) {
+    const std::size_t before = app->get_options().size();
+    std::vector<std::string> precisions = {"float", "double", "exact", "conservative", "filtered"};
+    if (!bench) precisions.push_back("auto");
     app->add_option("--precision", precision,
                     "narrow-phase arithmetic; exact: CGAL's exact predicates on the double world coordinates; "
                     "conservative: double widened by its error bound, never missing a contact; filtered: the "
                     "exact answers, the conservative test deciding what it can (all three: every narrow phase "
-                    "but the peers); auto: the cheapest whose error bound is within "
-                    "--tolerance, said on stderr")
-        ->check(CLI::IsMember({"float", "double", "exact", "conservative", "filtered", "auto"}))
+                    "but the peers)" +
+                        std::string(bench ? ""
+                                          : "; auto: the cheapest whose error bound is within "
+                                            "--tolerance, said on stderr"))
+        ->check(CLI::IsMember(precisions))
         ->capture_default_str();
-    app->add_option("--tolerance", tolerance,
-                    "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
-                    "scene's shortest triangle edge")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
+    if (!bench)
+      app->add_option("--tolerance", tolerance,
+                      "--precision auto: the widest gap or overlap that may be misjudged, as a fraction of the "
+                      "scene's shortest triangle edge")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
     app->add_option("--frame", frame,
                     "float and double: compute in the first object's model frame (RAPID's way) or in world "
                     "coordinates (--narrow all-triangles)")
@@ -139,13 +155,12 @@ struct StrategyFlags {
                     "similarity goes up affine")
         ->check(CLI::IsMember({"affine", "rigid", "rigid-float"}))
         ->capture_default_str();
-    app->add_option("--format", format, "output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-    app->add_flag("--quiet,-q", quiet, "no progress or summary on stderr");
     app->add_option("--block-size", config.options.block_size, "GPU strategies: threads per block (32 to 1024, by 32)")
         ->capture_default_str();
-    app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
+    if (!bench)
+      app->add_option("--pair-capacity", config.options.pair_capacity, "GPU strategies: initial pair buffer (it grows)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
     app->add_option("--graphs", graphs, "GPU strategies: replay each frame's device work as one CUDA graph")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
@@ -162,6 +177,33 @@ struct StrategyFlags {
                                               "; " + who + "]");
       own_flags.emplace_back(d.spec.name, flag);
     }
+    const std::vector<CLI::Option*> added = app->get_options();
+    case_flags.assign(added.begin() + std::ptrdiff_t(before), added.end());
+  }
+
+  /// The options as given, `--precision auto` standing as double; of the strategies' own, only
+  /// those given (each strategy resolves its own defaults).
+  StrategyOptions options() const {
+    StrategyOptions o = config.options;
+    o.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
+    o.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
+    o.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
+    o.frame = frame == "world" ? Frame::World : Frame::Object;
+    o.graphs = graphs == "on";
+    o.chain_phases = chain == "on";
+    o.keep_unmoved = static_objects == "on";
+    o.upload_ahead = upload_ahead == "on";
+    o.pose_upload = *parse_pose_upload(pose_upload);
+    for (const auto& [name, flag] : own_flags)
+      if (flag->count()) o.values[name] = own_values.at(name);
+    return o;
+  }
+
+  /// The first shared or own option given on the command line, or null.
+  const CLI::Option* given_option() const {
+    for (const CLI::Option* flag : case_flags)
+      if (flag->count()) return flag;
+    return nullptr;
   }
 
   /// `extent` decides `--precision auto`, `shape` `--broad auto` and `--narrow auto`; without them
@@ -178,18 +220,7 @@ struct StrategyFlags {
       c.narrow = choice.narrow;
       if (shape && !quiet) std::fprintf(stderr, "%s\n", choice.why.c_str());
     }
-    c.options.precision = precision == "auto" ? Precision::Double : *parse_precision(precision);
-    c.options.triangle_test = tri_test == "moller" ? TriTest::Moller : TriTest::Sat;
-    c.options.bounds = bounds == "tight" ? BoundsKind::Tight : BoundsKind::Cube;
-    c.options.frame = frame == "world" ? Frame::World : Frame::Object;
-    c.options.graphs = graphs == "on";
-    c.options.chain_phases = chain == "on";
-    c.options.keep_unmoved = static_objects == "on";
-    c.options.upload_ahead = upload_ahead == "on";
-    c.options.pose_upload = *parse_pose_upload(pose_upload);
-    // Only the flags given: each strategy resolves its own defaults.
-    for (const auto& [name, flag] : own_flags)
-      if (flag->count()) c.options.values[name] = own_values.at(name);
+    c.options = options();
     // Unknown names, and options neither strategy takes, fail before any file is read.
     const BroadStrategy& broad = find_broad(c.broad);
     const NarrowStrategy& narrow = find_narrow(c.narrow);
@@ -218,15 +249,8 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
                 const std::string& model, const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
   const ModelChoice modelled = parse_model(model);
-  if (objects == 0) {
-    if (!is_binary_pose_file(trans))
-      throw InputError(trans + ": --objects is required with a text transform file (it holds no object count)");
-    std::size_t declared = 0;
-    set_stage("reading %s (its header)", trans.c_str());
-    read_binary_poses_header(trans, declared);
-    objects = declared;
-  }
   set_stage("reading %s and %s", mesh.c_str(), trans.c_str());
+  objects = recorded_object_count(trans, objects);
   Replay replay = load_vcollide(mesh, trans, objects, frames);
   set_stage("modelling the meshes (--model %s)", model.c_str());
   for (const std::string& line : model_shapes(replay.geometry, modelled))
@@ -370,6 +394,29 @@ int command_list(bool with_options) {
   return 0;
 }
 
+// What `collide bench` measures: a suite, a scene file or a recorded run, one of them; the
+// strategies and their options go with the user's own scene (a suite names its own).
+void check_bench_inputs(const bench::BenchOptions& o, bool objects_given, const CLI::Option* option_given) {
+  const bool run = !o.mesh_file.empty() || !o.trans_file.empty() || objects_given;
+  if (run && (o.mesh_file.empty() || o.trans_file.empty()))
+    throw UnsupportedError(
+        "collide bench: a recorded run takes --mesh and --trans (and --objects for a "
+        "text transform file), as collide run does");
+  if (!o.scene_file.empty() && run)
+    throw UnsupportedError("collide bench: --scene or --mesh/--trans: one scene at a time");
+  if (!o.suite.empty() && (!o.scene_file.empty() || run))
+    throw UnsupportedError(std::string("collide bench: --suite or ") + (run ? "--mesh/--trans" : "--scene") +
+                           ": one or the other");
+  if (o.user_scene()) return;
+  if (!o.broad.empty() || !o.narrow.empty())
+    throw UnsupportedError(
+        "collide bench: --broad and --narrow go with --scene or --mesh/--trans (a suite "
+        "names its own)");
+  if (option_given)
+    throw UnsupportedError("collide bench: " + option_given->get_name() +
+                           " goes with --scene or --mesh/--trans (a suite names its cases' options)");
+}
+
 // Out of memory names no file and no frame: the stage record does. Both print with fprintf to
 // unbuffered stderr from fixed buffers, so that reporting allocates nothing.
 void print_error_while(const char* what, bool out_of_memory) {
@@ -493,12 +540,21 @@ int main(int argc, char** argv) {
                    "a scene file (scene.json, as collide generate writes it) instead of a suite: each strategy pair "
                    "on it, with its errors against the oracle up to 262,144 objects (suite scene-<name>)")
       ->check(CLI::ExistingFile);
+  bench_cmd->add_option("--mesh", bench_options.mesh_file,
+                        "with --trans, a recorded V-Collide run instead of a suite, as collide run reads it: the mesh "
+                        "file (suite replay-<name>)");
+  bench_cmd->add_option("--trans", bench_options.trans_file,
+                        "the run's transform file, or a binary pose file (collide generate --pose-format binary)");
+  bench_cmd
+      ->add_option("--objects", bench_options.objects,
+                   "the run's object count N (a binary pose file's header gives it; given, it must agree)")
+      ->check(kPositive);
   bench_cmd->add_option("--broad", bench_options.broad,
-                        "with --scene: the broad phases (several: --broad a --broad b; default every GPU one, and "
-                        "cell-sweep)");
+                        "with --scene or --mesh: the broad phases (several: --broad a --broad b; default every GPU "
+                        "one, and cell-sweep)");
   bench_cmd->add_option("--narrow", bench_options.narrow,
-                        "with --scene: the narrow phases, none for the broad phase alone (default gpu-all-triangles "
-                        "and gpu-dfs, and obb-tree after cell-sweep)");
+                        "with --scene or --mesh: the narrow phases, none for the broad phase alone (default "
+                        "gpu-all-triangles and gpu-dfs after a GPU broad phase, obb-tree after a CPU one)");
   bench_cmd
       ->add_option("--out-dir", bench_options.out_dir,
                    "results folder: the run goes to <out-dir>/<device>/<suite>.json (with --tag or --filter, "
@@ -513,6 +569,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--list", list_suites, "list the suites");
   bench_cmd->add_option("--benchmark", bench_options.extra,
                         "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
+  StrategyFlags bench_flags;  // with --scene or --mesh: every case takes them, its name says those not default
+  bench_flags.add_shared_to(bench_cmd, true);
 
   CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device, whether it can run here");
   bool list_options = false;
@@ -543,11 +601,9 @@ int main(int argc, char** argv) {
     if (census->parsed()) return command_census(census_flags);
     if (list->parsed()) return command_list(list_options);
     if (bench_cmd->parsed()) {
-      if (!bench_options.scene_file.empty() && !bench_options.suite.empty())
-        throw UnsupportedError("collide bench: --scene and --suite: one or the other");
-      if ((!bench_options.broad.empty() || !bench_options.narrow.empty()) && bench_options.scene_file.empty())
-        throw UnsupportedError("collide bench: --broad and --narrow go with --scene (a suite names its own)");
-      if (list_suites || (bench_options.suite.empty() && bench_options.scene_file.empty())) {
+      check_bench_inputs(bench_options, bench_cmd->count("--objects") > 0, bench_flags.given_option());
+      bench_options.strategy_options = bench_flags.options();
+      if (list_suites || (bench_options.suite.empty() && !bench_options.user_scene())) {
         for (const auto& name : bench::suite_names())
           std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());
         return list_suites ? 0 : 2;

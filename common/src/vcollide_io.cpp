@@ -281,6 +281,14 @@ std::vector<Pose> read_vcollide_poses(const std::string& path, std::size_t objec
   return detail::out_of_memory_as_error(path, "reading its poses", [&] { return read_poses(path, objects, frames); });
 }
 
+std::size_t recorded_object_count(const std::string& trans_path, std::size_t objects) {
+  if (objects) return objects;
+  if (!is_binary_pose_file(trans_path))
+    throw InputError(trans_path + ": --objects is required with a text transform file (it holds no object count)");
+  read_binary_poses_header(trans_path, objects);
+  return objects;
+}
+
 Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects,
                      std::size_t frames) {
   // Object ids are 32-bit throughout (pairs, device arrays).

@@ -1,11 +1,14 @@
 // The suites: every one builds, names are unique and parse back to their parameters, and every
 // combination left out says why.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <set>
 
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
+#include "collide/scene_description.hpp"
 #include "generators/families.hpp"
 #include "test_support.hpp"
 
@@ -222,6 +225,58 @@ TEST(Suites, UniformLikeScenesMatchTheirFamilysCandidates) {
   const double nearest = candidates_per_object(uniform_like(settled, 2000, 2));
   five_percent.objects = 2000;
   EXPECT_LT(std::abs(nearest - target), std::abs(candidates_per_object(make_brownian(five_percent)) - target));
+}
+
+// The user's own scene: a strategy name or option that is no good fails before the file is read,
+// naming it; each case takes the options its phases declare, and its name says those not default;
+// a scene left with no case that runs is an error, not an empty suite.
+TEST(Suites, UserSceneChecksItsRequestAndNamesItsOptions) {
+  BenchOptions o;
+  o.scene_file = "/nonexistent/scene.json";
+  const auto fails_with = [&](const std::string& fragment) {
+    try {
+      make_user_scene_suite(o);
+      ADD_FAILURE() << "no error, expected: " << fragment;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  o.broad = {"cell-sweep"};
+  o.narrow = {"bogus"};
+  fails_with("unknown narrow strategy 'bogus' (known: obb-tree");
+  o.narrow = {"none"};
+  o.strategy_options.values["sweep-axis"] = "3";
+  fails_with("--sweep-axis is -1, 0, 1 or 2, not '3'");
+  o.broad = {"linked-list"};
+  o.strategy_options.values = {{"sweep-axis", "0"}};
+  fails_with("--sweep-axis is an option of none of the strategies benchmarked (linked-list)");
+
+  const auto dir = std::filesystem::temp_directory_path() / ("collide-user-scene-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  BrownianOptions b;
+  b.objects = 64;
+  b.frames = 3;
+  write_scene_json((dir / "scene.json").string(), make_brownian(b));
+  o.scene_file = (dir / "scene.json").string();
+  o.broad = {"linked-list", "cell-sweep"};
+  o.narrow = {"obb-tree", "none"};
+  o.strategy_options = {};
+  o.strategy_options.precision = Precision::Float;
+  o.strategy_options.values = {{"threads", "1"}};
+  const Suite suite = make_user_scene_suite(o);
+  EXPECT_EQ(suite.name, "scene-" + dir.filename().string());
+  std::set<std::string> names;
+  for (const BenchCase& c : suite.cases) names.insert(c.name(suite.name));
+  const std::string scene = suite.name + "/scene:" + dir.filename().string() + "/N:64/T:24/";
+  EXPECT_EQ(names, (std::set<std::string>{scene + "broad:linked-list/narrow:obb-tree/precision:float/threads:1",
+                                          scene + "broad:linked-list/narrow:none/precision:float",
+                                          scene + "broad:cell-sweep/narrow:obb-tree/precision:float/threads:1",
+                                          scene + "broad:cell-sweep/narrow:none/precision:float/threads:1"}));
+  for (const BenchCase& c : suite.cases) EXPECT_TRUE(c.count_errors) << c.name(suite.name);
+  o.narrow = {"spheres"};  // no float mode: nothing left to run
+  fails_with("no case of " + suite.name + " can run here: " + scene +
+             "broad:linked-list/narrow:spheres/precision:float/threads:1: spheres computes in double");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Suites, UnknownSuiteFailsClearly) {

@@ -99,6 +99,86 @@ else
   fail "a peer that cannot run is not listed as skipped with its reason"
 fi
 
+# collide bench on the user's own scene: each requested pair's rows, named for the scene, the pair
+# and the options away from their defaults, with no error against the oracle; a recorded run
+# (--mesh/--trans, text or binary poses) too. A bad strategy, option or combination is one line, a
+# non-zero exit, and no result file written (an earlier one left as it was).
+bench_rows() {  # result file, objects, expected names (without /manual_time)...
+  python3 -c "
+import json, sys
+rows = json.load(open(sys.argv[1]))['benchmarks']
+names = [r['name'] for r in rows]
+assert names == [n + '/manual_time' for n in sys.argv[3:]], names
+for r in rows:
+    assert r['false_negatives'] == 0 and r['false_positives'] == 0 and r['oracle_pairs'] > 0, r
+    assert r['objects'] == int(sys.argv[2]), r
+" "$@"
+}
+"$collide" generate brownian --objects 500 --frames 4 --out "$work/bs" 2>/dev/null
+bs=scene-bs/scene:bs/N:500/T:24/broad:cell-sweep/narrow:obb-tree
+if "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow obb-tree --min-time 0.01 \
+     --out-dir "$work/bench" >/dev/null 2>"$work/bench.err" &&
+  bench_rows "$work"/bench/*/scene-bs.json 500 "$bs/precision:double"; then
+  pass
+else
+  fail "bench --scene: $(tail -2 "$work/bench.err")"
+fi
+if "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow obb-tree --precision float --threads 1 \
+     --static off --min-time 0.01 --out-dir "$work/bench-options" >/dev/null 2>"$work/bench.err" &&
+  bench_rows "$work"/bench-options/*/scene-bs.json 500 "$bs/precision:float/static:off/threads:1" &&
+  python3 -c "
+import json, sys
+params = json.load(open(sys.argv[1]))['benchmarks'][0]['params']
+assert (params['precision'], params['threads'], params['static']) == ('float', '1', 'off'), params
+" "$work"/bench-options/*/scene-bs.json; then
+  pass
+else
+  fail "bench --scene with options: $(tail -2 "$work/bench.err")"
+fi
+cp "$work"/bench/*/scene-bs.json "$work/earlier.json"
+expect_error "bench, an unknown strategy" "unknown narrow strategy 'bogus'" "known: obb-tree" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow bogus --out-dir "$work/bench"
+if cmp -s "$work"/bench/*/scene-bs.json "$work/earlier.json" && [ "$(ls "$work"/bench/*/)" = scene-bs.json ]; then
+  pass
+else
+  fail "bench with an unknown strategy touched the results: $(ls -R "$work/bench")"
+fi
+expect_error "bench, nothing left to run" "no case of scene-bs can run here" "spheres computes in double" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow spheres --precision float \
+  --out-dir "$work/bench-none"
+if [ -e "$work/bench-none" ]; then fail "bench with nothing to run wrote $(ls -R "$work/bench-none")"; else pass; fi
+expect_error "bench, a bad option value" "--threads is an integer from 0 to 1024, not 'many'" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --threads many --out-dir "$work/bench-none"
+expect_error "bench, an option no strategy benchmarked takes" "--sweep-axis" "none of the strategies" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --broad linked-list --narrow obb-tree --sweep-axis 0 \
+  --out-dir "$work/bench-none"
+expect_error "bench, an option with a suite" "--precision goes with --scene or --mesh/--trans" -- \
+  "$collide" bench --suite quick --precision float --out-dir "$work/bench-none"
+expect_error "bench, a scene and a run" "one scene at a time" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --mesh "$work/bs/mesh.inp" --trans "$work/bs/trans"
+expect_error "bench, a mesh without its transforms" "--mesh and --trans" -- \
+  "$collide" bench --mesh "$work/bs/mesh.inp" --objects 500
+expect_error "bench, text transforms without --objects" "--objects is required" -- \
+  "$collide" bench --mesh "$work/bs/mesh.inp" --trans "$work/bs/trans" --out-dir "$work/bench-none"
+if [ -f "$data/trans" ]; then
+  nbody=replay-vcollide-nbody/scene:vcollide-nbody/N:20/T:36/broad:cell-sweep/narrow:obb-tree/precision:double
+  if "$collide" bench --mesh "$data/obj20.inp" --trans "$data/trans" --objects 20 --broad cell-sweep \
+       --narrow obb-tree --min-time 0.01 --out-dir "$work/bench" >/dev/null 2>"$work/bench.err" &&
+    bench_rows "$work"/bench/*/replay-vcollide-nbody.json 20 "$nbody"; then
+    pass
+  else
+    fail "bench --mesh/--trans on the sample: $(tail -2 "$work/bench.err")"
+  fi
+fi
+"$collide" generate brownian --objects 100 --frames 3 --replay on --pose-format binary --out "$work/bb" 2>/dev/null
+if "$collide" bench --mesh "$work/bb/mesh.inp" --trans "$work/bb/trans.poses" --broad cell-sweep --narrow obb-tree \
+     --min-time 0.01 --out-dir "$work/bench" >/dev/null 2>"$work/bench.err" &&
+  bench_rows "$work"/bench/*/replay-bb.json 100 "replay-bb/scene:bb/N:100/T:24/broad:cell-sweep/narrow:obb-tree/precision:double"; then
+  pass
+else
+  fail "bench --mesh/--trans on binary poses: $(tail -2 "$work/bench.err")"
+fi
+
 # A sheared pose is fine for all-triangles.
 if run "$work/tri.inp" "$work/shear" 1 --narrow all-triangles -q >/dev/null 2>&1; then pass; else fail "all-triangles rejected a shear"; fi
 

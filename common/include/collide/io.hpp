@@ -37,6 +37,10 @@ std::vector<Pose> read_binary_poses(const std::string& path, std::size_t& object
 /// Its header alone, checked against the file's size: the frames, and the object count in `objects`.
 std::size_t read_binary_poses_header(const std::string& path, std::size_t& objects);
 
+/// A recorded run's object count: `objects` where given (not 0), else the binary pose file's header's;
+/// InputError for a text transform file, which holds none (the command line's --objects gives it).
+std::size_t recorded_object_count(const std::string& trans_path, std::size_t objects);
+
 /// Both files: one mesh block is instanced for every object, otherwise one block per object. The
 /// counts are checked against the transform file's size (its header) before either file is read.
 Replay load_vcollide(const std::string& mesh_path, const std::string& trans_path, std::size_t objects,
