@@ -90,14 +90,12 @@ std::size_t pingpong(std::size_t step, std::size_t frames) {
 // pair measured on its scene in the same run.
 bool is_auto_pick(const BenchCase& c, SceneShape shape) {
   if (!c.python_peer.empty() || c.config.narrow.empty() || c.extreme.size()) return false;
-  const Precision p = c.config.options.precision;
-  shape.shape_precision = p == Precision::Double || p == Precision::Filtered || p == Precision::Exact;
   const StrategyChoice pick = choose_strategies(kAutoStrategy, kAutoStrategy, shape, device_available(Device::Gpu));
   BenchCase d = c;
   d.config.broad = pick.broad;
   d.config.narrow = pick.narrow;
   d.config.options = StrategyOptions{};
-  d.config.options.precision = p;
+  d.config.options.precision = c.config.options.precision;
   return d.name("auto") == c.name("auto");
 }
 

@@ -62,11 +62,11 @@ StrategyChoice choose_strategies(const std::string& broad, const std::string& na
     if (all_pairs) {
       c.narrow = use_gpu ? "gpu-all-triangles" : "all-triangles";
       reason = shape.world_frame ? "--frame world" : "a pose with shear or a non-uniform scale";
-    } else if (shape.analytic_shapes && shape.shape_precision && !tiled_on_gpu) {
+    } else if (shape.analytic_shapes && !tiled_on_gpu) {
       // The scene says what its shapes are: the strategy that decides them as such.
       c.narrow = use_gpu ? "gpu-spheres" : "shapes";
       reason = "the scene declares analytic shapes";
-    } else if (shape.analytic_shapes && shape.shape_precision) {
+    } else if (shape.analytic_shapes) {
       c.narrow = small ? "gpu-all-triangles" : "gpu-warp";
       reason = (many_boxes ? "the scene's shapes are boxes, over " + std::to_string(policy.boxes_as_shapes_up_to) +
                                  " objects, whose triangles are the shapes"

@@ -23,7 +23,6 @@ struct SceneShape {
   bool only_tiled_shapes = false;
   /// Every declared shape is a box (no sphere, capsule or convex polytope).
   bool only_boxes = false;
-  bool shape_precision = true;  ///< the precision asked for is one the shape strategies take (double, filtered, exact)
 };
 SceneShape shape_of(const SceneGeometry& geometry);
 /// With the poses too: whether some pose is a general affine map.

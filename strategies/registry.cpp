@@ -134,7 +134,7 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .summary = "analytic spheres (and capsules): surfaces meet iff |r1 - r2| <= |c1 - c2| <= r1 + r2; obb-tree for "
                 "meshes",
      .handles_general_affine = false,
-     .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
+     .precisions = every,
      .factory = make_spheres,
      .options = {threads_option()}},
     {.name = "shapes",
@@ -142,7 +142,7 @@ const std::vector<NarrowStrategy>& narrow_strategies() {
      .summary = "analytic spheres, boxes, capsules and convex polytopes: surfaces meet (solids overlap, neither "
                 "strictly inside the other); obb-tree for meshes (capsules: their triangles)",
      .handles_general_affine = false,
-     .precisions = {Precision::Double, Precision::Filtered, Precision::Exact},
+     .precisions = every,
      .factory = make_shapes,
      .options = {threads_option()}},
 #if COLLIDE_HAVE_CUDA

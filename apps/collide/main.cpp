@@ -213,8 +213,6 @@ struct StrategyFlags {
     if (c.broad == kAutoStrategy || c.narrow == kAutoStrategy) {
       SceneShape seen = shape ? *shape : SceneShape{};
       seen.world_frame = frame == "world";
-      seen.shape_precision = precision == "auto" || precision == "double" || precision == "filtered" ||
-                             precision == "exact";
       const StrategyChoice choice = choose_strategies(c.broad, c.narrow, seen, device_available(Device::Gpu));
       c.broad = choice.broad;
       c.narrow = choice.narrow;

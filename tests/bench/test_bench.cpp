@@ -273,9 +273,11 @@ TEST(Suites, UserSceneChecksItsRequestAndNamesItsOptions) {
                                           scene + "broad:cell-sweep/narrow:obb-tree/precision:float/threads:1",
                                           scene + "broad:cell-sweep/narrow:none/precision:float/threads:1"}));
   for (const BenchCase& c : suite.cases) EXPECT_TRUE(c.count_errors) << c.name(suite.name);
-  o.narrow = {"spheres"};  // no float mode: nothing left to run
+  o.narrow = {"obb-tree"};  // the world frame is every triangle pair's alone: nothing left to run
+  o.strategy_options.frame = Frame::World;
   fails_with("no case of " + suite.name + " can run here: " + scene +
-             "broad:linked-list/narrow:spheres/precision:float/threads:1: spheres computes in double");
+             "broad:linked-list/narrow:obb-tree/precision:float/frame:world/threads:1: obb-tree computes in the "
+             "first object's frame only");
   std::filesystem::remove_all(dir);
 }
 

@@ -143,8 +143,8 @@ if cmp -s "$work"/bench/*/scene-bs.json "$work/earlier.json" && [ "$(ls "$work"/
 else
   fail "bench with an unknown strategy touched the results: $(ls -R "$work/bench")"
 fi
-expect_error "bench, nothing left to run" "no case of scene-bs can run here" "spheres computes in double" -- \
-  "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow spheres --precision float \
+expect_error "bench, nothing left to run" "no case of scene-bs can run here" "obb-tree computes in the first object's frame only" -- \
+  "$collide" bench --scene "$work/bs/scene.json" --broad cell-sweep --narrow obb-tree --frame world \
   --out-dir "$work/bench-none"
 if [ -e "$work/bench-none" ]; then fail "bench with nothing to run wrote $(ls -R "$work/bench-none")"; else pass; fi
 expect_error "bench, a bad option value" "--threads is an integer from 0 to 1024, not 'many'" -- \

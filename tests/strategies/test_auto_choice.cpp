@@ -75,8 +75,8 @@ TEST(AutoChoice, ShearedPosesAndTheWorldFrameTakeEveryTrianglePair) {
   }
 }
 
-// A scene that declares analytic shapes gets the strategy that decides them as declared, in the
-// precisions it takes; float and conservative keep the meshes' rule.
+// A scene that declares analytic shapes gets the strategy that decides them as declared, in every
+// precision (the shape strategies take them all).
 TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
   SceneShape declared{4096, 24};
   declared.analytic_shapes = true;
@@ -86,8 +86,6 @@ TEST(AutoChoice, DeclaredShapesTakeTheShapeStrategies) {
   if (gpu_strategies_built()) {
     EXPECT_EQ(choose_strategies("auto", "auto", declared, true).narrow, "gpu-spheres");
   }
-  declared.shape_precision = false;
-  EXPECT_EQ(choose_strategies("auto", "auto", declared, false).narrow, "obb-tree");
   SceneGeometry geometry;
   geometry.meshes = {Mesh(12), Mesh(24)};
   geometry.object_mesh = {0, 1};
