@@ -576,8 +576,8 @@ SceneDescription container_scene(std::size_t objects, std::size_t frames) {
 Suite scenes() {
   Suite s{"scenes",
           "the scene families users have (mixed sizes, a terrain, a pile, clusters, a container, big meshes) beside "
-          "the uniform Brownian scene: GPU broad phases, the best GPU and CPU pipelines, the GPU peers on mixed sizes, "
-          "the terrain and big meshes, errors against the oracle",
+          "the uniform Brownian scene: GPU broad phases, the best GPU and CPU pipelines, FCL and Bullet at 64K, the "
+          "GPU peers on mixed sizes, the terrain and big meshes, errors against the oracle",
           0.2,
           {},
           {},
@@ -604,7 +604,12 @@ Suite scenes() {
         c.options.values["large-boxes"] = "in-grid";
         out.push_back(c);
       }
-      if (!large) out.push_back(pair_of("cell-sweep", "obb-tree"));
+      if (!large) {
+        out.push_back(pair_of("cell-sweep", "obb-tree"));
+        // The CPU peers this build has, beside the CPU's best, on one thread as they come.
+        for (const auto& peer : narrow_strategies())
+          if (peer.peer) out.push_back(pair_of(peer.name == "fcl-obb" ? "fcl" : peer.name, peer.name));
+      }
       return out;
     };
     const std::vector<PipelineConfig> pairs = pairs_with({"gpu-all-triangles"}, false);
