@@ -231,6 +231,7 @@ class Report:
                 ]
             out += [tables.peers_headline_markdown(rows), self.source_line(*sources), ""]
         out += self.cpu_headline()
+        out += self.scenes_headline()
         big = [s for s in standings if s.target.key == "frame-1m" and s.measured_us is not None]
         for s in big:
             out.append(
@@ -238,6 +239,47 @@ class Report:
                 f"{s.result.card} (commit {s.result.commit}; {self.src(s.result)})."
             )
         return out + [""]
+
+    def scenes_peer_groups(self):
+        """Each family and size of the scenes suite that ran with a peer (CPU or GPU), from the newest
+        file that has both a peer and our pipelines there: {size: (file, its rows there)}."""
+        newest = {}
+        for result in self.store.benchmark_files():
+            if result.suite != "scenes":
+                continue
+            for key, group in tables.by_size(result.rows).items():
+                if not any(tables.is_peer(r) for r in group) or all(tables.is_peer(r) for r in group):
+                    continue
+                if key not in newest or result.date > newest[key][0].date:
+                    newest[key] = (result, group)
+        return newest
+
+    def scenes_headline(self):
+        """On the scene families: our best pipeline against the best peer of its side (CPU on every
+        core against FCL and Bullet on one thread; GPU from resident poses against Warp and Newton)."""
+        groups = self.scenes_peer_groups()
+        if not groups:
+            return []
+        parts = []
+        for (scene, n, _), (_, group) in sorted(groups.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+            for ours, theirs, side in (
+                (lambda r: r.device == "cpu" and not tables.is_peer(r), tables.is_cpu_peer, "CPU"),
+                (tables.is_ours_resident, tables.is_gpu_peer, "GPU"),
+            ):
+                mine = [r for r in group if ours(r)]
+                peers = [r for r in group if theirs(r)]
+                if mine and peers:
+                    best = min(mine, key=lambda r: r.us_per_frame)
+                    peer = min(peers, key=lambda r: r.us_per_frame)
+                    parts.append(
+                        f"{scene} at {size(n)}, {side}: {peer.us_per_frame / best.us_per_frame:.1f}x "
+                        f"({best.label}{tables.errors_of(best)} against {peer.label}{tables.errors_of(peer)})"
+                    )
+        rows = [r for _, (_, group) in sorted(groups.items()) for r in group]
+        files = sorted({res.path: res for res, _ in groups.values()}.values(), key=lambda r: r.date)
+        out = ["On the scene families, our best pipeline against the best peer of its side, in the same run:", ""]
+        out += [f"- {p}" for p in parts] + [""] if parts else []
+        return out + [tables.peers_headline_markdown(rows), self.source_line(*files), ""]
 
     def cpu_headline(self):
         """Our CPU pipeline on every core against the fastest CPU peer (FCL and Bullet run on one

@@ -950,3 +950,36 @@ def test_the_headline_names_each_pipelines_errors():
     cells = [c.strip() for c in line.strip("|").split("|")]
     assert cells[10].endswith("[missed 3, extra 1]") and cells[12].endswith("[no error]")
     assert cells[5].startswith("fcl") and "[" not in cells[5]  # not counted: nothing said
+
+
+# The scene families in the headline: our best CPU pipeline against the best CPU peer of the same
+# file, with the errors each was counted; a family without a peer stays out.
+def test_the_headline_holds_our_pipelines_to_the_peers_on_the_scene_families(tmp_path):
+    name = "scenes/scene:{}/N:65536/T:24/broad:{}/narrow:{}/precision:double"
+    doc = {
+        "context": {"date": "2026-12-24T00:00:00+00:00", "suite": "scenes"},
+        "benchmarks": [
+            {
+                "name": name.format("pile", "cell-sweep", "obb-tree"),
+                "real_time": 20.0,
+                "time_unit": "ms",
+                "false_negatives": 0,
+                "false_positives": 0,
+            },
+            {
+                "name": name.format("pile", "fcl", "fcl-obb"),
+                "real_time": 300.0,
+                "time_unit": "ms",
+                "false_negatives": 2,
+                "false_positives": 0,
+            },
+            {"name": name.format("pile", "bullet", "bullet"), "real_time": 500.0, "time_unit": "ms"},
+            {"name": name.format("clusters", "cell-sweep", "obb-tree"), "real_time": 10.0, "time_unit": "ms"},
+        ],
+    }
+    write(str(tmp_path / "cpu" / "scenes-cpu-peers.json"), doc)
+    text = "\n".join(report.Report(layout.Store(str(tmp_path)), str(tmp_path / "report")).scenes_headline())
+    assert (
+        "- pile at 64K, CPU: 15.0x (cell-sweep + obb-tree [no error] against fcl + fcl-obb [missed 2, extra 0])" in text
+    )
+    assert "clusters" not in text
