@@ -15,10 +15,11 @@
 // of an analytic convex polytope with a polytope, a box, a sphere or a capsule
 // (convex_contact.hpp); a polytope and a mesh go to `obb-tree`, the polytope's mesh being the
 // polytope. A sphere is a capsule of zero length: against a mesh it is decided as one, not on its
-// tessellation. In filtered and exact the box and polytope pairs go to `obb-tree`: a box's or a
-// polytope's mesh is the shape exactly, so the exact answer on its triangles is the shape's; a
-// capsule's pairs, and a sphere's with a box or a polytope, are decided in exact rationals
-// (exact_capsules_meet, exact_capsule_meets_triangle), both modes alike, down the same trees.
+// tessellation. In filtered, exact and conservative the box and polytope pairs go to `obb-tree`: a
+// box's or a polytope's mesh is the shape exactly, so the exact answer on its triangles is the
+// shape's; a capsule's pairs, and a sphere's with a box or a polytope, are decided in exact
+// rationals (exact_capsules_meet, exact_capsule_meets_triangle), every such mode alike, down the
+// same trees.
 #include <string>
 
 #include "collide/bounds.hpp"
@@ -198,7 +199,7 @@ class ShapesNarrow final : public HostNarrowPhase {
   // may then neither miss nor add a pair). Mesh pairs take the fallback's own precision.
   bool in_double_;
   bool shapes_strategy_;  // `shapes` (capsules, boxes, polytopes), not `spheres`
-  bool boxes_;            // box and polytope pairs decided here (double only)
+  bool boxes_;            // box and polytope pairs decided here (in double and float only)
   std::unique_ptr<NarrowPhase> fallback_, double_trees_;
   int threads_;
   std::vector<uint32_t> object_mesh_;
