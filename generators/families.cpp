@@ -122,6 +122,10 @@ std::optional<Touching> first_touch_below(const std::function<bool(double)>& tou
 // Offsets are found to a millionth of a radius: far below any gap or depth a family asks for.
 constexpr double kTolerance = 1e-6;
 
+// Fewer make each torus 3 segments around (make_torus), a triangular ring whose hole is too small
+// for the other ring to pass through without touching: linked, the pair would never be apart.
+constexpr std::size_t kLeastLinkedTorusTriangles = 21;
+
 }  // namespace
 
 SceneDescription make_mixed_sizes(const MixedSizesOptions& o) {
@@ -167,7 +171,9 @@ SceneDescription make_mixed_sizes(const MixedSizesOptions& o) {
 SceneDescription make_ground(const GroundOptions& o) {
   require_common("ground", o.objects, o.triangles, o.frames);
   require_density("ground", "--density", o.density);
-  require(o.terrain_triangles >= 2, "ground: the terrain needs at least 2 triangles (--terrain-triangles)");
+  require(o.terrain_triangles >= 2 && o.terrain_triangles <= kMostSpecTriangles,
+          "ground: the terrain's triangles (--terrain-triangles) must be 2 to 10^8, got " +
+              std::to_string(o.terrain_triangles));
   require(o.relief >= 0 && o.relief <= 1, "ground: the relief (--relief) must be in [0, 1] of the world's side");
   require(o.resting >= 0 && o.resting <= 1, "ground: the resting fraction (--resting) must be in [0, 1]");
   require(o.gap >= 0 && o.gap <= 1, "ground: the resting gap (--gap) must be in [0, 1] radii");
@@ -348,6 +354,10 @@ SceneDescription make_clusters(const ClustersOptions& o) {
 SceneDescription make_big_meshes(const BigMeshesOptions& o) {
   require_common("big-meshes", o.objects, o.triangles, o.frames);
   require(o.gap > 0 && o.gap < 1, "big-meshes: the gap (--gap) must be in (0, 1) bounding radii");
+  require(o.mesh_spec || o.shape != BigShape::Torus || o.triangles >= kLeastLinkedTorusTriangles,
+          "big-meshes: linked tori need at least " + std::to_string(kLeastLinkedTorusTriangles) +
+              " triangles each (--triangles), got " + std::to_string(o.triangles) +
+              "; fewer cannot link without touching");
   SceneDescription scene;
   scene.frames = o.frames;
   scene.seed = o.seed;

@@ -87,7 +87,7 @@ struct SpecReader {
   }
   std::size_t triangles(double fallback) const {
     const double t = number_or("triangles", fallback);
-    if (t < 1 || t > 1e8 || t != std::floor(t))
+    if (t < 1 || t > double(kMostSpecTriangles) || t != std::floor(t))
       throw InputError(where + ".triangles: expected an integer from 1 to 1e8");
     return std::size_t(t);
   }

@@ -8,6 +8,9 @@
 
 namespace collide {
 
+/// The most triangles a generated mesh's spec may ask for ("triangles": 1 to 1e8).
+inline constexpr std::size_t kMostSpecTriangles = 100'000'000;
+
 /// A UV sphere with its poles on the y axis and about `triangles` triangles (8 gives an octahedron).
 Mesh make_uv_sphere(std::size_t triangles, double radius);
 /// A capsule about the y axis (the points within `radius` of (0, -half_length, 0) to (0,

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <string_view>
+#include <system_error>
 
 #include "collide/error.hpp"
 #include "collide/io.hpp"
@@ -53,8 +54,8 @@ const std::vector<Family>& families() {
        "--clusters dense balls of objects (--cluster-density) in mostly empty space, Brownian",
        {"--objects", "--triangles", "--mesh", "--speed", "--density", "--clusters", "--cluster-density"}},
       {"big-meshes",
-       "pairs of meshes of 10^4 to 10^6 triangles (tori linked like chain links, blobs, spheres or a mesh file) "
-       "--gap apart, closing to touch half way through",
+       "pairs of meshes of --triangles each (meant for 10^4 to 10^6; tori at least 21), tori linked like chain "
+       "links, blobs, spheres or a mesh file, --gap apart, closing to touch half way through",
        {"--objects", "--triangles", "--mesh", "--speed", "--gap"}},
   };
   return list;
@@ -147,11 +148,13 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
                    "write mesh.inp and trans: on, off, or auto (when they take under 1 GB; else scene.json alone)")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
-  app_->add_option("--pose-format", pose_format_,
-                   "the replay's poses: text (V-Collide's transform file, trans) or binary (trans.poses: 96 bytes a "
-                   "pose, read by collide run --trans as fast as the disk gives it)")
-      ->check(CLI::IsMember({"text", "binary"}))
-      ->capture_default_str();
+  pose_format_option_ =
+      app_->add_option(
+              "--pose-format", pose_format_,
+              "the replay's poses: text (V-Collide's transform file, trans) or binary (trans.poses: 96 bytes a "
+              "pose, read by collide run --trans as fast as the disk gives it)")
+          ->check(CLI::IsMember({"text", "binary"}))
+          ->capture_default_str();
 
   auto own = [&](CLI::Option* option) { flags_[option->get_name()] = option; };
   own(app_->add_option("--objects", objects_,
@@ -194,7 +197,8 @@ GenerateCommand::GenerateCommand(CLI::App& parent, const CLI::Validator& positiv
   relief_ = ground.relief;
   resting_ = ground.resting;
   gap_ = ground.gap;
-  own(app_->add_option("--terrain-triangles", terrain_triangles_, "ground: the terrain's triangles (10^4 to 10^6)")
+  own(app_->add_option("--terrain-triangles", terrain_triangles_,
+                       "ground: the terrain's triangles, about (2 to 10^8; meant for 10^4 to 10^6)")
           ->check(positive)
           ->capture_default_str());
   own(app_->add_option("--bumps", bumps_, "ground: the terrain's seeded hills and dips (0: flat)")
@@ -272,6 +276,10 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
       throw InputError("generate " + kind_ + ": " + name + " is not one of its flags (" + allowed +
                        ", and every family's)");
     }
+  if (pose_format_option_->count() && replay_ == "off")
+    throw InputError(
+        "generate: --pose-format picks the replay's pose file (trans or trans.poses), and --replay off "
+        "writes none");
   resolve(nullptr);  // bad strategy flags fail before any work
   set_stage("generating the %s scene", kind_.c_str());
   auto given = [&](const char* name) { return flags_.at(name)->count() > 0; };
@@ -370,7 +378,9 @@ int GenerateCommand::run(const std::function<PipelineConfig(const SceneExtent*)>
     scene = make_big_meshes(o);
   }
 
-  std::filesystem::create_directories(out_dir_);
+  std::error_code error;
+  std::filesystem::create_directories(out_dir_, error);
+  if (error) throw InputError("--out " + out_dir_ + ": cannot create the output folder: " + error.message());
   const std::string dir = out_dir_ + "/";
   set_stage("writing %sscene.json", dir.c_str());
   write_scene_json(dir + "scene.json", scene);

@@ -31,6 +31,7 @@ class GenerateCommand {
 
  private:
   CLI::App* app_;
+  CLI::Option* pose_format_option_;  // given or not: --replay off writes no pose file
   std::string kind_, out_dir_, speed_ = "slow", response_, mesh_, shape_ = "mesh", replay_ = "auto",
                                pose_format_ = "text";
   std::size_t objects_ = 0, triangles_ = 0, frames_ = 100, pairs_ = 512;

@@ -421,6 +421,28 @@ expect_usage_error "missing mesh file" g big-meshes --mesh "$work/nowhere.obj"
 expect_usage_error "bad speed" g ground --speed warp
 expect_usage_error "bad replay" g brownian --replay sometimes
 expect_usage_error "zero objects" g clusters --objects 0
+# The terrain takes the range its help states, small test terrains included; beyond it, the flag named.
+if grep -qF "terrain's triangles, about (2 to 10^8" "$work/gen-help" &&
+   "$collide" generate ground --objects 8 --terrain-triangles 5000 --frames 2 --out "$work/small-terrain" -q; then
+  pass
+else
+  fail "--terrain-triangles: the help's range is not 2 to 10^8, or 5000 is refused"
+fi
+expect_error "terrain beyond 10^8" "--terrain-triangles" "2 to 10^8" "got 100000001" -- \
+  g ground --terrain-triangles 100000001
+expect_error "pose format without replay files" "--pose-format" "--replay off writes none" -- \
+  g brownian --pose-format binary --replay off
+# Linked tori of 3 segments around cannot link apart; 21 triangles give 4, the least that can.
+expect_error "linked tori too coarse" "big-meshes" "at least 21 triangles" "--triangles" "got 20" -- \
+  g big-meshes --triangles 20
+"$collide" generate big-meshes --triangles 21 --frames 4 --out "$work/coarse-tori" -q ||
+  fail "big-meshes --triangles 21: refused"
+# An output folder that cannot be made: said as such, exit 2 like any bad input.
+expect_error "--out under a file" "--out $work/tri.inp/x" "cannot create the output folder" -- \
+  "$collide" generate brownian --frames 2 --out "$work/tri.inp/x"
+"$collide" generate brownian --frames 2 --out "$work/tri.inp/x" 2>/dev/null
+rc=$?
+if [ $rc -eq 2 ]; then pass; else fail "--out under a file: exit $rc, not 2"; fi
 
 # The binary pose file: generate writes it, run reads it without --objects, with the text file's pairs.
 "$collide" generate brownian --objects 64 --frames 5 --out "$work/bin" --pose-format binary --replay on 2>"$work/bin.err"
