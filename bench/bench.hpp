@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "generators/scenes.hpp"
+#include "pipeline/model.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace collide::bench {
@@ -43,6 +44,9 @@ struct BenchCase {
   std::function<std::shared_ptr<const Replay>()> replay_source = {};
   std::string scene_label = {};
   std::size_t scene_objects = 0, scene_triangles = 0, scene_largest_mesh = 0;
+  /// The scene's meshes modelled so (--model) for the pipeline; its errors, where counted, are
+  /// against the oracle on the meshes as they are: what the model costs.
+  ModelChoice model = {};
   /// Whether the scene is a scene_source's or a replay_source's, sized and named by its fields.
   bool labelled_scene() const { return scene_source || replay_source; }
   std::size_t objects() const;
@@ -72,6 +76,9 @@ struct Suite {
   /// Sizes at which a bare upload of as many poses from pinned memory is timed too (the bus).
   std::vector<uint32_t> upload_references;
   std::size_t cpu_object_cap = 1u << 18;  ///< CPU strategies run up to this many objects
+  /// The user's scene or run with --model: what the model replaced, a line a mesh, said on stderr
+  /// before the cases run.
+  std::vector<std::string> modelled;
 };
 
 const std::vector<std::string>& suite_names();
@@ -96,6 +103,7 @@ struct BenchOptions {
   /// With a scene or run: what every case takes; of the strategies' own options (`values`, only
   /// those given), each case takes those its phases declare.
   StrategyOptions strategy_options = {};
+  ModelChoice model = {};  ///< with a scene or run: every case's (--model)
   std::string out_dir = "results";
   std::string filter;              ///< a regex on case names (select_cases)
   std::string tag;                 ///< names a run that is not the suite's canonical one (<suite>-<tag>.json)

@@ -121,6 +121,23 @@ void scene_counters(benchmark::State& state, const Replay& replay, const BenchCa
   scene_counters(state, replay.geometry, replay.frame_count(), c, shape_of(replay));
 }
 
+// The geometry a case's pipeline detects on: the scene's, or with a model (--model) a copy whose
+// meshes are modelled. The oracle keeps the scene's (count_errors): a proxy's misses and extra
+// contacts are counted against the meshes it stands for.
+const SceneGeometry& case_geometry(const BenchCase& c, const SceneGeometry& scene, SceneGeometry& modelled) {
+  if (!c.model.enabled) return scene;
+  modelled = scene;
+  model_shapes(modelled, c.model);
+  return modelled;
+}
+
+// The replay's shape as the case's pipeline sees it: its shapes modelled, its poses the replay's.
+SceneShape case_shape(const Replay& replay, const SceneGeometry& geometry) {
+  SceneShape shape = shape_of(geometry);
+  shape.general_affine = shape_of(replay).general_affine;
+  return shape;
+}
+
 // Device profile of a GPU phase, summed over the timed frames.
 struct ProfileSums {
   double transfer = 0, device = 0, operations = 0, submissions = 0, passes = 0, stage = 0, waits = 0, waited = 0,
@@ -236,7 +253,9 @@ const std::vector<std::vector<Pair>>& oracle_pairs_of(const BenchCase& c, const 
   return frames;
 }
 
-// The accuracy study: this case's pairs against the exact oracle's, frame by frame.
+// The accuracy study: this case's pairs against the exact oracle's, frame by frame. The oracle
+// decides the replay's meshes as they are (its narrow phases take no analytic shape): a declared
+// shape's or a model's errors are what it differs from its triangles.
 void count_errors(benchmark::State& state, const BenchCase& c, const Replay& replay,
                   const std::vector<std::vector<Pair>>& answer) {
   const std::vector<std::vector<Pair>>& truth = oracle_pairs_of(c, replay);
@@ -327,7 +346,9 @@ void write_pipeline_counters(benchmark::State& state, const FrameSums& sums, con
 void run_device_motion_case(benchmark::State& state, const BenchCase& c) {
 #if COLLIDE_HAVE_CUDA
   const SceneDescription scene = c.scene_source ? *c.scene_source() : make_brownian(c.scene);
-  const SceneGeometry geometry = scene.geometry();
+  const SceneGeometry unmodelled = scene.geometry();
+  SceneGeometry modelled;
+  const SceneGeometry& geometry = case_geometry(c, unmodelled, modelled);
   const auto setup_start = std::chrono::steady_clock::now();
   Pipeline pipeline(geometry, c.config);
   state.counters["setup_s"] = seconds_since(setup_start);
@@ -428,7 +449,9 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
   // every pair would come from the frame before (--static). Each timed frame detects it afresh.
   PipelineConfig config = c.config;
   if (replay.frame_count() < 2) config.options.keep_unmoved = false;
-  Pipeline pipeline(replay.geometry, config);
+  SceneGeometry modelled;
+  const SceneGeometry& geometry = case_geometry(c, replay.geometry, modelled);
+  Pipeline pipeline(geometry, config);
   const PinnedPoses pinned(replay.poses, pipeline.uploads_ahead(), config.options.pose_upload);
   // The set-up apart from the frames: the strategies' preparation of the meshes (trees built once)
   // and the poses' registration with the device.
@@ -459,7 +482,7 @@ void run_case(benchmark::State& state, const BenchCase& c, SceneCache& cache) {
     stats = pipeline.last_frame_stats();
     sums.add(stats, pairs);
   }
-  scene_counters(state, replay, c);
+  scene_counters(state, geometry, frames, c, c.model.enabled ? case_shape(replay, geometry) : shape_of(replay));
   write_pipeline_counters(state, sums, before, pipeline.counters(), warmup);
   if (!c.extreme.empty() || c.count_errors) count_errors(state, c, replay, warmup.answer);
 }
@@ -702,6 +725,7 @@ std::vector<BenchCase> select_cases(const Suite& suite, const std::string& filte
 
 std::string run_bench(const BenchOptions& options) {
   const Suite suite = options.user_scene() ? make_user_scene_suite(options) : make_suite(options.suite);
+  for (const std::string& line : suite.modelled) std::fprintf(stderr, "%s\n", line.c_str());
   const Context context = machine_context();
   // The canonical run of a suite on a device is <out>/<device>/<suite>.json; a tagged or filtered
   // run, part of a suite or an experiment, goes beside it under a name of its own.

@@ -167,6 +167,7 @@ struct SceneCases {
   std::size_t objects = 0, triangles = 0, largest_mesh = 0;
   /// A recorded run instead of `source`: replayed only, having no motion to run on the device.
   std::function<std::shared_ptr<const Replay>()> replay = {};
+  ModelChoice model = {};  ///< the meshes modelled so for the pipeline (BenchCase::model)
 };
 
 // A case of the scene with `config`: made when the case runs.
@@ -178,6 +179,7 @@ BenchCase scene_case(const SceneCases& scene, const PipelineConfig& config) {
   c.scene_objects = scene.objects;
   c.scene_triangles = scene.triangles;
   c.scene_largest_mesh = scene.largest_mesh;
+  c.model = scene.model;
   c.config = config;
   return c;
 }
@@ -695,17 +697,21 @@ Suite scenes() {
 
 // Each simplification a scene allows, on and off, with its errors against the oracle: --static on
 // the ground family with 90% of its objects resting, fixed, on the terrain (pairs of two unmoved
-// objects keep their answers, their boxes are kept), at 64K and 1M objects: the pipeline's cache
-// where the candidates come to the host (CPU phases, or a GPU broad phase before a CPU narrow one),
-// the GPU narrow phase's own where they stay on the device. Spheres as spheres, CPU and GPU, beside
-// their 24-triangle meshes; boxes as boxes beside their 12 triangles; capsules as capsules beside
-// their 48 triangles; convex polytopes of 24 to 100 faces as polytopes beside their triangles
-// (on the GPU, boxes and polytopes by gpu-spheres' polytope test).
+// objects keep their answers, their boxes are kept), at 64K and 1M objects, and on the pile at 64K
+// (its floor fixed, its objects moving): the pipeline's cache where the candidates come to the host
+// (CPU phases, or a GPU broad phase before a CPU narrow one), the GPU narrow phase's own where they
+// stay on the device. Spheres as spheres, CPU and GPU, beside their 24-triangle meshes; boxes as
+// boxes beside their 12 triangles; capsules as capsules beside their 48 triangles; convex
+// polytopes of 24 to 100 faces as polytopes beside their triangles (on the GPU, boxes and
+// polytopes by gpu-spheres' polytope test). And meshes that declare no shape, modelled on request
+// (--model): sphere meshes of 24 and 200 triangles under tolerance=0.05 and 0.3, cube meshes under
+// auto, beside the meshes unmodelled; the oracle decides the meshes, so a tolerance's errors are its cost.
 Suite model() {
   Suite s{"model",
           "what a scene lets the pipeline leave out, on and off: --static on a terrain with 90% of its objects at "
-          "rest; analytic spheres, boxes, capsules and convex polytopes as themselves and as their meshes; 64K and 1M "
-          "objects; errors against the oracle",
+          "rest and on a pile; analytic spheres, boxes, capsules and convex polytopes as themselves and as their "
+          "meshes; sphere and cube meshes modelled by --model tolerance=EPS and auto; 64K and 1M objects; errors "
+          "against the oracle on the meshes",
           0.2,
           {},
           {},
@@ -730,17 +736,54 @@ Suite model() {
         pairs.push_back(c);
       }
     add_scene_cases(s, {source, "ground-resting", n + 1, 24, ground.terrain_triangles}, pairs, true);
+    // The pile at 64K (as the scenes suite names it: its objects, its floor's tiles on top): the
+    // tiles never move, the objects press on each other every frame; with its small meshes the GPU
+    // narrow phase is the scenes suite's, gpu-all-triangles.
+    if (n == (std::size_t(1) << 16)) {
+      PileOptions pile;
+      pile.objects = n;
+      pile.frames = frames_for(n);
+      const Source pile_source = [pile] { return std::make_shared<const SceneDescription>(make_pile(pile)); };
+      std::vector<PipelineConfig> pile_pairs;
+      for (const auto& [broad, narrow] : {std::pair{"cell-sweep", "obb-tree"}, std::pair{"gpu-cell-sweep", "obb-tree"},
+                                          std::pair{"gpu-cell-sweep", "gpu-all-triangles"}})
+        for (bool keep : {true, false}) {
+          PipelineConfig c = pair_of(broad, narrow);
+          c.options.keep_unmoved = keep;
+          pile_pairs.push_back(c);
+        }
+      add_scene_cases(s, {pile_source, "pile", n, 24, 24}, pile_pairs, true);
+    }
     // Spheres as spheres: the Brownian scene's 24-triangle spheres declared analytic, decided as
     // spheres (`spheres`) and as their meshes (`obb-tree`, the oracle's answer): the rows' errors
     // are what the tessellation misses of the true spheres.
     BrownianOptions spheres = brownian(n, 24, Speed::Slow, frames_for(n));
     spheres.analytic_spheres = true;
     const Source sphere_source = [spheres] { return std::make_shared<const SceneDescription>(make_brownian(spheres)); };
+    // `shapes` too: what --narrow auto picks for declared spheres on the CPU.
     add_scene_cases(s, {sphere_source, "brownian-analytic-spheres", n, 24, 24},
-                    {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "obb-tree"),
-                     pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-all-triangles"),
-                     pair_of("gpu-cell-sweep", "gpu-warp")},
+                    {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "shapes"),
+                     pair_of("cell-sweep", "obb-tree"), pair_of("gpu-cell-sweep", "gpu-spheres"),
+                     pair_of("gpu-cell-sweep", "gpu-all-triangles"), pair_of("gpu-cell-sweep", "gpu-warp")},
                     true);
+    // Sphere meshes that declare no shape, modelled on request: --model tolerance=EPS takes a mesh
+    // within EPS of its bounding sphere as that sphere (a 24-triangle sphere is 0.25 from it, a
+    // 200-triangle one 0.045: at 0.05 the coarser stays a mesh), decided as spheres, beside the
+    // meshes unmodelled. The oracle decides the meshes: a modelled row's errors are the tolerance's cost.
+    for (std::size_t triangles : {std::size_t(24), std::size_t(200)}) {
+      const BrownianOptions meshes = brownian(n, triangles, Speed::Slow, frames_for(n));
+      SceneCases mesh_cases{[meshes] { return std::make_shared<const SceneDescription>(make_brownian(meshes)); },
+                            "brownian-sphere-meshes", n, triangles, triangles};
+      add_scene_cases(s, mesh_cases,
+                      {pair_of("cell-sweep", "obb-tree"), pair_of("gpu-cell-sweep", "gpu-all-triangles")}, true);
+      for (double tolerance : {0.05, 0.3}) {
+        mesh_cases.model = {true, tolerance};
+        add_scene_cases(s, mesh_cases,
+                        {pair_of("cell-sweep", "spheres"), pair_of("cell-sweep", "shapes"),
+                         pair_of("gpu-cell-sweep", "gpu-spheres")},
+                        true);
+      }
+    }
     // Boxes as boxes: unit cubes declared analytic boxes, decided as boxes (`shapes`) and as their
     // 12 triangles (`obb-tree`, the oracle's answer, which for a box is the box's exactly).
     BrownianOptions boxes = brownian(n, 12, Speed::Slow, frames_for(n));
@@ -751,6 +794,16 @@ Suite model() {
                      pair_of("gpu-cell-sweep", "gpu-spheres"), pair_of("gpu-cell-sweep", "gpu-warp"),
                      pair_of("gpu-cell-sweep", "gpu-all-triangles")},
                     true);
+    // Cube meshes that declare no shape: --model auto takes each as the box its triangles tile,
+    // decided as a box, beside its 12 triangles unmodelled (the same answers: the box is its mesh).
+    BrownianOptions cubes = boxes;
+    cubes.mesh_spec = nlohmann::json{{"generator", "cube"}, {"half_side", 1.0}};
+    SceneCases cube_cases{[cubes] { return std::make_shared<const SceneDescription>(make_brownian(cubes)); },
+                          "brownian-cube-meshes", n, 12, 12};
+    add_scene_cases(s, cube_cases, {pair_of("cell-sweep", "obb-tree"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                    true);
+    cube_cases.model = {true, 0};
+    add_scene_cases(s, cube_cases, {pair_of("cell-sweep", "shapes"), pair_of("gpu-cell-sweep", "gpu-spheres")}, true);
     // Capsules as capsules: 48-triangle capsules (the cylinder as long as the radius) declared
     // analytic, decided as capsules (`shapes`) and as their meshes (`obb-tree`, the oracle's answer):
     // the rows' errors are what the tessellation misses of the true capsules.
@@ -871,6 +924,7 @@ std::string BenchCase::name(const std::string& suite) const {
   if (config.options.frame == Frame::World) name += "/frame:world";
   if (config.options.triangle_test == TriTest::Moller) name += "/tri-test:moller";
   if (!config.options.keep_unmoved) name += "/static:off";
+  if (model.enabled) name += "/model:" + to_string(model);
   // Each strategy option whose value is not its default, under its case key: the narrow phase's
   // before the GPU settings, the broad phase's after them, as the names always read. An option both
   // phases declare (--threads) is named once, where it first comes.
@@ -922,6 +976,7 @@ nlohmann::json BenchCase::params(const std::string& suite) const {
   // Only where off, so that default rows keep their params. Rows from before the switch ran without
   // it: as off, which differs from on only where objects keep their poses.
   if (!config.options.keep_unmoved) p["static"] = "off";
+  if (model.enabled) p["model"] = to_string(model);  // only where on, as static
   // Wherever a GPU phase takes host poses, whether they went up ahead: rows from before it was the
   // default have no such key, and were staged (off).
   if (gpu_takes_host_poses()) p["upload-ahead"] = config.options.uploads_ahead() ? "on" : "off";
@@ -1158,6 +1213,10 @@ Suite make_user_scene_suite(const BenchOptions& options) {
     // Replays keep every frame's poses: a large scene replays a few frames.
     read->frames = std::min(read->frames, frames_for(read->objects.size()));
     for (const Mesh& m : read->meshes) largest = std::max(largest, m.size());
+    if (options.model.enabled) {
+      SceneGeometry modelled = read->geometry();
+      suite.modelled = model_shapes(modelled, options.model);
+    }
     scene.label = input_name(path, "scene");
     scene.objects = read->objects.size();
     const std::shared_ptr<const SceneDescription> held = read;
@@ -1174,6 +1233,10 @@ Suite make_user_scene_suite(const BenchOptions& options) {
     read->poses.resize(kept * objects);
     for (const Mesh& m : read->geometry.meshes) largest = std::max(largest, m.size());
     sheared = first_shear(*read);
+    if (options.model.enabled) {
+      SceneGeometry modelled = read->geometry;
+      suite.modelled = model_shapes(modelled, options.model);
+    }
     scene.label = input_name(trans, "trans");
     scene.objects = objects;
     const std::shared_ptr<const Replay> held = read;
@@ -1183,7 +1246,9 @@ Suite make_user_scene_suite(const BenchOptions& options) {
         "the strategies on the recorded run " + mesh + " and " + trans +
         (kept < recorded ? " (its first " + std::to_string(kept) + " of " + std::to_string(recorded) + " frames)" : "");
   }
+  if (options.model.enabled) suite.description += ", its meshes modelled by --model " + to_string(options.model);
   scene.triangles = scene.largest_mesh = largest;
+  scene.model = options.model;
   std::vector<PipelineConfig> runnable;
   for (const PipelineConfig& pair : pairs)
     if (const auto why = refused(pair, sheared))

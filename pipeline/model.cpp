@@ -23,6 +23,14 @@ ModelChoice parse_model(const std::string& text) {
   throw InputError("--model " + text + ": expected off, auto or tolerance=EPS with EPS in [0, 1)");
 }
 
+std::string to_string(const ModelChoice& choice) {
+  if (!choice.enabled) return "off";
+  if (choice.tolerance == 0) return "auto";
+  char text[64];
+  std::snprintf(text, sizeof text, "tolerance=%g", choice.tolerance);
+  return text;
+}
+
 double sphere_deviation(const Mesh& mesh, Vec3<double> center, double& radius) {
   radius = 0;
   for (const Triangle<double>& t : mesh)

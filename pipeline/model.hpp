@@ -21,6 +21,8 @@ struct ModelChoice {
 
 /// "off", "auto" or "tolerance=EPS" (EPS in [0, 1)); throws InputError naming --model otherwise.
 ModelChoice parse_model(const std::string& text);
+/// The choice as parse_model reads it back: "off", "auto" (tolerance 0) or "tolerance=EPS".
+std::string to_string(const ModelChoice& choice);
 
 /// How far a mesh is from the sphere about `center` through its farthest vertex: 1 minus the least
 /// distance of its surface from the centre over that radius (an upper bound: each face's distance

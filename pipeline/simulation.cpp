@@ -78,7 +78,7 @@ SimulationResult simulate_on_device(const SceneDescription& scene, const Pipelin
                                     const std::function<void(std::size_t)>& on_frame) {
 #if COLLIDE_HAVE_CUDA
   SimulationResult result;
-  result.replay.geometry = scene.geometry();
+  result.replay.geometry = options.geometry ? *options.geometry : scene.geometry();
   Pipeline pipeline(result.replay.geometry, config);
   pipeline.require_resident_poses();  // before the motion takes the device
   DeviceMotion motion(scene);
@@ -118,7 +118,7 @@ SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& c
                           const std::function<void(std::size_t)>& on_frame) {
   if (options.motion == MotionDevice::Device) return simulate_on_device(scene, config, options, on_frame);
   SimulationResult result;
-  result.replay.geometry = scene.geometry();
+  result.replay.geometry = options.geometry ? *options.geometry : scene.geometry();
   const SceneGeometry& geometry = result.replay.geometry;
   Pipeline pipeline(geometry, config);
   std::vector<MeshSphere> spheres;

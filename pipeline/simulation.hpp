@@ -49,6 +49,9 @@ struct SimulationOptions {
   /// Called with every frame's poses as they are detected, recorded or not (with the motion on the
   /// device: one copy back a frame).
   std::function<void(std::size_t frame, std::span<const Pose> poses)> on_poses;
+  /// The geometry to detect on in place of scene.geometry(): the scene's own with its meshes'
+  /// shapes modelled (--model, pipeline/model.hpp). The motion and the response stay the scene's.
+  const SceneGeometry* geometry = nullptr;
 };
 
 SimulationResult simulate(const SceneDescription& scene, const PipelineConfig& config,

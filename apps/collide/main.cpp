@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "bench/bench.hpp"
 #include "collide/error.hpp"
@@ -243,6 +244,22 @@ struct StrategyFlags {
   Format output_format() const { return format == "json" ? Format::Json : Format::Text; }
 };
 
+// --model, as run, simulate and bench take it: the meshes modelled before anything is detected.
+void add_model_option(CLI::App* app, std::string& model, const std::string& bench_part = "") {
+  app->add_option("--model", model,
+                  "off; auto (each mesh by the simplest shape it is exactly: a mesh tiling an axis-aligned box is "
+                  "that box, which --narrow shapes decides; a tessellation is no sphere); or tolerance=EPS (also a "
+                  "mesh whose surface lies within EPS of its bounding sphere's radius from it is taken as that "
+                  "sphere, which --narrow spheres or shapes decides); each replacement said on stderr" +
+                      bench_part)
+      ->capture_default_str();
+}
+
+void say_modelled(const std::vector<std::string>& lines, bool quiet) {
+  if (quiet) return;
+  for (const std::string& line : lines) std::fprintf(stderr, "%s\n", line.c_str());
+}
+
 int command_run(const std::string& mesh, const std::string& trans, std::size_t objects, std::size_t frames,
                 const std::string& model, const StrategyFlags& flags) {
   flags.resolved();  // bad flags fail before any file is read
@@ -251,8 +268,7 @@ int command_run(const std::string& mesh, const std::string& trans, std::size_t o
   objects = recorded_object_count(trans, objects);
   Replay replay = load_vcollide(mesh, trans, objects, frames);
   set_stage("modelling the meshes (--model %s)", model.c_str());
-  for (const std::string& line : model_shapes(replay.geometry, modelled))
-    if (!flags.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  say_modelled(model_shapes(replay.geometry, modelled), flags.quiet);
   const SceneExtent extent = extent_of(replay);
   const SceneShape shape = shape_of(replay);
   const PipelineConfig config = flags.resolved(&extent, &shape);
@@ -279,14 +295,22 @@ void write_replay_files(const Replay& replay, const std::string& mesh_path, cons
 }
 
 int command_simulate(const std::string& scene_path, const std::string& write_mesh, const std::string& write_trans,
-                     const std::string& motion, const StrategyFlags& flags) {
+                     const std::string& motion, const std::string& model, const StrategyFlags& flags) {
   flags.resolved();
+  const ModelChoice modelled = parse_model(model);
   set_stage("reading %s", scene_path.c_str());
   const SceneDescription scene = read_scene_json(scene_path, mesh_from_spec);
+  std::optional<SceneGeometry> geometry;  // with --model; without, simulate makes the scene's own
+  if (modelled.enabled) {
+    set_stage("modelling the meshes (--model %s)", model.c_str());
+    geometry = scene.geometry();
+    say_modelled(model_shapes(*geometry, modelled), flags.quiet);
+  }
   const SceneExtent extent = extent_of(scene);
-  const SceneShape shape = shape_of(scene.geometry());
+  const SceneShape shape = shape_of(geometry ? *geometry : scene.geometry());
   const PipelineConfig config = flags.resolved(&extent, &shape);
   SimulationOptions options;
+  options.geometry = geometry ? &*geometry : nullptr;
   options.motion = motion == "device" ? MotionDevice::Device : MotionDevice::Host;
   options.record_poses = !write_trans.empty();  // a million objects' poses are 112 MB a frame
   const auto start = std::chrono::steady_clock::now();
@@ -477,13 +501,7 @@ int main(int argc, char** argv) {
                   "continuously, is refused)")
       ->check(kPositive);
   std::string model = "off";
-  run->add_option(
-         "--model", model,
-         "off; auto (each mesh by the simplest shape it is exactly: a mesh tiling an axis-aligned box is that "
-         "box, which --narrow shapes decides; a tessellation is no sphere); or tolerance=EPS (also a mesh whose "
-         "surface lies within EPS of its bounding sphere's radius from it is taken as that sphere, which --narrow "
-         "spheres or shapes decides); each replacement said on stderr")
-      ->capture_default_str();
+  add_model_option(run, model);
   run_flags.add_to(run);
 
   std::string scene_path, write_mesh, write_trans, motion = "host";
@@ -499,6 +517,8 @@ int main(int argc, char** argv) {
                   "(GPU broad and narrow phases that chain)")
       ->check(CLI::IsMember({"host", "device"}))
       ->capture_default_str();
+  std::string sim_model = "off";
+  add_model_option(sim, sim_model);
   sim_flags.add_to(sim);
 
   GenerateCommand generate(app, kPositive);
@@ -569,6 +589,10 @@ int main(int argc, char** argv) {
                         "a further Google Benchmark flag, e.g. --benchmark=--benchmark_repetitions=9");
   StrategyFlags bench_flags;  // with --scene or --mesh: every case takes them, its name says those not default
   bench_flags.add_shared_to(bench_cmd, true);
+  std::string bench_model = "off";
+  add_model_option(bench_cmd, bench_model,
+                   "; with --scene or --mesh: every case (its name says the model), its errors counted against "
+                   "the oracle on the meshes as they are");
 
   CLI::App* list = app.add_subcommand("list", "list every strategy: name, phase, device, whether it can run here");
   bool list_options = false;
@@ -592,15 +616,18 @@ int main(int argc, char** argv) {
   std::set_terminate(on_terminate);
   try {
     if (run->parsed()) return command_run(mesh, trans, objects, frames, model, run_flags);
-    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_flags);
+    if (sim->parsed()) return command_simulate(scene_path, write_mesh, write_trans, motion, sim_model, sim_flags);
     if (gen->parsed())
       return generate.run([&](const SceneExtent* extent) { return gen_flags.resolved(extent); }, gen_flags.quiet,
                           argv[0]);
     if (census->parsed()) return command_census(census_flags);
     if (list->parsed()) return command_list(list_options);
     if (bench_cmd->parsed()) {
-      check_bench_inputs(bench_options, bench_cmd->count("--objects") > 0, bench_flags.given_option());
+      const CLI::Option* case_option = bench_flags.given_option();
+      if (!case_option && bench_cmd->count("--model")) case_option = bench_cmd->get_option("--model");
+      check_bench_inputs(bench_options, bench_cmd->count("--objects") > 0, case_option);
       bench_options.strategy_options = bench_flags.options();
+      bench_options.model = parse_model(bench_model);
       if (list_suites || (bench_options.suite.empty() && !bench_options.user_scene())) {
         for (const auto& name : bench::suite_names())
           std::printf("%-10s %s\n", name.c_str(), bench::make_suite(name).description.c_str());

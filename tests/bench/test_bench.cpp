@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <set>
 
 #include "bench/bench.hpp"
@@ -279,6 +281,68 @@ TEST(Suites, UserSceneChecksItsRequestAndNamesItsOptions) {
              "broad:linked-list/narrow:obb-tree/precision:float/frame:world/threads:1: obb-tree computes in the "
              "first object's frame only");
   std::filesystem::remove_all(dir);
+}
+
+// A modelled case's errors are counted against the oracle on the meshes as they are: on a scene of
+// 24-triangle sphere meshes, --model tolerance=0.3 takes each as its bounding sphere, whose extra
+// contacts the spheres' row reports, while obb-tree's row (which decides the meshes) reports none;
+// both names and params carry the model, and the suite says what it replaced.
+TEST(Suites, ModelledCasesCountTheirErrorsAgainstTheMeshes) {
+  const auto dir = std::filesystem::temp_directory_path() / ("collide-model-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  BrownianOptions b;
+  b.objects = 256;
+  b.frames = 3;
+  write_scene_json((dir / "scene.json").string(), make_brownian(b));
+  BenchOptions o;
+  o.scene_file = (dir / "scene.json").string();
+  o.broad = {"cell-sweep"};
+  o.narrow = {"spheres", "obb-tree"};
+  o.model = parse_model("tolerance=0.3");
+  o.out_dir = (dir / "results").string();
+  o.min_time = 0.01;
+  const Suite suite = make_user_scene_suite(o);
+  ASSERT_EQ(suite.modelled.size(), 1u);
+  EXPECT_NE(suite.modelled[0].find("as the sphere of radius"), std::string::npos) << suite.modelled[0];
+  ASSERT_EQ(suite.cases.size(), 2u);
+  for (const BenchCase& c : suite.cases) {
+    EXPECT_NE(c.name(suite.name).find("/precision:double/model:tolerance=0.3"), std::string::npos)
+        << c.name(suite.name);
+    EXPECT_EQ(c.params(suite.name).value("model", ""), "tolerance=0.3");
+    EXPECT_TRUE(c.count_errors);
+  }
+  std::ifstream in(run_bench(o));
+  const nlohmann::json doc = nlohmann::json::parse(in);
+  std::map<std::string, nlohmann::json> rows;
+  for (const nlohmann::json& row : doc["benchmarks"]) rows[row["params"]["narrow"]] = row;
+  ASSERT_EQ(rows.size(), 2u);
+  const nlohmann::json &spheres = rows["spheres"], &meshes = rows["obb-tree"];
+  EXPECT_EQ(meshes["false_negatives"].get<double>() + meshes["false_positives"].get<double>(), 0);
+  EXPECT_GT(spheres["false_negatives"].get<double>() + spheres["false_positives"].get<double>(), 0);
+  // The same oracle for both, the meshes' answer: obb-tree's pairs.
+  EXPECT_EQ(spheres["oracle_pairs"], meshes["colliding_pairs_all_frames"]);
+  EXPECT_EQ(spheres["oracle_pairs"], meshes["oracle_pairs"]);
+  std::filesystem::remove_all(dir);
+}
+
+// The model suite's modelled rows name their model, beside rows of the same scene without one.
+TEST(Suites, ModelSuiteNamesItsModels) {
+  const Suite suite = make_suite("model");
+  std::set<std::string> models;
+  bool unmodelled_meshes = false;
+  for (const BenchCase& c : suite.cases) {
+    const std::string n = c.name(suite.name);
+    if (c.model.enabled) {
+      models.insert(to_string(c.model));
+      EXPECT_NE(n.find("/model:" + to_string(c.model)), std::string::npos) << n;
+      EXPECT_TRUE(c.count_errors || c.device_motion) << n;
+    } else {
+      EXPECT_EQ(n.find("/model:"), std::string::npos) << n;
+      unmodelled_meshes = unmodelled_meshes || n.find("scene:brownian-sphere-meshes/") != std::string::npos;
+    }
+  }
+  EXPECT_EQ(models, (std::set<std::string>{"auto", "tolerance=0.05", "tolerance=0.3"}));
+  EXPECT_TRUE(unmodelled_meshes);
 }
 
 TEST(Suites, UnknownSuiteFailsClearly) {

@@ -536,6 +536,25 @@ else
 fi
 expect_error "--model, a bad value" "--model" "tolerance=EPS" -- \
   "$collide" run --mesh "$work/model/mesh.inp" --trans "$work/model/trans" --objects 64 --model tolerance=1.5
+# simulate --model tolerance=0.3: the 24-triangle spheres (0.25 from their bounding spheres) taken as
+# those spheres, said on stderr; the spheres meet wherever their meshes do, and more often.
+"$collide" generate brownian --objects 256 --frames 3 --response none --out "$work/model24" 2>/dev/null
+"$collide" simulate --scene "$work/model24/scene.json" --narrow spheres -q >"$work/model24-meshes" 2>/dev/null
+if "$collide" simulate --scene "$work/model24/scene.json" --narrow spheres --model tolerance=0.3 \
+     >"$work/model24-spheres" 2>"$work/model24.err" &&
+   grep -q "^model: mesh 0 (24 triangles) as the sphere of radius 1 .* within the tolerance 0.3$" "$work/model24.err" &&
+   [ "$(wc -l <"$work/model24-spheres")" -gt "$(wc -l <"$work/model24-meshes")" ] && [ -s "$work/model24-meshes" ] &&
+   [ -z "$(sort "$work/model24-meshes" | comm -23 - <(sort "$work/model24-spheres"))" ]; then
+  pass
+else
+  fail "simulate --model tolerance=0.3: $(head -3 "$work/model24.err")"
+fi
+expect_error "simulate --model, a bad value" "--model tolerance=-1" "tolerance=EPS" -- \
+  "$collide" simulate --scene "$work/model24/scene.json" --model tolerance=-1
+expect_error "bench --model, a bad value" "--model sphere" "tolerance=EPS" -- \
+  "$collide" bench --scene "$work/model24/scene.json" --model sphere --out-dir "$work/bench-model"
+expect_error "bench --model with a suite" "--model goes with --scene" -- \
+  "$collide" bench --suite quick --model auto --out-dir "$work/bench-model"
 
 "$collide" list >"$work/list"
 if grep -q "^linked-list *broad *cpu" "$work/list" && grep -q "^obb-tree *narrow *cpu" "$work/list"; then pass; else fail "list"; fi

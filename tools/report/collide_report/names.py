@@ -36,6 +36,7 @@ PARAM_FIELDS = {
 # shares (the context's `strategies` declares only each strategy's own).
 DEFAULTS = {
     "static": "on",
+    "model": "off",
     "bounds": "cube",
     "tri-test": "sat",
     "frame": "object",

@@ -915,7 +915,7 @@ class Report:
     def auto(self):
         """`--broad auto --narrow auto` against the best pair measured on each scene in the same run:
         the row each run marks as auto's pick (its `auto_pick` counter) over the fastest of ours on
-        the same scene, size, motion and precision; the worst cases first."""
+        the same scene, size, motion, precision and model; the worst cases first."""
         runs = []
         for suite in self.AUTO_SUITES:
             runs += self.gpu_runs(suite)
@@ -927,7 +927,8 @@ class Report:
             for r in res.rows:
                 if r.reference or tables.is_peer(r) or r.narrow in ("", "none") or "aggregate_name" in r.counters:
                     continue
-                groups.setdefault((r.scene, r.objects, r.triangles, r.motion, r.mode), []).append(r)
+                # A model changes the scene the pipeline sees: auto picks for each model apart.
+                groups.setdefault((r.scene, r.objects, r.triangles, r.motion, r.mode, r.option("model")), []).append(r)
             for rows in groups.values():
                 picked = [r for r in rows if r.counters.get("auto_pick") == 1]
                 if len(picked) != 1 or len(rows) < 2:
