@@ -789,6 +789,22 @@ Suite model() {
                         true);
       }
     }
+    // Mixed sizes (spheres, cubes and tori over two decades of size) modelled: auto takes the cubes
+    // as boxes, tolerance=0.3 the 24-triangle spheres as spheres too; the tori stay meshes. With
+    // sizes this far apart a small object just inside a large sphere's chords can meet the mesh and
+    // not the sphere: the misses a tolerance can cost, beside its extra contacts.
+    MixedSizesOptions mixed;
+    mixed.objects = n;
+    mixed.frames = frames_for(n);
+    SceneCases mixed_cases{[mixed] { return std::make_shared<const SceneDescription>(make_mixed_sizes(mixed)); },
+                           "mixed-sizes", n, 24, 24};
+    add_scene_cases(s, mixed_cases, {pair_of("cell-sweep", "obb-tree"), pair_of("gpu-cell-sweep", "gpu-all-triangles")},
+                    true);
+    for (const ModelChoice model : {ModelChoice{true, 0}, ModelChoice{true, 0.3}}) {
+      mixed_cases.model = model;
+      add_scene_cases(s, mixed_cases, {pair_of("cell-sweep", "shapes"), pair_of("gpu-cell-sweep", "gpu-spheres")},
+                      true);
+    }
     // Boxes as boxes: unit cubes declared analytic boxes, decided as boxes (`shapes`) and as their
     // 12 triangles (`obb-tree`, the oracle's answer, which for a box is the box's exactly).
     BrownianOptions boxes = brownian(n, 12, Speed::Slow, frames_for(n));

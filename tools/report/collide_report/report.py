@@ -271,15 +271,17 @@ class Report:
                 if mine and peers:
                     best = min(mine, key=lambda r: r.us_per_frame)
                     peer = min(peers, key=lambda r: r.us_per_frame)
+                    # A family of N objects and one static (a terrain, a container) reads as N + 1.
+                    at = f"{size(n - 1)} + 1" if n > 2 and (n - 1) & (n - 2) == 0 else size(n)
                     parts.append(
-                        f"{scene} at {size(n)}, {side}: {peer.us_per_frame / best.us_per_frame:.1f}x "
+                        f"{scene} at {at}, {side}: {peer.us_per_frame / best.us_per_frame:.1f}x "
                         f"({best.label}{tables.errors_of(best)} against {peer.label}{tables.errors_of(peer)})"
                     )
-        rows = [r for _, (_, group) in sorted(groups.items()) for r in group]
+        if not parts:
+            return []
         files = sorted({res.path: res for res, _ in groups.values()}.values(), key=lambda r: r.date)
         out = ["On the scene families, our best pipeline against the best peer of its side, in the same run:", ""]
-        out += [f"- {p}" for p in parts] + [""] if parts else []
-        return out + [tables.peers_headline_markdown(rows), self.source_line(*files), ""]
+        return out + [f"- {p}" for p in parts] + ["", self.source_line(*files), ""]
 
     def cpu_headline(self):
         """Our CPU pipeline on every core against the fastest CPU peer (FCL and Bullet run on one
@@ -961,8 +963,12 @@ class Report:
         runs = []
         for suite in self.AUTO_SUITES:
             runs += self.gpu_runs(suite)
-            cpu = self.newest(suite, gpu=False)
-            runs += [cpu] if cpu else []
+            # Every CPU run of the suite (canonical or tagged): each holds its own scenes' rows.
+            runs += [
+                r
+                for rel, r in sorted(self.store.files.items())
+                if rel.split(os.sep)[0] == "cpu" and r.is_benchmark and r.suite == suite and r.rows
+            ]
         found = []
         for res in runs:
             groups = {}
@@ -986,8 +992,8 @@ class Report:
             ]
         within = sum(1 for ratio, *_ in found if ratio <= 1.1)
         lines += [
-            f"On {len(found)} scenes (size, motion and precision), the pair auto picks was within 10% of the fastest "
-            f"pair measured on the scene in the same run on {within}. The worst cases:",
+            f"On {len(found)} scenes (size, motion, precision and model), the pair auto picks was within 10% of "
+            f"the fastest pair measured on the scene in the same run on {within}. The worst cases:",
             "",
             "| file | scene | N | T | motion | auto's pair | ms | fastest pair | ms | auto over fastest |",
             "|---|---|---:|---:|---|---|---:|---|---:|---:|",
