@@ -732,15 +732,21 @@ Suite model() {
     ground.resting_fixed = true;
     ground.frames = frames_for(n);
     const Source source = [ground] { return std::make_shared<const SceneDescription>(make_ground(ground)); };
-    std::vector<PipelineConfig> pairs;
-    for (const auto& [broad, narrow] : {std::pair{"cell-sweep", "obb-tree"}, std::pair{"gpu-cell-sweep", "obb-tree"},
-                                        std::pair{"gpu-cell-sweep", "gpu-warp"}})
-      for (bool keep : {true, false}) {
-        PipelineConfig c = pair_of(broad, narrow);
-        c.options.keep_unmoved = keep;
-        pairs.push_back(c);
-      }
-    add_scene_cases(s, {source, "ground-resting", n + 1, 24, ground.terrain_triangles}, pairs, true);
+    // Each pair with --static on and off: the CPU's, the GPU broad phase's candidates on the host
+    // (where the pipeline's cache keeps the answers), and a GPU narrow phase chained on the device.
+    const auto static_on_and_off = [](const char* gpu_narrow) {
+      std::vector<PipelineConfig> pairs;
+      for (const auto& [broad, narrow] : {std::pair{"cell-sweep", "obb-tree"}, std::pair{"gpu-cell-sweep", "obb-tree"},
+                                          std::pair{"gpu-cell-sweep", gpu_narrow}})
+        for (bool keep : {true, false}) {
+          PipelineConfig c = pair_of(broad, narrow);
+          c.options.keep_unmoved = keep;
+          pairs.push_back(c);
+        }
+      return pairs;
+    };
+    add_scene_cases(s, {source, "ground-resting", n + 1, 24, ground.terrain_triangles}, static_on_and_off("gpu-warp"),
+                    true);
     // The pile at 64K (as the scenes suite names it: its objects, its floor's tiles on top): the
     // tiles never move, the objects press on each other every frame; with its small meshes the GPU
     // narrow phase is the scenes suite's, gpu-all-triangles.
@@ -749,15 +755,7 @@ Suite model() {
       pile.objects = n;
       pile.frames = frames_for(n);
       const Source pile_source = [pile] { return std::make_shared<const SceneDescription>(make_pile(pile)); };
-      std::vector<PipelineConfig> pile_pairs;
-      for (const auto& [broad, narrow] : {std::pair{"cell-sweep", "obb-tree"}, std::pair{"gpu-cell-sweep", "obb-tree"},
-                                          std::pair{"gpu-cell-sweep", "gpu-all-triangles"}})
-        for (bool keep : {true, false}) {
-          PipelineConfig c = pair_of(broad, narrow);
-          c.options.keep_unmoved = keep;
-          pile_pairs.push_back(c);
-        }
-      add_scene_cases(s, {pile_source, "pile", n, 24, 24}, pile_pairs, true);
+      add_scene_cases(s, {pile_source, "pile", n, 24, 24}, static_on_and_off("gpu-all-triangles"), true);
     }
     // Spheres as spheres: the Brownian scene's 24-triangle spheres declared analytic, decided as
     // spheres (`spheres`) and as their meshes (`obb-tree`, the oracle's answer): the rows' errors

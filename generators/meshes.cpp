@@ -316,28 +316,20 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
     throw InputError(where +
                      ": expected \"file\" or \"generator\" (sphere, capsule, polytope, cube, torus, blob, terrain)");
   const std::string kind = generator->get<std::string>();
-  // Each generator's own keys, beside "generator" and "shape".
-  if (kind == "sphere") require_known_keys(spec, {"generator", "shape", "triangles", "radius"}, where);
-  if (kind == "capsule") require_known_keys(spec, {"generator", "shape", "triangles", "radius", "half_length"}, where);
-  if (kind == "polytope")
-    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "seed", "vertices", "faces"}, where);
-  if (kind == "cube") require_known_keys(spec, {"generator", "shape", "half_side"}, where);
-  if (kind == "torus")
-    require_known_keys(spec, {"generator", "shape", "triangles", "major_radius", "minor_radius"}, where);
-  if (kind == "blob")
-    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "roughness", "seed"}, where);
-  if (kind == "terrain")
-    require_known_keys(spec, {"generator", "shape", "triangles", "size", "height", "bumps", "seed"}, where);
+  // Each generator takes its own keys beside "generator" and "shape"; any other is an error.
   if (kind == "sphere") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius"}, where);
     const double r = number_or("radius", 1);
     require_positive(r, where + ".radius");
     return make_uv_sphere(triangles(24), r);
   }
   if (kind == "capsule") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "half_length"}, where);
     const CapsuleSize size = capsule_size_of_spec(spec, where);
     return make_capsule(triangles(48), size.radius, size.half_length);
   }
   if (kind == "polytope") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "seed", "vertices", "faces"}, where);
     auto vertices = spec.find("vertices");
     if (vertices == spec.end()) {
       const double r = number_or("radius", 1);
@@ -370,23 +362,29 @@ Mesh mesh_from_spec(const nlohmann::json& spec, const std::string& where, const 
     return mesh;
   }
   if (kind == "cube") {
+    require_known_keys(spec, {"generator", "shape", "half_side"}, where);
     const double h = number_or("half_side", 1);
     require_positive(h, where + ".half_side");
     return make_cube(h);
   }
   if (kind == "torus") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "major_radius", "minor_radius"}, where);
     const double major = number_or("major_radius", 1), minor = number_or("minor_radius", 0.3);
     require_positive(major, where + ".major_radius");
     require_positive(minor, where + ".minor_radius");
     return make_torus(triangles(200), major, minor);
   }
   if (kind == "blob") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "radius", "roughness", "seed"}, where);
     const double r = number_or("radius", 1), rough = number_or("roughness", 0.4);
     require_positive(r, where + ".radius");
     if (rough < 0 || rough >= 1) throw InputError(where + ".roughness: expected a number in [0, 1)");
     return make_blob(triangles(200), r, rough, uint64_t(number_or("seed", 1)));
   }
-  if (kind == "terrain") return make_terrain(height_field_from_spec(spec, where));
+  if (kind == "terrain") {
+    require_known_keys(spec, {"generator", "shape", "triangles", "size", "height", "bumps", "seed"}, where);
+    return make_terrain(height_field_from_spec(spec, where));
+  }
   throw InputError(where + ".generator: '" + excerpt(kind) +
                    "' is not a mesh generator (sphere, capsule, polytope, cube, torus, blob, terrain)");
 }
